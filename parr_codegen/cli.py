@@ -1,0 +1,16 @@
+"""The typer command line: the only place that reads arguments and writes files."""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="parr-codegen: kinematic calibration of the 2-UPS/RRR ankle robot -> verified fixed-point C.")
+
+
+@app.callback()
+def _main() -> None:
+    """Keep typer in multi-command mode even while one command is registered."""
+
+
+# --- command registration: each command module adds its commands here (one line each) ---
