@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the system packages the tests and the firmware build need: the ARM bare-metal toolchain with newlib,
+# and QEMU's ARM system emulator. Idempotent; needs root (or sudo) and Debian's apt.
+set -euo pipefail
+pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: ${pkgs[*]} already installed"
+  exit 0
+fi
+if ! command -v apt-get >/dev/null 2>&1; then
+  echo "install-deps: no apt-get here; install ${missing[*]} by hand (the target tests skip without them)" >&2
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
