@@ -14,3 +14,5 @@ def _main() -> None:
 
 
 # --- command registration: each command module adds its commands here (one line each) ---
+from .cli_workflow import register as _register_workflow  # noqa: E402  (issue 5: check, diff)
+_register_workflow(app)

@@ -1,0 +1,105 @@
+"""The recalibration workflow commands: `check` (is the committed firmware stale?) and `diff` (what changed?).
+
+Both are read-only by design: CI runs `check` on every commit and gates on `diff`, so neither may write a file.
+Exit codes (the same for both): 0 = nothing to report, 1 = stale / a change above tolerance, 2 = bad input.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, TypeVar
+
+import typer
+
+from .caldiff import diff_calibrations, format_diff
+from .calibration import DEFAULT_CALIBRATION, load_calibration
+from .check import check, format_report
+from .errors import InputError, ParrError
+from .robot import DEFAULT_ROBOT, load_robot
+
+DEFAULT_OUT = Path("firmware_stub/generated")
+EXIT_OK, EXIT_CHANGED, EXIT_BAD_INPUT = 0, 1, 2
+
+T = TypeVar("T")
+
+RobotOpt = Annotated[Path, typer.Option("--robot", help="robot description (TOML)", show_default=False)]
+CalOpt = Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)", show_default=False)]
+
+
+def _or_exit_2(action: Callable[[], T]) -> T:
+    """Run action; a ParrError (bad input, impossible generation) becomes its message on stderr and exit 2."""
+    try:
+        return action()
+    except ParrError as exc:
+        typer.echo(f"parr-codegen: error: {exc}", err=True)
+        raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+def _regenerate_command(robot: Path, calibration: Path, out: Path, numeric: str) -> str:
+    """The command that brings `out` up to date, echoing only the options that differ from the defaults."""
+    args = ["parr-codegen", "generate"]
+    if robot != DEFAULT_ROBOT:
+        args += ["--robot", robot.as_posix()]
+    if calibration != DEFAULT_CALIBRATION:
+        args += ["--calibration", calibration.as_posix()]
+    if numeric != "fixed":
+        args += ["--numeric", numeric]
+    return " ".join(args + ["--out", out.as_posix()])
+
+
+def check_command(
+    robot: RobotOpt = DEFAULT_ROBOT,
+    calibration: CalOpt = DEFAULT_CALIBRATION,
+    out: Annotated[Path, typer.Option("--out", help="folder of the generated files to check")] = DEFAULT_OUT,
+    numeric: Annotated[str, typer.Option("--numeric", help="numeric backend the files were generated with")] = "fixed",
+) -> None:
+    """Fail (exit 1, unified diff) when the generated files in --out are stale; writes nothing.
+
+    Regenerates in memory from --robot and --calibration and compares byte for byte.
+    Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
+    """
+    rob = _or_exit_2(lambda: load_robot(robot))
+    cal = _or_exit_2(lambda: load_calibration(calibration))
+    result = _or_exit_2(lambda: check(rob, cal, out, numeric=numeric))
+    sys.stdout.write(format_report(result))
+    if not result.ok:
+        typer.echo(f"regenerate with: {_regenerate_command(robot, calibration, out, numeric)}")
+        raise typer.Exit(EXIT_CHANGED)
+
+
+def _check_tolerance(tolerance_um: float) -> float:
+    if not tolerance_um >= 0.0:   # also rejects NaN
+        raise InputError("--tolerance-um", f"must be a number >= 0, got {tolerance_um}")
+    return tolerance_um
+
+
+def diff_command(
+    old: Annotated[Path, typer.Argument(help="the calibration in use (TOML)", show_default=False)],
+    new: Annotated[Path, typer.Argument(help="the new calibration (TOML)", show_default=False)],
+    robot: RobotOpt = DEFAULT_ROBOT,
+    tolerance_um: Annotated[float, typer.Option("--tolerance-um", help="largest acceptable change of a commanded "
+                                                "length over the MAW, micrometres")] = 0.0,
+) -> None:
+    """Semantic diff of two calibrations: how far each commanded actuator length moves (um, pulses).
+
+    Per motion and branch: the order, coefficient and domain changes, and the largest change of the commanded
+    length over the common domain with its angle; per axis and branch the same over the whole MAW.
+
+    Exit 0 when no commanded length changes by more than --tolerance-um, 1 otherwise, 2 on bad input.
+    """
+    tol = _or_exit_2(lambda: _check_tolerance(tolerance_um))
+    rob = _or_exit_2(lambda: load_robot(robot))
+    cal_old = _or_exit_2(lambda: load_calibration(old))
+    cal_new = _or_exit_2(lambda: load_calibration(new))
+    result = diff_calibrations(cal_old, cal_new, rob)
+    sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
+    if result.exceeds(tol):
+        raise typer.Exit(EXIT_CHANGED)
+
+
+def register(app: typer.Typer) -> None:
+    """Add `check` and `diff` to the parr-codegen command line (called from cli.py)."""
+    app.command("check")(check_command)
+    app.command("diff")(diff_command)
