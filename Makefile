@@ -30,5 +30,35 @@ test: deps
 check-generated:
 	$(CLI) check --out $(GEN)
 
+# ---- make regenerate: the recalibration recipe in one step (docs/workflow.md) ----
+# calibrate MEAS -> candidate calibration; validate it on VALID; diff it against CAL (report only); install it as
+# CAL; generate OUT from it; check OUT. The defaults run on simulated data inside build/regenerate/ and touch
+# nothing committed. A real recalibration of the shipped firmware:
+#   make regenerate MEAS=lab/run.csv VALID=lab/check.csv CAL=parr_codegen/data/calibration.toml OUT=$(GEN)
+REGEN     := build/regenerate
+SIM_MEAS  := $(REGEN)/measurements.csv
+CAND      := $(REGEN)/candidate/calibration.toml
+SEED      ?= 1
+MEAS      ?= $(SIM_MEAS)
+VALID     ?= $(MEAS)
+CAL       ?= $(REGEN)/calibration.toml
+OUT       ?= $(REGEN)/generated
+REPORT    ?= $(REGEN)/report
+ROBOT     ?=
+ROBOT_OPT  = $(if $(ROBOT),--robot $(ROBOT))
+
+regenerate:
+	@mkdir -p $(REGEN)/candidate
+ifeq ($(MEAS),$(SIM_MEAS))
+	$(CLI) simulate --seed $(SEED) -o $(SIM_MEAS)
+endif
+	$(CLI) calibrate $(MEAS) $(ROBOT_OPT) -o $(CAND) --report $(REPORT)/calibrate
+	$(CLI) validate $(VALID) --calibration $(CAND) --report $(REPORT)/validate
+	@if [ -f $(CAL) ]; then $(CLI) diff $(CAL) $(CAND) $(ROBOT_OPT) || [ $$? -eq 1 ]; fi
+	@mkdir -p $(dir $(CAL))
+	cp $(CAND) $(CAL)
+	$(CLI) generate $(ROBOT_OPT) --calibration $(CAL) --out $(OUT)
+	$(CLI) check $(ROBOT_OPT) --calibration $(CAL) --out $(OUT)
+
 clean:
 	rm -rf build .pytest_cache

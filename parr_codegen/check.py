@@ -88,11 +88,17 @@ def find_extra(expected_names: set[str], out_dir: Path) -> tuple[str, ...]:
     return tuple(sorted(extra))
 
 
-def compare_files(expected: dict[str, str], out_dir: str | Path) -> CheckResult:
-    """Compare generated texts (file name -> text) with the files in out_dir, byte for byte; read only."""
+def require_folder_or_absent(out_dir: str | Path) -> Path:
+    """An absent folder is fine (every file is then missing); a file where the folder should be is bad input."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(out, "--out must be a folder, this is a file")
+    return out
+
+
+def compare_files(expected: dict[str, str], out_dir: str | Path) -> CheckResult:
+    """Compare generated texts (file name -> text) with the files in out_dir, byte for byte; read only."""
+    out = require_folder_or_absent(out_dir)
     identical: list[str] = []
     stale: dict[str, str] = {}
     missing: list[str] = []
@@ -114,7 +120,8 @@ def compare_files(expected: dict[str, str], out_dir: str | Path) -> CheckResult:
 
 def check(robot: Robot, calibration: Calibration, out_dir: str | Path, numeric: str = "fixed") -> CheckResult:
     """Regenerate in memory from the loaded inputs and compare with out_dir (writes nothing)."""
-    from .generate import generate   # imported here: the generator's SymPy stack loads only when needed
+    require_folder_or_absent(out_dir)   # fail before the (slow) generation, not after it
+    from .generate import generate      # imported here: the generator's SymPy stack loads only when needed
 
     return compare_files(generate(robot, calibration, numeric=numeric), out_dir)
 
