@@ -1,0 +1,68 @@
+"""Polynomial kernels built at generation time, with sound bounds on their approximation error.
+
+A kernel approximates a smooth f on a proven interval by a polynomial (Chebyshev interpolation, which is within a
+small factor of minimax). Its error e = f - p is bounded soundly by sampling e on a uniform grid of spacing h and
+adding the linear-interpolation remainder h^2/8 * sup|e''|, where sup|e''| <= sup|f''| + sup|p''| is taken from
+an analytic bound on f'' and a coefficient bound on p''.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.polynomial import Chebyshev, Polynomial
+
+#: allowance for float64 evaluation of f and p on the grid, relative to max|f| (each ~1e-16; generous)
+FLOAT64_ALLOWANCE = 1e-13
+
+
+def fit_monomial(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, degree: int,
+                 center: float = 0.0) -> list[float]:
+    """Coefficients a_j (low to high) of p(x) = sum a_j (x - center)^j interpolating f at Chebyshev points."""
+    cheb = Chebyshev.interpolate(f, degree, domain=[lo, hi])
+    half = max(abs(hi - center), abs(lo - center))
+    poly = cheb.convert(kind=Polynomial, domain=[center - half, center + half], window=[-1, 1])
+    return [float(c) / half**j for j, c in enumerate(poly.coef)]
+
+
+def poly_value(coeffs: list[float], x: np.ndarray) -> np.ndarray:
+    """p(x) = sum coeffs[j] x^j by Horner in float64."""
+    acc = np.zeros_like(x) + coeffs[-1]
+    for c in reversed(coeffs[:-1]):
+        acc = acc * x + c
+    return acc
+
+
+def second_derivative_bound(coeffs: list[float], max_abs_x: float) -> float:
+    """sup |p''| on |x| <= max_abs_x from the coefficients (triangle inequality)."""
+    return sum(abs(c) * j * (j - 1) * max_abs_x ** (j - 2) for j, c in enumerate(coeffs) if j >= 2)
+
+
+@dataclass(frozen=True)
+class ErrorBound:
+    sampled: float      # max |f - p| on the grid
+    remainder: float    # h^2/8 sup|e''| + float64 allowance
+    points: int
+
+    @property
+    def total(self) -> float:
+        return self.sampled + self.remainder
+
+
+def approximation_error(f: Callable[[np.ndarray], np.ndarray], p: Callable[[np.ndarray], np.ndarray],
+                        lo: float, hi: float, f2_bound: float, p2_bound: float, resolution: float,
+                        max_points: int = 4_000_000) -> ErrorBound:
+    """Sound bound on sup |f - p| over [lo, hi]; the grid is made fine enough that the remainder <= resolution."""
+    m2 = f2_bound + p2_bound
+    width = hi - lo
+    n = 2 if m2 == 0 else math.ceil(width / math.sqrt(8 * resolution / m2)) + 1
+    n = min(max(n, 1025), max_points)
+    x = np.linspace(lo, hi, n)
+    h = width / (n - 1)
+    fx = f(x)
+    sampled = float(np.max(np.abs(fx - p(x))))
+    remainder = h * h / 8 * m2 + FLOAT64_ALLOWANCE * float(np.max(np.abs(fx)) + 1.0)
+    return ErrorBound(sampled, remainder, n)

@@ -1,0 +1,221 @@
+"""The fixed-point IR: straight-line int32 operations, each with its proven range, format and error bound.
+
+Every op stands for a real quantity (its "true" value). Each carries
+* `frac`: its Q-format (fraction bits of the int32),
+* `lo, hi`: a proven interval holding the *fixed-point* value (true range widened by the error), so the
+  generator can prove that no int32 overflows,
+* `err`: a proven bound on |fixed value - true value|, in real units.
+The builder derives all three when it adds an op, so formats and bounds are never chosen by hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from .rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+
+# op kinds
+INPUT = "input"     # a function argument (already range-checked)
+SCALE = "scale"     # a * 2**k, exact
+OFFSET = "offset"   # a - const (same format), exact
+MUL = "mul"         # floor(a * b / 2**shift)
+MULC = "mulc"       # floor(a * const / 2**shift)
+ADD = "add"         # a + b (same format)
+SUB = "sub"         # a - b (same format)
+ADDC = "addc"       # a + const (same format)
+
+
+@dataclass(frozen=True)
+class Op:
+    name: str
+    kind: str
+    frac: int
+    lo: float
+    hi: float
+    err: float
+    a: str = ""
+    b: str = ""
+    const: int = 0
+    shift: int = 0
+    comment: str = ""
+
+    @property
+    def max_abs(self) -> float:
+        return max(abs(self.lo), abs(self.hi))
+
+
+@dataclass
+class Builder:
+    """Appends ops in evaluation order; identical ops are shared (hash-consing gives deterministic CSE)."""
+
+    prefix: str = "t"
+    ops: list[Op] = field(default_factory=list)
+    _by_name: dict[str, Op] = field(default_factory=dict)
+    _memo: dict[tuple, str] = field(default_factory=dict)
+    _count: int = 0
+
+    def __getitem__(self, name: str) -> Op:
+        return self._by_name[name]
+
+    def _fresh(self, hint: str | None) -> str:
+        if hint and hint not in self._by_name:
+            return hint
+        self._count += 1
+        while f"{self.prefix}{self._count}" in self._by_name:
+            self._count += 1
+        return f"{self.prefix}{self._count}"
+
+    def _emit(self, key: tuple, make, name: str | None) -> str:
+        if key in self._memo:
+            return self._memo[key]
+        op: Op = make(self._fresh(name))
+        if op.max_abs * 2.0**op.frac > INT32_MAX:
+            raise OverflowError(f"{op.name}: range [{op.lo}, {op.hi}] overflows Q{op.frac}")
+        self.ops.append(op)
+        self._by_name[op.name] = op
+        self._memo[key] = op.name
+        return op.name
+
+    def widen_error(self, name: str, extra: float) -> None:
+        """Add an approximation error to an op's bound (a kernel's output stands for the function it approximates)."""
+        op = replace(self[name], err=self[name].err + extra)
+        self.ops[self.ops.index(self[name])] = op
+        self._by_name[name] = op
+
+    # ---------------------------------------------------------------- leaves
+    def input(self, name: str, frac: int, lo: float, hi: float, comment: str = "") -> str:
+        return self._emit((INPUT, name), lambda n: Op(n, INPUT, frac, lo, hi, 0.0, comment=comment), name)
+
+    # ---------------------------------------------------------------- exact ops
+    def scale(self, a: str, k: int, unit_exp: int = 0, name: str | None = None, comment: str = "") -> str:
+        """The integer a * 2**k (exact), read in units of 2**unit_exp: value a / 2**unit_exp in Q(frac+k+unit_exp).
+
+        Changing units by a power of two costs nothing and lets kernels run on a variable of magnitude <= 1,
+        where every Horner product keeps its precision.
+        """
+        x = self[a]
+        u = 2.0**-unit_exp
+        return self._emit((SCALE, a, k, unit_exp), lambda n: Op(n, SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u,
+                                                                x.err * u, a=a, const=2**k, shift=unit_exp,
+                                                                comment=comment), name)
+
+    def offset(self, a: str, value: float, name: str | None = None, comment: str = "") -> tuple[str, float]:
+        """a - c with c rounded to a's format; returns (name, the exact c subtracted)."""
+        x = self[a]
+        q = quantize(value, x.frac)
+        c = q * 2.0**-x.frac
+        n = self._emit((OFFSET, a, q), lambda n: Op(n, OFFSET, x.frac, x.lo - c, x.hi - c, x.err, a=a, const=q,
+                                                    comment=comment), name)
+        return n, c
+
+    # ---------------------------------------------------------------- products
+    def mul(self, a: str, b: str, frac: int | None = None, name: str | None = None, comment: str = "",
+            true_range: tuple[float, float] | None = None, reserve: float = 0.0, precise: bool = False) -> str:
+        """a*b in Q(frac) (default: the finest that fits with a shift of 32 or more; precise: the finest
+        that fits at all, at the cost of a shift below 32, i.e. two more instructions on the Cortex-M3).
+
+        reserve: extra magnitude the format must leave room for (a constant the next op adds).
+        """
+        x, y = self[a], self[b]
+        # interval of the exact product of the fixed values; the floor then lowers it by < 1 LSB
+        lo, hi = _mul_interval(x.lo, x.hi, y.lo, y.hi) if a != b else _square_interval(x.lo, x.hi)
+        # |x^y^ - xy| <= |x| |y^ - y| + |y^| |x^ - x|, with |x| <= |x^| + err_x
+        base_err = (x.max_abs + x.err) * y.err + y.max_abs * x.err
+        if true_range is not None:   # a tighter proven range of the true value (e.g. from the geometry)
+            lo, hi = max(lo, true_range[0] - base_err), min(hi, true_range[1] + base_err)
+        f = self._product_frac(x.frac + y.frac, lo, hi, frac, reserve, precise)
+        shift = x.frac + y.frac - f
+        lsb = 2.0**-f
+        key = (MUL, min(a, b), max(a, b), shift)
+        return self._emit(key, lambda n: Op(n, MUL, f, lo - lsb, hi, base_err + lsb, a=a, b=b, shift=shift,
+                                            comment=comment), name)
+
+    def mulc(self, a: str, value: float, frac: int | None = None, exact_const: bool = False,
+             name: str | None = None, comment: str = "", reserve: float = 0.0) -> str:
+        """a*c with c a real constant; c gets the most bits that keep the shift at 32 (the SMULL high word).
+
+        exact_const: the rounded constant is the true one (kernel coefficients, whose approximation error is
+        measured after rounding); otherwise its rounding error enters the bound.
+        """
+        x = self[a]
+        lo, hi = _mul_interval(x.lo, x.hi, value, value)
+        if value == 0:
+            raise ValueError("multiplication by zero should be folded away")
+        f_range = frac_for_range(max(abs(lo), abs(hi)) + reserve + 1e-300) if frac is None else frac
+        # constant format for shift 32: fc = f + 32 - x.frac, limited by the int32 range of the constant
+        fc_max = frac_for_range(abs(value))
+        f = min(f_range, fc_max - 32 + x.frac)
+        fc = f + 32 - x.frac
+        shift = 32
+        if frac is not None and f < frac:
+            raise OverflowError(f"{a} * {value}: cannot reach Q{frac}")
+        q = quantize(value, fc)
+        cq = q * 2.0**-fc
+        c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52   # + float64's own rounding
+        base_err = x.max_abs * c_err + abs(value) * x.err   # |x^c^ - xc| <= |x^||c^ - c| + |c||x^ - x|
+        lo, hi = _mul_interval(x.lo, x.hi, cq, cq)
+        lsb = 2.0**-f
+        return self._emit((MULC, a, q, shift), lambda n: Op(n, MULC, f, lo - lsb, hi, base_err + lsb, a=a,
+                                                            const=q, shift=shift, comment=comment), name)
+
+    def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float,
+                      precise: bool = False) -> int:
+        f_fit = min(frac_for_range(max(abs(lo), abs(hi)) + reserve + 2.0**-30), raw_frac - 1)
+        if frac is not None:
+            if frac > f_fit:
+                raise OverflowError(f"product cannot be held in Q{frac}")
+            f_fit = frac
+        f = f_fit if (frac is not None or precise) else min(raw_frac - 32, f_fit)
+        if raw_frac - f > 62 or raw_frac - f < 1:
+            raise OverflowError(f"product shift {raw_frac - f} out of range")
+        return f
+
+    # ---------------------------------------------------------------- sums
+    def add(self, a: str, b: str, name: str | None = None, comment: str = "", negate_b: bool = False,
+            true_range: tuple[float, float] | None = None) -> str:
+        """a + b (or a - b); true_range: a tighter proven range of the true sum, if known."""
+        x, y = self[a], self[b]
+        if x.frac != y.frac:
+            raise ValueError(f"add of {a} (Q{x.frac}) and {b} (Q{y.frac}): formats differ")
+        ylo, yhi = (-y.hi, -y.lo) if negate_b else (y.lo, y.hi)
+        lo, hi, err = x.lo + ylo, x.hi + yhi, x.err + y.err
+        if true_range is not None:
+            lo, hi = max(lo, true_range[0] - err), min(hi, true_range[1] + err)
+        kind = SUB if negate_b else ADD
+        key = (kind, a, b) if negate_b else (kind, min(a, b), max(a, b))
+        return self._emit(key, lambda n: Op(n, kind, x.frac, lo, hi, err, a=a, b=b, comment=comment), name)
+
+    def live_ops(self, outputs: list[str]) -> list[Op]:
+        """The ops the outputs depend on, in evaluation order (drops ops left over from format retries)."""
+        live: set[str] = set()
+        stack = list(outputs)
+        while stack:
+            n = stack.pop()
+            if n in live or not n:
+                continue
+            live.add(n)
+            stack.extend([self[n].a, self[n].b])
+        return [op for op in self.ops if op.name in live]
+
+    def addc(self, a: str, value: float, exact_const: bool = False, name: str | None = None,
+             comment: str = "") -> str:
+        x = self[a]
+        q = quantize(value, x.frac)
+        cq = q * 2.0**-x.frac
+        c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52
+        return self._emit((ADDC, a, q), lambda n: Op(n, ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a,
+                                                     const=q, comment=comment), name)
+
+
+def _mul_interval(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
+    p = (alo * blo, alo * bhi, ahi * blo, ahi * bhi)
+    return min(p), max(p)
+
+
+def _square_interval(lo: float, hi: float) -> tuple[float, float]:
+    if lo <= 0 <= hi:
+        return 0.0, max(lo * lo, hi * hi)
+    return min(lo * lo, hi * hi), max(lo * lo, hi * hi)
+
+
+assert INT32_MAX > SAFE_MAX

@@ -1,0 +1,143 @@
+"""Kernels lowered to IR ops: Horner polynomials, sin/cos of an angle in degrees, sqrt on a proven interval.
+
+Each kernel picks the lowest polynomial degree whose approximation error meets its target, lowers the Horner
+scheme op by op (formats from the builder's range analysis), then bounds the approximation error of the
+*rounded* coefficients soundly (approx.approximation_error) and adds it to the output op's error.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..approx import approximation_error, fit_monomial, poly_value, second_derivative_bound
+from .ir import ADDC, MULC, Builder
+from .rules import SAFE_MAX
+
+MAX_DEGREE = 16
+
+
+@dataclass(frozen=True)
+class KernelInfo:
+    """What the summary and the C comments say about one kernel."""
+
+    name: str
+    function: str
+    domain: tuple[float, float]
+    degree: int
+    approx_error: float
+    output: str
+
+
+def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
+           comment: str) -> tuple[str, list[float]]:
+    """Lower p(v) = sum coeffs[j] v^j; returns (output op, the coefficients as rounded)."""
+    n = len(coeffs) - 1
+    if n < 1:
+        raise ValueError("a kernel polynomial needs degree >= 1")
+    rounded = [0.0] * (n + 1)
+    fmt = out_frac if n == 1 else None
+    acc = b.mulc(v, coeffs[n], frac=fmt, exact_const=True, reserve=abs(coeffs[n - 1]),
+                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else None, comment=f"{comment}: c{n} * v")
+    op = b[acc]
+    rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
+    acc = _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment)
+    for j in range(n - 2, -1, -1):
+        fmt = out_frac if j == 0 else None
+        prod = b.mul(v, acc, frac=fmt, reserve=abs(coeffs[j]), comment=f"{comment}: v * h{j + 1}",
+                     name=f"{prefix}_h{j}" if coeffs[j] == 0 else None)
+        acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
+    return acc, rounded
+
+
+def _add_coeff(b: Builder, acc: str, c: float, rounded: list[float], j: int, name: str, comment: str) -> str:
+    if c == 0:
+        return acc
+    out = b.addc(acc, c, exact_const=True, name=name, comment=f"{comment}: h{j} = c{j} + ...")
+    rounded[j] = b[out].const * 2.0 ** -b[out].frac
+    return out
+
+
+def choose_degree(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, target: float, center: float,
+                  min_degree: int = 1) -> tuple[int, list[float]]:
+    """Lowest degree whose (sampled) interpolation error is below half the target."""
+    x = np.linspace(lo, hi, 4001)
+    fx = f(x)
+    for deg in range(min_degree, MAX_DEGREE + 1):
+        coeffs = fit_monomial(f, lo, hi, deg, center)
+        if float(np.max(np.abs(poly_value(coeffs, x - center) - fx))) <= target / 2:
+            return deg, coeffs
+    raise ValueError(f"no polynomial of degree <= {MAX_DEGREE} meets {target:g} on [{lo}, {hi}]")
+
+
+def normalize(b: Builder, a: str, name: str, comment: str) -> tuple[str, int]:
+    """An exact copy of a in units of 2**m with |value| <= 1, shifted left as far as int32 allows.
+
+    Returns (op, m): the op's value is a / 2**m. Kernels evaluate their polynomial in this variable.
+    """
+    x = b[a]
+    m = max(0, math.ceil(math.log2(x.max_abs))) if x.max_abs > 0 else 0
+    k = 0
+    while x.max_abs * 2.0 ** (x.frac + k + 1) <= SAFE_MAX:
+        k += 1
+    return b.scale(a, k, unit_exp=m, name=name, comment=comment), m
+
+
+def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, str, list[KernelInfo]]:
+    """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X."""
+    x, m = normalize(b, angle, f"{axis}_x", f"{axis} / 2^m degrees (exact)")
+    X = b[x].max_abs                      # |x| <= X <= 1, x = angle / 2^m
+    u = b.mul(x, x, name=f"{axis}_u", comment=f"u = x^2")
+    U = X * X
+    k = math.pi / 180 * 2.0**m            # sin(angle) = sin(k x)
+    sin_over_x = lambda uu: np.where(uu > 0, np.sin(k * np.sqrt(np.abs(uu))) / np.sqrt(np.maximum(uu, 1e-300)), k)  # noqa: E731
+    cos_of_u = lambda uu: np.cos(k * np.sqrt(np.abs(uu)))  # noqa: E731
+    _, ps = choose_degree(sin_over_x, 0.0, U, target / X, 0.0)
+    _, pc = choose_degree(cos_of_u, 0.0, U, target, 0.0)
+    ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u")
+    s = b.mul(x, ps_name, name=f"s_{axis}", comment=f"sin({axis}) = x * P(u)")
+    c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u")
+    infos = []
+    for kind, out, q in (("sin", s, ps_q), ("cos", c, pc_q)):
+        mono = [0.0] * (2 * len(q) + 1)
+        for j, cj in enumerate(q):
+            mono[2 * j + (1 if kind == "sin" else 0)] = cj
+        mono = _trim(mono)
+        fn = (lambda t: np.sin(k * t)) if kind == "sin" else (lambda t: np.cos(k * t))
+        bound = approximation_error(fn, lambda t, m=mono: poly_value(m, t), -X, X, k * k,
+                                    second_derivative_bound(mono, X), resolution=target / 64)
+        b.widen_error(out, bound.total)
+        infos.append(KernelInfo(out, f"{kind}({axis} deg)", (-X, X), len(mono) - 1, bound.total, out))
+    return s, c, infos
+
+
+def _trim(coeffs: list[float]) -> list[float]:
+    while len(coeffs) > 1 and coeffs[-1] == 0:
+        coeffs = coeffs[:-1]
+    return coeffs
+
+
+def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
+                f2_bound: float, out_frac: int | None, target: float, prefix: str, label: str,
+                min_degree: int = 1) -> tuple[str, KernelInfo]:
+    """f(v) on the proven [lo, hi] of v's true value, by one polynomial in v (Horner).
+
+    v is first brought to full int32 range with |value| <= 1 (exact), so no Horner step wastes bits.
+    """
+    w, m = normalize(b, v, f"{prefix}_w", f"{v} / 2^m, full range (exact)")
+    unit = 2.0**m
+    fw = (lambda t: f(t * unit)) if m else f
+    lo, hi, f2_bound = lo / unit, hi / unit, f2_bound * unit * unit
+    _, coeffs = choose_degree(fw, lo, hi, target, 0.0, min_degree)
+    out, q = horner(b, w, coeffs, out_frac, prefix, label)
+    q = _trim(q)
+    bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
+                                second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
+    b.widen_error(out, bound.total)
+    return out, KernelInfo(out, label, (lo, hi), len(q) - 1, bound.total, out)
+
+
+__all__ = ["KernelInfo", "horner", "sin_cos_deg", "poly_kernel", "normalize", "ADDC", "MULC"]
