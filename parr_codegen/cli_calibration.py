@@ -1,0 +1,174 @@
+"""The calibration commands: `calibrate`, `validate` (the paper's sections 3 and 4) and `simulate`.
+
+Each command validates everything and computes every output in memory first, then writes the files (atomically),
+so a bad input leaves no output behind and an existing calibration file byte-identical.
+Exit codes: 0 = done, 2 = bad input or no order meets the criterion (ParrError).
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated, TypeVar
+
+import typer
+
+from .calibrate import CalibrateOptions, calibrate, header_comment
+from .calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
+from .errors import InputError, ParrError
+from .files import write_atomic
+from .fitting import FALLBACKS, SELECTIONS, Thresholds
+from .measurements import read_measurements
+from .robot import DEFAULT_ROBOT, load_robot
+from .simulate import DEFAULT_NOISE_MM, DEFAULT_PASSES, make_robot, measure, recovery, recovery_text, to_csv
+
+EXIT_BAD_INPUT = 2
+MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
+T = TypeVar("T")
+
+RobotOpt = Annotated[Path, typer.Option("--robot", help="robot description (TOML)", show_default=False)]
+ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
+
+
+def _or_exit_2(action: Callable[[], T]) -> T:
+    """Run action; a ParrError becomes its message on stderr and exit code 2."""
+    try:
+        return action()
+    except ParrError as exc:
+        typer.echo(f"parr-codegen: error: {exc}", err=True)
+        raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
+def _bad_option(message: str, option: str) -> None:
+    raise InputError("<command line>", message, field=option)
+
+
+def _reload(text: str, name: str) -> Calibration:
+    """Parse the text about to be written with the reader `generate` uses: what the report shows is what it reads."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / name
+        path.write_text(text, encoding="utf-8")
+        return load_calibration(path)
+
+
+def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
+             r2_min: float) -> CalibrateOptions:
+    if not 1 <= min_order <= max_order <= MAX_ORDER_LIMIT:
+        raise InputError("<command line>", f"need 1 <= --min-order <= --max-order <= {MAX_ORDER_LIMIT}, "
+                         f"got {min_order} and {max_order}", field="--max-order")
+    if select not in SELECTIONS:
+        raise InputError("<command line>", f"--select must be one of {', '.join(SELECTIONS)}", field="--select")
+    if fallback not in FALLBACKS:
+        raise InputError("<command line>", f"--fallback must be one of {', '.join(FALLBACKS)}", field="--fallback")
+    return CalibrateOptions(tuple(range(min_order, max_order + 1)), select, fallback, Thresholds(var_max, std_max, r2_min))
+
+
+def _stats_text(cal: Calibration) -> str:
+    """Tables 2-7 in plain text, from the calibration as it will be written."""
+    from .report import FIT_UNITS, STAT_ROWS
+    out = []
+    for motion, branches in FIT_UNITS:
+        p = cal.get(motion, branches[0])
+        cands = p.fit["candidates"]
+        out.append(f"{motion} {'+'.join(branches)}: order {p.order} selected by {p.fit['selection']}, "
+                   f"{p.n_points} points, domain [{p.domain_deg[0]:g}, {p.domain_deg[1]:g}] deg")
+        out.append("  " + " " * 10 + "".join(f"{'order ' + str(c['order']):>11}" for c in cands))
+        for name, key, digits in STAT_ROWS:
+            out.append(f"  {name:<10}" + "".join(f"{c[key]:>11.{digits}f}" for c in cands))
+    return "\n".join(out) + "\n"
+
+
+def calibrate_command(
+    measurements: Annotated[Path, typer.Argument(help="measurement CSV (motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm)")],
+    robot: RobotOpt = DEFAULT_ROBOT,
+    output: Annotated[Path, typer.Option("-o", "--output", help="calibration file to write (TOML)")] = Path("calibration.toml"),
+    report: ReportOpt = None,
+    select: Annotated[str, typer.Option("--select", help="criterion | loocv | bic")] = "criterion",
+    fallback: Annotated[str, typer.Option("--fallback", help="when no order meets the criterion: none (fail) | loocv | bic")] = "none",
+    min_order: Annotated[int, typer.Option("--min-order")] = 2,
+    max_order: Annotated[int, typer.Option("--max-order")] = 6,
+    var_max: Annotated[float, typer.Option("--var-max", help="criterion (12): Var <= this (mm^2)")] = 0.04,
+    std_max: Annotated[float, typer.Option("--std-max", help="criterion (12): Std <= this (mm)")] = 0.2,
+    r2_min: Annotated[float, typer.Option("--r2-min", help="criterion (12): R^2 >= this")] = 0.6,
+) -> None:
+    """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
+    opts = _or_exit_2(lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
+    rob = _or_exit_2(lambda: load_robot(robot))
+    meas = _or_exit_2(lambda: read_measurements(measurements, rob))
+    result = _or_exit_2(lambda: calibrate(meas, rob, opts))
+    text = calibration_to_toml(result.calibration, header_comment(meas))
+    cal = _or_exit_2(lambda: _reload(text, output.name))
+    files = {}
+    if report is not None:
+        from .report import build_calibration_report
+        files = build_calibration_report(cal, result.fits)
+    sys.stdout.write(_stats_text(cal))
+    for warning in result.warnings:
+        typer.echo(warning, err=True)
+    write_atomic(output, text)
+    for name, content in sorted(files.items()):
+        write_atomic(report / name, content)  # type: ignore[operator]
+    typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
+
+
+def validate_command(
+    validation: Annotated[Path, typer.Argument(help="validation CSV (same columns as the measurements)")],
+    calibration: Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)")] = DEFAULT_CALIBRATION,
+    robot: RobotOpt = DEFAULT_ROBOT,
+    report: ReportOpt = None,
+) -> None:
+    """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
+    from .validation import summary_text, validate
+    rob = _or_exit_2(lambda: load_robot(robot))
+    cal = _or_exit_2(lambda: load_calibration(calibration))
+    meas = _or_exit_2(lambda: read_measurements(validation, rob))
+    results = validate(meas, rob, cal)
+    files = {}
+    if report is not None:
+        from .report import build_validation_report
+        files = build_validation_report(cal, results)
+    sys.stdout.write(summary_text(results) + "\n")
+    outside = sum(int(r.outside_domain.sum()) for r in results)
+    if outside:
+        typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
+                   "was held at the domain edge there", err=True)
+    for name, content in sorted(files.items()):
+        write_atomic(report / name, content)  # type: ignore[operator]
+    if report is not None:
+        typer.echo(f"wrote the report in {report}/")
+
+
+def simulate_command(
+    seed: Annotated[int, typer.Option("--seed", help="random seed: same seed, same file")] = 0,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="measurement CSV to write (default: stdout)")] = None,
+    robot: RobotOpt = DEFAULT_ROBOT,
+    noise_mm: Annotated[float, typer.Option("--noise-mm", help="std of the actuator-length noise (mm)")] = DEFAULT_NOISE_MM,
+    passes: Annotated[int, typer.Option("--passes", help="recorded runs out from home per motion")] = DEFAULT_PASSES,
+    compare: Annotated[Path | None, typer.Option("--compare", help="print how far this calibration is from the "
+                                                 "injected error of the simulated robot")] = None,
+) -> None:
+    """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
+    if noise_mm < 0 or passes < 1:
+        _or_exit_2(lambda: _bad_option("need --noise-mm >= 0 and --passes >= 1", "--noise-mm" if noise_mm < 0 else "--passes"))
+    rob = _or_exit_2(lambda: load_robot(robot))
+    sim = make_robot(rob, seed, noise_mm)
+    if compare is not None:
+        cal = _or_exit_2(lambda: load_calibration(compare))
+        sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
+        if output is None:
+            return
+    text = to_csv(sim, measure(sim, passes), passes)
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        write_atomic(output, text)
+        typer.echo(f"wrote {output}", err=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add `calibrate`, `validate` and `simulate` to the parr-codegen command line (called from cli.py)."""
+    app.command("calibrate")(calibrate_command)
+    app.command("validate")(validate_command)
+    app.command("simulate")(simulate_command)
