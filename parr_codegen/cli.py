@@ -16,3 +16,5 @@ def _main() -> None:
 # --- command registration: each command module adds its commands here (one line each) ---
 from .cli_workflow import register as _register_workflow  # noqa: E402  (issue 5: check, diff)
 _register_workflow(app)
+from .cli_calibration import register as _register_calibration  # noqa: E402  (issue 3: calibrate, validate, simulate)
+_register_calibration(app)
