@@ -41,13 +41,13 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
     rounded = [0.0] * (n + 1)
     fmt = out_frac if n == 1 else None
     acc = b.mulc(v, coeffs[n], frac=fmt, exact_const=True, reserve=abs(coeffs[n - 1]),
-                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else None, comment=f"{comment}: c{n} * v")
+                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else None, comment=f"{comment}; Horner: c{n} * v")
     op = b[acc]
     rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
     acc = _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment)
     for j in range(n - 2, -1, -1):
         fmt = out_frac if j == 0 else None
-        prod = b.mul(v, acc, frac=fmt, reserve=abs(coeffs[j]), comment=f"{comment}: v * h{j + 1}",
+        prod = b.mul(v, acc, frac=fmt, reserve=abs(coeffs[j]), comment=f"v * h{j + 1}",
                      name=f"{prefix}_h{j}" if coeffs[j] == 0 else None)
         acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
     return acc, rounded
@@ -56,7 +56,7 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
 def _add_coeff(b: Builder, acc: str, c: float, rounded: list[float], j: int, name: str, comment: str) -> str:
     if c == 0:
         return acc
-    out = b.addc(acc, c, exact_const=True, name=name, comment=f"{comment}: h{j} = c{j} + ...")
+    out = b.addc(acc, c, exact_const=True, name=name, comment=f"h{j} = c{j} + v * h{j + 1}")
     rounded[j] = b[out].const * 2.0 ** -b[out].frac
     return out
 
@@ -83,6 +83,8 @@ def normalize(b: Builder, a: str, name: str, comment: str) -> tuple[str, int]:
     k = 0
     while x.max_abs * 2.0 ** (x.frac + k + 1) <= SAFE_MAX:
         k += 1
+    if k == 0 and m == 0:
+        return a, 0
     return b.scale(a, k, unit_exp=m, name=name, comment=comment), m
 
 

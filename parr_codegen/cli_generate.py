@@ -1,0 +1,54 @@
+"""`parr-codegen generate`: write the generated C for a robot and calibration, and print a short summary."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from .calibration import DEFAULT_CALIBRATION, load_calibration
+from .errors import ParrError
+from .files import write_all_atomic
+from .generate import NUMERIC_BACKENDS, design, generate
+from .lowering import Lowered
+from .render import ops_summary
+from .robot import DEFAULT_ROBOT, load_robot
+
+DEFAULT_OUT = Path("firmware_stub/generated")
+
+
+def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
+    lines = [f"wrote {', '.join(str(out / f) for f in files)} (numeric backend: {numeric})",
+             f"formats: angle Q{31 - low.angle_frac}.{low.angle_frac} deg, length Q{31 - low.length_frac}."
+             f"{low.length_frac} mm; l over the MAW in [{low.length_range[0]:.3f}, {low.length_range[1]:.3f}] mm"]
+    for fn in low.functions:
+        ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
+        lines.append(f"  {fn.name:<13} proven error <= {fn.bound * 1e6:6.1f} nm, {len(fn.pieces)} piece(s), {ops}")
+    if numeric == "fixed":
+        lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
+    else:
+        lines.append(f"the {numeric} backend has no proven bound (the fixed-point design above is for reference)")
+    return "\n".join(lines)
+
+
+def generate_command(
+    robot: Path = typer.Option(DEFAULT_ROBOT, "--robot", help="robot description (TOML)"),
+    calibration: Path = typer.Option(DEFAULT_CALIBRATION, "--calibration", help="calibration file (TOML)"),
+    out: Path = typer.Option(DEFAULT_OUT, "--out", help="output folder"),
+    numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
+) -> None:
+    """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
+    try:
+        rob, cal = load_robot(robot), load_calibration(calibration)
+        low = design(rob, cal)
+        files = generate(rob, cal, numeric, lowered=low)
+        write_all_atomic({out / name: text for name, text in files.items()})
+    except ParrError as exc:
+        print(f"parr-codegen generate: error: {exc}", file=sys.stderr)
+        raise typer.Exit(2) from None
+    print(summary(low, out, sorted(files), numeric))
+
+
+def register(app: typer.Typer) -> None:
+    app.command("generate")(generate_command)

@@ -1,0 +1,87 @@
+"""Bit-exact Python model of the generated C: it runs the same lowered ops with the same rule (fixedpoint.rules).
+
+Vectorised over numpy int64 arrays. It also checks, on every value it computes, the proofs the generator relies
+on: each op's value stays inside its proven range, hence inside int32 (a failed check is a generator bug).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..lowering import STATUS_OK, STATUS_OUTSIDE, FunctionIR, Lowered
+from .ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
+from .rules import INT32_MAX, INT32_MIN, mul_floor
+
+STATUS_CODES = {STATUS_OK: 0, "PARR_OUT_OF_RANGE": 1, STATUS_OUTSIDE: 2}
+PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = 0, 1, 2
+
+
+class RangeProofViolation(AssertionError):
+    """A computed value left its proven range: the lowering's analysis is wrong."""
+
+
+def eval_ops(ops: Sequence[Op], inputs: dict[str, np.ndarray], check: bool = True) -> dict[str, np.ndarray]:
+    env: dict[str, np.ndarray] = {}
+    for op in ops:
+        if op.kind == INPUT:
+            v = np.asarray(inputs[op.name], dtype=np.int64)
+        elif op.kind == SCALE:
+            v = env[op.a] * np.int64(op.const)
+        elif op.kind == OFFSET:
+            v = env[op.a] - np.int64(op.const)
+        elif op.kind == MUL:
+            v = mul_floor(env[op.a], env[op.b], op.shift)
+        elif op.kind == MULC:
+            v = mul_floor(env[op.a], op.const, op.shift)
+        elif op.kind == ADD:
+            v = env[op.a] + env[op.b]
+        elif op.kind == SUB:
+            v = env[op.a] - env[op.b]
+        elif op.kind == ADDC:
+            v = env[op.a] + np.int64(op.const)
+        else:
+            raise ValueError(f"unknown op kind {op.kind}")
+        if check and v.size:
+            _check(op, v)
+        env[op.name] = v
+    return env
+
+
+def _check(op: Op, v: np.ndarray) -> None:
+    lo, hi = int(v.min()), int(v.max())
+    if lo < INT32_MIN or hi > INT32_MAX:
+        raise RangeProofViolation(f"{op.name}: int32 overflow ({lo}, {hi})")
+    scale = 2.0**-op.frac
+    tol = 1e-9 * max(1.0, op.max_abs)
+    if lo * scale < op.lo - tol or hi * scale > op.hi + tol:
+        raise RangeProofViolation(f"{op.name}: value range [{lo * scale}, {hi * scale}] outside proven "
+                                  f"[{op.lo}, {op.hi}]")
+
+
+def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndarray | None = None,
+        check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Evaluate one API function on arrays of raw int32 arguments.
+
+    Returns (status, len) with len of shape (n, 2); where the status is PARR_OUT_OF_RANGE, len keeps `prior`
+    (the C leaves the caller's array untouched).
+    """
+    arrs = [np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args]
+    n = arrs[0].shape[0]
+    status = np.full(n, PARR_OUT_OF_RANGE, dtype=np.int64)
+    out = np.zeros((n, 2), dtype=np.int64) if prior is None else np.array(prior, dtype=np.int64).reshape(n, 2)
+    ok = np.ones(n, dtype=bool)
+    for axis, a in zip(fn.args, arrs):
+        lo_q, hi_q = low.limits_q[axis]
+        ok &= (a >= lo_q) & (a <= hi_q)
+    sel = arrs[0]
+    for piece in fn.pieces:
+        mask = ok & (sel >= piece.lo_q) & (sel <= piece.hi_q)
+        if not mask.any():
+            continue
+        env = eval_ops(piece.ops, {ax: a[mask] for ax, a in zip(fn.args, arrs)}, check)
+        out[mask, 0] = env[piece.outputs[0]]
+        out[mask, 1] = env[piece.outputs[1]]
+        status[mask] = STATUS_CODES[piece.status]
+    return status, out
