@@ -14,7 +14,11 @@ def _main() -> None:
 
 
 # --- command registration: each command module adds its commands here (one line each) ---
+from .cli_generate import register as _register_generate  # noqa: E402  (issue 2: generate)
+_register_generate(app)
 from .cli_workflow import register as _register_workflow  # noqa: E402  (issue 5: check, diff)
 _register_workflow(app)
+from .target.command import register as _register_bench  # noqa: E402  (issue 4: bench)
+_register_bench(app)
 from .cli_calibration import register as _register_calibration  # noqa: E402  (issue 3: calibrate, validate, simulate)
 _register_calibration(app)
