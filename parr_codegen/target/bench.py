@@ -1,0 +1,126 @@
+"""The instruction-count bench: fixed, float32 and float64 builds of the same kinematics on an emulated M3.
+
+Deterministic by construction: executed instructions are counted (not timed) in unicorn, over fixed-seed
+points, and the accuracy is measured against the mpmath reference at the same quantised inputs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import mpmath
+
+from ..calibration import Calibration
+from ..reference import mp_calibrated_lengths, mp_ik_lengths
+from ..robot import Robot
+from .build import API, build_object, header_constants, link_call_image
+from .counter import CortexM3
+from .elfinfo import section_sizes
+from .vectors import Limits, random_points
+
+VARIANTS = ("fixed", "float32", "float64")
+N_POINTS = 1000
+STATUS_OK = 0
+#: mean executed instructions per call, over calls inside the calibration domain (issue 4)
+TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+CORE_MHZ = 72
+
+
+@dataclass(frozen=True)
+class FunctionStats:
+    function: str
+    calls: int
+    in_domain: int
+    mean_in_domain: float
+    max_in_domain: int
+    mean_all: float
+    max_all: int
+    cycles_mean: float
+    cycles_max: int
+    stack_bytes: int
+    max_error_nm: float
+
+
+@dataclass(frozen=True)
+class VariantReport:
+    numeric: str
+    object_code: int     # .text + .rodata of the generated object
+    object_ram: int      # .data + .bss of the generated object
+    linked_code: int     # flash of the functions with what they pull in (libgcc, libm)
+    static_stack: int    # worst -fstack-usage of the generated functions
+    error_bound_nm: int
+    functions: tuple[FunctionStats, ...]
+
+
+Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
+
+
+def reference_lengths(robot: Robot, cal: Calibration, points: dict[str, list[tuple[int, ...]]],
+                      angle_frac_bits: int) -> Reference:
+    """mpmath lengths (mm) at the exact quantised angles of every point."""
+    scale = mpmath.mpf(2) ** angle_frac_bits
+    ref: Reference = {}
+    ref["parr_ik"] = [mp_ik_lengths(robot, *(mpmath.mpf(x) / scale for x in p)) for p in points["parr_ik"]]
+    ref["parr_ik_dopl"] = [mp_calibrated_lengths(robot, cal, "alpha", mpmath.mpf(p[0]) / scale)
+                           for p in points["parr_ik_dopl"]]
+    ref["parr_ik_inev"] = [mp_calibrated_lengths(robot, cal, "beta", mpmath.mpf(p[0]) / scale)
+                           for p in points["parr_ik_inev"]]
+    return ref
+
+
+def _error_nm(out: tuple[int, int], ref: tuple[mpmath.mpf, mpmath.mpf], length_frac_bits: int) -> float:
+    scale = mpmath.mpf(2) ** length_frac_bits
+    return float(max(abs(mpmath.mpf(o) / scale - r) for o, r in zip(out, ref)) * 1_000_000)
+
+
+def _mean(xs: list[int]) -> float:
+    return sum(xs) / len(xs) if xs else float("nan")
+
+
+def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref: list[tuple[mpmath.mpf, mpmath.mpf]],
+                     length_frac_bits: int) -> FunctionStats:
+    cpu.paint_stack()
+    counts, inside, cycles, errors = [], [], [], []
+    for p, r in zip(points, ref):
+        res = cpu.call(fn, *p)
+        counts.append(res.instructions)
+        cycles.append(res.cycles)
+        if res.ret == STATUS_OK:
+            inside.append(res.instructions)
+        errors.append(_error_nm(res.out, r, length_frac_bits))
+    return FunctionStats(fn, len(points), len(inside), _mean(inside), max(inside, default=0), _mean(counts),
+                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors))
+
+
+def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],
+                  ref: Reference) -> VariantReport:
+    """Cross-compile one variant, call each API function on every point, summarise."""
+    work.mkdir(parents=True, exist_ok=True)
+    report = build_object(gen_dir, work)
+    consts = header_constants(gen_dir, work)
+    elf = link_call_image([report.obj], work / f"bench_{numeric}.elf")
+    cpu = CortexM3(elf)
+    stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"]) for fn in API)
+    linked = section_sizes(elf)
+    return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
+                         report.worst_stack, consts["ERROR_BOUND_NM"], stats)
+
+
+def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,
+              n_points: int = N_POINTS, progress: Callable[[str], None] = lambda _m: None) -> list[VariantReport]:
+    """generate_into(numeric, folder) writes one variant's sources; everything else happens here."""
+    dirs = {}
+    for numeric in VARIANTS:
+        dirs[numeric] = work / numeric / "src"
+        generate_into(numeric, dirs[numeric])
+    consts = header_constants(dirs["fixed"], work)
+    points = random_points(Limits.from_constants(consts), n_points)
+    progress(f"reference: {3 * n_points} mpmath evaluations")
+    ref = reference_lengths(robot, cal, points, consts["ANGLE_FRAC_BITS"])
+    reports = []
+    for numeric in VARIANTS:
+        progress(f"{numeric}: cross-compiling and counting")
+        reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref))
+    return reports

@@ -1,0 +1,71 @@
+"""Cross-builds of one folder of generated sources: the checked object, its constants, linked images."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from .elfinfo import SectionSizes, StackUse, forbidden_symbols, read_int32_symbols, section_sizes, stack_usage
+from .toolchain import cross_compile, cross_link
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+FIRMWARE_DIR = REPO_ROOT / "firmware_stub"
+C_DIR = Path(__file__).parent / "c"
+SOURCE = "parr_kinematics.c"
+API = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
+
+#: integer macros of the generated header that the harness reads (PARR_ prefix dropped)
+HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", "ERROR_BOUND_NM", "PULSES_PER_STEP",
+                    "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
+                    "GAMMA_MIN", "GAMMA_MAX")
+_CONST_PREFIX = "parr_const_"
+
+
+@dataclass(frozen=True)
+class ObjectReport:
+    obj: Path
+    sizes: SectionSizes
+    stack: tuple[StackUse, ...]
+    forbidden: tuple[str, ...]
+    compiler_output: str
+
+    @property
+    def worst_stack(self) -> int:
+        return max(s.bytes for s in self.stack)
+
+
+def build_object(gen_dir: Path, work: Path) -> ObjectReport:
+    """Compile the generated C for the Cortex-M3 (full warning set, -fstack-usage) and inspect the object."""
+    obj = work / "parr_kinematics.o"
+    output = cross_compile(gen_dir / SOURCE, obj, [gen_dir], ["-fstack-usage"])
+    return ObjectReport(obj, section_sizes(obj), tuple(stack_usage(obj.with_suffix(".su"))),
+                        tuple(forbidden_symbols(obj)), output)
+
+
+def header_constants(gen_dir: Path, work: Path) -> dict[str, int]:
+    """The header's integer macros as the target compiler sees them (no parsing of C expressions in Python)."""
+    src = work / "parr_constants.c"
+    lines = ["#include <stdint.h>", '#include "parr_kinematics.h"']
+    for name in HEADER_CONSTANTS:
+        lines.append(f"extern const int32_t {_CONST_PREFIX}{name};")
+        lines.append(f"const int32_t {_CONST_PREFIX}{name} = (int32_t)(PARR_{name});")
+    src.write_text("\n".join(lines) + "\n")
+    obj = work / "parr_constants.o"
+    cross_compile(src, obj, [gen_dir])
+    values = read_int32_symbols(obj, _CONST_PREFIX)
+    missing = [n for n in HEADER_CONSTANTS if n not in values]
+    if missing:
+        raise RuntimeError(f"constants not read from {obj}: {missing}")
+    return values
+
+
+def link_call_image(objects: list[Path], elf: Path) -> Path:
+    """An image with the API functions and whatever they pull in (libgcc, newlib's libm), for unicorn.
+
+    -lm is harmless for the fixed-point code: an archive only contributes the members that are referenced.
+    """
+    ldflags = ["--specs=nano.specs", "-nostartfiles", "-Wl,--gc-sections", f"-L{FIRMWARE_DIR}",
+               "-T", str(C_DIR / "lm3s6965evb.ld"), f"-Wl,--entry={API[0]}",
+               *(f"-Wl,--undefined={f}" for f in API)]
+    cross_link(objects, elf, ldflags, ["-lm"])
+    return elf

@@ -1,0 +1,88 @@
+/*
+ * Golden-vector runner: calls the generated API on every case of golden_vectors.h and prints one line per
+ * case, "<status> <len0> <len1>" in hex (len starts as 0x5A5A5A5A so "left untouched" is visible), then "END".
+ * The same file builds for the host (-DPARR_HOST, stdout) and for a Cortex-M3 under QEMU (semihosting), so the
+ * two outputs can be compared byte for byte. No printf: the target image stays free of newlib's stdio.
+ */
+#include <stdint.h>
+
+#include "parr_kinematics.h"
+#include "golden_vectors.h" /* PARR_GOLDEN_N, parr_golden[][4] = {function, a, b, c} */
+
+#ifdef PARR_HOST
+#include <stdio.h>
+static void emit(const char *text)
+{
+    (void)fputs(text, stdout);
+}
+static void finish(void)
+{
+    (void)fflush(stdout);
+}
+#else
+/* ARM semihosting (BKPT 0xAB): r0 = operation, r1 = parameter. */
+static uint32_t semihost(uint32_t op, const void *arg)
+{
+    register uint32_t r0 __asm__("r0") = op;
+    register const void *r1 __asm__("r1") = arg;
+    __asm__ volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
+    return r0;
+}
+#define SYS_WRITE0 0x04u
+#define SYS_EXIT 0x18u
+#define ADP_STOPPED_APPLICATION_EXIT 0x20026u
+static void emit(const char *text)
+{
+    (void)semihost(SYS_WRITE0, text);
+}
+static void finish(void)
+{
+    (void)semihost(SYS_EXIT, (const void *)ADP_STOPPED_APPLICATION_EXIT); /* v7-M: reason passed by value */
+}
+#endif
+
+static char *put_hex(char *p, uint32_t v)
+{
+    int shift;
+    for (shift = 28; shift >= 0; shift -= 4) {
+        *p++ = "0123456789abcdef"[(v >> shift) & 0xFu];
+    }
+    return p;
+}
+
+#define LINES_PER_WRITE 16 /* fewer semihosting traps, fast enough under QEMU */
+
+int main(void)
+{
+    static char buf[LINES_PER_WRITE * 27 + 1];
+    char *p = buf;
+    uint32_t i;
+    for (i = 0u; i < (uint32_t)PARR_GOLDEN_N; ++i) {
+        const int32_t *c = parr_golden[i];
+        int32_t len[2] = {0x5A5A5A5A, 0x5A5A5A5A};
+        parr_status_t st;
+        if (c[0] == 0) {
+            st = parr_ik(c[1], c[2], c[3], len);
+        } else if (c[0] == 1) {
+            st = parr_ik_dopl(c[1], len);
+        } else {
+            st = parr_ik_inev(c[1], len);
+        }
+        p = put_hex(p, (uint32_t)st);
+        *p++ = ' ';
+        p = put_hex(p, (uint32_t)len[0]);
+        *p++ = ' ';
+        p = put_hex(p, (uint32_t)len[1]);
+        *p++ = '\n';
+        if ((i + 1u) % LINES_PER_WRITE == 0u) {
+            *p = '\0';
+            emit(buf);
+            p = buf;
+        }
+    }
+    *p = '\0';
+    emit(buf);
+    emit("END\n");
+    finish();
+    return 0;
+}

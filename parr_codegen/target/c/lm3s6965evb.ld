@@ -1,0 +1,8 @@
+/* QEMU's -M lm3s6965evb (Stellaris LM3S6965, Cortex-M3): 256 KiB flash at 0, 64 KiB SRAM at 0x20000000.
+ * Used for the emulated golden run and the bench images; the sections are the firmware's (sections.ld). */
+MEMORY
+{
+    FLASH (rx)  : ORIGIN = 0x00000000, LENGTH = 256K
+    RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 64K
+}
+INCLUDE sections.ld

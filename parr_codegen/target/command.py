@@ -1,0 +1,66 @@
+"""`parr-codegen bench`: the command-line face of bench.py (arguments, progress, writing BENCHMARKS.md)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
+from ..errors import ParrError
+from ..files import write_all_atomic, write_atomic
+from ..robot import DEFAULT_ROBOT, Robot, load_robot
+from .bench import N_POINTS, run_bench
+from .report import BenchMeta, render
+from .toolchain import CM3_CFLAGS, require_tool
+from .vectors import SEED
+
+
+def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None]:
+    from ..generate import generate  # the core generator (issue 2); imported late so `bench --help` never needs it
+
+    def write(numeric: str, folder: Path) -> None:
+        files = generate(robot, cal, numeric=numeric)
+        write_all_atomic({folder / name: text for name, text in files.items()})
+
+    return write
+
+
+def _meta(n_points: int, header: Path) -> BenchMeta:
+    import unicorn
+
+    gcc = require_tool("arm-none-eabi-gcc")
+    version = subprocess.run([gcc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    m = re.search(r'#define\s+PARR_GENERATOR_VERSION\s+"([^"]*)"', header.read_text())
+    return BenchMeta(n_points, SEED, version, f"unicorn {unicorn.__version__}", m.group(1) if m else "?",
+                     " ".join(CM3_CFLAGS))
+
+
+def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAULT_ROBOT,
+          calibration: Annotated[Path, typer.Option(help="calibration file (TOML)")] = DEFAULT_CALIBRATION,
+          points: Annotated[int, typer.Option(min=1, help="random MAW points per function (fixed seed)")] = N_POINTS,
+          out: Annotated[Path, typer.Option(help="where the Markdown table goes")] = Path("BENCHMARKS.md"),
+          ) -> None:
+    """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT."""
+    try:
+        rob, cal = load_robot(robot), load_calibration(calibration)
+        with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:
+            work = Path(tmp)
+            reports = run_bench(_generate_into(rob, cal), rob, cal, work, points,
+                                progress=lambda msg: typer.echo(f"bench: {msg}", err=True))
+            text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"))
+    except ParrError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from exc
+    write_atomic(out, text)
+    typer.echo(text)
+    typer.echo(f"wrote {out}", err=True)
+
+
+def register(app: typer.Typer) -> None:
+    app.command("bench")(bench)

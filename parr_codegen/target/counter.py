@@ -1,0 +1,166 @@
+"""An emulated Cortex-M3 (unicorn) that calls functions of an ELF image and counts executed instructions.
+
+Why blocks, not a code hook: unicorn's UC_HOOK_CODE does not fire for an instruction inside an IT block whose
+condition fails (tests/target/test_counter.py shows it), yet the real core issues it (it costs a cycle and
+counts as executed). A translated block, in contrast, is always run to its end once entered (a block ends at
+the first instruction that may change the flow), IT-skipped instructions included. So the counter hooks block
+entries and counts each block's instructions by disassembling it once (capstone), which is also ~5x fewer
+Python callbacks than a per-instruction hook.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from capstone import CS_ARCH_ARM, CS_MODE_MCLASS, CS_MODE_THUMB, Cs
+from elftools.elf.elffile import ELFFile
+from unicorn import UC_ARCH_ARM, UC_HOOK_BLOCK, UC_HOOK_CODE, UC_MODE_MCLASS, UC_MODE_THUMB, Uc, UcError
+from unicorn.arm_const import (UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2,
+                               UC_ARM_REG_R3, UC_ARM_REG_SP, UC_CPU_ARM_CORTEX_M3)
+
+from .elfinfo import function_symbols
+from .timing import insn_cost
+
+RAM_BASE = 0x20000000
+RAM_SIZE = 64 * 1024
+STOP_ADDR = 0x0FFF0000      # return address of every call: a page holding `b .`, never reached by real code
+SCRATCH = RAM_BASE          # 64 bytes of arguments passed by pointer (len[2])
+STACK_PAINT = 0xA5          # stack watermark pattern
+STACK_REGION = 4096         # painted bytes below the initial SP
+CALL_TIMEOUT_US = 2_000_000  # a hang fails fast instead of stalling the bench
+_ARG_REGS = (UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3)
+
+
+class EmulationError(RuntimeError):
+    """The emulated call faulted or did not return to the caller."""
+
+
+@dataclass(frozen=True)
+class _Block:
+    instructions: int
+    cycles: int
+    end: int
+    taken_extra: int  # cycles added when the block's last instruction changed the flow
+
+
+@dataclass
+class CallResult:
+    ret: int
+    out: tuple[int, int]
+    instructions: int
+    cycles: int
+
+
+@dataclass
+class _Tally:
+    instructions: int = 0
+    cycles: int = 0
+    prev: _Block | None = None
+    code_hooks: int = 0
+    blocks: list[tuple[int, int]] = field(default_factory=list)
+
+
+def _page_span(lo: int, hi: int, page: int = 0x1000) -> tuple[int, int]:
+    start = lo & ~(page - 1)
+    return start, ((hi + page - 1) & ~(page - 1)) - start
+
+
+class CortexM3:
+    """One ELF image loaded in unicorn's Cortex-M3; call() runs a function from a clean register state."""
+
+    def __init__(self, elf_path: Path, trace_code: bool = False):
+        self.symbols = function_symbols(elf_path)
+        self.uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
+        self.uc.ctl_set_cpu_model(UC_CPU_ARM_CORTEX_M3)
+        self._load(elf_path)
+        self.uc.mem_map(STOP_ADDR, 0x1000)
+        self.uc.mem_write(STOP_ADDR, b"\xfe\xe7")  # b .
+        self._md = Cs(CS_ARCH_ARM, CS_MODE_THUMB | CS_MODE_MCLASS)
+        self._md.detail = True
+        self._cache: dict[tuple[int, int], _Block] = {}
+        self._tally = _Tally()
+        self.uc.hook_add(UC_HOOK_BLOCK, self._on_block)
+        if trace_code:  # reference counter for tests: one callback per instruction unicorn hooks
+            self.uc.hook_add(UC_HOOK_CODE, self._on_code)
+        self.paint_stack()
+
+    def _load(self, elf_path: Path) -> None:
+        with elf_path.open("rb") as fh:
+            elf = ELFFile(fh)
+            segs = [(s["p_vaddr"], s.data(), s["p_memsz"]) for s in elf.iter_segments()
+                    if s["p_type"] == "PT_LOAD" and s["p_memsz"]]
+        mapped: list[tuple[int, int]] = [(RAM_BASE, RAM_SIZE)]
+        self.uc.mem_map(RAM_BASE, RAM_SIZE)
+        for vaddr, data, memsz in segs:
+            start, size = _page_span(vaddr, vaddr + memsz)
+            if not any(m <= start and start + size <= m + n for m, n in mapped):
+                self.uc.mem_map(start, size)
+                mapped.append((start, size))
+            self.uc.mem_write(vaddr, data)
+
+    def _decode(self, address: int, size: int) -> _Block:
+        insns = list(self._md.disasm(bytes(self.uc.mem_read(address, size)), address))
+        if sum(i.size for i in insns) != size:
+            raise EmulationError(f"cannot decode the block at {address:#x} (+{size})")
+        costs = [insn_cost(i) for i in insns]
+        return _Block(len(insns), sum(c.cycles for c in costs), address + size, costs[-1].taken_extra)
+
+    def _on_block(self, uc: Uc, address: int, size: int, _data: object) -> None:
+        t = self._tally
+        if t.prev is not None and t.prev.end != address:
+            t.cycles += t.prev.taken_extra
+        key = (address, size)
+        block = self._cache.get(key)
+        if block is None:
+            block = self._cache[key] = self._decode(address, size)
+        t.instructions += block.instructions
+        t.cycles += block.cycles
+        t.prev = block
+        t.blocks.append(key)
+
+    def _on_code(self, uc: Uc, address: int, size: int, _data: object) -> None:
+        self._tally.code_hooks += 1
+
+    def paint_stack(self) -> None:
+        self.uc.mem_write(RAM_BASE + RAM_SIZE - STACK_REGION, bytes([STACK_PAINT]) * STACK_REGION)
+
+    def stack_high_water(self) -> int:
+        """Deepest stack use since paint_stack(), in bytes (first word below the top that changed, from the bottom)."""
+        mem = bytes(self.uc.mem_read(RAM_BASE + RAM_SIZE - STACK_REGION, STACK_REGION))
+        untouched = len(mem) - len(mem.lstrip(bytes([STACK_PAINT])))
+        if untouched == 0:
+            raise EmulationError(f"stack use reached the painted limit ({STACK_REGION} bytes)")
+        return STACK_REGION - (untouched & ~3)  # whole words: a pushed byte may equal the pattern
+
+    def call(self, name: str, *args: int, out_words: tuple[int, int] = (0x5A5A5A5A, 0x5A5A5A5A)) -> CallResult:
+        """Call name(args..., int32_t out[2]) per the AAPCS; out starts as out_words, so untouched is visible."""
+        address = self.symbols[name][0]
+        uc = self.uc
+        uc.mem_write(SCRATCH, struct.pack("<2I", *(w & 0xFFFFFFFF for w in out_words)))
+        regs = [a & 0xFFFFFFFF for a in args] + [SCRATCH]
+        for reg, value in zip(_ARG_REGS, regs):
+            uc.reg_write(reg, value)
+        uc.reg_write(UC_ARM_REG_SP, RAM_BASE + RAM_SIZE)
+        uc.reg_write(UC_ARM_REG_LR, STOP_ADDR | 1)
+        self._tally = _Tally()
+        try:
+            uc.emu_start(address | 1, STOP_ADDR, timeout=CALL_TIMEOUT_US)
+        except UcError as exc:
+            pc = uc.reg_read(UC_ARM_REG_PC)
+            raise EmulationError(f"{name}{args}: {exc} at pc={pc:#x}") from exc
+        pc = uc.reg_read(UC_ARM_REG_PC)
+        if pc != STOP_ADDR:
+            raise EmulationError(f"{name}{args} did not return within {CALL_TIMEOUT_US} us (pc={pc:#x})")
+        t = self._tally
+        if t.prev is not None:
+            t.cycles += t.prev.taken_extra  # the return itself
+        ret = uc.reg_read(UC_ARM_REG_R0)
+        out = struct.unpack("<2i", bytes(uc.mem_read(SCRATCH, 8)))
+        return CallResult(ret, (out[0], out[1]), t.instructions, t.cycles)
+
+    @property
+    def last_code_hooks(self) -> int:
+        """Instructions seen by the per-instruction hook in the last call (trace_code=True only)."""
+        return self._tally.code_hooks

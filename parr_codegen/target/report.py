@@ -1,0 +1,94 @@
+"""The bench's table, as Markdown for BENCHMARKS.md and the terminal (no dates: the file is reproducible)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .bench import CORE_MHZ, TARGETS, VariantReport
+from .timing import CYCLE_ASSUMPTIONS
+
+REPRODUCE = "make bench   # = python -m parr_codegen bench --out BENCHMARKS.md"
+
+
+@dataclass(frozen=True)
+class BenchMeta:
+    n_points: int
+    seed: int
+    compiler: str
+    emulator: str
+    generator_version: str
+    cflags: str
+
+
+def _f(x: float, digits: int = 1) -> str:
+    return "n/a" if x != x else f"{x:,.{digits}f}"  # x != x: NaN, no call inside the domain
+
+
+def function_table(reports: list[VariantReport]) -> list[str]:
+    head = ("| variant | function | calls in cal. domain | mean instr (in domain) | max | mean instr (all) | max "
+            f"| est. cycles mean / max | est. us @ {CORE_MHZ} MHz | stack B (measured) | max err nm |")
+    rows = [head, "|" + "---|" * 11]
+    for r in reports:
+        for f in r.functions:
+            rows.append(f"| {r.numeric} | `{f.function}` | {f.in_domain}/{f.calls} | {_f(f.mean_in_domain)} "
+                        f"| {f.max_in_domain:,} | {_f(f.mean_all)} | {f.max_all:,} "
+                        f"| {_f(f.cycles_mean, 0)} / {f.cycles_max:,} | {_f(f.cycles_mean / CORE_MHZ, 2)} "
+                        f"| {f.stack_bytes} | {_f(f.max_error_nm)} |")
+    return rows
+
+
+def size_table(reports: list[VariantReport]) -> list[str]:
+    rows = ["| variant | generated .text+.rodata B | generated .data+.bss B | flash incl. libgcc/libm B "
+            "| stack B (-fstack-usage, generated only) | PARR_ERROR_BOUND_NM |", "|" + "---|" * 6]
+    for r in reports:
+        rows.append(f"| {r.numeric} | {r.object_code:,} | {r.object_ram} | {r.linked_code:,} | {r.static_stack} "
+                    f"| {r.error_bound_nm} |")
+    return rows
+
+
+def target_lines(reports: list[VariantReport]) -> list[str]:
+    fixed = next(r for r in reports if r.numeric == "fixed")
+    out = []
+    for f in fixed.functions:
+        limit = TARGETS[f.function]
+        verdict = "met" if f.mean_in_domain <= limit else "NOT met"
+        out.append(f"- `{f.function}`: {_f(f.mean_in_domain)} mean instructions in the calibration domain, "
+                   f"target <= {limit}: **{verdict}**")
+    return out
+
+
+def render(reports: list[VariantReport], meta: BenchMeta) -> str:
+    lines = [
+        "# Benchmarks: the generated kinematics on an emulated Cortex-M3",
+        "",
+        "Written by `parr-codegen bench`; do not edit. Reproduce with:",
+        "",
+        "```sh",
+        REPRODUCE,
+        "```",
+        "",
+        f"Each API function is called at {meta.n_points} uniform random points of the MAW (seed {meta.seed}) in "
+        f"unicorn's Cortex-M3 ({meta.emulator}); executed instructions are counted per call, including "
+        "instructions skipped inside IT blocks (the core issues them). A single-axis call is *in the calibration "
+        "domain* when it returns `PARR_OK`. Errors are max |C - mpmath reference| over all calls, both legs, at the "
+        "same quantised inputs. The float32/float64 rows are the same kinematics emitted by the same generator "
+        "(`--numeric`), compiled soft-float with newlib's libm.",
+        "",
+        f"Generator {meta.generator_version}; compiler {meta.compiler}; flags `{meta.cflags}`.",
+        "",
+        "## Instructions per call",
+        "",
+        *function_table(reports),
+        "",
+        f"Cycles are an **{CYCLE_ASSUMPTIONS}** (Cortex-M3 TRM instruction timings), not a measurement.",
+        "",
+        "## Size, static RAM, stack",
+        "",
+        *size_table(reports),
+        "",
+        "## Targets for the fixed-point code (issue 4)",
+        "",
+        *target_lines(reports),
+        "",
+    ]
+    return "\n".join(lines)
