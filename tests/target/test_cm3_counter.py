@@ -1,0 +1,79 @@
+"""The instruction counter counts exactly, IT-skipped instructions included; the emulated calls are right."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from parr_codegen.target.toolchain import CM3_ARCH, run_checked
+
+ASM = Path(__file__).parent / "asm" / "known.S"
+
+
+@pytest.fixture(scope="module")
+def known_elf(emulator: None, arm_gcc: str, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    elf = tmp_path_factory.mktemp("known") / "known.elf"
+    run_checked([arm_gcc, *CM3_ARCH, "-nostdlib", "-nostartfiles", "-Wl,-Ttext=0x0", "-Wl,--entry=loop",
+                 str(ASM), "-o", str(elf)], "assembling known.S")
+    return elf
+
+
+def test_unicorn_code_hook_misses_it_instructions_whose_condition_fails(known_elf: Path) -> None:
+    """Why the counter hooks blocks: a per-instruction hook is not called for a failed IT-block instruction,
+    although the Cortex-M3 issues it. r0 = 0 fails 1 + 4 of them, r0 = 5 fails 1."""
+    from parr_codegen.target.counter import CortexM3
+
+    cpu = CortexM3(known_elf, trace_code=True)
+    for arg, skipped, result in ((0, 5, 2), (5, 1, 5)):
+        res = cpu.call("it_block", arg)
+        assert res.ret == result
+        assert cpu.last_code_hooks == 12 - skipped
+        assert res.instructions == 12
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 100])
+def test_counts_and_cycles_of_a_loop(known_elf: Path, n: int) -> None:
+    from parr_codegen.target.counter import CortexM3
+
+    cpu = CortexM3(known_elf, trace_code=True)
+    res = cpu.call("loop", n)
+    assert res.instructions == 2 + 2 * n == cpu.last_code_hooks  # no IT block: both counters agree
+    assert res.cycles == 4 * n + 2
+
+
+def test_stack_high_water_mark(known_elf: Path) -> None:
+    from parr_codegen.target.counter import CortexM3
+
+    cpu = CortexM3(known_elf)
+    cpu.paint_stack()
+    cpu.call("stack32")
+    assert cpu.stack_high_water() == 32
+
+
+def test_pointer_argument_and_untouched_marker(known_elf: Path) -> None:
+    from parr_codegen.target.counter import CortexM3
+
+    cpu = CortexM3(known_elf)
+    res = cpu.call("add_sub", 7, -3)
+    assert (res.ret, res.out) == (0, (4, 10))
+    assert cpu.call("loop", 1).out == (0x5A5A5A5A, 0x5A5A5A5A)  # out not written: the marker stays
+
+
+def test_unicorn_agrees_with_qemu_on_generated_code(qemu: str, emulator: None, committed_gen: Path,
+                                                    tmp_path: Path) -> None:
+    """Cross-check of the two emulators on the committed fixed-point code over the golden vectors."""
+    from parr_codegen.calibration import load_calibration
+    from parr_codegen.target import golden
+    from parr_codegen.target.build import build_object, header_constants, link_call_image
+    from parr_codegen.target.counter import CortexM3
+    from parr_codegen.target.vectors import Limits, golden_cases, render_header
+
+    consts = header_constants(committed_gen, tmp_path)
+    cases = golden_cases(Limits.from_constants(consts), load_calibration(), n_random=200)
+    image = golden.build_qemu_image(committed_gen, render_header(cases), tmp_path / "q")
+    want = golden.parse_output(golden.run_qemu(image), len(cases))
+    cpu = CortexM3(link_call_image([build_object(committed_gen, tmp_path).obj], tmp_path / "u.elf"))
+    for case, w in zip(cases, want):
+        res = cpu.call(case.function, *case.args)
+        assert (res.ret, *res.out) == (w.status, w.len0, w.len1), case

@@ -1,0 +1,64 @@
+"""The generated C on the controller's instruction set: warning-free, integer-only, small, shallow stack."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from parr_codegen.target.build import API, ObjectReport, build_object
+
+CODE_BUDGET = 2048   # .text + .rodata of all generated functions, bytes (issue 4)
+STACK_BUDGET = 128   # worst -fstack-usage, bytes
+
+
+@pytest.fixture(scope="module")
+def committed_obj(arm_gcc: str, committed_gen: Path, tmp_path_factory: pytest.TempPathFactory) -> ObjectReport:
+    return build_object(committed_gen, tmp_path_factory.mktemp("cm3_obj"))
+
+
+def test_compiles_warning_free_with_full_warning_set(committed_obj: ObjectReport) -> None:
+    # -Werror already fails the build on a warning; a note or non-fatal diagnostic must not appear either
+    assert committed_obj.compiler_output == ""
+
+
+def test_defines_the_api(committed_obj: ObjectReport) -> None:
+    from parr_codegen.target.elfinfo import function_symbols
+
+    assert set(API) <= set(function_symbols(committed_obj.obj))
+
+
+def test_no_float_helper_64bit_division_or_libm_symbol(committed_obj: ObjectReport) -> None:
+    assert committed_obj.forbidden == ()
+
+
+def test_symbol_check_catches_the_float_build(arm_gcc: str, fresh_gen, tmp_path: Path) -> None:
+    """The check above is only worth something if it sees floating point where there is some."""
+    report = build_object(fresh_gen("float32"), tmp_path)
+    assert any(s.startswith("__aeabi_f") for s in report.forbidden), report.forbidden
+    assert {"sinf", "cosf", "sqrtf"} & set(report.forbidden), report.forbidden
+
+
+def test_code_size_within_budget(committed_obj: ObjectReport) -> None:
+    s = committed_obj.sizes
+    print(f"generated code: .text {s.text} + .rodata {s.rodata} = {s.code} bytes (budget {CODE_BUDGET})")
+    assert s.code <= CODE_BUDGET
+
+
+def test_no_static_ram(committed_obj: ObjectReport) -> None:
+    assert committed_obj.sizes.static_ram == 0, committed_obj.sizes
+
+
+def test_stack_use_static_and_within_budget(committed_obj: ObjectReport) -> None:
+    for use in committed_obj.stack:
+        print(f"stack {use.function}: {use.bytes} bytes ({use.qualifier})")
+        assert use.qualifier == "static", use  # no VLA or alloca: the figure is a bound
+    assert committed_obj.worst_stack <= STACK_BUDGET
+
+
+@pytest.mark.parametrize("numeric", ["float32", "float64"])
+def test_float_variants_cross_compile_warning_free(arm_gcc: str, fresh_gen, tmp_path: Path, numeric: str) -> None:
+    """The bench's baselines are held to the same warning set as the fixed-point code."""
+    report = build_object(fresh_gen(numeric), tmp_path)
+    assert report.compiler_output == ""
+    assert set(API) <= {u.function for u in report.stack}

@@ -1,0 +1,105 @@
+"""firmware_stub/: `make firmware` builds a bootable STM32F103 image; the exercise logic does what it says."""
+
+from __future__ import annotations
+
+import ctypes
+import struct
+import subprocess
+from fractions import Fraction
+from pathlib import Path
+
+import pytest
+
+from parr_codegen.target.build import FIRMWARE_DIR, header_constants
+from parr_codegen.target.toolchain import WARNINGS
+
+FLASH, FLASH_SIZE = 0x08000000, 512 * 1024
+RAM_TOP = 0x20000000 + 64 * 1024
+# exercise.h defaults
+LOW_MDEG, HIGH_MDEG, SPEED_MDEG_S, TICK_HZ = -10000, 12000, 10000, 1000
+
+
+@pytest.fixture(scope="module")
+def firmware(arm_gcc: str, committed_gen: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    build = tmp_path_factory.mktemp("fw")
+    proc = subprocess.run(["make", "-C", str(FIRMWARE_DIR), f"GEN={committed_gen}", f"BUILD={build}"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return build, proc.stdout + proc.stderr
+
+
+def test_make_firmware_builds_elf_and_bin_and_prints_size(firmware: tuple[Path, str]) -> None:
+    build, output = firmware
+    assert (build / "parr_firmware.elf").is_file() and (build / "parr_firmware.bin").is_file()
+    assert "text" in output and "parr_firmware.bin:" in output  # arm-none-eabi-size's table and the .bin size
+    assert "warning" not in output.lower()
+
+
+def test_vector_table_boots(firmware: tuple[Path, str]) -> None:
+    """Word 0 is the initial SP (top of SRAM), word 1 Reset_Handler, word 15 the control loop's SysTick_Handler."""
+    from parr_codegen.target.elfinfo import function_symbols
+
+    build, _ = firmware
+    words = struct.unpack_from("<16I", (build / "parr_firmware.bin").read_bytes())
+    syms = function_symbols(build / "parr_firmware.elf")
+    assert words[0] == RAM_TOP
+    assert words[1] == syms["Reset_Handler"][0] | 1
+    assert words[15] == syms["SysTick_Handler"][0] | 1
+    assert syms["SysTick_Handler"] != syms["Default_Handler"]  # main.c's handler, not the weak alias
+    assert all(FLASH <= w & ~1 < FLASH + FLASH_SIZE for w in words[1:] if w)
+
+
+class Exercise(ctypes.Structure):
+    _fields_ = [("alpha", ctypes.c_int32), ("direction", ctypes.c_int32), ("remainder", ctypes.c_uint32),
+                ("pulses", ctypes.c_int32 * 2), ("status", ctypes.c_int),
+                ("outside_calibration_ticks", ctypes.c_uint32),
+                ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32)]
+
+
+@pytest.fixture(scope="module")
+def exercise_lib(host_gcc: str, arm_gcc: str, committed_gen: Path,
+                 tmp_path_factory: pytest.TempPathFactory) -> tuple[ctypes.CDLL, dict[str, int]]:
+    work = tmp_path_factory.mktemp("exercise")
+    lib = work / "libexercise.so"
+    subprocess.run([host_gcc, "-O2", "-std=c99", *WARNINGS, "-shared", "-fPIC", f"-I{committed_gen}",
+                    f"-I{FIRMWARE_DIR}", str(FIRMWARE_DIR / "exercise.c"), str(committed_gen / "parr_kinematics.c"),
+                    "-o", str(lib)], check=True, capture_output=True, text=True)
+    return ctypes.CDLL(str(lib)), header_constants(committed_gen, work)
+
+
+def _round_half_away(x: Fraction) -> int:
+    n = int(abs(x) + Fraction(1, 2))
+    return n if x >= 0 else -n
+
+
+def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CDLL, dict[str, int]]) -> None:
+    lib, c = exercise_lib
+    one = 1 << c["ANGLE_FRAC_BITS"]
+    low, high = LOW_MDEG * one // 1000, HIGH_MDEG * one // 1000  # exact: the defaults are whole degrees
+    num, den = SPEED_MDEG_S * one, 1000 * TICK_HZ
+    max_pulses = c["STROKE_LENGTH"] // c["STEP_LENGTH"] * c["PULSES_PER_STEP"]
+    ex = Exercise()
+    lib.exercise_init(ctypes.byref(ex))
+    out = (ctypes.c_int32 * 2)()
+    alphas, directions, crossings = [ex.alpha], [ex.direction], 0
+    ticks_to_high = (high - low) * den // num  # 2.2 s at 10 deg/s: 2200 ticks
+    for k in range(1, 2 * ticks_to_high + 300):
+        lib.exercise_tick(ctypes.byref(ex))
+        assert not ex.fault and ex.status == 0, (k, ex.status)  # the defaults stay inside the calibration domain
+        alphas.append(ex.alpha)
+        directions.append(ex.direction)
+        crossings += (alphas[-1] >= 0) != (alphas[-2] >= 0)
+        if k <= ticks_to_high:  # no reversal yet: position is exactly floor(k * speed / rate), no drift
+            assert ex.alpha == low + k * num // den
+        assert low <= ex.alpha <= high
+        # the set-points are the strokes of parr_ik_dopl at this angle, 100 pulses per 1.875 mm, from mid-stroke
+        assert lib.parr_ik_dopl(ex.alpha, out) == 0
+        for i in range(2):
+            stroke = Fraction(out[i] - c["L0"])
+            want = max_pulses // 2 + _round_half_away(stroke * c["PULSES_PER_STEP"] / c["STEP_LENGTH"])
+            assert ex.pulses[i] == min(max(want, 0), max_pulses), (k, i)
+    assert alphas[ticks_to_high] == high and directions[ticks_to_high] == -1  # reversed at the top
+    assert alphas[2 * ticks_to_high] == low and directions[2 * ticks_to_high] == 1  # and at the bottom
+    steps = {abs(b - a) for a, b in zip(alphas, alphas[1:])}
+    assert steps <= {num // den, num // den + 1}  # constant speed, through the reversal too
+    assert ex.neutral_crossings == crossings == 2
