@@ -30,6 +30,13 @@ test: deps
 check-generated:
 	$(CLI) check --out $(GEN)
 
+# ---- the Cortex-M3 target (issue 4): firmware stub and the instruction-count bench ----
+firmware:
+	$(MAKE) -C firmware_stub
+
+bench:
+	$(CLI) bench --out BENCHMARKS.md
+
 # ---- make regenerate: the recalibration recipe in one step (docs/workflow.md) ----
 # calibrate MEAS -> candidate calibration; validate it on VALID; diff it against CAL (report only); install it as
 # CAL; generate OUT from it; check OUT. The defaults run on simulated data inside build/regenerate/ and touch
