@@ -1,0 +1,83 @@
+"""Shared fixtures: the bundled inputs, the lowered design, generated files and a host build of them."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from parr_codegen.calibration import load_calibration
+from parr_codegen.generate import design, generate
+from parr_codegen.robot import load_robot
+
+REPO = Path(__file__).resolve().parent.parent
+SHARED = REPO.parent / "shared"
+HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror", "-pedantic", "-O2"]
+FUNC_IDS = {"parr_ik": 0, "parr_ik_dopl": 1, "parr_ik_inev": 2}
+
+
+def shared_data(name: str) -> Path:
+    """A file of ../shared/data (the paper's tables); tests that need it fail loudly if it is missing."""
+    path = SHARED / "data" / name
+    assert path.exists(), f"missing {path}: the shared/ folder must sit beside the repository"
+    return path
+
+
+@pytest.fixture(scope="session")
+def robot():
+    return load_robot()
+
+
+@pytest.fixture(scope="session")
+def cal():
+    return load_calibration()
+
+
+@pytest.fixture(scope="session")
+def lowered(robot, cal):
+    return design(robot, cal)
+
+
+@pytest.fixture(scope="session")
+def generated_dir(tmp_path_factory, robot, cal, lowered) -> Path:
+    out = tmp_path_factory.mktemp("generated")
+    for name, text in generate(robot, cal, lowered=lowered).items():
+        (out / name).write_text(text)
+    return out
+
+
+class HostBuild:
+    """The generated C compiled for the host with the test driver; call() runs a batch of API calls."""
+
+    def __init__(self, exe: Path):
+        self.exe = exe
+
+    def call(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)
+             ) -> tuple[np.ndarray, np.ndarray]:
+        n = len(args[0])
+        rec = np.zeros((n, 6), dtype="<i4")
+        rec[:, 0] = FUNC_IDS[fn]
+        for i, a in enumerate(args):
+            rec[:, 1 + i] = a
+        rec[:, 4], rec[:, 5] = prior
+        proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=300)
+        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 3).astype(np.int64)
+        return out[:, 0], out[:, 1:]
+
+
+def build_host(src_dir: Path, out_dir: Path, extra_flags: list[str] | None = None) -> HostBuild:
+    cc = shutil.which("gcc") or shutil.which("cc")
+    assert cc, "a host C compiler (gcc) is needed"
+    exe = out_dir / "host_runner"
+    cmd = [cc, *HOST_CFLAGS, *(extra_flags or []), f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
+           str(REPO / "tests" / "c" / "host_runner.c"), "-o", str(exe)]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return HostBuild(exe)
+
+
+@pytest.fixture(scope="session")
+def host(generated_dir, tmp_path_factory) -> HostBuild:
+    return build_host(generated_dir, tmp_path_factory.mktemp("host"))
