@@ -66,12 +66,16 @@ class SimulatedRobot:
         return 1 if (ik_lengths(self.nominal, *pose) - home_length(self.nominal))[branch] > 0 else -1
 
     def true_error(self, motion: str, branch: int, theta_deg: np.ndarray) -> np.ndarray:
-        """The injected length error: stroke the true robot needs for the single-axis pose, minus the nominal one."""
+        """The injected length error of a single-axis pose (what the firmware corrects): see true_error_at."""
         theta = np.asarray(theta_deg, float)
         zero = np.zeros_like(theta)
         pose = (theta, zero) if MOTION_AXIS[motion] == "alpha" else (zero, theta)
-        need = ik_lengths(self.true, *pose)[..., branch] - home_length(self.true)[branch]
-        nominal = ik_lengths(self.nominal, *pose)[..., branch] - home_length(self.nominal)[branch]
+        return self.true_error_at(motion, branch, *pose)
+
+    def true_error_at(self, motion: str, branch: int, alpha_deg: np.ndarray, beta_deg: np.ndarray) -> np.ndarray:
+        """Stroke the true robot needs to reach the pose (moving in this motion's direction) minus the nominal one."""
+        need = ik_lengths(self.true, alpha_deg, beta_deg)[..., branch] - home_length(self.true)[branch]
+        nominal = ik_lengths(self.nominal, alpha_deg, beta_deg)[..., branch] - home_length(self.nominal)[branch]
         return self.actuators[branch].command_for(need, self.direction(motion, branch)) - nominal
 
 

@@ -1,0 +1,78 @@
+"""Section 4 of the paper: the Table 8 computation, checked against Table 8 itself."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from parr_codegen.calibration import load_calibration
+from parr_codegen.measurements import read_measurements
+from parr_codegen.reference import home_length, ik_lengths
+from parr_codegen.robot import load_robot
+from parr_codegen.validation import overall, summary_text, validate
+
+DATA = Path("/work/shared/data") if Path("/work/shared/data").is_dir() else Path(__file__).resolve().parents[2] / "shared" / "data"
+TABLE8 = DATA / "table8_do_validation.csv"
+ROBOT = load_robot()
+CAL = load_calibration()
+TOLERANCE_MM = 0.0015          # the table prints 3 decimals (SPEC.md)
+
+
+def table8_rows() -> list[dict[str, str]]:
+    if not TABLE8.is_file():
+        pytest.skip(f"{TABLE8} not available")
+    lines = [l for l in TABLE8.read_text(encoding="utf-8").splitlines() if l and not l.startswith("#")]
+    return list(csv.DictReader(lines))
+
+
+def table8_as_measurements(tmp_path: Path) -> Path:
+    """Table 8 in the measurement format: motion DO, alpha as measured, beta 0, l1 = l2 = dl_ref."""
+    text = "motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm\n"
+    text += "".join(f"DO,{r['alpha_deg']},0,{r['dl_ref_mm']},{r['dl_ref_mm']}\n" for r in table8_rows())
+    path = tmp_path / "table8.csv"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+@pytest.mark.parametrize("column", ["l_no", "l_yes", "err_no", "err_yes"])
+def test_reproduces_table8(tmp_path: Path, column: str) -> None:
+    results = validate(read_measurements(table8_as_measurements(tmp_path), ROBOT), ROBOT, CAL)
+    assert [(r.motion, r.branch) for r in results] == [("DO", "l1"), ("DO", "l2")]
+    expected = np.array([float(r[f"{column}_mm"]) for r in table8_rows()])
+    for r in results:                       # l1 == l2 in DO: both branches reproduce the one printed column
+        assert np.max(np.abs(getattr(r, column) - expected)) <= TOLERANCE_MM
+    assert not results[0].outside_domain.any()
+
+
+def test_summary_is_the_mean_absolute_error_and_its_reduction(tmp_path: Path) -> None:
+    results = validate(read_measurements(table8_as_measurements(tmp_path), ROBOT), ROBOT, CAL)
+    r = results[0]
+    rows = table8_rows()
+    before = np.mean([abs(float(x["err_no_mm"])) for x in rows])
+    after = np.mean([abs(float(x["err_yes_mm"])) for x in rows])
+    assert r.mean_abs_no == pytest.approx(before, abs=TOLERANCE_MM)
+    assert r.mean_abs_yes == pytest.approx(after, abs=TOLERANCE_MM)
+    assert r.reduction_pct == pytest.approx(100 * (1 - r.mean_abs_yes / r.mean_abs_no), rel=1e-12)
+    assert overall(results, "l1") == pytest.approx((r.mean_abs_no, r.mean_abs_yes, r.reduction_pct))
+    text = summary_text(results)
+    assert f"{r.mean_abs_no:.4f}" in text and f"{r.reduction_pct:.2f} %" in text
+
+
+def test_every_motion_and_branch_uses_its_own_polynomial_and_flags_the_domain(tmp_path: Path) -> None:
+    path = tmp_path / "v.csv"
+    path.write_text("motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm\n"
+                    "PL,-5,0,-9.6,-9.6\nIN,0,4,-8,8.5\nEV,0,-20,25,-22\n", encoding="utf-8")
+    results = validate(read_measurements(path, ROBOT), ROBOT, CAL)
+    assert [(r.motion, r.branch) for r in results] == [("PL", "l1"), ("PL", "l2"), ("IN", "l1"), ("IN", "l2"),
+                                                       ("EV", "l1"), ("EV", "l2")]
+    for r in results:
+        poly = CAL.get(r.motion, r.branch)
+        angles = {"PL": (-5.0, 0.0), "IN": (0.0, 4.0), "EV": (0.0, -20.0)}[r.motion]
+        l_no = (ik_lengths(ROBOT, *angles) - home_length(ROBOT))[int(r.branch[1]) - 1]
+        assert r.l_no[0] == pytest.approx(l_no, abs=1e-12)
+        held = float(np.clip(r.theta_deg[0], *poly.domain_deg))
+        assert r.l_yes[0] - r.l_no[0] == pytest.approx(poly(held), abs=1e-12)
+        assert bool(r.outside_domain[0]) == (r.motion == "EV")       # -20 deg is beyond the EV domain's -14.481
