@@ -70,11 +70,13 @@ def _page_span(lo: int, hi: int, page: int = 0x1000) -> tuple[int, int]:
 class CortexM3:
     """One ELF image loaded in unicorn's Cortex-M3; call() runs a function from a clean register state."""
 
-    def __init__(self, elf_path: Path, trace_code: bool = False):
+    def __init__(self, elf_path: Path, trace_code: bool = False, as_flashed: bool = False):
+        """as_flashed: load each segment at its load address (.data's initial values in flash, nothing in
+        RAM), as a programmer would; by default segments go to their run addresses, ready to call into."""
         self.symbols = function_symbols(elf_path)
         self.uc = Uc(UC_ARCH_ARM, UC_MODE_THUMB | UC_MODE_MCLASS)
         self.uc.ctl_set_cpu_model(UC_CPU_ARM_CORTEX_M3)
-        self._load(elf_path)
+        self._load(elf_path, as_flashed)
         self.uc.mem_map(STOP_ADDR, 0x1000)
         self.uc.mem_write(STOP_ADDR, b"\xfe\xe7")  # b .
         self._md = Cs(CS_ARCH_ARM, CS_MODE_THUMB | CS_MODE_MCLASS)
@@ -86,14 +88,16 @@ class CortexM3:
             self.uc.hook_add(UC_HOOK_CODE, self._on_code)
         self.paint_stack()
 
-    def _load(self, elf_path: Path) -> None:
+    def _load(self, elf_path: Path, as_flashed: bool) -> None:
         with elf_path.open("rb") as fh:
             elf = ELFFile(fh)
-            segs = [(s["p_vaddr"], s.data(), s["p_memsz"]) for s in elf.iter_segments()
-                    if s["p_type"] == "PT_LOAD" and s["p_memsz"]]
+            segs = [(s["p_paddr" if as_flashed else "p_vaddr"], s.data(), s["p_filesz" if as_flashed else "p_memsz"])
+                    for s in elf.iter_segments() if s["p_type"] == "PT_LOAD" and s["p_memsz"]]
         mapped: list[tuple[int, int]] = [(RAM_BASE, RAM_SIZE)]
         self.uc.mem_map(RAM_BASE, RAM_SIZE)
         for vaddr, data, memsz in segs:
+            if memsz == 0:
+                continue  # .bss when flashed: nothing to program
             start, size = _page_span(vaddr, vaddr + memsz)
             if not any(m <= start and start + size <= m + n for m, n in mapped):
                 self.uc.mem_map(start, size)
@@ -159,6 +163,18 @@ class CortexM3:
         ret = uc.reg_read(UC_ARM_REG_R0)
         out = struct.unpack("<2i", bytes(uc.mem_read(SCRATCH, 8)))
         return CallResult(ret, (out[0], out[1]), t.instructions, t.cycles)
+
+    def run_from_reset(self, vector_table: int, until: str) -> None:
+        """Start as the core does out of reset (SP and PC from the vector table) and run to a function."""
+        sp, reset = struct.unpack("<2I", bytes(self.uc.mem_read(vector_table, 8)))
+        self.uc.reg_write(UC_ARM_REG_SP, sp)
+        target = self.symbols[until][0]
+        try:
+            self.uc.emu_start(reset | 1, target, timeout=CALL_TIMEOUT_US)
+        except UcError as exc:
+            raise EmulationError(f"from reset: {exc} at pc={self.uc.reg_read(UC_ARM_REG_PC):#x}") from exc
+        if self.uc.reg_read(UC_ARM_REG_PC) != target:
+            raise EmulationError(f"{until} not reached from reset within {CALL_TIMEOUT_US} us")
 
     @property
     def last_code_hooks(self) -> int:

@@ -86,14 +86,23 @@ def stack_usage(su_file: Path) -> list[StackUse]:
 
 
 def function_symbols(elf_path: Path) -> dict[str, tuple[int, int]]:
-    """Global function name -> (address with the Thumb bit cleared, size)."""
+    """Function name -> (address with the Thumb bit cleared, size)."""
+    return {name: (addr & ~1, size) for name, (addr, size) in _defined_symbols(elf_path, "STT_FUNC").items()}
+
+
+def object_symbols(elf_path: Path) -> dict[str, tuple[int, int]]:
+    """Data object name -> (address, size)."""
+    return _defined_symbols(elf_path, "STT_OBJECT")
+
+
+def _defined_symbols(elf_path: Path, kind: str) -> dict[str, tuple[int, int]]:
     out: dict[str, tuple[int, int]] = {}
     with elf_path.open("rb") as fh:
         for sec in ELFFile(fh).iter_sections():
             if isinstance(sec, SymbolTableSection):
                 for sym in sec.iter_symbols():
-                    if sym["st_info"]["type"] == "STT_FUNC" and sym["st_shndx"] != "SHN_UNDEF":
-                        out[sym.name] = (sym["st_value"] & ~1, sym["st_size"])
+                    if sym["st_info"]["type"] == kind and sym["st_shndx"] != "SHN_UNDEF":
+                        out[sym.name] = (sym["st_value"], sym["st_size"])
     return out
 
 

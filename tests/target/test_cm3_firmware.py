@@ -103,3 +103,39 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CD
     steps = {abs(b - a) for a, b in zip(alphas, alphas[1:])}
     assert steps <= {num // den, num // den + 1}  # constant speed, through the reversal too
     assert ex.neutral_crossings == crossings == 2
+
+
+STARTUP_PROBE = """#include <stdint.h>
+int32_t probe_data[4] = {11, -22, 33, -44};
+int32_t probe_bss[16];
+int main(void);
+int main(void)
+{
+    return (int)(probe_data[0] + probe_bss[0]);
+}
+"""
+
+
+def test_reset_handler_copies_data_and_zeroes_bss(emulator: None, tmp_path: Path) -> None:
+    """startup.c + stm32f103zet6.ld, flashed as on the board (RAM full of junk): at main, .data holds its
+    initial values and .bss is zero."""
+    from parr_codegen.target.counter import RAM_BASE, RAM_SIZE, CortexM3
+    from parr_codegen.target.elfinfo import object_symbols
+    from parr_codegen.target.toolchain import cross_compile, cross_link
+
+    (tmp_path / "probe.c").write_text(STARTUP_PROBE)
+    objs = [tmp_path / "startup.o", tmp_path / "probe.o"]
+    cross_compile(FIRMWARE_DIR / "startup.c", objs[0])
+    cross_compile(tmp_path / "probe.c", objs[1])
+    elf = tmp_path / "probe.elf"
+    cross_link(objs, elf, ["--specs=nano.specs", "-nostartfiles", f"-L{FIRMWARE_DIR}",
+                           "-T", str(FIRMWARE_DIR / "stm32f103zet6.ld")])
+    cpu = CortexM3(elf, as_flashed=True)
+    cpu.uc.mem_write(RAM_BASE, b"\xcc" * RAM_SIZE)
+    cpu.run_from_reset(FLASH, until="main")
+    syms = object_symbols(elf)
+    data_at, _ = syms["probe_data"]
+    bss_at, bss_size = syms["probe_bss"]
+    assert RAM_BASE <= data_at < RAM_BASE + RAM_SIZE and RAM_BASE <= bss_at < RAM_BASE + RAM_SIZE
+    assert struct.unpack("<4i", bytes(cpu.uc.mem_read(data_at, 16))) == (11, -22, 33, -44)
+    assert bytes(cpu.uc.mem_read(bss_at, bss_size)) == bytes(bss_size)
