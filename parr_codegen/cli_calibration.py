@@ -45,6 +45,16 @@ def _bad_option(message: str, option: str) -> None:
     raise InputError("<command line>", message, field=option)
 
 
+def _write(files: dict[Path, str | bytes]) -> None:
+    """Write each file atomically, in order; an OS error (no permission, a folder in the way) is bad input, exit 2."""
+    for path, content in files.items():
+        try:
+            write_atomic(path, content)
+        except OSError as exc:
+            typer.echo(f"parr-codegen: error: {path}: cannot write ({exc.strerror})", err=True)
+            raise typer.Exit(EXIT_BAD_INPUT) from exc
+
+
 def _reload(text: str, name: str) -> Calibration:
     """Parse the text about to be written with the reader `generate` uses: what the report shows is what it reads."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -107,9 +117,7 @@ def calibrate_command(
     sys.stdout.write(_stats_text(cal))
     for warning in result.warnings:
         typer.echo(warning, err=True)
-    write_atomic(output, text)
-    for name, content in sorted(files.items()):
-        write_atomic(report / name, content)  # type: ignore[operator]
+    _write({output: text} | {report / name: content for name, content in sorted(files.items())})  # type: ignore[operator]
     typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
 
 
@@ -134,8 +142,7 @@ def validate_command(
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
                    "was held at the domain edge there", err=True)
-    for name, content in sorted(files.items()):
-        write_atomic(report / name, content)  # type: ignore[operator]
+    _write({report / name: content for name, content in sorted(files.items())})  # type: ignore[operator]
     if report is not None:
         typer.echo(f"wrote the report in {report}/")
 
@@ -163,7 +170,7 @@ def simulate_command(
     if output is None:
         sys.stdout.write(text)
     else:
-        write_atomic(output, text)
+        _write({output: text})
         typer.echo(f"wrote {output}", err=True)
 
 

@@ -189,3 +189,9 @@ def test_generate_accepts_a_simulated_calibration(sim_csv: Path, tmp_path: Path)
     assert files, "generate returned no files"
     doc = tomllib.loads(out.read_text(encoding="utf-8"))
     assert len(doc["polynomial"]) == 8
+
+
+def test_an_unwritable_output_is_bad_input(sim_csv: Path, tmp_path: Path) -> None:
+    (tmp_path / "taken").mkdir()
+    result = run("calibrate", sim_csv, "-o", tmp_path / "taken")
+    assert result.exit_code == 2 and "cannot write" in result.stderr
