@@ -6,6 +6,7 @@ points, and the accuracy is measured against the mpmath reference at the same qu
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +42,7 @@ class FunctionStats:
     cycles_max: int
     stack_bytes: int
     max_error_nm: float
+    mix: tuple[tuple[str, float], ...]  # mean executed instructions per call by class, largest first
 
 
 @dataclass(frozen=True)
@@ -83,23 +85,28 @@ def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref:
                      length_frac_bits: int) -> FunctionStats:
     cpu.paint_stack()
     counts, inside, cycles, errors = [], [], [], []
+    mix: Counter[str] = Counter()
     for p, r in zip(points, ref):
         res = cpu.call(fn, *p)
+        mix.update(cpu.last_mix())
         counts.append(res.instructions)
         cycles.append(res.cycles)
         if res.ret == STATUS_OK:
             inside.append(res.instructions)
         errors.append(_error_nm(res.out, r, length_frac_bits))
+    mean_mix = tuple((cls, n / len(points)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
     return FunctionStats(fn, len(points), len(inside), _mean(inside), max(inside, default=0), _mean(counts),
-                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors))
+                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors), mean_mix)
 
 
 def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],
-                  ref: Reference) -> VariantReport:
+                  ref: Reference, angle_frac_bits: int) -> VariantReport:
     """Cross-compile one variant, call each API function on every point, summarise."""
     work.mkdir(parents=True, exist_ok=True)
     report = build_object(gen_dir, work)
     consts = header_constants(gen_dir, work)
+    if consts["ANGLE_FRAC_BITS"] != angle_frac_bits:
+        raise ValueError(f"{numeric}: PARR_ANGLE_FRAC_BITS differs from the fixed variant's; points not comparable")
     elf = link_call_image([report.obj], work / f"bench_{numeric}.elf")
     cpu = CortexM3(elf)
     stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"]) for fn in API)
@@ -122,5 +129,5 @@ def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Cal
     reports = []
     for numeric in VARIANTS:
         progress(f"{numeric}: cross-compiling and counting")
-        reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref))
+        reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref, consts["ANGLE_FRAC_BITS"]))
     return reports

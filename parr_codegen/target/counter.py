@@ -11,6 +11,7 @@ Python callbacks than a per-instruction hook.
 from __future__ import annotations
 
 import struct
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,7 +22,7 @@ from unicorn.arm_const import (UC_ARM_REG_LR, UC_ARM_REG_PC, UC_ARM_REG_R0, UC_A
                                UC_ARM_REG_R3, UC_ARM_REG_SP, UC_CPU_ARM_CORTEX_M3)
 
 from .elfinfo import function_symbols
-from .timing import insn_cost
+from .timing import insn_class, insn_cost
 
 RAM_BASE = 0x20000000
 RAM_SIZE = 64 * 1024
@@ -43,6 +44,7 @@ class _Block:
     cycles: int
     end: int
     taken_extra: int  # cycles added when the block's last instruction changed the flow
+    mix: tuple[tuple[str, int], ...]  # instruction classes in the block (for the bench's profile)
 
 
 @dataclass
@@ -59,7 +61,7 @@ class _Tally:
     cycles: int = 0
     prev: _Block | None = None
     code_hooks: int = 0
-    blocks: list[tuple[int, int]] = field(default_factory=list)
+    blocks: Counter[tuple[int, int]] = field(default_factory=Counter)
 
 
 def _page_span(lo: int, hi: int, page: int = 0x1000) -> tuple[int, int]:
@@ -109,7 +111,8 @@ class CortexM3:
         if sum(i.size for i in insns) != size:
             raise EmulationError(f"cannot decode the block at {address:#x} (+{size})")
         costs = [insn_cost(i) for i in insns]
-        return _Block(len(insns), sum(c.cycles for c in costs), address + size, costs[-1].taken_extra)
+        mix = tuple(sorted(Counter(insn_class(i) for i in insns).items()))
+        return _Block(len(insns), sum(c.cycles for c in costs), address + size, costs[-1].taken_extra, mix)
 
     def _on_block(self, uc: Uc, address: int, size: int, _data: object) -> None:
         t = self._tally
@@ -122,7 +125,7 @@ class CortexM3:
         t.instructions += block.instructions
         t.cycles += block.cycles
         t.prev = block
-        t.blocks.append(key)
+        t.blocks[key] += 1
 
     def _on_code(self, uc: Uc, address: int, size: int, _data: object) -> None:
         self._tally.code_hooks += 1
@@ -175,6 +178,14 @@ class CortexM3:
             raise EmulationError(f"from reset: {exc} at pc={self.uc.reg_read(UC_ARM_REG_PC):#x}") from exc
         if self.uc.reg_read(UC_ARM_REG_PC) != target:
             raise EmulationError(f"{until} not reached from reset within {CALL_TIMEOUT_US} us")
+
+    def last_mix(self) -> Counter[str]:
+        """Executed instructions of the last call by class (ldr-literal, smull, add, ...)."""
+        mix: Counter[str] = Counter()
+        for key, times in self._tally.blocks.items():
+            for cls, n in self._cache[key].mix:
+                mix[cls] += n * times
+        return mix
 
     @property
     def last_code_hooks(self) -> int:

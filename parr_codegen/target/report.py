@@ -46,6 +46,15 @@ def size_table(reports: list[VariantReport]) -> list[str]:
     return rows
 
 
+def mix_lines(reports: list[VariantReport], top: int = 8) -> list[str]:
+    fixed = next(r for r in reports if r.numeric == "fixed")
+    out = []
+    for f in fixed.functions:
+        parts = ", ".join(f"{cls} {n:.1f}" for cls, n in f.mix[:top])
+        out.append(f"- `{f.function}` ({_f(f.mean_all)}): {parts}")
+    return out
+
+
 def target_lines(reports: list[VariantReport]) -> list[str]:
     fixed = next(r for r in reports if r.numeric == "fixed")
     out = []
@@ -89,6 +98,13 @@ def render(reports: list[VariantReport], meta: BenchMeta) -> str:
         "## Targets for the fixed-point code (issue 4)",
         "",
         *target_lines(reports),
+        "",
+        "## Where the fixed-point instructions go",
+        "",
+        "Mean executed instructions per call by kind, all calls (`ldr-literal`: a constant loaded from the "
+        "literal pool; `stmdb`/`pop`: saving and restoring callee-saved registers).",
+        "",
+        *mix_lines(reports),
         "",
     ]
     return "\n".join(lines)

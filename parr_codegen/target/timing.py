@@ -38,6 +38,14 @@ def base_mnemonic(insn: CsInsn) -> str:
     return m
 
 
+def insn_class(insn: CsInsn) -> str:
+    """A profile bucket: the base mnemonic, with PC-relative loads (literal-pool constants) told apart."""
+    m = base_mnemonic(insn)
+    if m == "ldr" and "[pc" in insn.op_str:
+        return "ldr-literal"
+    return m
+
+
 def _register_count(insn: CsInsn) -> int:
     return len(insn.operands) - (1 if insn.mnemonic.startswith(("ldm", "stm")) else 0)
 
