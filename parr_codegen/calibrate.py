@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from .calibration import BRANCHES, MOTION_AXIS, MOTION_SIGN, MOTIONS, AXIS_MOTIONS, Calibration, ErrorPolynomial
+from .calibration import AXIS_MOTIONS, BRANCHES, MOTION_AXIS, MOTION_SIGN, MOTIONS, Calibration, ErrorPolynomial
 from .fitting import CandidateFit, Thresholds, fit_candidates, select
 from .measurements import Measurements, require_fit_points
 from .reference import home_length, ik_lengths
@@ -24,6 +24,10 @@ PAPER_EQUATION = {("DO", "l1"): "13", ("DO", "l2"): "13", ("PL", "l1"): "14", ("
 #: motions whose two branches share one polynomial (dl1 = dl2 there, eq. 8); IN/EV fit each branch alone (eq. 10)
 SHARED_MOTIONS = ("DO", "PL")
 
+#: (motion, branches) of each fitted data set, in the order of the paper's Tables 2-7
+FIT_UNITS = (("DO", BRANCHES), ("PL", BRANCHES), ("IN", ("l1",)), ("EV", ("l1",)), ("IN", ("l2",)), ("EV", ("l2",)))
+#: the statistics of a candidate as tabulated: (heading, key in the fit table, decimals shown)
+STAT_ROWS = (("Var", "var", 4), ("Std", "std", 4), ("R^2", "r2", 4), ("LOOCV RMSE", "loocv_rmse", 4), ("BIC", "bic", 2))
 STATISTICS_DOC = ("Var = SSR/(n-1) (sample variance of the residuals), Std = sqrt(Var), R2 = 1 - SSR/SST, "
                   "loocv_rmse = leave-one-row-out prediction RMSE, bic = n ln(SSR/n) + (order+1) ln(n); "
                   "n = fitted points (DO/PL: two per row, l1 and l2)")
@@ -110,7 +114,7 @@ def _candidate_table(c: CandidateFit) -> dict[str, Any]:
             "bic": c.bic, "coefficients": list(c.coefficients)}
 
 
-def _polynomial(fit: MotionFit, branch: str, opts: CalibrateOptions) -> ErrorPolynomial:
+def _polynomial(fit: MotionFit, branch: str) -> ErrorPolynomial:
     axis = MOTION_AXIS[fit.motion]
     measured = (float(fit.theta.min()), float(fit.theta.max()))
     note = (f"fitted to {fit.rows} rows, {axis} measured {measured[0]:g} .. {measured[1]:g} deg, "
@@ -162,7 +166,7 @@ def calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions = Calibra
     for motion in MOTIONS:
         for branch in BRANCHES:
             fit = next(f for f in fits if f.motion == motion and (branch in f.branches))
-            polys.append(_polynomial(fit, branch, opts))
+            polys.append(_polynomial(fit, branch))
     draft = Calibration(tuple(polys))
     steps = steps_at_zero(draft)
     description = f"Calibration fitted by parr-codegen calibrate from {meas.path.name} ({len(meas)} rows)"

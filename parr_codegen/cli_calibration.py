@@ -15,7 +15,7 @@ from typing import Annotated, TypeVar
 
 import typer
 
-from .calibrate import CalibrateOptions, calibrate, header_comment
+from .calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, calibrate, header_comment
 from .calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
 from .errors import InputError, ParrError
 from .files import write_atomic
@@ -77,7 +77,6 @@ def _options(min_order: int, max_order: int, select: str, fallback: str, var_max
 
 def _stats_text(cal: Calibration) -> str:
     """Tables 2-7 in plain text, from the calibration as it will be written."""
-    from .report import FIT_UNITS, STAT_ROWS
     out = []
     for motion, branches in FIT_UNITS:
         p = cal.get(motion, branches[0])
@@ -110,14 +109,17 @@ def calibrate_command(
     result = _or_exit_2(lambda: calibrate(meas, rob, opts))
     text = calibration_to_toml(result.calibration, header_comment(meas))
     cal = _or_exit_2(lambda: _reload(text, output.name))
-    files = {}
+    files: dict[str, str | bytes] = {}
     if report is not None:
         from .report import build_calibration_report
         files = build_calibration_report(cal, result.fits)
     sys.stdout.write(_stats_text(cal))
     for warning in result.warnings:
         typer.echo(warning, err=True)
-    _write({output: text} | {report / name: content for name, content in sorted(files.items())})  # type: ignore[operator]
+    outputs: dict[Path, str | bytes] = {output: text}
+    if report is not None:
+        outputs |= {report / name: content for name, content in sorted(files.items())}
+    _write(outputs)
     typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
 
 
@@ -133,7 +135,7 @@ def validate_command(
     cal = _or_exit_2(lambda: load_calibration(calibration))
     meas = _or_exit_2(lambda: read_measurements(validation, rob))
     results = validate(meas, rob, cal)
-    files = {}
+    files: dict[str, str | bytes] = {}
     if report is not None:
         from .report import build_validation_report
         files = build_validation_report(cal, results)
@@ -142,8 +144,8 @@ def validate_command(
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
                    "was held at the domain edge there", err=True)
-    _write({report / name: content for name, content in sorted(files.items())})  # type: ignore[operator]
     if report is not None:
+        _write({report / name: content for name, content in sorted(files.items())})
         typer.echo(f"wrote the report in {report}/")
 
 

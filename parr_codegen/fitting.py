@@ -23,8 +23,9 @@ highest power first, as in the paper's eqs. 13-18.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Iterable, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 from numpy.polynomial import Polynomial
@@ -49,10 +50,16 @@ class Thresholds:
 
 
 class HasStats(Protocol):
-    order: int
-    var: float
-    std: float
-    r2: float
+    """What criterion (12) looks at: a fit of ours, or a row of the paper's Tables 2-7."""
+
+    @property
+    def order(self) -> int: ...
+    @property
+    def var(self) -> float: ...
+    @property
+    def std(self) -> float: ...
+    @property
+    def r2(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -126,10 +133,10 @@ def standard_error(theta: np.ndarray, order: int, std: float, at: np.ndarray) ->
     """
     theta = np.asarray(theta, float)
     domain = Polynomial.fit(theta, np.zeros_like(theta), order).domain
-    scale = lambda t: (2 * np.asarray(t, float) - domain[0] - domain[1]) / (domain[1] - domain[0])  # noqa: E731
+    scale = lambda t: (2 * np.asarray(t, float) - domain[0] - domain[1]) / (domain[1] - domain[0])
     X = np.polynomial.polynomial.polyvander(scale(theta), order)
     x = np.polynomial.polynomial.polyvander(scale(at), order)
-    q, r = np.linalg.qr(X)
+    _, r = np.linalg.qr(X)
     z = np.linalg.solve(r.T, x.T)
     return std * np.sqrt(np.sum(z * z, axis=0))
 

@@ -10,26 +10,24 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import jinja2
 import matplotlib
 
 matplotlib.use("Agg")  # no display: the report is made on build machines and in CI
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .calibrate import MotionFit  # noqa: E402
-from .calibration import BRANCHES, MOTION_AXIS, Calibration, ErrorPolynomial  # noqa: E402
-from .validation import BranchValidation, overall  # noqa: E402
+from .calibrate import FIT_UNITS, STAT_ROWS, MotionFit
+from .calibration import BRANCHES, MOTION_AXIS, Calibration, ErrorPolynomial
+from .validation import BranchValidation, overall
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates" / "report"
 AXIS_LABEL = {"alpha": "alpha (deg), DO > 0 > PL", "beta": "beta (deg), IN > 0 > EV"}
-#: (motion, branches) of each fitted data set, in the order of the paper's Tables 2-7
-FIT_UNITS = (("DO", BRANCHES), ("PL", BRANCHES), ("IN", ("l1",)), ("EV", ("l1",)), ("IN", ("l2",)), ("EV", ("l2",)))
-STAT_ROWS = (("Var", "var", 4), ("Std", "std", 4), ("R^2", "r2", 4), ("LOOCV RMSE", "loocv_rmse", 4), ("BIC", "bic", 2))
 
 
 @dataclass(frozen=True)
@@ -172,9 +170,9 @@ def render_html(context: dict[str, Any]) -> str:
     return env.get_template("index.html.j2").render(**context)
 
 
-def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dict[str, bytes | str]:
+def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dict[str, str | bytes]:
     """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration."""
-    files: dict[str, bytes | str] = {}
+    files: dict[str, str | bytes] = {}
     figures = []
     for name, axis, branches in (("error_alpha.png", "alpha", BRANCHES), ("error_beta_l1.png", "beta", ("l1",)),
                                  ("error_beta_l2.png", "beta", ("l2",))):
@@ -190,9 +188,9 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dic
     return files
 
 
-def build_validation_report(cal: Calibration, results: Sequence[BranchValidation]) -> dict[str, bytes | str]:
+def build_validation_report(cal: Calibration, results: Sequence[BranchValidation]) -> dict[str, str | bytes]:
     """Figs. 14-18 and the Table 8 of every motion and branch, with the calibration's own tables."""
-    files: dict[str, bytes | str] = {}
+    files: dict[str, str | bytes] = {}
     figures = []
     for motion in dict.fromkeys(r.motion for r in results):
         name = f"validation_{motion}.png"

@@ -41,7 +41,8 @@ class ActuatorModel:
     bow_mm: float          # extra length at |c| = 50 mm, growing with c^2
     backlash_mm: float     # total dead band
 
-    def reached(self, c: np.ndarray, d: int) -> np.ndarray:
+    def reached(self, c: np.ndarray | float, d: int) -> np.ndarray:
+        c = np.asarray(c, float)
         return self.homing_mm + c * (1 + self.gain) + self.bow_mm * (c / 50.0) ** 2 - d * self.backlash_mm / 2
 
     def command_for(self, change: np.ndarray, d: int) -> np.ndarray:
@@ -129,7 +130,7 @@ def commands(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:
     d = sim.direction(motion, lead)
     step = sim.nominal.actuator.mm_per_step
     ppm = sim.nominal.actuator.pulses_per_mm
-    out = []
+    out: list[tuple[float, float]] = []
     k = 1
     while True:
         c_lead = d * k * step

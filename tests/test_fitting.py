@@ -10,8 +10,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from parr_codegen.fitting import (SelectionError, Thresholds, fit_candidate, fit_candidates, select,
-                                  select_by_criterion, standard_error)
+from parr_codegen.fitting import (
+    SelectionError,
+    Thresholds,
+    fit_candidate,
+    fit_candidates,
+    select,
+    select_by_criterion,
+    standard_error,
+)
 
 DATA = Path("/work/shared/data") if Path("/work/shared/data").is_dir() else Path(__file__).resolve().parents[2] / "shared" / "data"
 STATS_CSV = DATA / "fit_statistics.csv"

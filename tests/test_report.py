@@ -143,3 +143,19 @@ def test_validation_report(calibrated, tmp_path: Path) -> None:
 def test_report_is_deterministic(calibrated) -> None:
     _, cal, result, _ = calibrated
     assert build_calibration_report(cal, result.fits) == build_calibration_report(cal, result.fits)
+
+
+def test_validation_report_of_the_bundled_calibration_shows_table8_rows(tmp_path: Path) -> None:
+    """The paper's calibration has no candidate statistics: the report still shows its polynomials and Table 8."""
+    csv_path = tmp_path / "v.csv"
+    csv_path.write_text("motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm\nDO,0.748,0,1.875,1.875\n"
+                        "DO,14.481,0,28.125,28.125\n", encoding="utf-8")
+    cal = load_calibration()
+    results = validate(read_measurements(csv_path, ROBOT), ROBOT, cal)
+    cells = cells_of(build_validation_report(cal, results)["index.html"])
+    rows = [c for c in cells if any(t.get("class") == "validation" for t in c["tables"])]
+    first = [float(c["value"]) for c in rows[:6]]             # theta, commanded, l_no, l_yes, err_no, err_yes
+    r = results[0]
+    assert first == [r.theta_deg[0], r.commanded[0], r.l_no[0], r.l_yes[0], r.err_no[0], r.err_yes[0]]
+    assert [c["text"] for c in rows[:6]] == [f"{v:.4f}" for v in first]
+    assert [round(float(c["text"]), 3) for c in rows[2:4]] == [1.423, 1.974]      # as Table 8 prints them

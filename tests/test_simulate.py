@@ -8,12 +8,11 @@ import numpy as np
 import pytest
 
 from parr_codegen.calibrate import calibrate
-from parr_codegen.calibration import BRANCHES, MOTIONS
+from parr_codegen.calibration import MOTIONS
 from parr_codegen.measurements import read_measurements
 from parr_codegen.reference import home_length, ik_lengths
 from parr_codegen.robot import load_robot
-from parr_codegen.simulate import (DEFAULT_PASSES, ActuatorModel, commands, make_robot, measure, recovery,
-                                   settle, to_csv)
+from parr_codegen.simulate import DEFAULT_PASSES, ActuatorModel, commands, make_robot, measure, recovery, settle, to_csv
 
 ROBOT = load_robot()
 
