@@ -155,12 +155,14 @@ def simulate_command(
     robot: RobotOpt = DEFAULT_ROBOT,
     noise_mm: Annotated[float, typer.Option("--noise-mm", help="std of the actuator-length noise (mm)")] = DEFAULT_NOISE_MM,
     passes: Annotated[int, typer.Option("--passes", help="recorded runs out from home per motion")] = DEFAULT_PASSES,
+    run: Annotated[int, typer.Option("--run", help="independent experiment on the same robot: 0 calibrate, 1 validate")] = 0,
     compare: Annotated[Path | None, typer.Option("--compare", help="print how far this calibration is from the "
                                                  "injected error of the simulated robot")] = None,
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
-    if noise_mm < 0 or passes < 1:
-        _or_exit_2(lambda: _bad_option("need --noise-mm >= 0 and --passes >= 1", "--noise-mm" if noise_mm < 0 else "--passes"))
+    if noise_mm < 0 or passes < 1 or run < 0:
+        bad = "--noise-mm" if noise_mm < 0 else "--passes" if passes < 1 else "--run"
+        _or_exit_2(lambda: _bad_option("need --noise-mm >= 0, --passes >= 1 and --run >= 0", bad))
     rob = _or_exit_2(lambda: load_robot(robot))
     sim = make_robot(rob, seed, noise_mm)
     if compare is not None:
@@ -168,7 +170,7 @@ def simulate_command(
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
         if output is None:
             return
-    text = to_csv(sim, measure(sim, passes), passes)
+    text = to_csv(sim, measure(sim, passes, run), passes, run)
     if output is None:
         sys.stdout.write(text)
     else:

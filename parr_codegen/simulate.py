@@ -159,9 +159,13 @@ def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float]) -> tup
     return float(x[0]), float(x[1])
 
 
-def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES) -> list[tuple[str, float, float, float, float]]:
-    """Rows (motion, alpha, beta, l1 stroke, l2 stroke) of the simulated experiment, in recording order."""
-    rng = np.random.default_rng([sim.seed, 1])
+def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> list[tuple[str, float, float, float, float]]:
+    """Rows (motion, alpha, beta, l1 stroke, l2 stroke) of the simulated experiment, in recording order.
+
+    `run` numbers independent experiments on the same robot (fresh noise): run 0 to calibrate, run 1 to validate,
+    as the paper validates (section 4) with measurements other than those it fitted.
+    """
+    rng = np.random.default_rng([sim.seed, 1, run])
     home = home_length(sim.true)
     rows = []
     for motion in MOTIONS:
@@ -186,10 +190,11 @@ def _signed(value: float, motion: str, axis: str) -> float:
     return value
 
 
-def to_csv(sim: SimulatedRobot, rows: list[tuple[str, float, float, float, float]], passes: int) -> str:
+def to_csv(sim: SimulatedRobot, rows: list[tuple[str, float, float, float, float]], passes: int, run: int = 0) -> str:
     """The measurement-file text, with the injected parameters in comment lines (deterministic)."""
     t, n = sim.true, sim.nominal
-    lines = [f"# simulated by parr-codegen simulate --seed {sim.seed} (noise {sim.noise_mm:g} mm, {passes} passes per motion)",
+    lines = [f"# simulated by parr-codegen simulate --seed {sim.seed} --run {run} (noise {sim.noise_mm:g} mm, "
+             f"{passes} passes per motion)",
              "# true geometry (mm): " + "; ".join(f"{k} = ({', '.join(f'{x:.4f}' for x in v)})" for k, v in
                                                     (("B1", t.B[0]), ("B2", t.B[1]), ("A1", t.A[0]), ("A2", t.A[1]))),
              f"# nominal geometry from {n.source_name}",

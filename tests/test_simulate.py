@@ -71,7 +71,7 @@ def test_simulated_file_is_a_valid_measurement_file(tmp_path: Path) -> None:
     meas = read_measurements(path, ROBOT)
     assert meas.motions_present() == MOTIONS
     assert len(meas) == sum(len(commands(sim, m)) for m in MOTIONS) * DEFAULT_PASSES
-    assert path.read_text().startswith("# simulated by parr-codegen simulate --seed 0")
+    assert path.read_text().startswith("# simulated by parr-codegen simulate --seed 0 --run 0")
 
 
 def test_the_simulated_error_is_what_calibration_measures() -> None:
@@ -112,3 +112,10 @@ def test_calibrate_recovers_the_injected_error_within_its_noise(tmp_path: Path, 
         both = [sim.true_error(rec.motion, b, grid) for b in range(2)]
         model = float(np.max(np.abs(both[0] - both[1]))) / 2 if rec.motion in ("DO", "PL") else 0.0
         assert rec.max_abs_mm <= sim.noise_mm + model, (rec, model)
+
+
+def test_runs_are_independent_experiments_on_one_robot() -> None:
+    sim = make_robot(ROBOT, 0)
+    a, b = measure(sim, 1, run=0), measure(sim, 1, run=1)
+    assert [r[0] for r in a] == [r[0] for r in b] and [r[3:] for r in a] == [r[3:] for r in b]   # same commands
+    assert [r[1:3] for r in a] != [r[1:3] for r in b]                                             # other noise
