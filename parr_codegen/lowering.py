@@ -15,18 +15,18 @@ import sympy as sp
 from .calibration import AXIS_MOTIONS, BRANCHES, Calibration
 from .errors import GenerationError
 from .fixedpoint.ir import Builder, Op
-from .fixedpoint.kernels import KernelInfo, normalize, poly_kernel, sin_cos_deg
+from .fixedpoint.kernels import KernelInfo, normalize, poly_kernel, renormalize, sin_cos_deg
 from .fixedpoint.rules import frac_for_range
 from .kinematics import TRIG, Derivation, nested, theta
 from .robot import AXES, Robot
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
 LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
-TRIG_TARGET = 2e-9            # |sin, cos approximation error| (dimensionless)
-SQRT_TARGET = 2e-6            # mm: sqrt kernel of parr_ik
+TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless)
+SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik (degree 10: the budget that keeps parr_ik near 200 instructions)
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
-PRECISE = True
+T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
 BOUND_LIMIT_NM = 1000         # the hard limit
 
 STATUS_OK = "PARR_OK"
@@ -132,11 +132,12 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
         return b.mulc(name, 1.0, frac=frac, exact_const=True, comment=f"{name} in Q{frac}")
     if expr.is_Mul:
         coeff, factors = expr.as_coeff_mul()
-        names = [lower_expr(b, f, env) for f in factors]
+        # operands at full int32 range: the product's floor then costs the fewest bits (an exact shift)
+        names = [renormalize(b, lower_expr(b, f, env)) for f in factors]
         p = names[0]
         for k, n in enumerate(names[1:]):
             last = k == len(names) - 2 and coeff == 1
-            p = b.mul(p, n, frac=frac if last else None, comment=_short(sp.Mul(*factors[: k + 2])), precise=PRECISE)
+            p = b.mul(p, n, frac=frac if last else None, comment=_short(sp.Mul(*factors[: k + 2])))
         if coeff != 1:
             return b.mulc(p, float(coeff), frac=frac, comment=_short(expr))
         if len(names) == 1 and frac is not None:
@@ -184,7 +185,7 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         kernels += infos
     ranges = l_sq_range(robot, deriv)
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
-    s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2
+    s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
     o_n = nested(deriv.odd / sp.Rational(s_h))
@@ -195,13 +196,14 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     t1 = b.add(e_name, o_name, name="t_l1", true_range=t_ranges[0], comment="(l1^2 - s_c)/s_h = E + O")
     t2 = b.add(e_name, o_name, name="t_l2", negate_b=True, true_range=t_ranges[1],
                comment="(l2^2 - s_c)/s_h = E - O")
-    s_min = s_lo
-    f2 = s_h * s_h / (4 * s_min**1.5)
     outs = []
     for i, t in enumerate((t1, t2)):
         lo, hi = t_ranges[i]
-        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x), lo, hi, f2, LENGTH_FRAC_BITS, SQRT_TARGET,
-                                prefix=f"l{i + 1}", label=f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})")
+        label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
+        s_min = s_c + s_h * (lo - b[t].err)
+        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x), lo, hi, s_h * s_h / (4 * s_min**1.5),
+                                LENGTH_FRAC_BITS, SQRT_TARGET, prefix=f"l{i + 1}", label=label,
+                                lipschitz=s_h / (2 * math.sqrt(s_min)))
         outs.append(out)
         kernels.append(info)
     ops = tuple(b.live_ops(outs))

@@ -4,12 +4,12 @@
  * Inputs:
  *   robot        robot.toml  sha256 8ff5a16c95e4e995ce3dbcc7a0406e6ebad5b8954459004dd160a473a7fb2b69
  *   calibration  calibration.toml  sha256 72d9ab35bc18271ed81ab2758a6f3cc20a4d017b1000470556aa8e7afe55b86b
- * Proven error bound over the MAW: 24 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 18 nm (PARR_ERROR_BOUND_NM).
  */
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x4774dc5bu
+#if PARR_GENERATION_ID != 0x53a62697u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -48,7 +48,7 @@ static inline int32_t parr_mullo(int32_t a, int32_t b, unsigned s)
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
  * sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a polynomial on the proven l^2 interval of the MAW.
- * ops: 71 mul, 59 add, 5 scale; proven error <= 24 nm */
+ * ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
     if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
@@ -60,143 +60,142 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     if (gamma < PARR_GAMMA_MIN || gamma > PARR_GAMMA_MAX) {
         return PARR_OUT_OF_RANGE;
     }
-    /* eqs. 4-5 over the MAW — sin(alpha deg): degree 9, approx. error 2.1e-10; cos(alpha deg): degree 8, approx. error 1.3e-10; sin(beta deg): degree 7, approx. error 1.2e-10; cos(beta deg): degree 6, approx. error 2.3e-10; sin(gamma deg): degree 7, approx. error 5e-10; cos(gamma deg): degree 8, approx. error 9e-11; l1 = sqrt(s_c + s_h t_l1): degree 12, approx. error 3.7e-06; l2 = sqrt(s_c + s_h t_l2): degree 12, approx. error 3.7e-06 */
-    /* ops: 71 mul, 59 add, 5 scale; proven error <= 24 nm */
-    const int32_t alpha_x = alpha * INT32_C(512);                     /* Q31, [-0.703125, 0.46875], err <= 0; alpha / 2^m degrees (exact) */
-    const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);             /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
-    const int32_t t1 = parr_mulhi(alpha_u, INT32_C(129413843));       /* Q42, [-2.34225e-13, 3.63686e-06], err <= 2.34e-13; c = 7.35632528e-06 (Q44); sin(alpha)/alpha polynomial in u; Horner: c4 * v */
-    const int32_t alpha_sp_h3 = t1 + INT32_C(-1893151685);            /* Q42, [-0.000430453, -0.000426816], err <= 2.34e-13; c = -0.000430452857; h3 = c3 + v * h4 */
-    const int32_t t2 = parr_mulhi_asr(alpha_u, alpha_sp_h3, 3u);      /* Q37, [-0.000212809, 4.0089e-13], err <= 7.79e-12; v * h3 */
-    const int32_t alpha_sp_h2 = t2 + INT32_C(1991659372);             /* Q37, [0.0142784, 0.0144912], err <= 7.79e-12; c = 0.0144912292; h2 = c2 + v * h3 */
-    const int32_t t3 = parr_mulhi_asr(alpha_u, alpha_sp_h2, 2u);      /* Q33, [-1.29911e-10, 0.00716424], err <= 1.34e-10; v * h2 */
-    const int32_t alpha_sp_h1 = t3 + INT32_C(-1995311154);            /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.23228479; h1 = c1 + v * h2 */
-    const int32_t t4 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u);      /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
-    const int32_t alpha_sp_h0 = t4 + INT32_C(1199381129);             /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);         /* Q29, [-0.785398, 0.523599], err <= 2.93e-09; sin(alpha) = x * P(u) */
-    const int32_t t5 = parr_mulhi(alpha_u, INT32_C(129932934));       /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.90866575e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
-    const int32_t c_alpha_h3 = t5 + INT32_C(-1482894892);             /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
-    const int32_t t6 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);       /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
-    const int32_t c_alpha_h2 = t6 + INT32_C(1114390641);              /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
-    const int32_t t7 = parr_mulhi_asr(alpha_u, c_alpha_h2, 1u);       /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
-    const int32_t c_alpha_h1 = t7 + INT32_C(-1339721570);             /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
-    const int32_t t8 = parr_mulhi(alpha_u, c_alpha_h1);               /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
-    const int32_t c_alpha_h0 = t8 + INT32_C(536870912);               /* Q29, [0.691575, 1], err <= 2.85e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t beta_x = beta * INT32_C(1024);                      /* Q31, [-0.6875, 0.6875], err <= 0; beta / 2^m degrees (exact) */
-    const int32_t beta_u = parr_mulhi(beta_x, beta_x);                /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t t9 = parr_mulhi(beta_u, INT32_C(-58925289));        /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951488e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
-    const int32_t beta_sp_h2 = t9 + INT32_C(1991642607);              /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
-    const int32_t t10 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);       /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
-    const int32_t beta_sp_h1 = t10 + INT32_C(-1995311132);            /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
-    const int32_t t11 = parr_mulhi_asr(beta_u, beta_sp_h1, 3u);       /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
-    const int32_t beta_sp_h0 = t11 + INT32_C(1199381129);             /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);            /* Q30, [-0.383972, 0.383972], err <= 1.4e-09; sin(beta) = x * P(u) */
-    const int32_t t12 = parr_mulhi(beta_u, INT32_C(-46104545));       /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = t12 + INT32_C(1114374008);              /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
-    const int32_t t13 = parr_mulhi_asr(beta_u, c_beta_h2, 3u);        /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
-    const int32_t c_beta_h1 = t13 + INT32_C(-1339721527);             /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t t14 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);        /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
-    const int32_t c_beta_h0 = t14 + INT32_C(1073741824);              /* Q30, [0.926283, 1], err <= 1.36e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t gamma_x = gamma * INT32_C(512);                     /* Q31, [-0.5625, 0.5625], err <= 0; gamma / 2^m degrees (exact) */
-    const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);             /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t t15 = parr_mulhi(gamma_u, INT32_C(-234086031));     /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
-    const int32_t gamma_sp_h2 = t15 + INT32_C(1991532975);            /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
-    const int32_t t16 = parr_mulhi_asr(gamma_u, gamma_sp_h2, 2u);     /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
-    const int32_t gamma_sp_h1 = t16 + INT32_C(-1995310654);           /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
-    const int32_t t17 = parr_mulhi_asr(gamma_u, gamma_sp_h1, 1u);     /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
-    const int32_t gamma_sp_h0 = t17 + INT32_C(1199381129);            /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);         /* Q29, [-0.628319, 0.628319], err <= 3.03e-09; sin(gamma) = x * P(u) */
-    const int32_t t18 = parr_mulhi(gamma_u, INT32_C(130738186));      /* Q39, [-1.87436e-12, 1.88113e-05], err <= 1.87e-12; c = 5.94528437e-05 (Q41); cos(gamma) polynomial in u; Horner: c4 * v */
-    const int32_t c_gamma_h3 = t18 + INT32_C(-1483037703);            /* Q39, [-0.00269763, -0.00267882], err <= 1.87e-12; c = -0.00269762987; h3 = c3 + v * h4 */
-    const int32_t t19 = parr_mulhi_asr(gamma_u, c_gamma_h3, 3u);      /* Q34, [-0.000853547, 2.51236e-12], err <= 6.13e-11; v * h3 */
-    const int32_t c_gamma_h2 = t19 + INT32_C(1114391626);             /* Q34, [0.0640126, 0.0648661], err <= 6.13e-11; c = 0.0648661299; h2 = c2 + v * h3 */
-    const int32_t t20 = parr_mulhi_asr(gamma_u, c_gamma_h2, 1u);      /* Q31, [-5.26073e-10, 0.020524], err <= 5.45e-10; v * h2 */
-    const int32_t c_gamma_h1 = t20 + INT32_C(-1339721579);            /* Q31, [-0.623856, -0.603332], err <= 5.45e-10; c = -0.623856475; h1 = c1 + v * h2 */
-    const int32_t t21 = parr_mulhi(gamma_u, c_gamma_h1);              /* Q29, [-0.197392, 5.81012e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_h0 = t21 + INT32_C(536870912);              /* Q29, [0.802608, 1], err <= 2.71e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t t23 = parr_mulhi(s_alpha, INT32_C(2005222982));     /* Q28, [-0.733369, 0.488913], err <= 6.46e-09; c = 0.933754715 (Q31); 7559142440960*s_alpha/8095426259571 */
-    const int32_t t24 = parr_mulhi(c_alpha_h0, INT32_C(-82031849));   /* Q28, [-0.0381991, -0.0264175], err <= 3.96e-09; c = -0.0381990564 (Q31); -34359738368*c_alpha/899491806619 */
-    const int32_t t25 = t24 + t23;                                    /* Q28, [-0.771568, 0.462495], err <= 1.04e-08; -34359738368*c_alpha/899491806619 + 7559142440960*s_alpha/809542625... */
-    const int32_t t27 = parr_mulhi(c_alpha_h0, INT32_C(-1580471316)); /* Q30, [-0.183991, -0.127244], err <= 1.47e-09; c = -0.183991077 (Q33); -302365697638400*c_alpha/1643371530692913 */
-    const int32_t t28 = parr_mulhi(c_beta_h0, INT32_C(-1885789638));  /* Q30, [-0.43907, -0.406703], err <= 1.59e-09; c = -0.439069615 (Q32); -34359738368000*c_beta/78255787175853 */
-    const int32_t t30 = parr_mulhi(s_alpha, INT32_C(-64655645));      /* Q30, [-0.00394108, 0.00591162], err <= 9.77e-10; c = -0.00752690772 (Q33); -1374389534720*s_alpha/182596836743657 */
-    const int32_t t31 = t27 + t28;                                    /* Q30, [-0.623061, -0.533946], err <= 3.06e-09; -302365697638400*c_alpha/1643371530692913 - 34359738368000*c_beta/7... */
-    const int32_t t32 = t31 + t30;                                    /* Q30, [-0.627002, -0.528035], err <= 4.03e-09; -302365697638400*c_alpha/1643371530692913 - 34359738368000*c_beta/7... */
-    const int32_t t34 = parr_mulhi(s_alpha, INT32_C(-1580471316));    /* Q30, [-0.0963375, 0.144506], err <= 1.48e-09; c = -0.183991077 (Q33); -302365697638400*s_alpha/1643371530692913 */
-    const int32_t t36 = parr_mulhi(c_alpha_h0, INT32_C(64655645));    /* Q30, [0.00520542, 0.00752691], err <= 9.83e-10; c = 0.00752690772 (Q33); 1374389534720*c_alpha/182596836743657 */
-    const int32_t t37 = t34 + t36;                                    /* Q30, [-0.0911321, 0.152033], err <= 2.46e-09; 1374389534720*c_alpha/182596836743657 - 302365697638400*s_alpha/164... */
-    const int32_t t38 = parr_mullo(s_beta, s_gamma, 26u);             /* Q33, [-0.241257, 0.241257], err <= 2.16e-09; s_beta*s_gamma */
-    const int32_t t46 = parr_mulhi(s_beta, INT32_C(-1093757990));     /* Q28, [-0.39113, 0.39113], err <= 5.22e-09; c = -1.01864151 (Q30); -2748779069440*s_beta/2698475419857 */
-    const int32_t t49 = parr_mulhi(c_alpha_h0, INT32_C(1728640502));  /* Q29, [0.278345, 0.40248], err <= 3.07e-09; c = 0.402480481 (Q32); 94489280512000*c_alpha/234767361527559 */
-    const int32_t t50 = parr_mulhi(c_beta_h0, INT32_C(-431037632));   /* Q29, [-0.200718, -0.185921], err <= 2.32e-09; c = -0.200717539 (Q31); -109951162777600*c_beta/547790510230971 */
-    const int32_t t51 = parr_mulhi(s_alpha, INT32_C(70717111));       /* Q29, [-0.0129317, 0.00862111], err <= 1.99e-09; c = 0.0164651105 (Q32); 429496729600*s_alpha/26085262391951 */
-    const int32_t t52 = t50 + t51;                                    /* Q29, [-0.213649, -0.1773], err <= 4.31e-09; -109951162777600*c_beta/547790510230971 + 429496729600*s_alpha/2608... */
-    const int32_t t53 = t52 + t49;                                    /* Q29, [0.0646962, 0.22518], err <= 7.38e-09; 94489280512000*c_alpha/234767361527559 - 109951162777600*c_beta/547... */
-    const int32_t t55 = parr_mulhi(s_alpha, INT32_C(-1728640502));    /* Q29, [-0.210738, 0.316107], err <= 3.09e-09; c = -0.402480481 (Q32); -94489280512000*s_alpha/234767361527559 */
-    const int32_t t57 = parr_mulhi(c_alpha_h0, INT32_C(70717111));    /* Q29, [0.0113869, 0.0164651], err <= 2.01e-09; c = 0.0164651105 (Q32); 429496729600*c_alpha/26085262391951 */
-    const int32_t t58 = t55 + t57;                                    /* Q29, [-0.199351, 0.332573], err <= 5.1e-09; 429496729600*c_alpha/26085262391951 - 94489280512000*s_alpha/234767... */
-    const int32_t t59 = parr_mullo(c_gamma_h0, s_beta, 27u);          /* Q32, [-0.383972, 0.383972], err <= 2.67e-09; c_gamma*s_beta */
-    const int32_t t61 = parr_mullo(s_gamma, t53, 30u);                /* Q28, [-0.141485, 0.141485], err <= 9.05e-09; s_gamma*(94489280512000*c_alpha/234767361527559 - 109951162777600*c... */
-    const int32_t t62 = parr_mulhi_asr(t59, t58, 1u);                 /* Q28, [-0.127699, 0.127699], err <= 6.57e-09; c_gamma*s_beta*(429496729600*c_alpha/26085262391951 - 9448928051200... */
-    const int32_t t63 = t46 + t61;                                    /* Q28, [-0.532615, 0.532615], err <= 1.43e-08; -2748779069440*s_beta/2698475419857 + s_gamma*(94489280512000*c_alp... */
-    const int32_t t64 = t63 + t62;                                    /* Q28, [-0.660314, 0.660314], err <= 2.08e-08; c_gamma*s_beta*(429496729600*c_alpha/26085262391951 - 9448928051200... */
-    const int32_t t65 = parr_mullo(c_beta_h0, t25, 30u);              /* Q28, [-0.771568, 0.462495], err <= 1.52e-08; c_beta*(-34359738368*c_alpha/899491806619 + 7559142440960*s_alpha/8... */
-    const int32_t t66 = parr_mullo(c_gamma_h0, t32, 31u);             /* Q28, [-0.627002, -0.423805], err <= 9.46e-09; c_gamma*(-302365697638400*c_alpha/1643371530692913 - 34359738368000... */
-    const int32_t t67 = parr_mulhi_asr(t38, t37, 3u);                 /* Q28, [-0.0366791, 0.0366791], err <= 4.65e-09; s_beta*s_gamma*(1374389534720*c_alpha/182596836743657 - 30236569763... */
-    const int32_t t68 = t65 + t66;                                    /* Q28, [-1.39857, 0.0386906], err <= 2.47e-08; c_beta*(-34359738368*c_alpha/899491806619 + 7559142440960*s_alpha/8... */
-    const int32_t t69 = t68 + t67;                                    /* Q28, [-1.43525, 0.0753697], err <= 2.93e-08; c_beta*(-34359738368*c_alpha/899491806619 + 7559142440960*s_alpha/8... */
-    const int32_t t70 = t69 + INT32_C(129295675);                     /* Q28, [-0.953585, 0.557034], err <= 3.11e-08; c = 0.481663924; c_beta*(-34359738368*c_alpha/899491806619 + 7559142440960*s_alpha/8... */
-    const int32_t t_l1 = t70 + t64;                                   /* Q28, [-1, 1], err <= 5.19e-08; (l1^2 - s_c)/s_h = E + O */
-    const int32_t t_l2 = t70 - t64;                                   /* Q28, [-1, 1], err <= 5.19e-08; (l2^2 - s_c)/s_h = E - O */
-    const int32_t l1_w = t_l1 * INT32_C(4);                           /* Q31, [-0.5, 0.5], err <= 2.6e-08; t_l1 / 2^m, full range (exact) */
-    const int32_t t71 = parr_mulhi(l1_w, INT32_C(-1572365643));       /* Q26, [-5.85752, 5.85752], err <= 3.19e-07; c = -11.715037 (Q27); l1 = sqrt(s_c + s_h t_l1); Horner: c12 * v */
-    const int32_t l1_h11 = t71 + INT32_C(843141061);                  /* Q26, [6.70626, 18.4213], err <= 3.19e-07; c = 12.5637809; h11 = c11 + v * h12 */
-    const int32_t t72 = parr_mulhi(l1_w, l1_h11);                     /* Q25, [-9.21065, 9.21065], err <= 6.67e-07; v * h11 */
-    const int32_t l1_h10 = t72 + INT32_C(-137582980);                 /* Q25, [-13.3109, 5.11036], err <= 6.67e-07; c = -4.10029233; h10 = c10 + v * h11 */
-    const int32_t t73 = parr_mulhi(l1_w, l1_h10);                     /* Q24, [-6.65547, 6.65547], err <= 7.39e-07; v * h10 */
-    const int32_t l1_h9 = t73 + INT32_C(79626358);                    /* Q24, [-1.90937, 11.4016], err <= 7.39e-07; c = 4.74610078; h9 = c9 + v * h10 */
-    const int32_t t74 = parr_mulhi(l1_w, l1_h9);                      /* Q23, [-5.70079, 5.70079], err <= 7.84e-07; v * h9 */
-    const int32_t l1_h8 = t74 + INT32_C(-72089481);                   /* Q23, [-14.2945, -2.89295], err <= 7.84e-07; c = -8.59373581; h8 = c8 + v * h9 */
-    const int32_t t75 = parr_mulhi(l1_w, l1_h8);                      /* Q22, [-7.14726, 7.14726], err <= 1e-06; v * h8 */
-    const int32_t l1_h7 = t75 + INT32_C(42091186);                    /* Q22, [2.88806, 17.1826], err <= 1e-06; c = 10.0353208; h7 = c7 + v * h8 */
-    const int32_t t76 = parr_mulhi(l1_w, l1_h7);                      /* Q21, [-8.59129, 8.59129], err <= 1.42e-06; v * h7 */
-    const int32_t l1_h6 = t76 + INT32_C(-24465846);                   /* Q21, [-20.2575, -3.07493], err <= 1.42e-06; c = -11.6662245; h6 = c6 + v * h7 */
-    const int32_t t77 = parr_mulhi(l1_w, l1_h6);                      /* Q20, [-10.1288, 10.1288], err <= 2.19e-06; v * h6 */
-    const int32_t l1_h5 = t77 + INT32_C(15549054);                    /* Q20, [4.69997, 24.9575], err <= 2.19e-06; c = 14.8287334; h5 = c5 + v * h6 */
-    const int32_t t78 = parr_mulhi(l1_w, l1_h5);                      /* Q19, [-12.4787, 12.4787], err <= 3.65e-06; v * h5 */
-    const int32_t l1_h4 = t78 + INT32_C(-10605294);                   /* Q19, [-32.7067, -7.74925], err <= 3.65e-06; c = -20.227993; h4 = c4 + v * h5 */
-    const int32_t t79 = parr_mulhi(l1_w, l1_h4);                      /* Q18, [-16.3534, 16.3534], err <= 6.49e-06; v * h4 */
-    const int32_t l1_h3 = t79 + INT32_C(8084697);                     /* Q18, [14.4873, 47.194], err <= 6.49e-06; c = 30.8406715; h3 = c3 + v * h4 */
-    const int32_t t80 = parr_mulhi(l1_w, l1_h3);                      /* Q17, [-23.597, 23.597], err <= 1.21e-05; v * h3 */
-    const int32_t l1_h2 = t80 + INT32_C(-7703841);                    /* Q17, [-82.3727, -35.1786], err <= 1.21e-05; c = -58.7756424; h2 = c2 + v * h3 */
-    const int32_t t81 = parr_mulhi(l1_w, l1_h2);                      /* Q16, [-41.1864, 41.1863], err <= 2.34e-05; v * h2 */
-    const int32_t l1_h1 = t81 + INT32_C(14682309);                    /* Q16, [182.848, 265.221], err <= 2.34e-05; c = 224.034256; h1 = c1 + v * h2 */
-    const int32_t t82 = parr_mullo(l1_w, l1_h1, 27u);                 /* Q20, [-132.61, 132.61], err <= 1.96e-05; v * h1 */
-    const int32_t l1_h0 = t82 + INT32_C(447714710);                   /* Q20, [294.364, 559.584], err <= 2.32e-05; c = 426.97402; h0 = c0 + v * h1 */
-    const int32_t l2_w = t_l2 * INT32_C(4);                           /* Q31, [-0.5, 0.5], err <= 2.6e-08; t_l2 / 2^m, full range (exact) */
-    const int32_t t83 = parr_mulhi(l2_w, INT32_C(-1572365643));       /* Q26, [-5.85752, 5.85752], err <= 3.19e-07; c = -11.715037 (Q27); l2 = sqrt(s_c + s_h t_l2); Horner: c12 * v */
-    const int32_t l2_h11 = t83 + INT32_C(843141061);                  /* Q26, [6.70626, 18.4213], err <= 3.19e-07; c = 12.5637809; h11 = c11 + v * h12 */
-    const int32_t t84 = parr_mulhi(l2_w, l2_h11);                     /* Q25, [-9.21065, 9.21065], err <= 6.67e-07; v * h11 */
-    const int32_t l2_h10 = t84 + INT32_C(-137582980);                 /* Q25, [-13.3109, 5.11036], err <= 6.67e-07; c = -4.10029233; h10 = c10 + v * h11 */
-    const int32_t t85 = parr_mulhi(l2_w, l2_h10);                     /* Q24, [-6.65547, 6.65547], err <= 7.39e-07; v * h10 */
-    const int32_t l2_h9 = t85 + INT32_C(79626358);                    /* Q24, [-1.90937, 11.4016], err <= 7.39e-07; c = 4.74610078; h9 = c9 + v * h10 */
-    const int32_t t86 = parr_mulhi(l2_w, l2_h9);                      /* Q23, [-5.70079, 5.70079], err <= 7.84e-07; v * h9 */
-    const int32_t l2_h8 = t86 + INT32_C(-72089481);                   /* Q23, [-14.2945, -2.89295], err <= 7.84e-07; c = -8.59373581; h8 = c8 + v * h9 */
-    const int32_t t87 = parr_mulhi(l2_w, l2_h8);                      /* Q22, [-7.14726, 7.14726], err <= 1e-06; v * h8 */
-    const int32_t l2_h7 = t87 + INT32_C(42091186);                    /* Q22, [2.88806, 17.1826], err <= 1e-06; c = 10.0353208; h7 = c7 + v * h8 */
-    const int32_t t88 = parr_mulhi(l2_w, l2_h7);                      /* Q21, [-8.59129, 8.59129], err <= 1.42e-06; v * h7 */
-    const int32_t l2_h6 = t88 + INT32_C(-24465846);                   /* Q21, [-20.2575, -3.07493], err <= 1.42e-06; c = -11.6662245; h6 = c6 + v * h7 */
-    const int32_t t89 = parr_mulhi(l2_w, l2_h6);                      /* Q20, [-10.1288, 10.1288], err <= 2.19e-06; v * h6 */
-    const int32_t l2_h5 = t89 + INT32_C(15549054);                    /* Q20, [4.69997, 24.9575], err <= 2.19e-06; c = 14.8287334; h5 = c5 + v * h6 */
-    const int32_t t90 = parr_mulhi(l2_w, l2_h5);                      /* Q19, [-12.4787, 12.4787], err <= 3.65e-06; v * h5 */
-    const int32_t l2_h4 = t90 + INT32_C(-10605294);                   /* Q19, [-32.7067, -7.74925], err <= 3.65e-06; c = -20.227993; h4 = c4 + v * h5 */
-    const int32_t t91 = parr_mulhi(l2_w, l2_h4);                      /* Q18, [-16.3534, 16.3534], err <= 6.49e-06; v * h4 */
-    const int32_t l2_h3 = t91 + INT32_C(8084697);                     /* Q18, [14.4873, 47.194], err <= 6.49e-06; c = 30.8406715; h3 = c3 + v * h4 */
-    const int32_t t92 = parr_mulhi(l2_w, l2_h3);                      /* Q17, [-23.597, 23.597], err <= 1.21e-05; v * h3 */
-    const int32_t l2_h2 = t92 + INT32_C(-7703841);                    /* Q17, [-82.3727, -35.1786], err <= 1.21e-05; c = -58.7756424; h2 = c2 + v * h3 */
-    const int32_t t93 = parr_mulhi(l2_w, l2_h2);                      /* Q16, [-41.1864, 41.1863], err <= 2.34e-05; v * h2 */
-    const int32_t l2_h1 = t93 + INT32_C(14682309);                    /* Q16, [182.848, 265.221], err <= 2.34e-05; c = 224.034256; h1 = c1 + v * h2 */
-    const int32_t t94 = parr_mullo(l2_w, l2_h1, 27u);                 /* Q20, [-132.61, 132.61], err <= 1.96e-05; v * h1 */
-    const int32_t l2_h0 = t94 + INT32_C(447714710);                   /* Q20, [294.364, 559.584], err <= 2.32e-05; c = 426.97402; h0 = c0 + v * h1 */
+    /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1e-05; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1e-05 */
+    /* ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
+    const int32_t alpha_x = alpha * INT32_C(512);                    /* Q31, [-0.703125, 0.46875], err <= 0; alpha / 2^m degrees (exact) */
+    const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);            /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
+    const int32_t t1 = parr_mulhi(alpha_u, INT32_C(-232644494));     /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = t1 + INT32_C(1991350347);            /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
+    const int32_t t2 = parr_mulhi_asr(alpha_u, alpha_sp_h2, 2u);     /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
+    const int32_t alpha_sp_h1 = t2 + INT32_C(-1995309244);           /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
+    const int32_t t3 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u);     /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
+    const int32_t alpha_sp_h0 = t3 + INT32_C(1199381126);            /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);        /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
+    const int32_t t4 = parr_mulhi(alpha_u, INT32_C(129932934));      /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.90866575e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
+    const int32_t c_alpha_h3 = t4 + INT32_C(-1482894892);            /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
+    const int32_t t5 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);      /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
+    const int32_t c_alpha_h2 = t5 + INT32_C(1114390641);             /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
+    const int32_t t6 = parr_mulhi_asr(alpha_u, c_alpha_h2, 1u);      /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
+    const int32_t c_alpha_h1 = t6 + INT32_C(-1339721570);            /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
+    const int32_t t7 = parr_mulhi(alpha_u, c_alpha_h1);              /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
+    const int32_t t8 = t7 * INT32_C(2);                              /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
+    const int32_t c_alpha_h0 = t8 + INT32_C(1073741824);             /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t beta_x = beta * INT32_C(1024);                     /* Q31, [-0.6875, 0.6875], err <= 0; beta / 2^m degrees (exact) */
+    const int32_t beta_u = parr_mulhi(beta_x, beta_x);               /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
+    const int32_t t9 = parr_mulhi(beta_u, INT32_C(-58925289));       /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951488e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
+    const int32_t beta_sp_h2 = t9 + INT32_C(1991642607);             /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
+    const int32_t t10 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);      /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
+    const int32_t beta_sp_h1 = t10 + INT32_C(-1995311132);           /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
+    const int32_t t11 = parr_mulhi_asr(beta_u, beta_sp_h1, 3u);      /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
+    const int32_t beta_sp_h0 = t11 + INT32_C(1199381129);            /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);           /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
+    const int32_t t12 = parr_mulhi(beta_u, INT32_C(-46104545));      /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
+    const int32_t c_beta_h2 = t12 + INT32_C(1114374008);             /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
+    const int32_t t13 = parr_mulhi_asr(beta_u, c_beta_h2, 3u);       /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
+    const int32_t c_beta_h1 = t13 + INT32_C(-1339721527);            /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
+    const int32_t t14 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);       /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
+    const int32_t c_beta_h0 = t14 + INT32_C(1073741824);             /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t gamma_x = gamma * INT32_C(512);                    /* Q31, [-0.5625, 0.5625], err <= 0; gamma / 2^m degrees (exact) */
+    const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);            /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
+    const int32_t t15 = parr_mulhi(gamma_u, INT32_C(-234086031));    /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
+    const int32_t gamma_sp_h2 = t15 + INT32_C(1991532975);           /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
+    const int32_t t16 = parr_mulhi_asr(gamma_u, gamma_sp_h2, 2u);    /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
+    const int32_t gamma_sp_h1 = t16 + INT32_C(-1995310654);          /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
+    const int32_t t17 = parr_mulhi_asr(gamma_u, gamma_sp_h1, 1u);    /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
+    const int32_t gamma_sp_h0 = t17 + INT32_C(1199381129);           /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);        /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
+    const int32_t t18 = parr_mulhi(gamma_u, INT32_C(-182793959));    /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = t18 + INT32_C(1114263766);            /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
+    const int32_t t19 = parr_mulhi_asr(gamma_u, c_gamma_h2, 1u);     /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
+    const int32_t c_gamma_h1 = t19 + INT32_C(-1339720567);           /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t t20 = parr_mulhi(gamma_u, c_gamma_h1);             /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
+    const int32_t t21 = t20 * INT32_C(2);                            /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
+    const int32_t c_gamma_h0 = t21 + INT32_C(1073741819);            /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
+    const int32_t t23 = s_alpha * INT32_C(4);                        /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
+    const int32_t t24 = parr_mulhi(t23, INT32_C(2005022480));        /* Q30, [-0.733296, 0.488864], err <= 6.07e-09; c = 0.933661349 (Q31); 876860523151360*s_alpha/939163353054847 */
+    const int32_t t25 = parr_mulhi(c_alpha_h0, INT32_C(-164047294)); /* Q30, [-0.0381952, -0.0264149], err <= 1.09e-09; c = -0.0381952371 (Q32); -35871566856192*c_alpha/939163353054847 */
+    const int32_t t26 = t25 + t24;                                   /* Q30, [-0.771491, 0.462449], err <= 7.17e-09; -35871566856192*c_alpha/939163353054847 + 876860523151360*s_alpha/9... */
+    const int32_t t27 = t26 * INT32_C(2);                            /* Q31, [-0.771491, 0.462449], err <= 7.17e-09; renormalise (exact) */
+    const int32_t t28 = parr_mulhi(c_beta_h0, t27);                  /* Q29, [-0.771491, 0.462449], err <= 1.02e-08; c_beta*(-35871566856192*c_alpha/939163353054847 + 876860523151360*s... */
+    const int32_t t29 = c_gamma_h0 * INT32_C(2);                     /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
+    const int32_t t31 = parr_mulhi(c_beta_h0, INT32_C(-1885601078)); /* Q30, [-0.439026, -0.406662], err <= 1.65e-09; c = -0.439025713 (Q32); -412316860416000*c_beta/939163353054847 */
+    const int32_t t33 = parr_mulhi(c_alpha_h0, INT32_C(-790156642)); /* Q30, [-0.183973, -0.127231], err <= 1.56e-09; c = -0.18397268 (Q32); -1209462790553600*c_alpha/6574143471383929 */
+    const int32_t t34 = parr_mulhi(t23, INT32_C(-16162295));         /* Q30, [-0.00394069, 0.00591103], err <= 9.88e-10; c = -0.0075261551 (Q31); -49478023249920*s_alpha/6574143471383929 */
+    const int32_t t35 = t33 + t31;                                   /* Q30, [-0.622998, -0.533893], err <= 3.21e-09; -1209462790553600*c_alpha/6574143471383929 - 412316860416000*c_beta... */
+    const int32_t t36 = t35 + t34;                                   /* Q30, [-0.626939, -0.527982], err <= 4.2e-09; -1209462790553600*c_alpha/6574143471383929 - 412316860416000*c_beta... */
+    const int32_t t37 = t36 * INT32_C(2);                            /* Q31, [-0.626939, -0.527982], err <= 4.2e-09; renormalise (exact) */
+    const int32_t t39 = s_beta * INT32_C(4);                         /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
+    const int32_t t40 = s_gamma * INT32_C(4);                        /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
+    const int32_t t41 = parr_mulhi(t23, INT32_C(-1580313285));       /* Q32, [-0.0963279, 0.144492], err <= 1.27e-09; c = -0.18397268 (Q33); -1209462790553600*s_alpha/6574143471383929 */
+    const int32_t t43 = parr_mulhi(c_alpha_h0, INT32_C(129298360));  /* Q32, [0.0052049, 0.00752616], err <= 2.76e-10; c = 0.0075261551 (Q34); 49478023249920*c_alpha/6574143471383929 */
+    const int32_t t44 = t41 + t43;                                   /* Q32, [-0.091123, 0.152018], err <= 1.55e-09; 49478023249920*c_alpha/6574143471383929 - 1209462790553600*s_alpha/... */
+    const int32_t t45 = t44 * INT32_C(2);                            /* Q33, [-0.091123, 0.152018], err <= 1.55e-09; renormalise (exact) */
+    const int32_t t46 = parr_mulhi(t39, t40);                        /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
+    const int32_t t48 = parr_mulhi_asr(t29, t37, 1u);                /* Q29, [-0.626939, -0.423762], err <= 1.08e-08; c_gamma*(-1209462790553600*c_alpha/6574143471383929 - 4123168604160... */
+    const int32_t t49 = parr_mulhi_asr(t46, t45, 3u);                /* Q29, [-0.0366754, 0.0366754], err <= 2.65e-09; s_beta*s_gamma*(49478023249920*c_alpha/6574143471383929 - 120946279... */
+    const int32_t t50 = t28 + t48;                                   /* Q29, [-1.39843, 0.0386867], err <= 2.1e-08; c_beta*(-35871566856192*c_alpha/939163353054847 + 876860523151360*s... */
+    const int32_t t51 = t50 + t49;                                   /* Q29, [-1.43511, 0.0753621], err <= 2.37e-08; c_beta*(-35871566856192*c_alpha/939163353054847 + 876860523151360*s... */
+    const int32_t t52 = t51 + INT32_C(258565494);                    /* Q29, [-0.95349, 0.556978], err <= 2.44e-08; c = 0.481615763; c_beta*(-35871566856192*c_alpha/939163353054847 + 876860523151360*s... */
+    const int32_t t56 = parr_mulhi(c_alpha_h0, INT32_C(1728467655)); /* Q30, [0.278318, 0.40244], err <= 2.17e-09; c = 0.402440237 (Q32); 377957122048000*c_alpha/939163353054847 */
+    const int32_t t57 = parr_mulhi(c_beta_h0, INT32_C(-861989064));  /* Q30, [-0.200697, -0.185903], err <= 1.31e-09; c = -0.200697469 (Q32); -1319413953331200*c_beta/6574143471383929 */
+    const int32_t t58 = parr_mulhi(t23, INT32_C(35355020));          /* Q30, [-0.0129304, 0.00862025], err <= 1.1e-09; c = 0.0164634641 (Q31); 15461882265600*s_alpha/939163353054847 */
+    const int32_t t59 = t57 + t58;                                   /* Q30, [-0.213628, -0.177282], err <= 2.41e-09; -1319413953331200*c_beta/6574143471383929 + 15461882265600*s_alpha/... */
+    const int32_t t60 = t59 + t56;                                   /* Q30, [0.0646897, 0.225158], err <= 4.58e-09; 377957122048000*c_alpha/939163353054847 - 1319413953331200*c_beta/6... */
+    const int32_t t61 = t60 * INT32_C(8);                            /* Q33, [0.0646897, 0.225158], err <= 4.58e-09; renormalise (exact) */
+    const int32_t t63 = parr_mulhi(t23, INT32_C(-1728467655));       /* Q31, [-0.210717, 0.316076], err <= 2.65e-09; c = -0.402440237 (Q32); -377957122048000*s_alpha/939163353054847 */
+    const int32_t t65 = parr_mulhi(c_alpha_h0, INT32_C(141420081));  /* Q31, [0.0113857, 0.0164635], err <= 5.32e-10; c = 0.0164634642 (Q33); 15461882265600*c_alpha/939163353054847 */
+    const int32_t t66 = t63 + t65;                                   /* Q31, [-0.199331, 0.332539], err <= 3.18e-09; 15461882265600*c_alpha/939163353054847 - 377957122048000*s_alpha/93... */
+    const int32_t t67 = t66 * INT32_C(2);                            /* Q32, [-0.199331, 0.332539], err <= 3.18e-09; renormalise (exact) */
+    const int32_t t68 = parr_mulhi(t29, t39);                        /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
+    const int32_t t74 = parr_mulhi(t39, INT32_C(-546824313));        /* Q29, [-0.391091, 0.391091], err <= 3.74e-09; c = -1.01853965 (Q29); -956575116165120*s_beta/939163353054847 */
+    const int32_t t75 = parr_mulhi_asr(t40, t61, 3u);                /* Q29, [-0.141471, 0.141471], err <= 5.47e-09; s_gamma*(377957122048000*c_alpha/939163353054847 - 1319413953331200... */
+    const int32_t t76 = parr_mulhi_asr(t68, t67, 2u);                /* Q29, [-0.127686, 0.127686], err <= 4.73e-09; c_gamma*s_beta*(15461882265600*c_alpha/939163353054847 - 3779571220... */
+    const int32_t t77 = t74 + t75;                                   /* Q29, [-0.532562, 0.532562], err <= 9.2e-09; -956575116165120*s_beta/939163353054847 + s_gamma*(377957122048000*... */
+    const int32_t t78 = t77 + t76;                                   /* Q29, [-0.660248, 0.660248], err <= 1.39e-08; c_gamma*s_beta*(15461882265600*c_alpha/939163353054847 - 3779571220... */
+    const int32_t t_l1 = t52 + t78;                                  /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; (l1^2 - s_c)/s_h = E + O */
+    const int32_t t_l2 = t52 - t78;                                  /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; (l2^2 - s_c)/s_h = E - O */
+    const int32_t l1_w = t_l1 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 2^m, full range (exact) */
+    const int32_t t79 = parr_mulhi(l1_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
+    const int32_t l1_h9 = t79 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
+    const int32_t t80 = parr_mulhi(l1_w, l1_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
+    const int32_t l1_h8 = t80 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
+    const int32_t t81 = parr_mulhi(l1_w, l1_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
+    const int32_t l1_h7 = t81 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
+    const int32_t t82 = parr_mulhi(l1_w, l1_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
+    const int32_t l1_h6 = t82 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
+    const int32_t t83 = parr_mulhi(l1_w, l1_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
+    const int32_t l1_h5 = t83 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
+    const int32_t t84 = parr_mulhi_asr(l1_w, l1_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
+    const int32_t l1_h4 = t84 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
+    const int32_t t85 = parr_mulhi(l1_w, l1_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
+    const int32_t l1_h3 = t85 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
+    const int32_t t86 = parr_mulhi_asr(l1_w, l1_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
+    const int32_t l1_h2 = t86 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
+    const int32_t t87 = parr_mulhi_asr(l1_w, l1_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l1_h1 = t87 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
+    const int32_t t88 = parr_mulhi_asr(l1_w, l1_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
+    const int32_t l1_h0 = t88 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
+    const int32_t l2_w = t_l2 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 2^m, full range (exact) */
+    const int32_t t89 = parr_mulhi(l2_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
+    const int32_t l2_h9 = t89 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
+    const int32_t t90 = parr_mulhi(l2_w, l2_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
+    const int32_t l2_h8 = t90 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
+    const int32_t t91 = parr_mulhi(l2_w, l2_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
+    const int32_t l2_h7 = t91 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
+    const int32_t t92 = parr_mulhi(l2_w, l2_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
+    const int32_t l2_h6 = t92 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
+    const int32_t t93 = parr_mulhi(l2_w, l2_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
+    const int32_t l2_h5 = t93 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
+    const int32_t t94 = parr_mulhi_asr(l2_w, l2_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
+    const int32_t l2_h4 = t94 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
+    const int32_t t95 = parr_mulhi(l2_w, l2_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
+    const int32_t l2_h3 = t95 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
+    const int32_t t96 = parr_mulhi_asr(l2_w, l2_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
+    const int32_t l2_h2 = t96 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
+    const int32_t t97 = parr_mulhi_asr(l2_w, l2_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l2_h1 = t97 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
+    const int32_t t98 = parr_mulhi_asr(l2_w, l2_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
+    const int32_t l2_h0 = t98 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;
@@ -204,7 +203,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
 
 /* Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).
  * geometry and calibration folded into one polynomial per piece, fitted at generation time.
- * ops: 19 mul, 23 add, 4 scale over 4 pieces; proven error <= 3 nm */
+ * ops: 19 mul, 23 add, 6 scale over 4 pieces; proven error <= 3 nm */
 parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 {
     if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
@@ -250,20 +249,22 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
         }
     } else {
         if (alpha <= INT32_C(949026)) { /* 14.480988 deg */
-            /* DO inside its domain — l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.4e-07 */
-            /* ops: 5 mul, 6 add, 1 scale; proven error <= 2 nm */
+            /* DO inside its domain — l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.3e-07 */
+            /* ops: 5 mul, 6 add, 3 scale; proven error <= 2 nm */
             const int32_t do_d = alpha - INT32_C(474513);              /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg */
             const int32_t do_v = do_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - centre) / 2^m deg (exact) */
             const int32_t do1 = parr_mulhi(do_v, INT32_C(1272702385)); /* Q27, [-4.29107, 4.29107], err <= 7.45e-09; c = 4.74118585 (Q28); l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13; Horner: c5 * v */
             const int32_t do_l1_h4 = do1 + INT32_C(-198757773);        /* Q27, [-5.77193, 2.81021], err <= 7.45e-09; c = -1.48086081; h4 = c4 + v * h5 */
             const int32_t do2 = parr_mulhi(do_v, do_l1_h4);            /* Q26, [-5.22395, 5.22395], err <= 2.16e-08; v * h4 */
-            const int32_t do_l1_h3 = do2 + INT32_C(-285817859);        /* Q26, [-9.48297, 0.964932], err <= 2.16e-08; c = -4.25901799; h3 = c3 + v * h4 */
-            const int32_t do3 = parr_mulhi(do_v, do_l1_h3);            /* Q25, [-8.58267, 8.58267], err <= 4.94e-08; v * h3 */
-            const int32_t do_l1_h2 = do3 + INT32_C(16913899);          /* Q25, [-8.0786, 9.08674], err <= 4.94e-08; c = 0.504073471; h2 = c2 + v * h3 */
-            const int32_t do4 = parr_mulhi(do_v, do_l1_h2);            /* Q24, [-8.22406, 8.22406], err <= 1.04e-07; v * h2 */
-            const int32_t do_l1_h1 = do4 + INT32_C(271120759);         /* Q24, [7.93599, 24.3841], err <= 1.04e-07; c = 16.1600565; h1 = c1 + v * h2 */
-            const int32_t do5 = parr_mulhi_asr(do_v, do_l1_h1, 3u);    /* Q20, [-22.0691, 22.0691], err <= 1.05e-06; v * h1 */
-            const int32_t do_l1_h0 = do5 + INT32_C(441608661);         /* Q20, [399.082, 443.22], err <= 1.59e-06; c = 421.150838; h0 = c0 + v * h1 */
+            const int32_t do3 = do2 * INT32_C(2);                      /* Q27, [-5.22395, 5.22395], err <= 2.16e-08; renormalise (exact) */
+            const int32_t do_l1_h3 = do3 + INT32_C(-571635719);        /* Q27, [-9.48297, 0.964932], err <= 2.16e-08; c = -4.259018; h3 = c3 + v * h4 */
+            const int32_t do4 = parr_mulhi(do_v, do_l1_h3);            /* Q26, [-8.58267, 8.58267], err <= 3.45e-08; v * h3 */
+            const int32_t do5 = do4 * INT32_C(2);                      /* Q27, [-8.58267, 8.58267], err <= 3.45e-08; renormalise (exact) */
+            const int32_t do_l1_h2 = do5 + INT32_C(67655596);          /* Q27, [-8.0786, 9.08674], err <= 3.45e-08; c = 0.504073471; h2 = c2 + v * h3 */
+            const int32_t do6 = parr_mulhi(do_v, do_l1_h2);            /* Q26, [-8.22406, 8.22406], err <= 4.61e-08; v * h2 */
+            const int32_t do_l1_h1 = do6 + INT32_C(1084483038);        /* Q26, [7.93599, 24.3841], err <= 4.61e-08; c = 16.1600566; h1 = c1 + v * h2 */
+            const int32_t do7 = parr_mulhi_asr(do_v, do_l1_h1, 5u);    /* Q20, [-22.0691, 22.0691], err <= 9.95e-07; v * h1 */
+            const int32_t do_l1_h0 = do7 + INT32_C(441608661);         /* Q20, [399.082, 443.22], err <= 1.53e-06; c = 421.150838; h0 = c0 + v * h1 */
             len[0] = do_l1_h0;
             len[1] = do_l1_h0;
             return PARR_OK;
@@ -289,7 +290,7 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 
 /* Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).
  * geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.
- * ops: 34 mul, 38 add, 4 scale over 4 pieces; proven error <= 2 nm */
+ * ops: 34 mul, 38 add, 6 scale over 4 pieces; proven error <= 2 nm */
 parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
 {
     if (beta < PARR_BETA_MIN || beta > PARR_BETA_MAX) {
@@ -350,7 +351,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
     } else {
         if (beta <= INT32_C(949026)) { /* 14.480988 deg */
             /* IN inside its domain — l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 6.1e-07; l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 5.1e-07 */
-            /* ops: 9 mul, 10 add, 1 scale; proven error <= 2 nm */
+            /* ops: 9 mul, 10 add, 3 scale; proven error <= 2 nm */
             const int32_t in_d = beta - INT32_C(474513);               /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg */
             const int32_t in_v = in_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (beta - centre) / 2^m deg (exact) */
             const int32_t in1 = parr_mulhi(in_v, INT32_C(-135710118)); /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.17138166e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
@@ -358,19 +359,21 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t in2 = parr_mulhi_asr(in_v, in_l1_h4, 9u);    /* Q30, [-0.00130297, 0.00130297], err <= 9.32e-10; v * h4 */
             const int32_t in_l1_h3 = in2 + INT32_C(-1411745389);       /* Q30, [-1.31609, -1.31349], err <= 9.32e-10; c = -1.31479035; h3 = c3 + v * h4 */
             const int32_t in3 = parr_mulhi(in_v, in_l1_h3);            /* Q29, [-1.19115, 1.19115], err <= 2.71e-09; v * h3 */
-            const int32_t in_l1_h2 = in3 + INT32_C(1660552);           /* Q29, [-1.18805, 1.19424], err <= 2.71e-09; c = 0.00309301913; h2 = c2 + v * h3 */
-            const int32_t in4 = parr_mulhi_asr(in_v, in_l1_h2, 2u);    /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
-            const int32_t in_l1_h1 = in4 + INT32_C(-1112081603);       /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
-            const int32_t in5 = parr_mulhi_asr(in_v, in_l1_h1, 5u);    /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
-            const int32_t in_l1_h0 = in5 + INT32_C(408898422);         /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
-            const int32_t in6 = parr_mulhi(in_v, INT32_C(3446548));    /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
-            const int32_t in_l2_h3 = in6 + INT32_C(1423793493);        /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
-            const int32_t in7 = parr_mulhi(in_v, in_l2_h3);            /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
-            const int32_t in_l2_h2 = in7 + INT32_C(12828716);          /* Q29, [-1.17754, 1.22533], err <= 2.71e-09; c = 0.0238953456; h2 = c2 + v * h3 */
-            const int32_t in8 = parr_mulhi_asr(in_v, in_l2_h2, 2u);    /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
-            const int32_t in_l2_h1 = in8 + INT32_C(1113795738);        /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
-            const int32_t in9 = parr_mulhi_asr(in_v, in_l2_h1, 5u);    /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
-            const int32_t in_l2_h0 = in9 + INT32_C(443305124);         /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
+            const int32_t in4 = in3 * INT32_C(2);                      /* Q30, [-1.19115, 1.19115], err <= 2.71e-09; renormalise (exact) */
+            const int32_t in_l1_h2 = in4 + INT32_C(3321103);           /* Q30, [-1.18805, 1.19424], err <= 2.71e-09; c = 0.0030930182; h2 = c2 + v * h3 */
+            const int32_t in5 = parr_mulhi_asr(in_v, in_l1_h2, 3u);    /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
+            const int32_t in_l1_h1 = in5 + INT32_C(-1112081603);       /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
+            const int32_t in6 = parr_mulhi_asr(in_v, in_l1_h1, 5u);    /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
+            const int32_t in_l1_h0 = in6 + INT32_C(408898422);         /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
+            const int32_t in7 = parr_mulhi(in_v, INT32_C(3446548));    /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
+            const int32_t in_l2_h3 = in7 + INT32_C(1423793493);        /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
+            const int32_t in8 = parr_mulhi(in_v, in_l2_h3);            /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
+            const int32_t in9 = in8 * INT32_C(2);                      /* Q30, [-1.20144, 1.20144], err <= 2.71e-09; renormalise (exact) */
+            const int32_t in_l2_h2 = in9 + INT32_C(25657431);          /* Q30, [-1.17754, 1.22533], err <= 2.71e-09; c = 0.0238953447; h2 = c2 + v * h3 */
+            const int32_t in10 = parr_mulhi_asr(in_v, in_l2_h2, 3u);   /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
+            const int32_t in_l2_h1 = in10 + INT32_C(1113795738);       /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
+            const int32_t in11 = parr_mulhi_asr(in_v, in_l2_h1, 5u);   /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
+            const int32_t in_l2_h0 = in11 + INT32_C(443305124);        /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
             len[0] = in_l1_h0;
             len[1] = in_l2_h0;
             return PARR_OK;

@@ -4,7 +4,7 @@
  * Inputs:
  *   robot        robot.toml  sha256 8ff5a16c95e4e995ce3dbcc7a0406e6ebad5b8954459004dd160a473a7fb2b69
  *   calibration  calibration.toml  sha256 72d9ab35bc18271ed81ab2758a6f3cc20a4d017b1000470556aa8e7afe55b86b
- * Proven error bound over the MAW: 24 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 18 nm (PARR_ERROR_BOUND_NM).
  */
 
 #ifndef PARR_KINEMATICS_H
@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x4774dc5bu
+#define PARR_GENERATION_ID 0x53a62697u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -30,9 +30,9 @@ extern "C" {
 /* Home length l0 = l1 = l2 at alpha = beta = gamma = 0 (eq. 6): 406.358524 mm */
 #define PARR_L0 INT32_C(426097796)
 
-/* Proven worst-case |C result - exact| over the whole MAW, nanometres (parr_ik 24 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm) */
-#define PARR_ERROR_BOUND_NM 24
-#define PARR_ERROR_BOUND_IK_NM 24
+/* Proven worst-case |C result - exact| over the whole MAW, nanometres (parr_ik 18 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm) */
+#define PARR_ERROR_BOUND_NM 18
+#define PARR_ERROR_BOUND_IK_NM 18
 #define PARR_ERROR_BOUND_IK_DOPL_NM 3
 #define PARR_ERROR_BOUND_IK_INEV_NM 2
 

@@ -87,17 +87,20 @@ class Builder:
         return self._emit((INPUT, name), lambda n: Op(n, INPUT, frac, lo, hi, 0.0, comment=comment), name)
 
     # ---------------------------------------------------------------- exact ops
-    def scale(self, a: str, k: int, unit_exp: int = 0, name: str | None = None, comment: str = "") -> str:
+    def scale(self, a: str, k: int, unit_exp: int = 0, name: str | None = None, comment: str = "",
+              exact_view: bool = False) -> str:
         """The integer a * 2**k (exact), read in units of 2**unit_exp: value a / 2**unit_exp in Q(frac+k+unit_exp).
 
         Changing units by a power of two costs nothing and lets kernels run on a variable of magnitude <= 1,
-        where every Horner product keeps its precision.
+        where every Horner product keeps its precision. exact_view: the op stands for the fixed value itself
+        (error 0); a kernel uses it to bound its own rounding, and accounts for its input's error separately.
         """
         x = self[a]
         u = 2.0**-unit_exp
-        return self._emit((SCALE, a, k, unit_exp), lambda n: Op(n, SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u,
-                                                                x.err * u, a=a, const=2**k, shift=unit_exp,
-                                                                comment=comment), name)
+        err = 0.0 if exact_view else x.err * u
+        return self._emit((SCALE, a, k, unit_exp, exact_view),
+                          lambda n: Op(n, SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u, err, a=a, const=2**k,
+                                       shift=unit_exp, comment=comment), name)
 
     def offset(self, a: str, value: float, name: str | None = None, comment: str = "") -> tuple[str, float]:
         """a - c with c rounded to a's format; returns (name, the exact c subtracted)."""
@@ -110,9 +113,8 @@ class Builder:
 
     # ---------------------------------------------------------------- products
     def mul(self, a: str, b: str, frac: int | None = None, name: str | None = None, comment: str = "",
-            true_range: tuple[float, float] | None = None, reserve: float = 0.0, precise: bool = False) -> str:
-        """a*b in Q(frac) (default: the finest that fits with a shift of 32 or more; precise: the finest
-        that fits at all, at the cost of a shift below 32, i.e. two more instructions on the Cortex-M3).
+            true_range: tuple[float, float] | None = None, reserve: float = 0.0) -> str:
+        """a*b in Q(frac) (default: the finest that fits with a shift of 32 or more, the SMULL high word).
 
         reserve: extra magnitude the format must leave room for (a constant the next op adds).
         """
@@ -123,7 +125,7 @@ class Builder:
         base_err = (x.max_abs + x.err) * y.err + y.max_abs * x.err
         if true_range is not None:   # a tighter proven range of the true value (e.g. from the geometry)
             lo, hi = max(lo, true_range[0] - base_err), min(hi, true_range[1] + base_err)
-        f = self._product_frac(x.frac + y.frac, lo, hi, frac, reserve, precise)
+        f = self._product_frac(x.frac + y.frac, lo, hi, frac, reserve)
         shift = x.frac + y.frac - f
         lsb = 2.0**-f
         key = (MUL, min(a, b), max(a, b), shift)
@@ -144,11 +146,14 @@ class Builder:
         f_range = frac_for_range(max(abs(lo), abs(hi)) + reserve + 1e-300) if frac is None else frac
         # constant format for shift 32: fc = f + 32 - x.frac, limited by the int32 range of the constant
         fc_max = frac_for_range(abs(value))
-        f = min(f_range, fc_max - 32 + x.frac)
-        fc = f + 32 - x.frac
-        shift = 32
-        if frac is not None and f < frac:
-            raise OverflowError(f"{a} * {value}: cannot reach Q{frac}")
+        if frac is None:
+            f = min(f_range, fc_max - 32 + x.frac)
+        else:
+            f = frac   # a forced format the constant cannot reach with shift 32 takes a shift below 32
+        fc = min(f + 32 - x.frac, fc_max)
+        shift = x.frac + fc - f
+        if not 1 <= shift <= 62:
+            raise OverflowError(f"{a} * {value}: cannot reach Q{f}")
         q = quantize(value, fc)
         cq = q * 2.0**-fc
         c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52   # + float64's own rounding
@@ -158,14 +163,13 @@ class Builder:
         return self._emit((MULC, a, q, shift), lambda n: Op(n, MULC, f, lo - lsb, hi, base_err + lsb, a=a,
                                                             const=q, shift=shift, comment=comment), name)
 
-    def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float,
-                      precise: bool = False) -> int:
+    def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float) -> int:
         f_fit = min(frac_for_range(max(abs(lo), abs(hi)) + reserve + 2.0**-30), raw_frac - 1)
         if frac is not None:
             if frac > f_fit:
                 raise OverflowError(f"product cannot be held in Q{frac}")
             f_fit = frac
-        f = f_fit if (frac is not None or precise) else min(raw_frac - 32, f_fit)
+        f = f_fit if frac is not None else min(raw_frac - 32, f_fit)
         if raw_frac - f > 62 or raw_frac - f < 1:
             raise OverflowError(f"product shift {raw_frac - f} out of range")
         return f

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..approx import approximation_error, fit_monomial, poly_value, second_derivative_bound
 from .ir import ADDC, MULC, Builder
-from .rules import SAFE_MAX
+from .rules import SAFE_MAX, frac_for_range
 
 MAX_DEGREE = 16
 
@@ -49,8 +49,21 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
         fmt = out_frac if j == 0 else None
         prod = b.mul(v, acc, frac=fmt, reserve=abs(coeffs[j]), comment=f"v * h{j + 1}",
                      name=f"{prefix}_h{j}" if coeffs[j] == 0 else None)
+        if fmt is None:
+            prod = renormalize(b, prod, abs(coeffs[j]))
         acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
     return acc, rounded
+
+
+def renormalize(b: Builder, prod: str, reserve: float = 0.0) -> str:
+    """Shift a product left (exactly) so the sum that follows uses the whole int32 range.
+
+    The next Horner product then rounds at a finer format; on the Cortex-M3 the shift folds into the add
+    (ADD.W with a shifted operand), so it costs nothing.
+    """
+    p = b[prod]
+    k = frac_for_range(p.max_abs + reserve) - p.frac
+    return b.scale(prod, k, comment="renormalise (exact)") if k > 0 else prod
 
 
 def _add_coeff(b: Builder, acc: str, c: float, rounded: list[float], j: int, name: str, comment: str) -> str:
@@ -73,19 +86,20 @@ def choose_degree(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, t
     raise ValueError(f"no polynomial of degree <= {MAX_DEGREE} meets {target:g} on [{lo}, {hi}]")
 
 
-def normalize(b: Builder, a: str, name: str, comment: str) -> tuple[str, int]:
+def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = False) -> tuple[str, int]:
     """An exact copy of a in units of 2**m with |value| <= 1, shifted left as far as int32 allows.
 
     Returns (op, m): the op's value is a / 2**m. Kernels evaluate their polynomial in this variable.
+    exact_view: see Builder.scale (the kernel bounds its input's error by a Lipschitz constant instead).
     """
     x = b[a]
     m = max(0, math.ceil(math.log2(x.max_abs))) if x.max_abs > 0 else 0
     k = 0
     while x.max_abs * 2.0 ** (x.frac + k + 1) <= SAFE_MAX:
         k += 1
-    if k == 0 and m == 0:
+    if k == 0 and m == 0 and (not exact_view or x.err == 0):
         return a, 0
-    return b.scale(a, k, unit_exp=m, name=name, comment=comment), m
+    return b.scale(a, k, unit_exp=m, name=name, comment=comment, exact_view=exact_view), m
 
 
 def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, str, list[KernelInfo]]:
@@ -124,21 +138,25 @@ def _trim(coeffs: list[float]) -> list[float]:
 
 def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
                 f2_bound: float, out_frac: int | None, target: float, prefix: str, label: str,
-                min_degree: int = 1) -> tuple[str, KernelInfo]:
+                lipschitz: float = 0.0, min_degree: int = 1) -> tuple[str, KernelInfo]:
     """f(v) on the proven [lo, hi] of v's true value, by one polynomial in v (Horner).
 
-    v is first brought to full int32 range with |value| <= 1 (exact), so no Horner step wastes bits.
+    v is first brought to full int32 range with |value| <= 1 (exact), so no Horner step wastes bits. The
+    error of v is not pushed through the Horner ops (interval propagation would overstate it); instead
+    |K^(v^) - f(v)| <= rounding(K^ at v^) + |K - f| on the widened domain + lipschitz * err(v),
+    with lipschitz >= sup |f'| given by the caller.
     """
-    w, m = normalize(b, v, f"{prefix}_w", f"{v} / 2^m, full range (exact)")
+    e_v = b[v].err
+    w, m = normalize(b, v, f"{prefix}_w", f"{v} / 2^m, full range (exact)", exact_view=True)
     unit = 2.0**m
     fw = (lambda t: f(t * unit)) if m else f
-    lo, hi, f2_bound = lo / unit, hi / unit, f2_bound * unit * unit
+    lo, hi, f2_bound = (lo - e_v) / unit, (hi + e_v) / unit, f2_bound * unit * unit
     _, coeffs = choose_degree(fw, lo, hi, target, 0.0, min_degree)
     out, q = horner(b, w, coeffs, out_frac, prefix, label)
     q = _trim(q)
     bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
                                 second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
-    b.widen_error(out, bound.total)
+    b.widen_error(out, bound.total + lipschitz * e_v)
     return out, KernelInfo(out, label, (lo, hi), len(q) - 1, bound.total, out)
 
 
