@@ -16,7 +16,7 @@ FORBIDDEN_PATTERNS = (
     r"__\w*(sf|df)\w*",  # libgcc's soft-float helpers by their generic names (__addsf3, __floatsidf, ...)
     r"(sin|cos|tan|asin|acos|atan|atan2|sqrt|pow|exp|log|floor|ceil|round|lround|fabs|fmod|hypot)[fl]?",
 )
-_FORBIDDEN = re.compile(r"^(?:" + "|".join(FORBIDDEN_PATTERNS) + r")$")
+FORBIDDEN_RE = re.compile(r"^(?:" + "|".join(FORBIDDEN_PATTERNS) + r")$")
 
 
 def undefined_symbols(obj: Path) -> list[str]:
@@ -34,7 +34,7 @@ def undefined_symbols(obj: Path) -> list[str]:
 
 def forbidden_symbols(obj: Path) -> list[str]:
     """The undefined symbols that are float helpers, 64-bit division helpers or libm functions."""
-    return [s for s in undefined_symbols(obj) if _FORBIDDEN.match(s)]
+    return [s for s in undefined_symbols(obj) if FORBIDDEN_RE.match(s)]
 
 
 @dataclass(frozen=True)

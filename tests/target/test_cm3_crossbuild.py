@@ -62,3 +62,20 @@ def test_float_variants_cross_compile_warning_free(arm_gcc: str, fresh_gen, tmp_
     report = build_object(fresh_gen(numeric), tmp_path)
     assert report.compiler_output == ""
     assert set(API) <= {u.function for u in report.stack}
+
+
+@pytest.mark.parametrize("name", ["__aeabi_fmul", "__aeabi_dadd", "__aeabi_d2iz", "__aeabi_ldivmod",
+                                  "__aeabi_uldivmod", "__divdi3", "__udivdi3", "__addsf3", "__floatsidf",
+                                  "sin", "cos", "sqrt", "sqrtf", "floor", "cosl"])
+def test_forbidden_pattern_flags(name: str) -> None:
+    from parr_codegen.target.elfinfo import FORBIDDEN_RE
+
+    assert FORBIDDEN_RE.match(name)
+
+
+@pytest.mark.parametrize("name", ["memcpy", "memset", "__aeabi_lmul", "parr_sin", "sinus", "parr_ik"])
+def test_forbidden_pattern_spares(name: str) -> None:
+    """32x32->64 multiplies and 64-bit shifts are inline on the M3 and allowed; so are the API's own names."""
+    from parr_codegen.target.elfinfo import FORBIDDEN_RE
+
+    assert not FORBIDDEN_RE.match(name)
