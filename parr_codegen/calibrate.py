@@ -37,6 +37,11 @@ DOMAIN_DOC = ("[min, max] measured angle of the motion, with the edge on the neu
               "angle of the first step")
 
 
+#: an off-axis angle (beta in DO/PL, alpha in IN/EV, gamma) above this is worth a warning: the polynomial of the
+#: driving angle is applied to single-axis poses, and such a row was not recorded at one
+OFF_AXIS_WARN_DEG = 1.0
+
+
 @dataclass(frozen=True)
 class CalibrateOptions:
     orders: tuple[int, ...] = (2, 3, 4, 5, 6)
@@ -149,6 +154,20 @@ def step_warnings(steps: dict[str, float], robot: Robot) -> tuple[str, ...]:
     return tuple(out)
 
 
+def off_axis_warnings(meas: Measurements) -> tuple[str, ...]:
+    """One warning per motion whose rows stray from their axis by more than OFF_AXIS_WARN_DEG."""
+    out = []
+    for motion in meas.motions_present():
+        idx = meas.indices(motion)
+        other = meas.beta_deg if MOTION_AXIS[motion] == "alpha" else meas.alpha_deg
+        worst = np.maximum(np.abs(other[idx]), np.abs(meas.gamma_deg[idx]))
+        if worst.max() > OFF_AXIS_WARN_DEG:
+            line = meas.lines[idx[int(worst.argmax())]]
+            out.append(f"warning: {meas.path}:{line}: {motion} row {worst.max():g} deg off its axis (more than "
+                       f"{OFF_AXIS_WARN_DEG:g} deg): the fitted polynomial is applied to single-axis poses")
+    return tuple(out)
+
+
 def _source(meas: Measurements, robot: Robot, opts: CalibrateOptions, steps: dict[str, float]) -> dict[str, Any]:
     t = opts.thresholds
     return {"tool": f"parr-codegen {__version__} calibrate", "measurements": meas.path.name,
@@ -171,7 +190,7 @@ def calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions = Calibra
     steps = steps_at_zero(draft)
     description = f"Calibration fitted by parr-codegen calibrate from {meas.path.name} ({len(meas)} rows)"
     cal = Calibration(tuple(polys), description, _source(meas, robot, opts, steps))
-    return CalibrationResult(cal, fits, steps, step_warnings(steps, robot))
+    return CalibrationResult(cal, fits, steps, off_axis_warnings(meas) + step_warnings(steps, robot))
 
 
 def header_comment(meas: Measurements) -> str:

@@ -27,7 +27,7 @@ from .calibration import BRANCHES, MOTION_AXIS, Calibration, ErrorPolynomial
 from .validation import BranchValidation, overall
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates" / "report"
-AXIS_LABEL = {"alpha": "alpha (deg), DO > 0 > PL", "beta": "beta (deg), IN > 0 > EV"}
+AXIS_LABEL = {"alpha": "alpha (deg): DO > 0, PL < 0", "beta": "beta (deg): IN > 0, EV < 0"}
 
 
 @dataclass(frozen=True)

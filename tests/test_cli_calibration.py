@@ -195,3 +195,23 @@ def test_an_unwritable_output_is_bad_input(sim_csv: Path, tmp_path: Path) -> Non
     (tmp_path / "taken").mkdir()
     result = run("calibrate", sim_csv, "-o", tmp_path / "taken")
     assert result.exit_code == 2 and "cannot write" in result.stderr
+
+
+def test_rows_far_off_their_axis_are_warned_about(sim_csv: Path, tmp_path: Path) -> None:
+    """One DO row moved 2.5 deg off its axis, its strokes moved with the nominal IK so that its error is unchanged."""
+    from parr_codegen.reference import ik_lengths
+    from parr_codegen.robot import load_robot
+
+    def tilt(lines: list[str]) -> list[str]:
+        i = _first(lines, "DO")
+        motion, alpha, beta, l1, l2 = lines[i].split(",")
+        shift = ik_lengths(load_robot(), float(alpha), -2.5) - ik_lengths(load_robot(), float(alpha), float(beta))
+        return _set(_set(_set(lines, i, 2, "-2.5"), i, 3, repr(float(l1) + float(shift[0]))), i, 4,
+                    repr(float(l2) + float(shift[1])))
+
+    bad = _with(sim_csv, tmp_path, tilt)
+    line = _first(bad.read_text().splitlines(), "DO") + 1
+    result = run("calibrate", bad, "-o", tmp_path / "c.toml")
+    assert result.exit_code == 0, result.output
+    assert f"warning: {bad}:{line}: DO row 2.5 deg off its axis" in result.stderr
+    assert "off its axis" not in run("calibrate", sim_csv, "-o", tmp_path / "d.toml").stderr
