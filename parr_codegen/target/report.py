@@ -41,8 +41,9 @@ def size_table(reports: list[VariantReport]) -> list[str]:
     rows = ["| variant | generated .text+.rodata B | generated .data+.bss B | flash incl. libgcc/libm B "
             "| stack B (-fstack-usage, generated only) | PARR_ERROR_BOUND_NM |", "|" + "---|" * 6]
     for r in reports:
+        bound = str(r.error_bound_nm) if r.numeric == "fixed" else "none (unproven baseline)"
         rows.append(f"| {r.numeric} | {r.object_code:,} | {r.object_ram} | {r.linked_code:,} | {r.static_stack} "
-                    f"| {r.error_bound_nm} |")
+                    f"| {bound} |")
     return rows
 
 
