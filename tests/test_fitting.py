@@ -20,7 +20,7 @@ from parr_codegen.fitting import (
     standard_error,
 )
 
-DATA = Path("/work/shared/data") if Path("/work/shared/data").is_dir() else Path(__file__).resolve().parents[2] / "shared" / "data"
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"     # the paper's tables, beside the repository
 STATS_CSV = DATA / "fit_statistics.csv"
 
 
@@ -34,8 +34,7 @@ class PaperRow:
 
 
 def paper_tables() -> dict[tuple[str, str], list[PaperRow]]:
-    if not STATS_CSV.is_file():
-        pytest.skip(f"{STATS_CSV} not available")
+    assert STATS_CSV.is_file(), f"missing {STATS_CSV}: the shared/ folder must sit beside the repository"
     lines = [l for l in STATS_CSV.read_text(encoding="utf-8").splitlines() if l and not l.startswith("#")]
     tables: dict[tuple[str, str], list[PaperRow]] = {}
     for r in csv.DictReader(lines):

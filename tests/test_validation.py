@@ -14,7 +14,7 @@ from parr_codegen.reference import home_length, ik_lengths
 from parr_codegen.robot import load_robot
 from parr_codegen.validation import overall, summary_text, validate
 
-DATA = Path("/work/shared/data") if Path("/work/shared/data").is_dir() else Path(__file__).resolve().parents[2] / "shared" / "data"
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data"     # the paper's tables, beside the repository
 TABLE8 = DATA / "table8_do_validation.csv"
 ROBOT = load_robot()
 CAL = load_calibration()
@@ -22,8 +22,7 @@ TOLERANCE_MM = 0.0015          # the table prints 3 decimals (SPEC.md)
 
 
 def table8_rows() -> list[dict[str, str]]:
-    if not TABLE8.is_file():
-        pytest.skip(f"{TABLE8} not available")
+    assert TABLE8.is_file(), f"missing {TABLE8}: the shared/ folder must sit beside the repository"
     lines = [l for l in TABLE8.read_text(encoding="utf-8").splitlines() if l and not l.startswith("#")]
     return list(csv.DictReader(lines))
 
