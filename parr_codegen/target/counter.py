@@ -167,17 +167,18 @@ class CortexM3:
         out = struct.unpack("<2i", bytes(uc.mem_read(SCRATCH, 8)))
         return CallResult(ret, (out[0], out[1]), t.instructions, t.cycles)
 
-    def run_from_reset(self, vector_table: int, until: str) -> None:
-        """Start as the core does out of reset (SP and PC from the vector table) and run to a function."""
+    def run_from_reset(self, vector_table: int, until: str | None = None, timeout_us: int = CALL_TIMEOUT_US) -> None:
+        """Start as the core does out of reset (SP and PC from the vector table) and run to a function, or,
+        with until=None, until a hook calls emu_stop() (an endless firmware loop)."""
         sp, reset = struct.unpack("<2I", bytes(self.uc.mem_read(vector_table, 8)))
         self.uc.reg_write(UC_ARM_REG_SP, sp)
-        target = self.symbols[until][0]
+        target = self.symbols[until][0] if until else 0xFFFFFFFE
         try:
-            self.uc.emu_start(reset | 1, target, timeout=CALL_TIMEOUT_US)
+            self.uc.emu_start(reset | 1, target, timeout=timeout_us)
         except UcError as exc:
             raise EmulationError(f"from reset: {exc} at pc={self.uc.reg_read(UC_ARM_REG_PC):#x}") from exc
-        if self.uc.reg_read(UC_ARM_REG_PC) != target:
-            raise EmulationError(f"{until} not reached from reset within {CALL_TIMEOUT_US} us")
+        if until and self.uc.reg_read(UC_ARM_REG_PC) != target:
+            raise EmulationError(f"{until} not reached from reset within {timeout_us} us")
 
     def last_mix(self) -> Counter[str]:
         """Executed instructions of the last call by class (ldr-literal, smull, add, ...)."""

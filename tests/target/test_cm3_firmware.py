@@ -139,3 +139,57 @@ def test_reset_handler_copies_data_and_zeroes_bss(emulator: None, tmp_path: Path
     assert RAM_BASE <= data_at < RAM_BASE + RAM_SIZE and RAM_BASE <= bss_at < RAM_BASE + RAM_SIZE
     assert struct.unpack("<4i", bytes(cpu.uc.mem_read(data_at, 16))) == (11, -22, 33, -44)
     assert bytes(cpu.uc.mem_read(bss_at, bss_size)) == bytes(bss_size)
+
+
+SYST_CSR, SYST_RVR = 0xE000E010, 0xE000E014
+EXERCISE_FMT = "<iiI2iiIIi"  # exercise_t: alpha, direction, remainder, pulses[2], status, 2 counters, fault
+
+
+def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
+        firmware: tuple[Path, str], exercise_lib: tuple[ctypes.CDLL, dict[str, int]]) -> None:
+    """The built image itself: from reset it programs SysTick for 1 kHz and, one tick per WFI (the SysTick
+    interrupt stood in for by the emulator), computes the same set-points as the exercise on the host."""
+    from capstone import CS_ARCH_ARM, CS_MODE_MCLASS, CS_MODE_THUMB, Cs
+    from unicorn import UC_HOOK_CODE
+    from unicorn.arm_const import UC_ARM_REG_PC
+
+    from parr_codegen.target.counter import CortexM3
+    from parr_codegen.target.elfinfo import function_symbols, object_symbols
+
+    build, _ = firmware
+    elf = build / "parr_firmware.elf"
+    main_at, main_size = function_symbols(elf)["main"]
+    ticks_at, _ = object_symbols(elf)["g_ticks"]
+    ex_at, ex_size = object_symbols(elf)["g_exercise"]
+    assert ex_size == struct.calcsize(EXERCISE_FMT) == ctypes.sizeof(Exercise)
+    cpu = CortexM3(elf, as_flashed=True)
+    cpu.uc.mem_map(0xE000E000, 0x1000)  # the System Control Space, as plain memory: we read what was written
+    code = bytes(cpu.uc.mem_read(main_at, main_size))
+    (wfi,) = [i.address for i in Cs(CS_ARCH_ARM, CS_MODE_THUMB | CS_MODE_MCLASS).disasm(code, main_at)
+              if i.mnemonic == "wfi"]
+    n_ticks, seen = 2500, [0]
+
+    def on_wfi(uc, address, size, _data) -> None:  # type: ignore[no-untyped-def]
+        if seen[0] == n_ticks:  # n_ticks ticks delivered and processed: the loop is waiting again
+            uc.emu_stop()
+            return
+        seen[0] += 1
+        (ticks,) = struct.unpack("<I", bytes(uc.mem_read(ticks_at, 4)))
+        uc.mem_write(ticks_at, struct.pack("<I", ticks + 1))  # what SysTick_Handler does
+        uc.reg_write(UC_ARM_REG_PC, (address + size) | 1)      # the core wakes past the WFI
+
+    cpu.uc.hook_add(UC_HOOK_CODE, on_wfi, begin=wfi, end=wfi)
+    cpu.run_from_reset(FLASH, until=None, timeout_us=20_000_000)
+    assert seen[0] == n_ticks
+    csr, rvr = (struct.unpack("<I", bytes(cpu.uc.mem_read(a, 4)))[0] for a in (SYST_CSR, SYST_RVR))
+    assert rvr == 8_000_000 // TICK_HZ - 1 and csr == 0b111  # 8 MHz HSI / 1 kHz; enable, interrupt, core clock
+    on_target = struct.unpack(EXERCISE_FMT, bytes(cpu.uc.mem_read(ex_at, ex_size)))
+
+    lib, _ = exercise_lib
+    ex = Exercise()
+    lib.exercise_init(ctypes.byref(ex))
+    for _ in range(n_ticks):
+        lib.exercise_tick(ctypes.byref(ex))
+    on_host = (ex.alpha, ex.direction, ex.remainder, ex.pulses[0], ex.pulses[1], ex.status,
+               ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault)
+    assert on_target == on_host
