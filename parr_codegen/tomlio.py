@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,9 @@ def read_toml(path: str | Path) -> tuple[dict[str, Any], bytes]:
         raise InputError(p, "not UTF-8 text") from exc
     except tomllib.TOMLDecodeError as exc:
         line = getattr(exc, "lineno", None)
+        if line is None:   # Python 3.11's tomllib puts the position only in the message
+            m = re.search(r"at line (\d+)", str(exc))
+            line = int(m.group(1)) if m else None
         raise InputError(p, f"malformed TOML: {exc}", line=line) from exc
     return doc, raw
 

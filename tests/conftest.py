@@ -68,12 +68,13 @@ class HostBuild:
         return out[:, 0], out[:, 1:]
 
 
-def build_host(src_dir: Path, out_dir: Path, extra_flags: list[str] | None = None) -> HostBuild:
+def build_host(src_dir: Path, out_dir: Path, extra_flags: list[str] | None = None,
+               libs: list[str] | None = None) -> HostBuild:
     cc = shutil.which("gcc") or shutil.which("cc")
     assert cc, "a host C compiler (gcc) is needed"
     exe = out_dir / "host_runner"
     cmd = [cc, *HOST_CFLAGS, *(extra_flags or []), f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
-           str(REPO / "tests" / "c" / "host_runner.c"), "-o", str(exe)]
+           str(REPO / "tests" / "c" / "host_runner.c"), "-o", str(exe), *(libs or [])]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return HostBuild(exe)
 

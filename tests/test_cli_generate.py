@@ -1,0 +1,53 @@
+"""`parr-codegen generate` from the command line: defaults, summary, exit codes, nothing half-written."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from parr_codegen.robot import DEFAULT_ROBOT
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "parr_codegen", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_generate_writes_files_and_summary(tmp_path):
+    r = cli("generate", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["parr_kinematics.c", "parr_kinematics.h"]
+    assert "PARR_ERROR_BOUND_NM" in r.stdout and "Q11.20" in r.stdout and "mul" in r.stdout
+
+
+def test_generate_matches_committed_default_output(tmp_path):
+    """firmware_stub/generated/ is what `parr-codegen generate` writes for the bundled inputs."""
+    assert cli("generate", "--out", str(tmp_path)).returncode == 0
+    for name in ("parr_kinematics.h", "parr_kinematics.c"):
+        assert (tmp_path / name).read_text() == (REPO / "firmware_stub" / "generated" / name).read_text()
+
+
+def test_bad_robot_exits_2_and_writes_nothing(tmp_path):
+    bad = tmp_path / "robot.toml"
+    bad.write_text(DEFAULT_ROBOT.read_text().replace("B1 = [120.0, 110.0, -4.5]", 'B1 = [120.0, "x", -4.5]'))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "parr_kinematics.h").write_text("previous\n")
+    r = cli("generate", "--robot", str(bad), "--out", str(out))
+    assert r.returncode == 2
+    assert "robot.toml" in r.stderr and "geometry.B1[1]" in r.stderr
+    assert sorted(p.name for p in out.iterdir()) == ["parr_kinematics.h"]
+    assert (out / "parr_kinematics.h").read_text() == "previous\n"
+
+
+def test_missing_calibration_exits_2(tmp_path):
+    r = cli("generate", "--calibration", str(tmp_path / "none.toml"), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and "none.toml" in r.stderr and not (tmp_path / "o").exists()
+
+
+def test_unknown_backend_exits_2(tmp_path):
+    r = cli("generate", "--numeric", "float16", "--out", str(tmp_path))
+    assert r.returncode == 2 and "float16" in r.stderr
