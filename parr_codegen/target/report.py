@@ -90,7 +90,9 @@ def render(reports: list[VariantReport], meta: BenchMeta) -> str:
         "",
         *function_table(reports),
         "",
-        f"Cycles are an **{CYCLE_ASSUMPTIONS}** (Cortex-M3 TRM instruction timings), not a measurement.",
+        f"Cycles are an **{CYCLE_ASSUMPTIONS}** (Cortex-M3 TRM instruction timings), not a measurement. "
+        f"The microseconds divide them by {CORE_MHZ} MHz; at that clock the STM32F103's flash runs with 2 wait "
+        "states, partly hidden by its prefetch buffer, so a real call takes somewhat longer.",
         "",
         "## Size, static RAM, stack",
         "",
