@@ -14,7 +14,8 @@ domain). That figure is what --tolerance-um gates: it is the largest change of a
 Maxima are searched on a dense grid (<= GRID_STEP_DEG) plus the exact candidates of a piecewise polynomial: every
 breakpoint (MAW ends, 0, domain edges) and every real critical point of the difference on each piece. The maximum
 of |a polynomial| on an interval lies at one of those, so the figure is exact, not just grid-accurate. At theta = 0
-the DO/IN piece is commanded; the PL/EV side is represented by the largest float below zero, its limit from below.
+the DO/IN piece is commanded; the PL/EV side ends at the largest double below zero (printed -0.0000 deg), its
+limit from below, both in the per-piece and the per-axis figures.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .calibration import AXIS_MOTIONS, BRANCHES, MOTION_AXIS, MOTIONS, Calibration, ErrorPolynomial
+from .calibration import AXIS_MOTIONS, BRANCHES, MOTION_AXIS, MOTION_SIGN, MOTIONS, Calibration, ErrorPolynomial
 from .robot import Robot
 
 #: grid spacing of the dense search, degrees (the exact critical points make it a cross-check, not the answer)
@@ -194,10 +195,17 @@ def axis_max_change(old: Calibration, new: Calibration, robot: Robot, axis: str,
 
 # ---------------------------------------------------------------- the diff
 
+def _commanded_part(motion: str, dom: tuple[float, float]) -> tuple[float, float]:
+    """The part of a PL/EV domain where that piece is commanded: at theta = 0 the DO/IN piece takes over."""
+    if MOTION_SIGN[motion] < 0 and dom[1] == 0.0 and dom[0] < 0.0:
+        return dom[0], BELOW_ZERO
+    return dom
+
+
 def diff_piece(old: Calibration, new: Calibration, motion: str, branch: str, pulses_per_mm: float) -> PieceDiff:
     po, pn = old.get(motion, branch), new.get(motion, branch)
     dom = common_domain(po.domain_deg, pn.domain_deg)
-    mc = piece_max_change(po, pn, dom, pulses_per_mm) if dom is not None else None
+    mc = piece_max_change(po, pn, _commanded_part(motion, dom), pulses_per_mm) if dom is not None else None
     return PieceDiff(motion, branch, po, pn, coefficient_changes(po, pn), dom, mc)
 
 

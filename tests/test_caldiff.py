@@ -123,9 +123,11 @@ def test_pl_change_peaking_at_neutral_uses_the_limit_from_below(cal: Calibration
     e = 1e-4
     p = cal.get("PL", "l2")
     coeffs = add_to_power(dataclasses.replace(p, coefficients=add_to_power(p, 1, e)), 0, e * DO_EDGE)
-    mc = axis(diff_calibrations(cal, with_poly(cal, "PL", "l2", coefficients=coeffs), robot), "alpha", "l2").max_change
-    assert mc.mm == pytest.approx(e * DO_EDGE, rel=1e-12)
-    assert mc.angle_deg == BELOW_ZERO
+    d = diff_calibrations(cal, with_poly(cal, "PL", "l2", coefficients=coeffs), robot)
+    for mc in (axis(d, "alpha", "l2").max_change, piece(d, "PL", "l2").max_change):
+        assert mc.mm == pytest.approx(e * DO_EDGE, rel=1e-12)
+        assert mc.angle_deg == BELOW_ZERO
+    assert "at alpha = -0.0000 deg" in format_diff(d, "old.toml", "new.toml", 0.0)
     assert new_dl_at_zero_unchanged(cal, with_poly(cal, "PL", "l2", coefficients=coeffs))
 
 
