@@ -39,15 +39,17 @@ bench:
 
 # ---- make regenerate: the recalibration recipe in one step (docs/workflow.md) ----
 # calibrate MEAS -> candidate calibration; validate it on VALID; diff it against CAL (report only); install it as
-# CAL; generate OUT from it; check OUT. The defaults run on simulated data inside build/regenerate/ and touch
-# nothing committed. A real recalibration of the shipped firmware:
+# CAL; generate OUT from it; check OUT. The defaults run on simulated data inside build/regenerate/ (simulate
+# --run 0 to calibrate, --run 1, an independent experiment on the same robot, to validate) and touch nothing
+# committed. VALID defaults to MEAS for real data (in-sample). A real recalibration of the shipped firmware:
 #   make regenerate MEAS=lab/run.csv VALID=lab/check.csv CAL=parr_codegen/data/calibration.toml OUT=$(GEN)
 REGEN     := build/regenerate
 SIM_MEAS  := $(REGEN)/measurements.csv
+SIM_VALID := $(REGEN)/validation.csv
 CAND      := $(REGEN)/candidate/calibration.toml
-SEED      ?= 1
+SEED      ?= 0
 MEAS      ?= $(SIM_MEAS)
-VALID     ?= $(MEAS)
+VALID     ?= $(if $(filter $(SIM_MEAS),$(MEAS)),$(SIM_VALID),$(MEAS))
 CAL       ?= $(REGEN)/calibration.toml
 OUT       ?= $(REGEN)/generated
 REPORT    ?= $(REGEN)/report
@@ -57,10 +59,13 @@ ROBOT_OPT  = $(if $(ROBOT),--robot $(ROBOT))
 regenerate:
 	@mkdir -p $(REGEN)/candidate
 ifeq ($(MEAS),$(SIM_MEAS))
-	$(CLI) simulate --seed $(SEED) -o $(SIM_MEAS)
+	$(CLI) simulate $(ROBOT_OPT) --seed $(SEED) --run 0 -o $(SIM_MEAS)
+endif
+ifeq ($(VALID),$(SIM_VALID))
+	$(CLI) simulate $(ROBOT_OPT) --seed $(SEED) --run 1 -o $(SIM_VALID)
 endif
 	$(CLI) calibrate $(MEAS) $(ROBOT_OPT) -o $(CAND) --report $(REPORT)/calibrate
-	$(CLI) validate $(VALID) --calibration $(CAND) --report $(REPORT)/validate
+	$(CLI) validate $(VALID) $(ROBOT_OPT) --calibration $(CAND) --report $(REPORT)/validate
 	@if [ -f $(CAL) ]; then $(CLI) diff $(CAL) $(CAND) $(ROBOT_OPT) || [ $$? -eq 1 ]; fi
 	@mkdir -p $(dir $(CAL))
 	cp $(CAND) $(CAL)
