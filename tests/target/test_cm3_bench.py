@@ -8,12 +8,13 @@ import pytest
 
 from parr_codegen.calibration import load_calibration
 from parr_codegen.robot import load_robot
+from parr_codegen.target.bench import VariantReport
 
 N = 30  # points per function: enough to exercise every path of the harness, quick
 
 
 @pytest.fixture(scope="module")
-def reports(emulator: None, tmp_path_factory: pytest.TempPathFactory):  # type: ignore[no-untyped-def]
+def reports(emulator: None, tmp_path_factory: pytest.TempPathFactory) -> list[list[VariantReport]]:
     from parr_codegen.target.bench import run_bench
     from parr_codegen.target.command import _generate_into
 
@@ -23,18 +24,18 @@ def reports(emulator: None, tmp_path_factory: pytest.TempPathFactory):  # type: 
     return runs
 
 
-def test_bench_is_deterministic(reports) -> None:  # type: ignore[no-untyped-def]
+def test_bench_is_deterministic(reports: list[list[VariantReport]]) -> None:
     first, second = reports
     assert first == second
 
 
-def test_fixed_point_errors_within_its_bound(reports) -> None:  # type: ignore[no-untyped-def]
+def test_fixed_point_errors_within_its_bound(reports: list[list[VariantReport]]) -> None:
     fixed = next(r for r in reports[0] if r.numeric == "fixed")
     for f in fixed.functions:
         assert 0 <= f.max_error_nm <= fixed.error_bound_nm, f
 
 
-def test_integer_code_is_cheaper_than_soft_float(reports) -> None:  # type: ignore[no-untyped-def]
+def test_integer_code_is_cheaper_than_soft_float(reports: list[list[VariantReport]]) -> None:
     by = {r.numeric: {f.function: f for f in r.functions} for r in reports[0]}
     for fn in by["fixed"]:
         fixed, f32, f64 = (by[v][fn].mean_all for v in ("fixed", "float32", "float64"))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -32,7 +33,7 @@ def test_no_float_helper_64bit_division_or_libm_symbol(committed_obj: ObjectRepo
     assert committed_obj.forbidden == ()
 
 
-def test_symbol_check_catches_the_float_build(arm_gcc: str, fresh_gen, tmp_path: Path) -> None:
+def test_symbol_check_catches_the_float_build(arm_gcc: str, fresh_gen: Callable[[str], Path], tmp_path: Path) -> None:
     """The check above is only worth something if it sees floating point where there is some."""
     report = build_object(fresh_gen("float32"), tmp_path)
     assert any(s.startswith("__aeabi_f") for s in report.forbidden), report.forbidden
@@ -57,7 +58,8 @@ def test_stack_use_static_and_within_budget(committed_obj: ObjectReport) -> None
 
 
 @pytest.mark.parametrize("numeric", ["float32", "float64"])
-def test_float_variants_cross_compile_warning_free(arm_gcc: str, fresh_gen, tmp_path: Path, numeric: str) -> None:
+def test_float_variants_cross_compile_warning_free(arm_gcc: str, fresh_gen: Callable[[str], Path], tmp_path: Path,
+                                                   numeric: str) -> None:
     """The bench's baselines are held to the same warning set as the fixed-point code."""
     report = build_object(fresh_gen(numeric), tmp_path)
     assert report.compiler_output == ""

@@ -150,7 +150,7 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     """The built image itself: from reset it programs SysTick for 1 kHz and, one tick per WFI (the SysTick
     interrupt stood in for by the emulator), computes the same set-points as the exercise on the host."""
     from capstone import CS_ARCH_ARM, CS_MODE_MCLASS, CS_MODE_THUMB, Cs
-    from unicorn import UC_HOOK_CODE
+    from unicorn import UC_HOOK_CODE, Uc
     from unicorn.arm_const import UC_ARM_REG_PC
 
     from parr_codegen.target.counter import CortexM3
@@ -169,7 +169,7 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
               if i.mnemonic == "wfi"]
     n_ticks, seen = 2500, [0]
 
-    def on_wfi(uc, address, size, _data) -> None:  # type: ignore[no-untyped-def]
+    def on_wfi(uc: Uc, address: int, size: int, _data: object) -> None:
         if seen[0] == n_ticks:  # n_ticks ticks delivered and processed: the loop is waiting again
             uc.emu_stop()
             return

@@ -11,7 +11,7 @@ import pytest
 
 from parr_codegen.calibration import AXIS_MOTIONS, Calibration, load_calibration
 from parr_codegen.reference import mp_calibrated_lengths, mp_ik_lengths
-from parr_codegen.robot import load_robot
+from parr_codegen.robot import Robot, load_robot
 from parr_codegen.target import golden
 from parr_codegen.target.build import FIRMWARE_DIR, header_constants
 from parr_codegen.target.toolchain import ToolchainError, cross_compile, cross_link
@@ -83,7 +83,7 @@ def _expected_status(case: Case, lim: Limits, cal: Calibration) -> set[int]:
     return {OK} if verdicts == {OK} else {OK, OUTSIDE_CALIBRATION}
 
 
-def _reference(case: Case, robot, cal: Calibration, frac_bits: int) -> tuple[mpmath.mpf, mpmath.mpf]:
+def _reference(case: Case, robot: Robot, cal: Calibration, frac_bits: int) -> tuple[mpmath.mpf, mpmath.mpf]:
     angles = [mpmath.mpf(v) / 2**frac_bits for v in case.args]
     if case.function == "parr_ik":
         return mp_ik_lengths(robot, *angles)
