@@ -142,11 +142,17 @@ def _grid(lo: float, hi: float, extra: list[float]) -> np.ndarray:
     return np.unique(np.concatenate([np.linspace(lo, hi, n), np.asarray(extra, dtype=float)]))
 
 
+#: values within this relative distance of the maximum are ties (a constant offset differs only by rounding)
+TIE_RTOL = 1e-12
+
+
 def _argmax(theta: np.ndarray, delta_mm: np.ndarray, pulses_per_mm: float) -> MaxChange:
-    """The first angle (lowest theta) at which |delta| is largest: deterministic among ties."""
+    """The largest |delta| and the lowest angle reaching it; without the tie rule a constant offset would be
+    reported at whichever angle float rounding happens to favour."""
     mag = np.abs(delta_mm)
-    i = int(np.argmax(mag))
-    return MaxChange(float(mag[i]), float(theta[i]), pulses_per_mm)
+    peak = float(np.max(mag))
+    i = int(np.argmax(mag >= peak * (1.0 - TIE_RTOL)))
+    return MaxChange(peak, float(theta[i]), pulses_per_mm)
 
 
 def piece_max_change(old: ErrorPolynomial, new: ErrorPolynomial, dom: tuple[float, float],

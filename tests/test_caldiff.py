@@ -65,6 +65,7 @@ def test_constant_offset_in_um_and_pulses(cal: Calibration, robot: Robot) -> Non
     pd = piece(d, "IN", "l2")
     assert [(c.power, c.old, c.new) for c in pd.coefficients] == [(0, p.coefficients[-1], p.coefficients[-1] + 0.010)]
     assert pd.max_change.um == pytest.approx(10.0, abs=1e-9)
+    assert pd.max_change.angle_deg == 0.0                    # a constant offset: reported at the lowest angle
     assert pd.max_change.pulses == pytest.approx(0.010 * 100 / 1.875, abs=1e-9)
     assert axis(d, "beta", "l2").max_change.um == pytest.approx(10.0, abs=1e-9)
     for other in [("alpha", "l1"), ("alpha", "l2"), ("beta", "l1")]:
