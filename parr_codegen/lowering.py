@@ -198,10 +198,10 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
                comment="(l2^2 - s_c)/s_h = E - O")
     outs = []
     for i, t in enumerate((t1, t2)):
-        lo, hi = t_ranges[i]
+        t_lo, t_hi = t_ranges[i]
         label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
-        s_min = s_c + s_h * (lo - b[t].err)
-        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x), lo, hi, s_h * s_h / (4 * s_min**1.5),
+        s_min = s_c + s_h * (t_lo - b[t].err)
+        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x), t_lo, t_hi, s_h * s_h / (4 * s_min**1.5),
                                 LENGTH_FRAC_BITS, SQRT_TARGET, prefix=f"l{i + 1}", label=label,
                                 lipschitz=s_h / (2 * math.sqrt(s_min)))
         outs.append(out)
@@ -268,7 +268,8 @@ def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: s
         d, c = b.offset(x, center_q * scale, name=f"{span.motion.lower()}_d", comment=f"{axis} - {center_q * scale:.6f} deg")
         v, m = normalize(b, d, f"{span.motion.lower()}_v", f"({axis} - centre) / 2^m deg (exact)")
         unit = 2.0**m
-        outs, kernels = [], []
+        outs: list[str] = []
+        kernels: list[KernelInfo] = []
         fns = []
         for i, branch in enumerate(BRANCHES):
             poly = cal.get(span.motion, branch)

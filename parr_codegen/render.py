@@ -102,8 +102,8 @@ def op_comment(op: Op, fracs: dict[str, int]) -> str:
 
 def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
     fracs = {o.name: o.frac for o in ops}
-    rows = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)} for o in ops
-            if o.kind != "input"]
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
+                                  for o in ops if o.kind != "input"]
     width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
     for r in rows:
         r["pad"] = width - len(r["name"]) - len(r["expr"])
@@ -165,12 +165,12 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
     for motions in AXIS_MOTIONS.values():
         for motion in motions:
             p = cal.get(motion, "l1")
-            lo, hi = p.domain_deg
+            d_lo, d_hi = p.domain_deg
             note = " (assumed)" if p.domain_assumed else ""
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(math.ceil(lo / lsb)),
-                            "comment": f"{lo:g} deg{note}"})
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(math.floor(hi / lsb)),
-                            "comment": f"{hi:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(math.ceil(d_lo / lsb)),
+                            "comment": f"{d_lo:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(math.floor(d_hi / lsb)),
+                            "comment": f"{d_hi:g} deg{note}"})
     act = robot.actuator
     funcs = [function_view(f, low) for f in low.functions]
     bound_nm, bound_detail = low.bound_nm, ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)

@@ -53,7 +53,6 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
         raise InputError(path, f"unsupported schema {schema!r} (expected {ROBOT_SCHEMA!r})", field="schema")
     geo = root.sub("geometry")
     geo.reject_unknown({"r_M", "B1", "B2", "A1", "A2"})
-    vec = lambda k: geo.numbers(k, length=3)  # noqa: E731
     lim = root.sub("limits_deg")
     lim.reject_unknown(set(AXES))
     limits: dict[str, tuple[float, float]] = {}
@@ -66,5 +65,9 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
     act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step"})
     actuator = Actuator(act.number("stroke_mm", positive=True), act.integer("pulses_per_step", minimum=1),
                         act.number("mm_per_step", positive=True))
+    def vec(key: str) -> Vec3:
+        x, y, z = geo.numbers(key, length=3)
+        return (x, y, z)
+
     return Robot(name=root.string("name"), r_M=vec("r_M"), B=(vec("B1"), vec("B2")), A=(vec("A1"), vec("A2")),
                  limits_deg=limits, actuator=actuator, source_name=Path(path).name, sha256=sha256_hex(raw))

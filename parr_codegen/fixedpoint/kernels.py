@@ -122,8 +122,15 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, 
         for j, cj in enumerate(q):
             mono[2 * j + (1 if kind == "sin" else 0)] = cj
         mono = _trim(mono)
-        fn = (lambda t: np.sin(k * t)) if kind == "sin" else (lambda t: np.cos(k * t))
-        bound = approximation_error(fn, lambda t, m=mono: poly_value(m, t), -X, X, k * k,
+        trig = np.sin if kind == "sin" else np.cos
+
+        def fn(t: np.ndarray, g: Callable[[np.ndarray], np.ndarray] = trig) -> np.ndarray:
+            return g(k * t)
+
+        def pn(t: np.ndarray, m: list[float] = mono) -> np.ndarray:
+            return poly_value(m, t)
+
+        bound = approximation_error(fn, pn, -X, X, k * k,
                                     second_derivative_bound(mono, X), resolution=target / 64)
         b.widen_error(out, bound.total)
         infos.append(KernelInfo(out, f"{kind}({axis} deg)", (-X, X), len(mono) - 1, bound.total, out))
