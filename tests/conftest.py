@@ -49,6 +49,15 @@ def generated_dir(tmp_path_factory, robot, cal, lowered) -> Path:
     return out
 
 
+def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:
+    """A copy of an input file with one edit, named like the original (messages name the file)."""
+    text = source.read_text()
+    assert old in text, f"{old!r} not in {source.name}"
+    path = tmp_path / source.name
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
 class HostBuild:
     """The generated C compiled for the host with the test driver; call() runs a batch of API calls."""
 

@@ -6,6 +6,8 @@ import dataclasses
 
 import pytest
 
+from conftest import variant_file
+
 from parr_codegen.calibration import (DEFAULT_CALIBRATION, calibration_to_toml, load_calibration)
 from parr_codegen.errors import InputError
 
@@ -33,11 +35,7 @@ def test_correction_is_held_outside_the_domain(cal):
 
 
 def _variant(tmp_path, old: str, new: str):
-    text = DEFAULT_CALIBRATION.read_text()
-    assert old in text
-    path = tmp_path / "calibration.toml"
-    path.write_text(text.replace(old, new, 1))
-    return path
+    return variant_file(tmp_path, DEFAULT_CALIBRATION, old, new)
 
 
 @pytest.mark.parametrize("old, new, words", [

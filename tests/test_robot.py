@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import pytest
 
+from conftest import variant_file
+
 from parr_codegen.errors import InputError
 from parr_codegen.robot import DEFAULT_ROBOT, load_robot
 
@@ -17,11 +19,7 @@ def test_default_robot_is_the_papers(robot):
 
 
 def _variant(tmp_path, old: str, new: str):
-    text = DEFAULT_ROBOT.read_text()
-    assert old in text
-    path = tmp_path / "robot.toml"
-    path.write_text(text.replace(old, new, 1))
-    return path
+    return variant_file(tmp_path, DEFAULT_ROBOT, old, new)
 
 
 @pytest.mark.parametrize("old, new, field, words", [
