@@ -60,7 +60,7 @@ class _Tally:
     instructions: int = 0
     cycles: int = 0
     prev: _Block | None = None
-    code_hooks: int = 0
+    code_hooks: Counter[int] = field(default_factory=Counter)  # address -> times hooked (trace_code only)
     blocks: Counter[tuple[int, int]] = field(default_factory=Counter)
 
 
@@ -128,7 +128,7 @@ class CortexM3:
         t.blocks[key] += 1
 
     def _on_code(self, uc: Uc, address: int, size: int, _data: object) -> None:
-        self._tally.code_hooks += 1
+        self._tally.code_hooks[address] += 1
 
     def paint_stack(self) -> None:
         self.uc.mem_write(RAM_BASE + RAM_SIZE - STACK_REGION, bytes([STACK_PAINT]) * STACK_REGION)
@@ -191,4 +191,26 @@ class CortexM3:
     @property
     def last_code_hooks(self) -> int:
         """Instructions seen by the per-instruction hook in the last call (trace_code=True only)."""
-        return self._tally.code_hooks
+        return sum(self._tally.code_hooks.values())
+
+    def last_unhooked(self) -> list[tuple[int, str, bool]]:
+        """Instructions the block count includes but the code hook did not see, in the last call (trace_code
+        only): (address, text, inside an IT block), once per time missed."""
+        issued: Counter[int] = Counter()  # blocks may overlap (a branch into a block's middle): count by address
+        text: dict[int, tuple[str, bool]] = {}
+        for (address, size), times in self._tally.blocks.items():
+            in_it = 0  # instructions left in the current IT block
+            for insn in self._md.disasm(bytes(self.uc.mem_read(address, size)), address):
+                issued[insn.address] += times
+                text[insn.address] = (f"{insn.mnemonic} {insn.op_str}", in_it > 0)
+                if in_it:
+                    in_it -= 1
+                if insn.mnemonic.startswith("it"):
+                    in_it = len(insn.mnemonic) - 1  # it, itt, ite, ittt, ... : 1 + number of t/e letters
+        out: list[tuple[int, str, bool]] = []
+        for address in sorted(issued):
+            missed = issued[address] - self._tally.code_hooks[address]
+            if missed < 0:
+                raise EmulationError(f"{address:#x} hooked more often than its blocks ran")
+            out += [(address, *text[address])] * missed
+        return out

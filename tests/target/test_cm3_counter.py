@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -77,3 +78,27 @@ def test_unicorn_agrees_with_qemu_on_generated_code(qemu: str, emulator: None, c
     for case, w in zip(cases, want):
         res = cpu.call(case.function, *case.args)
         assert (res.ret, *res.out) == (w.status, w.len0, w.len1), case
+
+
+@pytest.mark.parametrize("numeric,n_points", [("fixed", 200), ("float32", 15), ("float64", 10)])
+def test_block_count_exceeds_code_hooks_only_by_it_skipped_instructions(
+        emulator: None, fresh_gen: Callable[[str], Path], tmp_path: Path, numeric: str, n_points: int) -> None:
+    """On real code (the soft-float library is full of IT blocks): every instruction the block count adds over
+    the per-instruction hook sits inside an IT block, so a block is never counted past where execution left it."""
+    from parr_codegen.target.build import build_object, header_constants, link_call_image
+    from parr_codegen.target.counter import CortexM3
+    from parr_codegen.target.vectors import Limits, random_points
+
+    gen = fresh_gen(numeric)
+    cpu = CortexM3(link_call_image([build_object(gen, tmp_path).obj], tmp_path / "v.elf"), trace_code=True)
+    points = random_points(Limits.from_constants(header_constants(gen, tmp_path)), n_points)
+    skipped_total = 0
+    for fn, pts in points.items():
+        for p in pts:
+            res = cpu.call(fn, *p)
+            unhooked = cpu.last_unhooked()
+            assert all(in_it for _, _, in_it in unhooked), [u for u in unhooked if not u[2]][:5]
+            assert res.instructions == cpu.last_code_hooks + len(unhooked)
+            skipped_total += len(unhooked)
+    if numeric != "fixed":
+        assert skipped_total > 0  # the soft-float routines do skip IT-block instructions: the case is exercised
