@@ -102,3 +102,23 @@ def test_block_count_exceeds_code_hooks_only_by_it_skipped_instructions(
             skipped_total += len(unhooked)
     if numeric != "fixed":
         assert skipped_total > 0  # the soft-float routines do skip IT-block instructions: the case is exercised
+
+
+def test_cycle_table(emulator: None, arm_gcc: str, tmp_path: Path) -> None:
+    """The documented Cortex-M3 costs (TRM instruction timings, P = 2, worst-case multiply/divide)."""
+    from capstone import CS_ARCH_ARM, CS_MODE_MCLASS, CS_MODE_THUMB, Cs
+    from elftools.elf.elffile import ELFFile
+
+    from parr_codegen.target.timing import InsnCost, insn_class, insn_cost
+
+    obj = tmp_path / "timing.o"
+    run_checked([arm_gcc, *CM3_ARCH, "-c", str(ASM.parent / "timing.S"), "-o", str(obj)], "assembling timing.S")
+    with obj.open("rb") as fh:
+        code = ELFFile(fh).get_section_by_name(".text").data()
+    md = Cs(CS_ARCH_ARM, CS_MODE_THUMB | CS_MODE_MCLASS)
+    md.detail = True
+    got = [(insn_class(i), insn_cost(i)) for i in md.disasm(code, 0)][:13]  # stop before the literal pool
+    assert got == [("adds", InsnCost(1, 0)), ("mul", InsnCost(1, 0)), ("mla", InsnCost(2, 0)),
+                   ("smull", InsnCost(5, 0)), ("smlal", InsnCost(7, 0)), ("sdiv", InsnCost(12, 0)),
+                   ("ldr", InsnCost(2, 0)), ("ldr-literal", InsnCost(2, 0)), ("ldrd", InsnCost(3, 0)),
+                   ("str", InsnCost(2, 0)), ("push", InsnCost(6, 0)), ("pop", InsnCost(6, 2)), ("bx", InsnCost(1, 2))]
