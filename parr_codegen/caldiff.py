@@ -21,10 +21,19 @@ limit from below, both in the per-piece and the per-axis figures.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
-from .calibration import AXIS_MOTIONS, BRANCHES, MOTION_AXIS, MOTION_SIGN, MOTIONS, Calibration, ErrorPolynomial
+from .calibration import (
+    AXIS_MOTIONS,
+    BRANCHES,
+    MOTION_AXIS,
+    MOTION_SIGN,
+    MOTIONS,
+    Calibration,
+    ErrorPolynomial,
+)
 from .robot import Robot
 
 #: grid spacing of the dense search, degrees (the exact critical points make it a cross-check, not the answer)
@@ -105,10 +114,13 @@ class CalibrationDiff:
 
 # ---------------------------------------------------------------- polynomial pieces
 
+def _by_power(p: ErrorPolynomial) -> dict[int, float]:
+    return {p.order - i: c for i, c in enumerate(p.coefficients)}
+
+
 def coefficient_changes(old: ErrorPolynomial, new: ErrorPolynomial) -> tuple[CoefficientChange, ...]:
     """Align the coefficients by power (they are stored highest power first) and keep the changed ones."""
-    by_power = lambda p: {p.order - i: c for i, c in enumerate(p.coefficients)}  # noqa: E731
-    o, n = by_power(old), by_power(new)
+    o, n = _by_power(old), _by_power(new)
     powers = sorted(set(o) | set(n), reverse=True)
     changes = (CoefficientChange(k, o.get(k, 0.0), n.get(k, 0.0)) for k in powers)
     return tuple(c for c in changes if c.old != c.new)
@@ -182,7 +194,7 @@ def _axis_candidates(old: Calibration, new: Calibration, axis: str, branch: str,
     cands = list(bps)
     if lim[0] < 0.0 <= lim[1]:
         cands.append(BELOW_ZERO)
-    for lo, hi in zip(bps, bps[1:]):
+    for lo, hi in pairwise(bps):
         pos, neg = AXIS_MOTIONS[axis]
         motion = pos if 0.5 * (lo + hi) >= 0 else neg
         diff = (_held_polynomial(new.get(motion, branch), lo, hi)

@@ -121,7 +121,8 @@ def compare_files(expected: dict[str, str], out_dir: str | Path) -> CheckResult:
 def check(robot: Robot, calibration: Calibration, out_dir: str | Path, numeric: str = "fixed") -> CheckResult:
     """Regenerate in memory from the loaded inputs and compare with out_dir (writes nothing)."""
     require_folder_or_absent(out_dir)   # fail before the (slow) generation, not after it
-    from .generate import generate      # imported here: the generator's SymPy stack loads only when needed
+    # imported here, not at the top: the generator's SymPy stack loads only when a check runs
+    from .generate import generate
 
     return compare_files(generate(robot, calibration, numeric=numeric), out_dir)
 

@@ -12,20 +12,10 @@ import numpy as np
 import pytest
 
 from parr_codegen.caldiff import BELOW_ZERO, diff_calibrations, format_diff
-from parr_codegen.calibration import Calibration, ErrorPolynomial, load_calibration
-from parr_codegen.robot import Actuator, Robot, load_robot
+from parr_codegen.calibration import Calibration, ErrorPolynomial
+from parr_codegen.robot import Actuator, Robot
 
 DO_EDGE = 14.481   # the shipped DO domain's upper edge (Table 8), also the mirrored PL/IN/EV span
-
-
-@pytest.fixture(scope="module")
-def robot() -> Robot:
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
-def cal() -> Calibration:
-    return load_calibration()
 
 
 def with_poly(cal: Calibration, motion: str, branch: str, **changes: object) -> Calibration:

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import pytest
 
-from parr_codegen.calibration import Calibration, load_calibration
+from parr_codegen.calibration import Calibration
 from parr_codegen.check import check, compare_files, format_report
 from parr_codegen.errors import InputError
 from parr_codegen.files import write_atomic
-from parr_codegen.robot import Robot, load_robot
+from parr_codegen.robot import Robot
 
 TEXTS = {"parr_kinematics.h": "#define A 1\n#define B 2\n", "parr_kinematics.c": "int x = 3;\n"}
 
@@ -99,16 +99,6 @@ def test_compare_writes_nothing(tmp_path: Path) -> None:
 
 
 # ---------------------------------------------------------------- with the real generator
-
-@pytest.fixture(scope="module")
-def robot() -> Robot:
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
-def cal() -> Calibration:
-    return load_calibration()
-
 
 @pytest.fixture(scope="module")
 def generated(robot: Robot, cal: Calibration) -> dict[str, str]:

@@ -65,8 +65,8 @@ def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_committed_firmware_is_up_to_date() -> None:
     """What `make check-generated` and CI run, from the repo root, through the installed entry module."""
-    r = subprocess.run([sys.executable, "-m", "parr_codegen", "check"], cwd=REPO, capture_output=True, text=True,
-                       env={**os.environ, "PYTHONPATH": str(REPO)})
+    r = subprocess.run([sys.executable, "-m", "parr_codegen", "check"], cwd=REPO, check=False,
+                       capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(REPO)})
     assert r.returncode == 0, r.stdout + r.stderr
     assert "up to date" in r.stdout
 

@@ -18,7 +18,12 @@ from pathlib import Path
 import pytest
 
 import parr_codegen
-from parr_codegen.calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
+from parr_codegen.calibration import (
+    DEFAULT_CALIBRATION,
+    Calibration,
+    calibration_to_toml,
+    load_calibration,
+)
 from parr_codegen.robot import DEFAULT_ROBOT, Robot, load_robot
 
 REPO = Path(__file__).resolve().parents[1]
@@ -33,16 +38,6 @@ from parr_codegen.robot import load_robot
 files = generate(load_robot(sys.argv[1]), load_calibration(sys.argv[2]), numeric="fixed")
 sys.stdout.write(json.dumps(files, sort_keys=True))
 """
-
-
-@pytest.fixture(scope="module")
-def robot() -> Robot:
-    return load_robot()
-
-
-@pytest.fixture(scope="module")
-def cal() -> Calibration:
-    return load_calibration()
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +95,7 @@ def test_identical_across_hash_seeds_folders_and_environments(tmp_path: Path, ge
 
 def banner(text: str) -> str:
     """The leading comment block of a generated file (up to the first line of code)."""
-    m = re.match(r"\s*/\*.*?\*/", text, re.S)
+    m = re.match(r"\s*/\*.*?\*/", text, re.DOTALL)
     assert m, "a generated file must start with a /* ... */ banner"
     return m.group(0)
 
@@ -111,7 +106,7 @@ def test_banner_records_provenance(generated: dict[str, str], robot: Robot, cal:
         for needle in ("parr-codegen", parr_codegen.__version__, robot.source_name, robot.sha256,
                        cal.source_name, cal.sha256, "fixed", "DO NOT EDIT"):
             assert needle in b, f"{name}: banner lacks {needle!r}"
-        assert re.search(r"regenerate with: parr-codegen generate\b", b, re.I), f"{name}: no regenerate command"
+        assert re.search(r"regenerate with: parr-codegen generate\b", b, re.IGNORECASE), f"{name}: no regenerate command"
 
 
 def test_no_timestamp_no_absolute_path_no_environment(generated: dict[str, str]) -> None:
@@ -163,7 +158,7 @@ def _compiles(folder: Path, header: str, source: str) -> subprocess.CompletedPro
     (folder / "parr_kinematics.h").write_text(header, encoding="utf-8")
     (folder / "parr_kinematics.c").write_text(source, encoding="utf-8")
     cmd = ["gcc", "-std=c99", "-fsyntax-only", "-I", str(folder), str(folder / "parr_kinematics.c")]
-    return subprocess.run(cmd, capture_output=True, text=True)
+    return subprocess.run(cmd, check=False, capture_output=True, text=True)
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a host C compiler")
