@@ -7,10 +7,11 @@ byte for byte; it writes nothing.
 
 Which files count as "extra" (the issue leaves it open): a file in the output folder that the generator did not
 produce now but that looks generated, i.e. a regular, non-hidden file in the folder itself (not in sub-folders)
-whose name starts with the stem of a generated file (`parr_kinematics*`: e.g. a leftover `parr_kinematics_q15.h`
-from an older generator) or whose first lines carry the generator's "DO NOT EDIT" banner. Other files (a README,
-a hand-written `board.h`) are the user's and are ignored. Hidden files are ignored too: a crash of an atomic
-write can leave `.parr_kinematics.h.XXXX.tmp`, which no build picks up.
+whose name starts with the stem of a generated file and ends with one of their suffixes (`parr_kinematics*.c`,
+`parr_kinematics*.h`: e.g. a leftover `parr_kinematics_q15.h` from an older generator), or whose first lines
+carry the generator's "DO NOT EDIT" banner. Other files (a README, a hand-written `board.h`, an object file
+`parr_kinematics.o` from compiling in place) are the user's and are ignored. Hidden files are ignored too: a
+crash of an atomic write can leave `.parr_kinematics.h.XXXX.tmp`, which no build picks up.
 """
 
 from __future__ import annotations
@@ -61,9 +62,9 @@ def unified_diff(name: str, on_disk: str, regenerated: str, out_dir: Path) -> st
     return text
 
 
-def _looks_generated(path: Path, stems: set[str]) -> bool:
+def _looks_generated(path: Path, stems: set[str], suffixes: set[str]) -> bool:
     """The "extra" rule of the module docstring: generated-style name, or the generator's banner."""
-    if any(path.name.startswith(stem) for stem in stems):
+    if path.suffix in suffixes and any(path.name.startswith(stem) for stem in stems):
         return True
     try:
         with path.open("r", encoding="utf-8", errors="replace") as fh:
@@ -82,9 +83,10 @@ def find_extra(expected_names: set[str], out_dir: Path) -> tuple[str, ...]:
     if not out_dir.is_dir():
         return ()
     stems = {_stem(n) for n in expected_names}
+    suffixes = {Path(n).suffix for n in expected_names}
     extra = [p.name for p in out_dir.iterdir()
              if p.is_file() and not p.name.startswith(".") and p.name not in expected_names
-             and _looks_generated(p, stems)]
+             and _looks_generated(p, stems, suffixes)]
     return tuple(sorted(extra))
 
 

@@ -75,6 +75,7 @@ def test_extra_files_are_the_generated_looking_ones_only(tmp_path: Path) -> None
     write_atomic(tmp_path / "legacy.h", "/* parr-codegen 0.0.1\n * DO NOT EDIT - regenerate with: ... */\n")
     write_atomic(tmp_path / "board.h", "/* hand-written */\n")
     write_atomic(tmp_path / "README.txt", "notes\n")
+    write_atomic(tmp_path / "parr_kinematics.o", b"\x7fELF\x01\x01\x01\x00 object code")
     write_atomic(tmp_path / ".parr_kinematics.h.x1y2.tmp", "half-written\n")
     (tmp_path / "parr_kinematics_old").mkdir()
     r = compare_files(TEXTS, tmp_path)
