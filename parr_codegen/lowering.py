@@ -123,10 +123,8 @@ def _interval_of(b: Builder, names: list[str]) -> tuple[float, float]:
     return sum(b[n].lo for n in names), sum(b[n].hi for n in names)
 
 
-def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None,
-               name: str | None = None) -> str:
-    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only);
-    name: a readable name for the op that holds the result."""
+def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None) -> str:
+    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only)."""
     if expr.is_Symbol:
         name = env[expr]
         if frac is None or b[name].frac == frac:
@@ -157,10 +155,9 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
         names = [n if b[n].frac == f else lower_expr(b, t, env, f) for n, t in zip(names, terms)]
         s = names[0]
         for k, n in enumerate(names[1:]):
-            last = k == len(names) - 2 and const == 0
-            s = b.add(s, n, comment=_short(sp.Add(*terms[: k + 2])), name=name if last else None)
+            s = b.add(s, n, comment=_short(sp.Add(*terms[: k + 2])))
         if const != 0:
-            return b.addc(s, float(const), comment=_short(expr), name=name)
+            s = b.addc(s, float(const), comment=_short(expr))
         return s
     if expr.is_Pow and expr.exp.is_Integer and expr.exp > 1:
         return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac)
@@ -193,9 +190,10 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
     o_n = nested(deriv.odd / sp.Rational(s_h))
-    e_name, o_name = lower_expr(b, e_n, env, name="e_even"), lower_expr(b, o_n, env, name="o_odd")
+    e_name, o_name = lower_expr(b, e_n, env), lower_expr(b, o_n, env)
     f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
-    e_name, o_name = lower_expr(b, e_n, env, f, name="e_even"), lower_expr(b, o_n, env, f, name="o_odd")
+    e_name = b.rename(lower_expr(b, e_n, env, f), "e_even")
+    o_name = b.rename(lower_expr(b, o_n, env, f), "o_odd")
     t_ranges = [((lo - s_c) / s_h, (hi - s_c) / s_h) for lo, hi in ranges]
     norm = f"s_c = {s_c:.1f} mm^2, s_h = {s_h:.1f} mm^2"
     t1 = b.add(e_name, o_name, name="t_l1", true_range=t_ranges[0],

@@ -136,66 +136,66 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t t50 = t28 + t48;                                   /* Q29, [-1.39843, 0.0386867], err <= 2.1e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
     const int32_t t51 = t50 + t49;                                   /* Q29, [-1.43511, 0.0753621], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
     const int32_t e_even = t51 + INT32_C(258565494);                 /* Q29, [-0.95349, 0.556978], err <= 2.44e-08; c = 0.481615763; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t55 = parr_mulhi(c_alpha_h0, INT32_C(1728467655)); /* Q30, [0.278318, 0.40244], err <= 2.17e-09; c = 0.402440237 (Q32); 0.4024*c_alpha */
-    const int32_t t56 = parr_mulhi(c_beta_h0, INT32_C(-861989064));  /* Q30, [-0.200697, -0.185903], err <= 1.31e-09; c = -0.200697469 (Q32); -0.2007*c_beta */
-    const int32_t t57 = parr_mulhi(t23, INT32_C(35355020));          /* Q30, [-0.0129304, 0.00862025], err <= 1.1e-09; c = 0.0164634641 (Q31); 0.01646*s_alpha */
-    const int32_t t58 = t56 + t57;                                   /* Q30, [-0.213628, -0.177282], err <= 2.41e-09; -0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t59 = t58 + t55;                                   /* Q30, [0.0646897, 0.225158], err <= 4.58e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t60 = t59 * INT32_C(8);                            /* Q33, [0.0646897, 0.225158], err <= 4.58e-09; renormalise (exact) */
-    const int32_t t62 = parr_mulhi(t23, INT32_C(-1728467655));       /* Q31, [-0.210717, 0.316076], err <= 2.65e-09; c = -0.402440237 (Q32); -0.4024*s_alpha */
-    const int32_t t64 = parr_mulhi(c_alpha_h0, INT32_C(141420081));  /* Q31, [0.0113857, 0.0164635], err <= 5.32e-10; c = 0.0164634642 (Q33); 0.01646*c_alpha */
-    const int32_t t65 = t62 + t64;                                   /* Q31, [-0.199331, 0.332539], err <= 3.18e-09; 0.01646*c_alpha - 0.4024*s_alpha */
-    const int32_t t66 = t65 * INT32_C(2);                            /* Q32, [-0.199331, 0.332539], err <= 3.18e-09; renormalise (exact) */
-    const int32_t t67 = parr_mulhi(t29, t39);                        /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
-    const int32_t t72 = parr_mulhi(t39, INT32_C(-546824313));        /* Q29, [-0.391091, 0.391091], err <= 3.74e-09; c = -1.01853965 (Q29); -1.019*s_beta */
-    const int32_t t73 = parr_mulhi_asr(t40, t60, 3u);                /* Q29, [-0.141471, 0.141471], err <= 5.47e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
-    const int32_t t74 = parr_mulhi_asr(t67, t66, 2u);                /* Q29, [-0.127686, 0.127686], err <= 4.73e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
-    const int32_t t75 = t72 + t73;                                   /* Q29, [-0.532562, 0.532562], err <= 9.2e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
-    const int32_t t76 = t75 + t74;                                   /* Q29, [-0.660248, 0.660248], err <= 1.39e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
-    const int32_t t_l1 = e_even + t76;                               /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182306.8 mm^2, s_h = 95666.4 mm^2 */
-    const int32_t t_l2 = e_even - t76;                               /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182306.8 mm^2, s_h = 95666.4 mm^2 */
+    const int32_t t56 = parr_mulhi(c_alpha_h0, INT32_C(1728467655)); /* Q30, [0.278318, 0.40244], err <= 2.17e-09; c = 0.402440237 (Q32); 0.4024*c_alpha */
+    const int32_t t57 = parr_mulhi(c_beta_h0, INT32_C(-861989064));  /* Q30, [-0.200697, -0.185903], err <= 1.31e-09; c = -0.200697469 (Q32); -0.2007*c_beta */
+    const int32_t t58 = parr_mulhi(t23, INT32_C(35355020));          /* Q30, [-0.0129304, 0.00862025], err <= 1.1e-09; c = 0.0164634641 (Q31); 0.01646*s_alpha */
+    const int32_t t59 = t57 + t58;                                   /* Q30, [-0.213628, -0.177282], err <= 2.41e-09; -0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t60 = t59 + t56;                                   /* Q30, [0.0646897, 0.225158], err <= 4.58e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t61 = t60 * INT32_C(8);                            /* Q33, [0.0646897, 0.225158], err <= 4.58e-09; renormalise (exact) */
+    const int32_t t63 = parr_mulhi(t23, INT32_C(-1728467655));       /* Q31, [-0.210717, 0.316076], err <= 2.65e-09; c = -0.402440237 (Q32); -0.4024*s_alpha */
+    const int32_t t65 = parr_mulhi(c_alpha_h0, INT32_C(141420081));  /* Q31, [0.0113857, 0.0164635], err <= 5.32e-10; c = 0.0164634642 (Q33); 0.01646*c_alpha */
+    const int32_t t66 = t63 + t65;                                   /* Q31, [-0.199331, 0.332539], err <= 3.18e-09; 0.01646*c_alpha - 0.4024*s_alpha */
+    const int32_t t67 = t66 * INT32_C(2);                            /* Q32, [-0.199331, 0.332539], err <= 3.18e-09; renormalise (exact) */
+    const int32_t t68 = parr_mulhi(t29, t39);                        /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
+    const int32_t t74 = parr_mulhi(t39, INT32_C(-546824313));        /* Q29, [-0.391091, 0.391091], err <= 3.74e-09; c = -1.01853965 (Q29); -1.019*s_beta */
+    const int32_t t75 = parr_mulhi_asr(t40, t61, 3u);                /* Q29, [-0.141471, 0.141471], err <= 5.47e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
+    const int32_t t76 = parr_mulhi_asr(t68, t67, 2u);                /* Q29, [-0.127686, 0.127686], err <= 4.73e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
+    const int32_t t77 = t74 + t75;                                   /* Q29, [-0.532562, 0.532562], err <= 9.2e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
+    const int32_t o_odd = t77 + t76;                                 /* Q29, [-0.660248, 0.660248], err <= 1.39e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
+    const int32_t t_l1 = e_even + o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182306.8 mm^2, s_h = 95666.4 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182306.8 mm^2, s_h = 95666.4 mm^2 */
     const int32_t l1_w = t_l1 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 2^m, full range (exact) */
-    const int32_t t77 = parr_mulhi(l1_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
-    const int32_t l1_h9 = t77 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
-    const int32_t t78 = parr_mulhi(l1_w, l1_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
-    const int32_t l1_h8 = t78 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
-    const int32_t t79 = parr_mulhi(l1_w, l1_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
-    const int32_t l1_h7 = t79 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
-    const int32_t t80 = parr_mulhi(l1_w, l1_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
-    const int32_t l1_h6 = t80 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
-    const int32_t t81 = parr_mulhi(l1_w, l1_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
-    const int32_t l1_h5 = t81 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
-    const int32_t t82 = parr_mulhi_asr(l1_w, l1_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
-    const int32_t l1_h4 = t82 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
-    const int32_t t83 = parr_mulhi(l1_w, l1_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
-    const int32_t l1_h3 = t83 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
-    const int32_t t84 = parr_mulhi_asr(l1_w, l1_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
-    const int32_t l1_h2 = t84 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
-    const int32_t t85 = parr_mulhi_asr(l1_w, l1_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l1_h1 = t85 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
-    const int32_t t86 = parr_mulhi_asr(l1_w, l1_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
-    const int32_t l1_h0 = t86 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
+    const int32_t t79 = parr_mulhi(l1_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
+    const int32_t l1_h9 = t79 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
+    const int32_t t80 = parr_mulhi(l1_w, l1_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
+    const int32_t l1_h8 = t80 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
+    const int32_t t81 = parr_mulhi(l1_w, l1_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
+    const int32_t l1_h7 = t81 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
+    const int32_t t82 = parr_mulhi(l1_w, l1_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
+    const int32_t l1_h6 = t82 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
+    const int32_t t83 = parr_mulhi(l1_w, l1_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
+    const int32_t l1_h5 = t83 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
+    const int32_t t84 = parr_mulhi_asr(l1_w, l1_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
+    const int32_t l1_h4 = t84 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
+    const int32_t t85 = parr_mulhi(l1_w, l1_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
+    const int32_t l1_h3 = t85 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
+    const int32_t t86 = parr_mulhi_asr(l1_w, l1_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
+    const int32_t l1_h2 = t86 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
+    const int32_t t87 = parr_mulhi_asr(l1_w, l1_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l1_h1 = t87 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
+    const int32_t t88 = parr_mulhi_asr(l1_w, l1_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
+    const int32_t l1_h0 = t88 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
     const int32_t l2_w = t_l2 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 2^m, full range (exact) */
-    const int32_t t87 = parr_mulhi(l2_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
-    const int32_t l2_h9 = t87 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
-    const int32_t t88 = parr_mulhi(l2_w, l2_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
-    const int32_t l2_h8 = t88 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
-    const int32_t t89 = parr_mulhi(l2_w, l2_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
-    const int32_t l2_h7 = t89 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
-    const int32_t t90 = parr_mulhi(l2_w, l2_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
-    const int32_t l2_h6 = t90 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
-    const int32_t t91 = parr_mulhi(l2_w, l2_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
-    const int32_t l2_h5 = t91 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
-    const int32_t t92 = parr_mulhi_asr(l2_w, l2_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
-    const int32_t l2_h4 = t92 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
-    const int32_t t93 = parr_mulhi(l2_w, l2_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
-    const int32_t l2_h3 = t93 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
-    const int32_t t94 = parr_mulhi_asr(l2_w, l2_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
-    const int32_t l2_h2 = t94 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
-    const int32_t t95 = parr_mulhi_asr(l2_w, l2_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l2_h1 = t95 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
-    const int32_t t96 = parr_mulhi_asr(l2_w, l2_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
-    const int32_t l2_h0 = t96 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
+    const int32_t t89 = parr_mulhi(l2_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
+    const int32_t l2_h9 = t89 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
+    const int32_t t90 = parr_mulhi(l2_w, l2_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
+    const int32_t l2_h8 = t90 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
+    const int32_t t91 = parr_mulhi(l2_w, l2_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
+    const int32_t l2_h7 = t91 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
+    const int32_t t92 = parr_mulhi(l2_w, l2_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
+    const int32_t l2_h6 = t92 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
+    const int32_t t93 = parr_mulhi(l2_w, l2_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
+    const int32_t l2_h5 = t93 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
+    const int32_t t94 = parr_mulhi_asr(l2_w, l2_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
+    const int32_t l2_h4 = t94 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
+    const int32_t t95 = parr_mulhi(l2_w, l2_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
+    const int32_t l2_h3 = t95 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
+    const int32_t t96 = parr_mulhi_asr(l2_w, l2_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
+    const int32_t l2_h2 = t96 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
+    const int32_t t97 = parr_mulhi_asr(l2_w, l2_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l2_h1 = t97 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
+    const int32_t t98 = parr_mulhi_asr(l2_w, l2_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
+    const int32_t l2_h0 = t98 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;

@@ -189,6 +189,17 @@ class Builder:
         key = (kind, a, b) if negate_b else (kind, min(a, b), max(a, b))
         return self._emit(key, lambda n: Op(n, kind, x.frac, lo, hi, err, a=a, b=b, comment=comment), name)
 
+    def rename(self, name: str, new: str) -> str:
+        """Give an op a readable name (references follow); returns the new name."""
+        if new in self._by_name:
+            return name if self._by_name[new] is not self[name] else new
+        ops = [replace(op, name=new if op.name == name else op.name, a=new if op.a == name else op.a,
+                       b=new if op.b == name else op.b) for op in self.ops]
+        self.ops = ops
+        self._by_name = {op.name: op for op in ops}
+        self._memo = {k: (new if v == name else v) for k, v in self._memo.items()}
+        return new
+
     def live_ops(self, outputs: list[str]) -> list[Op]:
         """The ops the outputs depend on, in evaluation order (drops ops left over from format retries)."""
         live: set[str] = set()
