@@ -9,7 +9,9 @@ micrometres and in actuator pulses, with the angle where it happens.
 The per-piece figure alone would miss what the firmware does outside the domains (it holds the correction at the
 nearer edge), so a second figure per axis and branch covers the whole MAW range of the axis with the calibration's
 own evaluation (Calibration.correction: piece rule theta >= 0 -> DO/IN, theta < 0 -> PL/EV, hold outside the
-domain). That figure is what --tolerance-um gates: it is the largest change of any commanded length.
+domain). That figure is what --tolerance-um gates: it is the largest change of any commanded length. Beside it
+stands the set-point step at neutral, dl(0+) - dl(0-), before and after (SPEC.md, hazard 2), since a
+recalibration can make crossing neutral better or worse.
 
 Maxima are searched on a dense grid (<= GRID_STEP_DEG) plus the exact candidates of a piecewise polynomial: every
 breakpoint (MAW ends, 0, domain edges) and every real critical point of the difference on each piece. The maximum
@@ -25,6 +27,7 @@ from itertools import pairwise
 
 import numpy as np
 
+from .calibrate import steps_at_zero
 from .calibration import (
     AXIS_MOTIONS,
     BRANCHES,
@@ -95,6 +98,7 @@ class AxisDiff:
     branch: str
     range_deg: tuple[float, float]
     max_change: MaxChange
+    step_mm: tuple[float, float]    # set-point step dl(0+) - dl(0-) at neutral (SPEC.md, hazard 2): old, new
 
 
 @dataclass(frozen=True)
@@ -208,7 +212,9 @@ def axis_max_change(old: Calibration, new: Calibration, robot: Robot, axis: str,
     lim = robot.limit(axis)
     theta = _grid(lim[0], lim[1], _axis_candidates(old, new, axis, branch, lim))
     delta = new.correction(axis, branch, theta) - old.correction(axis, branch, theta)
-    return AxisDiff(axis, branch, lim, _argmax(theta, delta, robot.actuator.pulses_per_mm))
+    key = f"{axis}_{branch}"
+    steps = (steps_at_zero(old)[key], steps_at_zero(new)[key])
+    return AxisDiff(axis, branch, lim, _argmax(theta, delta, robot.actuator.pulses_per_mm), steps)
 
 
 # ---------------------------------------------------------------- the diff
@@ -274,6 +280,7 @@ def format_diff(d: CalibrationDiff, old_name: str, new_name: str, tolerance_um: 
     lines += ["", "commanded length over the MAW (piece rule at 0, correction held outside each domain):"]
     for a in d.axes:
         lines.append(f"  {a.axis:5s} {a.branch}, {_fmt_domain(a.range_deg)} deg: {_fmt_change(a.max_change, a.axis)}")
+        lines.append(f"        step at {a.axis} = 0 (dl(0+) - dl(0-)): {a.step_mm[0]:+.4f} -> {a.step_mm[1]:+.4f} mm")
     verdict = "exceeds" if d.exceeds(tolerance_um) else "within"
     lines += ["", f"largest change {d.worst_um():.3f} um {verdict} the tolerance of {tolerance_um:g} um"]
     return "\n".join(lines) + "\n"
