@@ -1,7 +1,7 @@
 """An emulated Cortex-M3 (unicorn) that calls functions of an ELF image and counts executed instructions.
 
 Why blocks, not a code hook: unicorn's UC_HOOK_CODE does not fire for an instruction inside an IT block whose
-condition fails (tests/target/test_counter.py shows it), yet the real core issues it (it costs a cycle and
+condition fails (tests/target/test_cm3_counter.py shows it), yet the real core issues it (it costs a cycle and
 counts as executed). A translated block, in contrast, is always run to its end once entered (a block ends at
 the first instruction that may change the flow), IT-skipped instructions included. So the counter hooks block
 entries and counts each block's instructions by disassembling it once (capstone), which is also ~5x fewer
@@ -27,9 +27,9 @@ from .timing import insn_class, insn_cost
 RAM_BASE = 0x20000000
 RAM_SIZE = 64 * 1024
 STOP_ADDR = 0x0FFF0000      # return address of every call: a page holding `b .`, never reached by real code
-SCRATCH = RAM_BASE          # 64 bytes of arguments passed by pointer (len[2])
 STACK_PAINT = 0xA5          # stack watermark pattern
 STACK_REGION = 4096         # painted bytes below the initial SP
+SCRATCH = RAM_BASE + RAM_SIZE - STACK_REGION - 64  # arguments passed by pointer (len[2]), clear of .data/.bss
 CALL_TIMEOUT_US = 2_000_000  # a hang fails fast instead of stalling the bench
 _ARG_REGS = (UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3)
 
@@ -100,6 +100,8 @@ class CortexM3:
         for vaddr, data, memsz in segs:
             if memsz == 0:
                 continue  # .bss when flashed: nothing to program
+            if vaddr < SCRATCH + 64 and vaddr + memsz > SCRATCH:
+                raise EmulationError(f"{elf_path.name}: a segment at {vaddr:#x} overlaps the scratch/stack area")
             start, size = _page_span(vaddr, vaddr + memsz)
             if not any(m <= start and start + size <= m + n for m, n in mapped):
                 self.uc.mem_map(start, size)
