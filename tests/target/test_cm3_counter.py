@@ -122,3 +122,19 @@ def test_cycle_table(emulator: None, arm_gcc: str, tmp_path: Path) -> None:
                    ("smull", InsnCost(5, 0)), ("smlal", InsnCost(7, 0)), ("sdiv", InsnCost(12, 0)),
                    ("ldr", InsnCost(2, 0)), ("ldr-literal", InsnCost(2, 0)), ("ldrd", InsnCost(3, 0)),
                    ("str", InsnCost(2, 0)), ("push", InsnCost(6, 0)), ("pop", InsnCost(6, 2)), ("bx", InsnCost(1, 2))]
+
+
+def test_image_reaching_the_scratch_area_is_refused(emulator: None, arm_gcc: str, tmp_path: Path) -> None:
+    """Arguments by pointer and the stack live at the top of RAM; an image whose data reach them is refused,
+    not silently corrupted (the soft-float images keep newlib's .data at the bottom of RAM)."""
+    from parr_codegen.target.build import C_DIR, FIRMWARE_DIR
+    from parr_codegen.target.counter import CortexM3, EmulationError
+
+    src = tmp_path / "big.c"
+    src.write_text("#include <stdint.h>\nint32_t big[15800] = {1};\nint32_t f(void);\nint32_t f(void)\n{\n"
+                   "    return big[0];\n}\n")
+    elf = tmp_path / "big.elf"
+    run_checked([arm_gcc, *CM3_ARCH, "-O2", "--specs=nano.specs", "-nostartfiles", f"-L{FIRMWARE_DIR}", "-T",
+                 str(C_DIR / "lm3s6965evb.ld"), "-Wl,--entry=f", str(src), "-o", str(elf)], "linking big.c")
+    with pytest.raises(EmulationError, match="overlaps"):
+        CortexM3(elf)
