@@ -11,48 +11,27 @@ import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, TypeVar
+from typing import Annotated
 
 import typer
 
 from .calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, calibrate, header_comment
 from .calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
-from .errors import InputError, ParrError
-from .files import write_atomic
+from .cli_errors import or_exit_2, write_or_exit_2
+from .errors import InputError
 from .fitting import FALLBACKS, SELECTIONS, Thresholds
 from .measurements import read_measurements
 from .robot import DEFAULT_ROBOT, load_robot
 from .simulate import DEFAULT_NOISE_MM, DEFAULT_PASSES, make_robot, measure, recovery, recovery_text, to_csv
 
-EXIT_BAD_INPUT = 2
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
-T = TypeVar("T")
 
 RobotOpt = Annotated[Path, typer.Option("--robot", help="robot description (TOML)", show_default=False)]
 ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
 
 
-def _or_exit_2(action: Callable[[], T]) -> T:
-    """Run action; a ParrError becomes its message on stderr and exit code 2."""
-    try:
-        return action()
-    except ParrError as exc:
-        typer.echo(f"parr-codegen: error: {exc}", err=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from exc
-
-
 def _bad_option(message: str, option: str) -> None:
     raise InputError("<command line>", message, field=option)
-
-
-def _write(files: dict[Path, str | bytes]) -> None:
-    """Write each file atomically, in order; an OS error (no permission, a folder in the way) is bad input, exit 2."""
-    for path, content in files.items():
-        try:
-            write_atomic(path, content)
-        except OSError as exc:
-            typer.echo(f"parr-codegen: error: {path}: cannot write ({exc.strerror})", err=True)
-            raise typer.Exit(EXIT_BAD_INPUT) from exc
 
 
 def _reload(text: str, name: str) -> Calibration:
@@ -103,12 +82,12 @@ def calibrate_command(
     r2_min: Annotated[float, typer.Option("--r2-min", help="criterion (12): R^2 >= this")] = 0.6,
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
-    opts = _or_exit_2(lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
-    rob = _or_exit_2(lambda: load_robot(robot))
-    meas = _or_exit_2(lambda: read_measurements(measurements, rob))
-    result = _or_exit_2(lambda: calibrate(meas, rob, opts))
+    opts = or_exit_2("calibrate", lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
+    rob = or_exit_2("calibrate", lambda: load_robot(robot))
+    meas = or_exit_2("calibrate", lambda: read_measurements(measurements, rob))
+    result = or_exit_2("calibrate", lambda: calibrate(meas, rob, opts))
     text = calibration_to_toml(result.calibration, header_comment(meas))
-    cal = _or_exit_2(lambda: _reload(text, output.name))
+    cal = or_exit_2("calibrate", lambda: _reload(text, output.name))
     files: dict[str, str | bytes] = {}
     if report is not None:
         from .report import build_calibration_report
@@ -119,7 +98,7 @@ def calibrate_command(
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}
-    _write(outputs)
+    write_or_exit_2("calibrate", outputs)
     typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
 
 
@@ -131,9 +110,9 @@ def validate_command(
 ) -> None:
     """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
     from .validation import summary_text, validate
-    rob = _or_exit_2(lambda: load_robot(robot))
-    cal = _or_exit_2(lambda: load_calibration(calibration))
-    meas = _or_exit_2(lambda: read_measurements(validation, rob))
+    rob = or_exit_2("validate", lambda: load_robot(robot))
+    cal = or_exit_2("validate", lambda: load_calibration(calibration))
+    meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
     results = validate(meas, rob, cal)
     files: dict[str, str | bytes] = {}
     if report is not None:
@@ -145,7 +124,7 @@ def validate_command(
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
                    "was held at the domain edge there", err=True)
     if report is not None:
-        _write({report / name: content for name, content in sorted(files.items())})
+        write_or_exit_2("validate", {report / name: content for name, content in sorted(files.items())})
         typer.echo(f"wrote the report in {report}/")
 
 
@@ -162,11 +141,11 @@ def simulate_command(
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
     if noise_mm < 0 or passes < 1 or run < 0:
         bad = "--noise-mm" if noise_mm < 0 else "--passes" if passes < 1 else "--run"
-        _or_exit_2(lambda: _bad_option("need --noise-mm >= 0, --passes >= 1 and --run >= 0", bad))
-    rob = _or_exit_2(lambda: load_robot(robot))
+        or_exit_2("simulate", lambda: _bad_option("need --noise-mm >= 0, --passes >= 1 and --run >= 0", bad))
+    rob = or_exit_2("simulate", lambda: load_robot(robot))
     sim = make_robot(rob, seed, noise_mm)
     if compare is not None:
-        cal = _or_exit_2(lambda: load_calibration(compare))
+        cal = or_exit_2("simulate", lambda: load_calibration(compare))
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
         if output is None:
             return
@@ -174,7 +153,7 @@ def simulate_command(
     if output is None:
         sys.stdout.write(text)
     else:
-        _write({output: text})
+        write_or_exit_2("simulate", {output: text})
         typer.echo(f"wrote {output}", err=True)
 
 

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import typer
 
 from .calibration import DEFAULT_CALIBRATION, load_calibration
-from .errors import ParrError
-from .files import write_all_atomic
+from .cli_errors import or_exit_2, write_or_exit_2
 from .generate import NUMERIC_BACKENDS, design, generate
 from .lowering import Lowered
 from .render import ops_summary
@@ -39,14 +37,11 @@ def generate_command(
     numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
-    try:
-        rob, cal = load_robot(robot), load_calibration(calibration)
-        low = design(rob, cal)
-        files = generate(rob, cal, numeric, lowered=low)
-        write_all_atomic({out / name: text for name, text in files.items()})
-    except ParrError as exc:
-        print(f"parr-codegen generate: error: {exc}", file=sys.stderr)
-        raise typer.Exit(2) from None
+    rob = or_exit_2("generate", lambda: load_robot(robot))
+    cal = or_exit_2("generate", lambda: load_calibration(calibration))
+    low = or_exit_2("generate", lambda: design(rob, cal))
+    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
+    write_or_exit_2("generate", {out / name: text for name, text in sorted(files.items())})
     print(summary(low, out, sorted(files), numeric))
 
 

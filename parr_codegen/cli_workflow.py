@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, TypeVar
+from typing import Annotated
 
 import typer
 
@@ -17,24 +17,14 @@ from .caldiff import diff_calibrations, format_diff
 from .calibration import DEFAULT_CALIBRATION, load_calibration
 from .check import check, format_report
 from .cli_generate import DEFAULT_OUT
-from .errors import InputError, ParrError
+from .cli_errors import EXIT_BAD_INPUT, or_exit_2
+from .errors import InputError
 from .robot import DEFAULT_ROBOT, load_robot
 
-EXIT_OK, EXIT_CHANGED, EXIT_BAD_INPUT = 0, 1, 2
-
-T = TypeVar("T")
+EXIT_OK, EXIT_CHANGED = 0, 1
 
 RobotOpt = Annotated[Path, typer.Option("--robot", help="robot description (TOML)", show_default=False)]
 CalOpt = Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)", show_default=False)]
-
-
-def _or_exit_2(command: str, action: Callable[[], T]) -> T:
-    """Run action; a ParrError (bad input, impossible generation) becomes its message on stderr and exit 2."""
-    try:
-        return action()
-    except ParrError as exc:
-        typer.echo(f"parr-codegen {command}: error: {exc}", err=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from exc
 
 
 def _regenerate_command(robot: Path, calibration: Path, out: Path, numeric: str) -> str:
@@ -60,9 +50,9 @@ def check_command(
     Regenerates in memory from --robot and --calibration and compares byte for byte.
     Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
     """
-    rob = _or_exit_2("check", lambda: load_robot(robot))
-    cal = _or_exit_2("check", lambda: load_calibration(calibration))
-    result = _or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric))
+    rob = or_exit_2("check", lambda: load_robot(robot))
+    cal = or_exit_2("check", lambda: load_calibration(calibration))
+    result = or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric))
     sys.stdout.write(format_report(result))
     if not result.ok:
         typer.echo(f"regenerate with: {_regenerate_command(robot, calibration, out, numeric)}")
@@ -89,10 +79,10 @@ def diff_command(
 
     Exit 0 when no commanded length changes by more than --tolerance-um, 1 otherwise, 2 on bad input.
     """
-    tol = _or_exit_2("diff", lambda: _check_tolerance(tolerance_um))
-    rob = _or_exit_2("diff", lambda: load_robot(robot))
-    cal_old = _or_exit_2("diff", lambda: load_calibration(old))
-    cal_new = _or_exit_2("diff", lambda: load_calibration(new))
+    tol = or_exit_2("diff", lambda: _check_tolerance(tolerance_um))
+    rob = or_exit_2("diff", lambda: load_robot(robot))
+    cal_old = or_exit_2("diff", lambda: load_calibration(old))
+    cal_new = or_exit_2("diff", lambda: load_calibration(new))
     result = diff_calibrations(cal_old, cal_new, rob)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
     if result.exceeds(tol):
