@@ -56,3 +56,16 @@ def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
     for variant in ("fixed", "float32", "float64"):
         for fn in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"):
             assert f"| {variant} | `{fn}` |" in text
+
+
+#: issue 4's budget for the fixed-point code: mean executed instructions per call inside the calibration domain
+INSTRUCTION_TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+
+
+def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]]) -> None:
+    """Counts are deterministic for a given compiler: a generator change that costs speed fails here."""
+    fixed = next(r for r in reports[0] if r.numeric == "fixed")
+    for f in fixed.functions:
+        if f.in_domain:
+            assert f.mean_in_domain <= INSTRUCTION_TARGETS[f.function], f
+        assert f.mean_all <= INSTRUCTION_TARGETS[f.function], f
