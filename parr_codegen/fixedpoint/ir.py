@@ -160,7 +160,9 @@ class Builder:
         base_err = x.max_abs * c_err + abs(value) * x.err   # |x^c^ - xc| <= |x^||c^ - c| + |c||x^ - x|
         lo, hi = _mul_interval(x.lo, x.hi, cq, cq)
         lsb = 2.0**-f
-        return self._emit((MULC, a, q, shift), lambda n: Op(n, MULC, f, lo - lsb, hi, base_err + lsb, a=a,
+        # the key names the constant by its integer AND its format: q/2^fc, not q, is the value
+        key = (MULC, a, q, fc, shift, exact_const, None if exact_const else value)
+        return self._emit(key, lambda n: Op(n, MULC, f, lo - lsb, hi, base_err + lsb, a=a,
                                                             const=q, shift=shift, comment=comment), name)
 
     def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float) -> int:
@@ -218,8 +220,9 @@ class Builder:
         q = quantize(value, x.frac)
         cq = q * 2.0**-x.frac
         c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52
-        return self._emit((ADDC, a, q), lambda n: Op(n, ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a,
-                                                     const=q, comment=comment), name)
+        key = (ADDC, a, q, exact_const, None if exact_const else value)   # c_err depends on the value
+        return self._emit(key, lambda n: Op(n, ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a,
+                                            const=q, comment=comment), name)
 
 
 def _mul_interval(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:
