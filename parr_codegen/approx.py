@@ -12,20 +12,56 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import mpmath
 import numpy as np
-from numpy.polynomial import Chebyshev, Polynomial
 
 #: allowance for float64 evaluation of f and p on the grid, relative to max|f| (each ~1e-16; generous)
 FLOAT64_ALLOWANCE = 1e-13
+FIT_DIGITS = 40
 
 
-def fit_monomial(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, degree: int,
+def fit_monomial(f_mp: Callable[[mpmath.mpf], mpmath.mpf], lo: float, hi: float, degree: int,
                  center: float = 0.0) -> list[float]:
-    """Coefficients a_j (low to high) of p(x) = sum a_j (x - center)^j interpolating f at Chebyshev points."""
-    cheb = Chebyshev.interpolate(f, degree, domain=[lo, hi])
-    half = max(abs(hi - center), abs(lo - center))
-    poly = cheb.convert(kind=Polynomial, domain=[center - half, center + half], window=[-1, 1])
-    return [float(c) / half**j for j, c in enumerate(poly.coef)]
+    """Coefficients a_j (low to high) of p(x) = sum a_j (x - center)^j interpolating f at Chebyshev points.
+
+    Computed in mpmath (f_mp takes and returns mpf), not numpy: numpy's dot products go through a BLAS whose
+    kernel depends on the CPU, and a last-bit difference in a coefficient would change the generated C.
+    """
+    with mpmath.workdps(FIT_DIGITS):
+        n = degree + 1
+        a, b = mpmath.mpf(lo), mpmath.mpf(hi)
+        mid, half = (a + b) / 2, (b - a) / 2
+        nodes = [mpmath.cos(mpmath.pi * (k + mpmath.mpf(1) / 2) / n) for k in range(n)]
+        values = [f_mp(mid + half * t) for t in nodes]
+        cheb = []
+        for j in range(n):
+            c = 2 * mpmath.fsum(v * mpmath.cos(j * mpmath.pi * (k + mpmath.mpf(1) / 2) / n)
+                                for k, v in enumerate(values)) / n
+            cheb.append(c / 2 if j == 0 else c)
+        mono_t = [mpmath.mpf(0)] * n                   # p in t = (x - mid) / half
+        for j, c in enumerate(cheb):
+            for i, t_coeff in enumerate(_chebyshev_t(j)):
+                mono_t[i] += c * t_coeff
+        # t = alpha y + beta with y = x - center
+        alpha, beta = 1 / half, (mpmath.mpf(center) - mid) / half
+        out = [mpmath.mpf(0)] * n
+        for i, m in enumerate(mono_t):
+            for k in range(i + 1):
+                out[k] += m * mpmath.binomial(i, k) * alpha**k * beta ** (i - k)
+        return [float(c) for c in out]
+
+
+def _chebyshev_t(j: int) -> list[int]:
+    """Integer monomial coefficients (low to high) of the Chebyshev polynomial T_j."""
+    prev, cur = [1], [0, 1]
+    if j == 0:
+        return prev
+    for _ in range(j - 1):
+        nxt = [0] + [2 * c for c in cur]
+        for i, c in enumerate(prev):
+            nxt[i] -= c
+        prev, cur = cur, nxt
+    return cur
 
 
 def poly_value(coeffs: list[float], x: np.ndarray) -> np.ndarray:

@@ -45,12 +45,11 @@ def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed", com
     """Return {"parr_kinematics.h": text, "parr_kinematics.c": text} for the chosen numeric backend."""
     if numeric not in NUMERIC_BACKENDS:
         raise ParrError(f"unknown numeric backend {numeric!r} (choose one of {', '.join(NUMERIC_BACKENDS)})")
-    deriv = derive(robot)
-    low = lowered if lowered is not None else lower(robot, calibration, deriv)
+    low = lowered if lowered is not None else design(robot, calibration)
     prov = Provenance(robot.source_name, robot.sha256, calibration.source_name, calibration.sha256,
                       command or default_command(robot, calibration, numeric))
     ctx = context(robot, calibration, low, numeric)
     if numeric == "fixed":
         return render(ctx, prov, "parr_kinematics.c.j2")
-    ctx.update(float_backend.view(calibration, deriv, low, numeric))
+    ctx.update(float_backend.view(calibration, derive(robot), low, numeric))
     return render(ctx, prov, "float_kinematics.c.j2")

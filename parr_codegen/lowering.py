@@ -7,12 +7,15 @@ that both the C templates and the bit-exact Python model (fixedpoint.model) cons
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
+import mpmath
 import numpy as np
 import sympy as sp
 
-from .calibration import AXIS_MOTIONS, BRANCHES, Calibration
+from .approx import second_derivative_bound
+from .calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
 from .errors import GenerationError
 from .fixedpoint.ir import Builder, Op
 from .fixedpoint.kernels import KernelInfo, normalize, poly_kernel, renormalize, sin_cos_deg
@@ -113,7 +116,9 @@ def l_sq_range(robot: Robot, deriv: Derivation) -> tuple[tuple[float, float], ..
         vals = np.broadcast_to(fn(*trig), np.broadcast_shapes(a.shape, b.shape, g.shape))
         steps = [x[1] - x[0] for x in grids]
         margin = sum(2 * lever * math.radians(h) / 2 for h in steps)
-        out.append((float(vals.min()) - margin, float(vals.max()) + margin))
+        # rounded outwards to whole mm^2: a last-bit difference in a CPU's sin/cos cannot move the result,
+        # so the generated constants are the same on every machine
+        out.append((float(math.floor(float(vals.min()) - margin)), float(math.ceil(float(vals.max()) + margin))))
     return tuple(out)
 
 
@@ -186,6 +191,9 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         kernels += infos
     ranges = l_sq_range(robot, deriv)
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
+    if s_lo <= 0:
+        raise GenerationError(f"{robot.source_name}: a leg length may reach zero inside the MAW "
+                              f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
@@ -205,7 +213,9 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         t_lo, t_hi = t_ranges[i]
         label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
         s_min = s_c + s_h * (t_lo - b[t].err)
-        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x), t_lo, t_hi, s_h * s_h / (4 * s_min**1.5),
+        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x),
+                                lambda x: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * x), t_lo, t_hi,
+                                s_h * s_h / (4 * s_min**1.5),
                                 LENGTH_FRAC_BITS, SQRT_TARGET, prefix=f"l{i + 1}", label=label,
                                 lipschitz=s_h / (2 * math.sqrt(s_min)))
         outs.append(out)
@@ -233,7 +243,7 @@ def single_axis_spans(axis: str, cal: Calibration, limits_q: tuple[int, int]) ->
     scale = 2**ANGLE_FRAC_BITS
     pos_m, neg_m = AXIS_MOTIONS[axis]
     spans: list[_Span] = []
-    for motion, (lo_q, hi_q) in ((neg_m, (limits_q[0], -1)), (pos_m, (0, limits_q[1]))):
+    for motion, (lo_q, hi_q) in ((neg_m, (limits_q[0], min(limits_q[1], -1))), (pos_m, (max(limits_q[0], 0), limits_q[1]))):
         if lo_q > hi_q:
             continue
         dlo, dhi = cal.get(motion, "l1").domain_deg
@@ -258,66 +268,95 @@ def _geometry_f2_bound(robot: Robot, l_range: tuple[float, float]) -> float:
     return k * k * B * (l_max + B) / l_min
 
 
+@dataclass(frozen=True)
+class _PieceFunction:
+    """l_i(theta) + dl_i(theta, or its held domain edge) on one piece, in the kernel variable w = (theta - c)/unit."""
+
+    geo: Callable[[np.ndarray], np.ndarray]
+    geo_mp: Callable[[mpmath.mpf], mpmath.mpf]
+    poly: ErrorPolynomial
+    hold: float | None
+    c: float
+    unit: float
+
+    def __call__(self, w: np.ndarray) -> np.ndarray:
+        theta = self.c + self.unit * w
+        dl = self.poly(self.hold) + 0 * w if self.hold is not None else self.poly(theta)
+        return self.geo(theta) + dl
+
+    def mp(self, w: mpmath.mpf) -> mpmath.mpf:
+        theta = mpmath.mpf(self.c) + mpmath.mpf(self.unit) * w
+        at = mpmath.mpf(self.hold) if self.hold is not None else theta
+        return self.geo_mp(theta) + mpmath.polyval([mpmath.mpf(x) for x in self.poly.coefficients], at)
+
+
+def _legs_identical(deriv: Derivation, cal: Calibration, axis: str, motion: str) -> bool:
+    """l1 == l2 on this motion, proven symbolically: the same l^2 polynomial and the same correction."""
+    l_sq = deriv.single_axis_l_sq(axis)
+    p1, p2 = cal.get(motion, "l1"), cal.get(motion, "l2")
+    return bool(sp.expand(l_sq[0] - l_sq[1]) == 0) and p1.coefficients == p2.coefficients
+
+
+def lower_piece(robot: Robot, cal: Calibration, deriv: Derivation, axis: str, span: _Span,
+                f2_geo: float) -> Piece:
+    """One piece of a single-axis function: offset, normalise, one polynomial per distinct leg."""
+    scale = 2.0**-ANGLE_FRAC_BITS
+    tag = span.motion.lower()
+    lo, hi = span.lo_q * scale, span.hi_q * scale
+    center_q = (span.lo_q + span.hi_q) // 2
+    b = Builder(prefix=tag)
+    x = b.input(axis, ANGLE_FRAC_BITS, lo, hi, comment=f"{axis}, degrees (Q{ANGLE_FRAC_BITS})")
+    d, c = b.offset(x, center_q * scale, name=f"{tag}_d", comment=f"{axis} - {center_q * scale:.6f} deg (exact)")
+    v, m = normalize(b, d, f"{tag}_v", f"({axis} - {center_q * scale:.6f}) / {{unit}} deg (exact)")
+    unit = 2.0**m
+    w_lo, w_hi = (lo - c) / unit, (hi - c) / unit
+    geo = [sp.lambdify(theta, e, "numpy") for e in deriv.single_axis_lengths(axis)]
+    geo_mp = [sp.lambdify(theta, e, "mpmath") for e in deriv.single_axis_lengths(axis)]
+    shared = _legs_identical(deriv, cal, axis, span.motion)
+    outs: list[str] = []
+    kernels: list[KernelInfo] = []
+    for i, branch in enumerate(BRANCHES):
+        if i == 1 and shared:
+            outs.append(outs[0])
+            continue
+        poly = cal.get(span.motion, branch)
+        fn = _PieceFunction(geo[i], geo_mp[i], poly, span.hold, c, unit)
+        dl_f2 = 0.0 if span.hold is not None else second_derivative_bound(list(reversed(poly.coefficients)),
+                                                                          max(abs(lo), abs(hi)))
+        where = "inside" if span.hold is None else f"held at {span.hold:g} deg,"
+        label = (f"{'l1 = l2' if shared else branch} in {span.motion} ({where} domain "
+                 f"{poly.domain_deg[0]:g}..{poly.domain_deg[1]:g} deg), eq. {poly.equation or '?'}")
+        out, info = poly_kernel(b, v, fn, fn.mp, w_lo, w_hi, (f2_geo + dl_f2) * unit * unit, LENGTH_FRAC_BITS,
+                                PIECE_TARGET, prefix=f"{tag}_{branch}", label=label)
+        outs.append(out)
+        kernels.append(info)
+    status = STATUS_OK if span.hold is None else STATUS_OUTSIDE
+    return Piece(span.lo_q, span.hi_q, status, tuple(b.live_ops(outs)), (outs[0], outs[1]),
+                 f"{span.motion} {'inside its domain' if span.hold is None else 'outside its domain'}",
+                 max(b[o].err for o in outs), tuple(kernels))
+
+
 def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: str,
                       limits_q: dict[str, tuple[int, int]], l_range: tuple[float, float]) -> FunctionIR:
-    geo = [sp.lambdify(theta, e, "numpy") for e in deriv.single_axis_lengths(axis)]
-    scale = 2.0**-ANGLE_FRAC_BITS
-    pieces = []
     f2_geo = _geometry_f2_bound(robot, l_range)
-    for span in single_axis_spans(axis, cal, limits_q[axis]):
-        lo, hi = span.lo_q * scale, span.hi_q * scale
-        center_q = (span.lo_q + span.hi_q) // 2
-        b = Builder(prefix=f"{span.motion.lower()}")
-        x = b.input(axis, ANGLE_FRAC_BITS, lo, hi, comment=f"{axis}, degrees (Q{ANGLE_FRAC_BITS})")
-        d, c = b.offset(x, center_q * scale, name=f"{span.motion.lower()}_d", comment=f"{axis} - {center_q * scale:.6f} deg")
-        v, m = normalize(b, d, f"{span.motion.lower()}_v", f"({axis} - centre) / 2^m deg (exact)")
-        unit = 2.0**m
-        outs: list[str] = []
-        kernels: list[KernelInfo] = []
-        fns = []
-        for i, branch in enumerate(BRANCHES):
-            poly = cal.get(span.motion, branch)
-            hold = span.hold
-            fn = (lambda w, g=geo[i], p=poly, h=hold: g(c + unit * w) + (p(h) + 0 * w if h is not None
-                                                                         else p(c + unit * w)))
-            fns.append(fn)
-        w_lo, w_hi = (lo - c) / unit, (hi - c) / unit
-        shared = _same_function(fns, w_lo, w_hi)
-        for i, branch in enumerate(BRANCHES):
-            if i == 1 and shared:
-                outs.append(outs[0])
-                continue
-            poly = cal.get(span.motion, branch)
-            f2 = f2_geo + (0.0 if span.hold is not None else _poly_f2(poly.coefficients, max(abs(lo), abs(hi))))
-            where = "inside" if span.hold is None else f"held at {span.hold:g} deg,"
-            label = (f"{'l1 = l2' if shared else branch} in {span.motion} ({where} domain "
-                     f"{poly.domain_deg[0]:g}..{poly.domain_deg[1]:g} deg), eq. {poly.equation or '?'}")
-            out, info = poly_kernel(b, v, fns[i], w_lo, w_hi, f2 * unit * unit, LENGTH_FRAC_BITS, PIECE_TARGET,
-                                    prefix=f"{span.motion.lower()}_{branch}", label=label)
-            outs.append(out)
-            kernels.append(info)
-        ops = tuple(b.live_ops(outs))
-        status = STATUS_OK if span.hold is None else STATUS_OUTSIDE
-        pieces.append(Piece(span.lo_q, span.hi_q, status, ops, (outs[0], outs[1]),
-                            f"{span.motion} {'inside its domain' if span.hold is None else 'outside its domain'}",
-                            max(b[o].err for o in outs), tuple(kernels)))
+    pieces = tuple(lower_piece(robot, cal, deriv, axis, span, f2_geo)
+                   for span in single_axis_spans(axis, cal, limits_q[axis]))
     name = "parr_ik_dopl" if axis == "alpha" else "parr_ik_inev"
-    return FunctionIR(name, (axis,), tuple(pieces), max(p.bound for p in pieces))
-
-
-def _same_function(fns, lo: float, hi: float) -> bool:
-    x = np.linspace(lo, hi, 2001)
-    return bool(np.array_equal(fns[0](x), fns[1](x)))
-
-
-def _poly_f2(coeffs: tuple[float, ...], max_abs: float) -> float:
-    n = len(coeffs) - 1
-    return sum(abs(c) * (n - j) * (n - j - 1) * max_abs ** (n - j - 2) for j, c in enumerate(coeffs) if n - j >= 2)
+    return FunctionIR(name, (axis,), pieces, max(p.bound for p in pieces))
 
 
 # ---------------------------------------------------------------- all of it
 
 def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+    """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError."""
+    try:
+        return _lower(robot, cal, deriv)
+    except (OverflowError, ValueError, ZeroDivisionError) as exc:
+        raise GenerationError(f"cannot lower {robot.source_name} with {cal.source_name} to fixed point: {exc}. "
+                              "Check the geometry (leg lengths, MAW) and the calibration domains.") from exc
+
+
+def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
     limits_q = angle_limits_q(robot)
     full, l_range, sqrt_dom = lower_full_ik(robot, deriv, limits_q)
     dopl = lower_single_axis(robot, cal, deriv, "alpha", limits_q, l_range)

@@ -123,7 +123,8 @@ def _nm(mm: float) -> int:
 
 
 def _piece_view(piece: Piece) -> dict[str, Any]:
-    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}" for k in piece.kernels)
+    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
+                        + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
     return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
             "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1], "status": piece.status}
 
@@ -143,7 +144,8 @@ def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     return {
         "name": fn.name, "signature": SIGNATURES[fn.name], "doc": DOCS[fn.name], "method": METHODS[fn.name],
         "bound_nm": _nm(fn.bound), "bound_macro": f"PARR_ERROR_BOUND_{fn.name[5:].upper()}_NM",
-        "ops_summary": ops_summary(all_ops) + (f" over {len(fn.pieces)} pieces" if len(fn.pieces) > 1 else ""),
+        "ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
+                                               if len(fn.pieces) > 1 else ""),
         "checks": [{"arg": a, "min": f"PARR_{a.upper()}_MIN", "max": f"PARR_{a.upper()}_MAX"} for a in fn.args],
         "tree": _tree(fn, fn.pieces, low.angle_frac),
     }
@@ -173,15 +175,11 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
                             "comment": f"{d_hi:g} deg{note}"})
     act = robot.actuator
     funcs = [function_view(f, low) for f in low.functions]
-    bound_nm, bound_detail = low.bound_nm, ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
-    if numeric != "fixed":   # a float baseline has no proven bound; 0 says so and fails any bound check
-        bound_nm, bound_detail = 0, f"none: the {numeric} backend is an unproven benchmark baseline"
-        for f in funcs:
-            f["bound_nm"] = 0
+    bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
         "angle_frac": af, "length_frac": lf, "l0": _c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
-        "bound_nm": bound_nm, "bound_detail": bound_detail,
+        "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
         "limits": limits, "domains": domains, "functions": funcs,
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": _c_int(round(act.mm_per_step * 2**lf)), "stroke_length": _c_int(round(act.stroke_mm * 2**lf)),

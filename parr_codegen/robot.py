@@ -58,8 +58,9 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
     limits: dict[str, tuple[float, float]] = {}
     for axis in AXES:
         lo, hi = lim.numbers(axis, length=2)
-        if not (-90.0 < lo < hi < 90.0):
-            raise InputError(path, f"limits must satisfy -90 < min < max < 90, got [{lo}, {hi}]", field=f"limits_deg.{axis}")
+        if not (-90.0 < lo <= 0.0 <= hi < 90.0 and lo < hi):
+            raise InputError(path, f"limits must satisfy -90 < min <= 0 <= max < 90 (the home pose lies in the "
+                                   f"MAW), got [{lo}, {hi}]", field=f"limits_deg.{axis}")
         limits[axis] = (lo, hi)
     act = root.sub("actuator")
     act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step"})

@@ -47,6 +47,8 @@ def test_float_baselines_compile_and_compute(tmp_path, robot, cal, lowered, nume
     for name, text in generate(robot, cal, numeric, lowered=lowered).items():
         (tmp_path / name).write_text(text)
     assert "#include <math.h>" in (tmp_path / "parr_kinematics.c").read_text()
+    header = (tmp_path / "parr_kinematics.h").read_text()
+    assert "#define PARR_ERROR_BOUND_UNPROVEN 1" in header and "#define PARR_ERROR_BOUND_NM" not in header
     host = build_host(tmp_path, tmp_path, libs=["-lm"])
     rng = np.random.default_rng(2)
     lq = lowered.limits_q
@@ -57,3 +59,16 @@ def test_float_baselines_compile_and_compute(tmp_path, robot, cal, lowered, nume
     x = rng.integers(lq["alpha"][0], lq["alpha"][1] + 1, 3000)
     _, out = host.call("parr_ik_dopl", [x])
     assert np.abs(out * 2.0**-20 - calibrated_lengths(robot, cal, "alpha", x * 2.0**-16)).max() < tol_mm
+
+
+def test_design_uses_no_blas(robot, cal, monkeypatch, lowered):
+    """numpy's dot products run on a CPU-dependent BLAS kernel: the lowering must not depend on one, or the
+    generated constants could differ between machines in their last bit."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("BLAS-backed numpy call in the lowering")
+    for name in ("dot", "vdot", "inner", "tensordot", "einsum"):
+        monkeypatch.setattr(np, name, refuse)
+    monkeypatch.setattr(np.linalg, "lstsq", refuse)
+    from parr_codegen.generate import design
+    again = design(robot, cal)
+    assert again == lowered

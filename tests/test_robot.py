@@ -29,7 +29,8 @@ def _variant(tmp_path, old: str, new: str):
     ("r_M = [0.0, 0.0, 0.0]", "r_M = [0.0, 0.0]", "geometry.r_M", "expected 3 numbers"),
     ("stroke_mm = 150.0", "stroke_mm = inf", "actuator.stroke_mm", "finite"),
     ("pulses_per_step = 100", "pulses_per_step = 1.5", "actuator.pulses_per_step", "integer"),
-    ("alpha = [-45.0, 30.0]", "alpha = [30.0, -45.0]", "limits_deg.alpha", "min < max"),
+    ("alpha = [-45.0, 30.0]", "alpha = [30.0, -45.0]", "limits_deg.alpha", "min <= 0 <= max"),
+    ("beta = [-22.0, 22.0]", "beta = [5.0, 22.0]", "limits_deg.beta", "home pose"),
     ('schema = "parr-robot/1"', 'schema = "parr-robot/9"', "schema", "unsupported schema"),
     ("[actuator]", "colour = 3\n[actuator]", "limits_deg.colour", "unknown key"),
 ])

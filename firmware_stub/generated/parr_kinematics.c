@@ -60,9 +60,9 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     if (gamma < PARR_GAMMA_MIN || gamma > PARR_GAMMA_MAX) {
         return PARR_OUT_OF_RANGE;
     }
-    /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1e-05; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1e-05 */
+    /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1.1e-05 mm; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1.1e-05 mm */
     /* ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
-    const int32_t alpha_x = alpha * INT32_C(512);                    /* Q31, [-0.703125, 0.46875], err <= 0; alpha / 2^m degrees (exact) */
+    const int32_t alpha_x = alpha * INT32_C(512);                    /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
     const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);            /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
     const int32_t t1 = parr_mulhi(alpha_u, INT32_C(-232644494));     /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
     const int32_t alpha_sp_h2 = t1 + INT32_C(1991350347);            /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
@@ -71,7 +71,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t t3 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u);     /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
     const int32_t alpha_sp_h0 = t3 + INT32_C(1199381126);            /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
     const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);        /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
-    const int32_t t4 = parr_mulhi(alpha_u, INT32_C(129932934));      /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.90866575e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
+    const int32_t t4 = parr_mulhi(alpha_u, INT32_C(129932935));      /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
     const int32_t c_alpha_h3 = t4 + INT32_C(-1482894892);            /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
     const int32_t t5 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);      /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
     const int32_t c_alpha_h2 = t5 + INT32_C(1114390641);             /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
@@ -80,9 +80,9 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t t7 = parr_mulhi(alpha_u, c_alpha_h1);              /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
     const int32_t t8 = t7 * INT32_C(2);                              /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
     const int32_t c_alpha_h0 = t8 + INT32_C(1073741824);             /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t beta_x = beta * INT32_C(1024);                     /* Q31, [-0.6875, 0.6875], err <= 0; beta / 2^m degrees (exact) */
+    const int32_t beta_x = beta * INT32_C(1024);                     /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
     const int32_t beta_u = parr_mulhi(beta_x, beta_x);               /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t t9 = parr_mulhi(beta_u, INT32_C(-58925289));       /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951488e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
+    const int32_t t9 = parr_mulhi(beta_u, INT32_C(-58925288));       /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
     const int32_t beta_sp_h2 = t9 + INT32_C(1991642607);             /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
     const int32_t t10 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);      /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
     const int32_t beta_sp_h1 = t10 + INT32_C(-1995311132);           /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
@@ -95,7 +95,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t c_beta_h1 = t13 + INT32_C(-1339721527);            /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
     const int32_t t14 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);       /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
     const int32_t c_beta_h0 = t14 + INT32_C(1073741824);             /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t gamma_x = gamma * INT32_C(512);                    /* Q31, [-0.5625, 0.5625], err <= 0; gamma / 2^m degrees (exact) */
+    const int32_t gamma_x = gamma * INT32_C(512);                    /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);            /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
     const int32_t t15 = parr_mulhi(gamma_u, INT32_C(-234086031));    /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
     const int32_t gamma_sp_h2 = t15 + INT32_C(1991532975);           /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
@@ -112,90 +112,90 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t t21 = t20 * INT32_C(2);                            /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
     const int32_t c_gamma_h0 = t21 + INT32_C(1073741819);            /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
     const int32_t t23 = s_alpha * INT32_C(4);                        /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
-    const int32_t t24 = parr_mulhi(t23, INT32_C(2005022480));        /* Q30, [-0.733296, 0.488864], err <= 6.07e-09; c = 0.933661349 (Q31); 0.9337*s_alpha */
-    const int32_t t25 = parr_mulhi(c_alpha_h0, INT32_C(-164047294)); /* Q30, [-0.0381952, -0.0264149], err <= 1.09e-09; c = -0.0381952371 (Q32); -0.0382*c_alpha */
-    const int32_t t26 = t25 + t24;                                   /* Q30, [-0.771491, 0.462449], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
-    const int32_t t27 = t26 * INT32_C(2);                            /* Q31, [-0.771491, 0.462449], err <= 7.17e-09; renormalise (exact) */
-    const int32_t t28 = parr_mulhi(c_beta_h0, t27);                  /* Q29, [-0.771491, 0.462449], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
+    const int32_t t24 = parr_mulhi(t23, INT32_C(2005018556));        /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
+    const int32_t t25 = parr_mulhi(c_alpha_h0, INT32_C(-164046973)); /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
+    const int32_t t26 = t25 + t24;                                   /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
+    const int32_t t27 = t26 * INT32_C(2);                            /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
+    const int32_t t28 = parr_mulhi(c_beta_h0, t27);                  /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
     const int32_t t29 = c_gamma_h0 * INT32_C(2);                     /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
-    const int32_t t31 = parr_mulhi(c_beta_h0, INT32_C(-1885601078)); /* Q30, [-0.439026, -0.406662], err <= 1.65e-09; c = -0.439025713 (Q32); -0.439*c_beta */
-    const int32_t t33 = parr_mulhi(c_alpha_h0, INT32_C(-790156642)); /* Q30, [-0.183973, -0.127231], err <= 1.56e-09; c = -0.18397268 (Q32); -0.184*c_alpha */
-    const int32_t t34 = parr_mulhi(t23, INT32_C(-16162295));         /* Q30, [-0.00394069, 0.00591103], err <= 9.88e-10; c = -0.0075261551 (Q31); -0.007526*s_alpha */
-    const int32_t t35 = t33 + t31;                                   /* Q30, [-0.622998, -0.533893], err <= 3.21e-09; -0.184*c_alpha - 0.439*c_beta */
-    const int32_t t36 = t35 + t34;                                   /* Q30, [-0.626939, -0.527982], err <= 4.2e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
-    const int32_t t37 = t36 * INT32_C(2);                            /* Q31, [-0.626939, -0.527982], err <= 4.2e-09; renormalise (exact) */
+    const int32_t t30 = parr_mulhi(c_beta_h0, INT32_C(-1885597388)); /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t33 = parr_mulhi(c_alpha_h0, INT32_C(-790155096)); /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
+    const int32_t t34 = parr_mulhi(t23, INT32_C(-16162263));         /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
+    const int32_t t35 = t30 + t33;                                   /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
+    const int32_t t36 = t35 + t34;                                   /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
+    const int32_t t37 = t36 * INT32_C(2);                            /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
     const int32_t t39 = s_beta * INT32_C(4);                         /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
     const int32_t t40 = s_gamma * INT32_C(4);                        /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
-    const int32_t t41 = parr_mulhi(t23, INT32_C(-1580313285));       /* Q32, [-0.0963279, 0.144492], err <= 1.27e-09; c = -0.18397268 (Q33); -0.184*s_alpha */
-    const int32_t t43 = parr_mulhi(c_alpha_h0, INT32_C(129298360));  /* Q32, [0.0052049, 0.00752616], err <= 2.76e-10; c = 0.0075261551 (Q34); 0.007526*c_alpha */
-    const int32_t t44 = t41 + t43;                                   /* Q32, [-0.091123, 0.152018], err <= 1.55e-09; 0.007526*c_alpha - 0.184*s_alpha */
-    const int32_t t45 = t44 * INT32_C(2);                            /* Q33, [-0.091123, 0.152018], err <= 1.55e-09; renormalise (exact) */
+    const int32_t t41 = parr_mulhi(t23, INT32_C(-1580310192));       /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
+    const int32_t t43 = parr_mulhi(c_alpha_h0, INT32_C(129298107));  /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
+    const int32_t t44 = t41 + t43;                                   /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
+    const int32_t t45 = t44 * INT32_C(2);                            /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
     const int32_t t46 = parr_mulhi(t39, t40);                        /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
-    const int32_t t48 = parr_mulhi_asr(t29, t37, 1u);                /* Q29, [-0.626939, -0.423762], err <= 1.08e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
-    const int32_t t49 = parr_mulhi_asr(t46, t45, 3u);                /* Q29, [-0.0366754, 0.0366754], err <= 2.65e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
-    const int32_t t50 = t28 + t48;                                   /* Q29, [-1.39843, 0.0386867], err <= 2.1e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t51 = t50 + t49;                                   /* Q29, [-1.43511, 0.0753621], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t e_even = t51 + INT32_C(258565494);                 /* Q29, [-0.95349, 0.556978], err <= 2.44e-08; c = 0.481615763; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t56 = parr_mulhi(c_alpha_h0, INT32_C(1728467655)); /* Q30, [0.278318, 0.40244], err <= 2.17e-09; c = 0.402440237 (Q32); 0.4024*c_alpha */
-    const int32_t t57 = parr_mulhi(c_beta_h0, INT32_C(-861989064));  /* Q30, [-0.200697, -0.185903], err <= 1.31e-09; c = -0.200697469 (Q32); -0.2007*c_beta */
-    const int32_t t58 = parr_mulhi(t23, INT32_C(35355020));          /* Q30, [-0.0129304, 0.00862025], err <= 1.1e-09; c = 0.0164634641 (Q31); 0.01646*s_alpha */
-    const int32_t t59 = t57 + t58;                                   /* Q30, [-0.213628, -0.177282], err <= 2.41e-09; -0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t60 = t59 + t56;                                   /* Q30, [0.0646897, 0.225158], err <= 4.58e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t61 = t60 * INT32_C(8);                            /* Q33, [0.0646897, 0.225158], err <= 4.58e-09; renormalise (exact) */
-    const int32_t t63 = parr_mulhi(t23, INT32_C(-1728467655));       /* Q31, [-0.210717, 0.316076], err <= 2.65e-09; c = -0.402440237 (Q32); -0.4024*s_alpha */
-    const int32_t t65 = parr_mulhi(c_alpha_h0, INT32_C(141420081));  /* Q31, [0.0113857, 0.0164635], err <= 5.32e-10; c = 0.0164634642 (Q33); 0.01646*c_alpha */
-    const int32_t t66 = t63 + t65;                                   /* Q31, [-0.199331, 0.332539], err <= 3.18e-09; 0.01646*c_alpha - 0.4024*s_alpha */
-    const int32_t t67 = t66 * INT32_C(2);                            /* Q32, [-0.199331, 0.332539], err <= 3.18e-09; renormalise (exact) */
+    const int32_t t48 = parr_mulhi_asr(t29, t37, 1u);                /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
+    const int32_t t49 = parr_mulhi_asr(t46, t45, 3u);                /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
+    const int32_t t50 = t28 + t48;                                   /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t t51 = t50 + t49;                                   /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t e_even = t51 + INT32_C(258563945);                 /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t t56 = parr_mulhi(c_alpha_h0, INT32_C(1728464273)); /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
+    const int32_t t57 = parr_mulhi(c_beta_h0, INT32_C(-861987378));  /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
+    const int32_t t58 = parr_mulhi(t23, INT32_C(35354951));          /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
+    const int32_t t59 = t57 + t58;                                   /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t60 = t59 + t56;                                   /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t61 = t60 * INT32_C(8);                            /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
+    const int32_t t63 = parr_mulhi(t23, INT32_C(-1728464273));       /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
+    const int32_t t65 = parr_mulhi(c_alpha_h0, INT32_C(141419804));  /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
+    const int32_t t66 = t63 + t65;                                   /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
+    const int32_t t67 = t66 * INT32_C(2);                            /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
     const int32_t t68 = parr_mulhi(t29, t39);                        /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
-    const int32_t t74 = parr_mulhi(t39, INT32_C(-546824313));        /* Q29, [-0.391091, 0.391091], err <= 3.74e-09; c = -1.01853965 (Q29); -1.019*s_beta */
-    const int32_t t75 = parr_mulhi_asr(t40, t61, 3u);                /* Q29, [-0.141471, 0.141471], err <= 5.47e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
-    const int32_t t76 = parr_mulhi_asr(t68, t67, 2u);                /* Q29, [-0.127686, 0.127686], err <= 4.73e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
-    const int32_t t77 = t74 + t75;                                   /* Q29, [-0.532562, 0.532562], err <= 9.2e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
-    const int32_t o_odd = t77 + t76;                                 /* Q29, [-0.660248, 0.660248], err <= 1.39e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
-    const int32_t t_l1 = e_even + o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182306.8 mm^2, s_h = 95666.4 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.83e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182306.8 mm^2, s_h = 95666.4 mm^2 */
-    const int32_t l1_w = t_l1 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 2^m, full range (exact) */
-    const int32_t t79 = parr_mulhi(l1_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
-    const int32_t l1_h9 = t79 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
-    const int32_t t80 = parr_mulhi(l1_w, l1_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
-    const int32_t l1_h8 = t80 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
-    const int32_t t81 = parr_mulhi(l1_w, l1_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
-    const int32_t l1_h7 = t81 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
-    const int32_t t82 = parr_mulhi(l1_w, l1_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
-    const int32_t l1_h6 = t82 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
-    const int32_t t83 = parr_mulhi(l1_w, l1_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
-    const int32_t l1_h5 = t83 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
-    const int32_t t84 = parr_mulhi_asr(l1_w, l1_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
-    const int32_t l1_h4 = t84 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
-    const int32_t t85 = parr_mulhi(l1_w, l1_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
-    const int32_t l1_h3 = t85 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
-    const int32_t t86 = parr_mulhi_asr(l1_w, l1_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
-    const int32_t l1_h2 = t86 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
+    const int32_t t74 = parr_mulhi(t39, INT32_C(-546823243));        /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
+    const int32_t t75 = parr_mulhi_asr(t40, t61, 3u);                /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
+    const int32_t t76 = parr_mulhi_asr(t68, t67, 2u);                /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
+    const int32_t t77 = t74 + t75;                                   /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
+    const int32_t o_odd = t77 + t76;                                 /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
+    const int32_t t_l1 = e_even + o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t l1_w = t_l1 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
+    const int32_t t79 = parr_mulhi(l1_w, INT32_C(-813380119));       /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
+    const int32_t l1_h9 = t79 + INT32_C(895706681);                  /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
+    const int32_t t80 = parr_mulhi(l1_w, l1_h9);                     /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
+    const int32_t l1_h8 = t80 + INT32_C(-443684353);                 /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
+    const int32_t t81 = parr_mulhi(l1_w, l1_h8);                     /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
+    const int32_t l1_h7 = t81 + INT32_C(530746594);                  /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
+    const int32_t t82 = parr_mulhi(l1_w, l1_h7);                     /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
+    const int32_t l1_h6 = t82 + INT32_C(-797847536);                 /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
+    const int32_t t83 = parr_mulhi(l1_w, l1_h6);                     /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
+    const int32_t l1_h5 = t83 + INT32_C(1011160779);                 /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
+    const int32_t t84 = parr_mulhi_asr(l1_w, l1_h5, 1u);             /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
+    const int32_t l1_h4 = t84 + INT32_C(-678694272);                 /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
+    const int32_t t85 = parr_mulhi(l1_w, l1_h4);                     /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
+    const int32_t l1_h3 = t85 + INT32_C(1034812882);                 /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
+    const int32_t t86 = parr_mulhi_asr(l1_w, l1_h3, 1u);             /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
+    const int32_t l1_h2 = t86 + INT32_C(-986293235);                 /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
     const int32_t t87 = parr_mulhi_asr(l1_w, l1_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l1_h1 = t87 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
-    const int32_t t88 = parr_mulhi_asr(l1_w, l1_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
-    const int32_t l1_h0 = t88 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
-    const int32_t l2_w = t_l2 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 2^m, full range (exact) */
-    const int32_t t89 = parr_mulhi(l2_w, INT32_C(-813371010));       /* Q35, [-0.0118349, 0.0118349], err <= 2.91e-11; c = -0.011836106 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
-    const int32_t l2_h9 = t89 + INT32_C(895697513);                  /* Q35, [0.0142333, 0.0379032], err <= 2.91e-11; c = 0.0260682286; h9 = c9 + v * h10 */
-    const int32_t t90 = parr_mulhi(l2_w, l2_h9);                     /* Q34, [-0.0378994, 0.0378994], err <= 8.73e-11; v * h9 */
-    const int32_t l2_h8 = t90 + INT32_C(-443681334);                 /* Q34, [-0.063725, 0.0120737], err <= 8.73e-11; c = -0.0258256526; h8 = c8 + v * h9 */
-    const int32_t t91 = parr_mulhi(l2_w, l2_h8);                     /* Q33, [-0.0637186, 0.0637186], err <= 2.04e-10; v * h8 */
-    const int32_t l2_h7 = t91 + INT32_C(530743418);                  /* Q33, [-0.00193198, 0.125505], err <= 2.04e-10; c = 0.0617866658; h7 = c7 + v * h8 */
-    const int32_t t92 = parr_mulhi(l2_w, l2_h7);                     /* Q32, [-0.125493, 0.125493], err <= 4.37e-10; v * h7 */
-    const int32_t l2_h6 = t92 + INT32_C(-797842558);                 /* Q32, [-0.311255, -0.0602694], err <= 4.37e-10; c = -0.185762196; h6 = c6 + v * h7 */
-    const int32_t t93 = parr_mulhi(l2_w, l2_h6);                     /* Q31, [-0.311224, 0.311224], err <= 9.02e-10; v * h6 */
-    const int32_t l2_h5 = t93 + INT32_C(1011155434);                 /* Q31, [0.159632, 0.78208], err <= 9.02e-10; c = 0.470855941; h5 = c5 + v * h6 */
-    const int32_t t94 = parr_mulhi_asr(l2_w, l2_h5, 1u);             /* Q29, [-0.782002, 0.782002], err <= 2.76e-09; v * h5 */
-    const int32_t l2_h4 = t94 + INT32_C(-678691385);                 /* Q29, [-2.04616, -0.48216], err <= 2.76e-09; c = -1.26416122; h4 = c4 + v * h5 */
-    const int32_t t95 = parr_mulhi(l2_w, l2_h4);                     /* Q28, [-2.04596, 2.04596], err <= 6.49e-09; v * h4 */
-    const int32_t l2_h3 = t95 + INT32_C(1034809449);                 /* Q28, [1.80901, 5.90092], err <= 6.49e-09; c = 3.8549656; h3 = c3 + v * h4 */
-    const int32_t t96 = parr_mulhi_asr(l2_w, l2_h3, 1u);             /* Q26, [-5.90033, 5.90033], err <= 2.14e-08; v * h3 */
-    const int32_t l2_h2 = t96 + INT32_C(-986290884);                 /* Q26, [-20.5972, -8.79655], err <= 2.14e-08; c = -14.6968794; h2 = c2 + v * h3 */
+    const int32_t l1_h1 = t87 + INT32_C(939763650);                  /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
+    const int32_t t88 = parr_mulhi_asr(l1_w, l1_h1, 2u);             /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
+    const int32_t l1_h0 = t88 + INT32_C(447714939);                  /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    const int32_t l2_w = t_l2 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
+    const int32_t t89 = parr_mulhi(l2_w, INT32_C(-813380119));       /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
+    const int32_t l2_h9 = t89 + INT32_C(895706681);                  /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
+    const int32_t t90 = parr_mulhi(l2_w, l2_h9);                     /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
+    const int32_t l2_h8 = t90 + INT32_C(-443684353);                 /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
+    const int32_t t91 = parr_mulhi(l2_w, l2_h8);                     /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
+    const int32_t l2_h7 = t91 + INT32_C(530746594);                  /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
+    const int32_t t92 = parr_mulhi(l2_w, l2_h7);                     /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
+    const int32_t l2_h6 = t92 + INT32_C(-797847536);                 /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
+    const int32_t t93 = parr_mulhi(l2_w, l2_h6);                     /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
+    const int32_t l2_h5 = t93 + INT32_C(1011160779);                 /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
+    const int32_t t94 = parr_mulhi_asr(l2_w, l2_h5, 1u);             /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
+    const int32_t l2_h4 = t94 + INT32_C(-678694272);                 /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
+    const int32_t t95 = parr_mulhi(l2_w, l2_h4);                     /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
+    const int32_t l2_h3 = t95 + INT32_C(1034812882);                 /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
+    const int32_t t96 = parr_mulhi_asr(l2_w, l2_h3, 1u);             /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
+    const int32_t l2_h2 = t96 + INT32_C(-986293235);                 /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
     const int32_t t97 = parr_mulhi_asr(l2_w, l2_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l2_h1 = t97 + INT32_C(939762290);                  /* Q23, [91.4332, 132.624], err <= 1.41e-07; c = 112.028395; h1 = c1 + v * h2 */
-    const int32_t t98 = parr_mulhi_asr(l2_w, l2_h1, 2u);             /* Q20, [-132.61, 132.61], err <= 1.09e-06; v * h1 */
-    const int32_t l2_h0 = t98 + INT32_C(447714710);                  /* Q20, [294.364, 559.584], err <= 1.76e-05; c = 426.97402; h0 = c0 + v * h1 */
+    const int32_t l2_h1 = t97 + INT32_C(939763650);                  /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
+    const int32_t t98 = parr_mulhi_asr(l2_w, l2_h1, 2u);             /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
+    const int32_t l2_h0 = t98 + INT32_C(447714939);                  /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;
@@ -203,7 +203,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
 
 /* Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).
  * geometry and calibration folded into one polynomial per piece, fitted at generation time.
- * ops: 19 mul, 23 add, 6 scale over 4 pieces; proven error <= 3 nm */
+ * ops: 19 mul, 23 add, 6 scale in all 4 pieces (one runs per call); proven error <= 3 nm */
 parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 {
     if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
@@ -211,11 +211,11 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
     }
     if (alpha <= INT32_C(-1)) { /* -0.000015 deg */
         if (alpha <= INT32_C(-949027)) { /* -14.481003 deg */
-            /* PL outside its domain — l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14: degree 6, approx. error 8.1e-07 */
+            /* PL outside its domain — l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14: degree 6, approx. error 8.1e-07 mm */
             /* ops: 6 mul, 7 add, 1 scale; proven error <= 2 nm */
-            const int32_t pl_d = alpha - INT32_C(-1949074);            /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg */
-            const int32_t pl_v = pl_d * INT32_C(2048);                 /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - centre) / 2^m deg (exact) */
-            const int32_t pl1 = parr_mulhi(pl_v, INT32_C(-389974576)); /* Q38, [-0.00067653, 0.000676529], err <= 3.64e-12; c = -0.000709359621 (Q39); l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14; Horner: c6 * v */
+            const int32_t pl_d = alpha - INT32_C(-1949074);            /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg (exact) */
+            const int32_t pl_v = pl_d * INT32_C(2048);                 /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - -29.740509) / 16 deg (exact) */
+            const int32_t pl1 = parr_mulhi(pl_v, INT32_C(-389974578)); /* Q38, [-0.00067653, 0.000676529], err <= 3.64e-12; c = -0.000709359625 (Q39); l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14; Horner: c6 * v */
             const int32_t pl_l1_h5 = pl1 + INT32_C(1226762898);        /* Q38, [0.00378641, 0.00513947], err <= 3.64e-12; c = 0.00446293742; h5 = c5 + v * h6 */
             const int32_t pl2 = parr_mulhi(pl_v, pl_l1_h5);            /* Q37, [-0.0049016, 0.00490161], err <= 1.07e-11; v * h5 */
             const int32_t pl_l1_h4 = pl2 + INT32_C(1135611721);        /* Q37, [0.00336106, 0.0131643], err <= 1.07e-11; c = 0.00826266275; h4 = c4 + v * h5 */
@@ -231,10 +231,10 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             len[1] = pl_l1_h0;
             return PARR_OUTSIDE_CALIBRATION;
         } else {
-            /* PL inside its domain — l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14: degree 4, approx. error 5.4e-07 */
+            /* PL inside its domain — l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14: degree 4, approx. error 5.4e-07 mm */
             /* ops: 4 mul, 5 add, 1 scale; proven error <= 2 nm */
-            const int32_t pl_d = alpha - INT32_C(-474514);           /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg */
-            const int32_t pl_v = pl_d * INT32_C(4096);               /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - centre) / 2^m deg (exact) */
+            const int32_t pl_d = alpha - INT32_C(-474514);           /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg (exact) */
+            const int32_t pl_v = pl_d * INT32_C(4096);               /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - -7.240509) / 8 deg (exact) */
             const int32_t pl1 = parr_mulhi(pl_v, INT32_C(95651326)); /* Q35, [-0.00125976, 0.00125976], err <= 2.91e-11; c = 0.00139190999 (Q36); l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14; Horner: c4 * v */
             const int32_t pl_l1_h3 = pl1 + INT32_C(-1834604528);     /* Q35, [-0.0546538, -0.0521343], err <= 2.91e-11; c = -0.0533940191; h3 = c3 + v * h4 */
             const int32_t pl2 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);  /* Q33, [-0.049465, 0.0494649], err <= 1.43e-10; v * h3 */
@@ -249,10 +249,10 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
         }
     } else {
         if (alpha <= INT32_C(949026)) { /* 14.480988 deg */
-            /* DO inside its domain — l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.3e-07 */
+            /* DO inside its domain — l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.3e-07 mm */
             /* ops: 5 mul, 6 add, 3 scale; proven error <= 2 nm */
-            const int32_t do_d = alpha - INT32_C(474513);              /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg */
-            const int32_t do_v = do_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - centre) / 2^m deg (exact) */
+            const int32_t do_d = alpha - INT32_C(474513);              /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg (exact) */
+            const int32_t do_v = do_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - 7.240494) / 8 deg (exact) */
             const int32_t do1 = parr_mulhi(do_v, INT32_C(1272702385)); /* Q27, [-4.29107, 4.29107], err <= 7.45e-09; c = 4.74118585 (Q28); l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13; Horner: c5 * v */
             const int32_t do_l1_h4 = do1 + INT32_C(-198757773);        /* Q27, [-5.77193, 2.81021], err <= 7.45e-09; c = -1.48086081; h4 = c4 + v * h5 */
             const int32_t do2 = parr_mulhi(do_v, do_l1_h4);            /* Q26, [-5.22395, 5.22395], err <= 2.16e-08; v * h4 */
@@ -269,10 +269,10 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             len[1] = do_l1_h0;
             return PARR_OK;
         } else {
-            /* DO outside its domain — l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13: degree 4, approx. error 1.5e-06 */
+            /* DO outside its domain — l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13: degree 4, approx. error 1.5e-06 mm */
             /* ops: 4 mul, 5 add, 1 scale; proven error <= 3 nm */
-            const int32_t do_d = alpha - INT32_C(1457553);           /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg */
-            const int32_t do_v = do_d * INT32_C(4096);               /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - centre) / 2^m deg (exact) */
+            const int32_t do_d = alpha - INT32_C(1457553);           /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg (exact) */
+            const int32_t do_v = do_d * INT32_C(4096);               /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - 22.240494) / 8 deg (exact) */
             const int32_t do1 = parr_mulhi(do_v, INT32_C(79592782)); /* Q35, [-0.00112341, 0.00112341], err <= 2.91e-11; c = 0.00115822742 (Q36); l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13; Horner: c4 * v */
             const int32_t do_l1_h3 = do1 + INT32_C(-1168536625);     /* Q35, [-0.0351323, -0.0328855], err <= 2.91e-11; c = -0.0340088918; h3 = c3 + v * h4 */
             const int32_t do2 = parr_mulhi_asr(do_v, do_l1_h3, 2u);  /* Q32, [-0.0340762, 0.0340761], err <= 2.61e-10; v * h3 */
@@ -290,7 +290,7 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 
 /* Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).
  * geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.
- * ops: 34 mul, 38 add, 6 scale over 4 pieces; proven error <= 2 nm */
+ * ops: 34 mul, 38 add, 6 scale in all 4 pieces (one runs per call); proven error <= 2 nm */
 parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
 {
     if (beta < PARR_BETA_MIN || beta > PARR_BETA_MAX) {
@@ -298,11 +298,11 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
     }
     if (beta <= INT32_C(-1)) { /* -0.000015 deg */
         if (beta <= INT32_C(-949027)) { /* -14.481003 deg */
-            /* EV outside its domain — l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16: degree 4, approx. error 5.3e-07; l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18: degree 4, approx. error 6.8e-07 */
+            /* EV outside its domain — l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16: degree 4, approx. error 5.3e-07 mm; l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18: degree 4, approx. error 6.8e-07 mm */
             /* ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
-            const int32_t ev_d = beta - INT32_C(-1195410);           /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg */
-            const int32_t ev_v = ev_d * INT32_C(8192);               /* Q31, [-0.939873, 0.939877], err <= 0; (beta - centre) / 2^m deg (exact) */
-            const int32_t ev1 = parr_mulhi(ev_v, INT32_C(51917105)); /* Q38, [-8.87584e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366639e-05 (Q39); l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16; Horner: c4 * v */
+            const int32_t ev_d = beta - INT32_C(-1195410);           /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg (exact) */
+            const int32_t ev_v = ev_d * INT32_C(8192);               /* Q31, [-0.939873, 0.939877], err <= 0; (beta - -18.240509) / 4 deg (exact) */
+            const int32_t ev1 = parr_mulhi(ev_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16; Horner: c4 * v */
             const int32_t ev_l1_h3 = ev1 + INT32_C(1640938422);      /* Q38, [0.00588094, 0.00605846], err <= 3.64e-12; c = 0.0059696992; h3 = c3 + v * h4 */
             const int32_t ev2 = parr_mulhi_asr(ev_v, ev_l1_h3, 2u);  /* Q35, [-0.00569418, 0.0056942], err <= 3.25e-11; v * h3 */
             const int32_t ev_l1_h2 = ev2 + INT32_C(-1389615696);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404431396; h2 = c2 + v * h3 */
@@ -322,10 +322,10 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             len[1] = ev_l2_h0;
             return PARR_OUTSIDE_CALIBRATION;
         } else {
-            /* EV inside its domain — l1 in EV (inside domain -14.481..0 deg), eq. 16: degree 4, approx. error 3.4e-07; l2 in EV (inside domain -14.481..0 deg), eq. 18: degree 5, approx. error 3.4e-07 */
+            /* EV inside its domain — l1 in EV (inside domain -14.481..0 deg), eq. 16: degree 4, approx. error 3.4e-07 mm; l2 in EV (inside domain -14.481..0 deg), eq. 18: degree 5, approx. error 3.4e-07 mm */
             /* ops: 9 mul, 10 add, 1 scale; proven error <= 2 nm */
-            const int32_t ev_d = beta - INT32_C(-474514);             /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg */
-            const int32_t ev_v = ev_d * INT32_C(4096);                /* Q31, [-0.90506, 0.905062], err <= 0; (beta - centre) / 2^m deg (exact) */
+            const int32_t ev_d = beta - INT32_C(-474514);             /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg (exact) */
+            const int32_t ev_v = ev_d * INT32_C(4096);                /* Q31, [-0.90506, 0.905062], err <= 0; (beta - -7.240509) / 8 deg (exact) */
             const int32_t ev1 = parr_mulhi(ev_v, INT32_C(110289534)); /* Q35, [-0.00145255, 0.00145256], err <= 2.91e-11; c = 0.00160492395 (Q36); l1 in EV (inside domain -14.481..0 deg), eq. 16; Horner: c4 * v */
             const int32_t ev_l1_h3 = ev1 + INT32_C(1937510113);       /* Q35, [0.0549364, 0.0578415], err <= 2.91e-11; c = 0.0563889658; h3 = c3 + v * h4 */
             const int32_t ev2 = parr_mulhi_asr(ev_v, ev_l1_h3, 3u);   /* Q31, [-0.05235, 0.0523501], err <= 4.92e-10; v * h3 */
@@ -334,8 +334,8 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t ev_l1_h1 = ev3 + INT32_C(-1147331699);      /* Q26, [-17.797, -16.3961], err <= 1.53e-08; c = -17.0965746; h1 = c1 + v * h2 */
             const int32_t ev4 = parr_mulhi_asr(ev_v, ev_l1_h1, 5u);   /* Q20, [-16.1074, 16.1074], err <= 9.68e-07; v * h1 */
             const int32_t ev_l1_h0 = ev4 + INT32_C(443117210);        /* Q20, [406.482, 438.697], err <= 1.31e-06; c = 422.589502; h0 = c0 + v * h1 */
-            const int32_t ev5 = parr_mulhi(ev_v, INT32_C(135710229)); /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138671e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
-            const int32_t ev_l2_h4 = ev5 + INT32_C(1521493079);       /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.00138378989; h4 = c4 + v * h5 */
+            const int32_t ev5 = parr_mulhi(ev_v, INT32_C(135710230)); /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138676e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
+            const int32_t ev_l2_h4 = ev5 + INT32_C(1521493081);       /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.0013837899; h4 = c4 + v * h5 */
             const int32_t ev6 = parr_mulhi_asr(ev_v, ev_l2_h4, 5u);   /* Q34, [-0.00130296, 0.00130297], err <= 5.9e-11; v * h4 */
             const int32_t ev_l2_h3 = ev6 + INT32_C(-1161525119);      /* Q34, [-0.0689126, -0.0663067], err <= 5.9e-11; c = -0.0676096603; h3 = c3 + v * h4 */
             const int32_t ev7 = parr_mulhi_asr(ev_v, ev_l2_h3, 2u);   /* Q31, [-0.0623702, 0.06237], err <= 5.19e-10; v * h3 */
@@ -350,12 +350,12 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
         }
     } else {
         if (beta <= INT32_C(949026)) { /* 14.480988 deg */
-            /* IN inside its domain — l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 6.1e-07; l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 5.1e-07 */
+            /* IN inside its domain — l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 6.1e-07 mm; l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 5.1e-07 mm */
             /* ops: 9 mul, 10 add, 3 scale; proven error <= 2 nm */
-            const int32_t in_d = beta - INT32_C(474513);               /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg */
-            const int32_t in_v = in_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (beta - centre) / 2^m deg (exact) */
-            const int32_t in1 = parr_mulhi(in_v, INT32_C(-135710118)); /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.17138166e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
-            const int32_t in_l1_h4 = in1 + INT32_C(1521493702);        /* Q40, [0.00132794, 0.00143965], err <= 9.09e-13; c = 0.00138379046; h4 = c4 + v * h5 */
+            const int32_t in_d = beta - INT32_C(474513);               /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg (exact) */
+            const int32_t in_v = in_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (beta - 7.240494) / 8 deg (exact) */
+            const int32_t in1 = parr_mulhi(in_v, INT32_C(-135710121)); /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.1713818e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
+            const int32_t in_l1_h4 = in1 + INT32_C(1521493704);        /* Q40, [0.00132794, 0.00143965], err <= 9.09e-13; c = 0.00138379046; h4 = c4 + v * h5 */
             const int32_t in2 = parr_mulhi_asr(in_v, in_l1_h4, 9u);    /* Q30, [-0.00130297, 0.00130297], err <= 9.32e-10; v * h4 */
             const int32_t in_l1_h3 = in2 + INT32_C(-1411745389);       /* Q30, [-1.31609, -1.31349], err <= 9.32e-10; c = -1.31479035; h3 = c3 + v * h4 */
             const int32_t in3 = parr_mulhi(in_v, in_l1_h3);            /* Q29, [-1.19115, 1.19115], err <= 2.71e-09; v * h3 */
@@ -378,10 +378,10 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             len[1] = in_l2_h0;
             return PARR_OK;
         } else {
-            /* IN outside its domain — l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15: degree 4, approx. error 5.6e-07; l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17: degree 4, approx. error 1.3e-07 */
+            /* IN outside its domain — l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15: degree 4, approx. error 5.6e-07 mm; l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17: degree 4, approx. error 1.3e-07 mm */
             /* ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
-            const int32_t in_d = beta - INT32_C(1195409);            /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg */
-            const int32_t in_v = in_d * INT32_C(8192);               /* Q31, [-0.939873, 0.939877], err <= 0; (beta - centre) / 2^m deg (exact) */
+            const int32_t in_d = beta - INT32_C(1195409);            /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg (exact) */
+            const int32_t in_v = in_d * INT32_C(8192);               /* Q31, [-0.939873, 0.939877], err <= 0; (beta - 18.240494) / 4 deg (exact) */
             const int32_t in1 = parr_mulhi(in_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15; Horner: c4 * v */
             const int32_t in_l1_h3 = in1 + INT32_C(1263627746);      /* Q37, [0.00915472, 0.00923348], err <= 7.28e-12; c = 0.00919410192; h3 = c3 + v * h4 */
             const int32_t in2 = parr_mulhi_asr(in_v, in_l1_h3, 3u);  /* Q33, [-0.0086783, 0.00867833], err <= 1.23e-10; v * h3 */
@@ -390,7 +390,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t in_l1_h1 = in3 + INT32_C(-1940230056);     /* Q28, [-7.3965, -7.05934], err <= 3.84e-09; c = -7.2279202; h1 = c1 + v * h2 */
             const int32_t in4 = parr_mulhi_asr(in_v, in_l1_h1, 7u);  /* Q20, [-6.9518, 6.95177], err <= 9.57e-07; v * h1 */
             const int32_t in_l1_h0 = in4 + INT32_C(384879828);       /* Q20, [360.098, 374.002], err <= 1.52e-06; c = 367.050007; h0 = c0 + v * h1 */
-            const int32_t in5 = parr_mulhi(in_v, INT32_C(51917105)); /* Q38, [-8.87584e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366639e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
+            const int32_t in5 = parr_mulhi(in_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
             const int32_t in_l2_h3 = in5 + INT32_C(-1640938818);     /* Q38, [-0.00605846, -0.00588094], err <= 3.64e-12; c = -0.00596970064; h3 = c3 + v * h4 */
             const int32_t in6 = parr_mulhi_asr(in_v, in_l2_h3, 2u);  /* Q35, [-0.0056942, 0.00569418], err <= 3.25e-11; v * h3 */
             const int32_t in_l2_h2 = in6 + INT32_C(-1389613348);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404430713; h2 = c2 + v * h3 */

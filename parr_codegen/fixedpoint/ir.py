@@ -199,7 +199,8 @@ class Builder:
                        b=new if op.b == name else op.b) for op in self.ops]
         self.ops = ops
         self._by_name = {op.name: op for op in ops}
-        self._memo = {k: (new if v == name else v) for k, v in self._memo.items()}
+        self._memo = {tuple(new if part == name else part for part in k): (new if v == name else v)
+                      for k, v in self._memo.items()}
         return new
 
     def live_ops(self, outputs: list[str]) -> list[Op]:

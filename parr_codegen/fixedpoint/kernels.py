@@ -11,10 +11,12 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import mpmath
 import numpy as np
 
-from ..approx import approximation_error, fit_monomial, poly_value, second_derivative_bound
-from .ir import ADDC, MULC, Builder
+from ..approx import FLOAT64_ALLOWANCE, approximation_error, fit_monomial, poly_value, second_derivative_bound
+from ..errors import GenerationError
+from .ir import Builder
 from .rules import SAFE_MAX, frac_for_range
 
 MAX_DEGREE = 16
@@ -24,12 +26,12 @@ MAX_DEGREE = 16
 class KernelInfo:
     """What the summary and the C comments say about one kernel."""
 
-    name: str
+    output: str                      # the op holding the result
     function: str
     domain: tuple[float, float]
     degree: int
     approx_error: float
-    output: str
+    unit: str                        # of approx_error: "mm", or "" for a dimensionless sin/cos
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
@@ -74,16 +76,19 @@ def _add_coeff(b: Builder, acc: str, c: float, rounded: list[float], j: int, nam
     return out
 
 
-def choose_degree(f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float, target: float, center: float,
-                  min_degree: int = 1) -> tuple[int, list[float]]:
-    """Lowest degree whose (sampled) interpolation error is below half the target."""
+def choose_degree(f: Callable[[np.ndarray], np.ndarray], f_mp: Callable[[mpmath.mpf], mpmath.mpf], lo: float,
+                  hi: float, target: float, center: float, min_degree: int = 1) -> tuple[int, list[float]]:
+    """Lowest degree whose (sampled) interpolation error is below half the target.
+
+    f (numpy) samples the error; f_mp (mpmath) is what the coefficients are fitted to, deterministically.
+    """
     x = np.linspace(lo, hi, 4001)
     fx = f(x)
     for deg in range(min_degree, MAX_DEGREE + 1):
-        coeffs = fit_monomial(f, lo, hi, deg, center)
+        coeffs = fit_monomial(f_mp, lo, hi, deg, center)
         if float(np.max(np.abs(poly_value(coeffs, x - center) - fx))) <= target / 2:
             return deg, coeffs
-    raise ValueError(f"no polynomial of degree <= {MAX_DEGREE} meets {target:g} on [{lo}, {hi}]")
+    raise GenerationError(f"no polynomial of degree <= {MAX_DEGREE} meets {target:g} on [{lo:g}, {hi:g}]")
 
 
 def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = False) -> tuple[str, int]:
@@ -95,24 +100,33 @@ def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = Fa
     x = b[a]
     m = max(0, math.ceil(math.log2(x.max_abs))) if x.max_abs > 0 else 0
     k = 0
-    while x.max_abs * 2.0 ** (x.frac + k + 1) <= SAFE_MAX:
+    while 0 < x.max_abs and x.max_abs * 2.0 ** (x.frac + k + 1) <= SAFE_MAX:   # a zero range stays as it is
         k += 1
     if k == 0 and m == 0 and (not exact_view or x.err == 0):
         return a, 0
-    return b.scale(a, k, unit_exp=m, name=name, comment=comment, exact_view=exact_view), m
+    return b.scale(a, k, unit_exp=m, name=name, comment=comment.replace("{unit}", str(2**m)),
+                   exact_view=exact_view), m
 
 
 def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, str, list[KernelInfo]]:
     """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X."""
-    x, m = normalize(b, angle, f"{axis}_x", f"{axis} / 2^m degrees (exact)")
+    x, m = normalize(b, angle, f"{axis}_x", f"x = {axis} / {{unit}} deg (exact)")
     X = b[x].max_abs                      # |x| <= X <= 1, x = angle / 2^m
     u = b.mul(x, x, name=f"{axis}_u", comment=f"u = x^2")
     U = X * X
     k = math.pi / 180 * 2.0**m            # sin(angle) = sin(k x)
-    sin_over_x = lambda uu: np.where(uu > 0, np.sin(k * np.sqrt(np.abs(uu))) / np.sqrt(np.maximum(uu, 1e-300)), k)  # noqa: E731
-    cos_of_u = lambda uu: np.cos(k * np.sqrt(np.abs(uu)))  # noqa: E731
-    _, ps = choose_degree(sin_over_x, 0.0, U, target / X, 0.0)
-    _, pc = choose_degree(cos_of_u, 0.0, U, target, 0.0)
+    k_mp = mpmath.pi / 180 * mpmath.mpf(2) ** m
+
+    def sin_over_x(uu: np.ndarray) -> np.ndarray:
+        r = np.sqrt(np.maximum(uu, 1e-300))
+        return np.where(uu > 0, np.sin(k * r) / r, k)
+
+    def sin_over_x_mp(uu: mpmath.mpf) -> mpmath.mpf:
+        return mpmath.sin(k_mp * mpmath.sqrt(uu)) / mpmath.sqrt(uu) if uu > 0 else k_mp
+
+    _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target / X, 0.0)
+    _, pc = choose_degree(lambda uu: np.cos(k * np.sqrt(np.abs(uu))), lambda uu: mpmath.cos(k_mp * mpmath.sqrt(uu)),
+                          0.0, U, target, 0.0)
     ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u")
     s = b.mul(x, ps_name, name=f"s_{axis}", comment=f"sin({axis}) = x * P(u)")
     c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u")
@@ -133,7 +147,7 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, 
         bound = approximation_error(fn, pn, -X, X, k * k,
                                     second_derivative_bound(mono, X), resolution=target / 64)
         b.widen_error(out, bound.total)
-        infos.append(KernelInfo(out, f"{kind}({axis} deg)", (-X, X), len(mono) - 1, bound.total, out))
+        infos.append(KernelInfo(out, f"{kind}({axis} deg)", (-X, X), len(mono) - 1, bound.total, ""))
     return s, c, infos
 
 
@@ -143,8 +157,9 @@ def _trim(coeffs: list[float]) -> list[float]:
     return coeffs
 
 
-def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray], lo: float, hi: float,
-                f2_bound: float, out_frac: int | None, target: float, prefix: str, label: str,
+def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray],
+                f_mp: Callable[[mpmath.mpf], mpmath.mpf], lo: float, hi: float, f2_bound: float,
+                out_frac: int | None, target: float, prefix: str, label: str,
                 lipschitz: float = 0.0, min_degree: int = 1) -> tuple[str, KernelInfo]:
     """f(v) on the proven [lo, hi] of v's true value, by one polynomial in v (Horner).
 
@@ -154,17 +169,29 @@ def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray], lo: f
     with lipschitz >= sup |f'| given by the caller.
     """
     e_v = b[v].err
-    w, m = normalize(b, v, f"{prefix}_w", f"{v} / 2^m, full range (exact)", exact_view=True)
+    w, m = normalize(b, v, f"{prefix}_w", f"{v} / {{unit}}, full range (exact)", exact_view=True)
     unit = 2.0**m
     fw = (lambda t: f(t * unit)) if m else f
+    fw_mp = (lambda t: f_mp(t * unit)) if m else f_mp
     lo, hi, f2_bound = (lo - e_v) / unit, (hi + e_v) / unit, f2_bound * unit * unit
-    _, coeffs = choose_degree(fw, lo, hi, target, 0.0, min_degree)
+    if hi <= lo:   # a piece of one input value: its output is a constant
+        return _constant_kernel(b, w, float(fw_mp(mpmath.mpf(lo))), out_frac, prefix, label, lo)
+    _, coeffs = choose_degree(fw, fw_mp, lo, hi, target, 0.0, min_degree)
     out, q = horner(b, w, coeffs, out_frac, prefix, label)
     q = _trim(q)
     bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
                                 second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
     b.widen_error(out, bound.total + lipschitz * e_v)
-    return out, KernelInfo(out, label, (lo, hi), len(q) - 1, bound.total, out)
+    return out, KernelInfo(out, label, (lo, hi), len(q) - 1, bound.total, "mm")
 
 
-__all__ = ["KernelInfo", "horner", "sin_cos_deg", "poly_kernel", "normalize", "ADDC", "MULC"]
+def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, prefix: str, label: str,
+                     at: float) -> tuple[str, KernelInfo]:
+    """f at the only input a piece has: 0 * w + f, so the op still reads its argument."""
+    zero = b.mulc(w, 1.0, frac=out_frac, exact_const=True, comment=f"{label}: one input, 0 here")
+    out = b.addc(zero, value, name=f"{prefix}_h0", comment=f"{label}: the value at its one input")
+    b.widen_error(out, FLOAT64_ALLOWANCE * (abs(value) + 1.0))
+    return out, KernelInfo(out, label, (at, at), 0, 0.0, "mm")
+
+
+__all__ = ["KernelInfo", "horner", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]

@@ -53,11 +53,10 @@ def _check(op: Op, v: np.ndarray) -> None:
     lo, hi = int(v.min()), int(v.max())
     if lo < INT32_MIN or hi > INT32_MAX:
         raise RangeProofViolation(f"{op.name}: int32 overflow ({lo}, {hi})")
-    scale = 2.0**-op.frac
-    tol = 1e-9 * max(1.0, op.max_abs)
-    if lo * scale < op.lo - tol or hi * scale > op.hi + tol:
-        raise RangeProofViolation(f"{op.name}: value range [{lo * scale}, {hi * scale}] outside proven "
-                                  f"[{op.lo}, {op.hi}]")
+    # exact: scaling by a power of two is exact in floats, and Python compares int with float exactly
+    lo_bound, hi_bound = op.lo * 2.0**op.frac, op.hi * 2.0**op.frac
+    if lo < lo_bound or hi > hi_bound:
+        raise RangeProofViolation(f"{op.name}: integer range [{lo}, {hi}] outside proven [{lo_bound}, {hi_bound}]")
 
 
 def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndarray | None = None,

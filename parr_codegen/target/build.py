@@ -15,6 +15,7 @@ SOURCE = "parr_kinematics.c"
 API = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
 
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped)
+OPTIONAL_CONSTANTS = ("ERROR_BOUND_NM",)
 HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", "ERROR_BOUND_NM", "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
                     "GAMMA_MIN", "GAMMA_MAX")
@@ -48,6 +49,8 @@ def header_constants(gen_dir: Path, work: Path) -> dict[str, int]:
     lines = ["#include <stdint.h>", '#include "parr_kinematics.h"']
     for name in HEADER_CONSTANTS:
         lines.append(f"extern const int32_t {_CONST_PREFIX}{name};")
+        if name in OPTIONAL_CONSTANTS:   # a float baseline defines no proven bound: read -1
+            lines += [f"#ifndef PARR_{name}", f"#define PARR_{name} (-1)", "#endif"]
         lines.append(f"const int32_t {_CONST_PREFIX}{name} = (int32_t)(PARR_{name});")
     src.write_text("\n".join(lines) + "\n")
     obj = work / "parr_constants.o"
