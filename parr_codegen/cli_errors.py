@@ -9,7 +9,7 @@ from typing import TypeVar
 import typer
 
 from .errors import ParrError
-from .files import write_atomic
+from .files import write_all_atomic
 
 EXIT_BAD_INPUT = 2
 T = TypeVar("T")
@@ -25,10 +25,10 @@ def or_exit_2(command: str, action: Callable[[], T]) -> T:
 
 
 def write_or_exit_2(command: str, files: dict[Path, str | bytes]) -> None:
-    """Write each file atomically, in order; an OS error (no permission, a folder in the way) is exit 2."""
-    for path, content in files.items():
-        try:
-            write_atomic(path, content)
-        except OSError as exc:
-            typer.echo(f"parr-codegen {command}: error: {path}: cannot write ({exc.strerror})", err=True)
-            raise typer.Exit(EXIT_BAD_INPUT) from exc
+    """Write the files atomically, all or none; an OS error (no permission, a folder in the way) is exit 2."""
+    try:
+        write_all_atomic(files)
+    except OSError as exc:
+        where = exc.filename or ", ".join(str(p) for p in files)
+        typer.echo(f"parr-codegen {command}: error: {where}: cannot write ({exc.strerror})", err=True)
+        raise typer.Exit(EXIT_BAD_INPUT) from exc

@@ -7,9 +7,8 @@ import tempfile
 from pathlib import Path
 
 
-def write_atomic(path: str | Path, content: str | bytes) -> None:
-    """Write to a temporary file in the same folder, fsync, then rename over the target."""
-    target = Path(path)
+def _stage(target: Path, content: str | bytes) -> Path:
+    """Write content to a temporary file beside target (fsynced, usual mode); return its path."""
     target.parent.mkdir(parents=True, exist_ok=True)
     data = content.encode("utf-8") if isinstance(content, str) else content
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
@@ -19,19 +18,39 @@ def write_atomic(path: str | Path, content: str | bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+    return Path(tmp)
+
+
+def write_atomic(path: str | Path, content: str | bytes) -> None:
+    """Write to a temporary file in the same folder, then rename over the target."""
+    write_all_atomic({Path(path): content})
+
+
+def write_all_atomic(files: dict[Path, str | bytes]) -> None:
+    """Stage every file first, then rename them into place: a failure while writing (disk full, no permission)
+    leaves every target as it was, and no temporary file behind. (Only a failing rename after a successful
+    one could leave a .h and a .c of different generations; the generated .c's #error gate catches that.)"""
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for path, content in sorted(files.items()):
+            staged.append((_stage(Path(path), content), Path(path)))
+    except BaseException:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+        raise
+    for i, (tmp, target) in enumerate(staged):
+        try:
+            os.replace(tmp, target)
+        except BaseException:
+            for rest, _ in staged[i:]:
+                rest.unlink(missing_ok=True)
+            raise
 
 
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
-
-
-def write_all_atomic(files: dict[Path, str | bytes]) -> None:
-    """Write several files; each one atomically (all inputs were validated before the first write)."""
-    for path, content in sorted(files.items()):
-        write_atomic(path, content)

@@ -51,3 +51,15 @@ def test_missing_calibration_exits_2(tmp_path):
 def test_unknown_backend_exits_2(tmp_path):
     r = cli("generate", "--numeric", "float16", "--out", str(tmp_path))
     assert r.returncode == 2 and "float16" in r.stderr
+
+
+def test_unwritable_output_exits_2_and_leaves_old_files(tmp_path):
+    """All or nothing: when one file cannot be written, neither generated file is replaced."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "parr_kinematics.h").write_text("old header\n")
+    (out / "parr_kinematics.c").mkdir()          # a folder where a file should go: the rename fails
+    r = cli("generate", "--out", str(out))
+    assert r.returncode == 2 and "cannot write" in r.stderr
+    assert (out / "parr_kinematics.h").read_text() == "old header\n"
+    assert sorted(p.name for p in out.iterdir()) == ["parr_kinematics.c", "parr_kinematics.h"]   # no temp left
