@@ -92,10 +92,20 @@ def _polyfit(theta: np.ndarray, err: np.ndarray, order: int) -> Polynomial:
     return Polynomial.fit(theta, err, order)
 
 
+#: significant digits kept of fitted numbers: the least-squares solver runs on a BLAS/LAPACK whose kernel depends
+#: on the CPU, and its last-bit noise must not reach the calibration file (same measurements, same file anywhere)
+KEPT_DIGITS = 12
+
+
+def machine_independent(x: float) -> float:
+    """x rounded to KEPT_DIGITS significant digits."""
+    return float(f"{x:.{KEPT_DIGITS}g}")
+
+
 def plain_coefficients(poly: Polynomial) -> tuple[float, ...]:
-    """Coefficients of theta itself (not of the scaled variable), highest power first."""
+    """Coefficients of theta itself (not of the scaled variable), highest power first, KEPT_DIGITS digits."""
     low_to_high = poly.convert().coef
-    return tuple(float(c) for c in low_to_high[::-1])
+    return tuple(machine_independent(float(c)) for c in low_to_high[::-1])
 
 
 def loocv_rmse(theta: np.ndarray, err: np.ndarray, order: int, groups: np.ndarray) -> float:
@@ -122,7 +132,8 @@ def fit_candidate(theta: np.ndarray, err: np.ndarray, order: int, groups: np.nda
     r2 = 1.0 - ssr / sst if sst > 0 else (1.0 if ssr == 0 else 0.0)
     bic = n * math.log(max(float(np.sum(resid ** 2)), 1e-300) / n) + (order + 1) * math.log(n)
     g = np.arange(n) if groups is None else np.asarray(groups)
-    return CandidateFit(order, coeffs, n, var, math.sqrt(var), r2, loocv_rmse(theta, err, order, g), bic)
+    stats = (var, math.sqrt(var), r2, loocv_rmse(theta, err, order, g), bic)
+    return CandidateFit(order, coeffs, n, *(machine_independent(x) for x in stats))
 
 
 def standard_error(theta: np.ndarray, order: int, std: float, at: np.ndarray) -> np.ndarray:
