@@ -62,140 +62,140 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     }
     /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1.1e-05 mm; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1.1e-05 mm */
     /* ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
-    const int32_t alpha_x = alpha * INT32_C(512);                    /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
-    const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);            /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
-    const int32_t t1 = parr_mulhi(alpha_u, INT32_C(-232644494));     /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = t1 + INT32_C(1991350347);            /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
-    const int32_t t2 = parr_mulhi_asr(alpha_u, alpha_sp_h2, 2u);     /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
-    const int32_t alpha_sp_h1 = t2 + INT32_C(-1995309244);           /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
-    const int32_t t3 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u);     /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
-    const int32_t alpha_sp_h0 = t3 + INT32_C(1199381126);            /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);        /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
-    const int32_t t4 = parr_mulhi(alpha_u, INT32_C(129932935));      /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
-    const int32_t c_alpha_h3 = t4 + INT32_C(-1482894892);            /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
-    const int32_t t5 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);      /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
-    const int32_t c_alpha_h2 = t5 + INT32_C(1114390641);             /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
-    const int32_t t6 = parr_mulhi_asr(alpha_u, c_alpha_h2, 1u);      /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
-    const int32_t c_alpha_h1 = t6 + INT32_C(-1339721570);            /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
-    const int32_t t7 = parr_mulhi(alpha_u, c_alpha_h1);              /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
-    const int32_t t8 = t7 * INT32_C(2);                              /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
-    const int32_t c_alpha_h0 = t8 + INT32_C(1073741824);             /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t beta_x = beta * INT32_C(1024);                     /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
-    const int32_t beta_u = parr_mulhi(beta_x, beta_x);               /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t t9 = parr_mulhi(beta_u, INT32_C(-58925288));       /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
-    const int32_t beta_sp_h2 = t9 + INT32_C(1991642607);             /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
-    const int32_t t10 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);      /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
-    const int32_t beta_sp_h1 = t10 + INT32_C(-1995311132);           /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
-    const int32_t t11 = parr_mulhi_asr(beta_u, beta_sp_h1, 3u);      /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
-    const int32_t beta_sp_h0 = t11 + INT32_C(1199381129);            /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);           /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
-    const int32_t t12 = parr_mulhi(beta_u, INT32_C(-46104545));      /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = t12 + INT32_C(1114374008);             /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
-    const int32_t t13 = parr_mulhi_asr(beta_u, c_beta_h2, 3u);       /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
-    const int32_t c_beta_h1 = t13 + INT32_C(-1339721527);            /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t t14 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);       /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
-    const int32_t c_beta_h0 = t14 + INT32_C(1073741824);             /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t gamma_x = gamma * INT32_C(512);                    /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
-    const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);            /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t t15 = parr_mulhi(gamma_u, INT32_C(-234086031));    /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
-    const int32_t gamma_sp_h2 = t15 + INT32_C(1991532975);           /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
-    const int32_t t16 = parr_mulhi_asr(gamma_u, gamma_sp_h2, 2u);    /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
-    const int32_t gamma_sp_h1 = t16 + INT32_C(-1995310654);          /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
-    const int32_t t17 = parr_mulhi_asr(gamma_u, gamma_sp_h1, 1u);    /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
-    const int32_t gamma_sp_h0 = t17 + INT32_C(1199381129);           /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);        /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
-    const int32_t t18 = parr_mulhi(gamma_u, INT32_C(-182793959));    /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = t18 + INT32_C(1114263766);            /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
-    const int32_t t19 = parr_mulhi_asr(gamma_u, c_gamma_h2, 1u);     /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
-    const int32_t c_gamma_h1 = t19 + INT32_C(-1339720567);           /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
-    const int32_t t20 = parr_mulhi(gamma_u, c_gamma_h1);             /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t t21 = t20 * INT32_C(2);                            /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
-    const int32_t c_gamma_h0 = t21 + INT32_C(1073741819);            /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
-    const int32_t t23 = s_alpha * INT32_C(4);                        /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
-    const int32_t t24 = parr_mulhi(t23, INT32_C(2005018556));        /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
-    const int32_t t25 = parr_mulhi(c_alpha_h0, INT32_C(-164046973)); /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
-    const int32_t t26 = t25 + t24;                                   /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
-    const int32_t t27 = t26 * INT32_C(2);                            /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
-    const int32_t t28 = parr_mulhi(c_beta_h0, t27);                  /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
-    const int32_t t29 = c_gamma_h0 * INT32_C(2);                     /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
-    const int32_t t30 = parr_mulhi(c_beta_h0, INT32_C(-1885597388)); /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t33 = parr_mulhi(c_alpha_h0, INT32_C(-790155096)); /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
-    const int32_t t34 = parr_mulhi(t23, INT32_C(-16162263));         /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
-    const int32_t t35 = t30 + t33;                                   /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
-    const int32_t t36 = t35 + t34;                                   /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
-    const int32_t t37 = t36 * INT32_C(2);                            /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
-    const int32_t t39 = s_beta * INT32_C(4);                         /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
-    const int32_t t40 = s_gamma * INT32_C(4);                        /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
-    const int32_t t41 = parr_mulhi(t23, INT32_C(-1580310192));       /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
-    const int32_t t43 = parr_mulhi(c_alpha_h0, INT32_C(129298107));  /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
-    const int32_t t44 = t41 + t43;                                   /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
-    const int32_t t45 = t44 * INT32_C(2);                            /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
-    const int32_t t46 = parr_mulhi(t39, t40);                        /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
-    const int32_t t48 = parr_mulhi_asr(t29, t37, 1u);                /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
-    const int32_t t49 = parr_mulhi_asr(t46, t45, 3u);                /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
-    const int32_t t50 = t28 + t48;                                   /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t51 = t50 + t49;                                   /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t e_even = t51 + INT32_C(258563945);                 /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t56 = parr_mulhi(c_alpha_h0, INT32_C(1728464273)); /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
-    const int32_t t57 = parr_mulhi(c_beta_h0, INT32_C(-861987378));  /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
-    const int32_t t58 = parr_mulhi(t23, INT32_C(35354951));          /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
-    const int32_t t59 = t57 + t58;                                   /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t60 = t59 + t56;                                   /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t61 = t60 * INT32_C(8);                            /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
-    const int32_t t63 = parr_mulhi(t23, INT32_C(-1728464273));       /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
-    const int32_t t65 = parr_mulhi(c_alpha_h0, INT32_C(141419804));  /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
-    const int32_t t66 = t63 + t65;                                   /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
-    const int32_t t67 = t66 * INT32_C(2);                            /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
-    const int32_t t68 = parr_mulhi(t29, t39);                        /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
-    const int32_t t74 = parr_mulhi(t39, INT32_C(-546823243));        /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
-    const int32_t t75 = parr_mulhi_asr(t40, t61, 3u);                /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
-    const int32_t t76 = parr_mulhi_asr(t68, t67, 2u);                /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
-    const int32_t t77 = t74 + t75;                                   /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
-    const int32_t o_odd = t77 + t76;                                 /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
-    const int32_t t_l1 = e_even + o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                             /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t l1_w = t_l1 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
-    const int32_t t79 = parr_mulhi(l1_w, INT32_C(-813380119));       /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
-    const int32_t l1_h9 = t79 + INT32_C(895706681);                  /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t t80 = parr_mulhi(l1_w, l1_h9);                     /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l1_h8 = t80 + INT32_C(-443684353);                 /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t t81 = parr_mulhi(l1_w, l1_h8);                     /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l1_h7 = t81 + INT32_C(530746594);                  /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t t82 = parr_mulhi(l1_w, l1_h7);                     /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l1_h6 = t82 + INT32_C(-797847536);                 /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t t83 = parr_mulhi(l1_w, l1_h6);                     /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l1_h5 = t83 + INT32_C(1011160779);                 /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t t84 = parr_mulhi_asr(l1_w, l1_h5, 1u);             /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l1_h4 = t84 + INT32_C(-678694272);                 /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t t85 = parr_mulhi(l1_w, l1_h4);                     /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l1_h3 = t85 + INT32_C(1034812882);                 /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t t86 = parr_mulhi_asr(l1_w, l1_h3, 1u);             /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l1_h2 = t86 + INT32_C(-986293235);                 /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t t87 = parr_mulhi_asr(l1_w, l1_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l1_h1 = t87 + INT32_C(939763650);                  /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t t88 = parr_mulhi_asr(l1_w, l1_h1, 2u);             /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l1_h0 = t88 + INT32_C(447714939);                  /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
-    const int32_t l2_w = t_l2 * INT32_C(4);                          /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
-    const int32_t t89 = parr_mulhi(l2_w, INT32_C(-813380119));       /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
-    const int32_t l2_h9 = t89 + INT32_C(895706681);                  /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t t90 = parr_mulhi(l2_w, l2_h9);                     /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l2_h8 = t90 + INT32_C(-443684353);                 /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t t91 = parr_mulhi(l2_w, l2_h8);                     /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l2_h7 = t91 + INT32_C(530746594);                  /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t t92 = parr_mulhi(l2_w, l2_h7);                     /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l2_h6 = t92 + INT32_C(-797847536);                 /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t t93 = parr_mulhi(l2_w, l2_h6);                     /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l2_h5 = t93 + INT32_C(1011160779);                 /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t t94 = parr_mulhi_asr(l2_w, l2_h5, 1u);             /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l2_h4 = t94 + INT32_C(-678694272);                 /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t t95 = parr_mulhi(l2_w, l2_h4);                     /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l2_h3 = t95 + INT32_C(1034812882);                 /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t t96 = parr_mulhi_asr(l2_w, l2_h3, 1u);             /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l2_h2 = t96 + INT32_C(-986293235);                 /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t t97 = parr_mulhi_asr(l2_w, l2_h2, 2u);             /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l2_h1 = t97 + INT32_C(939763650);                  /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t t98 = parr_mulhi_asr(l2_w, l2_h1, 2u);             /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l2_h0 = t98 + INT32_C(447714939);                  /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
+    const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);                 /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
+    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-232644494)); /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(1991350347);        /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
+    const int32_t alpha_sp_p1 = parr_mulhi_asr(alpha_u, alpha_sp_h2, 2u); /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
+    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-1995309244);       /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
+    const int32_t alpha_sp_p0 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u); /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
+    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381126);        /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);             /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
+    const int32_t c_alpha_p3 = parr_mulhi(alpha_u, INT32_C(129932935));   /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
+    const int32_t c_alpha_h3 = c_alpha_p3 + INT32_C(-1482894892);         /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
+    const int32_t c_alpha_p2 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);   /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
+    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(1114390641);          /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
+    const int32_t c_alpha_p1 = parr_mulhi_asr(alpha_u, c_alpha_h2, 1u);   /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
+    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339721570);         /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
+    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
+    const int32_t c_alpha_q0 = c_alpha_p0 * INT32_C(2);                   /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
+    const int32_t c_alpha_h0 = c_alpha_q0 + INT32_C(1073741824);          /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
+    const int32_t beta_u = parr_mulhi(beta_x, beta_x);                    /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
+    const int32_t beta_sp_p2 = parr_mulhi(beta_u, INT32_C(-58925288));    /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
+    const int32_t beta_sp_h2 = beta_sp_p2 + INT32_C(1991642607);          /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
+    const int32_t beta_sp_p1 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);    /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
+    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-1995311132);         /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
+    const int32_t beta_sp_p0 = parr_mulhi_asr(beta_u, beta_sp_h1, 3u);    /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
+    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381129);          /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
+    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-46104545));     /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
+    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(1114374008);            /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
+    const int32_t c_beta_p1 = parr_mulhi_asr(beta_u, c_beta_h2, 3u);      /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
+    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-1339721527);           /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
+    const int32_t c_beta_p0 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);      /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
+    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
+    const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
+    const int32_t gamma_sp_p2 = parr_mulhi(gamma_u, INT32_C(-234086031)); /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
+    const int32_t gamma_sp_h2 = gamma_sp_p2 + INT32_C(1991532975);        /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
+    const int32_t gamma_sp_p1 = parr_mulhi_asr(gamma_u, gamma_sp_h2, 2u); /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
+    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-1995310654);       /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
+    const int32_t gamma_sp_p0 = parr_mulhi_asr(gamma_u, gamma_sp_h1, 1u); /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
+    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199381129);        /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
+    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-182793959));  /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(1114263766);          /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
+    const int32_t c_gamma_p1 = parr_mulhi_asr(gamma_u, c_gamma_h2, 1u);   /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
+    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);         /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
+    const int32_t c_gamma_q0 = c_gamma_p0 * INT32_C(2);                   /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
+    const int32_t c_gamma_h0 = c_gamma_q0 + INT32_C(1073741819);          /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
+    const int32_t t2 = s_alpha * INT32_C(4);                              /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
+    const int32_t t3 = parr_mulhi(t2, INT32_C(2005018556));               /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
+    const int32_t t4 = parr_mulhi(c_alpha_h0, INT32_C(-164046973));       /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
+    const int32_t t5 = t4 + t3;                                           /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
+    const int32_t t6 = t5 * INT32_C(2);                                   /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
+    const int32_t t7 = parr_mulhi(c_beta_h0, t6);                         /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
+    const int32_t t8 = c_gamma_h0 * INT32_C(2);                           /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
+    const int32_t t9 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t12 = parr_mulhi(c_alpha_h0, INT32_C(-790155096));      /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
+    const int32_t t13 = parr_mulhi(t2, INT32_C(-16162263));               /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
+    const int32_t t14 = t9 + t12;                                         /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
+    const int32_t t15 = t14 + t13;                                        /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
+    const int32_t t16 = t15 * INT32_C(2);                                 /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
+    const int32_t t18 = s_beta * INT32_C(4);                              /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
+    const int32_t t19 = s_gamma * INT32_C(4);                             /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
+    const int32_t t20 = parr_mulhi(t2, INT32_C(-1580310192));             /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
+    const int32_t t22 = parr_mulhi(c_alpha_h0, INT32_C(129298107));       /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
+    const int32_t t23 = t20 + t22;                                        /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
+    const int32_t t24 = t23 * INT32_C(2);                                 /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
+    const int32_t t25 = parr_mulhi(t18, t19);                             /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
+    const int32_t t27 = parr_mulhi_asr(t8, t16, 1u);                      /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
+    const int32_t t28 = parr_mulhi_asr(t25, t24, 3u);                     /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
+    const int32_t t29 = t7 + t27;                                         /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t t30 = t29 + t28;                                        /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t e_even = t30 + INT32_C(258563945);                      /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t t35 = parr_mulhi(c_alpha_h0, INT32_C(1728464273));      /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
+    const int32_t t36 = parr_mulhi(c_beta_h0, INT32_C(-861987378));       /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
+    const int32_t t37 = parr_mulhi(t2, INT32_C(35354951));                /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
+    const int32_t t38 = t36 + t37;                                        /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t39 = t38 + t35;                                        /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t40 = t39 * INT32_C(8);                                 /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
+    const int32_t t42 = parr_mulhi(t2, INT32_C(-1728464273));             /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
+    const int32_t t44 = parr_mulhi(c_alpha_h0, INT32_C(141419804));       /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
+    const int32_t t45 = t42 + t44;                                        /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
+    const int32_t t46 = t45 * INT32_C(2);                                 /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
+    const int32_t t47 = parr_mulhi(t8, t18);                              /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
+    const int32_t t53 = parr_mulhi(t18, INT32_C(-546823243));             /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
+    const int32_t t54 = parr_mulhi_asr(t19, t40, 3u);                     /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
+    const int32_t t55 = parr_mulhi_asr(t47, t46, 2u);                     /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
+    const int32_t t56 = t53 + t54;                                        /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
+    const int32_t o_odd = t56 + t55;                                      /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
+    const int32_t t_l1 = e_even + o_odd;                                  /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                                  /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t l1_w = t_l1 * INT32_C(4);                               /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
+    const int32_t l1_p9 = parr_mulhi(l1_w, INT32_C(-813380119));          /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
+    const int32_t l1_h9 = l1_p9 + INT32_C(895706681);                     /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
+    const int32_t l1_p8 = parr_mulhi(l1_w, l1_h9);                        /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
+    const int32_t l1_h8 = l1_p8 + INT32_C(-443684353);                    /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
+    const int32_t l1_p7 = parr_mulhi(l1_w, l1_h8);                        /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
+    const int32_t l1_h7 = l1_p7 + INT32_C(530746594);                     /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
+    const int32_t l1_p6 = parr_mulhi(l1_w, l1_h7);                        /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
+    const int32_t l1_h6 = l1_p6 + INT32_C(-797847536);                    /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
+    const int32_t l1_p5 = parr_mulhi(l1_w, l1_h6);                        /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
+    const int32_t l1_h5 = l1_p5 + INT32_C(1011160779);                    /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
+    const int32_t l1_p4 = parr_mulhi_asr(l1_w, l1_h5, 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
+    const int32_t l1_h4 = l1_p4 + INT32_C(-678694272);                    /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
+    const int32_t l1_p3 = parr_mulhi(l1_w, l1_h4);                        /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
+    const int32_t l1_h3 = l1_p3 + INT32_C(1034812882);                    /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
+    const int32_t l1_p2 = parr_mulhi_asr(l1_w, l1_h3, 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
+    const int32_t l1_h2 = l1_p2 + INT32_C(-986293235);                    /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
+    const int32_t l1_p1 = parr_mulhi_asr(l1_w, l1_h2, 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l1_h1 = l1_p1 + INT32_C(939763650);                     /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
+    const int32_t l1_p0 = parr_mulhi_asr(l1_w, l1_h1, 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
+    const int32_t l1_h0 = l1_p0 + INT32_C(447714939);                     /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    const int32_t l2_w = t_l2 * INT32_C(4);                               /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
+    const int32_t l2_p9 = parr_mulhi(l2_w, INT32_C(-813380119));          /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
+    const int32_t l2_h9 = l2_p9 + INT32_C(895706681);                     /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
+    const int32_t l2_p8 = parr_mulhi(l2_w, l2_h9);                        /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
+    const int32_t l2_h8 = l2_p8 + INT32_C(-443684353);                    /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
+    const int32_t l2_p7 = parr_mulhi(l2_w, l2_h8);                        /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
+    const int32_t l2_h7 = l2_p7 + INT32_C(530746594);                     /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
+    const int32_t l2_p6 = parr_mulhi(l2_w, l2_h7);                        /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
+    const int32_t l2_h6 = l2_p6 + INT32_C(-797847536);                    /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
+    const int32_t l2_p5 = parr_mulhi(l2_w, l2_h6);                        /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
+    const int32_t l2_h5 = l2_p5 + INT32_C(1011160779);                    /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
+    const int32_t l2_p4 = parr_mulhi_asr(l2_w, l2_h5, 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
+    const int32_t l2_h4 = l2_p4 + INT32_C(-678694272);                    /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
+    const int32_t l2_p3 = parr_mulhi(l2_w, l2_h4);                        /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
+    const int32_t l2_h3 = l2_p3 + INT32_C(1034812882);                    /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
+    const int32_t l2_p2 = parr_mulhi_asr(l2_w, l2_h3, 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
+    const int32_t l2_h2 = l2_p2 + INT32_C(-986293235);                    /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
+    const int32_t l2_p1 = parr_mulhi_asr(l2_w, l2_h2, 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l2_h1 = l2_p1 + INT32_C(939763650);                     /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
+    const int32_t l2_p0 = parr_mulhi_asr(l2_w, l2_h1, 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
+    const int32_t l2_h0 = l2_p0 + INT32_C(447714939);                     /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;
@@ -213,36 +213,36 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
         if (alpha <= INT32_C(-949027)) { /* -14.481003 deg */
             /* PL outside its domain — l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14: degree 6, approx. error 8.1e-07 mm */
             /* ops: 6 mul, 7 add, 1 scale; proven error <= 2 nm */
-            const int32_t pl_d = alpha - INT32_C(-1949074);            /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg (exact) */
-            const int32_t pl_v = pl_d * INT32_C(2048);                 /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - -29.740509) / 16 deg (exact) */
-            const int32_t pl1 = parr_mulhi(pl_v, INT32_C(-389974578)); /* Q38, [-0.00067653, 0.000676529], err <= 3.64e-12; c = -0.000709359625 (Q39); l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14; Horner: c6 * v */
-            const int32_t pl_l1_h5 = pl1 + INT32_C(1226762898);        /* Q38, [0.00378641, 0.00513947], err <= 3.64e-12; c = 0.00446293742; h5 = c5 + v * h6 */
-            const int32_t pl2 = parr_mulhi(pl_v, pl_l1_h5);            /* Q37, [-0.0049016, 0.00490161], err <= 1.07e-11; v * h5 */
-            const int32_t pl_l1_h4 = pl2 + INT32_C(1135611721);        /* Q37, [0.00336106, 0.0131643], err <= 1.07e-11; c = 0.00826266275; h4 = c4 + v * h5 */
-            const int32_t pl3 = parr_mulhi_asr(pl_v, pl_l1_h4, 5u);    /* Q31, [-0.012555, 0.012555], err <= 4.76e-10; v * h4 */
-            const int32_t pl_l1_h3 = pl3 + INT32_C(-1131604463);       /* Q31, [-0.539499, -0.514389], err <= 4.76e-10; c = -0.526944391; h3 = c3 + v * h4 */
-            const int32_t pl4 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);    /* Q29, [-0.514531, 0.51453], err <= 2.32e-09; v * h3 */
-            const int32_t pl_l1_h2 = pl4 + INT32_C(1326741901);        /* Q29, [1.95672, 2.98578], err <= 2.32e-09; c = 2.47124937; h2 = c2 + v * h3 */
-            const int32_t pl5 = parr_mulhi_asr(pl_v, pl_l1_h2, 2u);    /* Q26, [-2.84759, 2.8476], err <= 1.71e-08; v * h2 */
-            const int32_t pl_l1_h1 = pl5 + INT32_C(1766681386);        /* Q26, [23.478, 29.1732], err <= 1.71e-08; c = 26.3256041; h1 = c1 + v * h2 */
-            const int32_t pl6 = parr_mulhi_asr(pl_v, pl_l1_h1, 5u);    /* Q20, [-27.823, 27.823], err <= 9.7e-07; v * h1 */
-            const int32_t pl_l1_h0 = pl6 + INT32_C(367076635);         /* Q20, [322.249, 377.895], err <= 1.78e-06; c = 350.071559; h0 = c0 + v * h1 */
+            const int32_t pl_d = alpha - INT32_C(-1949074);                 /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg (exact) */
+            const int32_t pl_v = pl_d * INT32_C(2048);                      /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - -29.740509) / 16 deg (exact) */
+            const int32_t pl_l1_p5 = parr_mulhi(pl_v, INT32_C(-389974578)); /* Q38, [-0.00067653, 0.000676529], err <= 3.64e-12; c = -0.000709359625 (Q39); l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14; Horner: c6 * v */
+            const int32_t pl_l1_h5 = pl_l1_p5 + INT32_C(1226762898);        /* Q38, [0.00378641, 0.00513947], err <= 3.64e-12; c = 0.00446293742; h5 = c5 + v * h6 */
+            const int32_t pl_l1_p4 = parr_mulhi(pl_v, pl_l1_h5);            /* Q37, [-0.0049016, 0.00490161], err <= 1.07e-11; v * h5 */
+            const int32_t pl_l1_h4 = pl_l1_p4 + INT32_C(1135611721);        /* Q37, [0.00336106, 0.0131643], err <= 1.07e-11; c = 0.00826266275; h4 = c4 + v * h5 */
+            const int32_t pl_l1_p3 = parr_mulhi_asr(pl_v, pl_l1_h4, 5u);    /* Q31, [-0.012555, 0.012555], err <= 4.76e-10; v * h4 */
+            const int32_t pl_l1_h3 = pl_l1_p3 + INT32_C(-1131604463);       /* Q31, [-0.539499, -0.514389], err <= 4.76e-10; c = -0.526944391; h3 = c3 + v * h4 */
+            const int32_t pl_l1_p2 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);    /* Q29, [-0.514531, 0.51453], err <= 2.32e-09; v * h3 */
+            const int32_t pl_l1_h2 = pl_l1_p2 + INT32_C(1326741901);        /* Q29, [1.95672, 2.98578], err <= 2.32e-09; c = 2.47124937; h2 = c2 + v * h3 */
+            const int32_t pl_l1_p1 = parr_mulhi_asr(pl_v, pl_l1_h2, 2u);    /* Q26, [-2.84759, 2.8476], err <= 1.71e-08; v * h2 */
+            const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(1766681386);        /* Q26, [23.478, 29.1732], err <= 1.71e-08; c = 26.3256041; h1 = c1 + v * h2 */
+            const int32_t pl_l1_p0 = parr_mulhi_asr(pl_v, pl_l1_h1, 5u);    /* Q20, [-27.823, 27.823], err <= 9.7e-07; v * h1 */
+            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(367076635);         /* Q20, [322.249, 377.895], err <= 1.78e-06; c = 350.071559; h0 = c0 + v * h1 */
             len[0] = pl_l1_h0;
             len[1] = pl_l1_h0;
             return PARR_OUTSIDE_CALIBRATION;
         } else {
             /* PL inside its domain — l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14: degree 4, approx. error 5.4e-07 mm */
             /* ops: 4 mul, 5 add, 1 scale; proven error <= 2 nm */
-            const int32_t pl_d = alpha - INT32_C(-474514);           /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg (exact) */
-            const int32_t pl_v = pl_d * INT32_C(4096);               /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - -7.240509) / 8 deg (exact) */
-            const int32_t pl1 = parr_mulhi(pl_v, INT32_C(95651326)); /* Q35, [-0.00125976, 0.00125976], err <= 2.91e-11; c = 0.00139190999 (Q36); l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14; Horner: c4 * v */
-            const int32_t pl_l1_h3 = pl1 + INT32_C(-1834604528);     /* Q35, [-0.0546538, -0.0521343], err <= 2.91e-11; c = -0.0533940191; h3 = c3 + v * h4 */
-            const int32_t pl2 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);  /* Q33, [-0.049465, 0.0494649], err <= 1.43e-10; v * h3 */
-            const int32_t pl_l1_h2 = pl2 + INT32_C(-996943475);      /* Q33, [-0.165525, -0.0665946], err <= 1.43e-10; c = -0.116059495; h2 = c2 + v * h3 */
-            const int32_t pl3 = parr_mulhi_asr(pl_v, pl_l1_h2, 5u);  /* Q27, [-0.14981, 0.14981], err <= 7.58e-09; v * h2 */
-            const int32_t pl_l1_h1 = pl3 + INT32_C(2099649722);      /* Q27, [15.4938, 15.7934], err <= 7.58e-09; c = 15.6436095; h1 = c1 + v * h2 */
-            const int32_t pl4 = parr_mulhi_asr(pl_v, pl_l1_h1, 6u);  /* Q20, [-14.294, 14.294], err <= 9.61e-07; v * h1 */
-            const int32_t pl_l1_h0 = pl4 + INT32_C(410194838);       /* Q20, [376.898, 405.486], err <= 1.5e-06; c = 391.192282; h0 = c0 + v * h1 */
+            const int32_t pl_d = alpha - INT32_C(-474514);                /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg (exact) */
+            const int32_t pl_v = pl_d * INT32_C(4096);                    /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - -7.240509) / 8 deg (exact) */
+            const int32_t pl_l1_p3 = parr_mulhi(pl_v, INT32_C(95651326)); /* Q35, [-0.00125976, 0.00125976], err <= 2.91e-11; c = 0.00139190999 (Q36); l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14; Horner: c4 * v */
+            const int32_t pl_l1_h3 = pl_l1_p3 + INT32_C(-1834604528);     /* Q35, [-0.0546538, -0.0521343], err <= 2.91e-11; c = -0.0533940191; h3 = c3 + v * h4 */
+            const int32_t pl_l1_p2 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);  /* Q33, [-0.049465, 0.0494649], err <= 1.43e-10; v * h3 */
+            const int32_t pl_l1_h2 = pl_l1_p2 + INT32_C(-996943475);      /* Q33, [-0.165525, -0.0665946], err <= 1.43e-10; c = -0.116059495; h2 = c2 + v * h3 */
+            const int32_t pl_l1_p1 = parr_mulhi_asr(pl_v, pl_l1_h2, 5u);  /* Q27, [-0.14981, 0.14981], err <= 7.58e-09; v * h2 */
+            const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(2099649722);      /* Q27, [15.4938, 15.7934], err <= 7.58e-09; c = 15.6436095; h1 = c1 + v * h2 */
+            const int32_t pl_l1_p0 = parr_mulhi_asr(pl_v, pl_l1_h1, 6u);  /* Q20, [-14.294, 14.294], err <= 9.61e-07; v * h1 */
+            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(410194838);       /* Q20, [376.898, 405.486], err <= 1.5e-06; c = 391.192282; h0 = c0 + v * h1 */
             len[0] = pl_l1_h0;
             len[1] = pl_l1_h0;
             return PARR_OK;
@@ -251,36 +251,36 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
         if (alpha <= INT32_C(949026)) { /* 14.480988 deg */
             /* DO inside its domain — l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.3e-07 mm */
             /* ops: 5 mul, 6 add, 3 scale; proven error <= 2 nm */
-            const int32_t do_d = alpha - INT32_C(474513);              /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg (exact) */
-            const int32_t do_v = do_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - 7.240494) / 8 deg (exact) */
-            const int32_t do1 = parr_mulhi(do_v, INT32_C(1272702385)); /* Q27, [-4.29107, 4.29107], err <= 7.45e-09; c = 4.74118585 (Q28); l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13; Horner: c5 * v */
-            const int32_t do_l1_h4 = do1 + INT32_C(-198757773);        /* Q27, [-5.77193, 2.81021], err <= 7.45e-09; c = -1.48086081; h4 = c4 + v * h5 */
-            const int32_t do2 = parr_mulhi(do_v, do_l1_h4);            /* Q26, [-5.22395, 5.22395], err <= 2.16e-08; v * h4 */
-            const int32_t do3 = do2 * INT32_C(2);                      /* Q27, [-5.22395, 5.22395], err <= 2.16e-08; renormalise (exact) */
-            const int32_t do_l1_h3 = do3 + INT32_C(-571635719);        /* Q27, [-9.48297, 0.964932], err <= 2.16e-08; c = -4.259018; h3 = c3 + v * h4 */
-            const int32_t do4 = parr_mulhi(do_v, do_l1_h3);            /* Q26, [-8.58267, 8.58267], err <= 3.45e-08; v * h3 */
-            const int32_t do5 = do4 * INT32_C(2);                      /* Q27, [-8.58267, 8.58267], err <= 3.45e-08; renormalise (exact) */
-            const int32_t do_l1_h2 = do5 + INT32_C(67655596);          /* Q27, [-8.0786, 9.08674], err <= 3.45e-08; c = 0.504073471; h2 = c2 + v * h3 */
-            const int32_t do6 = parr_mulhi(do_v, do_l1_h2);            /* Q26, [-8.22406, 8.22406], err <= 4.61e-08; v * h2 */
-            const int32_t do_l1_h1 = do6 + INT32_C(1084483038);        /* Q26, [7.93599, 24.3841], err <= 4.61e-08; c = 16.1600566; h1 = c1 + v * h2 */
-            const int32_t do7 = parr_mulhi_asr(do_v, do_l1_h1, 5u);    /* Q20, [-22.0691, 22.0691], err <= 9.95e-07; v * h1 */
-            const int32_t do_l1_h0 = do7 + INT32_C(441608661);         /* Q20, [399.082, 443.22], err <= 1.53e-06; c = 421.150838; h0 = c0 + v * h1 */
+            const int32_t do_d = alpha - INT32_C(474513);                   /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg (exact) */
+            const int32_t do_v = do_d * INT32_C(4096);                      /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - 7.240494) / 8 deg (exact) */
+            const int32_t do_l1_p4 = parr_mulhi(do_v, INT32_C(1272702385)); /* Q27, [-4.29107, 4.29107], err <= 7.45e-09; c = 4.74118585 (Q28); l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13; Horner: c5 * v */
+            const int32_t do_l1_h4 = do_l1_p4 + INT32_C(-198757773);        /* Q27, [-5.77193, 2.81021], err <= 7.45e-09; c = -1.48086081; h4 = c4 + v * h5 */
+            const int32_t do_l1_p3 = parr_mulhi(do_v, do_l1_h4);            /* Q26, [-5.22395, 5.22395], err <= 2.16e-08; v * h4 */
+            const int32_t do_l1_q3 = do_l1_p3 * INT32_C(2);                 /* Q27, [-5.22395, 5.22395], err <= 2.16e-08; renormalise (exact) */
+            const int32_t do_l1_h3 = do_l1_q3 + INT32_C(-571635719);        /* Q27, [-9.48297, 0.964932], err <= 2.16e-08; c = -4.259018; h3 = c3 + v * h4 */
+            const int32_t do_l1_p2 = parr_mulhi(do_v, do_l1_h3);            /* Q26, [-8.58267, 8.58267], err <= 3.45e-08; v * h3 */
+            const int32_t do_l1_q2 = do_l1_p2 * INT32_C(2);                 /* Q27, [-8.58267, 8.58267], err <= 3.45e-08; renormalise (exact) */
+            const int32_t do_l1_h2 = do_l1_q2 + INT32_C(67655596);          /* Q27, [-8.0786, 9.08674], err <= 3.45e-08; c = 0.504073471; h2 = c2 + v * h3 */
+            const int32_t do_l1_p1 = parr_mulhi(do_v, do_l1_h2);            /* Q26, [-8.22406, 8.22406], err <= 4.61e-08; v * h2 */
+            const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1084483038);        /* Q26, [7.93599, 24.3841], err <= 4.61e-08; c = 16.1600566; h1 = c1 + v * h2 */
+            const int32_t do_l1_p0 = parr_mulhi_asr(do_v, do_l1_h1, 5u);    /* Q20, [-22.0691, 22.0691], err <= 9.95e-07; v * h1 */
+            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(441608661);         /* Q20, [399.082, 443.22], err <= 1.53e-06; c = 421.150838; h0 = c0 + v * h1 */
             len[0] = do_l1_h0;
             len[1] = do_l1_h0;
             return PARR_OK;
         } else {
             /* DO outside its domain — l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13: degree 4, approx. error 1.5e-06 mm */
             /* ops: 4 mul, 5 add, 1 scale; proven error <= 3 nm */
-            const int32_t do_d = alpha - INT32_C(1457553);           /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg (exact) */
-            const int32_t do_v = do_d * INT32_C(4096);               /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - 22.240494) / 8 deg (exact) */
-            const int32_t do1 = parr_mulhi(do_v, INT32_C(79592782)); /* Q35, [-0.00112341, 0.00112341], err <= 2.91e-11; c = 0.00115822742 (Q36); l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13; Horner: c4 * v */
-            const int32_t do_l1_h3 = do1 + INT32_C(-1168536625);     /* Q35, [-0.0351323, -0.0328855], err <= 2.91e-11; c = -0.0340088918; h3 = c3 + v * h4 */
-            const int32_t do2 = parr_mulhi_asr(do_v, do_l1_h3, 2u);  /* Q32, [-0.0340762, 0.0340761], err <= 2.61e-10; v * h3 */
-            const int32_t do_l1_h2 = do2 + INT32_C(-1595702118);     /* Q32, [-0.405605, -0.337452], err <= 2.61e-10; c = -0.371528351; h2 = c2 + v * h3 */
-            const int32_t do3 = parr_mulhi_asr(do_v, do_l1_h2, 4u);  /* Q27, [-0.393411, 0.393411], err <= 7.7e-09; v * h2 */
-            const int32_t do_l1_h1 = do3 + INT32_C(1885674448);      /* Q27, [13.656, 14.4428], err <= 7.7e-09; c = 14.0493695; h1 = c1 + v * h2 */
-            const int32_t do4 = parr_mulhi_asr(do_v, do_l1_h1, 6u);  /* Q20, [-14.0086, 14.0086], err <= 9.61e-07; v * h1 */
-            const int32_t do_l1_h0 = do4 + INT32_C(470666116);       /* Q20, [434.854, 462.871], err <= 2.43e-06; c = 448.862186; h0 = c0 + v * h1 */
+            const int32_t do_d = alpha - INT32_C(1457553);                /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg (exact) */
+            const int32_t do_v = do_d * INT32_C(4096);                    /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - 22.240494) / 8 deg (exact) */
+            const int32_t do_l1_p3 = parr_mulhi(do_v, INT32_C(79592782)); /* Q35, [-0.00112341, 0.00112341], err <= 2.91e-11; c = 0.00115822742 (Q36); l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13; Horner: c4 * v */
+            const int32_t do_l1_h3 = do_l1_p3 + INT32_C(-1168536625);     /* Q35, [-0.0351323, -0.0328855], err <= 2.91e-11; c = -0.0340088918; h3 = c3 + v * h4 */
+            const int32_t do_l1_p2 = parr_mulhi_asr(do_v, do_l1_h3, 2u);  /* Q32, [-0.0340762, 0.0340761], err <= 2.61e-10; v * h3 */
+            const int32_t do_l1_h2 = do_l1_p2 + INT32_C(-1595702118);     /* Q32, [-0.405605, -0.337452], err <= 2.61e-10; c = -0.371528351; h2 = c2 + v * h3 */
+            const int32_t do_l1_p1 = parr_mulhi_asr(do_v, do_l1_h2, 4u);  /* Q27, [-0.393411, 0.393411], err <= 7.7e-09; v * h2 */
+            const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1885674448);      /* Q27, [13.656, 14.4428], err <= 7.7e-09; c = 14.0493695; h1 = c1 + v * h2 */
+            const int32_t do_l1_p0 = parr_mulhi_asr(do_v, do_l1_h1, 6u);  /* Q20, [-14.0086, 14.0086], err <= 9.61e-07; v * h1 */
+            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(470666116);       /* Q20, [434.854, 462.871], err <= 2.43e-06; c = 448.862186; h0 = c0 + v * h1 */
             len[0] = do_l1_h0;
             len[1] = do_l1_h0;
             return PARR_OUTSIDE_CALIBRATION;
@@ -300,50 +300,50 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
         if (beta <= INT32_C(-949027)) { /* -14.481003 deg */
             /* EV outside its domain — l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16: degree 4, approx. error 5.3e-07 mm; l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18: degree 4, approx. error 6.8e-07 mm */
             /* ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
-            const int32_t ev_d = beta - INT32_C(-1195410);           /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg (exact) */
-            const int32_t ev_v = ev_d * INT32_C(8192);               /* Q31, [-0.939873, 0.939877], err <= 0; (beta - -18.240509) / 4 deg (exact) */
-            const int32_t ev1 = parr_mulhi(ev_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16; Horner: c4 * v */
-            const int32_t ev_l1_h3 = ev1 + INT32_C(1640938422);      /* Q38, [0.00588094, 0.00605846], err <= 3.64e-12; c = 0.0059696992; h3 = c3 + v * h4 */
-            const int32_t ev2 = parr_mulhi_asr(ev_v, ev_l1_h3, 2u);  /* Q35, [-0.00569418, 0.0056942], err <= 3.25e-11; v * h3 */
-            const int32_t ev_l1_h2 = ev2 + INT32_C(-1389615696);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404431396; h2 = c2 + v * h3 */
-            const int32_t ev3 = parr_mulhi_asr(ev_v, ev_l1_h2, 7u);  /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
-            const int32_t ev_l1_h1 = ev3 + INT32_C(-1110702598);     /* Q27, [-8.31874, -8.23202], err <= 7.48e-09; c = -8.27537923; h1 = c1 + v * h2 */
-            const int32_t ev4 = parr_mulhi_asr(ev_v, ev_l1_h1, 6u);  /* Q20, [-7.81859, 7.81856], err <= 9.61e-07; v * h1 */
-            const int32_t ev_l1_h0 = ev4 + INT32_C(466867653);       /* Q20, [437.421, 453.058], err <= 1.49e-06; c = 445.23969; h0 = c0 + v * h1 */
-            const int32_t ev5 = parr_mulhi(ev_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18; Horner: c4 * v */
-            const int32_t ev_l2_h3 = ev5 + INT32_C(-1263627833);     /* Q37, [-0.00923348, -0.00915473], err <= 7.28e-12; c = -0.00919410255; h3 = c3 + v * h4 */
-            const int32_t ev6 = parr_mulhi_asr(ev_v, ev_l2_h3, 3u);  /* Q33, [-0.00867833, 0.0086783], err <= 1.23e-10; v * h3 */
-            const int32_t ev_l2_h2 = ev6 + INT32_C(1466198474);      /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687967; h2 = c2 + v * h3 */
-            const int32_t ev7 = parr_mulhi_asr(ev_v, ev_l2_h2, 4u);  /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
-            const int32_t ev_l2_h1 = ev7 + INT32_C(1940229706);      /* Q28, [7.05934, 7.3965], err <= 3.84e-09; c = 7.2279189; h1 = c1 + v * h2 */
-            const int32_t ev8 = parr_mulhi_asr(ev_v, ev_l2_h1, 7u);  /* Q20, [-6.95177, 6.9518], err <= 9.57e-07; v * h1 */
-            const int32_t ev_l2_h0 = ev8 + INT32_C(386253906);       /* Q20, [361.409, 375.312], err <= 1.64e-06; c = 368.36043; h0 = c0 + v * h1 */
+            const int32_t ev_d = beta - INT32_C(-1195410);                /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg (exact) */
+            const int32_t ev_v = ev_d * INT32_C(8192);                    /* Q31, [-0.939873, 0.939877], err <= 0; (beta - -18.240509) / 4 deg (exact) */
+            const int32_t ev_l1_p3 = parr_mulhi(ev_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16; Horner: c4 * v */
+            const int32_t ev_l1_h3 = ev_l1_p3 + INT32_C(1640938422);      /* Q38, [0.00588094, 0.00605846], err <= 3.64e-12; c = 0.0059696992; h3 = c3 + v * h4 */
+            const int32_t ev_l1_p2 = parr_mulhi_asr(ev_v, ev_l1_h3, 2u);  /* Q35, [-0.00569418, 0.0056942], err <= 3.25e-11; v * h3 */
+            const int32_t ev_l1_h2 = ev_l1_p2 + INT32_C(-1389615696);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404431396; h2 = c2 + v * h3 */
+            const int32_t ev_l1_p1 = parr_mulhi_asr(ev_v, ev_l1_h2, 7u);  /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
+            const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1110702598);     /* Q27, [-8.31874, -8.23202], err <= 7.48e-09; c = -8.27537923; h1 = c1 + v * h2 */
+            const int32_t ev_l1_p0 = parr_mulhi_asr(ev_v, ev_l1_h1, 6u);  /* Q20, [-7.81859, 7.81856], err <= 9.61e-07; v * h1 */
+            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(466867653);       /* Q20, [437.421, 453.058], err <= 1.49e-06; c = 445.23969; h0 = c0 + v * h1 */
+            const int32_t ev_l2_p3 = parr_mulhi(ev_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18; Horner: c4 * v */
+            const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1263627833);     /* Q37, [-0.00923348, -0.00915473], err <= 7.28e-12; c = -0.00919410255; h3 = c3 + v * h4 */
+            const int32_t ev_l2_p2 = parr_mulhi_asr(ev_v, ev_l2_h3, 3u);  /* Q33, [-0.00867833, 0.0086783], err <= 1.23e-10; v * h3 */
+            const int32_t ev_l2_h2 = ev_l2_p2 + INT32_C(1466198474);      /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687967; h2 = c2 + v * h3 */
+            const int32_t ev_l2_p1 = parr_mulhi_asr(ev_v, ev_l2_h2, 4u);  /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
+            const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1940229706);      /* Q28, [7.05934, 7.3965], err <= 3.84e-09; c = 7.2279189; h1 = c1 + v * h2 */
+            const int32_t ev_l2_p0 = parr_mulhi_asr(ev_v, ev_l2_h1, 7u);  /* Q20, [-6.95177, 6.9518], err <= 9.57e-07; v * h1 */
+            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(386253906);       /* Q20, [361.409, 375.312], err <= 1.64e-06; c = 368.36043; h0 = c0 + v * h1 */
             len[0] = ev_l1_h0;
             len[1] = ev_l2_h0;
             return PARR_OUTSIDE_CALIBRATION;
         } else {
             /* EV inside its domain — l1 in EV (inside domain -14.481..0 deg), eq. 16: degree 4, approx. error 3.4e-07 mm; l2 in EV (inside domain -14.481..0 deg), eq. 18: degree 5, approx. error 3.4e-07 mm */
             /* ops: 9 mul, 10 add, 1 scale; proven error <= 2 nm */
-            const int32_t ev_d = beta - INT32_C(-474514);             /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg (exact) */
-            const int32_t ev_v = ev_d * INT32_C(4096);                /* Q31, [-0.90506, 0.905062], err <= 0; (beta - -7.240509) / 8 deg (exact) */
-            const int32_t ev1 = parr_mulhi(ev_v, INT32_C(110289534)); /* Q35, [-0.00145255, 0.00145256], err <= 2.91e-11; c = 0.00160492395 (Q36); l1 in EV (inside domain -14.481..0 deg), eq. 16; Horner: c4 * v */
-            const int32_t ev_l1_h3 = ev1 + INT32_C(1937510113);       /* Q35, [0.0549364, 0.0578415], err <= 2.91e-11; c = 0.0563889658; h3 = c3 + v * h4 */
-            const int32_t ev2 = parr_mulhi_asr(ev_v, ev_l1_h3, 3u);   /* Q31, [-0.05235, 0.0523501], err <= 4.92e-10; v * h3 */
-            const int32_t ev_l1_h2 = ev2 + INT32_C(-1549574701);      /* Q31, [-0.773927, -0.669227], err <= 4.92e-10; c = -0.72157695; h2 = c2 + v * h3 */
-            const int32_t ev3 = parr_mulhi_asr(ev_v, ev_l1_h2, 4u);   /* Q26, [-0.700452, 0.70045], err <= 1.53e-08; v * h2 */
-            const int32_t ev_l1_h1 = ev3 + INT32_C(-1147331699);      /* Q26, [-17.797, -16.3961], err <= 1.53e-08; c = -17.0965746; h1 = c1 + v * h2 */
-            const int32_t ev4 = parr_mulhi_asr(ev_v, ev_l1_h1, 5u);   /* Q20, [-16.1074, 16.1074], err <= 9.68e-07; v * h1 */
-            const int32_t ev_l1_h0 = ev4 + INT32_C(443117210);        /* Q20, [406.482, 438.697], err <= 1.31e-06; c = 422.589502; h0 = c0 + v * h1 */
-            const int32_t ev5 = parr_mulhi(ev_v, INT32_C(135710230)); /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138676e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
-            const int32_t ev_l2_h4 = ev5 + INT32_C(1521493081);       /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.0013837899; h4 = c4 + v * h5 */
-            const int32_t ev6 = parr_mulhi_asr(ev_v, ev_l2_h4, 5u);   /* Q34, [-0.00130296, 0.00130297], err <= 5.9e-11; v * h4 */
-            const int32_t ev_l2_h3 = ev6 + INT32_C(-1161525119);      /* Q34, [-0.0689126, -0.0663067], err <= 5.9e-11; c = -0.0676096603; h3 = c3 + v * h4 */
-            const int32_t ev7 = parr_mulhi_asr(ev_v, ev_l2_h3, 2u);   /* Q31, [-0.0623702, 0.06237], err <= 5.19e-10; v * h3 */
-            const int32_t ev_l2_h2 = ev7 + INT32_C(1552556327);       /* Q31, [0.660595, 0.785335], err <= 5.19e-10; c = 0.722965378; h2 = c2 + v * h3 */
-            const int32_t ev8 = parr_mulhi_asr(ev_v, ev_l2_h2, 4u);   /* Q26, [-0.710776, 0.710777], err <= 1.54e-08; v * h2 */
-            const int32_t ev_l2_h1 = ev8 + INT32_C(1147438842);       /* Q26, [16.3874, 17.8089], err <= 1.54e-08; c = 17.0981711; h1 = c1 + v * h2 */
-            const int32_t ev9 = parr_mulhi_asr(ev_v, ev_l2_h1, 5u);   /* Q20, [-16.1182, 16.1182], err <= 9.68e-07; v * h1 */
-            const int32_t ev_l2_h0 = ev9 + INT32_C(409079528);        /* Q20, [374.01, 406.247], err <= 1.31e-06; c = 390.128639; h0 = c0 + v * h1 */
+            const int32_t ev_d = beta - INT32_C(-474514);                  /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg (exact) */
+            const int32_t ev_v = ev_d * INT32_C(4096);                     /* Q31, [-0.90506, 0.905062], err <= 0; (beta - -7.240509) / 8 deg (exact) */
+            const int32_t ev_l1_p3 = parr_mulhi(ev_v, INT32_C(110289534)); /* Q35, [-0.00145255, 0.00145256], err <= 2.91e-11; c = 0.00160492395 (Q36); l1 in EV (inside domain -14.481..0 deg), eq. 16; Horner: c4 * v */
+            const int32_t ev_l1_h3 = ev_l1_p3 + INT32_C(1937510113);       /* Q35, [0.0549364, 0.0578415], err <= 2.91e-11; c = 0.0563889658; h3 = c3 + v * h4 */
+            const int32_t ev_l1_p2 = parr_mulhi_asr(ev_v, ev_l1_h3, 3u);   /* Q31, [-0.05235, 0.0523501], err <= 4.92e-10; v * h3 */
+            const int32_t ev_l1_h2 = ev_l1_p2 + INT32_C(-1549574701);      /* Q31, [-0.773927, -0.669227], err <= 4.92e-10; c = -0.72157695; h2 = c2 + v * h3 */
+            const int32_t ev_l1_p1 = parr_mulhi_asr(ev_v, ev_l1_h2, 4u);   /* Q26, [-0.700452, 0.70045], err <= 1.53e-08; v * h2 */
+            const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1147331699);      /* Q26, [-17.797, -16.3961], err <= 1.53e-08; c = -17.0965746; h1 = c1 + v * h2 */
+            const int32_t ev_l1_p0 = parr_mulhi_asr(ev_v, ev_l1_h1, 5u);   /* Q20, [-16.1074, 16.1074], err <= 9.68e-07; v * h1 */
+            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(443117210);        /* Q20, [406.482, 438.697], err <= 1.31e-06; c = 422.589502; h0 = c0 + v * h1 */
+            const int32_t ev_l2_p4 = parr_mulhi(ev_v, INT32_C(135710230)); /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138676e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
+            const int32_t ev_l2_h4 = ev_l2_p4 + INT32_C(1521493081);       /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.0013837899; h4 = c4 + v * h5 */
+            const int32_t ev_l2_p3 = parr_mulhi_asr(ev_v, ev_l2_h4, 5u);   /* Q34, [-0.00130296, 0.00130297], err <= 5.9e-11; v * h4 */
+            const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1161525119);      /* Q34, [-0.0689126, -0.0663067], err <= 5.9e-11; c = -0.0676096603; h3 = c3 + v * h4 */
+            const int32_t ev_l2_p2 = parr_mulhi_asr(ev_v, ev_l2_h3, 2u);   /* Q31, [-0.0623702, 0.06237], err <= 5.19e-10; v * h3 */
+            const int32_t ev_l2_h2 = ev_l2_p2 + INT32_C(1552556327);       /* Q31, [0.660595, 0.785335], err <= 5.19e-10; c = 0.722965378; h2 = c2 + v * h3 */
+            const int32_t ev_l2_p1 = parr_mulhi_asr(ev_v, ev_l2_h2, 4u);   /* Q26, [-0.710776, 0.710777], err <= 1.54e-08; v * h2 */
+            const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1147438842);       /* Q26, [16.3874, 17.8089], err <= 1.54e-08; c = 17.0981711; h1 = c1 + v * h2 */
+            const int32_t ev_l2_p0 = parr_mulhi_asr(ev_v, ev_l2_h1, 5u);   /* Q20, [-16.1182, 16.1182], err <= 9.68e-07; v * h1 */
+            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(409079528);        /* Q20, [374.01, 406.247], err <= 1.31e-06; c = 390.128639; h0 = c0 + v * h1 */
             len[0] = ev_l1_h0;
             len[1] = ev_l2_h0;
             return PARR_OK;
@@ -352,52 +352,52 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
         if (beta <= INT32_C(949026)) { /* 14.480988 deg */
             /* IN inside its domain — l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 6.1e-07 mm; l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 5.1e-07 mm */
             /* ops: 9 mul, 10 add, 3 scale; proven error <= 2 nm */
-            const int32_t in_d = beta - INT32_C(474513);               /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg (exact) */
-            const int32_t in_v = in_d * INT32_C(4096);                 /* Q31, [-0.905062, 0.905062], err <= 0; (beta - 7.240494) / 8 deg (exact) */
-            const int32_t in1 = parr_mulhi(in_v, INT32_C(-135710121)); /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.1713818e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
-            const int32_t in_l1_h4 = in1 + INT32_C(1521493704);        /* Q40, [0.00132794, 0.00143965], err <= 9.09e-13; c = 0.00138379046; h4 = c4 + v * h5 */
-            const int32_t in2 = parr_mulhi_asr(in_v, in_l1_h4, 9u);    /* Q30, [-0.00130297, 0.00130297], err <= 9.32e-10; v * h4 */
-            const int32_t in_l1_h3 = in2 + INT32_C(-1411745389);       /* Q30, [-1.31609, -1.31349], err <= 9.32e-10; c = -1.31479035; h3 = c3 + v * h4 */
-            const int32_t in3 = parr_mulhi(in_v, in_l1_h3);            /* Q29, [-1.19115, 1.19115], err <= 2.71e-09; v * h3 */
-            const int32_t in4 = in3 * INT32_C(2);                      /* Q30, [-1.19115, 1.19115], err <= 2.71e-09; renormalise (exact) */
-            const int32_t in_l1_h2 = in4 + INT32_C(3321103);           /* Q30, [-1.18805, 1.19424], err <= 2.71e-09; c = 0.0030930182; h2 = c2 + v * h3 */
-            const int32_t in5 = parr_mulhi_asr(in_v, in_l1_h2, 3u);    /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
-            const int32_t in_l1_h1 = in5 + INT32_C(-1112081603);       /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
-            const int32_t in6 = parr_mulhi_asr(in_v, in_l1_h1, 5u);    /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
-            const int32_t in_l1_h0 = in6 + INT32_C(408898422);         /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
-            const int32_t in7 = parr_mulhi(in_v, INT32_C(3446548));    /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
-            const int32_t in_l2_h3 = in7 + INT32_C(1423793493);        /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
-            const int32_t in8 = parr_mulhi(in_v, in_l2_h3);            /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
-            const int32_t in9 = in8 * INT32_C(2);                      /* Q30, [-1.20144, 1.20144], err <= 2.71e-09; renormalise (exact) */
-            const int32_t in_l2_h2 = in9 + INT32_C(25657431);          /* Q30, [-1.17754, 1.22533], err <= 2.71e-09; c = 0.0238953447; h2 = c2 + v * h3 */
-            const int32_t in10 = parr_mulhi_asr(in_v, in_l2_h2, 3u);   /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
-            const int32_t in_l2_h1 = in10 + INT32_C(1113795738);       /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
-            const int32_t in11 = parr_mulhi_asr(in_v, in_l2_h1, 5u);   /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
-            const int32_t in_l2_h0 = in11 + INT32_C(443305124);        /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
+            const int32_t in_d = beta - INT32_C(474513);                    /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg (exact) */
+            const int32_t in_v = in_d * INT32_C(4096);                      /* Q31, [-0.905062, 0.905062], err <= 0; (beta - 7.240494) / 8 deg (exact) */
+            const int32_t in_l1_p4 = parr_mulhi(in_v, INT32_C(-135710121)); /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.1713818e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
+            const int32_t in_l1_h4 = in_l1_p4 + INT32_C(1521493704);        /* Q40, [0.00132794, 0.00143965], err <= 9.09e-13; c = 0.00138379046; h4 = c4 + v * h5 */
+            const int32_t in_l1_p3 = parr_mulhi_asr(in_v, in_l1_h4, 9u);    /* Q30, [-0.00130297, 0.00130297], err <= 9.32e-10; v * h4 */
+            const int32_t in_l1_h3 = in_l1_p3 + INT32_C(-1411745389);       /* Q30, [-1.31609, -1.31349], err <= 9.32e-10; c = -1.31479035; h3 = c3 + v * h4 */
+            const int32_t in_l1_p2 = parr_mulhi(in_v, in_l1_h3);            /* Q29, [-1.19115, 1.19115], err <= 2.71e-09; v * h3 */
+            const int32_t in_l1_q2 = in_l1_p2 * INT32_C(2);                 /* Q30, [-1.19115, 1.19115], err <= 2.71e-09; renormalise (exact) */
+            const int32_t in_l1_h2 = in_l1_q2 + INT32_C(3321103);           /* Q30, [-1.18805, 1.19424], err <= 2.71e-09; c = 0.0030930182; h2 = c2 + v * h3 */
+            const int32_t in_l1_p1 = parr_mulhi_asr(in_v, in_l1_h2, 3u);    /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
+            const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1112081603);       /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
+            const int32_t in_l1_p0 = parr_mulhi_asr(in_v, in_l1_h1, 5u);    /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
+            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(408898422);         /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
+            const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(3446548));    /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
+            const int32_t in_l2_h3 = in_l2_p3 + INT32_C(1423793493);        /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
+            const int32_t in_l2_p2 = parr_mulhi(in_v, in_l2_h3);            /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
+            const int32_t in_l2_q2 = in_l2_p2 * INT32_C(2);                 /* Q30, [-1.20144, 1.20144], err <= 2.71e-09; renormalise (exact) */
+            const int32_t in_l2_h2 = in_l2_q2 + INT32_C(25657431);          /* Q30, [-1.17754, 1.22533], err <= 2.71e-09; c = 0.0238953447; h2 = c2 + v * h3 */
+            const int32_t in_l2_p1 = parr_mulhi_asr(in_v, in_l2_h2, 3u);    /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
+            const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1113795738);        /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
+            const int32_t in_l2_p0 = parr_mulhi_asr(in_v, in_l2_h1, 5u);    /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
+            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(443305124);         /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
             len[0] = in_l1_h0;
             len[1] = in_l2_h0;
             return PARR_OK;
         } else {
             /* IN outside its domain — l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15: degree 4, approx. error 5.6e-07 mm; l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17: degree 4, approx. error 1.3e-07 mm */
             /* ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
-            const int32_t in_d = beta - INT32_C(1195409);            /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg (exact) */
-            const int32_t in_v = in_d * INT32_C(8192);               /* Q31, [-0.939873, 0.939877], err <= 0; (beta - 18.240494) / 4 deg (exact) */
-            const int32_t in1 = parr_mulhi(in_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15; Horner: c4 * v */
-            const int32_t in_l1_h3 = in1 + INT32_C(1263627746);      /* Q37, [0.00915472, 0.00923348], err <= 7.28e-12; c = 0.00919410192; h3 = c3 + v * h4 */
-            const int32_t in2 = parr_mulhi_asr(in_v, in_l1_h3, 3u);  /* Q33, [-0.0086783, 0.00867833], err <= 1.23e-10; v * h3 */
-            const int32_t in_l1_h2 = in2 + INT32_C(1466197570);      /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687862; h2 = c2 + v * h3 */
-            const int32_t in3 = parr_mulhi_asr(in_v, in_l1_h2, 4u);  /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
-            const int32_t in_l1_h1 = in3 + INT32_C(-1940230056);     /* Q28, [-7.3965, -7.05934], err <= 3.84e-09; c = -7.2279202; h1 = c1 + v * h2 */
-            const int32_t in4 = parr_mulhi_asr(in_v, in_l1_h1, 7u);  /* Q20, [-6.9518, 6.95177], err <= 9.57e-07; v * h1 */
-            const int32_t in_l1_h0 = in4 + INT32_C(384879828);       /* Q20, [360.098, 374.002], err <= 1.52e-06; c = 367.050007; h0 = c0 + v * h1 */
-            const int32_t in5 = parr_mulhi(in_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
-            const int32_t in_l2_h3 = in5 + INT32_C(-1640938818);     /* Q38, [-0.00605846, -0.00588094], err <= 3.64e-12; c = -0.00596970064; h3 = c3 + v * h4 */
-            const int32_t in6 = parr_mulhi_asr(in_v, in_l2_h3, 2u);  /* Q35, [-0.0056942, 0.00569418], err <= 3.25e-11; v * h3 */
-            const int32_t in_l2_h2 = in6 + INT32_C(-1389613348);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404430713; h2 = c2 + v * h3 */
-            const int32_t in7 = parr_mulhi_asr(in_v, in_l2_h2, 7u);  /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
-            const int32_t in_l2_h1 = in7 + INT32_C(1110702639);      /* Q27, [8.23202, 8.31874], err <= 7.48e-09; c = 8.27537953; h1 = c1 + v * h2 */
-            const int32_t in8 = parr_mulhi_asr(in_v, in_l2_h1, 6u);  /* Q20, [-7.81856, 7.81859], err <= 9.61e-07; v * h1 */
-            const int32_t in_l2_h0 = in8 + INT32_C(468296280);       /* Q20, [438.784, 454.421], err <= 1.09e-06; c = 446.602135; h0 = c0 + v * h1 */
+            const int32_t in_d = beta - INT32_C(1195409);                 /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg (exact) */
+            const int32_t in_v = in_d * INT32_C(8192);                    /* Q31, [-0.939873, 0.939877], err <= 0; (beta - 18.240494) / 4 deg (exact) */
+            const int32_t in_l1_p3 = parr_mulhi(in_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15; Horner: c4 * v */
+            const int32_t in_l1_h3 = in_l1_p3 + INT32_C(1263627746);      /* Q37, [0.00915472, 0.00923348], err <= 7.28e-12; c = 0.00919410192; h3 = c3 + v * h4 */
+            const int32_t in_l1_p2 = parr_mulhi_asr(in_v, in_l1_h3, 3u);  /* Q33, [-0.0086783, 0.00867833], err <= 1.23e-10; v * h3 */
+            const int32_t in_l1_h2 = in_l1_p2 + INT32_C(1466197570);      /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687862; h2 = c2 + v * h3 */
+            const int32_t in_l1_p1 = parr_mulhi_asr(in_v, in_l1_h2, 4u);  /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
+            const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1940230056);     /* Q28, [-7.3965, -7.05934], err <= 3.84e-09; c = -7.2279202; h1 = c1 + v * h2 */
+            const int32_t in_l1_p0 = parr_mulhi_asr(in_v, in_l1_h1, 7u);  /* Q20, [-6.9518, 6.95177], err <= 9.57e-07; v * h1 */
+            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(384879828);       /* Q20, [360.098, 374.002], err <= 1.52e-06; c = 367.050007; h0 = c0 + v * h1 */
+            const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
+            const int32_t in_l2_h3 = in_l2_p3 + INT32_C(-1640938818);     /* Q38, [-0.00605846, -0.00588094], err <= 3.64e-12; c = -0.00596970064; h3 = c3 + v * h4 */
+            const int32_t in_l2_p2 = parr_mulhi_asr(in_v, in_l2_h3, 2u);  /* Q35, [-0.0056942, 0.00569418], err <= 3.25e-11; v * h3 */
+            const int32_t in_l2_h2 = in_l2_p2 + INT32_C(-1389613348);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404430713; h2 = c2 + v * h3 */
+            const int32_t in_l2_p1 = parr_mulhi_asr(in_v, in_l2_h2, 7u);  /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
+            const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1110702639);      /* Q27, [8.23202, 8.31874], err <= 7.48e-09; c = 8.27537953; h1 = c1 + v * h2 */
+            const int32_t in_l2_p0 = parr_mulhi_asr(in_v, in_l2_h1, 6u);  /* Q20, [-7.81856, 7.81859], err <= 9.61e-07; v * h1 */
+            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(468296280);       /* Q20, [438.784, 454.421], err <= 1.09e-06; c = 446.602135; h0 = c0 + v * h1 */
             len[0] = in_l1_h0;
             len[1] = in_l2_h0;
             return PARR_OUTSIDE_CALIBRATION;

@@ -43,21 +43,22 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
     rounded = [0.0] * (n + 1)
     fmt = out_frac if n == 1 else None
     acc = b.mulc(v, coeffs[n], frac=fmt, exact_const=True, reserve=abs(coeffs[n - 1]),
-                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else None, comment=f"{comment}; Horner: c{n} * v")
+                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else f"{prefix}_p{n - 1}",
+                 comment=f"{comment}; Horner: c{n} * v")
     op = b[acc]
     rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
     acc = _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment)
     for j in range(n - 2, -1, -1):
         fmt = out_frac if j == 0 else None
         prod = b.mul(v, acc, frac=fmt, reserve=abs(coeffs[j]), comment=f"v * h{j + 1}",
-                     name=f"{prefix}_h{j}" if coeffs[j] == 0 else None)
+                     name=f"{prefix}_h{j}" if coeffs[j] == 0 else f"{prefix}_p{j}")
         if fmt is None:
-            prod = renormalize(b, prod, abs(coeffs[j]))
+            prod = renormalize(b, prod, abs(coeffs[j]), name=f"{prefix}_q{j}")
         acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
     return acc, rounded
 
 
-def renormalize(b: Builder, prod: str, reserve: float = 0.0) -> str:
+def renormalize(b: Builder, prod: str, reserve: float = 0.0, name: str | None = None) -> str:
     """Shift a product left (exactly) so the sum that follows uses the whole int32 range.
 
     The next Horner product then rounds at a finer format; on the Cortex-M3 the shift folds into the add
@@ -65,7 +66,7 @@ def renormalize(b: Builder, prod: str, reserve: float = 0.0) -> str:
     """
     p = b[prod]
     k = frac_for_range(p.max_abs + reserve) - p.frac
-    return b.scale(prod, k, comment="renormalise (exact)") if k > 0 else prod
+    return b.scale(prod, k, name=name, comment="renormalise (exact)") if k > 0 else prod
 
 
 def _add_coeff(b: Builder, acc: str, c: float, rounded: list[float], j: int, name: str, comment: str) -> str:
