@@ -260,7 +260,8 @@ def _format_piece(p: PieceDiff) -> list[str]:
         return [head + "unchanged"]
     lines = [head + f"order {p.old.order} -> {p.new.order}"]
     for c in p.coefficients:
-        lines.append(f"    theta^{c.power}: {c.old:.6g} -> {c.new:.6g} mm (delta {c.delta:+.6g})")
+        unit = "mm" if c.power == 0 else f"mm/deg^{c.power}"
+        lines.append(f"    theta^{c.power}: {c.old:.6g} -> {c.new:.6g} {unit} (delta {c.delta:+.6g})")
     if p.old.domain_deg != p.new.domain_deg:
         lines.append(f"    domain: {_fmt_domain(p.old.domain_deg)} -> {_fmt_domain(p.new.domain_deg)} deg")
     if p.common_domain is None:

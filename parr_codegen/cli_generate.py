@@ -20,13 +20,13 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
     lines = [f"wrote {', '.join(str(out / f) for f in files)} (numeric backend: {numeric})",
              f"formats: angle Q{31 - low.angle_frac}.{low.angle_frac} deg, length Q{31 - low.length_frac}."
              f"{low.length_frac} mm; l over the MAW in [{low.length_range[0]:.3f}, {low.length_range[1]:.3f}] mm"]
+    if numeric != "fixed":
+        lines.append(f"the {numeric} backend computes in floating point with <math.h>: no proven error bound")
+        return "\n".join(lines)
     for fn in low.functions:
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
         lines.append(f"  {fn.name:<13} proven error <= {fn.bound * 1e6:6.1f} nm, {len(fn.pieces)} piece(s), {ops}")
-    if numeric == "fixed":
-        lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
-    else:
-        lines.append(f"the {numeric} backend has no proven bound (the fixed-point design above is for reference)")
+    lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
     return "\n".join(lines)
 
 

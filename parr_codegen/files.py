@@ -2,22 +2,37 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from pathlib import Path
 
 
 def _stage(target: Path, content: str | bytes) -> Path:
-    """Write content to a temporary file beside target (fsynced, usual mode); return its path."""
-    target.parent.mkdir(parents=True, exist_ok=True)
+    """Write content to a temporary file beside target (fsynced, usual mode); return its path.
+
+    An OSError names the target (or the folder in the way), never the temporary file.
+    """
+    for folder in (target.parent, *target.parent.parents):
+        if folder.exists():
+            if not folder.is_dir():
+                raise NotADirectoryError(errno.ENOTDIR, "is a file, not a folder", str(folder))
+            break
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as exc:
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from exc
     data = content.encode("utf-8") if isinstance(content, str) else content
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     try:
         os.chmod(tmp, 0o666 & ~_umask())   # mkstemp makes 0600; a generated file gets the usual mode
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from exc
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
@@ -44,10 +59,10 @@ def write_all_atomic(files: dict[Path, str | bytes]) -> None:
     for i, (tmp, target) in enumerate(staged):
         try:
             os.replace(tmp, target)
-        except BaseException:
+        except OSError as exc:
             for rest, _ in staged[i:]:
                 rest.unlink(missing_ok=True)
-            raise
+            raise type(exc)(exc.errno, exc.strerror, str(target)) from exc
 
 
 def _umask() -> int:

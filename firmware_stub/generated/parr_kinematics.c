@@ -9,7 +9,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x53a62697u
+#if PARR_GENERATION_ID != 0x85080b3au
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
