@@ -27,7 +27,9 @@ SHARED_MOTIONS = ("DO", "PL")
 #: (motion, branches) of each fitted data set, in the order of the paper's Tables 2-7
 FIT_UNITS = (("DO", BRANCHES), ("PL", BRANCHES), ("IN", ("l1",)), ("EV", ("l1",)), ("IN", ("l2",)), ("EV", ("l2",)))
 #: the statistics of a candidate as tabulated: (heading, key in the fit table, decimals shown)
-STAT_ROWS = (("Var", "var", 4), ("Std", "std", 4), ("R^2", "r2", 4), ("LOOCV RMSE", "loocv_rmse", 4), ("BIC", "bic", 2))
+#: the statistics of each candidate fit as shown: (name, key in the fit table, decimals, unit)
+STAT_ROWS = (("Var", "var", 4, "mm^2"), ("Std", "std", 4, "mm"), ("R^2", "r2", 4, ""),
+             ("LOOCV RMSE", "loocv_rmse", 4, "mm"), ("BIC", "bic", 2, ""))
 STATISTICS_DOC = ("Var = SSR/(n-1) (sample variance of the residuals), Std = sqrt(Var), R2 = 1 - SSR/SST, "
                   "loocv_rmse = leave-one-row-out prediction RMSE, bic = n ln(SSR/n) + (order+1) ln(n); "
                   "n = fitted points (DO/PL: two per row, l1 and l2)")

@@ -62,9 +62,10 @@ def _stats_text(cal: Calibration) -> str:
         cands = p.fit["candidates"]
         out.append(f"{motion} {'+'.join(branches)}: order {p.order} selected by {p.fit['selection']}, "
                    f"{p.n_points} points, domain [{p.domain_deg[0]:g}, {p.domain_deg[1]:g}] deg")
-        out.append("  " + " " * 10 + "".join(f"{'order ' + str(c['order']):>11}" for c in cands))
-        for name, key, digits in STAT_ROWS:
-            out.append(f"  {name:<10}" + "".join(f"{c[key]:>11.{digits}f}" for c in cands))
+        out.append("  " + " " * 16 + "".join(f"{'order ' + str(c['order']):>11}" for c in cands))
+        for name, key, digits, unit in STAT_ROWS:
+            label = f"{name} ({unit})" if unit else name
+            out.append(f"  {label:<16}" + "".join(f"{c[key]:>11.{digits}f}" for c in cands))
     return "\n".join(out) + "\n"
 
 

@@ -68,7 +68,8 @@ def _fit_figure(fit: MotionFit, poly: ErrorPolynomial) -> bytes:
         ax.plot(grid, np.polyval(c["coefficients"], grid), lw=2.4 if chosen else 1.0,
                 label=f"order {c['order']}" + (" (selected)" if chosen else ""))
     ax.set_xlabel(AXIS_LABEL[MOTION_AXIS[fit.motion]])
-    ax.set_ylabel(f"length error of {'+'.join(fit.branches)} (mm)")
+    ax.set_ylabel(f"length error of {' and '.join(fit.branches)}"
+                  f"{' (pooled)' if len(fit.branches) > 1 else ''} (mm)")
     ax.set_title(f"Error fitting of {' and '.join(fit.branches)} during {fit.motion}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
@@ -80,7 +81,7 @@ def _overview_figure(fits: Sequence[MotionFit], axis: str, branches: Sequence[st
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for fit in fits:
         if MOTION_AXIS[fit.motion] == axis and tuple(fit.branches) == tuple(branches):
-            ax.plot(fit.theta, fit.error, ".", ms=4, label=f"{fit.motion} ({'+'.join(fit.branches)})")
+            ax.plot(fit.theta, fit.error, ".", ms=4, label=f"{fit.motion} ({' and '.join(fit.branches)})")
     ax.axvline(0, color="grey", lw=0.8)
     ax.set_xlabel(AXIS_LABEL[axis])
     ax.set_ylabel(f"length error of {' and '.join(branches)} (mm)")
@@ -95,8 +96,9 @@ def _validation_figure(results: Sequence[BranchValidation], motion: str) -> byte
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for r in results:
         if r.motion == motion:
-            ax.plot(r.theta_deg, r.err_no, "o--", ms=3, label=f"{r.branch} without calibration")
-            ax.plot(r.theta_deg, r.err_yes, "s-", ms=3, label=f"{r.branch} with calibration")
+            # markers only: several passes out and back would draw zig-zags between them
+            ax.plot(r.theta_deg, r.err_no, "o", ms=3, label=f"{r.branch} without calibration")
+            ax.plot(r.theta_deg, r.err_yes, "s", ms=3, label=f"{r.branch} with calibration")
     ax.axhline(0, color="grey", lw=0.8)
     ax.set_xlabel(AXIS_LABEL[MOTION_AXIS[motion]])
     ax.set_ylabel("commanded - deduced stroke (mm)")
@@ -128,7 +130,8 @@ def _mean_figure(results: Sequence[BranchValidation]) -> bytes:
 def _stats_table(poly: ErrorPolynomial, label: str) -> dict[str, Any]:
     """Tables 2-7 from the file's fit table: one row per statistic, one column per candidate order."""
     cands = poly.fit["candidates"]
-    rows = [{"name": name, "cells": [cell(c[key], digits) for c in cands]} for name, key, digits in STAT_ROWS]
+    rows = [{"name": name, "unit": unit, "cells": [cell(c[key], digits) for c in cands]}
+            for name, key, digits, unit in STAT_ROWS]
     return {"label": label, "orders": [c["order"] for c in cands], "selected": poly.order,
             "selection": poly.fit.get("selection", ""), "rows": rows}
 
