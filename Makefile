@@ -14,6 +14,7 @@ help:
 	@echo "make regenerate       recalibration recipe: calibrate -> validate -> generate -> check"
 	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size"
 	@echo "make bench            instruction counts in an emulated Cortex-M3 -> BENCHMARKS.md"
+	@echo "make clean            remove build/ and the pytest cache"
 
 install:
 	$(PYTHON) -m pip install -q -e '.[test]'
