@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import sys
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -17,6 +16,7 @@ import typer
 
 from .calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, calibrate, header_comment
 from .calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
+from .cli_options import RobotOpt
 from .cli_errors import or_exit_2, write_or_exit_2
 from .errors import InputError
 from .fitting import FALLBACKS, SELECTIONS, Thresholds
@@ -26,7 +26,6 @@ from .simulate import DEFAULT_NOISE_MM, DEFAULT_PASSES, make_robot, measure, rec
 
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 
-RobotOpt = Annotated[Path, typer.Option("--robot", help="robot description (TOML)", show_default=False)]
 ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
 
 

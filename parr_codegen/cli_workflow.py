@@ -7,7 +7,6 @@ Exit codes (the same for both): 0 = nothing to report, 1 = stale / a change abov
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
@@ -17,14 +16,13 @@ from .caldiff import diff_calibrations, format_diff
 from .calibration import DEFAULT_CALIBRATION, load_calibration
 from .check import check, format_report
 from .cli_generate import DEFAULT_OUT
-from .cli_errors import EXIT_BAD_INPUT, or_exit_2
+from .cli_options import RobotOpt, CalOpt
+from .cli_errors import or_exit_2
 from .errors import InputError
 from .robot import DEFAULT_ROBOT, load_robot
 
 EXIT_OK, EXIT_CHANGED = 0, 1
 
-RobotOpt = Annotated[Path, typer.Option("--robot", help="robot description (TOML)", show_default=False)]
-CalOpt = Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)", show_default=False)]
 
 
 def _regenerate_command(robot: Path, calibration: Path, out: Path, numeric: str) -> str:

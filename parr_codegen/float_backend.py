@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import sympy as sp
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 

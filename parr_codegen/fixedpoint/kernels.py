@@ -113,7 +113,7 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, 
     """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X."""
     x, m = normalize(b, angle, f"{axis}_x", f"x = {axis} / {{unit}} deg (exact)")
     X = b[x].max_abs                      # |x| <= X <= 1, x = angle / 2^m
-    u = b.mul(x, x, name=f"{axis}_u", comment=f"u = x^2")
+    u = b.mul(x, x, name=f"{axis}_u", comment="u = x^2")
     U = X * X
     k = math.pi / 180 * 2.0**m            # sin(angle) = sin(k x)
     k_mp = mpmath.pi / 180 * mpmath.mpf(2) ** m
