@@ -58,7 +58,9 @@ static void command(exercise_t *ex)
 
 void exercise_init(exercise_t *ex)
 {
-    ex->alpha = EXERCISE_LOW;
+    /* start where the platform stands, at home (alpha = 0), and move towards the high end: starting at an end
+     * would command a jump of the whole way there in one tick */
+    ex->alpha = EXERCISE_LOW > 0 ? EXERCISE_LOW : (EXERCISE_HIGH < 0 ? EXERCISE_HIGH : 0);
     ex->direction = 1;
     ex->remainder = 0u;
     ex->pulses[0] = ACTUATOR_HOME_PULSES;

@@ -81,25 +81,35 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CD
     ex = Exercise()
     lib.exercise_init(ctypes.byref(ex))
     out = (ctypes.c_int32 * 2)()
-    alphas, directions, crossings = [ex.alpha], [ex.direction], 0
-    ticks_to_high = (high - low) * den // num  # 2.2 s at 10 deg/s: 2200 ticks
-    for k in range(1, 2 * ticks_to_high + 300):
-        lib.exercise_tick(ctypes.byref(ex))
-        assert not ex.fault and ex.status == 0, (k, ex.status)  # the defaults stay inside the calibration domain
-        alphas.append(ex.alpha)
-        directions.append(ex.direction)
-        crossings += (alphas[-1] >= 0) != (alphas[-2] >= 0)
-        if k <= ticks_to_high:  # no reversal yet: position is exactly floor(k * speed / rate), no drift
-            assert ex.alpha == low + k * num // den
-        assert low <= ex.alpha <= high
+
+    def check_setpoints(k: int) -> None:
         # the set-points are the strokes of parr_ik_dopl at this angle, 100 pulses per 1.875 mm, from mid-stroke
         assert lib.parr_ik_dopl(ex.alpha, out) == 0
         for i in range(2):
             stroke = Fraction(out[i] - c["L0"])
             want = max_pulses // 2 + _round_half_away(stroke * c["PULSES_PER_STEP"] / c["STEP_LENGTH"])
             assert ex.pulses[i] == min(max(want, 0), max_pulses), (k, i)
-    assert alphas[ticks_to_high] == high and directions[ticks_to_high] == -1  # reversed at the top
-    assert alphas[2 * ticks_to_high] == low and directions[2 * ticks_to_high] == 1  # and at the bottom
+
+    # it starts at home: the first set-points are home plus the calibration's correction at 0 (a few pulses),
+    # not a jump to an end of the exercise
+    assert ex.alpha == 0 and ex.direction == 1
+    check_setpoints(0)
+    assert all(abs(p - max_pulses // 2) <= 10 for p in ex.pulses)
+    alphas, directions, crossings = [ex.alpha], [ex.direction], 0
+    ticks_up = high * den // num             # home to the top: 1.2 s at 10 deg/s
+    ticks_span = (high - low) * den // num   # top to bottom: 2.2 s
+    for k in range(1, ticks_up + 2 * ticks_span + 300):
+        lib.exercise_tick(ctypes.byref(ex))
+        assert not ex.fault and ex.status == 0, (k, ex.status)  # the defaults stay inside the calibration domain
+        alphas.append(ex.alpha)
+        directions.append(ex.direction)
+        crossings += (alphas[-1] >= 0) != (alphas[-2] >= 0)
+        if k <= ticks_up:  # no reversal yet: position is exactly floor(k * speed / rate), no drift
+            assert ex.alpha == k * num // den
+        assert low <= ex.alpha <= high
+        check_setpoints(k)
+    assert alphas[ticks_up] == high and directions[ticks_up] == -1  # reversed at the top
+    assert alphas[ticks_up + ticks_span] == low and directions[ticks_up + ticks_span] == 1  # and at the bottom
     steps = {abs(b - a) for a, b in zip(alphas, alphas[1:])}
     assert steps <= {num // den, num // den + 1}  # constant speed, through the reversal too
     assert ex.neutral_crossings == crossings == 2
