@@ -8,13 +8,10 @@ import typer
 
 from .calibration import DEFAULT_CALIBRATION, load_calibration
 from .cli_errors import or_exit_2, write_or_exit_2
-from .generate import NUMERIC_BACKENDS, design, generate
+from .generate import DEFAULT_OUT, NUMERIC_BACKENDS, design, generate, regenerate_command
 from .lowering import Lowered
 from .render import ops_summary
 from .robot import DEFAULT_ROBOT, load_robot
-
-DEFAULT_OUT = Path("firmware_stub/generated")
-
 
 def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
     lines = [f"wrote {', '.join(str(out / f) for f in files)} (numeric backend: {numeric})",
@@ -40,7 +37,8 @@ def generate_command(
     rob = or_exit_2("generate", lambda: load_robot(robot))
     cal = or_exit_2("generate", lambda: load_calibration(calibration))
     low = or_exit_2("generate", lambda: design(rob, cal))
-    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
+    command = regenerate_command(robot, calibration, out, numeric)
+    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, command=command, lowered=low))
     write_or_exit_2("generate", {out / name: text for name, text in sorted(files.items())})
     print(summary(low, out, sorted(files), numeric))
 

@@ -15,7 +15,7 @@ import typer
 from .caldiff import diff_calibrations, format_diff
 from .calibration import DEFAULT_CALIBRATION, load_calibration
 from .check import check, format_report
-from .cli_generate import DEFAULT_OUT
+from .generate import DEFAULT_OUT, regenerate_command
 from .cli_options import RobotOpt, CalOpt
 from .cli_errors import or_exit_2
 from .errors import InputError
@@ -23,18 +23,6 @@ from .robot import DEFAULT_ROBOT, load_robot
 
 EXIT_OK, EXIT_CHANGED = 0, 1
 
-
-
-def _regenerate_command(robot: Path, calibration: Path, out: Path, numeric: str) -> str:
-    """The command that brings `out` up to date, echoing only the options that differ from the defaults."""
-    args = ["parr-codegen", "generate"]
-    if robot != DEFAULT_ROBOT:
-        args += ["--robot", robot.as_posix()]
-    if calibration != DEFAULT_CALIBRATION:
-        args += ["--calibration", calibration.as_posix()]
-    if numeric != "fixed":
-        args += ["--numeric", numeric]
-    return " ".join(args + ["--out", out.as_posix()])
 
 
 def check_command(
@@ -50,10 +38,11 @@ def check_command(
     """
     rob = or_exit_2("check", lambda: load_robot(robot))
     cal = or_exit_2("check", lambda: load_calibration(calibration))
-    result = or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric))
+    command = regenerate_command(robot, calibration, out, numeric)   # the banner generate writes, too
+    result = or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric, command=command))
     sys.stdout.write(format_report(result))
     if not result.ok:
-        typer.echo(f"regenerate with: {_regenerate_command(robot, calibration, out, numeric)}")
+        typer.echo(f"regenerate with: {regenerate_command(robot, calibration, out, numeric, as_typed=True)}")
         raise typer.Exit(EXIT_CHANGED)
 
 

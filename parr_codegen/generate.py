@@ -6,6 +6,8 @@ with formats, ranges and error bounds) -> render (jinja2) -> {file name: text}. 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from . import float_backend
 from .calibration import DEFAULT_CALIBRATION, Calibration
 from .errors import ParrError
@@ -13,25 +15,60 @@ from .kinematics import derive
 from .lowering import Lowered, lower
 from .render import Provenance, context, render
 from .robot import DEFAULT_ROBOT, Robot
+from .tomlio import sha256_hex
 
 NUMERIC_BACKENDS = ("fixed", "float32", "float64")
 
 
-def default_command(robot: Robot, cal: Calibration, numeric: str) -> str:
-    """The command that regenerates the files, written with file names only (nothing machine-specific)."""
+#: where `generate` writes by default, relative to the folder it runs in (the repository root)
+DEFAULT_OUT = Path("firmware_stub/generated")
+
+
+def regenerate_command(robot: Path = DEFAULT_ROBOT, calibration: Path = DEFAULT_CALIBRATION,
+                       out: Path = DEFAULT_OUT, numeric: str = "fixed", as_typed: bool = False) -> str:
+    """The exact command that reproduces the files: the options that differ from the defaults, with paths
+    relative to the current folder. In a banner a path outside it is shown by its name only, so no absolute
+    path, and nothing else of the machine, ever reaches a generated file; as_typed: the paths as given (for a
+    hint printed to a terminal)."""
+    shown = (lambda p: Path(p).as_posix()) if as_typed else _shown
     parts = ["parr-codegen generate"]
-    if robot.sha256 != _default_sha("robot"):
-        parts.append(f"--robot {robot.source_name}")
-    if cal.sha256 != _default_sha("calibration"):
-        parts.append(f"--calibration {cal.source_name}")
+    if not _same(robot, DEFAULT_ROBOT):
+        parts += ["--robot", shown(robot)]
+    if not _same(calibration, DEFAULT_CALIBRATION):
+        parts += ["--calibration", shown(calibration)]
     if numeric != "fixed":
-        parts.append(f"--numeric {numeric}")
+        parts += ["--numeric", numeric]
+    if not _same(out, DEFAULT_OUT):
+        parts += ["--out", shown(out)]
     return " ".join(parts)
 
 
-def _default_sha(kind: str) -> str:
-    from .tomlio import sha256_hex
-    path = DEFAULT_ROBOT if kind == "robot" else DEFAULT_CALIBRATION
+def _same(a: Path, b: Path) -> bool:
+    return Path(a).resolve() == Path(b).resolve()
+
+
+def _shown(path: Path) -> str:
+    p = Path(path)
+    try:
+        return p.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return p.name
+
+
+def default_command(robot: Robot, cal: Calibration, numeric: str) -> str:
+    """For callers of generate() that give no command (the bench, tests): the inputs by file name, and for a
+    float baseline an explicit --out placeholder, so that the command never overwrites the fixed-point files."""
+    parts = ["parr-codegen generate"]
+    if robot.sha256 != _default_sha(DEFAULT_ROBOT):
+        parts += ["--robot", robot.source_name]
+    if cal.sha256 != _default_sha(DEFAULT_CALIBRATION):
+        parts += ["--calibration", cal.source_name]
+    if numeric != "fixed":
+        parts += ["--numeric", numeric, "--out", "DIR"]
+    return " ".join(parts)
+
+
+def _default_sha(path: Path) -> str:
     return sha256_hex(path.read_bytes())
 
 

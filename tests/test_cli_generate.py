@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from parr_codegen.generate import generate, regenerate_command
 from parr_codegen.robot import DEFAULT_ROBOT
 
 REPO = Path(__file__).resolve().parent.parent
@@ -23,11 +24,11 @@ def test_generate_writes_files_and_summary(tmp_path):
     assert "PARR_ERROR_BOUND_NM" in r.stdout and "Q11.20" in r.stdout and "mul" in r.stdout
 
 
-def test_generate_matches_committed_default_output(tmp_path):
-    """firmware_stub/generated/ is what `parr-codegen generate` writes for the bundled inputs."""
-    assert cli("generate", "--out", str(tmp_path)).returncode == 0
-    for name in ("parr_kinematics.h", "parr_kinematics.c"):
-        assert (tmp_path / name).read_text() == (REPO / "firmware_stub" / "generated" / name).read_text()
+def test_generate_matches_committed_default_output(robot, cal, lowered):
+    """firmware_stub/generated/ is what `parr-codegen generate` (no options) writes for the bundled inputs."""
+    files = generate(robot, cal, command=regenerate_command(), lowered=lowered)
+    for name, text in files.items():
+        assert text == (REPO / "firmware_stub" / "generated" / name).read_text()
 
 
 def test_bad_robot_exits_2_and_writes_nothing(tmp_path):
@@ -63,3 +64,28 @@ def test_unwritable_output_exits_2_and_leaves_old_files(tmp_path):
     assert r.returncode == 2 and "cannot write" in r.stderr
     assert (out / "parr_kinematics.h").read_text() == "old header\n"
     assert sorted(p.name for p in out.iterdir()) == ["parr_kinematics.c", "parr_kinematics.h"]   # no temp left
+
+
+def test_banner_command_reproduces_the_files(tmp_path):
+    """The banner's 'regenerate with:' is exact: run as written, from the same folder, it rewrites the same bytes."""
+    work = tmp_path / "work"
+    (work / "in").mkdir(parents=True)
+    cal = (REPO / "parr_codegen" / "data" / "calibration.toml").read_text().replace("-0.136]", "-0.140]")
+    (work / "in" / "mine.toml").write_text(cal)
+    assert cli("generate", "--calibration", "in/mine.toml", "--out", "gen", cwd=work).returncode == 0
+    first = {p.name: p.read_bytes() for p in (work / "gen").iterdir()}
+    command = first["parr_kinematics.c"].decode().splitlines()[2].split("regenerate with: ", 1)[1]
+    assert command == "parr-codegen generate --calibration in/mine.toml --out gen"
+    for p in (work / "gen").iterdir():
+        p.unlink()
+    assert cli(*command.split()[1:], cwd=work).returncode == 0
+    assert {p.name: p.read_bytes() for p in (work / "gen").iterdir()} == first
+
+
+def test_banner_has_no_absolute_path(tmp_path):
+    """Inputs and outputs outside the current folder are named, never given as absolute paths."""
+    cal = tmp_path / "cal.toml"
+    cal.write_text((REPO / "parr_codegen" / "data" / "calibration.toml").read_text())
+    assert cli("generate", "--calibration", str(cal), "--out", str(tmp_path / "g")).returncode == 0
+    text = (tmp_path / "g" / "parr_kinematics.h").read_text()
+    assert str(tmp_path) not in text and "--calibration cal.toml --out g" in text

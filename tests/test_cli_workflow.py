@@ -73,9 +73,8 @@ def test_committed_firmware_is_up_to_date() -> None:
 
 def test_check_clean_then_stale_then_regenerated(tmp_path: Path, out: Path) -> None:
     folder = tmp_path / "gen"
-    folder.mkdir()
-    for p in out.iterdir():
-        (folder / p.name).write_bytes(p.read_bytes())
+    # (a copy of the committed files would be stale here: their banner's command names the default --out)
+    assert run("generate", "--out", folder).exit_code == 0
     assert run("check", "--out", folder).exit_code == 0
     new_cal = edited_calibration(tmp_path)
     before = snapshot(folder)
@@ -100,7 +99,7 @@ def test_generate_is_idempotent(tmp_path: Path, out: Path) -> None:
     assert run("generate", "--out", tmp_path).exit_code == 0
     first = {n: b for n, (b, _) in snapshot(tmp_path).items()}
     assert run("generate", "--out", tmp_path).exit_code == 0
-    assert {n: b for n, (b, _) in snapshot(tmp_path).items()} == first == {n: b for n, (b, _) in snapshot(out).items()}
+    assert {n: b for n, (b, _) in snapshot(tmp_path).items()} == first
     assert run("check", "--out", tmp_path).exit_code == 0
 
 
