@@ -12,8 +12,8 @@ from typing import Annotated
 import typer
 
 from ..calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
-from ..errors import ParrError
-from ..files import write_all_atomic, write_atomic
+from ..cli_errors import or_exit_2, write_or_exit_2
+from ..files import write_all_atomic
 from ..robot import DEFAULT_ROBOT, Robot, load_robot
 from .bench import N_POINTS, run_bench
 from .report import BenchMeta, render
@@ -47,17 +47,14 @@ def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAU
           out: Annotated[Path, typer.Option(help="where the Markdown table goes")] = Path("BENCHMARKS.md"),
           ) -> None:
     """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT."""
-    try:
-        rob, cal = load_robot(robot), load_calibration(calibration)
-        with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:
-            work = Path(tmp)
-            reports = run_bench(_generate_into(rob, cal), rob, cal, work, points,
-                                progress=lambda msg: typer.echo(f"bench: {msg}", err=True))
-            text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"))
-    except ParrError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from exc
-    write_atomic(out, text)
+    rob = or_exit_2("bench", lambda: load_robot(robot))
+    cal = or_exit_2("bench", lambda: load_calibration(calibration))
+    with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:
+        work = Path(tmp)
+        reports = or_exit_2("bench", lambda: run_bench(_generate_into(rob, cal), rob, cal, work, points,
+                                                       progress=lambda msg: typer.echo(f"bench: {msg}", err=True)))
+        text = or_exit_2("bench", lambda: render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h")))
+    write_or_exit_2("bench", {out: text})
     typer.echo(text)
     typer.echo(f"wrote {out}", err=True)
 
