@@ -93,7 +93,10 @@ def _polyfit(theta: np.ndarray, err: np.ndarray, order: int) -> Polynomial:
 
 
 #: significant digits kept of fitted numbers: the least-squares solver runs on a BLAS/LAPACK whose kernel depends
-#: on the CPU, and its last-bit noise must not reach the calibration file (same measurements, same file anywhere)
+#: on the CPU, and its last-bit noise should not reach the calibration file (same measurements, same file anywhere).
+#: Rounding makes a CPU-dependent digit vanishingly unlikely, not impossible: two results a few ulps apart still
+#: round differently when a 12-digit rounding boundary happens to fall between them (the odds: the solver's
+#: relative noise over the 12th digit's relative spacing, about 1e-12)
 KEPT_DIGITS = 12
 
 
