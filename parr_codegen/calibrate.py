@@ -33,10 +33,19 @@ STAT_ROWS = (("Var", "var", 4, "mm^2"), ("Std", "std", 4, "mm"), ("R^2", "r2", 4
 STATISTICS_DOC = ("Var = SSR/(n-1) (sample variance of the residuals), Std = sqrt(Var), R2 = 1 - SSR/SST, "
                   "loocv_rmse = leave-one-row-out prediction RMSE, bic = n ln(SSR/n) + (order+1) ln(n); "
                   "n = fitted points (DO/PL: two per row, l1 and l2)")
-DOMAIN_DOC = ("[min, max] measured angle of the motion, with the edge on the neutral side moved to 0: every "
-              "exercise starts at the home pose, whose stroke 0 is the reference of the measurements, and the "
-              "piece rule (theta >= 0 -> DO/IN) evaluates this polynomial there; the extension spans at most the "
-              "angle of the first step")
+#: how far from neutral the measured angle nearest it may lie for the domain to be extended to 0 (deg). One
+#: 1.875 mm step of the leading actuator turns the nominal platform by 0.91 deg (IN/EV) to 0.99 deg (DO/PL); the
+#: first reading of Table 8 is 0.748 deg, and homing offset, backlash and noise put the simulated first readings at
+#: 0.47-0.95 deg. 1.5 deg admits every experiment that recorded its first step, with half a step of margin, while
+#: the extension (an extrapolation) stays shorter than two steps; a wider gap means the steps near neutral were not
+#: measured, and nothing may be extrapolated across them silently (SPEC.md, hazard 1).
+EXTEND_TO_NEUTRAL_DEG = 1.5
+DOMAIN_DOC = ("[min, max] measured angle of the motion; the edge on the neutral side is moved to 0 when the measured "
+              f"angle nearest neutral lies within {EXTEND_TO_NEUTRAL_DEG:g} deg of it (every exercise starts at the home "
+              "pose, whose stroke 0 is the reference of the measurements, and the piece rule (theta >= 0 -> DO/IN) "
+              "evaluates this polynomial there). Otherwise the measured range is kept and calibrate warns: between "
+              "neutral and the first measured angle the correction is held at that edge and the firmware reports "
+              "PARR_OUTSIDE_CALIBRATION")
 
 
 #: an off-axis angle (beta in DO/PL, alpha in IN/EV, gamma) above this is worth a warning: the polynomial of the
@@ -85,10 +94,35 @@ def length_errors(meas: Measurements, robot: Robot) -> np.ndarray:
     return meas.stroke_mm - theoretical
 
 
+def neutral_side(motion: str, theta: np.ndarray) -> float:
+    """The measured angle nearest neutral (the lowest in DO/IN, the highest in PL/EV), deg."""
+    return float(theta.min()) if MOTION_SIGN[motion] > 0 else float(theta.max())
+
+
 def fit_domain(motion: str, theta: np.ndarray) -> tuple[float, float]:
-    """DOMAIN_DOC: measured range, extended to neutral on the side of the home pose."""
+    """DOMAIN_DOC: the measured range, extended to neutral only across a gap of at most EXTEND_TO_NEUTRAL_DEG."""
     lo, hi = float(theta.min()), float(theta.max())
+    if abs(neutral_side(motion, theta)) > EXTEND_TO_NEUTRAL_DEG:
+        return lo, hi
     return (0.0, hi) if MOTION_SIGN[motion] > 0 else (lo, 0.0)
+
+
+def neutral_gap_warnings(meas: Measurements) -> tuple[str, ...]:
+    """One warning per motion whose domain stops short of neutral: there the firmware holds the correction."""
+    out = []
+    for motion in meas.motions_present():
+        theta = meas.angle(motion)
+        near = neutral_side(motion, theta)
+        if abs(near) <= EXTEND_TO_NEUTRAL_DEG:
+            continue
+        lo, hi = fit_domain(motion, theta)
+        line = meas.lines[meas.indices(motion)[int(np.argmin(np.abs(theta)))]]
+        out.append(f"warning: {meas.path}:{line}: field '{MOTION_AXIS[motion]}_deg': the {motion} measurement nearest "
+                   f"neutral is at {near:g} deg, {abs(near):g} deg from 0 (more than {EXTEND_TO_NEUTRAL_DEG:g} deg): "
+                   f"the {motion} domain is kept at the measured [{lo:g}, {hi:g}] deg, not extended to 0; between 0 "
+                   f"and {near:g} deg the correction is held at its value at {near:g} deg and the firmware reports "
+                   "PARR_OUTSIDE_CALIBRATION. Measure the steps nearer neutral to calibrate them")
+    return tuple(out)
 
 
 def fit_motion(meas: Measurements, errors: np.ndarray, motion: str, branch: str, opts: CalibrateOptions) -> MotionFit:
@@ -121,11 +155,21 @@ def _candidate_table(c: CandidateFit) -> dict[str, Any]:
             "bic": c.bic, "coefficients": list(c.coefficients)}
 
 
+def _domain_note(fit: MotionFit) -> str:
+    """How the domain relates to the measured range (DOMAIN_DOC), for the polynomial's note."""
+    near = neutral_side(fit.motion, fit.theta)
+    if near == 0:
+        return "domain = the measured range, which reaches neutral"
+    if abs(near) <= EXTEND_TO_NEUTRAL_DEG:
+        return f"domain extended to neutral (0 deg) across {abs(near):g} deg"
+    return (f"domain NOT extended to neutral: the first angle is {abs(near):g} deg from 0 (more than "
+            f"{EXTEND_TO_NEUTRAL_DEG:g} deg); between 0 and {near:g} deg the correction is held at the edge")
+
+
 def _polynomial(fit: MotionFit, branch: str) -> ErrorPolynomial:
     axis = MOTION_AXIS[fit.motion]
     measured = (float(fit.theta.min()), float(fit.theta.max()))
-    note = (f"fitted to {fit.rows} rows, {axis} measured {measured[0]:g} .. {measured[1]:g} deg, "
-            "domain extended to neutral (0 deg)")
+    note = f"fitted to {fit.rows} rows, {axis} measured {measured[0]:g} .. {measured[1]:g} deg, " + _domain_note(fit)
     if len(fit.branches) == 2:
         note += "; in DO/PL dl1 = dl2, fitted to both branches together"
     table = {"selection": fit.rule, "selected_order": fit.chosen.order, "rows": fit.rows,
@@ -192,7 +236,8 @@ def calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions = Calibra
     steps = steps_at_zero(draft)
     description = f"Calibration fitted by parr-codegen calibrate from {meas.path.name} ({len(meas)} rows)"
     cal = Calibration(tuple(polys), description, _source(meas, robot, opts, steps))
-    return CalibrationResult(cal, fits, steps, off_axis_warnings(meas) + step_warnings(steps, robot))
+    warnings = off_axis_warnings(meas) + neutral_gap_warnings(meas) + step_warnings(steps, robot)
+    return CalibrationResult(cal, fits, steps, warnings)
 
 
 def header_comment(meas: Measurements) -> str:

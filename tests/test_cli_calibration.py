@@ -6,9 +6,11 @@ import hashlib
 import tomllib
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from parr_codegen.calibrate import EXTEND_TO_NEUTRAL_DEG, fit_domain
 from parr_codegen.calibration import load_calibration
 from parr_codegen.cli import app
 
@@ -215,3 +217,45 @@ def test_rows_far_off_their_axis_are_warned_about(sim_csv: Path, tmp_path: Path)
     assert result.exit_code == 0, result.output
     assert f"warning: {bad}:{line}: DO row 2.5 deg off its axis" in result.stderr
     assert "off its axis" not in run("calibrate", sim_csv, "-o", tmp_path / "d.toml").stderr
+
+
+# ------------------------------------------------------------------------------- domain towards neutral (hazard 1)
+
+@pytest.mark.parametrize("motion", ["DO", "PL", "IN", "EV"])
+def test_domain_is_extended_to_neutral_only_across_a_small_gap(motion: str) -> None:
+    sign = 1.0 if motion in ("DO", "IN") else -1.0
+    far = sign * 14.0
+    near = np.array([sign * EXTEND_TO_NEUTRAL_DEG, far])
+    assert fit_domain(motion, near) == tuple(sorted((0.0, far)))
+    gap = np.array([sign * (EXTEND_TO_NEUTRAL_DEG + 0.001), far])
+    assert fit_domain(motion, gap) == tuple(sorted((gap[0], far)))
+
+
+def test_simulated_domains_reach_neutral_without_a_warning(sim_csv: Path, tmp_path: Path) -> None:
+    out = tmp_path / "cal.toml"
+    result = run("calibrate", sim_csv, "-o", out)
+    assert result.exit_code == 0 and "nearest neutral" not in result.stderr
+    for p in load_calibration(out).polynomials:
+        assert 0.0 in p.domain_deg and "domain extended to neutral (0 deg) across" in p.note
+
+
+def test_a_gap_at_neutral_is_not_extrapolated_but_warned_about(sim_csv: Path, tmp_path: Path) -> None:
+    """DO rows below 5 deg removed: the DO domain stays the measured range; the firmware holds the correction there."""
+    bad = _with(sim_csv, tmp_path, lambda ls: [l for l in ls if not (l.startswith("DO,") and float(l.split(",")[1]) < 5)])
+    do_rows = [(i + 1, float(l.split(",")[1])) for i, l in enumerate(bad.read_text().splitlines()) if l.startswith("DO,")]
+    line, first = min(do_rows, key=lambda r: r[1])
+    out = tmp_path / "cal.toml"
+    result = run("calibrate", bad, "-o", out)
+    assert result.exit_code == 0, result.output
+    assert (f"warning: {bad}:{line}: field 'alpha_deg': the DO measurement nearest neutral is at {first:g} deg, "
+            f"{first:g} deg from 0 (more than {EXTEND_TO_NEUTRAL_DEG:g} deg): the DO domain is kept at the measured "
+            f"[{first:g}, ") in result.stderr
+    assert "PARR_OUTSIDE_CALIBRATION" in result.stderr and result.stderr.count("nearest neutral") == 1
+    cal = load_calibration(out)
+    for branch in ("l1", "l2"):
+        p = cal.get("DO", branch)
+        assert p.domain_deg == (first, max(a for _, a in do_rows)) and "NOT extended" in p.note
+        held = float(cal.correction("alpha", branch, 0.0))
+        assert held == float(p(first)) and float(cal.correction("alpha", branch, first / 2)) == held
+    assert all(0.0 in cal.get(m, b).domain_deg for m in ("PL", "IN", "EV") for b in ("l1", "l2"))
+    assert "domain_rule" in cal.source and f"within {EXTEND_TO_NEUTRAL_DEG:g} deg" in cal.source["domain_rule"]
