@@ -16,12 +16,15 @@ alpha and beta, gamma = 0), and the encoders report that pose to 0.001 deg.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any, TypeVar
 
 import numpy as np
 
 from .calibration import MOTION_AXIS, MOTION_SIGN, MOTIONS, Calibration
 from .reference import home_length, ik_lengths
 from .robot import Robot
+
+T = TypeVar("T", float, np.ndarray)
 
 #: nominal angle each motion is stepped towards (deg); inside the MAW with margin, like Table 8's 14.5 deg
 STOP_DEG = {"DO": 15.0, "PL": -15.0, "IN": 15.0, "EV": -15.0}
@@ -30,6 +33,12 @@ LEADER = {"DO": 0, "PL": 0, "IN": 1, "EV": 0}
 ANGLE_DECIMALS = 3
 DEFAULT_NOISE_MM = 0.16
 DEFAULT_PASSES = 3
+
+
+def single_axis_pose(motion: str, theta: T) -> tuple[T, T]:
+    """(alpha, beta) of a pose of one motion: theta on its axis (alpha in DO/PL, beta in IN/EV), 0 on the other."""
+    zero: Any = np.zeros_like(theta) if isinstance(theta, np.ndarray) else 0.0
+    return (theta, zero) if MOTION_AXIS[motion] == "alpha" else (zero, theta)
 
 
 @dataclass(frozen=True)
@@ -62,16 +71,11 @@ class SimulatedRobot:
 
     def direction(self, motion: str, branch: int) -> int:
         """Whether a branch extends (+1) or retracts (-1) during a motion, from the nominal IK."""
-        theta = STOP_DEG[motion]
-        pose = (theta, 0.0) if MOTION_AXIS[motion] == "alpha" else (0.0, theta)
-        return 1 if (ik_lengths(self.nominal, *pose) - home_length(self.nominal))[branch] > 0 else -1
+        return 1 if _stroke(self.nominal, motion, STOP_DEG[motion])[branch] > 0 else -1
 
     def true_error(self, motion: str, branch: int, theta_deg: np.ndarray) -> np.ndarray:
         """The injected length error of a single-axis pose (what the firmware corrects): see true_error_at."""
-        theta = np.asarray(theta_deg, float)
-        zero = np.zeros_like(theta)
-        pose = (theta, zero) if MOTION_AXIS[motion] == "alpha" else (zero, theta)
-        return self.true_error_at(motion, branch, *pose)
+        return self.true_error_at(motion, branch, *single_axis_pose(motion, np.asarray(theta_deg, float)))
 
     def true_error_at(self, motion: str, branch: int, alpha_deg: np.ndarray, beta_deg: np.ndarray) -> np.ndarray:
         """Stroke the true robot needs to reach the pose (moving in this motion's direction) minus the nominal one."""
@@ -120,8 +124,8 @@ def _nominal_angle(robot: Robot, motion: str, branch: int, stroke: float) -> flo
 
 
 def _stroke(robot: Robot, motion: str, theta: float) -> np.ndarray:
-    pose = (theta, 0.0) if MOTION_AXIS[motion] == "alpha" else (0.0, theta)
-    return ik_lengths(robot, *pose) - home_length(robot)
+    """Nominal (l1, l2) strokes from home at the single-axis pose theta of a motion, mm."""
+    return ik_lengths(robot, *single_axis_pose(motion, theta)) - home_length(robot)
 
 
 def commands(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:

@@ -12,7 +12,17 @@ from parr_codegen.calibration import MOTIONS
 from parr_codegen.measurements import read_measurements
 from parr_codegen.reference import home_length, ik_lengths
 from parr_codegen.robot import load_robot
-from parr_codegen.simulate import DEFAULT_PASSES, ActuatorModel, commands, make_robot, measure, recovery, settle, to_csv
+from parr_codegen.simulate import (
+    DEFAULT_PASSES,
+    ActuatorModel,
+    commands,
+    make_robot,
+    measure,
+    recovery,
+    settle,
+    single_axis_pose,
+    to_csv,
+)
 
 ROBOT = load_robot()
 
@@ -64,6 +74,12 @@ def test_settle_solves_the_true_forward_kinematics() -> None:
     lengths = ik_lengths(sim.true, 7.25, -1.5)
     alpha, beta = settle(sim.true, lengths, (0.0, 0.0))
     assert (alpha, beta) == pytest.approx((7.25, -1.5), abs=1e-9)
+
+
+def test_single_axis_pose_puts_theta_on_the_motions_axis() -> None:
+    assert single_axis_pose("DO", 3.5) == (3.5, 0.0) and single_axis_pose("EV", -2.0) == (0.0, -2.0)
+    alpha, beta = single_axis_pose("IN", np.array([1.0, 2.0]))
+    assert alpha.tolist() == [0.0, 0.0] and beta.tolist() == [1.0, 2.0]
 
 
 def test_simulated_file_is_a_valid_measurement_file(tmp_path: Path) -> None:
