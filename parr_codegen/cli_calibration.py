@@ -7,6 +7,7 @@ Exit codes: 0 = done, 2 = bad input or no order meets the criterion (ParrError).
 
 from __future__ import annotations
 
+import math
 import sys
 import tempfile
 from pathlib import Path
@@ -22,7 +23,7 @@ from .errors import InputError
 from .fitting import FALLBACKS, SELECTIONS, Thresholds
 from .measurements import read_measurements
 from .robot import DEFAULT_ROBOT, load_robot
-from .simulate import DEFAULT_NOISE_MM, DEFAULT_PASSES, make_robot, measure, recovery, recovery_text, to_csv
+from .simulate import DEFAULT_NOISE_MM, DEFAULT_PASSES, MAX_NOISE_MM, make_robot, measure, recovery, recovery_text, to_csv
 
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 
@@ -128,6 +129,18 @@ def validate_command(
         typer.echo(f"wrote the report in {report}/")
 
 
+def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int) -> None:
+    """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM."""
+    if seed < 0:
+        _bad_option(f"--seed must be >= 0, got {seed}", "--seed")
+    if not (math.isfinite(noise_mm) and 0 <= noise_mm <= MAX_NOISE_MM):
+        _bad_option(f"--noise-mm must be a number in [0, {MAX_NOISE_MM:g}] mm, got {noise_mm:g}", "--noise-mm")
+    if passes < 1:
+        _bad_option(f"--passes must be >= 1, got {passes}", "--passes")
+    if run < 0:
+        _bad_option(f"--run must be >= 0, got {run}", "--run")
+
+
 def simulate_command(
     seed: Annotated[int, typer.Option("--seed", help="random seed: same seed, same file")] = 0,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="measurement CSV to write (default: stdout)")] = None,
@@ -139,9 +152,7 @@ def simulate_command(
                                                  "injected error of the simulated robot")] = None,
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
-    if noise_mm < 0 or passes < 1 or run < 0:
-        bad = "--noise-mm" if noise_mm < 0 else "--passes" if passes < 1 else "--run"
-        or_exit_2("simulate", lambda: _bad_option("need --noise-mm >= 0, --passes >= 1 and --run >= 0", bad))
+    or_exit_2("simulate", lambda: _check_simulate_options(seed, noise_mm, passes, run))
     rob = or_exit_2("simulate", lambda: load_robot(robot))
     sim = make_robot(rob, seed, noise_mm)
     if compare is not None:
@@ -149,7 +160,7 @@ def simulate_command(
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
         if output is None:
             return
-    text = to_csv(sim, measure(sim, passes, run), passes, run)
+    text = or_exit_2("simulate", lambda: to_csv(sim, measure(sim, passes, run), passes, run))
     if output is None:
         sys.stdout.write(text)
     else:

@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from .calibration import MOTION_AXIS, MOTION_SIGN, MOTIONS, Calibration
+from .errors import ParrError
 from .reference import home_length, ik_lengths
 from .robot import Robot
 
@@ -33,6 +34,16 @@ LEADER = {"DO": 0, "PL": 0, "IN": 1, "EV": 0}
 ANGLE_DECIMALS = 3
 DEFAULT_NOISE_MM = 0.16
 DEFAULT_PASSES = 3
+#: the largest --noise-mm accepted: five times criterion (12)'s Std <= 0.2 mm, room to stress the selection; beyond
+#: it a step of 1.875 mm drowns in the noise and the run is no calibration experiment any more
+MAX_NOISE_MM = 1.0
+#: Newton steps allowed to settle the platform, and the step size (deg) that counts as converged
+SETTLE_ITERATIONS = 30
+SETTLE_TOLERANCE_DEG = 1e-12
+
+
+class SimulationError(ParrError):
+    """The simulated platform cannot settle inside the MAW (too much noise, or an unreachable command)."""
 
 
 def single_axis_pose(motion: str, theta: T) -> tuple[T, T]:
@@ -147,20 +158,41 @@ def commands(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:
 
 
 def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float]) -> tuple[float, float]:
-    """(alpha, beta) in degrees at which the true branches have these lengths, gamma = 0 (Newton, 2x2)."""
+    """(alpha, beta) in degrees at which the true branches have these lengths, gamma = 0 (Newton, 2x2).
+
+    Raises SimulationError when the solve does not converge or the pose it finds lies outside the robot's MAW:
+    such lengths are not reachable, and a measurement file must not contain them.
+    """
     x = np.array(guess, float)
-    for _ in range(30):
+    for _ in range(SETTLE_ITERATIONS):
         f = ik_lengths(robot, x[0], x[1]) - lengths
         J = np.empty((2, 2))
         for j in range(2):
             dx = np.zeros(2)
             dx[j] = 1e-6
             J[:, j] = (ik_lengths(robot, *(x + dx)) - ik_lengths(robot, *(x - dx))) / 2e-6
-        step = np.linalg.solve(J, f)
+        with np.errstate(all="ignore"):
+            step = np.linalg.solve(J, f) if np.all(np.isfinite(J)) else np.full(2, np.nan)
         x = x - step
-        if np.max(np.abs(step)) < 1e-12:
+        if not np.all(np.isfinite(x)):
             break
-    return float(x[0]), float(x[1])
+        if np.max(np.abs(step)) < SETTLE_TOLERANCE_DEG:
+            return _inside_maw(robot, float(x[0]), float(x[1]), lengths)
+    raise SimulationError(f"the platform does not settle for leg lengths {_mm(lengths)} mm (Newton did not converge "
+                          f"in {SETTLE_ITERATIONS} steps)")
+
+
+def _mm(lengths: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:.4f}" for v in lengths) + ")"
+
+
+def _inside_maw(robot: Robot, alpha: float, beta: float, lengths: np.ndarray) -> tuple[float, float]:
+    for axis, value in (("alpha", alpha), ("beta", beta)):
+        lo, hi = robot.limit(axis)
+        if not lo <= value <= hi:
+            raise SimulationError(f"leg lengths {_mm(lengths)} mm put the platform at {axis} = {value:.3f} deg, "
+                                  f"outside the MAW [{lo:g}, {hi:g}] deg")
+    return alpha, beta
 
 
 def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> list[tuple[str, float, float, float, float]]:
@@ -175,16 +207,25 @@ def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> 
     for motion in MOTIONS:
         cmds = commands(sim, motion)
         dirs = (sim.direction(motion, 0), sim.direction(motion, 1))
-        for _ in range(passes):
+        for p in range(passes):
             guess = (0.0, 0.0)
-            for c in cmds:
+            for k, c in enumerate(cmds, 1):
                 reached = np.array([home[i] + float(sim.actuators[i].reached(np.float64(c[i]), dirs[i])) for i in (0, 1)])
                 reached += rng.normal(0.0, sim.noise_mm, 2)
-                guess = settle(sim.true, reached, guess)
+                guess = _settle_step(sim, reached, guess, f"{motion} pass {p + 1}, step {k}")
                 alpha, beta = (round(a, ANGLE_DECIMALS) + 0.0 for a in guess)
                 # the encoder reads the pose; at a reading of exactly 0 the sign convention of the motion holds
                 rows.append((motion, _signed(alpha, motion, "alpha"), _signed(beta, motion, "beta"), c[0], c[1]))
     return rows
+
+
+def _settle_step(sim: SimulatedRobot, reached: np.ndarray, guess: tuple[float, float], where: str) -> tuple[float, float]:
+    """settle() for one recorded step; a failure names the step and the noise that caused it."""
+    try:
+        return settle(sim.true, reached, guess)
+    except SimulationError as exc:
+        raise SimulationError(f"seed {sim.seed}, {where}: {exc} (with --noise-mm {sim.noise_mm:g}: lower the "
+                              "noise)") from exc
 
 
 def _signed(value: float, motion: str, axis: str) -> float:

@@ -259,3 +259,18 @@ def test_a_gap_at_neutral_is_not_extrapolated_but_warned_about(sim_csv: Path, tm
         assert held == float(p(first)) and float(cal.correction("alpha", branch, first / 2)) == held
     assert all(0.0 in cal.get(m, b).domain_deg for m in ("PL", "IN", "EV") for b in ("l1", "l2"))
     assert "domain_rule" in cal.source and f"within {EXTEND_TO_NEUTRAL_DEG:g} deg" in cal.source["domain_rule"]
+
+
+# ------------------------------------------------------------------------------- option checks
+
+SIMULATE_BAD = [("--seed", "-1"), ("--noise-mm", "nan"), ("--noise-mm", "inf"), ("--noise-mm", "100"),
+                ("--noise-mm", "-0.1"), ("--passes", "0"), ("--run", "-1")]
+
+
+@pytest.mark.parametrize("option, value", SIMULATE_BAD, ids=[f"{o}={v}" for o, v in SIMULATE_BAD])
+def test_simulate_rejects_bad_arguments(tmp_path: Path, option: str, value: str) -> None:
+    out = tmp_path / "s.csv"
+    result = run("simulate", option, value, "-o", out)
+    assert result.exit_code == 2, result.output
+    assert f"parr-codegen simulate: error: <command line>: field '{option}'" in result.stderr
+    assert "Traceback" not in result.output and not out.exists() and result.stdout == ""

@@ -15,6 +15,7 @@ from parr_codegen.robot import load_robot
 from parr_codegen.simulate import (
     DEFAULT_PASSES,
     ActuatorModel,
+    SimulationError,
     commands,
     make_robot,
     measure,
@@ -74,6 +75,22 @@ def test_settle_solves_the_true_forward_kinematics() -> None:
     lengths = ik_lengths(sim.true, 7.25, -1.5)
     alpha, beta = settle(sim.true, lengths, (0.0, 0.0))
     assert (alpha, beta) == pytest.approx((7.25, -1.5), abs=1e-9)
+
+
+def test_settle_refuses_lengths_it_cannot_reach_inside_the_maw() -> None:
+    """A pose outside the MAW, or lengths that are not numbers, raise SimulationError instead of writing them."""
+    sim = make_robot(ROBOT, 1)
+    outside = ik_lengths(sim.true, 0.0, -26.0)               # beta beyond the MAW's -22 deg
+    with pytest.raises(SimulationError, match=r"beta = -26\.000 deg, outside the MAW \[-22, 22\] deg"):
+        settle(sim.true, outside, (0.0, 0.0))
+    with pytest.raises(SimulationError, match="does not settle.*did not converge in 30 steps"):
+        settle(sim.true, np.array([np.nan, 400.0]), (0.0, 0.0))
+
+
+@pytest.mark.parametrize("noise_mm, words", [(100.0, "outside the MAW"), (float("nan"), "does not settle")])
+def test_measure_names_the_step_whose_noise_breaks_the_experiment(noise_mm: float, words: str) -> None:
+    with pytest.raises(SimulationError, match=rf"seed 0, DO pass 1, step 1: .*{words}.*--noise-mm"):
+        measure(make_robot(ROBOT, 0, noise_mm=noise_mm), passes=1)
 
 
 def test_single_axis_pose_puts_theta_on_the_motions_axis() -> None:
