@@ -51,7 +51,25 @@ def _options(min_order: int, max_order: int, select: str, fallback: str, var_max
         raise InputError("<command line>", f"--select must be one of {', '.join(SELECTIONS)}", field="--select")
     if fallback not in FALLBACKS:
         raise InputError("<command line>", f"--fallback must be one of {', '.join(FALLBACKS)}", field="--fallback")
-    return CalibrateOptions(tuple(range(min_order, max_order + 1)), select, fallback, Thresholds(var_max, std_max, r2_min))
+    if fallback != "none" and select != "criterion":
+        _bad_option(f"--fallback {fallback} applies only to --select criterion (it chooses when no order meets "
+                    f"criterion (12)); --select {select} always chooses an order: drop --fallback or use "
+                    "--select criterion", "--fallback")
+    return CalibrateOptions(tuple(range(min_order, max_order + 1)), select, fallback,
+                            _thresholds(var_max, std_max, r2_min))
+
+
+def _thresholds(var_max: float, std_max: float, r2_min: float) -> Thresholds:
+    """Criterion (12)'s thresholds: finite, Var and Std bounds positive, R^2 bound a fraction in [0, 1]."""
+    for option, value in (("--var-max", var_max), ("--std-max", std_max), ("--r2-min", r2_min)):
+        if not math.isfinite(value):
+            _bad_option(f"{option} must be a finite number, got {value:g}", option)
+    for option, value, unit in (("--var-max", var_max, "mm^2"), ("--std-max", std_max, "mm")):
+        if value <= 0:
+            _bad_option(f"{option} must be > 0 {unit}, got {value:g}", option)
+    if not 0 <= r2_min <= 1:
+        _bad_option(f"--r2-min must lie in [0, 1] (R^2 <= 1 always), got {r2_min:g}", "--r2-min")
+    return Thresholds(var_max, std_max, r2_min)
 
 
 def _stats_text(cal: Calibration) -> str:

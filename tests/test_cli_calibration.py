@@ -274,3 +274,27 @@ def test_simulate_rejects_bad_arguments(tmp_path: Path, option: str, value: str)
     assert result.exit_code == 2, result.output
     assert f"parr-codegen simulate: error: <command line>: field '{option}'" in result.stderr
     assert "Traceback" not in result.output and not out.exists() and result.stdout == ""
+
+
+CALIBRATE_BAD = [("--var-max", "nan", "finite"), ("--var-max", "inf", "finite"), ("--var-max", "0", "> 0"),
+                 ("--std-max", "-0.2", "> 0"), ("--std-max", "nan", "finite"), ("--r2-min", "2", "[0, 1]"),
+                 ("--r2-min", "-0.1", "[0, 1]"), ("--r2-min", "nan", "finite")]
+
+
+@pytest.mark.parametrize("option, value, words", CALIBRATE_BAD, ids=[f"{o}={v}" for o, v, _ in CALIBRATE_BAD])
+def test_calibrate_rejects_bad_thresholds(sim_csv: Path, tmp_path: Path, option: str, value: str, words: str) -> None:
+    out = tmp_path / "c.toml"
+    result = run("calibrate", sim_csv, "-o", out, option, value)
+    assert result.exit_code == 2, result.output
+    assert f"<command line>: field '{option}': {option} must" in result.stderr and words in result.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("rule", ["loocv", "bic"])
+def test_a_fallback_needs_the_criterion(sim_csv: Path, tmp_path: Path, rule: str) -> None:
+    out = tmp_path / "c.toml"
+    result = run("calibrate", sim_csv, "-o", out, "--select", rule, "--fallback", "bic")
+    assert result.exit_code == 2 and not out.exists()
+    assert ("field '--fallback': --fallback bic applies only to --select criterion" in result.stderr
+            and f"--select {rule} always chooses" in result.stderr)
+    assert run("calibrate", sim_csv, "-o", out, "--select", rule, "--fallback", "none").exit_code == 0
