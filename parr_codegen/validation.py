@@ -51,9 +51,12 @@ class BranchValidation:
 
     @property
     def reduction_pct(self) -> float:
-        """100 (1 - after / before); NaN when there was no error to reduce."""
-        before = self.mean_abs_no
-        return float("nan") if before == 0 else 100.0 * (1.0 - self.mean_abs_yes / before)
+        return reduction_pct(self.mean_abs_no, self.mean_abs_yes)
+
+
+def reduction_pct(before: float, after: float) -> float:
+    """How much calibration reduced the mean |err|: 100 (1 - after / before) %; NaN when there was none to reduce."""
+    return float("nan") if before == 0 else 100.0 * (1.0 - after / before)
 
 
 def validate(meas: Measurements, robot: Robot, cal: Calibration) -> tuple[BranchValidation, ...]:
@@ -78,7 +81,7 @@ def overall(results: tuple[BranchValidation, ...], branch: str) -> tuple[float, 
     rows = [r for r in results if r.branch == branch]
     before = float(np.mean(np.concatenate([np.abs(r.err_no) for r in rows])))
     after = float(np.mean(np.concatenate([np.abs(r.err_yes) for r in rows])))
-    return before, after, (float("nan") if before == 0 else 100.0 * (1.0 - after / before))
+    return before, after, reduction_pct(before, after)
 
 
 def summary_text(results: tuple[BranchValidation, ...]) -> str:

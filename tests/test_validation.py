@@ -12,7 +12,7 @@ from parr_codegen.calibration import load_calibration
 from parr_codegen.measurements import read_measurements
 from parr_codegen.reference import home_length, ik_lengths
 from parr_codegen.robot import load_robot
-from parr_codegen.validation import overall, summary_text, validate
+from parr_codegen.validation import overall, reduction_pct, summary_text, validate
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"     # the paper's tables, beside the repository
 TABLE8 = DATA / "table8_do_validation.csv"
@@ -75,3 +75,9 @@ def test_every_motion_and_branch_uses_its_own_polynomial_and_flags_the_domain(tm
         held = float(np.clip(r.theta_deg[0], *poly.domain_deg))
         assert r.l_yes[0] - r.l_no[0] == pytest.approx(poly(held), abs=1e-12)
         assert bool(r.outside_domain[0]) == (r.motion == "EV")       # -20 deg is beyond the EV domain's -14.481
+
+
+def test_reduction_is_one_formula() -> None:
+    assert reduction_pct(1.0024, 0.1545) == pytest.approx(84.587, abs=1e-3)
+    assert reduction_pct(0.5, 0.75) == pytest.approx(-50.0)                     # calibration made it worse
+    assert np.isnan(reduction_pct(0.0, 0.0))
