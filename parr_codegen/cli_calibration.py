@@ -128,7 +128,7 @@ def validate_command(
     report: ReportOpt = None,
 ) -> None:
     """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
-    from .validation import summary_text, validate
+    from .validation import rows_text, summary_text, validate
     rob = or_exit_2("validate", lambda: load_robot(robot))
     cal = or_exit_2("validate", lambda: load_calibration(calibration))
     meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
@@ -136,8 +136,9 @@ def validate_command(
     files: dict[str, str | bytes] = {}
     if report is not None:
         from .report import build_validation_report
-        files = build_validation_report(cal, results)
-    sys.stdout.write(summary_text(results) + "\n")
+        files = build_validation_report(cal, results, meas)
+    sys.stdout.write(f"{validation} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
+    sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "

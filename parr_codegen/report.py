@@ -24,6 +24,7 @@ import numpy as np
 
 from .calibrate import FIT_UNITS, STAT_ROWS, MotionFit
 from .calibration import BRANCHES, MOTION_AXIS, Calibration, ErrorPolynomial
+from .measurements import Measurements
 from .validation import BranchValidation, overall
 
 TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "templates" / "report"
@@ -152,6 +153,15 @@ def calibration_context(cal: Calibration) -> dict[str, Any]:
             "statistics_doc": cal.source.get("statistics", "")}
 
 
+def validated_files(cal: Calibration, data: Measurements) -> list[dict[str, str]]:
+    """What was validated against what: the validation CSV and the calibration file, each with its sha256."""
+    fitted = cal.source.get("measurements")
+    return [{"role": "validation data (the rows below)", "file": data.path.name, "sha256": data.sha256,
+             "note": f"{len(data)} rows"},
+            {"role": "calibration applied", "file": cal.source_name, "sha256": cal.sha256,
+             "note": f"fitted from {fitted} (its [source] below)" if fitted else "bundled or hand-written"}]
+
+
 def validation_context(results: Sequence[BranchValidation]) -> dict[str, Any]:
     tables = []
     for r in results:
@@ -191,8 +201,9 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dic
     return files
 
 
-def build_validation_report(cal: Calibration, results: Sequence[BranchValidation]) -> dict[str, str | bytes]:
-    """Figs. 14-18 and the Table 8 of every motion and branch, with the calibration's own tables."""
+def build_validation_report(cal: Calibration, results: Sequence[BranchValidation],
+                            data: Measurements) -> dict[str, str | bytes]:
+    """Figs. 14-18 and the Table 8 of every motion and branch of `data`, with the calibration's own tables."""
     files: dict[str, str | bytes] = {}
     figures = []
     for motion in dict.fromkeys(r.motion for r in results):
@@ -202,6 +213,7 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
     files["validation_mean.png"] = _mean_figure(results)
     figures.append({"file": "validation_mean.png", "caption": "mean |error| before and after calibration"})
     ctx = {"title": "parr-codegen validation report", "calibration": calibration_context(cal),
-           "calibration_figures": [], "validation": validation_context(results), "validation_figures": figures}
+           "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data)},
+           "validation_figures": figures}
     files["index.html"] = render_html(ctx)
     return files

@@ -84,6 +84,29 @@ def overall(results: tuple[BranchValidation, ...], branch: str) -> tuple[float, 
     return before, after, reduction_pct(before, after)
 
 
+#: the per-row table as the paper's Table 8 lays it out, for every motion and branch: (heading, width, decimals)
+ROW_COLUMNS = (("commanded (mm)", 14, 4), ("angle (deg)", 11, 3), ("l_no (mm)", 10, 4), ("l_yes (mm)", 10, 4),
+               ("err_no (mm)", 11, 4), ("err_yes (mm)", 12, 4))
+
+
+def rows_text(results: tuple[BranchValidation, ...]) -> str:
+    """Table 8 row by row: commanded stroke, measured angle, l_no, l_yes, err_no, err_yes, and the file's line.
+
+    A `*` marks a row outside its polynomial's domain (the correction was held at the edge).
+    """
+    head = "motion branch  " + "  ".join(f"{h:>{w}}" for h, w, _ in ROW_COLUMNS) + "   line"
+    lines = [head]
+    for r in results:
+        for k, line in enumerate(r.lines):
+            values = (r.commanded[k], r.theta_deg[k], r.l_no[k], r.l_yes[k], r.err_no[k], r.err_yes[k])
+            cells = "  ".join(f"{v:>{w}.{d}f}" for v, (_, w, d) in zip(values, ROW_COLUMNS))
+            flag = " *" if r.outside_domain[k] else ""
+            lines.append(f"{r.motion:<6} {r.branch:<6}  {cells}  {line:>5}{flag}")
+    if any(r.outside_domain.any() for r in results):
+        lines.append("* outside the polynomial's domain: the correction was held at the domain edge")
+    return "\n".join(lines)
+
+
 def summary_text(results: tuple[BranchValidation, ...]) -> str:
     """The plain-text table the `validate` command prints."""
     lines = ["motion branch  rows  mean|err| before  after (mm)  reduction  outside domain"]

@@ -49,7 +49,9 @@ def test_simulate_calibrate_validate(sim_csv: Path, tmp_path: Path) -> None:
     assert (rep / "index.html").is_file() and (rep / "fit_DO.png").is_file()
     result = run("validate", sim_csv, "--calibration", cal_path, "--report", vrep)
     assert result.exit_code == 0, result.output
-    assert result.stdout.startswith("motion branch") and "EV     l2" in result.stdout
+    assert result.stdout.startswith(f"{sim_csv} (sha256 {hashlib.sha256(sim_csv.read_bytes()).hexdigest()}) "
+                                    f"against {cal_path} (sha256 {hashlib.sha256(cal_path.read_bytes()).hexdigest()})")
+    assert "mean|err| before" in result.stdout and "EV     l2" in result.stdout
     assert (vrep / "index.html").is_file() and (vrep / "validation_mean.png").is_file()
     result = run("simulate", "--seed", "0", "--compare", cal_path)
     assert result.exit_code == 0 and "max |fit - injected|" in result.stdout
@@ -217,6 +219,27 @@ def test_rows_far_off_their_axis_are_warned_about(sim_csv: Path, tmp_path: Path)
     assert result.exit_code == 0, result.output
     assert f"warning: {bad}:{line}: DO row 2.5 deg off its axis" in result.stderr
     assert "off its axis" not in run("calibrate", sim_csv, "-o", tmp_path / "d.toml").stderr
+
+
+def test_validate_prints_every_row_as_table8(sim_csv: Path, tmp_path: Path) -> None:
+    """Per motion and branch, each row: commanded stroke, angle, l_no, l_yes, err_no, err_yes, then the summary."""
+    from parr_codegen.measurements import read_measurements
+    from parr_codegen.robot import load_robot
+    from parr_codegen.validation import validate
+    cal_path = tmp_path / "cal.toml"
+    assert run("calibrate", sim_csv, "-o", cal_path).exit_code == 0
+    result = run("validate", sim_csv, "--calibration", cal_path)
+    assert result.exit_code == 0, result.output
+    table, summary = result.stdout.split("\n\n")[1:3]
+    rows = [l.split() for l in table.splitlines()[1:]]
+    expected = validate(read_measurements(sim_csv, load_robot()), load_robot(), load_calibration(cal_path))
+    assert len(rows) == sum(len(r.lines) for r in expected)
+    first, last = expected[0], expected[-1]
+    assert rows[0] == [first.motion, first.branch] + [f"{v:.4f}" if i != 1 else f"{v:.3f}" for i, v in enumerate(
+        (first.commanded[0], first.theta_deg[0], first.l_no[0], first.l_yes[0], first.err_no[0], first.err_yes[0]))] \
+        + [str(first.lines[0])]
+    assert rows[-1][:2] == [last.motion, last.branch] and float(rows[-1][7]) == pytest.approx(last.err_yes[-1], abs=5e-5)
+    assert summary.startswith("motion branch  rows  mean|err| before")
 
 
 # ------------------------------------------------------------------------------- domain towards neutral (hazard 1)

@@ -127,7 +127,7 @@ def test_html_numbers_equal_the_calibration_files(calibrated) -> None:
 def test_validation_report(calibrated, tmp_path: Path) -> None:
     _, cal, _, meas = calibrated
     results = validate(meas, ROBOT, cal)
-    files = build_validation_report(cal, results)
+    files = build_validation_report(cal, results, meas)
     write(tmp_path, files)
     assert set(files) == VAL_PNGS | {"index.html"}
     for name in VAL_PNGS:
@@ -138,6 +138,21 @@ def test_validation_report(calibrated, tmp_path: Path) -> None:
     for r in results:
         expected += [r.mean_abs_no, r.mean_abs_yes, r.reduction_pct]
     assert [float(c["value"]) for c in summary][:len(expected)] == expected
+
+
+def test_validation_report_names_the_validated_file_and_the_calibration(calibrated, tmp_path: Path) -> None:
+    """The report says which data it validated (not only the file the calibration was fitted from)."""
+    cal_path, cal, _, _ = calibrated
+    other = tmp_path / "check.csv"
+    sim = make_robot(ROBOT, 0)
+    other.write_text(to_csv(sim, measure(sim, 1, run=1), 1, run=1), encoding="utf-8")
+    data = read_measurements(other, ROBOT)
+    html = build_validation_report(cal, validate(data, ROBOT, cal), data)["index.html"]
+    table = html.split('<table id="validated-files">')[1].split("</table>")[0]
+    rows = table.split("<tr>")[2:]
+    assert "check.csv" in rows[0] and data.sha256 in rows[0] and f"{len(data)} rows" in rows[0]
+    assert cal_path.name in rows[1] and cal.sha256 in rows[1] and "fitted from sim.csv" in rows[1]
+    assert 'id="validated-files"' not in build_calibration_report(cal, calibrated[2].fits)["index.html"]
 
 
 def test_report_is_deterministic(calibrated) -> None:
@@ -151,8 +166,9 @@ def test_validation_report_of_the_bundled_calibration_shows_table8_rows(tmp_path
     csv_path.write_text("motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm\nDO,0.748,0,1.875,1.875\n"
                         "DO,14.481,0,28.125,28.125\n", encoding="utf-8")
     cal = load_calibration()
-    results = validate(read_measurements(csv_path, ROBOT), ROBOT, cal)
-    cells = cells_of(build_validation_report(cal, results)["index.html"])
+    data = read_measurements(csv_path, ROBOT)
+    results = validate(data, ROBOT, cal)
+    cells = cells_of(build_validation_report(cal, results, data)["index.html"])
     rows = [c for c in cells if any(t.get("class") == "validation" for t in c["tables"])]
     first = [float(c["value"]) for c in rows[:6]]             # theta, commanded, l_no, l_yes, err_no, err_yes
     r = results[0]

@@ -12,7 +12,7 @@ from parr_codegen.calibration import load_calibration
 from parr_codegen.measurements import read_measurements
 from parr_codegen.reference import home_length, ik_lengths
 from parr_codegen.robot import load_robot
-from parr_codegen.validation import overall, reduction_pct, summary_text, validate
+from parr_codegen.validation import overall, reduction_pct, rows_text, summary_text, validate
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"     # the paper's tables, beside the repository
 TABLE8 = DATA / "table8_do_validation.csv"
@@ -75,6 +75,32 @@ def test_every_motion_and_branch_uses_its_own_polynomial_and_flags_the_domain(tm
         held = float(np.clip(r.theta_deg[0], *poly.domain_deg))
         assert r.l_yes[0] - r.l_no[0] == pytest.approx(poly(held), abs=1e-12)
         assert bool(r.outside_domain[0]) == (r.motion == "EV")       # -20 deg is beyond the EV domain's -14.481
+
+
+def test_rows_text_is_table8_row_by_row(tmp_path: Path) -> None:
+    """Every motion, branch and row: commanded stroke, angle, l_no, l_yes, err_no, err_yes, as the paper lays it out."""
+    path = table8_as_measurements(tmp_path)
+    results = validate(read_measurements(path, ROBOT), ROBOT, CAL)
+    lines = rows_text(results).splitlines()
+    assert lines[0].split() == ["motion", "branch", "commanded", "(mm)", "angle", "(deg)", "l_no", "(mm)", "l_yes",
+                                "(mm)", "err_no", "(mm)", "err_yes", "(mm)", "line"]
+    rows = table8_rows()
+    assert len(lines) == 1 + 2 * len(rows)                      # l1 and l2, nothing outside the domain: no legend
+    for k, (printed, line) in enumerate(zip(rows, lines[1:])):
+        cells = line.split()
+        assert cells[:2] == ["DO", "l1"] and int(cells[-1]) == k + 2          # line 1 is the header
+        got = [float(x) for x in cells[2:8]]
+        want = [float(printed[c]) for c in ("dl_ref_mm", "alpha_deg", "l_no_mm", "l_yes_mm", "err_no_mm", "err_yes_mm")]
+        assert got == pytest.approx(want, abs=TOLERANCE_MM)
+
+
+def test_rows_outside_the_domain_are_marked(tmp_path: Path) -> None:
+    path = tmp_path / "v.csv"
+    path.write_text("motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm\nEV,0,-20,25,-22\nEV,0,-5,6,-5\n",
+                    encoding="utf-8")
+    lines = rows_text(validate(read_measurements(path, ROBOT), ROBOT, CAL)).splitlines()
+    assert [l.endswith(" *") for l in lines[1:5]] == [True, False, True, False]      # -20 deg lies beyond -14.481
+    assert lines[5].startswith("* outside the polynomial's domain")
 
 
 def test_reduction_is_one_formula() -> None:
