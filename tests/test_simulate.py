@@ -9,17 +9,18 @@ import pytest
 
 from parr_codegen.calibrate import calibrate
 from parr_codegen.calibration import MOTIONS
+from parr_codegen.fitting import fit_candidate, standard_error
 from parr_codegen.measurements import read_measurements
 from parr_codegen.reference import home_length, ik_lengths
 from parr_codegen.robot import load_robot
 from parr_codegen.simulate import (
     DEFAULT_PASSES,
     ActuatorModel,
+    SimulatedRobot,
     SimulationError,
     commands,
     make_robot,
     measure,
-    recovery,
     settle,
     single_axis_pose,
     to_csv,
@@ -131,20 +132,63 @@ def test_off_axis_angles_bias_the_error_by_less_than_a_tenth_of_the_noise() -> N
             assert abs(bias) < make_robot(ROBOT, 2).noise_mm / 10
 
 
+#: how many standard errors of the fitted curve the noise may move it. The noise part of a least-squares fit,
+#: fit - (the same fit to noise-free data), is Gaussian; over all angles at once, |its value| / its standard error
+#: is at most sqrt(chi^2 with order + 1 degrees of freedom) (Scheffe's simultaneous band). Criterion (12) picks
+#: order 2 in every fit of seeds 0..7 (3 parameters): P(chi^2_3 > 16) = 0.11 %, so with k = 4 a correct calibration
+#: fails this test with odds of about 1 in 1000 per fit (2.5 % if it ever chose order 6), while a fit that is off by
+#: more than its noise explains is caught. Observed over seeds 0..7: at most 2.9 standard errors.
+K_STANDARD_ERRORS = 4.0
+#: the injected errors off the chosen order's best polynomial, beyond the dl1 = dl2 model: order truncation and the
+#: off-axis tilt (test above: under a tenth of the noise); measured: under 0.03 mm for seeds 0..7
+TRUNCATION_MM = 0.04
+
+
+def error_noise_mm(sim: SimulatedRobot, strokes: np.ndarray) -> float:
+    """The std of the noise on a measured length error: the length noise over the actuator's slope d reached / d c.
+
+    error = commanded - command_for(reached + noise) moves by noise / slope; the smallest slope over the commanded
+    strokes bounds it (the gain is a few per cent, the bow adds less than 2 %).
+    """
+    slopes = [1 + a.gain + 2 * a.bow_mm * strokes[:, i] / 2500.0 for i, a in enumerate(sim.actuators)]
+    return sim.noise_mm / float(np.min(slopes))
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_calibrate_recovers_the_injected_error_within_its_noise(tmp_path: Path, seed: int) -> None:
-    """Over every domain, |fitted dl - injected dl| <= the noise of one measurement (0.16 mm).
+    """Over every domain, |fitted dl - injected dl| <= model error + K_STANDARD_ERRORS standard errors of the fit.
 
-    In DO/PL one polynomial serves both branches (the paper's dl1 = dl2), so no fit can come closer to either
-    branch than half the difference between their injected errors; that model error is added to the bound.
+    The model error at each angle is how far the best polynomial of the chosen order (fitted to the noise-free
+    injected errors at the measured poses) lies from the injected error: in DO/PL one polynomial serves both
+    branches (the paper's dl1 = dl2), so it cannot come closer to either than half the difference of their injected
+    errors. The rest is noise, whose effect is fitting.standard_error() of the fitted curve: small where there are
+    many measurements, larger at the edges and across the extension to neutral, where the curve is extrapolated.
     """
     sim, path = simulated_file(tmp_path, seed)
-    result = calibrate(read_measurements(path, ROBOT), ROBOT)
-    for rec in recovery(sim, result.calibration):
-        grid = np.linspace(*rec.domain_deg, 401)
-        both = [sim.true_error(rec.motion, b, grid) for b in range(2)]
-        model = float(np.max(np.abs(both[0] - both[1]))) / 2 if rec.motion in ("DO", "PL") else 0.0
-        assert rec.max_abs_mm <= sim.noise_mm + model, (rec, model)
+    meas = read_measurements(path, ROBOT)
+    result = calibrate(meas, ROBOT)
+    sigma = error_noise_mm(sim, meas.stroke_mm)
+    for fit in result.fits:
+        idx = meas.indices(fit.motion)
+        cols = [int(b[1]) - 1 for b in fit.branches]
+        noise_free = np.concatenate([sim.true_error_at(fit.motion, c, meas.alpha_deg[idx], meas.beta_deg[idx])
+                                     for c in cols])
+        best = fit_candidate(fit.theta, noise_free, fit.chosen.order)
+        for branch, col in zip(fit.branches, cols):
+            poly = result.calibration.get(fit.motion, branch)
+            grid = np.linspace(*poly.domain_deg, 401)
+            injected = sim.true_error(fit.motion, col, grid)
+            model = np.abs(best(grid) - injected)
+            se = standard_error(fit.theta, fit.chosen.order, sigma, grid)
+            off = np.abs(poly(grid) - injected)
+            worst = int(np.argmax(off - model - K_STANDARD_ERRORS * se))
+            assert off[worst] <= model[worst] + K_STANDARD_ERRORS * se[worst], (
+                fit.motion, branch, grid[worst], off[worst], model[worst], se[worst])
+            if len(fit.branches) == 2:
+                half = np.abs(sim.true_error(fit.motion, 0, grid) - sim.true_error(fit.motion, 1, grid)) / 2
+            else:
+                half = np.zeros_like(grid)
+            assert np.max(model - half) <= TRUNCATION_MM, (fit.motion, branch, np.max(model - half))
 
 
 def test_runs_are_independent_experiments_on_one_robot() -> None:
