@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x85080b3au
+#define PARR_GENERATION_ID 0x317e1752u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -68,7 +68,7 @@ typedef enum {
 
 /* Every function writes len[0] = l1 and len[1] = l2: whole leg lengths (eq. 4, plus the correction dl_i for the
  * calibrated ones) in the length format, not strokes. Stroke from home = len[i] - PARR_L0; pulses from home =
- * stroke * PARR_PULSES_PER_STEP / PARR_STEP_LENGTH (with a 64-bit product). */
+ * stroke * PARR_PULSES_PER_STEP / PARR_STEP_LENGTH (mind the int32 range of the product). */
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW. */
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]);
 
