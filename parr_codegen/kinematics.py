@@ -23,6 +23,11 @@ HORNER_ORDER = (s_g, c_g, s_b, c_b, s_a, c_a)
 theta = sp.Symbol("theta", real=True)  # the single-axis angle, degrees
 
 
+def at_zero(*axes: str) -> dict[sp.Symbol, int]:
+    """sin = 0, cos = 1 for these angles: the substitution that puts them at the home pose."""
+    return {sym: (0 if sym is TRIG[ax][0] else 1) for ax in axes for sym in TRIG[ax]}
+
+
 def _vec(v: tuple[float, float, float]) -> sp.Matrix:
     """Exact rationals from the decimal text of the robot file (4.5 -> 9/2), so the algebra is exact."""
     return sp.Matrix([sp.Rational(repr(float(x))) for x in v])
@@ -45,9 +50,12 @@ class Derivation:
 
     def single_axis_l_sq(self, axis: str) -> tuple[sp.Expr, sp.Expr]:
         """l_i^2 with the other two angles at zero (eqs. 7 and 9), in the trig symbols of `axis`."""
-        zero = {sym: (0 if sym.name.startswith("s_") else 1) for name, pair in TRIG.items() if name != axis
-                for sym in pair}
+        zero = at_zero(*(name for name in TRIG if name != axis))
         return tuple(sp.expand(e.subs(zero)) for e in self.l_sq)  # type: ignore[return-value]
+
+    def home_length(self) -> float:
+        """l1 at the home pose (eq. 6), mm."""
+        return float(sp.sqrt(self.l_sq[0].subs(at_zero(*TRIG))))
 
     def single_axis_lengths(self, axis: str) -> tuple[sp.Expr, sp.Expr]:
         """l_i(theta) with theta in degrees: sqrt of l_i^2 with s, c = sin, cos(pi theta / 180)."""

@@ -71,7 +71,6 @@ class Lowered:
     l0_q: int
     functions: tuple[FunctionIR, ...]
     length_range: tuple[float, float]      # proven range of l over the MAW, mm
-    sqrt_domain: tuple[float, float]       # s_c, s_h: l^2 = s_c + s_h t
 
     @property
     def bound_mm(self) -> float:
@@ -178,7 +177,8 @@ def _short(expr: sp.Expr, limit: int = 70) -> str:
 # ---------------------------------------------------------------- parr_ik (eqs. 4/5)
 
 def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int, int]]
-                  ) -> tuple[FunctionIR, tuple[float, float], tuple[float, float]]:
+                  ) -> tuple[FunctionIR, tuple[float, float]]:
+    """parr_ik, and the proven range of l over the MAW (the single-axis bounds use it)."""
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
     kernels: list[KernelInfo] = []
@@ -225,7 +225,7 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     lo_q, hi_q = limits_q["alpha"]
     piece = Piece(lo_q, hi_q, STATUS_OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels))
     l_range = (math.sqrt(s_lo), math.sqrt(s_hi))
-    return FunctionIR("parr_ik", AXES, (piece,), bound), l_range, (s_c, s_h)
+    return FunctionIR("parr_ik", AXES, (piece,), bound), l_range
 
 
 # ---------------------------------------------------------------- single-axis functions (eqs. 19-22)
@@ -297,8 +297,16 @@ def _legs_identical(deriv: Derivation, cal: Calibration, axis: str, motion: str)
     return bool(sp.expand(l_sq[0] - l_sq[1]) == 0) and p1.coefficients == p2.coefficients
 
 
-def lower_piece(robot: Robot, cal: Calibration, deriv: Derivation, axis: str, span: _Span,
-                f2_geo: float) -> Piece:
+@dataclass(frozen=True)
+class _AxisGeometry:
+    """What every piece of one axis shares: l_i(theta) in numpy and mpmath, and the bound on l''."""
+
+    geo: tuple[Callable[[np.ndarray], np.ndarray], ...]
+    geo_mp: tuple[Callable[[mpmath.mpf], mpmath.mpf], ...]
+    f2: float
+
+
+def lower_piece(cal: Calibration, deriv: Derivation, axis: str, span: _Span, axis_geo: _AxisGeometry) -> Piece:
     """One piece of a single-axis function: offset, normalise, one polynomial per distinct leg."""
     scale = 2.0**-ANGLE_FRAC_BITS
     tag = span.motion.lower()
@@ -310,8 +318,6 @@ def lower_piece(robot: Robot, cal: Calibration, deriv: Derivation, axis: str, sp
     v, m = normalize(b, d, f"{tag}_v", f"({axis} - {center_q * scale:.6f}) / {{unit}} deg (exact)")
     unit = 2.0**m
     w_lo, w_hi = (lo - c) / unit, (hi - c) / unit
-    geo = [sp.lambdify(theta, e, "numpy") for e in deriv.single_axis_lengths(axis)]
-    geo_mp = [sp.lambdify(theta, e, "mpmath") for e in deriv.single_axis_lengths(axis)]
     shared = _legs_identical(deriv, cal, axis, span.motion)
     outs: list[str] = []
     kernels: list[KernelInfo] = []
@@ -320,13 +326,13 @@ def lower_piece(robot: Robot, cal: Calibration, deriv: Derivation, axis: str, sp
             outs.append(outs[0])
             continue
         poly = cal.get(span.motion, branch)
-        fn = _PieceFunction(geo[i], geo_mp[i], poly, span.hold, c, unit)
+        fn = _PieceFunction(axis_geo.geo[i], axis_geo.geo_mp[i], poly, span.hold, c, unit)
         dl_f2 = 0.0 if span.hold is not None else second_derivative_bound(list(reversed(poly.coefficients)),
                                                                           max(abs(lo), abs(hi)))
         where = "inside" if span.hold is None else f"held at {span.hold:g} deg,"
         label = (f"{'l1 = l2' if shared else branch} in {span.motion} ({where} domain "
                  f"{poly.domain_deg[0]:g}..{poly.domain_deg[1]:g} deg), eq. {poly.equation or '?'}")
-        out, info = poly_kernel(b, v, fn, fn.mp, w_lo, w_hi, (f2_geo + dl_f2) * unit * unit, LENGTH_FRAC_BITS,
+        out, info = poly_kernel(b, v, fn, fn.mp, w_lo, w_hi, (axis_geo.f2 + dl_f2) * unit * unit, LENGTH_FRAC_BITS,
                                 PIECE_TARGET, prefix=f"{tag}_{branch}", label=label)
         outs.append(out)
         kernels.append(info)
@@ -338,8 +344,11 @@ def lower_piece(robot: Robot, cal: Calibration, deriv: Derivation, axis: str, sp
 
 def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: str,
                       limits_q: dict[str, tuple[int, int]], l_range: tuple[float, float]) -> FunctionIR:
-    f2_geo = _geometry_f2_bound(robot, l_range)
-    pieces = tuple(lower_piece(robot, cal, deriv, axis, span, f2_geo)
+    lengths = deriv.single_axis_lengths(axis)
+    axis_geo = _AxisGeometry(tuple(sp.lambdify(theta, e, "numpy") for e in lengths),
+                             tuple(sp.lambdify(theta, e, "mpmath") for e in lengths),
+                             _geometry_f2_bound(robot, l_range))
+    pieces = tuple(lower_piece(cal, deriv, axis, span, axis_geo)
                    for span in single_axis_spans(axis, cal, limits_q[axis]))
     name = "parr_ik_dopl" if axis == "alpha" else "parr_ik_inev"
     return FunctionIR(name, (axis,), pieces, max(p.bound for p in pieces))
@@ -358,12 +367,12 @@ def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
 
 def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
     limits_q = angle_limits_q(robot)
-    full, l_range, sqrt_dom = lower_full_ik(robot, deriv, limits_q)
+    full, l_range = lower_full_ik(robot, deriv, limits_q)
     dopl = lower_single_axis(robot, cal, deriv, "alpha", limits_q, l_range)
     inev = lower_single_axis(robot, cal, deriv, "beta", limits_q, l_range)
-    l0 = float(sp.sqrt(deriv.l_sq[0].subs({s: (0 if s.name.startswith("s_") else 1) for p in TRIG.values() for s in p})))
+    l0 = deriv.home_length()
     low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, round(l0 * 2**LENGTH_FRAC_BITS),
-                  (full, dopl, inev), l_range, sqrt_dom)
+                  (full, dopl, inev), l_range)
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     return low

@@ -35,6 +35,7 @@ def test_expanded_l_squared_matches_reference(robot, deriv):
 def test_home_length_is_eq6(deriv):
     home = {s: (0 if s.name.startswith("s_") else 1) for pair in TRIG.values() for s in pair}
     assert float(sp.sqrt(deriv.l_sq[0].subs(home))) == pytest.approx(406.358524, abs=1e-6)
+    assert deriv.home_length() == pytest.approx(406.358524, abs=1e-6)
 
 
 def test_legs_share_terms(deriv):

@@ -28,7 +28,6 @@ class KernelInfo:
 
     output: str                      # the op holding the result
     function: str
-    domain: tuple[float, float]
     degree: int
     approx_error: float
     unit: str                        # of approx_error: "mm", or "" for a dimensionless sin/cos
@@ -148,7 +147,7 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, 
         bound = approximation_error(fn, pn, -X, X, k * k,
                                     second_derivative_bound(mono, X), resolution=target / 64)
         b.widen_error(out, bound.total)
-        infos.append(KernelInfo(out, f"{kind}({axis} deg)", (-X, X), len(mono) - 1, bound.total, ""))
+        infos.append(KernelInfo(out, f"{kind}({axis} deg)", len(mono) - 1, bound.total, ""))
     return s, c, infos
 
 
@@ -176,23 +175,23 @@ def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray],
     fw_mp = (lambda t: f_mp(t * unit)) if m else f_mp
     lo, hi, f2_bound = (lo - e_v) / unit, (hi + e_v) / unit, f2_bound * unit * unit
     if hi <= lo:   # a piece of one input value: its output is a constant
-        return _constant_kernel(b, w, float(fw_mp(mpmath.mpf(lo))), out_frac, prefix, label, lo)
+        return _constant_kernel(b, w, float(fw_mp(mpmath.mpf(lo))), out_frac, prefix, label)
     _, coeffs = choose_degree(fw, fw_mp, lo, hi, target, 0.0, min_degree)
     out, q = horner(b, w, coeffs, out_frac, prefix, label)
     q = _trim(q)
     bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
                                 second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
     b.widen_error(out, bound.total + lipschitz * e_v)
-    return out, KernelInfo(out, label, (lo, hi), len(q) - 1, bound.total, "mm")
+    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm")
 
 
-def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, prefix: str, label: str,
-                     at: float) -> tuple[str, KernelInfo]:
+def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, prefix: str,
+                     label: str) -> tuple[str, KernelInfo]:
     """f at the only input a piece has: 0 * w + f, so the op still reads its argument."""
     zero = b.mulc(w, 1.0, frac=out_frac, exact_const=True, comment=f"{label}: one input, 0 here")
     out = b.addc(zero, value, name=f"{prefix}_h0", comment=f"{label}: the value at its one input")
     b.widen_error(out, FLOAT64_ALLOWANCE * (abs(value) + 1.0))
-    return out, KernelInfo(out, label, (at, at), 0, 0.0, "mm")
+    return out, KernelInfo(out, label, 0, 0.0, "mm")
 
 
 __all__ = ["KernelInfo", "horner", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]
