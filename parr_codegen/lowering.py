@@ -92,6 +92,12 @@ def angle_limits_q(robot: Robot) -> dict[str, tuple[int, int]]:
     return {ax: (math.ceil(lo * scale), math.floor(hi * scale)) for ax, (lo, hi) in robot.limits_deg.items()}
 
 
+def domain_q(domain_deg: tuple[float, float]) -> tuple[int, int]:
+    """A calibration domain in the angle format, rounded inwards: the inputs that count as inside it."""
+    scale = 2**ANGLE_FRAC_BITS
+    return math.ceil(domain_deg[0] * scale), math.floor(domain_deg[1] * scale)
+
+
 def _lsq_numeric(deriv: Derivation):
     syms = [s for ax in AXES for s in TRIG[ax]]
     return [sp.lambdify(syms, e, "numpy") for e in deriv.l_sq]
@@ -240,7 +246,6 @@ class _Span:
 
 def single_axis_spans(axis: str, cal: Calibration, limits_q: tuple[int, int]) -> list[_Span]:
     """Split the MAW of one axis into integer input ranges: inside a domain, or held at its nearer edge."""
-    scale = 2**ANGLE_FRAC_BITS
     pos_m, neg_m = AXIS_MOTIONS[axis]
     spans: list[_Span] = []
     for motion, (lo_q, hi_q) in ((neg_m, (limits_q[0], min(limits_q[1], -1))), (pos_m, (max(limits_q[0], 0), limits_q[1]))):
@@ -249,7 +254,8 @@ def single_axis_spans(axis: str, cal: Calibration, limits_q: tuple[int, int]) ->
         dlo, dhi = cal.get(motion, "l1").domain_deg
         if cal.get(motion, "l2").domain_deg != (dlo, dhi):
             raise GenerationError(f"{motion}: l1 and l2 domains differ; one domain per motion is supported")
-        in_lo, in_hi = max(lo_q, math.ceil(dlo * scale)), min(hi_q, math.floor(dhi * scale))
+        d_lo_q, d_hi_q = domain_q((dlo, dhi))
+        in_lo, in_hi = max(lo_q, d_lo_q), min(hi_q, d_hi_q)
         if in_lo > in_hi:
             raise GenerationError(f"{motion} domain [{dlo}, {dhi}] lies outside the MAW")
         if lo_q < in_lo:

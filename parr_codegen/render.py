@@ -18,7 +18,7 @@ import jinja2
 from . import __version__
 from .calibration import AXIS_MOTIONS, Calibration
 from .fixedpoint.ir import ADD, ADDC, MUL, MULC, OFFSET, SCALE, SUB, Op
-from .lowering import FunctionIR, Lowered, Piece
+from .lowering import FunctionIR, Lowered, Piece, domain_q
 from .robot import Robot
 
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
@@ -168,11 +168,10 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
         for motion in motions:
             p = cal.get(motion, "l1")
             d_lo, d_hi = p.domain_deg
+            q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
             note = " (assumed)" if p.domain_assumed else ""
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(math.ceil(d_lo / lsb)),
-                            "comment": f"{d_lo:g} deg{note}"})
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(math.floor(d_hi / lsb)),
-                            "comment": f"{d_hi:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
     act = robot.actuator
     funcs = [function_view(f, low) for f in low.functions]
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
@@ -207,7 +206,7 @@ def render(ctx: dict[str, Any], prov: Provenance, source_template: str) -> dict[
     gid = generation_id(prov.robot_sha256 + prov.calibration_sha256 + ctx["numeric"] + __version__ + body_h)
     ctx["generation_id"] = gid
     out = {}
-    bound = ctx["bound_nm"] if ctx["numeric"] == "fixed" else None
+    bound = ctx["bound_nm"] if ctx["proven"] else None
     for name, tmpl in ((HEADER, "parr_kinematics.h.j2"), (SOURCE, source_template)):
         text = env.get_template(tmpl).render(ctx)
         out[name] = banner(name, prov, ctx["numeric"], bound) + "\n" + text
