@@ -113,7 +113,7 @@ class Builder:
 
     # ---------------------------------------------------------------- products
     def mul(self, a: str, b: str, frac: int | None = None, name: str | None = None, comment: str = "",
-            true_range: tuple[float, float] | None = None, reserve: float = 0.0) -> str:
+            reserve: float = 0.0) -> str:
         """a*b in Q(frac) (default: the finest that fits with a shift of 32 or more, the SMULL high word).
 
         reserve: extra magnitude the format must leave room for (a constant the next op adds).
@@ -123,8 +123,6 @@ class Builder:
         lo, hi = _mul_interval(x.lo, x.hi, y.lo, y.hi) if a != b else _square_interval(x.lo, x.hi)
         # |x^y^ - xy| <= |x| |y^ - y| + |y^| |x^ - x|, with |x| <= |x^| + err_x
         base_err = (x.max_abs + x.err) * y.err + y.max_abs * x.err
-        if true_range is not None:   # a tighter proven range of the true value (e.g. from the geometry)
-            lo, hi = max(lo, true_range[0] - base_err), min(hi, true_range[1] + base_err)
         f = self._product_frac(x.frac + y.frac, lo, hi, frac, reserve)
         shift = x.frac + y.frac - f
         lsb = 2.0**-f
