@@ -1,3 +1,3 @@
-from .cli import app
+from parr_codegen.cli import app
 
 app(prog_name="parr-codegen")

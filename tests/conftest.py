@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from parr_codegen.calibration import load_calibration
-from parr_codegen.generate import design, generate
-from parr_codegen.robot import load_robot
+from parr_codegen.codegen.generate import design, generate
+from parr_codegen.inputs.calibration import load_calibration
+from parr_codegen.inputs.robot import load_robot
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = REPO.parent / "shared"

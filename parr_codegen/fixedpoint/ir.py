@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from .rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
 
 # op kinds
 INPUT = "input"     # a function argument (already range-checked)

@@ -14,10 +14,16 @@ from dataclasses import dataclass
 import mpmath
 import numpy as np
 
-from ..approx import FLOAT64_ALLOWANCE, approximation_error, fit_monomial, poly_value, second_derivative_bound
-from ..errors import GenerationError
-from .ir import Builder
-from .rules import SAFE_MAX, frac_for_range
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.approx import (
+    FLOAT64_ALLOWANCE,
+    approximation_error,
+    fit_monomial,
+    poly_value,
+    second_derivative_bound,
+)
+from parr_codegen.fixedpoint.ir import Builder
+from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range
 
 MAX_DEGREE = 16
 

@@ -10,9 +10,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..lowering import STATUS_OK, STATUS_OUTSIDE, FunctionIR, Lowered
-from .ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
-from .rules import INT32_MAX, INT32_MIN, mul_floor
+from parr_codegen.codegen.lowering import STATUS_OK, STATUS_OUTSIDE, FunctionIR, Lowered
+from parr_codegen.fixedpoint.ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, mul_floor
 
 STATUS_CODES = {STATUS_OK: 0, "PARR_OUT_OF_RANGE": 1, STATUS_OUTSIDE: 2}
 PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = 0, 1, 2

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import mpmath
 
-from ..calibration import Calibration
-from ..reference import mp_calibrated_lengths, mp_ik_lengths
-from ..robot import Robot
-from .build import API, build_object, header_constants, link_call_image
-from .counter import CortexM3
-from .elfinfo import section_sizes
-from .vectors import Limits, random_points
+from parr_codegen.inputs.calibration import Calibration
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
+from parr_codegen.target.build import API, build_object, header_constants, link_call_image
+from parr_codegen.target.counter import CortexM3
+from parr_codegen.target.elfinfo import section_sizes
+from parr_codegen.target.vectors import Limits, random_points
 
 VARIANTS = ("fixed", "float32", "float64")
 N_POINTS = 1000

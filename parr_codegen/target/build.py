@@ -5,8 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from .elfinfo import SectionSizes, StackUse, forbidden_symbols, read_int32_symbols, section_sizes, stack_usage
-from .toolchain import cross_compile, cross_link
+from parr_codegen.target.elfinfo import (
+    SectionSizes,
+    StackUse,
+    forbidden_symbols,
+    read_int32_symbols,
+    section_sizes,
+    stack_usage,
+)
+from parr_codegen.target.toolchain import cross_compile, cross_link
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE_DIR = REPO_ROOT / "firmware_stub"

@@ -11,18 +11,20 @@ from typing import Annotated
 
 import typer
 
-from ..calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
-from ..cli_errors import or_exit_2, write_or_exit_2
-from ..files import write_all_atomic
-from ..robot import DEFAULT_ROBOT, Robot, load_robot
-from .bench import N_POINTS, run_bench
-from .report import BenchMeta, render
-from .toolchain import CM3_CFLAGS, require_tool
-from .vectors import SEED
+from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
+from parr_codegen.files import write_all_atomic
+from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
+from parr_codegen.target.bench import N_POINTS, run_bench
+from parr_codegen.target.report import BenchMeta, render
+from parr_codegen.target.toolchain import CM3_CFLAGS, require_tool
+from parr_codegen.target.vectors import SEED
 
 
 def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None]:
-    from ..generate import generate  # the core generator (issue 2); imported late so `bench --help` never needs it
+    from parr_codegen.codegen.generate import (
+        generate,  # the core generator (issue 2); imported late so `bench --help` never needs it
+    )
 
     def write(numeric: str, folder: Path) -> None:
         files = generate(robot, cal, numeric=numeric)

@@ -6,8 +6,8 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from .build import C_DIR, FIRMWARE_DIR, SOURCE
-from .toolchain import WARNINGS, ToolchainError, cross_compile, cross_link, require_tool, run_checked
+from parr_codegen.target.build import C_DIR, FIRMWARE_DIR, SOURCE
+from parr_codegen.target.toolchain import WARNINGS, ToolchainError, cross_compile, cross_link, require_tool, run_checked
 
 QEMU_MACHINE = "lm3s6965evb"
 QEMU_TIMEOUT_S = 60.0

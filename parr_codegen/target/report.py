@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .bench import CORE_MHZ, TARGETS, VariantReport
-from .timing import CYCLE_ASSUMPTIONS
+from parr_codegen.target.bench import CORE_MHZ, TARGETS, VariantReport
+from parr_codegen.target.timing import CYCLE_ASSUMPTIONS
 
 REPRODUCE = "make bench   # = python -m parr_codegen bench --out BENCHMARKS.md"
 

@@ -7,7 +7,7 @@ import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..errors import ParrError
+from parr_codegen.errors import ParrError
 
 #: the controller of SPEC.md: Cortex-M3, Thumb-2, no FPU (soft-float ABI)
 CM3_ARCH = ("-mcpu=cortex-m3", "-mthumb", "-mfloat-abi=soft")

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..calibration import AXIS_MOTIONS, Calibration
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 
 FUNCTIONS = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1

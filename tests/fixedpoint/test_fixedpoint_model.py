@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from parr_codegen.fixedpoint.model import PARR_OK, run
-from parr_codegen.reference import calibrated_lengths, ik_lengths
+from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
 
 
 def test_full_ik_model_within_bound(lowered, robot):

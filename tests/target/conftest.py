@@ -85,9 +85,9 @@ def committed_gen() -> Path:
 @pytest.fixture(scope="session")
 def fresh_gen(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Path]:
     """Generate a variant (fixed, float32, float64) from the bundled inputs into a tmp dir, once per session."""
-    from parr_codegen.calibration import load_calibration
-    from parr_codegen.generate import generate
-    from parr_codegen.robot import load_robot
+    from parr_codegen.codegen.generate import generate
+    from parr_codegen.inputs.calibration import load_calibration
+    from parr_codegen.inputs.robot import load_robot
 
     robot, cal = load_robot(), load_calibration()
     cache: dict[str, Path] = {}

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from parr_codegen.calibration import load_calibration
-from parr_codegen.robot import load_robot
+from parr_codegen.inputs.calibration import load_calibration
+from parr_codegen.inputs.robot import load_robot
 from parr_codegen.target.bench import VariantReport
 
 N = 30  # points per function: enough to exercise every path of the harness, quick

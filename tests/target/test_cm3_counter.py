@@ -64,7 +64,7 @@ def test_pointer_argument_and_untouched_marker(known_elf: Path) -> None:
 def test_unicorn_agrees_with_qemu_on_generated_code(qemu: str, emulator: None, committed_gen: Path,
                                                     tmp_path: Path) -> None:
     """Cross-check of the two emulators on the committed fixed-point code over the golden vectors."""
-    from parr_codegen.calibration import load_calibration
+    from parr_codegen.inputs.calibration import load_calibration
     from parr_codegen.target import golden
     from parr_codegen.target.build import build_object, header_constants, link_call_image
     from parr_codegen.target.counter import CortexM3

@@ -9,9 +9,9 @@ from pathlib import Path
 import mpmath
 import pytest
 
-from parr_codegen.calibration import AXIS_MOTIONS, Calibration, load_calibration
-from parr_codegen.reference import mp_calibrated_lengths, mp_ik_lengths
-from parr_codegen.robot import Robot, load_robot
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration, load_calibration
+from parr_codegen.inputs.robot import Robot, load_robot
+from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
 from parr_codegen.target import golden
 from parr_codegen.target.build import FIRMWARE_DIR, header_constants
 from parr_codegen.target.toolchain import ToolchainError, cross_compile, cross_link

@@ -1,0 +1,201 @@
+"""Reading calibration and validation measurements: one CSV row per recorded step, every defect located.
+
+Format (a header row names the columns; lines starting with '#' and blank lines are ignored):
+
+    motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm      required (or l1_pulses,l2_pulses instead of the strokes)
+    gamma_deg                                                optional, default 0
+
+`motion` is DO, PL, IN or EV; the angles are the measured platform angles in degrees; the strokes are the
+commanded actuator displacements from home (mm, or pulses converted with the robot file's pulses per mm).
+Every error raises InputError naming the file, the line and the column, so a user can go straight to it.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from parr_codegen.errors import InputError
+from parr_codegen.inputs.calibration import MOTION_AXIS, MOTION_SIGN, MOTIONS
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.tomlio import sha256_hex
+
+ANGLE_COLUMNS = ("alpha_deg", "beta_deg", "gamma_deg")
+MM_COLUMNS = ("l1_stroke_mm", "l2_stroke_mm")
+PULSE_COLUMNS = ("l1_pulses", "l2_pulses")
+REQUIRED_COLUMNS = ("motion", "alpha_deg", "beta_deg")
+KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg",) + MM_COLUMNS + PULSE_COLUMNS
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """The validated rows of one measurement file; arrays are aligned, one entry per data row."""
+
+    path: Path
+    sha256: str
+    motion: tuple[str, ...]
+    alpha_deg: np.ndarray
+    beta_deg: np.ndarray
+    gamma_deg: np.ndarray
+    stroke_mm: np.ndarray           # shape (n, 2): commanded l1, l2 strokes from home, mm
+    lines: tuple[int, ...]          # 1-based line number of each row in the file
+    header_line: int
+    stroke_columns: tuple[str, str]  # the columns the strokes came from (for error messages)
+
+    def __len__(self) -> int:
+        return len(self.motion)
+
+    def indices(self, motion: str) -> np.ndarray:
+        """Row indices of one motion, in file order."""
+        return np.array([i for i, m in enumerate(self.motion) if m == motion], dtype=int)
+
+    def angle(self, motion: str) -> np.ndarray:
+        """The angle that drives a motion (alpha for DO/PL, beta for IN/EV) for that motion's rows."""
+        source = self.alpha_deg if MOTION_AXIS[motion] == "alpha" else self.beta_deg
+        return source[self.indices(motion)]
+
+    def motions_present(self) -> tuple[str, ...]:
+        return tuple(m for m in MOTIONS if m in self.motion)
+
+
+def _decode(path: Path) -> tuple[str, bytes]:
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError(path, f"cannot read file ({exc.strerror})") from exc
+    try:
+        return raw.decode("utf-8-sig"), raw
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise InputError(path, "not UTF-8 text", line=line) from exc
+
+
+def _records(path: Path, text: str) -> list[tuple[int, list[str]]]:
+    """(line number, stripped cells) of every non-blank, non-comment row, header included."""
+    reader = csv.reader(io.StringIO(text))
+    out: list[tuple[int, list[str]]] = []
+    try:
+        for cells in reader:
+            cells = [c.strip() for c in cells]
+            if not any(cells) or cells[0].startswith("#"):
+                continue
+            out.append((reader.line_num, cells))
+    except csv.Error as exc:
+        raise InputError(path, f"malformed CSV: {exc}", line=reader.line_num) from exc
+    return out
+
+
+def _check_header(path: Path, line: int, header: list[str]) -> tuple[str, str]:
+    """Validate the column names; return the pair of stroke columns in use."""
+    for name in header:
+        if name not in KNOWN_COLUMNS:
+            raise InputError(path, f"unknown column (known: {', '.join(KNOWN_COLUMNS)})", line=line, field=name or "<empty>")
+        if header.count(name) > 1:
+            raise InputError(path, "column given more than once", line=line, field=name)
+    for name in REQUIRED_COLUMNS:
+        if name not in header:
+            raise InputError(path, "missing column", line=line, field=name)
+    has_mm = [c in header for c in MM_COLUMNS]
+    has_pulses = [c in header for c in PULSE_COLUMNS]
+    if any(has_mm) and any(has_pulses):
+        raise InputError(path, "give the strokes either in mm or in pulses, not both", line=line, field=PULSE_COLUMNS[0])
+    pair = PULSE_COLUMNS if any(has_pulses) else MM_COLUMNS
+    for name in pair:
+        if name not in header:
+            raise InputError(path, f"missing column (the strokes need both {pair[0]} and {pair[1]})", line=line, field=name)
+    return pair[0], pair[1]
+
+
+def _number(path: Path, line: int, column: str, cell: str) -> float:
+    try:
+        value = float(cell)
+    except ValueError:
+        raise InputError(path, f"expected a number, got {cell!r}", line=line, field=column) from None
+    if not math.isfinite(value):
+        raise InputError(path, f"expected a finite number, got {cell!r}", line=line, field=column)
+    return value
+
+
+def _check_angles(path: Path, line: int, motion: str, angles: dict[str, float], robot: Robot) -> None:
+    """Each angle inside the MAW; the driving angle's sign matches the motion (0, the home pose, fits both)."""
+    for column in ANGLE_COLUMNS:
+        lo, hi = robot.limit(column.removesuffix("_deg"))
+        if not lo <= angles[column] <= hi:
+            raise InputError(path, f"angle {angles[column]} deg is outside the MAW [{lo}, {hi}] deg", line=line, field=column)
+    column = f"{MOTION_AXIS[motion]}_deg"
+    if angles[column] * MOTION_SIGN[motion] < 0:
+        side = ">= 0" if MOTION_SIGN[motion] > 0 else "<= 0"
+        raise InputError(path, f"{motion} needs {column} {side}, got {angles[column]}", line=line, field=column)
+
+
+def read_measurements(path: str | Path, robot: Robot) -> Measurements:
+    """Parse and validate a measurement file row by row; see the module docstring for the format."""
+    p = Path(path)
+    text, raw = _decode(p)
+    records = _records(p, text)
+    if not records:
+        raise InputError(p, "empty file: expected a header row naming the columns", line=1, field="motion")
+    header_line, header = records[0]
+    stroke_cols = _check_header(p, header_line, header)
+    if len(records) == 1:
+        raise InputError(p, "no data rows after the header", line=header_line + 1, field="motion")
+    scale = 1.0 / robot.actuator.pulses_per_mm if stroke_cols == PULSE_COLUMNS else 1.0
+    motions: list[str] = []
+    angles_all: dict[str, list[float]] = {c: [] for c in ANGLE_COLUMNS}
+    strokes: list[tuple[float, float]] = []
+    lines: list[int] = []
+    for line, cells in records[1:]:
+        if len(cells) != len(header):
+            column = header[len(cells)] if len(cells) < len(header) else "<extra>"
+            raise InputError(p, f"expected {len(header)} cells, got {len(cells)}", line=line, field=column)
+        row = dict(zip(header, cells))
+        motion = row["motion"]
+        if motion not in MOTIONS:
+            raise InputError(p, f"unknown motion {motion!r} (expected one of {', '.join(MOTIONS)})", line=line, field="motion")
+        angles = {c: _number(p, line, c, row[c]) if c in row else 0.0 for c in ANGLE_COLUMNS}
+        _check_angles(p, line, motion, angles, robot)
+        pair = tuple(_number(p, line, c, row[c]) * scale for c in stroke_cols)
+        for column, value in zip(stroke_cols, pair):
+            if abs(value) > robot.actuator.stroke_mm:
+                raise InputError(p, f"stroke {value:g} mm exceeds the actuator stroke {robot.actuator.stroke_mm:g} mm",
+                                 line=line, field=column)
+        motions.append(motion)
+        for c in ANGLE_COLUMNS:
+            angles_all[c].append(angles[c])
+        strokes.append((pair[0], pair[1]))
+        lines.append(line)
+    return Measurements(p, sha256_hex(raw), tuple(motions), np.array(angles_all["alpha_deg"]),
+                        np.array(angles_all["beta_deg"]), np.array(angles_all["gamma_deg"]),
+                        np.array(strokes, dtype=float).reshape(-1, 2), tuple(lines), header_line, stroke_cols)
+
+
+def require_fit_points(meas: Measurements, max_order: int) -> None:
+    """Every motion present with enough distinct angles for the highest candidate order.
+
+    A polynomial of order k needs k + 1 distinct angles to be determined at all; we ask for k + 2 so that the
+    fit has at least one residual degree of freedom (an exact interpolation has Var = 0 and R^2 = 1 and would
+    pass criterion (12) vacuously) and so that leave-one-out cross-validation can refit without that row.
+    """
+    last = meas.lines[-1] if meas.lines else meas.header_line
+    for motion in MOTIONS:
+        idx = meas.indices(motion)
+        column = f"{MOTION_AXIS[motion]}_deg"
+        if idx.size == 0:
+            raise InputError(meas.path, f"no rows for motion {motion}: calibrate needs rows for each of "
+                             f"{', '.join(MOTIONS)}", line=last, field="motion")
+        theta = meas.angle(motion)
+        distinct = np.unique(theta).size
+        first, final = meas.lines[idx[0]], meas.lines[idx[-1]]
+        if distinct == 1:
+            raise InputError(meas.path, f"all {idx.size} {motion} rows have the same {column} ({theta[0]:g}): "
+                             "no curve can be fitted against it", line=first, field=column)
+        need = max_order + 2
+        if distinct < need:
+            raise InputError(meas.path, f"motion {motion} has {distinct} distinct {column} values (rows up to this "
+                             f"line); order {max_order} needs at least {need} (order + 2): measure more steps or "
+                             "lower --max-order", line=final, field=column)

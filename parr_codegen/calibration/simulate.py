@@ -1,0 +1,280 @@
+"""A seeded synthetic PARR: realistic calibration measurements, since the paper's raw data are unpublished.
+
+The simulated robot differs from the nominal one the way a real one does:
+- machining/assembly errors: every coordinate of A_i and B_i off by up to a few tenths of a millimetre;
+- actuators (two CAHB-10 of one batch, so alike but not equal): a homing offset, a gain error and a quadratic
+  bow of the stroke, and a backlash that depends on the direction of motion (extending, the rod lags by half the
+  dead band; retracting, by the other half) - which is why the DO and PL pieces disagree at neutral;
+- Gaussian noise on each reached actuator length (repeatability), seen as noise of the measured angle.
+
+The experiment follows the paper: from home, the leading actuator is commanded 1.875 mm (100 pulses) per step
+through each motion; the other actuator is commanded, in whole pulses, to the nominal stroke of the same nominal
+pose. The platform settles where the true geometry puts it for the reached lengths (a 2x2 Newton solve for
+alpha and beta, gamma = 0), and the encoders report that pose to 0.001 deg.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any, TypeVar
+
+import numpy as np
+
+from parr_codegen.errors import ParrError
+from parr_codegen.inputs.calibration import MOTION_AXIS, MOTION_SIGN, MOTIONS, Calibration
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.kinematics.reference import home_length, ik_lengths
+
+T = TypeVar("T", float, np.ndarray)
+
+#: nominal angle each motion is stepped towards (deg); inside the MAW with margin, like Table 8's 14.5 deg
+STOP_DEG = {"DO": 15.0, "PL": -15.0, "IN": 15.0, "EV": -15.0}
+#: the actuator stepped 1.875 mm at a time: the one that moves most in that motion (index into l1, l2)
+LEADER = {"DO": 0, "PL": 0, "IN": 1, "EV": 0}
+ANGLE_DECIMALS = 3
+DEFAULT_NOISE_MM = 0.16
+DEFAULT_PASSES = 3
+#: the largest --noise-mm accepted: five times criterion (12)'s Std <= 0.2 mm, room to stress the selection; beyond
+#: it a step of 1.875 mm drowns in the noise and the run is no calibration experiment any more
+MAX_NOISE_MM = 1.0
+#: Newton steps allowed to settle the platform, and the step size (deg) that counts as converged
+SETTLE_ITERATIONS = 30
+SETTLE_TOLERANCE_DEG = 1e-12
+
+
+class SimulationError(ParrError):
+    """The simulated platform cannot settle inside the MAW (too much noise, or an unreachable command)."""
+
+
+def single_axis_pose(motion: str, theta: T) -> tuple[T, T]:
+    """(alpha, beta) of a pose of one motion: theta on its axis (alpha in DO/PL, beta in IN/EV), 0 on the other."""
+    zero: Any = np.zeros_like(theta) if isinstance(theta, np.ndarray) else 0.0
+    return (theta, zero) if MOTION_AXIS[motion] == "alpha" else (zero, theta)
+
+
+@dataclass(frozen=True)
+class ActuatorModel:
+    """Reached length change for a commanded stroke c (mm) moving in direction d (+1 extend, -1 retract)."""
+
+    homing_mm: float
+    gain: float
+    bow_mm: float          # extra length at |c| = 50 mm, growing with c^2
+    backlash_mm: float     # total dead band
+
+    def reached(self, c: np.ndarray | float, d: int) -> np.ndarray:
+        c = np.asarray(c, float)
+        return self.homing_mm + c * (1 + self.gain) + self.bow_mm * (c / 50.0) ** 2 - d * self.backlash_mm / 2
+
+    def command_for(self, change: np.ndarray, d: int) -> np.ndarray:
+        """The stroke to command for a wanted length change: the root of reached(c) = change near c = change."""
+        a, b = self.bow_mm / 2500.0, 1 + self.gain
+        y = np.asarray(change, float) - self.homing_mm + d * self.backlash_mm / 2
+        return 2 * y / (b + np.sqrt(b * b + 4 * a * y))
+
+
+@dataclass(frozen=True)
+class SimulatedRobot:
+    nominal: Robot
+    true: Robot
+    actuators: tuple[ActuatorModel, ActuatorModel]
+    noise_mm: float
+    seed: int
+
+    def direction(self, motion: str, branch: int) -> int:
+        """Whether a branch extends (+1) or retracts (-1) during a motion, from the nominal IK."""
+        return 1 if _stroke(self.nominal, motion, STOP_DEG[motion])[branch] > 0 else -1
+
+    def true_error(self, motion: str, branch: int, theta_deg: np.ndarray) -> np.ndarray:
+        """The injected length error of a single-axis pose (what the firmware corrects): see true_error_at."""
+        return self.true_error_at(motion, branch, *single_axis_pose(motion, np.asarray(theta_deg, float)))
+
+    def true_error_at(self, motion: str, branch: int, alpha_deg: np.ndarray, beta_deg: np.ndarray) -> np.ndarray:
+        """Stroke the true robot needs to reach the pose (moving in this motion's direction) minus the nominal one."""
+        need = ik_lengths(self.true, alpha_deg, beta_deg)[..., branch] - home_length(self.true)[branch]
+        nominal = ik_lengths(self.nominal, alpha_deg, beta_deg)[..., branch] - home_length(self.nominal)[branch]
+        return self.actuators[branch].command_for(need, self.direction(motion, branch)) - nominal
+
+
+def _perturb(robot: Robot, rng: np.random.Generator, mm: float) -> Robot:
+    def jitter(v: tuple[float, float, float]) -> tuple[float, float, float]:
+        d = rng.uniform(-mm, mm, 3)
+        return (v[0] + float(d[0]), v[1] + float(d[1]), v[2] + float(d[2]))
+    B = (jitter(robot.B[0]), jitter(robot.B[1]))
+    A = (jitter(robot.A[0]), jitter(robot.A[1]))
+    return replace(robot, B=B, A=A, name=robot.name + " (simulated true geometry)")
+
+
+def _actuators(rng: np.random.Generator) -> tuple[ActuatorModel, ActuatorModel]:
+    """One batch: shared gain/bow/backlash, each unit a little different."""
+    gain = float(rng.choice([-1, 1]) * rng.uniform(0.035, 0.05))
+    bow, backlash, homing = float(rng.uniform(-0.4, 0.4)), float(rng.uniform(0.6, 1.2)), float(rng.uniform(-0.3, 0.3))
+    units = []
+    for _ in range(2):
+        units.append(ActuatorModel(homing + float(rng.uniform(-0.05, 0.05)), gain + float(rng.uniform(-0.002, 0.002)),
+                                   bow + float(rng.uniform(-0.05, 0.05)), backlash + float(rng.uniform(-0.05, 0.05))))
+    return units[0], units[1]
+
+
+def make_robot(nominal: Robot, seed: int, noise_mm: float = DEFAULT_NOISE_MM, geometry_mm: float = 0.4) -> SimulatedRobot:
+    rng = np.random.default_rng(seed)
+    true = _perturb(nominal, rng, geometry_mm)
+    return SimulatedRobot(nominal, true, _actuators(rng), noise_mm, seed)
+
+
+def _nominal_angle(robot: Robot, motion: str, branch: int, stroke: float) -> float:
+    """The single-axis angle at which the nominal branch has this stroke (Newton: the map is smooth, monotone)."""
+    theta = 0.0
+    for _ in range(50):
+        f = float(_stroke(robot, motion, theta)[branch]) - stroke
+        slope = float(_stroke(robot, motion, theta + 1e-6)[branch] - _stroke(robot, motion, theta - 1e-6)[branch]) / 2e-6
+        step = f / slope
+        theta -= step
+        if abs(step) < 1e-12:
+            break
+    return theta
+
+
+def _stroke(robot: Robot, motion: str, theta: float) -> np.ndarray:
+    """Nominal (l1, l2) strokes from home at the single-axis pose theta of a motion, mm."""
+    return ik_lengths(robot, *single_axis_pose(motion, theta)) - home_length(robot)
+
+
+def commands(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:
+    """The commanded (l1, l2) strokes of one pass, step by step, until the nominal pose passes STOP_DEG."""
+    lead = LEADER[motion]
+    d = sim.direction(motion, lead)
+    step = sim.nominal.actuator.mm_per_step
+    ppm = sim.nominal.actuator.pulses_per_mm
+    out: list[tuple[float, float]] = []
+    k = 1
+    while True:
+        c_lead = d * k * step
+        theta = _nominal_angle(sim.nominal, motion, lead, c_lead)
+        if abs(theta) > abs(STOP_DEG[motion]):
+            return out
+        c_other = round(float(_stroke(sim.nominal, motion, theta)[1 - lead]) * ppm) / ppm
+        out.append((c_lead, c_other) if lead == 0 else (c_other, c_lead))
+        k += 1
+
+
+def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float]) -> tuple[float, float]:
+    """(alpha, beta) in degrees at which the true branches have these lengths, gamma = 0 (Newton, 2x2).
+
+    Raises SimulationError when the solve does not converge or the pose it finds lies outside the robot's MAW:
+    such lengths are not reachable, and a measurement file must not contain them.
+    """
+    x = np.array(guess, float)
+    for _ in range(SETTLE_ITERATIONS):
+        f = ik_lengths(robot, x[0], x[1]) - lengths
+        J = np.empty((2, 2))
+        for j in range(2):
+            dx = np.zeros(2)
+            dx[j] = 1e-6
+            J[:, j] = (ik_lengths(robot, *(x + dx)) - ik_lengths(robot, *(x - dx))) / 2e-6
+        with np.errstate(all="ignore"):
+            step = np.linalg.solve(J, f) if np.all(np.isfinite(J)) else np.full(2, np.nan)
+        x = x - step
+        if not np.all(np.isfinite(x)):
+            break
+        if np.max(np.abs(step)) < SETTLE_TOLERANCE_DEG:
+            return _inside_maw(robot, float(x[0]), float(x[1]), lengths)
+    raise SimulationError(f"the platform does not settle for leg lengths {_mm(lengths)} mm (Newton did not converge "
+                          f"in {SETTLE_ITERATIONS} steps)")
+
+
+def _mm(lengths: np.ndarray) -> str:
+    return "(" + ", ".join(f"{v:.4f}" for v in lengths) + ")"
+
+
+def _inside_maw(robot: Robot, alpha: float, beta: float, lengths: np.ndarray) -> tuple[float, float]:
+    for axis, value in (("alpha", alpha), ("beta", beta)):
+        lo, hi = robot.limit(axis)
+        if not lo <= value <= hi:
+            raise SimulationError(f"leg lengths {_mm(lengths)} mm put the platform at {axis} = {value:.3f} deg, "
+                                  f"outside the MAW [{lo:g}, {hi:g}] deg")
+    return alpha, beta
+
+
+def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> list[tuple[str, float, float, float, float]]:
+    """Rows (motion, alpha, beta, l1 stroke, l2 stroke) of the simulated experiment, in recording order.
+
+    `run` numbers independent experiments on the same robot (fresh noise): run 0 to calibrate, run 1 to validate,
+    as the paper validates (section 4) with measurements other than those it fitted.
+    """
+    rng = np.random.default_rng([sim.seed, 1, run])
+    home = home_length(sim.true)
+    rows = []
+    for motion in MOTIONS:
+        cmds = commands(sim, motion)
+        dirs = (sim.direction(motion, 0), sim.direction(motion, 1))
+        for p in range(passes):
+            guess = (0.0, 0.0)
+            for k, c in enumerate(cmds, 1):
+                reached = np.array([home[i] + float(sim.actuators[i].reached(np.float64(c[i]), dirs[i])) for i in (0, 1)])
+                reached += rng.normal(0.0, sim.noise_mm, 2)
+                guess = _settle_step(sim, reached, guess, f"{motion} pass {p + 1}, step {k}")
+                alpha, beta = (round(a, ANGLE_DECIMALS) + 0.0 for a in guess)
+                # the encoder reads the pose; at a reading of exactly 0 the sign convention of the motion holds
+                rows.append((motion, _signed(alpha, motion, "alpha"), _signed(beta, motion, "beta"), c[0], c[1]))
+    return rows
+
+
+def _settle_step(sim: SimulatedRobot, reached: np.ndarray, guess: tuple[float, float], where: str) -> tuple[float, float]:
+    """settle() for one recorded step; a failure names the step and the noise that caused it."""
+    try:
+        return settle(sim.true, reached, guess)
+    except SimulationError as exc:
+        raise SimulationError(f"seed {sim.seed}, {where}: {exc} (with --noise-mm {sim.noise_mm:g}: lower the "
+                              "noise)") from exc
+
+
+def _signed(value: float, motion: str, axis: str) -> float:
+    """Clip a driving angle that noise pushed just across neutral back to 0 (a real encoder reads the sign)."""
+    if MOTION_AXIS[motion] == axis and value * MOTION_SIGN[motion] < 0:
+        return 0.0
+    return value
+
+
+def to_csv(sim: SimulatedRobot, rows: list[tuple[str, float, float, float, float]], passes: int, run: int = 0) -> str:
+    """The measurement-file text, with the injected parameters in comment lines (deterministic)."""
+    t, n = sim.true, sim.nominal
+    lines = [f"# simulated by parr-codegen simulate --seed {sim.seed} --run {run} (noise {sim.noise_mm:g} mm, "
+             f"{passes} passes per motion)",
+             "# true geometry (mm): " + "; ".join(f"{k} = ({', '.join(f'{x:.4f}' for x in v)})" for k, v in
+                                                    (("B1", t.B[0]), ("B2", t.B[1]), ("A1", t.A[0]), ("A2", t.A[1]))),
+             f"# nominal geometry from {n.source_name}",
+             "# actuators: " + "; ".join(f"l{i + 1}: homing {a.homing_mm:+.4f} mm, gain {a.gain:+.5f}, bow {a.bow_mm:+.4f} mm"
+                                         f" at 50 mm, backlash {a.backlash_mm:.4f} mm" for i, a in enumerate(sim.actuators)),
+             "motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm"]
+    for motion, alpha, beta, l1, l2 in rows:
+        lines.append(f"{motion},{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},{l1:.6f},{l2:.6f}")
+    return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """How far a calibration's polynomial is from the injected error, over the polynomial's domain."""
+
+    motion: str
+    branch: str
+    domain_deg: tuple[float, float]
+    max_abs_mm: float
+    rms_mm: float
+
+
+def recovery(sim: SimulatedRobot, cal: Calibration, points: int = 401) -> tuple[Recovery, ...]:
+    out = []
+    for p in cal.polynomials:
+        grid = np.linspace(*p.domain_deg, points)
+        diff = p(grid) - sim.true_error(p.motion, int(p.branch[1]) - 1, grid)
+        out.append(Recovery(p.motion, p.branch, p.domain_deg, float(np.abs(diff).max()), float(np.sqrt(np.mean(diff ** 2)))))
+    return tuple(out)
+
+
+def recovery_text(sim: SimulatedRobot, rows: tuple[Recovery, ...]) -> str:
+    lines = [f"recovery of the injected length error (seed {sim.seed}, noise {sim.noise_mm:g} mm), over each domain:",
+             "motion branch  domain (deg)          max |fit - injected| (mm)  rms (mm)"]
+    for r in rows:
+        dom = f"[{r.domain_deg[0]:.3f}, {r.domain_deg[1]:.3f}]"
+        lines.append(f"{r.motion:<6} {r.branch:<6}  {dom:<20}  {r.max_abs_mm:>25.4f}  {r.rms_mm:>8.4f}")
+    return "\n".join(lines) + "\n"

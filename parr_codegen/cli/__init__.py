@@ -1,0 +1,28 @@
+"""The typer command line: the only place that reads arguments and writes files."""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="parr-codegen: kinematic calibration of the 2-UPS/RRR ankle robot -> verified fixed-point C.")
+
+
+@app.callback()
+def _main() -> None:
+    """Keep typer in multi-command mode even while one command is registered."""
+
+
+# --- command registration: each command module adds its commands here (one line each) ---
+from parr_codegen.cli.generate import register as _register_generate  # noqa: E402  (issue 2: generate)
+
+_register_generate(app)
+from parr_codegen.cli.workflow import register as _register_workflow  # noqa: E402  (issue 5: check, diff)
+
+_register_workflow(app)
+from parr_codegen.target.command import register as _register_bench  # noqa: E402  (issue 4: bench)
+
+_register_bench(app)
+from parr_codegen.cli.calibration import register as _register_calibration  # noqa: E402  (issue 3: calibrate, validate, simulate)
+
+_register_calibration(app)

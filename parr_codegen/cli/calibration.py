@@ -1,0 +1,203 @@
+"""The calibration commands: `calibrate`, `validate` (the paper's sections 3 and 4) and `simulate`.
+
+Each command validates everything and computes every output in memory first, then writes the files (atomically),
+so a bad input leaves no output behind and an existing calibration file byte-identical.
+Exit codes: 0 = done, 2 = bad input or no order meets the criterion (ParrError).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import tempfile
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from parr_codegen.calibration.calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, calibrate, header_comment
+from parr_codegen.calibration.fit import FALLBACKS, SELECTIONS, Thresholds
+from parr_codegen.calibration.measurements import read_measurements
+from parr_codegen.calibration.simulate import (
+    DEFAULT_NOISE_MM,
+    DEFAULT_PASSES,
+    MAX_NOISE_MM,
+    make_robot,
+    measure,
+    recovery,
+    recovery_text,
+    to_csv,
+)
+from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
+from parr_codegen.cli.options import RobotOpt
+from parr_codegen.errors import InputError
+from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+
+MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
+
+ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
+
+
+def _bad_option(message: str, option: str) -> None:
+    raise InputError("<command line>", message, field=option)
+
+
+def _reload(text: str, name: str) -> Calibration:
+    """Parse the text about to be written with the reader `generate` uses: what the report shows is what it reads."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / name
+        path.write_text(text, encoding="utf-8")
+        return load_calibration(path)
+
+
+def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
+             r2_min: float) -> CalibrateOptions:
+    if not 1 <= min_order <= max_order <= MAX_ORDER_LIMIT:
+        raise InputError("<command line>", f"need 1 <= --min-order <= --max-order <= {MAX_ORDER_LIMIT}, "
+                         f"got {min_order} and {max_order}", field="--max-order")
+    if select not in SELECTIONS:
+        raise InputError("<command line>", f"--select must be one of {', '.join(SELECTIONS)}", field="--select")
+    if fallback not in FALLBACKS:
+        raise InputError("<command line>", f"--fallback must be one of {', '.join(FALLBACKS)}", field="--fallback")
+    if fallback != "none" and select != "criterion":
+        _bad_option(f"--fallback {fallback} applies only to --select criterion (it chooses when no order meets "
+                    f"criterion (12)); --select {select} always chooses an order: drop --fallback or use "
+                    "--select criterion", "--fallback")
+    return CalibrateOptions(tuple(range(min_order, max_order + 1)), select, fallback,
+                            _thresholds(var_max, std_max, r2_min))
+
+
+def _thresholds(var_max: float, std_max: float, r2_min: float) -> Thresholds:
+    """Criterion (12)'s thresholds: finite, Var and Std bounds positive, R^2 bound a fraction in [0, 1]."""
+    for option, value in (("--var-max", var_max), ("--std-max", std_max), ("--r2-min", r2_min)):
+        if not math.isfinite(value):
+            _bad_option(f"{option} must be a finite number, got {value:g}", option)
+    for option, value, unit in (("--var-max", var_max, "mm^2"), ("--std-max", std_max, "mm")):
+        if value <= 0:
+            _bad_option(f"{option} must be > 0 {unit}, got {value:g}", option)
+    if not 0 <= r2_min <= 1:
+        _bad_option(f"--r2-min must lie in [0, 1] (R^2 <= 1 always), got {r2_min:g}", "--r2-min")
+    return Thresholds(var_max, std_max, r2_min)
+
+
+def _stats_text(cal: Calibration) -> str:
+    """Tables 2-7 in plain text, from the calibration as it will be written."""
+    out = []
+    for motion, branches in FIT_UNITS:
+        p = cal.get(motion, branches[0])
+        cands = p.fit["candidates"]
+        out.append(f"{motion} {'+'.join(branches)}: order {p.order} selected by {p.fit['selection']}, "
+                   f"{p.n_points} points, domain [{p.domain_deg[0]:g}, {p.domain_deg[1]:g}] deg")
+        out.append("  " + " " * 16 + "".join(f"{'order ' + str(c['order']):>11}" for c in cands))
+        for name, key, digits, unit in STAT_ROWS:
+            label = f"{name} ({unit})" if unit else name
+            out.append(f"  {label:<16}" + "".join(f"{c[key]:>11.{digits}f}" for c in cands))
+    return "\n".join(out) + "\n"
+
+
+def calibrate_command(
+    measurements: Annotated[Path, typer.Argument(help="measurement CSV (motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm)")],
+    robot: RobotOpt = DEFAULT_ROBOT,
+    output: Annotated[Path, typer.Option("-o", "--output", help="calibration file to write (TOML)")] = Path("calibration.toml"),
+    report: ReportOpt = None,
+    select: Annotated[str, typer.Option("--select", help="criterion | loocv | bic")] = "criterion",
+    fallback: Annotated[str, typer.Option("--fallback", help="when no order meets the criterion: none (fail) | loocv | bic")] = "none",
+    min_order: Annotated[int, typer.Option("--min-order", help="lowest candidate order")] = 2,
+    max_order: Annotated[int, typer.Option("--max-order", help="highest candidate order (needs order + 2 angles)")] = 6,
+    var_max: Annotated[float, typer.Option("--var-max", help="criterion (12): Var <= this (mm^2)")] = 0.04,
+    std_max: Annotated[float, typer.Option("--std-max", help="criterion (12): Std <= this (mm)")] = 0.2,
+    r2_min: Annotated[float, typer.Option("--r2-min", help="criterion (12): R^2 >= this")] = 0.6,
+) -> None:
+    """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
+    opts = or_exit_2("calibrate", lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
+    rob = or_exit_2("calibrate", lambda: load_robot(robot))
+    meas = or_exit_2("calibrate", lambda: read_measurements(measurements, rob))
+    result = or_exit_2("calibrate", lambda: calibrate(meas, rob, opts))
+    text = calibration_to_toml(result.calibration, header_comment(meas))
+    cal = or_exit_2("calibrate", lambda: _reload(text, output.name))
+    files: dict[str, str | bytes] = {}
+    if report is not None:
+        from parr_codegen.calibration.report import build_calibration_report
+        files = build_calibration_report(cal, result.fits)
+    sys.stdout.write(_stats_text(cal))
+    for warning in result.warnings:
+        typer.echo(warning, err=True)
+    outputs: dict[Path, str | bytes] = {output: text}
+    if report is not None:
+        outputs |= {report / name: content for name, content in sorted(files.items())}
+    write_or_exit_2("calibrate", outputs)
+    typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
+
+
+def validate_command(
+    validation: Annotated[Path, typer.Argument(help="validation CSV (same columns as the measurements)")],
+    calibration: Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)")] = DEFAULT_CALIBRATION,
+    robot: RobotOpt = DEFAULT_ROBOT,
+    report: ReportOpt = None,
+) -> None:
+    """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
+    from parr_codegen.calibration.validate import rows_text, summary_text, validate
+    rob = or_exit_2("validate", lambda: load_robot(robot))
+    cal = or_exit_2("validate", lambda: load_calibration(calibration))
+    meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
+    results = validate(meas, rob, cal)
+    files: dict[str, str | bytes] = {}
+    if report is not None:
+        from parr_codegen.calibration.report import build_validation_report
+        files = build_validation_report(cal, results, meas)
+    sys.stdout.write(f"{validation} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
+    sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
+    outside = sum(int(r.outside_domain.sum()) for r in results)
+    if outside:
+        typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
+                   "was held at the domain edge there", err=True)
+    if report is not None:
+        write_or_exit_2("validate", {report / name: content for name, content in sorted(files.items())})
+        typer.echo(f"wrote the report in {report}/")
+
+
+def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int) -> None:
+    """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM."""
+    if seed < 0:
+        _bad_option(f"--seed must be >= 0, got {seed}", "--seed")
+    if not (math.isfinite(noise_mm) and 0 <= noise_mm <= MAX_NOISE_MM):
+        _bad_option(f"--noise-mm must be a number in [0, {MAX_NOISE_MM:g}] mm, got {noise_mm:g}", "--noise-mm")
+    if passes < 1:
+        _bad_option(f"--passes must be >= 1, got {passes}", "--passes")
+    if run < 0:
+        _bad_option(f"--run must be >= 0, got {run}", "--run")
+
+
+def simulate_command(
+    seed: Annotated[int, typer.Option("--seed", help="random seed: same seed, same file")] = 0,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="measurement CSV to write (default: stdout)")] = None,
+    robot: RobotOpt = DEFAULT_ROBOT,
+    noise_mm: Annotated[float, typer.Option("--noise-mm", help="std of the actuator-length noise (mm)")] = DEFAULT_NOISE_MM,
+    passes: Annotated[int, typer.Option("--passes", help="recorded runs out from home per motion")] = DEFAULT_PASSES,
+    run: Annotated[int, typer.Option("--run", help="independent experiment on the same robot: 0 calibrate, 1 validate")] = 0,
+    compare: Annotated[Path | None, typer.Option("--compare", help="print how far this calibration is from the "
+                                                 "injected error of the simulated robot")] = None,
+) -> None:
+    """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
+    or_exit_2("simulate", lambda: _check_simulate_options(seed, noise_mm, passes, run))
+    rob = or_exit_2("simulate", lambda: load_robot(robot))
+    sim = make_robot(rob, seed, noise_mm)
+    if compare is not None:
+        cal = or_exit_2("simulate", lambda: load_calibration(compare))
+        sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
+        if output is None:
+            return
+    text = or_exit_2("simulate", lambda: to_csv(sim, measure(sim, passes, run), passes, run))
+    if output is None:
+        sys.stdout.write(text)
+    else:
+        write_or_exit_2("simulate", {output: text})
+        typer.echo(f"wrote {output}", err=True)
+
+
+def register(app: typer.Typer) -> None:
+    """Add `calibrate`, `validate` and `simulate` to the parr-codegen command line (called from cli.py)."""
+    app.command("calibrate")(calibrate_command)
+    app.command("validate")(validate_command)
+    app.command("simulate")(simulate_command)

@@ -1,0 +1,82 @@
+"""The recalibration workflow commands: `check` (is the committed firmware stale?) and `diff` (what changed?).
+
+Both are read-only by design: CI runs `check` on every commit and gates on `diff`, so neither may write a file.
+Exit codes (the same for both): 0 = nothing to report, 1 = stale / a change above tolerance, 2 = bad input.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from parr_codegen.calibration.diff import diff_calibrations, format_diff
+from parr_codegen.cli.errors import or_exit_2
+from parr_codegen.cli.options import CalOpt, RobotOpt
+from parr_codegen.codegen.check import check, format_report
+from parr_codegen.codegen.generate import DEFAULT_OUT, regenerate_command
+from parr_codegen.errors import InputError
+from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+
+EXIT_OK, EXIT_CHANGED = 0, 1
+
+
+
+def check_command(
+    robot: RobotOpt = DEFAULT_ROBOT,
+    calibration: CalOpt = DEFAULT_CALIBRATION,
+    out: Annotated[Path, typer.Option("--out", help="folder of the generated files to check")] = DEFAULT_OUT,
+    numeric: Annotated[str, typer.Option("--numeric", help="numeric backend the files were generated with")] = "fixed",
+) -> None:
+    """Fail (exit 1, unified diff) when the generated files in --out are stale; writes nothing.
+
+    Regenerates in memory from --robot and --calibration and compares byte for byte.
+    Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
+    """
+    rob = or_exit_2("check", lambda: load_robot(robot))
+    cal = or_exit_2("check", lambda: load_calibration(calibration))
+    command = regenerate_command(robot, calibration, out, numeric)   # the banner generate writes, too
+    result = or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric, command=command))
+    sys.stdout.write(format_report(result))
+    if not result.ok:
+        typer.echo(f"regenerate with: {regenerate_command(robot, calibration, out, numeric, as_typed=True)}")
+        raise typer.Exit(EXIT_CHANGED)
+
+
+def _check_tolerance(tolerance_um: float) -> float:
+    if not tolerance_um >= 0.0:   # also rejects NaN
+        raise InputError("--tolerance-um", f"must be a number >= 0, got {tolerance_um}")
+    return tolerance_um
+
+
+def diff_command(
+    old: Annotated[Path, typer.Argument(help="the calibration in use (TOML)", show_default=False)],
+    new: Annotated[Path, typer.Argument(help="the new calibration (TOML)", show_default=False)],
+    robot: RobotOpt = DEFAULT_ROBOT,
+    tolerance_um: Annotated[float, typer.Option("--tolerance-um", help="largest acceptable change of a commanded "
+                                                "length over the MAW, micrometres")] = 0.0,
+) -> None:
+    """Semantic diff of two calibrations: how far each commanded actuator length moves (um, pulses).
+
+    Per motion and branch: the order, coefficient and domain changes, and the largest change of the commanded
+    length over the common domain with its angle; per axis and branch the same over the whole MAW.
+
+    Exit 0 when no commanded length changes by more than --tolerance-um, 1 otherwise, 2 on bad input.
+    """
+    tol = or_exit_2("diff", lambda: _check_tolerance(tolerance_um))
+    rob = or_exit_2("diff", lambda: load_robot(robot))
+    cal_old = or_exit_2("diff", lambda: load_calibration(old))
+    cal_new = or_exit_2("diff", lambda: load_calibration(new))
+    result = diff_calibrations(cal_old, cal_new, rob)
+    sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
+    if result.exceeds(tol):
+        raise typer.Exit(EXIT_CHANGED)
+
+
+def register(app: typer.Typer) -> None:
+    """Add `check` and `diff` to the parr-codegen command line (called from cli.py)."""
+    app.command("check")(check_command)
+    app.command("diff")(diff_command)

@@ -1,0 +1,384 @@
+"""Fixed-point lowering of the three API functions: formats, ranges, kernels and the proven error bound.
+
+Input: the Robot, the Calibration and the symbolic Derivation. Output: a `Lowered` design (plain dataclasses)
+that both the C templates and the bit-exact Python model (fixedpoint.model) consume, so they cannot disagree.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.approx import second_derivative_bound
+from parr_codegen.fixedpoint.ir import Builder, Op
+from parr_codegen.fixedpoint.kernels import KernelInfo, normalize, poly_kernel, renormalize, sin_cos_deg
+from parr_codegen.fixedpoint.rules import frac_for_range
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
+from parr_codegen.inputs.robot import AXES, Robot
+from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
+
+ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
+LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
+TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless)
+SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik (degree 10: the budget that keeps parr_ik near 200 instructions)
+PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
+GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
+T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
+BOUND_LIMIT_NM = 1000         # the issue's hard limit
+
+STATUS_OK = "PARR_OK"
+STATUS_OUTSIDE = "PARR_OUTSIDE_CALIBRATION"
+
+
+@dataclass(frozen=True)
+class Piece:
+    """One branch of a function: inputs lo_q <= x <= hi_q (raw int32) evaluate `ops` into `outputs`."""
+
+    lo_q: int
+    hi_q: int
+    status: str
+    ops: tuple[Op, ...]
+    outputs: tuple[str, str]
+    label: str
+    bound: float                      # mm, max over both outputs
+    kernels: tuple[KernelInfo, ...]
+
+
+@dataclass(frozen=True)
+class FunctionIR:
+    name: str
+    args: tuple[str, ...]             # axis names, in argument order
+    pieces: tuple[Piece, ...]         # ordered by lo_q; cover the MAW of the (single) selector argument
+    bound: float                      # mm
+
+    @property
+    def selector(self) -> str:
+        return self.args[0]
+
+
+@dataclass(frozen=True)
+class Lowered:
+    angle_frac: int
+    length_frac: int
+    limits_q: dict[str, tuple[int, int]]   # MAW in the angle format (inclusive)
+    l0: float                              # home length, mm (exact reference)
+    l0_q: int
+    functions: tuple[FunctionIR, ...]
+    length_range: tuple[float, float]      # proven range of l over the MAW, mm
+
+    @property
+    def bound_mm(self) -> float:
+        return max(f.bound for f in self.functions)
+
+    @property
+    def bound_nm(self) -> int:
+        return math.ceil(self.bound_mm * 1e6)
+
+    def function(self, name: str) -> FunctionIR:
+        return next(f for f in self.functions if f.name == name)
+
+
+# ---------------------------------------------------------------- helpers
+
+def angle_limits_q(robot: Robot) -> dict[str, tuple[int, int]]:
+    """The MAW in the angle format, rounded inwards so an accepted input never lies outside the MAW."""
+    scale = 2**ANGLE_FRAC_BITS
+    return {ax: (math.ceil(lo * scale), math.floor(hi * scale)) for ax, (lo, hi) in robot.limits_deg.items()}
+
+
+def domain_q(domain_deg: tuple[float, float]) -> tuple[int, int]:
+    """A calibration domain in the angle format, rounded inwards: the inputs that count as inside it."""
+    scale = 2**ANGLE_FRAC_BITS
+    return math.ceil(domain_deg[0] * scale), math.floor(domain_deg[1] * scale)
+
+
+def _lsq_numeric(deriv: Derivation):
+    syms = [s for ax in AXES for s in TRIG[ax]]
+    return [sp.lambdify(syms, e, "numpy") for e in deriv.l_sq]
+
+
+def l_sq_range(robot: Robot, deriv: Derivation) -> tuple[tuple[float, float], ...]:
+    """Proven range of l_i^2 over the MAW: grid extremes widened by a Lipschitz margin.
+
+    |d(l_i^2)/d angle| <= 2 |D_i||B_i| per radian for each angle (a rotation moves R B at speed <= |B|), so
+    any pose lies within half a grid step of a grid pose in each angle.
+    """
+    grids = []
+    for ax in AXES:
+        lo, hi = robot.limits_deg[ax]
+        n = int(math.ceil((hi - lo) / GRID_STEP_DEG)) + 1
+        grids.append(np.linspace(lo, hi, n))
+    a, b, g = np.meshgrid(*[np.radians(x) for x in grids], indexing="ij", sparse=True)
+    trig = [np.sin(a), np.cos(a), np.sin(b), np.cos(b), np.sin(g), np.cos(g)]
+    out = []
+    for fn, lever in zip(_lsq_numeric(deriv), deriv.lever):
+        vals = np.broadcast_to(fn(*trig), np.broadcast_shapes(a.shape, b.shape, g.shape))
+        steps = [x[1] - x[0] for x in grids]
+        margin = sum(2 * lever * math.radians(h) / 2 for h in steps)
+        # rounded outwards to whole mm^2: a last-bit difference in a CPU's sin/cos cannot move the result,
+        # so the generated constants are the same on every machine
+        out.append((float(math.floor(float(vals.min()) - margin)), float(math.ceil(float(vals.max()) + margin))))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------- expression lowering
+
+def _interval_of(b: Builder, names: list[str]) -> tuple[float, float]:
+    return sum(b[n].lo for n in names), sum(b[n].hi for n in names)
+
+
+def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None) -> str:
+    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only)."""
+    if expr.is_Symbol:
+        name = env[expr]
+        if frac is None or b[name].frac == frac:
+            return name
+        return b.mulc(name, 1.0, frac=frac, exact_const=True, comment=f"{name} in Q{frac}")
+    if expr.is_Mul:
+        coeff, factors = expr.as_coeff_mul()
+        # operands at full int32 range: the product's floor then costs the fewest bits (an exact shift)
+        names = [renormalize(b, lower_expr(b, f, env)) for f in factors]
+        p = names[0]
+        for k, n in enumerate(names[1:]):
+            last = k == len(names) - 2 and coeff == 1
+            p = b.mul(p, n, frac=frac if last else None, comment=_short(sp.Mul(*factors[: k + 2])))
+        if coeff != 1:
+            return b.mulc(p, float(coeff), frac=frac, comment=_short(expr))
+        if len(names) == 1 and frac is not None:
+            return lower_expr(b, factors[0], env, frac)
+        return p
+    if expr.is_Add:
+        const, terms = expr.as_coeff_add()
+        names = [lower_expr(b, t, env) for t in terms]
+        lo, hi = _interval_of(b, names)
+        f = min(min(b[n].frac for n in names), frac_for_range(max(abs(lo), abs(hi)) + abs(float(const)) + 1e-9))
+        if frac is not None:
+            if frac > f:
+                raise GenerationError(f"cannot hold {_short(expr)} in Q{frac}")
+            f = frac
+        names = [n if b[n].frac == f else lower_expr(b, t, env, f) for n, t in zip(names, terms)]
+        s = names[0]
+        for k, n in enumerate(names[1:]):
+            s = b.add(s, n, comment=_short(sp.Add(*terms[: k + 2])))
+        if const != 0:
+            s = b.addc(s, float(const), comment=_short(expr))
+        return s
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp > 1:
+        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac)
+    raise GenerationError(f"cannot lower {expr!r}")
+
+
+def _short(expr: sp.Expr, limit: int = 70) -> str:
+    """The expression an op computes, for its C comment: 4 significant digits, at most `limit` characters."""
+    text = str(sp.N(expr, 4)).replace("**", "^")
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+# ---------------------------------------------------------------- parr_ik (eqs. 4/5)
+
+def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int, int]]
+                  ) -> tuple[FunctionIR, tuple[float, float]]:
+    """parr_ik, and the proven range of l over the MAW (the single-axis bounds use it)."""
+    b = Builder(prefix="t")
+    env: dict[sp.Symbol, str] = {}
+    kernels: list[KernelInfo] = []
+    for ax in AXES:
+        lo, hi = limits_q[ax]
+        name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
+                       comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
+        s, c, infos = sin_cos_deg(b, name, ax, TRIG_TARGET)
+        env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
+        kernels += infos
+    ranges = l_sq_range(robot, deriv)
+    s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
+    if s_lo <= 0:
+        raise GenerationError(f"{robot.source_name}: a leg length may reach zero inside the MAW "
+                              f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
+    s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
+    # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
+    e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
+    o_n = nested(deriv.odd / sp.Rational(s_h))
+    e_name, o_name = lower_expr(b, e_n, env), lower_expr(b, o_n, env)
+    f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
+    e_name = b.rename(lower_expr(b, e_n, env, f), "e_even")
+    o_name = b.rename(lower_expr(b, o_n, env, f), "o_odd")
+    t_ranges = [((lo - s_c) / s_h, (hi - s_c) / s_h) for lo, hi in ranges]
+    norm = f"s_c = {s_c:.1f} mm^2, s_h = {s_h:.1f} mm^2"
+    t1 = b.add(e_name, o_name, name="t_l1", true_range=t_ranges[0],
+               comment=f"t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), {norm}")
+    t2 = b.add(e_name, o_name, name="t_l2", negate_b=True, true_range=t_ranges[1],
+               comment=f"t_l2 = (l2^2 - s_c)/s_h = E - O, {norm}")
+    outs = []
+    for i, t in enumerate((t1, t2)):
+        t_lo, t_hi = t_ranges[i]
+        label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
+        s_min = s_c + s_h * (t_lo - b[t].err)
+        out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x),
+                                lambda x: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * x), t_lo, t_hi,
+                                s_h * s_h / (4 * s_min**1.5),
+                                LENGTH_FRAC_BITS, SQRT_TARGET, prefix=f"l{i + 1}", label=label,
+                                lipschitz=s_h / (2 * math.sqrt(s_min)))
+        outs.append(out)
+        kernels.append(info)
+    ops = tuple(b.live_ops(outs))
+    bound = max(b[o].err for o in outs)
+    lo_q, hi_q = limits_q["alpha"]
+    piece = Piece(lo_q, hi_q, STATUS_OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels))
+    l_range = (math.sqrt(s_lo), math.sqrt(s_hi))
+    return FunctionIR("parr_ik", AXES, (piece,), bound), l_range
+
+
+# ---------------------------------------------------------------- single-axis functions (eqs. 19-22)
+
+@dataclass(frozen=True)
+class _Span:
+    lo_q: int
+    hi_q: int
+    motion: str
+    hold: float | None     # the domain edge the correction is held at, or None inside the domain
+
+
+def single_axis_spans(axis: str, cal: Calibration, limits_q: tuple[int, int]) -> list[_Span]:
+    """Split the MAW of one axis into integer input ranges: inside a domain, or held at its nearer edge."""
+    pos_m, neg_m = AXIS_MOTIONS[axis]
+    spans: list[_Span] = []
+    for motion, (lo_q, hi_q) in ((neg_m, (limits_q[0], min(limits_q[1], -1))), (pos_m, (max(limits_q[0], 0), limits_q[1]))):
+        if lo_q > hi_q:
+            continue
+        dlo, dhi = cal.get(motion, "l1").domain_deg
+        if cal.get(motion, "l2").domain_deg != (dlo, dhi):
+            raise GenerationError(f"{motion}: l1 and l2 domains differ; one domain per motion is supported")
+        d_lo_q, d_hi_q = domain_q((dlo, dhi))
+        in_lo, in_hi = max(lo_q, d_lo_q), min(hi_q, d_hi_q)
+        if in_lo > in_hi:
+            raise GenerationError(f"{motion} domain [{dlo}, {dhi}] lies outside the MAW")
+        if lo_q < in_lo:
+            spans.append(_Span(lo_q, in_lo - 1, motion, dlo))
+        spans.append(_Span(in_lo, in_hi, motion, None))
+        if in_hi < hi_q:
+            spans.append(_Span(in_hi + 1, hi_q, motion, dhi))
+    return spans
+
+
+def _geometry_f2_bound(robot: Robot, l_range: tuple[float, float]) -> float:
+    """sup |l''(theta)| in mm/deg^2 for a single-axis rotation: l'' <= (l |v''| + |v'|^2) / l, |v'|,|v''| <= |B| k^n."""
+    k = math.pi / 180
+    B = max(math.sqrt(sum(x * x for x in b)) for b in robot.B)
+    l_min, l_max = l_range
+    return k * k * B * (l_max + B) / l_min
+
+
+@dataclass(frozen=True)
+class _PieceFunction:
+    """l_i(theta) + dl_i(theta, or its held domain edge) on one piece, in the kernel variable w = (theta - c)/unit."""
+
+    geo: Callable[[np.ndarray], np.ndarray]
+    geo_mp: Callable[[mpmath.mpf], mpmath.mpf]
+    poly: ErrorPolynomial
+    hold: float | None
+    c: float
+    unit: float
+
+    def __call__(self, w: np.ndarray) -> np.ndarray:
+        theta = self.c + self.unit * w
+        dl = self.poly(self.hold) + 0 * w if self.hold is not None else self.poly(theta)
+        return self.geo(theta) + dl
+
+    def mp(self, w: mpmath.mpf) -> mpmath.mpf:
+        theta = mpmath.mpf(self.c) + mpmath.mpf(self.unit) * w
+        at = mpmath.mpf(self.hold) if self.hold is not None else theta
+        return self.geo_mp(theta) + mpmath.polyval([mpmath.mpf(x) for x in self.poly.coefficients], at)
+
+
+def _legs_identical(deriv: Derivation, cal: Calibration, axis: str, motion: str) -> bool:
+    """l1 == l2 on this motion, proven symbolically: the same l^2 polynomial and the same correction."""
+    l_sq = deriv.single_axis_l_sq(axis)
+    p1, p2 = cal.get(motion, "l1"), cal.get(motion, "l2")
+    return bool(sp.expand(l_sq[0] - l_sq[1]) == 0) and p1.coefficients == p2.coefficients
+
+
+@dataclass(frozen=True)
+class _AxisGeometry:
+    """What every piece of one axis shares: l_i(theta) in numpy and mpmath, and the bound on l''."""
+
+    geo: tuple[Callable[[np.ndarray], np.ndarray], ...]
+    geo_mp: tuple[Callable[[mpmath.mpf], mpmath.mpf], ...]
+    f2: float
+
+
+def lower_piece(cal: Calibration, deriv: Derivation, axis: str, span: _Span, axis_geo: _AxisGeometry) -> Piece:
+    """One piece of a single-axis function: offset, normalise, one polynomial per distinct leg."""
+    scale = 2.0**-ANGLE_FRAC_BITS
+    tag = span.motion.lower()
+    lo, hi = span.lo_q * scale, span.hi_q * scale
+    center_q = (span.lo_q + span.hi_q) // 2
+    b = Builder(prefix=tag)
+    x = b.input(axis, ANGLE_FRAC_BITS, lo, hi, comment=f"{axis}, degrees (Q{ANGLE_FRAC_BITS})")
+    d, c = b.offset(x, center_q * scale, name=f"{tag}_d", comment=f"{axis} - {center_q * scale:.6f} deg (exact)")
+    v, m = normalize(b, d, f"{tag}_v", f"({axis} - {center_q * scale:.6f}) / {{unit}} deg (exact)")
+    unit = 2.0**m
+    w_lo, w_hi = (lo - c) / unit, (hi - c) / unit
+    shared = _legs_identical(deriv, cal, axis, span.motion)
+    outs: list[str] = []
+    kernels: list[KernelInfo] = []
+    for i, branch in enumerate(BRANCHES):
+        if i == 1 and shared:
+            outs.append(outs[0])
+            continue
+        poly = cal.get(span.motion, branch)
+        fn = _PieceFunction(axis_geo.geo[i], axis_geo.geo_mp[i], poly, span.hold, c, unit)
+        dl_f2 = 0.0 if span.hold is not None else second_derivative_bound(list(reversed(poly.coefficients)),
+                                                                          max(abs(lo), abs(hi)))
+        where = "inside" if span.hold is None else f"held at {span.hold:g} deg,"
+        label = (f"{'l1 = l2' if shared else branch} in {span.motion} ({where} domain "
+                 f"{poly.domain_deg[0]:g}..{poly.domain_deg[1]:g} deg), eq. {poly.equation or '?'}")
+        out, info = poly_kernel(b, v, fn, fn.mp, w_lo, w_hi, (axis_geo.f2 + dl_f2) * unit * unit, LENGTH_FRAC_BITS,
+                                PIECE_TARGET, prefix=f"{tag}_{branch}", label=label)
+        outs.append(out)
+        kernels.append(info)
+    status = STATUS_OK if span.hold is None else STATUS_OUTSIDE
+    return Piece(span.lo_q, span.hi_q, status, tuple(b.live_ops(outs)), (outs[0], outs[1]),
+                 f"{span.motion} {'inside its domain' if span.hold is None else 'outside its domain'}",
+                 max(b[o].err for o in outs), tuple(kernels))
+
+
+def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: str,
+                      limits_q: dict[str, tuple[int, int]], l_range: tuple[float, float]) -> FunctionIR:
+    lengths = deriv.single_axis_lengths(axis)
+    axis_geo = _AxisGeometry(tuple(sp.lambdify(theta, e, "numpy") for e in lengths),
+                             tuple(sp.lambdify(theta, e, "mpmath") for e in lengths),
+                             _geometry_f2_bound(robot, l_range))
+    pieces = tuple(lower_piece(cal, deriv, axis, span, axis_geo)
+                   for span in single_axis_spans(axis, cal, limits_q[axis]))
+    name = "parr_ik_dopl" if axis == "alpha" else "parr_ik_inev"
+    return FunctionIR(name, (axis,), pieces, max(p.bound for p in pieces))
+
+
+# ---------------------------------------------------------------- all of it
+
+def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+    """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError."""
+    try:
+        return _lower(robot, cal, deriv)
+    except (OverflowError, ValueError, ZeroDivisionError) as exc:
+        raise GenerationError(f"cannot lower {robot.source_name} with {cal.source_name} to fixed point: {exc}. "
+                              "Check the geometry (leg lengths, MAW) and the calibration domains.") from exc
+
+
+def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+    limits_q = angle_limits_q(robot)
+    full, l_range = lower_full_ik(robot, deriv, limits_q)
+    dopl = lower_single_axis(robot, cal, deriv, "alpha", limits_q, l_range)
+    inev = lower_single_axis(robot, cal, deriv, "beta", limits_q, l_range)
+    l0 = deriv.home_length()
+    low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, round(l0 * 2**LENGTH_FRAC_BITS),
+                  (full, dopl, inev), l_range)
+    if low.bound_nm > BOUND_LIMIT_NM:
+        raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
+    return low

@@ -1,0 +1,209 @@
+"""Rendering: a thin view layer that computes every C name, constant and comment, then the jinja2 templates.
+
+The templates under templates/ receive plain dicts and do no arithmetic. The renderer injects the provenance
+banner (tool version, input names and sha256, "DO NOT EDIT") so no template repeats it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import jinja2
+
+from parr_codegen import __version__, templating
+from parr_codegen.codegen.lowering import FunctionIR, Lowered, Piece, domain_q
+from parr_codegen.fixedpoint.ir import ADD, ADDC, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
+from parr_codegen.inputs.robot import Robot
+
+HEADER = "parr_kinematics.h"
+SOURCE = "parr_kinematics.c"
+
+SIGNATURES = {
+    "parr_ik": "parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])",
+    "parr_ik_dopl": "parr_ik_dopl(int32_t alpha, int32_t len[2])",
+    "parr_ik_inev": "parr_ik_inev(int32_t beta, int32_t len[2])",
+}
+DOCS = {
+    "parr_ik": "Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.",
+    "parr_ik_dopl": "Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), "
+                    "dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).",
+    "parr_ik_inev": "Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), "
+                    "dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).",
+}
+METHODS = {
+    "parr_ik": "sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); "
+               "sqrt by a polynomial on the proven l^2 interval of the MAW.",
+    "parr_ik_dopl": "geometry and calibration folded into one polynomial per piece, fitted at generation time.",
+    "parr_ik_inev": "geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.",
+}
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """What the banner says about the inputs; never a date, an absolute path or anything of the environment."""
+
+    robot_name: str
+    robot_sha256: str
+    calibration_name: str
+    calibration_sha256: str
+    command: str
+
+
+def environment() -> jinja2.Environment:
+    return templating.environment()
+
+
+# ---------------------------------------------------------------- ops -> C
+
+def _c_int(v: int) -> str:
+    return f"INT32_C({v})" if v >= -(2**31) + 1 else "INT32_MIN"
+
+
+def op_expression(op: Op) -> str:
+    if op.kind == SCALE:
+        return f"{op.a} * {_c_int(op.const)}"
+    if op.kind == OFFSET:
+        return f"{op.a} - {_c_int(op.const)}"
+    if op.kind in (MUL, MULC):
+        b = op.b if op.kind == MUL else _c_int(op.const)
+        if op.shift == 32:
+            return f"parr_mulhi({op.a}, {b})"
+        if op.shift > 32:
+            return f"parr_mulhi_asr({op.a}, {b}, {op.shift - 32}u)"
+        return f"parr_mullo({op.a}, {b}, {op.shift}u)"
+    if op.kind == ADD:
+        return f"{op.a} + {op.b}"
+    if op.kind == SUB:
+        return f"{op.a} - {op.b}"
+    if op.kind == ADDC:
+        return f"{op.a} + {_c_int(op.const)}"
+    raise ValueError(op.kind)
+
+
+def op_comment(op: Op, fracs: dict[str, int]) -> str:
+    const = ""
+    if op.kind == MULC:
+        fc = op.frac + op.shift - fracs[op.a]
+        const = f"c = {op.const * 2.0 ** -fc:.9g} (Q{fc}); "
+    elif op.kind == ADDC:
+        const = f"c = {op.const * 2.0 ** -op.frac:.9g}; "
+    text = f"Q{op.frac}, [{op.lo:.6g}, {op.hi:.6g}], err <= {op.err:.3g}; {const}{op.comment}"
+    return text.replace("*/", "* /")
+
+
+def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
+    fracs = {o.name: o.frac for o in ops}
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
+                                  for o in ops if o.kind != "input"]
+    width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
+    for r in rows:
+        r["pad"] = width - len(r["name"]) - len(r["expr"])
+    return rows
+
+
+def ops_summary(ops: tuple[Op, ...]) -> str:
+    counts = Counter("mul" if o.kind in (MUL, MULC) else "add" if o.kind in (ADD, SUB, ADDC, OFFSET) else o.kind
+                     for o in ops if o.kind != "input")
+    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
+
+
+# ---------------------------------------------------------------- functions
+
+def _nm(mm: float) -> int:
+    return math.ceil(mm * 1e6)
+
+
+def _piece_view(piece: Piece) -> dict[str, Any]:
+    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
+                        + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
+    return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
+            "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1], "status": piece.status}
+
+
+def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
+    if len(pieces) == 1:
+        return {"leaf": True, "piece": _piece_view(pieces[0])}
+    mid = len(pieces) // 2
+    t = pieces[mid - 1].hi_q
+    return {"leaf": False, "arg": fn.selector, "threshold": _c_int(t),
+            "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
+            "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
+
+
+def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+    all_ops = tuple(op for p in fn.pieces for op in p.ops)
+    return {
+        "name": fn.name, "signature": SIGNATURES[fn.name], "doc": DOCS[fn.name], "method": METHODS[fn.name],
+        "bound_nm": _nm(fn.bound), "bound_macro": f"PARR_ERROR_BOUND_{fn.name[5:].upper()}_NM",
+        "ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
+                                               if len(fn.pieces) > 1 else ""),
+        "checks": [{"arg": a, "min": f"PARR_{a.upper()}_MIN", "max": f"PARR_{a.upper()}_MAX"} for a in fn.args],
+        "tree": _tree(fn, fn.pieces, low.angle_frac),
+    }
+
+
+def generation_id(texts_key: str) -> str:
+    return "0x" + hashlib.sha256(texts_key.encode()).hexdigest()[:8] + "u"
+
+
+def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[str, Any]:
+    af, lf = low.angle_frac, low.length_frac
+    lsb = 2.0**-af
+    limits = []
+    for ax in ("alpha", "beta", "gamma"):
+        lo, hi = low.limits_q[ax]
+        limits.append({"name": f"PARR_{ax.upper()}_MIN", "value": _c_int(lo), "comment": f"{lo * lsb:g} deg"})
+        limits.append({"name": f"PARR_{ax.upper()}_MAX", "value": _c_int(hi), "comment": f"{hi * lsb:g} deg"})
+    domains = []
+    for motions in AXIS_MOTIONS.values():
+        for motion in motions:
+            p = cal.get(motion, "l1")
+            d_lo, d_hi = p.domain_deg
+            q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
+            note = " (assumed)" if p.domain_assumed else ""
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
+    act = robot.actuator
+    funcs = [function_view(f, low) for f in low.functions]
+    bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
+    return {
+        "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
+        "angle_frac": af, "length_frac": lf, "l0": _c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
+        "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
+        "limits": limits, "domains": domains, "functions": funcs,
+        "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
+        "step_length": _c_int(round(act.mm_per_step * 2**lf)), "stroke_length": _c_int(round(act.stroke_mm * 2**lf)),
+        "header": HEADER, "guard": "PARR_KINEMATICS_H",
+    }
+
+
+def banner(file_name: str, prov: Provenance, numeric: str, bound_nm: int | None) -> str:
+    lines = [
+        f"{file_name}: generated by parr-codegen {__version__}, numeric backend: {numeric}",
+        f"DO NOT EDIT \u2014 regenerate with: {prov.command}",
+        "Inputs:",
+        f"  robot        {prov.robot_name}  sha256 {prov.robot_sha256}",
+        f"  calibration  {prov.calibration_name}  sha256 {prov.calibration_sha256}",
+    ]
+    if bound_nm is not None:
+        lines.append(f"Proven error bound over the MAW: {bound_nm} nm (PARR_ERROR_BOUND_NM).")
+    return "/*\n" + "".join(f" * {ln}".rstrip() + "\n" for ln in lines) + " */\n"
+
+
+def render(ctx: dict[str, Any], prov: Provenance, source_template: str) -> dict[str, str]:
+    env = environment()
+    ctx = dict(ctx)
+    body_h = env.get_template("parr_kinematics.h.j2").render(ctx, generation_id="")
+    gid = generation_id(prov.robot_sha256 + prov.calibration_sha256 + ctx["numeric"] + __version__ + body_h)
+    ctx["generation_id"] = gid
+    out = {}
+    bound = ctx["bound_nm"] if ctx["proven"] else None
+    for name, tmpl in ((HEADER, "parr_kinematics.h.j2"), (SOURCE, source_template)):
+        text = env.get_template(tmpl).render(ctx)
+        out[name] = banner(name, prov, ctx["numeric"], bound) + "\n" + text
+    return out

@@ -1,0 +1,74 @@
+"""Rendering: banner and provenance, version gate, determinism, float baselines."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+
+import numpy as np
+import pytest
+from conftest import HOST_CFLAGS, build_host
+
+from parr_codegen import __version__
+from parr_codegen.codegen.generate import generate
+from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
+
+
+def test_banner_says_where_the_files_come_from(generated_dir, robot, cal):
+    for name in ("parr_kinematics.h", "parr_kinematics.c"):
+        head = (generated_dir / name).read_text().split("*/", 1)[0]
+        assert f"parr-codegen {__version__}" in head and "DO NOT EDIT" in head
+        assert robot.sha256 in head and cal.sha256 in head and "numeric backend: fixed" in head
+        assert not re.search(r"\d{4}-\d\d-\d\d|/work/|/home/|/tmp/", head)   # no dates, no paths
+
+
+def test_generate_is_deterministic(robot, cal, lowered):
+    assert generate(robot, cal, lowered=lowered) == generate(robot, cal)
+
+
+def test_source_refuses_a_header_of_another_generation(generated_dir, tmp_path):
+    h = (generated_dir / "parr_kinematics.h").read_text()
+    h2 = re.sub(r"#define PARR_GENERATION_ID 0x[0-9a-f]+u", "#define PARR_GENERATION_ID 0x00000000u", h)
+    assert h2 != h
+    (tmp_path / "parr_kinematics.h").write_text(h2)
+    (tmp_path / "parr_kinematics.c").write_text((generated_dir / "parr_kinematics.c").read_text())
+    r = subprocess.run(["gcc", *HOST_CFLAGS, "-c", str(tmp_path / "parr_kinematics.c"), "-o", str(tmp_path / "x.o")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and "another generation" in r.stderr
+
+
+def test_calibration_id_in_header(generated_dir, cal):
+    assert f"#define PARR_CALIBRATION_ID 0x{cal.content_id():08X}u" in (generated_dir / "parr_kinematics.h").read_text()
+
+
+@pytest.mark.parametrize("numeric, tol_mm", [("float64", 1e-6), ("float32", 5e-2)])
+def test_float_baselines_compile_and_compute(tmp_path, robot, cal, lowered, numeric, tol_mm):
+    """The float backends: same API, <math.h>, warning-free; accurate to their precision (no proven bound)."""
+    for name, text in generate(robot, cal, numeric, lowered=lowered).items():
+        (tmp_path / name).write_text(text)
+    assert "#include <math.h>" in (tmp_path / "parr_kinematics.c").read_text()
+    header = (tmp_path / "parr_kinematics.h").read_text()
+    assert "#define PARR_ERROR_BOUND_UNPROVEN 1" in header and "#define PARR_ERROR_BOUND_NM" not in header
+    host = build_host(tmp_path, tmp_path, libs=["-lm"])
+    rng = np.random.default_rng(2)
+    lq = lowered.limits_q
+    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 3000) for ax in ("alpha", "beta", "gamma")]
+    _, out = host.call("parr_ik", args)
+    ref = ik_lengths(robot, *(a * 2.0**-16 for a in args))
+    assert np.abs(out * 2.0**-20 - ref).max() < tol_mm
+    x = rng.integers(lq["alpha"][0], lq["alpha"][1] + 1, 3000)
+    _, out = host.call("parr_ik_dopl", [x])
+    assert np.abs(out * 2.0**-20 - calibrated_lengths(robot, cal, "alpha", x * 2.0**-16)).max() < tol_mm
+
+
+def test_design_uses_no_blas(robot, cal, monkeypatch, lowered):
+    """numpy's dot products run on a CPU-dependent BLAS kernel: the lowering must not depend on one, or the
+    generated constants could differ between machines in their last bit."""
+    def refuse(*args, **kwargs):
+        raise AssertionError("BLAS-backed numpy call in the lowering")
+    for name in ("dot", "vdot", "inner", "tensordot", "einsum"):
+        monkeypatch.setattr(np, name, refuse)
+    monkeypatch.setattr(np.linalg, "lstsq", refuse)
+    from parr_codegen.codegen.generate import design
+    again = design(robot, cal)
+    assert again == lowered

@@ -1,0 +1,52 @@
+"""Robot file: the bundled default, and bad files rejected with the file and key named."""
+
+from __future__ import annotations
+
+import pytest
+from conftest import variant_file
+
+from parr_codegen.errors import InputError
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+
+
+def test_default_robot_is_the_papers(robot):
+    assert robot.B == ((120.0, 110.0, -4.5), (-120.0, 110.0, -4.5))
+    assert robot.A == ((175.0, 80.0, -406.0), (-175.0, 80.0, -406.0))
+    assert robot.limits_deg == {"alpha": (-45.0, 30.0), "beta": (-22.0, 22.0), "gamma": (-36.0, 36.0)}
+    assert robot.actuator.pulses_per_mm == pytest.approx(100 / 1.875)
+    assert len(robot.sha256) == 64
+
+
+def _variant(tmp_path, old: str, new: str):
+    return variant_file(tmp_path, DEFAULT_ROBOT, old, new)
+
+
+@pytest.mark.parametrize("old, new, field, words", [
+    ("B1 = [120.0, 110.0, -4.5]\n", "", "geometry.B1", "missing key"),
+    ("A2 = [-175.0, 80.0, -406.0]", 'A2 = [-175.0, "80", -406.0]', "geometry.A2[1]", "expected a number"),
+    ("A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, nan, -406.0]", "geometry.A1[1]", "finite"),
+    ("r_M = [0.0, 0.0, 0.0]", "r_M = [0.0, 0.0]", "geometry.r_M", "expected 3 numbers"),
+    ("stroke_mm = 150.0", "stroke_mm = inf", "actuator.stroke_mm", "finite"),
+    ("pulses_per_step = 100", "pulses_per_step = 1.5", "actuator.pulses_per_step", "integer"),
+    ("alpha = [-45.0, 30.0]", "alpha = [30.0, -45.0]", "limits_deg.alpha", "min <= 0 <= max"),
+    ("beta = [-22.0, 22.0]", "beta = [5.0, 22.0]", "limits_deg.beta", "home pose"),
+    ('schema = "parr-robot/1"', 'schema = "parr-robot/9"', "schema", "unsupported schema"),
+    ("[actuator]", "colour = 3\n[actuator]", "limits_deg.colour", "unknown key"),
+])
+def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
+    with pytest.raises(InputError) as exc:
+        load_robot(_variant(tmp_path, old, new))
+    msg = str(exc.value)
+    assert "robot.toml" in msg and f"'{field}'" in msg and words in msg, msg
+
+
+def test_malformed_toml_names_the_line(tmp_path):
+    path = _variant(tmp_path, "[actuator]", "[actuator")
+    with pytest.raises(InputError) as exc:
+        load_robot(path)
+    assert exc.value.line is not None and f"robot.toml:{exc.value.line}" in str(exc.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(InputError, match="cannot read"):
+        load_robot(tmp_path / "nope.toml")
