@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import tomli_w
 
+from parr_codegen.calibration.hysteresis import ActuatorHysteresis
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.tomlio import TableReader, read_toml, sha256_hex
 
@@ -65,6 +66,13 @@ class Calibration:
     source: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
     source_name: str = "calibration.toml"
     sha256: str = ""
+    #: direction-aware actuator models (one per leg, l1 then l2), empty for a paper-model calibration
+    actuators: tuple[ActuatorHysteresis, ...] = ()
+
+    @property
+    def model(self) -> str:
+        """'actuator' when the file carries PI actuator models, else 'paper' (per-motion polynomials only)."""
+        return "actuator" if self.actuators else "paper"
 
     def get(self, motion: str, branch: str) -> ErrorPolynomial:
         for p in self.polynomials:
