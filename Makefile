@@ -3,7 +3,7 @@ PYTHON ?= python3
 CLI    := $(PYTHON) -m parr_codegen
 GEN    := firmware_stub/generated
 
-.PHONY: help deps install generate test check-generated regenerate firmware bench clean
+.PHONY: help deps install generate test check-generated prove regenerate firmware bench clean
 
 help:
 	@echo "make install          pip-install parr-codegen (editable) with its test extras"
@@ -11,6 +11,7 @@ help:
 	@echo "make generate         regenerate $(GEN)/ from the bundled robot and calibration"
 	@echo "make test             install what the tests need, then run every test"
 	@echo "make check-generated  fail if the committed generated firmware is stale"
+	@echo "make prove            Frama-C Eva (all int32 inputs, 0 alarms) + MISRA C (cppcheck) -> build/prove/evidence/report.md"
 	@echo "make regenerate       recalibration recipe: calibrate -> validate -> generate -> check"
 	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size"
 	@echo "make bench            instruction counts in an emulated Cortex-M3 -> BENCHMARKS.md"
@@ -30,6 +31,11 @@ test: deps
 
 check-generated:
 	$(CLI) check --out $(GEN)
+
+# Generates into build/prove/ (never touches the committed files) and proves that C: same bytes as $(GEN)/
+# whenever check-generated passes.
+prove:
+	$(CLI) generate --out build/prove/generated --evidence build/prove/evidence
 
 # ---- the Cortex-M3 target (issue 4): firmware stub and the instruction-count bench ----
 firmware:

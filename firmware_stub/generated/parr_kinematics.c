@@ -9,41 +9,57 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x317e1752u
+#if PARR_GENERATION_ID != 0x7e0e6f56u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
 /* ---- The fixed-point rule (parr_codegen/fixedpoint/rules.py): products are floor(a*b / 2^s). ----------
- * Written without implementation-defined behaviour: no right shift of a negative value (C99 6.5.7p5) and
- * no out-of-range conversion to a signed type (6.3.1.3p3). GCC and Clang fold each helper to the plain
- * instruction (SMULL; SMULL+ASR; SMULL+LSR+ORR): the generator proves that every result fits an int32. */
+ * Fully defined C99 for every argument: no shift or bitwise operation on a signed value, no conversion of an
+ * out-of-range value to a signed type (6.3.1.3p3); unsigned arithmetic is modulo 2^n (6.2.5p9). The generator
+ * proves, and Frama-C Eva checks, that every result fits an int32. Only the helpers the functions use are
+ * emitted. The split annotations are ACSL for Frama-C (compilers read comments): they make Eva analyse each
+ * sign of a product separately, so the modulo conversion to unsigned keeps its exact bounds. */
 static inline int32_t parr_s32(uint32_t u)
 {
-    return (u <= (uint32_t)INT32_MAX) ? (int32_t)u : (int32_t)(u - UINT32_C(0x80000000)) - INT32_MAX - 1;
-}
-
-/* floor(x / 2^k) for 0 <= k < 32 */
-static inline int32_t parr_asr(int32_t x, unsigned k)
-{
-    return (x >= 0) ? (int32_t)(x >> k) : ~(int32_t)(~x >> k);
+    /* the int32 whose two's-complement bits are u */
+    int32_t r;
+    if (u <= 0x7FFFFFFFu) {
+        r = (int32_t)u;
+    } else {
+        const uint32_t m = u - 0x80000000u;
+        r = ((int32_t)m - INT32_MAX) - 1;
+    }
+    return r;
 }
 
 /* floor(a*b / 2^32): the high word of the 64-bit product */
 static inline int32_t parr_mulhi(int32_t a, int32_t b)
 {
-    return parr_s32((uint32_t)((uint64_t)((int64_t)a * b) >> 32));
+    const int64_t p = (int64_t)a * (int64_t)b;
+    //@ split p < 0;
+    const uint64_t u = (uint64_t)p;
+    const uint64_t h = u >> 32u;
+    return parr_s32((uint32_t)h);
 }
 
-/* floor(a*b / 2^(32+k)) */
-static inline int32_t parr_mulhi_asr(int32_t a, int32_t b, unsigned k)
+/* floor(a*a / 2^32), a square: never negative (the split gives Eva the sign of each factor) */
+static inline int32_t parr_sqhi(int32_t a)
 {
-    return parr_asr(parr_mulhi(a, b), k);
+    //@ split a < 0;
+    const int64_t p = (int64_t)a * (int64_t)a;
+    const uint64_t u = (uint64_t)p;
+    const uint64_t h = u >> 32u;
+    return parr_s32((uint32_t)h);
 }
 
-/* floor(a*b / 2^s) for 0 < s < 32 (the generator proves the result fits an int32) */
-static inline int32_t parr_mullo(int32_t a, int32_t b, unsigned s)
+/* floor(x / 2^k) for 0 < k < 32: x + 2^31 is in [0, 2^32), so an unsigned shift gives floor(x / 2^k) + 2^(31-k) */
+static inline int32_t parr_asr(int32_t x, uint32_t k)
 {
-    return parr_s32((uint32_t)((uint64_t)((int64_t)a * b) >> s));
+    //@ split x < 0;
+    const uint32_t u = (uint32_t)x + 0x80000000u;
+    const uint32_t w = u >> k;
+    const uint32_t bias = 0x80000000u >> k;
+    return (int32_t)w - (int32_t)bias;
 }
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
@@ -51,151 +67,286 @@ static inline int32_t parr_mullo(int32_t a, int32_t b, unsigned s)
  * ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
-    if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
+    if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
         return PARR_OUT_OF_RANGE;
     }
-    if (beta < PARR_BETA_MIN || beta > PARR_BETA_MAX) {
+    if ((beta < PARR_BETA_MIN) || (beta > PARR_BETA_MAX)) {
         return PARR_OUT_OF_RANGE;
     }
-    if (gamma < PARR_GAMMA_MIN || gamma > PARR_GAMMA_MAX) {
+    if ((gamma < PARR_GAMMA_MIN) || (gamma > PARR_GAMMA_MAX)) {
         return PARR_OUT_OF_RANGE;
     }
     /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1.1e-05 mm; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1.1e-05 mm */
     /* ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
-    const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
-    const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);                 /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-232644494)); /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(1991350347);        /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
-    const int32_t alpha_sp_p1 = parr_mulhi_asr(alpha_u, alpha_sp_h2, 2u); /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
-    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-1995309244);       /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u); /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381126);        /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);             /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
-    const int32_t c_alpha_p3 = parr_mulhi(alpha_u, INT32_C(129932935));   /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
-    const int32_t c_alpha_h3 = c_alpha_p3 + INT32_C(-1482894892);         /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
-    const int32_t c_alpha_p2 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);   /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(1114390641);          /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
-    const int32_t c_alpha_p1 = parr_mulhi_asr(alpha_u, c_alpha_h2, 1u);   /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339721570);         /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
-    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
-    const int32_t c_alpha_q0 = c_alpha_p0 * INT32_C(2);                   /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
-    const int32_t c_alpha_h0 = c_alpha_q0 + INT32_C(1073741824);          /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
-    const int32_t beta_u = parr_mulhi(beta_x, beta_x);                    /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t beta_sp_p2 = parr_mulhi(beta_u, INT32_C(-58925288));    /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
-    const int32_t beta_sp_h2 = beta_sp_p2 + INT32_C(1991642607);          /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
-    const int32_t beta_sp_p1 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);    /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
-    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-1995311132);         /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_mulhi_asr(beta_u, beta_sp_h1, 3u);    /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381129);          /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
-    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-46104545));     /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(1114374008);            /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
-    const int32_t c_beta_p1 = parr_mulhi_asr(beta_u, c_beta_h2, 3u);      /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
-    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-1339721527);           /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t c_beta_p0 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);      /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
-    const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t gamma_sp_p2 = parr_mulhi(gamma_u, INT32_C(-234086031)); /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
-    const int32_t gamma_sp_h2 = gamma_sp_p2 + INT32_C(1991532975);        /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
-    const int32_t gamma_sp_p1 = parr_mulhi_asr(gamma_u, gamma_sp_h2, 2u); /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
-    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-1995310654);       /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_mulhi_asr(gamma_u, gamma_sp_h1, 1u); /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199381129);        /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-182793959));  /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(1114263766);          /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
-    const int32_t c_gamma_p1 = parr_mulhi_asr(gamma_u, c_gamma_h2, 1u);   /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);         /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
-    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_q0 = c_gamma_p0 * INT32_C(2);                   /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
-    const int32_t c_gamma_h0 = c_gamma_q0 + INT32_C(1073741819);          /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
-    const int32_t t2 = s_alpha * INT32_C(4);                              /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
-    const int32_t t3 = parr_mulhi(t2, INT32_C(2005018556));               /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
-    const int32_t t4 = parr_mulhi(c_alpha_h0, INT32_C(-164046973));       /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
-    const int32_t t5 = t4 + t3;                                           /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
-    const int32_t t6 = t5 * INT32_C(2);                                   /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
-    const int32_t t7 = parr_mulhi(c_beta_h0, t6);                         /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
-    const int32_t t8 = c_gamma_h0 * INT32_C(2);                           /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
-    const int32_t t9 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t12 = parr_mulhi(c_alpha_h0, INT32_C(-790155096));      /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
-    const int32_t t13 = parr_mulhi(t2, INT32_C(-16162263));               /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
-    const int32_t t14 = t9 + t12;                                         /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
-    const int32_t t15 = t14 + t13;                                        /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
-    const int32_t t16 = t15 * INT32_C(2);                                 /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
-    const int32_t t18 = s_beta * INT32_C(4);                              /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
-    const int32_t t19 = s_gamma * INT32_C(4);                             /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
-    const int32_t t20 = parr_mulhi(t2, INT32_C(-1580310192));             /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
-    const int32_t t22 = parr_mulhi(c_alpha_h0, INT32_C(129298107));       /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
-    const int32_t t23 = t20 + t22;                                        /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
-    const int32_t t24 = t23 * INT32_C(2);                                 /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
-    const int32_t t25 = parr_mulhi(t18, t19);                             /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
-    const int32_t t27 = parr_mulhi_asr(t8, t16, 1u);                      /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
-    const int32_t t28 = parr_mulhi_asr(t25, t24, 3u);                     /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
-    const int32_t t29 = t7 + t27;                                         /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t30 = t29 + t28;                                        /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t e_even = t30 + INT32_C(258563945);                      /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t35 = parr_mulhi(c_alpha_h0, INT32_C(1728464273));      /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
-    const int32_t t36 = parr_mulhi(c_beta_h0, INT32_C(-861987378));       /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
-    const int32_t t37 = parr_mulhi(t2, INT32_C(35354951));                /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
-    const int32_t t38 = t36 + t37;                                        /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t39 = t38 + t35;                                        /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t40 = t39 * INT32_C(8);                                 /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
-    const int32_t t42 = parr_mulhi(t2, INT32_C(-1728464273));             /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
-    const int32_t t44 = parr_mulhi(c_alpha_h0, INT32_C(141419804));       /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
-    const int32_t t45 = t42 + t44;                                        /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
-    const int32_t t46 = t45 * INT32_C(2);                                 /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
-    const int32_t t47 = parr_mulhi(t8, t18);                              /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
-    const int32_t t53 = parr_mulhi(t18, INT32_C(-546823243));             /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
-    const int32_t t54 = parr_mulhi_asr(t19, t40, 3u);                     /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
-    const int32_t t55 = parr_mulhi_asr(t47, t46, 2u);                     /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
-    const int32_t t56 = t53 + t54;                                        /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
-    const int32_t o_odd = t56 + t55;                                      /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t l1_w = t_l1 * INT32_C(4);                               /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
-    const int32_t l1_p9 = parr_mulhi(l1_w, INT32_C(-813380119));          /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
-    const int32_t l1_h9 = l1_p9 + INT32_C(895706681);                     /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t l1_p8 = parr_mulhi(l1_w, l1_h9);                        /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l1_h8 = l1_p8 + INT32_C(-443684353);                    /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t l1_p7 = parr_mulhi(l1_w, l1_h8);                        /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l1_h7 = l1_p7 + INT32_C(530746594);                     /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t l1_p6 = parr_mulhi(l1_w, l1_h7);                        /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l1_h6 = l1_p6 + INT32_C(-797847536);                    /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t l1_p5 = parr_mulhi(l1_w, l1_h6);                        /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l1_h5 = l1_p5 + INT32_C(1011160779);                    /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t l1_p4 = parr_mulhi_asr(l1_w, l1_h5, 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l1_h4 = l1_p4 + INT32_C(-678694272);                    /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t l1_p3 = parr_mulhi(l1_w, l1_h4);                        /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l1_h3 = l1_p3 + INT32_C(1034812882);                    /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t l1_p2 = parr_mulhi_asr(l1_w, l1_h3, 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l1_h2 = l1_p2 + INT32_C(-986293235);                    /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t l1_p1 = parr_mulhi_asr(l1_w, l1_h2, 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l1_h1 = l1_p1 + INT32_C(939763650);                     /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t l1_p0 = parr_mulhi_asr(l1_w, l1_h1, 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l1_h0 = l1_p0 + INT32_C(447714939);                     /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
-    const int32_t l2_w = t_l2 * INT32_C(4);                               /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
-    const int32_t l2_p9 = parr_mulhi(l2_w, INT32_C(-813380119));          /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
-    const int32_t l2_h9 = l2_p9 + INT32_C(895706681);                     /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t l2_p8 = parr_mulhi(l2_w, l2_h9);                        /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l2_h8 = l2_p8 + INT32_C(-443684353);                    /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t l2_p7 = parr_mulhi(l2_w, l2_h8);                        /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l2_h7 = l2_p7 + INT32_C(530746594);                     /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t l2_p6 = parr_mulhi(l2_w, l2_h7);                        /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l2_h6 = l2_p6 + INT32_C(-797847536);                    /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t l2_p5 = parr_mulhi(l2_w, l2_h6);                        /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l2_h5 = l2_p5 + INT32_C(1011160779);                    /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t l2_p4 = parr_mulhi_asr(l2_w, l2_h5, 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l2_h4 = l2_p4 + INT32_C(-678694272);                    /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t l2_p3 = parr_mulhi(l2_w, l2_h4);                        /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l2_h3 = l2_p3 + INT32_C(1034812882);                    /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t l2_p2 = parr_mulhi_asr(l2_w, l2_h3, 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l2_h2 = l2_p2 + INT32_C(-986293235);                    /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t l2_p1 = parr_mulhi_asr(l2_w, l2_h2, 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l2_h1 = l2_p1 + INT32_C(939763650);                     /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t l2_p0 = parr_mulhi_asr(l2_w, l2_h1, 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l2_h0 = l2_p0 + INT32_C(447714939);                     /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    const int32_t alpha_x = alpha * INT32_C(512);                               /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
+    const int32_t alpha_u = parr_sqhi(alpha_x);                                 /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
+    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-232644494));       /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(1991350347);              /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
+    const int32_t alpha_sp_p1 = parr_asr(parr_mulhi(alpha_u, alpha_sp_h2), 2u); /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
+    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-1995309244);             /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
+    const int32_t alpha_sp_p0 = parr_asr(parr_mulhi(alpha_u, alpha_sp_h1), 1u); /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
+    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381126);              /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);                   /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
+    const int32_t c_alpha_p3 = parr_mulhi(alpha_u, INT32_C(129932935));         /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
+    const int32_t c_alpha_h3 = c_alpha_p3 + INT32_C(-1482894892);               /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
+    const int32_t c_alpha_p2 = parr_asr(parr_mulhi(alpha_u, c_alpha_h3), 3u);   /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
+    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(1114390641);                /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
+    const int32_t c_alpha_p1 = parr_asr(parr_mulhi(alpha_u, c_alpha_h2), 1u);   /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
+    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339721570);               /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
+    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);                 /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
+    const int32_t c_alpha_q0 = c_alpha_p0 * INT32_C(2);                         /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
+    const int32_t c_alpha_h0 = c_alpha_q0 + INT32_C(1073741824);                /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t beta_x = beta * INT32_C(1024);                                /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
+    const int32_t beta_u = parr_sqhi(beta_x);                                   /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
+    const int32_t beta_sp_p2 = parr_mulhi(beta_u, INT32_C(-58925288));          /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
+    const int32_t beta_sp_h2 = beta_sp_p2 + INT32_C(1991642607);                /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
+    const int32_t beta_sp_p1 = parr_asr(parr_mulhi(beta_u, beta_sp_h2), 4u);    /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
+    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-1995311132);               /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
+    const int32_t beta_sp_p0 = parr_asr(parr_mulhi(beta_u, beta_sp_h1), 3u);    /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
+    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381129);                /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                      /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
+    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-46104545));           /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
+    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(1114374008);                  /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
+    const int32_t c_beta_p1 = parr_asr(parr_mulhi(beta_u, c_beta_h2), 3u);      /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
+    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-1339721527);                 /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
+    const int32_t c_beta_p0 = parr_asr(parr_mulhi(beta_u, c_beta_h1), 1u);      /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
+    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);                  /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t gamma_x = gamma * INT32_C(512);                               /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
+    const int32_t gamma_u = parr_sqhi(gamma_x);                                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
+    const int32_t gamma_sp_p2 = parr_mulhi(gamma_u, INT32_C(-234086031));       /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
+    const int32_t gamma_sp_h2 = gamma_sp_p2 + INT32_C(1991532975);              /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
+    const int32_t gamma_sp_p1 = parr_asr(parr_mulhi(gamma_u, gamma_sp_h2), 2u); /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
+    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-1995310654);             /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
+    const int32_t gamma_sp_p0 = parr_asr(parr_mulhi(gamma_u, gamma_sp_h1), 1u); /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
+    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199381129);              /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);                   /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
+    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-182793959));        /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(1114263766);                /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
+    const int32_t c_gamma_p1 = parr_asr(parr_mulhi(gamma_u, c_gamma_h2), 1u);   /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
+    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);               /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);                 /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
+    const int32_t c_gamma_q0 = c_gamma_p0 * INT32_C(2);                         /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
+    const int32_t c_gamma_h0 = c_gamma_q0 + INT32_C(1073741819);                /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
+    const int32_t t2 = s_alpha * INT32_C(4);                                    /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
+    const int32_t t3 = parr_mulhi(t2, INT32_C(2005018556));                     /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
+    const int32_t t4 = parr_mulhi(c_alpha_h0, INT32_C(-164046973));             /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
+    const int32_t t5 = t4 + t3;                                                 /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
+    const int32_t t6 = t5 * INT32_C(2);                                         /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
+    const int32_t t7 = parr_mulhi(c_beta_h0, t6);                               /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
+    const int32_t t8 = c_gamma_h0 * INT32_C(2);                                 /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
+    const int32_t t9 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));             /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t12 = parr_mulhi(c_alpha_h0, INT32_C(-790155096));            /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
+    const int32_t t13 = parr_mulhi(t2, INT32_C(-16162263));                     /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
+    const int32_t t14 = t9 + t12;                                               /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
+    const int32_t t15 = t14 + t13;                                              /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
+    const int32_t t16 = t15 * INT32_C(2);                                       /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
+    const int32_t t18 = s_beta * INT32_C(4);                                    /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
+    const int32_t t19 = s_gamma * INT32_C(4);                                   /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
+    const int32_t t20 = parr_mulhi(t2, INT32_C(-1580310192));                   /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
+    const int32_t t22 = parr_mulhi(c_alpha_h0, INT32_C(129298107));             /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
+    const int32_t t23 = t20 + t22;                                              /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
+    const int32_t t24 = t23 * INT32_C(2);                                       /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
+    const int32_t t25 = parr_mulhi(t18, t19);                                   /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
+    const int32_t t27 = parr_asr(parr_mulhi(t8, t16), 1u);                      /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
+    const int32_t t28 = parr_asr(parr_mulhi(t25, t24), 3u);                     /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
+    const int32_t t29 = t7 + t27;                                               /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t t30 = t29 + t28;                                              /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t e_even = t30 + INT32_C(258563945);                            /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
+    const int32_t t35 = parr_mulhi(c_alpha_h0, INT32_C(1728464273));            /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
+    const int32_t t36 = parr_mulhi(c_beta_h0, INT32_C(-861987378));             /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
+    const int32_t t37 = parr_mulhi(t2, INT32_C(35354951));                      /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
+    const int32_t t38 = t36 + t37;                                              /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t39 = t38 + t35;                                              /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
+    const int32_t t40 = t39 * INT32_C(8);                                       /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
+    const int32_t t42 = parr_mulhi(t2, INT32_C(-1728464273));                   /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
+    const int32_t t44 = parr_mulhi(c_alpha_h0, INT32_C(141419804));             /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
+    const int32_t t45 = t42 + t44;                                              /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
+    const int32_t t46 = t45 * INT32_C(2);                                       /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
+    const int32_t t47 = parr_mulhi(t8, t18);                                    /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
+    const int32_t t53 = parr_mulhi(t18, INT32_C(-546823243));                   /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
+    const int32_t t54 = parr_asr(parr_mulhi(t19, t40), 3u);                     /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
+    const int32_t t55 = parr_asr(parr_mulhi(t47, t46), 2u);                     /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
+    const int32_t t56 = t53 + t54;                                              /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
+    const int32_t o_odd = t56 + t55;                                            /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
+    const int32_t t_l1 = e_even + o_odd;                                        /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                                        /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t l1_w = t_l1 * INT32_C(4);                                     /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
+    const int32_t l1_p9 = parr_mulhi(l1_w, INT32_C(-813380119));                /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
+    const int32_t l1_h9 = l1_p9 + INT32_C(895706681);                           /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
+    const int32_t l1_p8 = parr_mulhi(l1_w, l1_h9);                              /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
+    const int32_t l1_h8 = l1_p8 + INT32_C(-443684353);                          /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
+    const int32_t l1_p7 = parr_mulhi(l1_w, l1_h8);                              /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
+    const int32_t l1_h7 = l1_p7 + INT32_C(530746594);                           /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
+    const int32_t l1_p6 = parr_mulhi(l1_w, l1_h7);                              /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
+    const int32_t l1_h6 = l1_p6 + INT32_C(-797847536);                          /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
+    const int32_t l1_p5 = parr_mulhi(l1_w, l1_h6);                              /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
+    const int32_t l1_h5 = l1_p5 + INT32_C(1011160779);                          /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
+    const int32_t l1_p4 = parr_asr(parr_mulhi(l1_w, l1_h5), 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
+    const int32_t l1_h4 = l1_p4 + INT32_C(-678694272);                          /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
+    const int32_t l1_p3 = parr_mulhi(l1_w, l1_h4);                              /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
+    const int32_t l1_h3 = l1_p3 + INT32_C(1034812882);                          /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
+    const int32_t l1_p2 = parr_asr(parr_mulhi(l1_w, l1_h3), 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
+    const int32_t l1_h2 = l1_p2 + INT32_C(-986293235);                          /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
+    const int32_t l1_p1 = parr_asr(parr_mulhi(l1_w, l1_h2), 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l1_h1 = l1_p1 + INT32_C(939763650);                           /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
+    const int32_t l1_p0 = parr_asr(parr_mulhi(l1_w, l1_h1), 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
+    const int32_t l1_h0 = l1_p0 + INT32_C(447714939);                           /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    const int32_t l2_w = t_l2 * INT32_C(4);                                     /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
+    const int32_t l2_p9 = parr_mulhi(l2_w, INT32_C(-813380119));                /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
+    const int32_t l2_h9 = l2_p9 + INT32_C(895706681);                           /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
+    const int32_t l2_p8 = parr_mulhi(l2_w, l2_h9);                              /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
+    const int32_t l2_h8 = l2_p8 + INT32_C(-443684353);                          /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
+    const int32_t l2_p7 = parr_mulhi(l2_w, l2_h8);                              /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
+    const int32_t l2_h7 = l2_p7 + INT32_C(530746594);                           /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
+    const int32_t l2_p6 = parr_mulhi(l2_w, l2_h7);                              /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
+    const int32_t l2_h6 = l2_p6 + INT32_C(-797847536);                          /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
+    const int32_t l2_p5 = parr_mulhi(l2_w, l2_h6);                              /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
+    const int32_t l2_h5 = l2_p5 + INT32_C(1011160779);                          /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
+    const int32_t l2_p4 = parr_asr(parr_mulhi(l2_w, l2_h5), 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
+    const int32_t l2_h4 = l2_p4 + INT32_C(-678694272);                          /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
+    const int32_t l2_p3 = parr_mulhi(l2_w, l2_h4);                              /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
+    const int32_t l2_h3 = l2_p3 + INT32_C(1034812882);                          /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
+    const int32_t l2_p2 = parr_asr(parr_mulhi(l2_w, l2_h3), 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
+    const int32_t l2_h2 = l2_p2 + INT32_C(-986293235);                          /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
+    const int32_t l2_p1 = parr_asr(parr_mulhi(l2_w, l2_h2), 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
+    const int32_t l2_h1 = l2_p1 + INT32_C(939763650);                           /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
+    const int32_t l2_p0 = parr_asr(parr_mulhi(l2_w, l2_h1), 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
+    const int32_t l2_h0 = l2_p0 + INT32_C(447714939);                           /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+    //@ assert -1509949440 <= alpha_x <= 1006632960;
+    //@ assert -1 <= alpha_u <= 530841600;
+    //@ assert -28753974 <= alpha_sp_p2 <= 0;
+    //@ assert 1962596373 <= alpha_sp_h2 <= 1991350347;
+    //@ assert -1 <= alpha_sp_p1 <= 61530829;
+    //@ assert -1995309245 <= alpha_sp_h1 <= -1933778415;
+    //@ assert -123306312 <= alpha_sp_p0 <= 0;
+    //@ assert 1076074814 <= alpha_sp_h0 <= 1199381126;
+    //@ assert -421657428 <= s_alpha <= 281104951;
+    //@ assert -1 <= c_alpha_p3 <= 16059215;
+    //@ assert -1482894893 <= c_alpha_h3 <= -1466835677;
+    //@ assert -22910021 <= c_alpha_p2 <= 0;
+    //@ assert 1091480620 <= c_alpha_h2 <= 1114390641;
+    //@ assert -1 <= c_alpha_p1 <= 68867219;
+    //@ assert -1339721571 <= c_alpha_h1 <= -1270854351;
+    //@ assert -165584484 <= c_alpha_p0 <= 0;
+    //@ assert -331168969 <= c_alpha_q0 <= 0;
+    //@ assert 742572855 <= c_alpha_h0 <= 1073741824;
+    //@ assert -1476395008 <= beta_x <= 1476395008;
+    //@ assert -1 <= beta_u <= 507510784;
+    //@ assert -6962852 <= beta_sp_p2 <= 0;
+    //@ assert 1984679755 <= beta_sp_h2 <= 1991642607;
+    //@ assert -1 <= beta_sp_p1 <= 14708786;
+    //@ assert -1995311133 <= beta_sp_h1 <= -1980602346;
+    //@ assert -29471759 <= beta_sp_p0 <= 0;
+    //@ assert 1169909370 <= beta_sp_h0 <= 1199381129;
+    //@ assert -412287264 <= s_beta <= 412287263;
+    //@ assert -5447901 <= c_beta_p2 <= 0;
+    //@ assert 1108926107 <= c_beta_h2 <= 1114374008;
+    //@ assert -1 <= c_beta_p1 <= 16459869;
+    //@ assert -1339721528 <= c_beta_h1 <= -1323261658;
+    //@ assert -79153470 <= c_beta_p0 <= 0;
+    //@ assert 994588354 <= c_beta_h0 <= 1073741824;
+    //@ assert -1207959552 <= gamma_x <= 1207959552;
+    //@ assert -1 <= gamma_u <= 339738624;
+    //@ assert -18516571 <= gamma_sp_p2 <= 0;
+    //@ assert 1973016404 <= gamma_sp_h2 <= 1991532975;
+    //@ assert -1 <= gamma_sp_p1 <= 39383342;
+    //@ assert -1995310655 <= gamma_sp_h1 <= -1955927312;
+    //@ assert -78916096 <= gamma_sp_p0 <= 0;
+    //@ assert 1120465033 <= gamma_sp_h0 <= 1199381129;
+    //@ assert -337325943 <= s_gamma <= 337325942;
+    //@ assert -14459288 <= c_gamma_p2 <= 0;
+    //@ assert 1099804478 <= c_gamma_h2 <= 1114263766;
+    //@ assert -1 <= c_gamma_p1 <= 44070002;
+    //@ assert -1339720568 <= c_gamma_h1 <= -1295650565;
+    //@ assert -105973991 <= c_gamma_p0 <= 0;
+    //@ assert -211947982 <= c_gamma_q0 <= 0;
+    //@ assert 861793837 <= c_gamma_h0 <= 1073741819;
+    //@ assert -1686629712 <= t2 <= 1124419805;
+    //@ assert -787368946 <= t3 <= 524912629;
+    //@ assert -41011744 <= t4 <= -28362691;
+    //@ assert -828380690 <= t5 <= 496549938;
+    //@ assert -1656761381 <= t6 <= 993099876;
+    //@ assert -414190346 <= t7 <= 248274969;
+    //@ assert 1723587673 <= t8 <= 2147483639;
+    //@ assert -471399348 <= t9 <= -436649007;
+    //@ assert -197538775 <= t12 <= -136612851;
+    //@ assert -4231271 <= t13 <= 6346905;
+    //@ assert -668938123 <= t14 <= -573261857;
+    //@ assert -673169394 <= t15 <= -566914952;
+    //@ assert -1346338789 <= t16 <= -1133829903;
+    //@ assert -1649149056 <= t18 <= 1649149052;
+    //@ assert -1349303774 <= t19 <= 1349303770;
+    //@ assert -413724240 <= t20 <= 620586361;
+    //@ assert 22354830 <= t22 <= 32324526;
+    //@ assert -391369411 <= t23 <= 652910887;
+    //@ assert -782738823 <= t24 <= 1305821775;
+    //@ assert -518095457 <= t25 <= 518095457;
+    //@ assert -336584696 <= t27 <= -227505253;
+    //@ assert -19689916 <= t28 <= 19689915;
+    //@ assert -750775043 <= t29 <= 20769716;
+    //@ assert -770464959 <= t30 <= 40459631;
+    //@ assert -511901014 <= e_even <= 299023576;
+    //@ assert 298840610 <= t35 <= 432116068;
+    //@ assert -215496845 <= t36 <= -199610975;
+    //@ assert -13883857 <= t37 <= 9255904;
+    //@ assert -229380703 <= t38 <= -190355070;
+    //@ assert 69459907 <= t39 <= 241760998;
+    //@ assert 555679251 <= t40 <= 1934087988;
+    //@ assert -452510888 <= t42 <= 678766332;
+    //@ assert 24450595 <= t44 <= 35354951;
+    //@ assert -428060293 <= t45 <= 714121283;
+    //@ assert -856120587 <= t46 <= 1428242567;
+    //@ assert -824574525 <= t47 <= 824574522;
+    //@ assert -209965053 <= t53 <= 209965052;
+    //@ assert -75951458 <= t54 <= 75951457;
+    //@ assert -68550723 <= t55 <= 68550721;
+    //@ assert -285916512 <= t56 <= 285916510;
+    //@ assert -354467235 <= o_odd <= 354467232;
+    //@ assert -536817250 <= t_l1 <= 536817250;
+    //@ assert -536817250 <= t_l2 <= 536817250;
+    //@ assert -2147269002 <= l1_w <= 2147269002;
+    //@ assert -406649411 <= l1_p9 <= 406649410;
+    //@ assert 489057270 <= l1_h9 <= 1302356091;
+    //@ assert -651112960 <= l1_p8 <= 651112959;
+    //@ assert -1094797313 <= l1_h8 <= 207428606;
+    //@ assert -547343943 <= l1_p7 <= 547343942;
+    //@ assert -16597349 <= l1_h7 <= 1078090536;
+    //@ assert -538991390 <= l1_p6 <= 538991389;
+    //@ assert -1336838926 <= l1_h6 <= -258856147;
+    //@ assert -668352654 <= l1_p5 <= 668352653;
+    //@ assert 342808125 <= l1_h5 <= 1679513432;
+    //@ assert -419836391 <= l1_p4 <= 419836390;
+    //@ assert -1098530663 <= l1_h4 <= -258857882;
+    //@ assert -549210432 <= l1_p3 <= 549210431;
+    //@ assert 485602450 <= l1_h3 <= 1584023313;
+    //@ assert -395966247 <= l1_p2 <= 395966246;
+    //@ assert -1382259482 <= l1_h2 <= -590326989;
+    //@ assert -172765166 <= l1_p1 <= 172765165;
+    //@ assert 766998484 <= l1_h1 <= 1112528815;
+    //@ assert -139052203 <= l1_p0 <= 139052202;
+    //@ assert 308662736 <= l1_h0 <= 586767141;
+    //@ assert -2147269002 <= l2_w <= 2147269002;
+    //@ assert -406649411 <= l2_p9 <= 406649410;
+    //@ assert 489057270 <= l2_h9 <= 1302356091;
+    //@ assert -651112960 <= l2_p8 <= 651112959;
+    //@ assert -1094797313 <= l2_h8 <= 207428606;
+    //@ assert -547343943 <= l2_p7 <= 547343942;
+    //@ assert -16597349 <= l2_h7 <= 1078090536;
+    //@ assert -538991390 <= l2_p6 <= 538991389;
+    //@ assert -1336838926 <= l2_h6 <= -258856147;
+    //@ assert -668352654 <= l2_p5 <= 668352653;
+    //@ assert 342808125 <= l2_h5 <= 1679513432;
+    //@ assert -419836391 <= l2_p4 <= 419836390;
+    //@ assert -1098530663 <= l2_h4 <= -258857882;
+    //@ assert -549210432 <= l2_p3 <= 549210431;
+    //@ assert 485602450 <= l2_h3 <= 1584023313;
+    //@ assert -395966247 <= l2_p2 <= 395966246;
+    //@ assert -1382259482 <= l2_h2 <= -590326989;
+    //@ assert -172765166 <= l2_p1 <= 172765165;
+    //@ assert 766998484 <= l2_h1 <= 1112528815;
+    //@ assert -139052203 <= l2_p0 <= 139052202;
+    //@ assert 308662736 <= l2_h0 <= 586767141;
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;
@@ -206,43 +357,69 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
  * ops: 19 mul, 23 add, 6 scale in all 4 pieces (one runs per call); proven error <= 3 nm */
 parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 {
-    if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
+    if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
         return PARR_OUT_OF_RANGE;
     }
     if (alpha <= INT32_C(-1)) { /* -0.000015 deg */
         if (alpha <= INT32_C(-949027)) { /* -14.481003 deg */
             /* PL outside its domain — l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14: degree 6, approx. error 8.1e-07 mm */
             /* ops: 6 mul, 7 add, 1 scale; proven error <= 2 nm */
-            const int32_t pl_d = alpha - INT32_C(-1949074);                 /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg (exact) */
-            const int32_t pl_v = pl_d * INT32_C(2048);                      /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - -29.740509) / 16 deg (exact) */
-            const int32_t pl_l1_p5 = parr_mulhi(pl_v, INT32_C(-389974578)); /* Q38, [-0.00067653, 0.000676529], err <= 3.64e-12; c = -0.000709359625 (Q39); l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14; Horner: c6 * v */
-            const int32_t pl_l1_h5 = pl_l1_p5 + INT32_C(1226762898);        /* Q38, [0.00378641, 0.00513947], err <= 3.64e-12; c = 0.00446293742; h5 = c5 + v * h6 */
-            const int32_t pl_l1_p4 = parr_mulhi(pl_v, pl_l1_h5);            /* Q37, [-0.0049016, 0.00490161], err <= 1.07e-11; v * h5 */
-            const int32_t pl_l1_h4 = pl_l1_p4 + INT32_C(1135611721);        /* Q37, [0.00336106, 0.0131643], err <= 1.07e-11; c = 0.00826266275; h4 = c4 + v * h5 */
-            const int32_t pl_l1_p3 = parr_mulhi_asr(pl_v, pl_l1_h4, 5u);    /* Q31, [-0.012555, 0.012555], err <= 4.76e-10; v * h4 */
-            const int32_t pl_l1_h3 = pl_l1_p3 + INT32_C(-1131604463);       /* Q31, [-0.539499, -0.514389], err <= 4.76e-10; c = -0.526944391; h3 = c3 + v * h4 */
-            const int32_t pl_l1_p2 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);    /* Q29, [-0.514531, 0.51453], err <= 2.32e-09; v * h3 */
-            const int32_t pl_l1_h2 = pl_l1_p2 + INT32_C(1326741901);        /* Q29, [1.95672, 2.98578], err <= 2.32e-09; c = 2.47124937; h2 = c2 + v * h3 */
-            const int32_t pl_l1_p1 = parr_mulhi_asr(pl_v, pl_l1_h2, 2u);    /* Q26, [-2.84759, 2.8476], err <= 1.71e-08; v * h2 */
-            const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(1766681386);        /* Q26, [23.478, 29.1732], err <= 1.71e-08; c = 26.3256041; h1 = c1 + v * h2 */
-            const int32_t pl_l1_p0 = parr_mulhi_asr(pl_v, pl_l1_h1, 5u);    /* Q20, [-27.823, 27.823], err <= 9.7e-07; v * h1 */
-            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(367076635);         /* Q20, [322.249, 377.895], err <= 1.78e-06; c = 350.071559; h0 = c0 + v * h1 */
+            const int32_t pl_d = alpha - INT32_C(-1949074);                    /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg (exact) */
+            const int32_t pl_v = pl_d * INT32_C(2048);                         /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - -29.740509) / 16 deg (exact) */
+            const int32_t pl_l1_p5 = parr_mulhi(pl_v, INT32_C(-389974578));    /* Q38, [-0.00067653, 0.000676529], err <= 3.64e-12; c = -0.000709359625 (Q39); l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14; Horner: c6 * v */
+            const int32_t pl_l1_h5 = pl_l1_p5 + INT32_C(1226762898);           /* Q38, [0.00378641, 0.00513947], err <= 3.64e-12; c = 0.00446293742; h5 = c5 + v * h6 */
+            const int32_t pl_l1_p4 = parr_mulhi(pl_v, pl_l1_h5);               /* Q37, [-0.0049016, 0.00490161], err <= 1.07e-11; v * h5 */
+            const int32_t pl_l1_h4 = pl_l1_p4 + INT32_C(1135611721);           /* Q37, [0.00336106, 0.0131643], err <= 1.07e-11; c = 0.00826266275; h4 = c4 + v * h5 */
+            const int32_t pl_l1_p3 = parr_asr(parr_mulhi(pl_v, pl_l1_h4), 5u); /* Q31, [-0.012555, 0.012555], err <= 4.76e-10; v * h4 */
+            const int32_t pl_l1_h3 = pl_l1_p3 + INT32_C(-1131604463);          /* Q31, [-0.539499, -0.514389], err <= 4.76e-10; c = -0.526944391; h3 = c3 + v * h4 */
+            const int32_t pl_l1_p2 = parr_asr(parr_mulhi(pl_v, pl_l1_h3), 1u); /* Q29, [-0.514531, 0.51453], err <= 2.32e-09; v * h3 */
+            const int32_t pl_l1_h2 = pl_l1_p2 + INT32_C(1326741901);           /* Q29, [1.95672, 2.98578], err <= 2.32e-09; c = 2.47124937; h2 = c2 + v * h3 */
+            const int32_t pl_l1_p1 = parr_asr(parr_mulhi(pl_v, pl_l1_h2), 2u); /* Q26, [-2.84759, 2.8476], err <= 1.71e-08; v * h2 */
+            const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(1766681386);           /* Q26, [23.478, 29.1732], err <= 1.71e-08; c = 26.3256041; h1 = c1 + v * h2 */
+            const int32_t pl_l1_p0 = parr_asr(parr_mulhi(pl_v, pl_l1_h1), 5u); /* Q20, [-27.823, 27.823], err <= 9.7e-07; v * h1 */
+            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(367076635);            /* Q20, [322.249, 377.895], err <= 1.78e-06; c = 350.071559; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -1000046 <= pl_d <= 1000047;
+            //@ assert -2048094208 <= pl_v <= 2048096256;
+            //@ assert -185963110 <= pl_l1_p5 <= 185962923;
+            //@ assert 1040799788 <= pl_l1_h5 <= 1412725821;
+            //@ assert -673671154 <= pl_l1_p4 <= 673671827;
+            //@ assert 461940567 <= pl_l1_h4 <= 1809283548;
+            //@ assert -26961666 <= pl_l1_p3 <= 26961692;
+            //@ assert -1158566129 <= pl_l1_h3 <= -1104642771;
+            //@ assert -276236674 <= pl_l1_p2 <= 276236396;
+            //@ assert 1050505227 <= pl_l1_h2 <= 1602978297;
+            //@ assert -191098695 <= pl_l1_p1 <= 191098885;
+            //@ assert 1575582691 <= pl_l1_h1 <= 1957780271;
+            //@ assert -29174542 <= pl_l1_p0 <= 29174570;
+            //@ assert 337902093 <= pl_l1_h0 <= 396251205;
             len[0] = pl_l1_h0;
             len[1] = pl_l1_h0;
             return PARR_OUTSIDE_CALIBRATION;
         } else {
             /* PL inside its domain — l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14: degree 4, approx. error 5.4e-07 mm */
             /* ops: 4 mul, 5 add, 1 scale; proven error <= 2 nm */
-            const int32_t pl_d = alpha - INT32_C(-474514);                /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg (exact) */
-            const int32_t pl_v = pl_d * INT32_C(4096);                    /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - -7.240509) / 8 deg (exact) */
-            const int32_t pl_l1_p3 = parr_mulhi(pl_v, INT32_C(95651326)); /* Q35, [-0.00125976, 0.00125976], err <= 2.91e-11; c = 0.00139190999 (Q36); l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14; Horner: c4 * v */
-            const int32_t pl_l1_h3 = pl_l1_p3 + INT32_C(-1834604528);     /* Q35, [-0.0546538, -0.0521343], err <= 2.91e-11; c = -0.0533940191; h3 = c3 + v * h4 */
-            const int32_t pl_l1_p2 = parr_mulhi_asr(pl_v, pl_l1_h3, 1u);  /* Q33, [-0.049465, 0.0494649], err <= 1.43e-10; v * h3 */
-            const int32_t pl_l1_h2 = pl_l1_p2 + INT32_C(-996943475);      /* Q33, [-0.165525, -0.0665946], err <= 1.43e-10; c = -0.116059495; h2 = c2 + v * h3 */
-            const int32_t pl_l1_p1 = parr_mulhi_asr(pl_v, pl_l1_h2, 5u);  /* Q27, [-0.14981, 0.14981], err <= 7.58e-09; v * h2 */
-            const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(2099649722);      /* Q27, [15.4938, 15.7934], err <= 7.58e-09; c = 15.6436095; h1 = c1 + v * h2 */
-            const int32_t pl_l1_p0 = parr_mulhi_asr(pl_v, pl_l1_h1, 6u);  /* Q20, [-14.294, 14.294], err <= 9.61e-07; v * h1 */
-            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(410194838);       /* Q20, [376.898, 405.486], err <= 1.5e-06; c = 391.192282; h0 = c0 + v * h1 */
+            const int32_t pl_d = alpha - INT32_C(-474514);                     /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg (exact) */
+            const int32_t pl_v = pl_d * INT32_C(4096);                         /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - -7.240509) / 8 deg (exact) */
+            const int32_t pl_l1_p3 = parr_mulhi(pl_v, INT32_C(95651326));      /* Q35, [-0.00125976, 0.00125976], err <= 2.91e-11; c = 0.00139190999 (Q36); l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14; Horner: c4 * v */
+            const int32_t pl_l1_h3 = pl_l1_p3 + INT32_C(-1834604528);          /* Q35, [-0.0546538, -0.0521343], err <= 2.91e-11; c = -0.0533940191; h3 = c3 + v * h4 */
+            const int32_t pl_l1_p2 = parr_asr(parr_mulhi(pl_v, pl_l1_h3), 1u); /* Q33, [-0.049465, 0.0494649], err <= 1.43e-10; v * h3 */
+            const int32_t pl_l1_h2 = pl_l1_p2 + INT32_C(-996943475);           /* Q33, [-0.165525, -0.0665946], err <= 1.43e-10; c = -0.116059495; h2 = c2 + v * h3 */
+            const int32_t pl_l1_p1 = parr_asr(parr_mulhi(pl_v, pl_l1_h2), 5u); /* Q27, [-0.14981, 0.14981], err <= 7.58e-09; v * h2 */
+            const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(2099649722);           /* Q27, [15.4938, 15.7934], err <= 7.58e-09; c = 15.6436095; h1 = c1 + v * h2 */
+            const int32_t pl_l1_p0 = parr_asr(parr_mulhi(pl_v, pl_l1_h1), 6u); /* Q20, [-14.294, 14.294], err <= 9.61e-07; v * h1 */
+            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(410194838);            /* Q20, [376.898, 405.486], err <= 1.5e-06; c = 391.192282; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -474512 <= pl_d <= 474513;
+            //@ assert -1943601152 <= pl_v <= 1943605248;
+            //@ assert -43285086 <= pl_l1_p3 <= 43285176;
+            //@ assert -1877889614 <= pl_l1_h3 <= -1791319352;
+            //@ assert -424901503 <= pl_l1_p2 <= 424900606;
+            //@ assert -1421844978 <= pl_l1_h2 <= -572042869;
+            //@ assert -20107148 <= pl_l1_p1 <= 20107105;
+            //@ assert 2079542574 <= pl_l1_h1 <= 2119756827;
+            //@ assert -14988334 <= pl_l1_p0 <= 14988365;
+            //@ assert 395206504 <= pl_l1_h0 <= 425183203;
             len[0] = pl_l1_h0;
             len[1] = pl_l1_h0;
             return PARR_OK;
@@ -251,36 +428,62 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
         if (alpha <= INT32_C(949026)) { /* 14.480988 deg */
             /* DO inside its domain — l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.3e-07 mm */
             /* ops: 5 mul, 6 add, 3 scale; proven error <= 2 nm */
-            const int32_t do_d = alpha - INT32_C(474513);                   /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg (exact) */
-            const int32_t do_v = do_d * INT32_C(4096);                      /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - 7.240494) / 8 deg (exact) */
-            const int32_t do_l1_p4 = parr_mulhi(do_v, INT32_C(1272702385)); /* Q27, [-4.29107, 4.29107], err <= 7.45e-09; c = 4.74118585 (Q28); l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13; Horner: c5 * v */
-            const int32_t do_l1_h4 = do_l1_p4 + INT32_C(-198757773);        /* Q27, [-5.77193, 2.81021], err <= 7.45e-09; c = -1.48086081; h4 = c4 + v * h5 */
-            const int32_t do_l1_p3 = parr_mulhi(do_v, do_l1_h4);            /* Q26, [-5.22395, 5.22395], err <= 2.16e-08; v * h4 */
-            const int32_t do_l1_q3 = do_l1_p3 * INT32_C(2);                 /* Q27, [-5.22395, 5.22395], err <= 2.16e-08; renormalise (exact) */
-            const int32_t do_l1_h3 = do_l1_q3 + INT32_C(-571635719);        /* Q27, [-9.48297, 0.964932], err <= 2.16e-08; c = -4.259018; h3 = c3 + v * h4 */
-            const int32_t do_l1_p2 = parr_mulhi(do_v, do_l1_h3);            /* Q26, [-8.58267, 8.58267], err <= 3.45e-08; v * h3 */
-            const int32_t do_l1_q2 = do_l1_p2 * INT32_C(2);                 /* Q27, [-8.58267, 8.58267], err <= 3.45e-08; renormalise (exact) */
-            const int32_t do_l1_h2 = do_l1_q2 + INT32_C(67655596);          /* Q27, [-8.0786, 9.08674], err <= 3.45e-08; c = 0.504073471; h2 = c2 + v * h3 */
-            const int32_t do_l1_p1 = parr_mulhi(do_v, do_l1_h2);            /* Q26, [-8.22406, 8.22406], err <= 4.61e-08; v * h2 */
-            const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1084483038);        /* Q26, [7.93599, 24.3841], err <= 4.61e-08; c = 16.1600566; h1 = c1 + v * h2 */
-            const int32_t do_l1_p0 = parr_mulhi_asr(do_v, do_l1_h1, 5u);    /* Q20, [-22.0691, 22.0691], err <= 9.95e-07; v * h1 */
-            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(441608661);         /* Q20, [399.082, 443.22], err <= 1.53e-06; c = 421.150838; h0 = c0 + v * h1 */
+            const int32_t do_d = alpha - INT32_C(474513);                      /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg (exact) */
+            const int32_t do_v = do_d * INT32_C(4096);                         /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - 7.240494) / 8 deg (exact) */
+            const int32_t do_l1_p4 = parr_mulhi(do_v, INT32_C(1272702385));    /* Q27, [-4.29107, 4.29107], err <= 7.45e-09; c = 4.74118585 (Q28); l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13; Horner: c5 * v */
+            const int32_t do_l1_h4 = do_l1_p4 + INT32_C(-198757773);           /* Q27, [-5.77193, 2.81021], err <= 7.45e-09; c = -1.48086081; h4 = c4 + v * h5 */
+            const int32_t do_l1_p3 = parr_mulhi(do_v, do_l1_h4);               /* Q26, [-5.22395, 5.22395], err <= 2.16e-08; v * h4 */
+            const int32_t do_l1_q3 = do_l1_p3 * INT32_C(2);                    /* Q27, [-5.22395, 5.22395], err <= 2.16e-08; renormalise (exact) */
+            const int32_t do_l1_h3 = do_l1_q3 + INT32_C(-571635719);           /* Q27, [-9.48297, 0.964932], err <= 2.16e-08; c = -4.259018; h3 = c3 + v * h4 */
+            const int32_t do_l1_p2 = parr_mulhi(do_v, do_l1_h3);               /* Q26, [-8.58267, 8.58267], err <= 3.45e-08; v * h3 */
+            const int32_t do_l1_q2 = do_l1_p2 * INT32_C(2);                    /* Q27, [-8.58267, 8.58267], err <= 3.45e-08; renormalise (exact) */
+            const int32_t do_l1_h2 = do_l1_q2 + INT32_C(67655596);             /* Q27, [-8.0786, 9.08674], err <= 3.45e-08; c = 0.504073471; h2 = c2 + v * h3 */
+            const int32_t do_l1_p1 = parr_mulhi(do_v, do_l1_h2);               /* Q26, [-8.22406, 8.22406], err <= 4.61e-08; v * h2 */
+            const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1084483038);           /* Q26, [7.93599, 24.3841], err <= 4.61e-08; c = 16.1600566; h1 = c1 + v * h2 */
+            const int32_t do_l1_p0 = parr_asr(parr_mulhi(do_v, do_l1_h1), 5u); /* Q20, [-22.0691, 22.0691], err <= 9.95e-07; v * h1 */
+            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(441608661);            /* Q20, [399.082, 443.22], err <= 1.53e-06; c = 421.150838; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -474513 <= do_d <= 474513;
+            //@ assert -1943605248 <= do_v <= 1943605248;
+            //@ assert -575937106 <= do_l1_p4 <= 575937105;
+            //@ assert -774694879 <= do_l1_h4 <= 377179332;
+            //@ assert -350573341 <= do_l1_p3 <= 350573340;
+            //@ assert -701146683 <= do_l1_q3 <= 701146681;
+            //@ assert -1272782402 <= do_l1_h3 <= 129510962;
+            //@ assert -575973317 <= do_l1_p2 <= 575973316;
+            //@ assert -1151946635 <= do_l1_q2 <= 1151946633;
+            //@ assert -1084291039 <= do_l1_h2 <= 1219602229;
+            //@ assert -551907647 <= do_l1_p1 <= 551907646;
+            //@ assert 532575391 <= do_l1_h1 <= 1636390684;
+            //@ assert -23141166 <= do_l1_p0 <= 23141165;
+            //@ assert 418467495 <= do_l1_h0 <= 464749826;
             len[0] = do_l1_h0;
             len[1] = do_l1_h0;
             return PARR_OK;
         } else {
             /* DO outside its domain — l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13: degree 4, approx. error 1.5e-06 mm */
             /* ops: 4 mul, 5 add, 1 scale; proven error <= 3 nm */
-            const int32_t do_d = alpha - INT32_C(1457553);                /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg (exact) */
-            const int32_t do_v = do_d * INT32_C(4096);                    /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - 22.240494) / 8 deg (exact) */
-            const int32_t do_l1_p3 = parr_mulhi(do_v, INT32_C(79592782)); /* Q35, [-0.00112341, 0.00112341], err <= 2.91e-11; c = 0.00115822742 (Q36); l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13; Horner: c4 * v */
-            const int32_t do_l1_h3 = do_l1_p3 + INT32_C(-1168536625);     /* Q35, [-0.0351323, -0.0328855], err <= 2.91e-11; c = -0.0340088918; h3 = c3 + v * h4 */
-            const int32_t do_l1_p2 = parr_mulhi_asr(do_v, do_l1_h3, 2u);  /* Q32, [-0.0340762, 0.0340761], err <= 2.61e-10; v * h3 */
-            const int32_t do_l1_h2 = do_l1_p2 + INT32_C(-1595702118);     /* Q32, [-0.405605, -0.337452], err <= 2.61e-10; c = -0.371528351; h2 = c2 + v * h3 */
-            const int32_t do_l1_p1 = parr_mulhi_asr(do_v, do_l1_h2, 4u);  /* Q27, [-0.393411, 0.393411], err <= 7.7e-09; v * h2 */
-            const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1885674448);      /* Q27, [13.656, 14.4428], err <= 7.7e-09; c = 14.0493695; h1 = c1 + v * h2 */
-            const int32_t do_l1_p0 = parr_mulhi_asr(do_v, do_l1_h1, 6u);  /* Q20, [-14.0086, 14.0086], err <= 9.61e-07; v * h1 */
-            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(470666116);       /* Q20, [434.854, 462.871], err <= 2.43e-06; c = 448.862186; h0 = c0 + v * h1 */
+            const int32_t do_d = alpha - INT32_C(1457553);                     /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg (exact) */
+            const int32_t do_v = do_d * INT32_C(4096);                         /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - 22.240494) / 8 deg (exact) */
+            const int32_t do_l1_p3 = parr_mulhi(do_v, INT32_C(79592782));      /* Q35, [-0.00112341, 0.00112341], err <= 2.91e-11; c = 0.00115822742 (Q36); l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13; Horner: c4 * v */
+            const int32_t do_l1_h3 = do_l1_p3 + INT32_C(-1168536625);          /* Q35, [-0.0351323, -0.0328855], err <= 2.91e-11; c = -0.0340088918; h3 = c3 + v * h4 */
+            const int32_t do_l1_p2 = parr_asr(parr_mulhi(do_v, do_l1_h3), 2u); /* Q32, [-0.0340762, 0.0340761], err <= 2.61e-10; v * h3 */
+            const int32_t do_l1_h2 = do_l1_p2 + INT32_C(-1595702118);          /* Q32, [-0.405605, -0.337452], err <= 2.61e-10; c = -0.371528351; h2 = c2 + v * h3 */
+            const int32_t do_l1_p1 = parr_asr(parr_mulhi(do_v, do_l1_h2), 4u); /* Q27, [-0.393411, 0.393411], err <= 7.7e-09; v * h2 */
+            const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1885674448);           /* Q27, [13.656, 14.4428], err <= 7.7e-09; c = 14.0493695; h1 = c1 + v * h2 */
+            const int32_t do_l1_p0 = parr_asr(parr_mulhi(do_v, do_l1_h1), 6u); /* Q20, [-14.0086, 14.0086], err <= 9.61e-07; v * h1 */
+            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(470666116);            /* Q20, [434.854, 462.871], err <= 2.43e-06; c = 448.862186; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -508526 <= do_d <= 508527;
+            //@ assert -2082922496 <= do_v <= 2082926592;
+            //@ assert -38599968 <= do_l1_p3 <= 38600042;
+            //@ assert -1207136593 <= do_l1_h3 <= -1129936583;
+            //@ assert -146355999 <= do_l1_p2 <= 146355710;
+            //@ assert -1742058117 <= do_l1_h2 <= -1449346408;
+            //@ assert -52802777 <= do_l1_p1 <= 52802672;
+            //@ assert 1832871671 <= do_l1_h1 <= 1938477120;
+            //@ assert -14689059 <= do_l1_p0 <= 14689087;
+            //@ assert 455977057 <= do_l1_h0 <= 485355203;
             len[0] = do_l1_h0;
             len[1] = do_l1_h0;
             return PARR_OUTSIDE_CALIBRATION;
@@ -293,57 +496,97 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
  * ops: 34 mul, 38 add, 6 scale in all 4 pieces (one runs per call); proven error <= 2 nm */
 parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
 {
-    if (beta < PARR_BETA_MIN || beta > PARR_BETA_MAX) {
+    if ((beta < PARR_BETA_MIN) || (beta > PARR_BETA_MAX)) {
         return PARR_OUT_OF_RANGE;
     }
     if (beta <= INT32_C(-1)) { /* -0.000015 deg */
         if (beta <= INT32_C(-949027)) { /* -14.481003 deg */
             /* EV outside its domain — l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16: degree 4, approx. error 5.3e-07 mm; l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18: degree 4, approx. error 6.8e-07 mm */
             /* ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
-            const int32_t ev_d = beta - INT32_C(-1195410);                /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg (exact) */
-            const int32_t ev_v = ev_d * INT32_C(8192);                    /* Q31, [-0.939873, 0.939877], err <= 0; (beta - -18.240509) / 4 deg (exact) */
-            const int32_t ev_l1_p3 = parr_mulhi(ev_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16; Horner: c4 * v */
-            const int32_t ev_l1_h3 = ev_l1_p3 + INT32_C(1640938422);      /* Q38, [0.00588094, 0.00605846], err <= 3.64e-12; c = 0.0059696992; h3 = c3 + v * h4 */
-            const int32_t ev_l1_p2 = parr_mulhi_asr(ev_v, ev_l1_h3, 2u);  /* Q35, [-0.00569418, 0.0056942], err <= 3.25e-11; v * h3 */
-            const int32_t ev_l1_h2 = ev_l1_p2 + INT32_C(-1389615696);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404431396; h2 = c2 + v * h3 */
-            const int32_t ev_l1_p1 = parr_mulhi_asr(ev_v, ev_l1_h2, 7u);  /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
-            const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1110702598);     /* Q27, [-8.31874, -8.23202], err <= 7.48e-09; c = -8.27537923; h1 = c1 + v * h2 */
-            const int32_t ev_l1_p0 = parr_mulhi_asr(ev_v, ev_l1_h1, 6u);  /* Q20, [-7.81859, 7.81856], err <= 9.61e-07; v * h1 */
-            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(466867653);       /* Q20, [437.421, 453.058], err <= 1.49e-06; c = 445.23969; h0 = c0 + v * h1 */
-            const int32_t ev_l2_p3 = parr_mulhi(ev_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18; Horner: c4 * v */
-            const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1263627833);     /* Q37, [-0.00923348, -0.00915473], err <= 7.28e-12; c = -0.00919410255; h3 = c3 + v * h4 */
-            const int32_t ev_l2_p2 = parr_mulhi_asr(ev_v, ev_l2_h3, 3u);  /* Q33, [-0.00867833, 0.0086783], err <= 1.23e-10; v * h3 */
-            const int32_t ev_l2_h2 = ev_l2_p2 + INT32_C(1466198474);      /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687967; h2 = c2 + v * h3 */
-            const int32_t ev_l2_p1 = parr_mulhi_asr(ev_v, ev_l2_h2, 4u);  /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
-            const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1940229706);      /* Q28, [7.05934, 7.3965], err <= 3.84e-09; c = 7.2279189; h1 = c1 + v * h2 */
-            const int32_t ev_l2_p0 = parr_mulhi_asr(ev_v, ev_l2_h1, 7u);  /* Q20, [-6.95177, 6.9518], err <= 9.57e-07; v * h1 */
-            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(386253906);       /* Q20, [361.409, 375.312], err <= 1.64e-06; c = 368.36043; h0 = c0 + v * h1 */
+            const int32_t ev_d = beta - INT32_C(-1195410);                     /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg (exact) */
+            const int32_t ev_v = ev_d * INT32_C(8192);                         /* Q31, [-0.939873, 0.939877], err <= 0; (beta - -18.240509) / 4 deg (exact) */
+            const int32_t ev_l1_p3 = parr_mulhi(ev_v, INT32_C(51917106));      /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16; Horner: c4 * v */
+            const int32_t ev_l1_h3 = ev_l1_p3 + INT32_C(1640938422);           /* Q38, [0.00588094, 0.00605846], err <= 3.64e-12; c = 0.0059696992; h3 = c3 + v * h4 */
+            const int32_t ev_l1_p2 = parr_asr(parr_mulhi(ev_v, ev_l1_h3), 2u); /* Q35, [-0.00569418, 0.0056942], err <= 3.25e-11; v * h3 */
+            const int32_t ev_l1_h2 = ev_l1_p2 + INT32_C(-1389615696);          /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404431396; h2 = c2 + v * h3 */
+            const int32_t ev_l1_p1 = parr_asr(parr_mulhi(ev_v, ev_l1_h2), 7u); /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
+            const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1110702598);          /* Q27, [-8.31874, -8.23202], err <= 7.48e-09; c = -8.27537923; h1 = c1 + v * h2 */
+            const int32_t ev_l1_p0 = parr_asr(parr_mulhi(ev_v, ev_l1_h1), 6u); /* Q20, [-7.81859, 7.81856], err <= 9.61e-07; v * h1 */
+            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(466867653);            /* Q20, [437.421, 453.058], err <= 1.49e-06; c = 445.23969; h0 = c0 + v * h1 */
+            const int32_t ev_l2_p3 = parr_mulhi(ev_v, INT32_C(11516392));      /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18; Horner: c4 * v */
+            const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1263627833);          /* Q37, [-0.00923348, -0.00915473], err <= 7.28e-12; c = -0.00919410255; h3 = c3 + v * h4 */
+            const int32_t ev_l2_p2 = parr_asr(parr_mulhi(ev_v, ev_l2_h3), 3u); /* Q33, [-0.00867833, 0.0086783], err <= 1.23e-10; v * h3 */
+            const int32_t ev_l2_h2 = ev_l2_p2 + INT32_C(1466198474);           /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687967; h2 = c2 + v * h3 */
+            const int32_t ev_l2_p1 = parr_asr(parr_mulhi(ev_v, ev_l2_h2), 4u); /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
+            const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1940229706);           /* Q28, [7.05934, 7.3965], err <= 3.84e-09; c = 7.2279189; h1 = c1 + v * h2 */
+            const int32_t ev_l2_p0 = parr_asr(parr_mulhi(ev_v, ev_l2_h1), 7u); /* Q20, [-6.95177, 6.9518], err <= 9.57e-07; v * h1 */
+            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(386253906);            /* Q20, [361.409, 375.312], err <= 1.64e-06; c = 368.36043; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -246382 <= ev_d <= 246383;
+            //@ assert -2018361344 <= ev_v <= 2018369536;
+            //@ assert -24397737 <= ev_l1_p3 <= 24397835;
+            //@ assert 1616540685 <= ev_l1_h3 <= 1665336257;
+            //@ assert -195650520 <= ev_l1_p2 <= 195651313;
+            //@ assert -1585266216 <= ev_l1_h2 <= -1193964383;
+            //@ assert -5820135 <= ev_l1_p1 <= 5820111;
+            //@ assert -1116522733 <= ev_l1_h1 <= -1104882487;
+            //@ assert -8198388 <= ev_l1_p0 <= 8198353;
+            //@ assert 458669265 <= ev_l1_h0 <= 475066006;
+            //@ assert -5411972 <= ev_l2_p3 <= 5411993;
+            //@ assert -1269039805 <= ev_l2_h3 <= -1258215840;
+            //@ assert -74546298 <= ev_l2_p2 <= 74545995;
+            //@ assert 1391652176 <= ev_l2_h2 <= 1540744469;
+            //@ assert -45253242 <= ev_l2_p1 <= 45253425;
+            //@ assert 1894976464 <= ev_l2_h1 <= 1985483131;
+            //@ assert -7289459 <= ev_l2_p0 <= 7289488;
+            //@ assert 378964447 <= ev_l2_h0 <= 393543394;
             len[0] = ev_l1_h0;
             len[1] = ev_l2_h0;
             return PARR_OUTSIDE_CALIBRATION;
         } else {
             /* EV inside its domain — l1 in EV (inside domain -14.481..0 deg), eq. 16: degree 4, approx. error 3.4e-07 mm; l2 in EV (inside domain -14.481..0 deg), eq. 18: degree 5, approx. error 3.4e-07 mm */
             /* ops: 9 mul, 10 add, 1 scale; proven error <= 2 nm */
-            const int32_t ev_d = beta - INT32_C(-474514);                  /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg (exact) */
-            const int32_t ev_v = ev_d * INT32_C(4096);                     /* Q31, [-0.90506, 0.905062], err <= 0; (beta - -7.240509) / 8 deg (exact) */
-            const int32_t ev_l1_p3 = parr_mulhi(ev_v, INT32_C(110289534)); /* Q35, [-0.00145255, 0.00145256], err <= 2.91e-11; c = 0.00160492395 (Q36); l1 in EV (inside domain -14.481..0 deg), eq. 16; Horner: c4 * v */
-            const int32_t ev_l1_h3 = ev_l1_p3 + INT32_C(1937510113);       /* Q35, [0.0549364, 0.0578415], err <= 2.91e-11; c = 0.0563889658; h3 = c3 + v * h4 */
-            const int32_t ev_l1_p2 = parr_mulhi_asr(ev_v, ev_l1_h3, 3u);   /* Q31, [-0.05235, 0.0523501], err <= 4.92e-10; v * h3 */
-            const int32_t ev_l1_h2 = ev_l1_p2 + INT32_C(-1549574701);      /* Q31, [-0.773927, -0.669227], err <= 4.92e-10; c = -0.72157695; h2 = c2 + v * h3 */
-            const int32_t ev_l1_p1 = parr_mulhi_asr(ev_v, ev_l1_h2, 4u);   /* Q26, [-0.700452, 0.70045], err <= 1.53e-08; v * h2 */
-            const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1147331699);      /* Q26, [-17.797, -16.3961], err <= 1.53e-08; c = -17.0965746; h1 = c1 + v * h2 */
-            const int32_t ev_l1_p0 = parr_mulhi_asr(ev_v, ev_l1_h1, 5u);   /* Q20, [-16.1074, 16.1074], err <= 9.68e-07; v * h1 */
-            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(443117210);        /* Q20, [406.482, 438.697], err <= 1.31e-06; c = 422.589502; h0 = c0 + v * h1 */
-            const int32_t ev_l2_p4 = parr_mulhi(ev_v, INT32_C(135710230)); /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138676e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
-            const int32_t ev_l2_h4 = ev_l2_p4 + INT32_C(1521493081);       /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.0013837899; h4 = c4 + v * h5 */
-            const int32_t ev_l2_p3 = parr_mulhi_asr(ev_v, ev_l2_h4, 5u);   /* Q34, [-0.00130296, 0.00130297], err <= 5.9e-11; v * h4 */
-            const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1161525119);      /* Q34, [-0.0689126, -0.0663067], err <= 5.9e-11; c = -0.0676096603; h3 = c3 + v * h4 */
-            const int32_t ev_l2_p2 = parr_mulhi_asr(ev_v, ev_l2_h3, 2u);   /* Q31, [-0.0623702, 0.06237], err <= 5.19e-10; v * h3 */
-            const int32_t ev_l2_h2 = ev_l2_p2 + INT32_C(1552556327);       /* Q31, [0.660595, 0.785335], err <= 5.19e-10; c = 0.722965378; h2 = c2 + v * h3 */
-            const int32_t ev_l2_p1 = parr_mulhi_asr(ev_v, ev_l2_h2, 4u);   /* Q26, [-0.710776, 0.710777], err <= 1.54e-08; v * h2 */
-            const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1147438842);       /* Q26, [16.3874, 17.8089], err <= 1.54e-08; c = 17.0981711; h1 = c1 + v * h2 */
-            const int32_t ev_l2_p0 = parr_mulhi_asr(ev_v, ev_l2_h1, 5u);   /* Q20, [-16.1182, 16.1182], err <= 9.68e-07; v * h1 */
-            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(409079528);        /* Q20, [374.01, 406.247], err <= 1.31e-06; c = 390.128639; h0 = c0 + v * h1 */
+            const int32_t ev_d = beta - INT32_C(-474514);                      /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg (exact) */
+            const int32_t ev_v = ev_d * INT32_C(4096);                         /* Q31, [-0.90506, 0.905062], err <= 0; (beta - -7.240509) / 8 deg (exact) */
+            const int32_t ev_l1_p3 = parr_mulhi(ev_v, INT32_C(110289534));     /* Q35, [-0.00145255, 0.00145256], err <= 2.91e-11; c = 0.00160492395 (Q36); l1 in EV (inside domain -14.481..0 deg), eq. 16; Horner: c4 * v */
+            const int32_t ev_l1_h3 = ev_l1_p3 + INT32_C(1937510113);           /* Q35, [0.0549364, 0.0578415], err <= 2.91e-11; c = 0.0563889658; h3 = c3 + v * h4 */
+            const int32_t ev_l1_p2 = parr_asr(parr_mulhi(ev_v, ev_l1_h3), 3u); /* Q31, [-0.05235, 0.0523501], err <= 4.92e-10; v * h3 */
+            const int32_t ev_l1_h2 = ev_l1_p2 + INT32_C(-1549574701);          /* Q31, [-0.773927, -0.669227], err <= 4.92e-10; c = -0.72157695; h2 = c2 + v * h3 */
+            const int32_t ev_l1_p1 = parr_asr(parr_mulhi(ev_v, ev_l1_h2), 4u); /* Q26, [-0.700452, 0.70045], err <= 1.53e-08; v * h2 */
+            const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1147331699);          /* Q26, [-17.797, -16.3961], err <= 1.53e-08; c = -17.0965746; h1 = c1 + v * h2 */
+            const int32_t ev_l1_p0 = parr_asr(parr_mulhi(ev_v, ev_l1_h1), 5u); /* Q20, [-16.1074, 16.1074], err <= 9.68e-07; v * h1 */
+            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(443117210);            /* Q20, [406.482, 438.697], err <= 1.31e-06; c = 422.589502; h0 = c0 + v * h1 */
+            const int32_t ev_l2_p4 = parr_mulhi(ev_v, INT32_C(135710230));     /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138676e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
+            const int32_t ev_l2_h4 = ev_l2_p4 + INT32_C(1521493081);           /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.0013837899; h4 = c4 + v * h5 */
+            const int32_t ev_l2_p3 = parr_asr(parr_mulhi(ev_v, ev_l2_h4), 5u); /* Q34, [-0.00130296, 0.00130297], err <= 5.9e-11; v * h4 */
+            const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1161525119);          /* Q34, [-0.0689126, -0.0663067], err <= 5.9e-11; c = -0.0676096603; h3 = c3 + v * h4 */
+            const int32_t ev_l2_p2 = parr_asr(parr_mulhi(ev_v, ev_l2_h3), 2u); /* Q31, [-0.0623702, 0.06237], err <= 5.19e-10; v * h3 */
+            const int32_t ev_l2_h2 = ev_l2_p2 + INT32_C(1552556327);           /* Q31, [0.660595, 0.785335], err <= 5.19e-10; c = 0.722965378; h2 = c2 + v * h3 */
+            const int32_t ev_l2_p1 = parr_asr(parr_mulhi(ev_v, ev_l2_h2), 4u); /* Q26, [-0.710776, 0.710777], err <= 1.54e-08; v * h2 */
+            const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1147438842);           /* Q26, [16.3874, 17.8089], err <= 1.54e-08; c = 17.0981711; h1 = c1 + v * h2 */
+            const int32_t ev_l2_p0 = parr_asr(parr_mulhi(ev_v, ev_l2_h1), 5u); /* Q20, [-16.1182, 16.1182], err <= 9.68e-07; v * h1 */
+            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(409079528);            /* Q20, [374.01, 406.247], err <= 1.31e-06; c = 390.128639; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -474512 <= ev_d <= 474513;
+            //@ assert -1943601152 <= ev_v <= 1943605248;
+            //@ assert -49909313 <= ev_l1_p3 <= 49909417;
+            //@ assert 1887600800 <= ev_l1_h3 <= 1987419530;
+            //@ assert -112420847 <= ev_l1_p2 <= 112421083;
+            //@ assert -1661995548 <= ev_l1_h2 <= -1437153618;
+            //@ assert -47006518 <= ev_l1_p1 <= 47006418;
+            //@ assert -1194338217 <= ev_l1_h1 <= -1100325281;
+            //@ assert -16889841 <= ev_l1_p0 <= 16889805;
+            //@ assert 426227369 <= ev_l1_h0 <= 460007015;
+            //@ assert -61412938 <= ev_l2_p4 <= 61413067;
+            //@ assert 1460080143 <= ev_l2_h4 <= 1582906148;
+            //@ assert -22384762 <= ev_l2_p3 <= 22384808;
+            //@ assert -1183909881 <= ev_l2_h3 <= -1139140311;
+            //@ assert -133938940 <= ev_l2_p2 <= 133938657;
+            //@ assert 1418617387 <= ev_l2_h2 <= 1686494984;
+            //@ assert -47699339 <= ev_l2_p1 <= 47699439;
+            //@ assert 1099739503 <= ev_l2_h1 <= 1195138281;
+            //@ assert -16901120 <= ev_l2_p0 <= 16901154;
+            //@ assert 392178408 <= ev_l2_h0 <= 425980682;
             len[0] = ev_l1_h0;
             len[1] = ev_l2_h0;
             return PARR_OK;
@@ -352,52 +595,94 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
         if (beta <= INT32_C(949026)) { /* 14.480988 deg */
             /* IN inside its domain — l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 6.1e-07 mm; l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 5.1e-07 mm */
             /* ops: 9 mul, 10 add, 3 scale; proven error <= 2 nm */
-            const int32_t in_d = beta - INT32_C(474513);                    /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg (exact) */
-            const int32_t in_v = in_d * INT32_C(4096);                      /* Q31, [-0.905062, 0.905062], err <= 0; (beta - 7.240494) / 8 deg (exact) */
-            const int32_t in_l1_p4 = parr_mulhi(in_v, INT32_C(-135710121)); /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.1713818e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
-            const int32_t in_l1_h4 = in_l1_p4 + INT32_C(1521493704);        /* Q40, [0.00132794, 0.00143965], err <= 9.09e-13; c = 0.00138379046; h4 = c4 + v * h5 */
-            const int32_t in_l1_p3 = parr_mulhi_asr(in_v, in_l1_h4, 9u);    /* Q30, [-0.00130297, 0.00130297], err <= 9.32e-10; v * h4 */
-            const int32_t in_l1_h3 = in_l1_p3 + INT32_C(-1411745389);       /* Q30, [-1.31609, -1.31349], err <= 9.32e-10; c = -1.31479035; h3 = c3 + v * h4 */
-            const int32_t in_l1_p2 = parr_mulhi(in_v, in_l1_h3);            /* Q29, [-1.19115, 1.19115], err <= 2.71e-09; v * h3 */
-            const int32_t in_l1_q2 = in_l1_p2 * INT32_C(2);                 /* Q30, [-1.19115, 1.19115], err <= 2.71e-09; renormalise (exact) */
-            const int32_t in_l1_h2 = in_l1_q2 + INT32_C(3321103);           /* Q30, [-1.18805, 1.19424], err <= 2.71e-09; c = 0.0030930182; h2 = c2 + v * h3 */
-            const int32_t in_l1_p1 = parr_mulhi_asr(in_v, in_l1_h2, 3u);    /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
-            const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1112081603);       /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
-            const int32_t in_l1_p0 = parr_mulhi_asr(in_v, in_l1_h1, 5u);    /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
-            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(408898422);         /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
-            const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(3446548));    /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
-            const int32_t in_l2_h3 = in_l2_p3 + INT32_C(1423793493);        /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
-            const int32_t in_l2_p2 = parr_mulhi(in_v, in_l2_h3);            /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
-            const int32_t in_l2_q2 = in_l2_p2 * INT32_C(2);                 /* Q30, [-1.20144, 1.20144], err <= 2.71e-09; renormalise (exact) */
-            const int32_t in_l2_h2 = in_l2_q2 + INT32_C(25657431);          /* Q30, [-1.17754, 1.22533], err <= 2.71e-09; c = 0.0238953447; h2 = c2 + v * h3 */
-            const int32_t in_l2_p1 = parr_mulhi_asr(in_v, in_l2_h2, 3u);    /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
-            const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1113795738);        /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
-            const int32_t in_l2_p0 = parr_mulhi_asr(in_v, in_l2_h1, 5u);    /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
-            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(443305124);         /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
+            const int32_t in_d = beta - INT32_C(474513);                       /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg (exact) */
+            const int32_t in_v = in_d * INT32_C(4096);                         /* Q31, [-0.905062, 0.905062], err <= 0; (beta - 7.240494) / 8 deg (exact) */
+            const int32_t in_l1_p4 = parr_mulhi(in_v, INT32_C(-135710121));    /* Q40, [-5.58548e-05, 5.58548e-05], err <= 9.09e-13; c = -6.1713818e-05 (Q41); l1 in IN (inside domain 0..14.481 deg), eq. 15; Horner: c5 * v */
+            const int32_t in_l1_h4 = in_l1_p4 + INT32_C(1521493704);           /* Q40, [0.00132794, 0.00143965], err <= 9.09e-13; c = 0.00138379046; h4 = c4 + v * h5 */
+            const int32_t in_l1_p3 = parr_asr(parr_mulhi(in_v, in_l1_h4), 9u); /* Q30, [-0.00130297, 0.00130297], err <= 9.32e-10; v * h4 */
+            const int32_t in_l1_h3 = in_l1_p3 + INT32_C(-1411745389);          /* Q30, [-1.31609, -1.31349], err <= 9.32e-10; c = -1.31479035; h3 = c3 + v * h4 */
+            const int32_t in_l1_p2 = parr_mulhi(in_v, in_l1_h3);               /* Q29, [-1.19115, 1.19115], err <= 2.71e-09; v * h3 */
+            const int32_t in_l1_q2 = in_l1_p2 * INT32_C(2);                    /* Q30, [-1.19115, 1.19115], err <= 2.71e-09; renormalise (exact) */
+            const int32_t in_l1_h2 = in_l1_q2 + INT32_C(3321103);              /* Q30, [-1.18805, 1.19424], err <= 2.71e-09; c = 0.0030930182; h2 = c2 + v * h3 */
+            const int32_t in_l1_p1 = parr_asr(parr_mulhi(in_v, in_l1_h2), 3u); /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
+            const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1112081603);          /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
+            const int32_t in_l1_p0 = parr_asr(parr_mulhi(in_v, in_l1_h1), 5u); /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
+            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(408898422);            /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
+            const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(3446548));       /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
+            const int32_t in_l2_h3 = in_l2_p3 + INT32_C(1423793493);           /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
+            const int32_t in_l2_p2 = parr_mulhi(in_v, in_l2_h3);               /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
+            const int32_t in_l2_q2 = in_l2_p2 * INT32_C(2);                    /* Q30, [-1.20144, 1.20144], err <= 2.71e-09; renormalise (exact) */
+            const int32_t in_l2_h2 = in_l2_q2 + INT32_C(25657431);             /* Q30, [-1.17754, 1.22533], err <= 2.71e-09; c = 0.0238953447; h2 = c2 + v * h3 */
+            const int32_t in_l2_p1 = parr_asr(parr_mulhi(in_v, in_l2_h2), 3u); /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
+            const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1113795738);           /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
+            const int32_t in_l2_p0 = parr_asr(parr_mulhi(in_v, in_l2_h1), 5u); /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
+            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(443305124);            /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -474513 <= in_d <= 474513;
+            //@ assert -1943605248 <= in_v <= 1943605248;
+            //@ assert -61413018 <= in_l1_p4 <= 61413017;
+            //@ assert 1460080686 <= in_l1_h4 <= 1582906721;
+            //@ assert -1399052 <= in_l1_p3 <= 1399051;
+            //@ assert -1413144441 <= in_l1_h3 <= -1410346338;
+            //@ assert -639491471 <= in_l1_p2 <= 639491470;
+            //@ assert -1278982942 <= in_l1_q2 <= 1278982940;
+            //@ assert -1275661839 <= in_l1_h2 <= 1282304043;
+            //@ assert -72535270 <= in_l1_p1 <= 72535269;
+            //@ assert -1184616873 <= in_l1_h1 <= -1039546334;
+            //@ assert -16752366 <= in_l1_p0 <= 16752365;
+            //@ assert 392146056 <= in_l1_h0 <= 425650787;
+            //@ assert -1559670 <= in_l2_p3 <= 1559669;
+            //@ assert 1422233823 <= in_l2_h3 <= 1425353162;
+            //@ assert -645016294 <= in_l2_p2 <= 645016293;
+            //@ assert -1290032589 <= in_l2_q2 <= 1290032587;
+            //@ assert -1264375158 <= in_l2_h2 <= 1315690018;
+            //@ assert -74423793 <= in_l2_p1 <= 74423792;
+            //@ assert 1039371945 <= in_l2_h1 <= 1188219530;
+            //@ assert -16803313 <= in_l2_p0 <= 16803312;
+            //@ assert 426501811 <= in_l2_h0 <= 460108436;
             len[0] = in_l1_h0;
             len[1] = in_l2_h0;
             return PARR_OK;
         } else {
             /* IN outside its domain — l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15: degree 4, approx. error 5.6e-07 mm; l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17: degree 4, approx. error 1.3e-07 mm */
             /* ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
-            const int32_t in_d = beta - INT32_C(1195409);                 /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg (exact) */
-            const int32_t in_v = in_d * INT32_C(8192);                    /* Q31, [-0.939873, 0.939877], err <= 0; (beta - 18.240494) / 4 deg (exact) */
-            const int32_t in_l1_p3 = parr_mulhi(in_v, INT32_C(11516392)); /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15; Horner: c4 * v */
-            const int32_t in_l1_h3 = in_l1_p3 + INT32_C(1263627746);      /* Q37, [0.00915472, 0.00923348], err <= 7.28e-12; c = 0.00919410192; h3 = c3 + v * h4 */
-            const int32_t in_l1_p2 = parr_mulhi_asr(in_v, in_l1_h3, 3u);  /* Q33, [-0.0086783, 0.00867833], err <= 1.23e-10; v * h3 */
-            const int32_t in_l1_h2 = in_l1_p2 + INT32_C(1466197570);      /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687862; h2 = c2 + v * h3 */
-            const int32_t in_l1_p1 = parr_mulhi_asr(in_v, in_l1_h2, 4u);  /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
-            const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1940230056);     /* Q28, [-7.3965, -7.05934], err <= 3.84e-09; c = -7.2279202; h1 = c1 + v * h2 */
-            const int32_t in_l1_p0 = parr_mulhi_asr(in_v, in_l1_h1, 7u);  /* Q20, [-6.9518, 6.95177], err <= 9.57e-07; v * h1 */
-            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(384879828);       /* Q20, [360.098, 374.002], err <= 1.52e-06; c = 367.050007; h0 = c0 + v * h1 */
-            const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(51917106)); /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
-            const int32_t in_l2_h3 = in_l2_p3 + INT32_C(-1640938818);     /* Q38, [-0.00605846, -0.00588094], err <= 3.64e-12; c = -0.00596970064; h3 = c3 + v * h4 */
-            const int32_t in_l2_p2 = parr_mulhi_asr(in_v, in_l2_h3, 2u);  /* Q35, [-0.0056942, 0.00569418], err <= 3.25e-11; v * h3 */
-            const int32_t in_l2_h2 = in_l2_p2 + INT32_C(-1389613348);     /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404430713; h2 = c2 + v * h3 */
-            const int32_t in_l2_p1 = parr_mulhi_asr(in_v, in_l2_h2, 7u);  /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
-            const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1110702639);      /* Q27, [8.23202, 8.31874], err <= 7.48e-09; c = 8.27537953; h1 = c1 + v * h2 */
-            const int32_t in_l2_p0 = parr_mulhi_asr(in_v, in_l2_h1, 6u);  /* Q20, [-7.81856, 7.81859], err <= 9.61e-07; v * h1 */
-            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(468296280);       /* Q20, [438.784, 454.421], err <= 1.09e-06; c = 446.602135; h0 = c0 + v * h1 */
+            const int32_t in_d = beta - INT32_C(1195409);                      /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg (exact) */
+            const int32_t in_v = in_d * INT32_C(8192);                         /* Q31, [-0.939873, 0.939877], err <= 0; (beta - 18.240494) / 4 deg (exact) */
+            const int32_t in_l1_p3 = parr_mulhi(in_v, INT32_C(11516392));      /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15; Horner: c4 * v */
+            const int32_t in_l1_h3 = in_l1_p3 + INT32_C(1263627746);           /* Q37, [0.00915472, 0.00923348], err <= 7.28e-12; c = 0.00919410192; h3 = c3 + v * h4 */
+            const int32_t in_l1_p2 = parr_asr(parr_mulhi(in_v, in_l1_h3), 3u); /* Q33, [-0.0086783, 0.00867833], err <= 1.23e-10; v * h3 */
+            const int32_t in_l1_h2 = in_l1_p2 + INT32_C(1466197570);           /* Q33, [0.16201, 0.179366], err <= 1.23e-10; c = 0.170687862; h2 = c2 + v * h3 */
+            const int32_t in_l1_p1 = parr_asr(parr_mulhi(in_v, in_l1_h2), 4u); /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
+            const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1940230056);          /* Q28, [-7.3965, -7.05934], err <= 3.84e-09; c = -7.2279202; h1 = c1 + v * h2 */
+            const int32_t in_l1_p0 = parr_asr(parr_mulhi(in_v, in_l1_h1), 7u); /* Q20, [-6.9518, 6.95177], err <= 9.57e-07; v * h1 */
+            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(384879828);            /* Q20, [360.098, 374.002], err <= 1.52e-06; c = 367.050007; h0 = c0 + v * h1 */
+            const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(51917106));      /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
+            const int32_t in_l2_h3 = in_l2_p3 + INT32_C(-1640938818);          /* Q38, [-0.00605846, -0.00588094], err <= 3.64e-12; c = -0.00596970064; h3 = c3 + v * h4 */
+            const int32_t in_l2_p2 = parr_asr(parr_mulhi(in_v, in_l2_h3), 2u); /* Q35, [-0.0056942, 0.00569418], err <= 3.25e-11; v * h3 */
+            const int32_t in_l2_h2 = in_l2_p2 + INT32_C(-1389613348);          /* Q35, [-0.0461373, -0.0347489], err <= 3.25e-11; c = -0.0404430713; h2 = c2 + v * h3 */
+            const int32_t in_l2_p1 = parr_asr(parr_mulhi(in_v, in_l2_h2), 7u); /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
+            const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1110702639);           /* Q27, [8.23202, 8.31874], err <= 7.48e-09; c = 8.27537953; h1 = c1 + v * h2 */
+            const int32_t in_l2_p0 = parr_asr(parr_mulhi(in_v, in_l2_h1), 6u); /* Q20, [-7.81856, 7.81859], err <= 9.61e-07; v * h1 */
+            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(468296280);            /* Q20, [438.784, 454.421], err <= 1.09e-06; c = 446.602135; h0 = c0 + v * h1 */
+            /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+            //@ assert -246382 <= in_d <= 246383;
+            //@ assert -2018361344 <= in_v <= 2018369536;
+            //@ assert -5411972 <= in_l1_p3 <= 5411993;
+            //@ assert 1258215774 <= in_l1_h3 <= 1269039739;
+            //@ assert -74545992 <= in_l1_p2 <= 74546293;
+            //@ assert 1391651578 <= in_l1_h2 <= 1540743863;
+            //@ assert -45253224 <= in_l1_p1 <= 45253407;
+            //@ assert -1985483280 <= in_l1_h1 <= -1894976649;
+            //@ assert -7289490 <= in_l1_p0 <= 7289459;
+            //@ assert 377590338 <= in_l1_h0 <= 392169287;
+            //@ assert -24397737 <= in_l2_p3 <= 24397835;
+            //@ assert -1665336555 <= in_l2_h3 <= -1616540983;
+            //@ assert -195651349 <= in_l2_p2 <= 195650554;
+            //@ assert -1585264697 <= in_l2_h2 <= -1193962794;
+            //@ assert -5820130 <= in_l2_p1 <= 5820105;
+            //@ assert 1104882509 <= in_l2_h1 <= 1116522744;
+            //@ assert -8198354 <= in_l2_p0 <= 8198387;
+            //@ assert 460097926 <= in_l2_h0 <= 476494667;
             len[0] = in_l1_h0;
             len[1] = in_l2_h0;
             return PARR_OUTSIDE_CALIBRATION;

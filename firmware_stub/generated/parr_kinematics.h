@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x317e1752u
+#define PARR_GENERATION_ID 0x7e0e6f56u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -69,13 +69,67 @@ typedef enum {
 /* Every function writes len[0] = l1 and len[1] = l2: whole leg lengths (eq. 4, plus the correction dl_i for the
  * calibrated ones) in the length format, not strokes. Stroke from home = len[i] - PARR_L0; pulses from home =
  * stroke * PARR_PULSES_PER_STEP / PARR_STEP_LENGTH (mind the int32 range of the product). */
-/* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW. */
+/* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
+ * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves len untouched; inside it,
+ * l1 in [294.364, 559.585] mm, l2 in [294.364, 559.585] mm. */
+/*@ requires \valid(len + (0 .. 1));
+  @ assigns len[0 .. 1];
+  @ behavior out_of_range:
+  @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha || beta < PARR_BETA_MIN || PARR_BETA_MAX < beta || gamma < PARR_GAMMA_MIN || PARR_GAMMA_MAX < gamma;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]);
+  @ behavior in_maw:
+  @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
+  @   assigns len[0 .. 1];
+  @   ensures \result == PARR_OK;
+  @   ensures 308662736 <= len[0] <= 586767141;
+  @   ensures 308662736 <= len[1] <= 586767141;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]);
 
-/* Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0). */
+/* Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).
+ * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves len untouched; inside it,
+ * l1 in [322.249, 462.871] mm, l2 in [322.249, 462.871] mm. */
+/*@ requires \valid(len + (0 .. 1));
+  @ assigns len[0 .. 1];
+  @ behavior out_of_range:
+  @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]);
+  @ behavior in_maw:
+  @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX;
+  @   assigns len[0 .. 1];
+  @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION;
+  @   ensures 337902093 <= len[0] <= 485355203;
+  @   ensures 337902093 <= len[1] <= 485355203;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
 parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2]);
 
-/* Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0). */
+/* Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).
+ * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves len untouched; inside it,
+ * l1 in [360.098, 453.058] mm, l2 in [361.409, 454.421] mm. */
+/*@ requires \valid(len + (0 .. 1));
+  @ assigns len[0 .. 1];
+  @ behavior out_of_range:
+  @   assumes beta < PARR_BETA_MIN || PARR_BETA_MAX < beta;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]);
+  @ behavior in_maw:
+  @   assumes PARR_BETA_MIN <= beta <= PARR_BETA_MAX;
+  @   assigns len[0 .. 1];
+  @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION;
+  @   ensures 377590338 <= len[0] <= 475066006;
+  @   ensures 378964447 <= len[1] <= 476494667;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
 parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 
 #ifdef __cplusplus

@@ -33,6 +33,9 @@ def generate_command(
     calibration: Path = typer.Option(DEFAULT_CALIBRATION, "--calibration", help="calibration file (TOML)"),
     out: Path = typer.Option(DEFAULT_OUT, "--out", help="output folder"),
     numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
+    evidence: Path | None = typer.Option(None, "--evidence", help="then prove the C with Frama-C Eva and check "
+                                         "MISRA C (cppcheck); write the drivers, logs and report.md here"),
+    misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
     rob = or_exit_2("generate", lambda: load_robot(robot))
@@ -42,6 +45,21 @@ def generate_command(
     files = or_exit_2("generate", lambda: generate(rob, cal, numeric, command=command, lowered=low))
     write_or_exit_2("generate", {out / name: text for name, text in sorted(files.items())})
     print(summary(low, out, sorted(files), numeric))
+    if evidence is not None:
+        if numeric != "fixed":
+            typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
+            raise typer.Exit(2)
+        from parr_codegen.evidence.prove import prove
+
+        ev = prove(low, out, evidence, list(misra_extra))
+        for p in ev.problems():
+            typer.echo(p, err=True)
+        boxes = sum(len(fb.boxes) for fb in ev.parts)
+        print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
+              f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
+              f"{len(ev.misra_failing)} without a deviation record; {ev.seconds:.0f} s; report {ev.report}")
+        if not ev.ok:
+            raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:

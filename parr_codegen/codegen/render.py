@@ -71,11 +71,11 @@ def op_expression(op: Op) -> str:
         return f"{op.a} - {_c_int(op.const)}"
     if op.kind in (MUL, MULC):
         b = op.b if op.kind == MUL else _c_int(op.const)
-        if op.shift == 32:
-            return f"parr_mulhi({op.a}, {b})"
-        if op.shift > 32:
-            return f"parr_mulhi_asr({op.a}, {b}, {op.shift - 32}u)"
-        return f"parr_mullo({op.a}, {b}, {op.shift}u)"
+        square = op.kind == MUL and op.a == op.b
+        if op.shift < 32:
+            return f"parr_mullo({op.a}, {b}, {op.shift}u)"
+        high = f"parr_sqhi({op.a})" if square else f"parr_mulhi({op.a}, {b})"
+        return high if op.shift == 32 else f"parr_asr({high}, {op.shift - 32}u)"
     if op.kind == ADD:
         return f"{op.a} + {op.b}"
     if op.kind == SUB:
@@ -98,12 +98,33 @@ def op_comment(op: Op, fracs: dict[str, int]) -> str:
 
 def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
     fracs = {o.name: o.frac for o in ops}
-    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
-                                  for o in ops if o.kind != "input"]
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs),
+                                   "lo_q": o.range_q[0], "hi_q": o.range_q[1]} for o in ops if o.kind != "input"]
     width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
     for r in rows:
         r["pad"] = width - len(r["name"]) - len(r["expr"])
     return rows
+
+
+#: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
+HELPERS = {"parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",), "parr_asr": ()}
+
+
+def helpers_used(functions: list[dict[str, Any]]) -> list[str]:
+    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function)."""
+    used: set[str] = set()
+
+    def walk(node: dict[str, Any]) -> None:
+        if node["leaf"]:
+            for row in node["piece"]["ops"]:
+                used.update(h for h in HELPERS if f"{h}(" in row["expr"])
+        else:
+            walk(node["left"])
+            walk(node["right"])
+
+    for f in functions:
+        walk(f["tree"])
+    return sorted(used | {dep for h in used for dep in HELPERS[h]})
 
 
 def ops_summary(ops: tuple[Op, ...]) -> str:
@@ -135,9 +156,25 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
 
 
+def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+    """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range."""
+    checks = [(f"PARR_{a.upper()}_MIN", a, f"PARR_{a.upper()}_MAX") for a in fn.args]
+    outputs = []
+    for i in range(2):
+        ops = [next(op for op in p.ops if op.name == p.outputs[i]) for p in fn.pieces]
+        lo, hi = min(op.range_q[0] for op in ops), max(op.range_q[1] for op in ops)
+        outputs.append({"index": i, "lo": lo, "hi": hi, "lo_mm": f"{lo * 2.0 ** -low.length_frac:.3f}",
+                        "hi_mm": f"{hi * 2.0 ** -low.length_frac:.3f}"})
+    statuses = sorted({p.status for p in fn.pieces})
+    return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
+            "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
+            "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs}
+
+
 def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     all_ops = tuple(op for p in fn.pieces for op in p.ops)
     return {
+        "contract": contract_view(fn, low),
         "name": fn.name, "signature": SIGNATURES[fn.name], "doc": DOCS[fn.name], "method": METHODS[fn.name],
         "bound_nm": _nm(fn.bound), "bound_macro": f"PARR_ERROR_BOUND_{fn.name[5:].upper()}_NM",
         "ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
@@ -175,7 +212,7 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
         "angle_frac": af, "length_frac": lf, "l0": _c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
-        "limits": limits, "domains": domains, "functions": funcs,
+        "limits": limits, "domains": domains, "functions": funcs, "helpers": helpers_used(funcs),
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": _c_int(round(act.mm_per_step * 2**lf)), "stroke_length": _c_int(round(act.stroke_mm * 2**lf)),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",

@@ -10,6 +10,8 @@ The builder derives all three when it adds an op, so formats and bounds are neve
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field, replace
 
 from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
@@ -42,6 +44,11 @@ class Op:
     @property
     def max_abs(self) -> float:
         return max(abs(self.lo), abs(self.hi))
+
+    @property
+    def range_q(self) -> tuple[int, int]:
+        """The claimed range as the int32 values it allows (exact: scaling by 2**frac is exact in floats)."""
+        return math.ceil(self.lo * 2.0**self.frac), math.floor(self.hi * 2.0**self.frac)
 
 
 @dataclass

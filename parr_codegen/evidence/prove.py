@@ -1,0 +1,108 @@
+"""The evidence run: Frama-C Eva over every int32 input of every generated function, cppcheck's MISRA addon,
+and a short report a firmware team can file (tool versions, flags, functions, boxes, alarms, MISRA summary and
+deviations, sha256 of every analysed file). `generate --evidence DIR` and `make prove` call it."""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from parr_codegen.codegen.lowering import Lowered
+from parr_codegen.codegen.render import HEADER, SOURCE
+from parr_codegen.evidence import driver, eva, misra
+from parr_codegen.evidence.boxes import FunctionBoxes
+
+
+@dataclass
+class Evidence:
+    parts: list[FunctionBoxes]
+    eva_results: list[eva.JobResult]
+    misra_findings: list[misra.Finding]
+    misra_failing: list[misra.Finding]
+    misra_deviated: dict[str, int]
+    seconds: float
+    report: Path
+
+    @property
+    def proven(self) -> bool:
+        return all(r.proven for r in self.eva_results)
+
+    @property
+    def ok(self) -> bool:
+        return self.proven and not self.misra_failing
+
+    def problems(self) -> list[str]:
+        out = []
+        for r in self.eva_results:
+            out += [f"Eva alarm ({r.name}): {a}" for a in r.alarms]
+            out += [f"Eva unproven ({r.name}): {u}" for u in r.unproven]
+            if not r.complete:
+                out.append(f"Eva ({r.name}): the analysis did not complete, see {r.name}.log")
+        out += [f"{f} not allowed: {f.message}" for f in self.misra_failing]
+        return out
+
+
+def _sha(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = (), workers: int = eva.JOBS) -> Evidence:
+    """Analyse the generated files in `generated`; write drivers, logs and report.md into `out`."""
+    t0 = time.monotonic()
+    out.mkdir(parents=True, exist_ok=True)
+    source, header = (generated / SOURCE).resolve(), (generated / HEADER).resolve()
+    parts = driver.partition(low)
+    jobs = driver.jobs(low, parts, workers)
+    specs = []
+    for j in jobs:
+        path = out / f"eva_{j.name}.c"
+        path.write_text(j.driver)
+        specs.append((j.name, j.function, [path.resolve(), source, f"-cpp-extra-args=-I{generated.resolve()}"],
+                      len(j.boxes), (out / f"{j.name}.log").resolve()))
+    results = eva.run_all(specs, workers)
+    devs = misra.deviations()
+    findings = misra.run([source, *extra_misra], [generated.resolve()])
+    failing, deviated = misra.verdict(findings, devs)
+    ev = Evidence(parts, results, findings, failing, deviated, time.monotonic() - t0, out / "report.md")
+    analysed = [header, source, *[out / f"eva_{j.name}.c" for j in jobs], *extra_misra]
+    ev.report.write_text(report_text(ev, devs, analysed, generated))
+    return ev
+
+
+def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path], generated: Path) -> str:
+    lines = ["# Evidence: Frama-C Eva and MISRA C:2012 on the generated C", "",
+             f"Verdict: **{'PASS' if ev.ok else 'FAIL'}** (Eva {'proven' if ev.proven else 'NOT proven'}, "
+             f"MISRA {len(ev.misra_failing)} finding(s) without a deviation record). Wall time {ev.seconds:.0f} s.", "",
+             "## Tools", "", f"- Frama-C {eva.version()} (Eva), flags: `{' '.join(eva.FLAGS)}`, "
+             f"{eva.JOBS} analyses in parallel", f"- {misra.version()}, `--addon={misra.ADDON} --std=c99`", "",
+             "## Eva: every int32 input of every function", "",
+             "| function | boxes (out of range + MAW) | analyses | alarms | properties valid / not valid | seconds |",
+             "|---|---|---|---|---|---|"]
+    for fb in ev.parts:
+        rs = [r for r in ev.eva_results if r.name == fb.function
+              or (r.name.startswith(fb.function + "_") and r.name[len(fb.function) + 1].isdigit())]
+        valid = sum(v for r in rs for v, _, _ in r.properties.values())
+        bad = sum(u + i for r in rs for _, u, i in r.properties.values()) + sum(len(r.unproven) for r in rs)
+        lines.append(f"| `{fb.function}({', '.join(fb.args)})` | {len(fb.boxes)} ({fb.count('out of range')} + "
+                     f"{len(fb.boxes) - fb.count('out of range')}) | {len(rs)} | {sum(len(r.alarms) for r in rs)} | "
+                     f"{valid} / {bad} | {sum(r.seconds for r in rs):.0f} |")
+    lines += ["", "Properties: the header's ACSL contract of each function (postconditions per behaviour) and the "
+              "range assertion of every intermediate in the .c (the generator's claims). Boxes: "
+              "parr_codegen/evidence/boxes.py, listed in the drivers below.", ""]
+    problems = ev.problems()
+    if problems:
+        lines += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
+    lines += ["## MISRA C:2012 (cppcheck addon)", "",
+              f"{len(ev.misra_findings)} finding(s): "
+              + (", ".join(f"{c} {sum(1 for f in ev.misra_findings if f.category == c)}"
+                           for c in ("Mandatory", "Required", "Advisory", "cppcheck")) or "none"),
+              "", "| deviated rule | findings | files | scope | reason |", "|---|---|---|---|---|"]
+    for d in devs:
+        lines.append(f"| {d.rule} (Advisory) | {ev.misra_deviated.get(d.rule, 0)} | {', '.join(d.files)} | "
+                     f"{d.scope} | {d.reason} |")
+    lines += ["", "## Analysed files (sha256)", ""]
+    for p in analysed:
+        lines.append(f"- `{p.name}` {_sha(Path(p))}")
+    return "\n".join(lines) + "\n"

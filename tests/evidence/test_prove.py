@@ -1,0 +1,110 @@
+"""The evidence pipeline: box partitions, the MISRA verdict, clang builds, and Eva catching a broken range."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import subprocess
+
+import pytest
+
+from parr_codegen.codegen.generate import design, generate
+from parr_codegen.codegen.lowering import FunctionIR, Lowered
+from parr_codegen.evidence import boxes, driver, eva, misra
+from parr_codegen.fixedpoint.ir import MULC
+from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+
+WARN = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-pedantic", "-Werror"]
+
+
+@pytest.fixture(scope="module")
+def low() -> Lowered:
+    return design(load_robot(DEFAULT_ROBOT), load_calibration(DEFAULT_CALIBRATION))
+
+
+def _write(low: Lowered, tmp_path):
+    files = generate(load_robot(DEFAULT_ROBOT), load_calibration(DEFAULT_CALIBRATION), lowered=low)
+    for name, text in files.items():
+        (tmp_path / name).write_text(text)
+    return tmp_path / "parr_kinematics.c"
+
+
+def test_partitions_cover_int32_exactly(low):
+    for fn in low.functions:
+        fb = boxes.function_boxes(fn, low)   # check_partition raises on a gap or an overlap
+        assert fb.unresolved == 0
+        assert fb.count("out of range") == 2 * len(fn.args)
+
+
+def test_check_partition_detects_a_gap(low):
+    fb = boxes.function_boxes(low.function("parr_ik_dopl"), low)
+    with pytest.raises(AssertionError, match="cover"):
+        boxes.check_partition(dataclasses.replace(fb, boxes=fb.boxes[1:]))
+
+
+@pytest.mark.parametrize("cc", [["gcc"], ["clang"], ["clang", "--target=thumbv7m-none-eabi", "-ffreestanding"]])
+def test_generated_c_builds_warning_free(low, tmp_path, cc):
+    if shutil.which(cc[0]) is None:
+        pytest.skip(f"{cc[0]} not installed")
+    src = _write(low, tmp_path)
+    subprocess.run([*cc, *WARN, "-O2", "-c", str(src), "-o", str(tmp_path / "k.o")], check=True)
+
+
+def test_misra_verdict_needs_a_record_for_every_advisory_finding():
+    devs = misra.deviations()
+    adv = misra.Finding("parr_kinematics.c", 1, "15.5", "Advisory", "")
+    req = misra.Finding("parr_kinematics.c", 1, "10.1", "Required", "")
+    other = misra.Finding("main.c", 1, "15.5", "Advisory", "")
+    failing, deviated = misra.verdict([adv, req, other], devs)
+    assert failing == [req, other] and deviated == {"15.5": 1}
+    assert misra.category("9.1") == "Mandatory" and misra.category("10.1") == "Required"
+
+
+@pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck not installed (scripts/install-deps.sh)")
+def test_generated_c_has_no_misra_finding_without_record(low, tmp_path):
+    src = _write(low, tmp_path)
+    failing, _ = misra.verdict(misra.run([src], [tmp_path]), misra.deviations())
+    assert failing == []
+
+
+def _eva(low: Lowered, fn: FunctionIR, tmp_path) -> eva.JobResult:
+    src = _write(low, tmp_path)
+    (job,) = driver.jobs(low, [boxes.function_boxes(fn, low)])
+    drv = tmp_path / "eva_drv.c"
+    drv.write_text(job.driver)
+    return eva.run_job(job.name, fn.name, [drv, src, f"-cpp-extra-args=-I{tmp_path}"], len(job.boxes),
+                       tmp_path / "drv.log")
+
+
+needs_frama_c = pytest.mark.skipif(shutil.which("frama-c") is None, reason="frama-c not installed")
+
+
+@needs_frama_c
+def test_eva_proves_parr_ik_dopl(low, tmp_path):
+    res = _eva(low, low.function("parr_ik_dopl"), tmp_path)
+    assert res.proven, res.alarms + res.unproven
+    assert res.properties["Assertions"][0] > 40
+
+
+@needs_frama_c
+def test_eva_catches_a_constant_that_overflows(low, tmp_path):
+    """A lowering bug: one Horner constant 4x too large while its claimed range stays: Eva must object."""
+    fn = low.function("parr_ik_dopl")
+    piece = fn.pieces[1]
+    k = next(i for i, op in enumerate(piece.ops) if op.kind == MULC)
+    ops = list(piece.ops)
+    ops[k] = dataclasses.replace(ops[k], const=ops[k].const * 4)
+    bad_fn = dataclasses.replace(fn, pieces=(fn.pieces[0], dataclasses.replace(piece, ops=tuple(ops)), *fn.pieces[2:]))
+    bad = dataclasses.replace(low, functions=tuple(bad_fn if f.name == fn.name else f for f in low.functions))
+    with pytest.raises(OverflowError, match="outside its claimed range"):
+        boxes.function_boxes(bad_fn, bad)    # the box search already sees it
+    one_box = boxes.FunctionBoxes(fn.name, fn.args, tuple(boxes.out_of_range_boxes(bad_fn, bad)) + tuple(
+        boxes.Box((p.lo_q,), (p.hi_q,), p.label) for p in bad_fn.pieces), 0)
+    src = _write(bad, tmp_path)
+    (job,) = driver.jobs(bad, [one_box])
+    (tmp_path / "eva_drv.c").write_text(job.driver)
+    res = eva.run_job(job.name, fn.name, [tmp_path / "eva_drv.c", src, f"-cpp-extra-args=-I{tmp_path}"],
+                      len(job.boxes), tmp_path / "drv.log")
+    assert not res.proven
+    assert any(ops[k].name in u.text for u in res.unproven + res.alarms)
