@@ -16,6 +16,7 @@ class InputError(ParrError):
         self.path = str(path)
         self.line = line
         self.field = field
+        self.message = message
         where = self.path
         if line is not None:
             where += f":{line}"

@@ -36,6 +36,7 @@ from parr_codegen.inputs.calibration import (
     MOTIONS,
     Calibration,
     ErrorPolynomial,
+    check_calibration,
 )
 from parr_codegen.inputs.robot import Robot
 
@@ -234,7 +235,10 @@ def diff_piece(old: Calibration, new: Calibration, motion: str, branch: str, pul
 
 
 def diff_calibrations(old: Calibration, new: Calibration, robot: Robot) -> CalibrationDiff:
-    """The full semantic diff; pure (no I/O), so the CLI and the tests share it."""
+    """The full semantic diff; pure (no I/O), so the CLI and the tests share it. Both calibrations must pass the
+    loader's rules for this robot (check_calibration), as for any other command."""
+    check_calibration(old, robot)
+    check_calibration(new, robot)
     ppm = robot.actuator.pulses_per_mm
     pieces = tuple(diff_piece(old, new, m, b, ppm) for m in MOTIONS for b in BRANCHES)
     axes = tuple(axis_max_change(old, new, robot, axis, b) for axis in AXIS_MOTIONS for b in BRANCHES)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from parr_codegen.calibration.measurements import Measurements
-from parr_codegen.inputs.calibration import BRANCHES, Calibration
+from parr_codegen.inputs.calibration import BRANCHES, Calibration, check_calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths
 
@@ -60,7 +60,10 @@ def reduction_pct(before: float, after: float) -> float:
 
 
 def validate(meas: Measurements, robot: Robot, cal: Calibration) -> tuple[BranchValidation, ...]:
-    """One BranchValidation per motion present and branch, in the order DO, PL, IN, EV and l1, l2."""
+    """One BranchValidation per motion present and branch, in the order DO, PL, IN, EV and l1, l2.
+
+    The calibration must pass the loader's rules for this robot (check_calibration), as for any other command."""
+    check_calibration(cal, robot)
     l_no_all = ik_lengths(robot, meas.alpha_deg, meas.beta_deg, meas.gamma_deg) - home_length(robot)
     out = []
     for motion in meas.motions_present():

@@ -36,7 +36,7 @@ def generate_command(
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
     rob = or_exit_2("generate", lambda: load_robot(robot))
-    cal = or_exit_2("generate", lambda: load_calibration(calibration))
+    cal = or_exit_2("generate", lambda: load_calibration(calibration, rob))
     low = or_exit_2("generate", lambda: design(rob, cal))
     command = regenerate_command(robot, calibration, out, numeric)
     files = or_exit_2("generate", lambda: generate(rob, cal, numeric, command=command, lowered=low))

@@ -37,7 +37,7 @@ def check_command(
     Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
     """
     rob = or_exit_2("check", lambda: load_robot(robot))
-    cal = or_exit_2("check", lambda: load_calibration(calibration))
+    cal = or_exit_2("check", lambda: load_calibration(calibration, rob))
     command = regenerate_command(robot, calibration, out, numeric)   # the banner generate writes, too
     result = or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric, command=command))
     sys.stdout.write(format_report(result))
@@ -68,8 +68,8 @@ def diff_command(
     """
     tol = or_exit_2("diff", lambda: _check_tolerance(tolerance_um))
     rob = or_exit_2("diff", lambda: load_robot(robot))
-    cal_old = or_exit_2("diff", lambda: load_calibration(old))
-    cal_new = or_exit_2("diff", lambda: load_calibration(new))
+    cal_old = or_exit_2("diff", lambda: load_calibration(old, rob))
+    cal_new = or_exit_2("diff", lambda: load_calibration(new, rob))
     result = diff_calibrations(cal_old, cal_new, rob)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
     if result.exceeds(tol):

@@ -19,7 +19,7 @@ from parr_codegen.fixedpoint.approx import second_derivative_bound
 from parr_codegen.fixedpoint.ir import Builder, Op
 from parr_codegen.fixedpoint.kernels import KernelInfo, normalize, poly_kernel, renormalize, sin_cos_deg
 from parr_codegen.fixedpoint.rules import frac_for_range
-from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial, check_calibration
 from parr_codegen.inputs.robot import AXES, Robot
 from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
 
@@ -198,8 +198,8 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     ranges = l_sq_range(robot, deriv)
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
     if s_lo <= 0:
-        raise GenerationError(f"{robot.source_name}: a leg length may reach zero inside the MAW "
-                              f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
+        raise robot.origin.error("geometry", f"a leg length may reach zero inside the MAW "
+                                             f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
@@ -251,13 +251,12 @@ def single_axis_spans(axis: str, cal: Calibration, limits_q: tuple[int, int]) ->
     for motion, (lo_q, hi_q) in ((neg_m, (limits_q[0], min(limits_q[1], -1))), (pos_m, (max(limits_q[0], 0), limits_q[1]))):
         if lo_q > hi_q:
             continue
-        dlo, dhi = cal.get(motion, "l1").domain_deg
-        if cal.get(motion, "l2").domain_deg != (dlo, dhi):
-            raise GenerationError(f"{motion}: l1 and l2 domains differ; one domain per motion is supported")
+        dlo, dhi = cal.get(motion, "l1").domain_deg   # one per motion: check_calibration proved l1's = l2's
         d_lo_q, d_hi_q = domain_q((dlo, dhi))
         in_lo, in_hi = max(lo_q, d_lo_q), min(hi_q, d_hi_q)
-        if in_lo > in_hi:
-            raise GenerationError(f"{motion} domain [{dlo}, {dhi}] lies outside the MAW")
+        if in_lo > in_hi:   # cannot happen after check_calibration (inside the MAW, wider than one angle step)
+            raise cal.error(cal.get(motion, "l1"), "domain_deg", f"domain [{dlo:g}, {dhi:g}] deg holds no angle of "
+                            f"the Q{ANGLE_FRAC_BITS} angle format inside the MAW")
         if lo_q < in_lo:
             spans.append(_Span(lo_q, in_lo - 1, motion, dlo))
         spans.append(_Span(in_lo, in_hi, motion, None))
@@ -363,7 +362,11 @@ def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: s
 # ---------------------------------------------------------------- all of it
 
 def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
-    """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError."""
+    """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError.
+
+    The calibration is checked against this robot first (the loader's rules, check_calibration): a calibration
+    loaded for another robot, or built in memory, gets the same checks as a file given to any command."""
+    check_calibration(cal, robot)
     try:
         return _lower(robot, cal, deriv)
     except (OverflowError, ValueError, ZeroDivisionError) as exc:

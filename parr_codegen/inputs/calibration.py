@@ -15,8 +15,9 @@ import numpy as np
 import tomli_w
 
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis
+from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.errors import InputError
-from parr_codegen.inputs.tomlio import TableReader, read_toml, sha256_hex
+from parr_codegen.inputs.tomlio import Origin, TableReader, read_toml_located, sha256_hex, user_key
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
 DEFAULT_CALIBRATION = Path(__file__).resolve().parent.parent / "data" / "calibration.toml"
@@ -28,6 +29,10 @@ MOTION_AXIS = {"DO": "alpha", "PL": "alpha", "IN": "beta", "EV": "beta"}
 MOTION_SIGN = {"DO": +1, "PL": -1, "IN": +1, "EV": -1}
 #: the two motions of each single-axis exercise: (theta >= 0 piece, theta < 0 piece)
 AXIS_MOTIONS = {"alpha": ("DO", "PL"), "beta": ("IN", "EV")}
+
+#: the narrowest domain accepted, degrees: far below any encoder's resolution, and wider than the generated code's
+#: angle step (2^-16 deg), so that every domain contains at least one input the firmware treats as inside it
+MIN_DOMAIN_DEG = 1e-3
 
 _POLY_KEYS = {"motion", "branch", "equation", "coefficients", "domain_deg", "domain_assumed", "note", "n_points", "fit"}
 
@@ -68,11 +73,22 @@ class Calibration:
     sha256: str = ""
     #: direction-aware actuator models (one per leg, l1 then l2), empty for a paper-model calibration
     actuators: tuple[ActuatorHysteresis, ...] = ()
+    #: the file and the line of each key (polynomials[i] is the file's polynomial[i]), for errors found later
+    origin: Origin = field(default_factory=lambda: Origin(Path("calibration.toml")), compare=False, hash=False,
+                           repr=False)
 
     @property
     def model(self) -> str:
         """'actuator' when the file carries PI actuator models, else 'paper' (per-motion polynomials only)."""
         return "actuator" if self.actuators else "paper"
+
+    def key(self, p: ErrorPolynomial) -> str:
+        """The polynomial's table in the file (0-based internal path; messages show it 1-based)."""
+        return f"polynomial[{self.polynomials.index(p)}]"
+
+    def error(self, p: ErrorPolynomial, name: str, message: str) -> InputError:
+        """An InputError at key `name` of polynomial p, naming its motion and branch as well."""
+        return self.origin.error(f"{self.key(p)}.{name}", f"{p.motion} {p.branch}: {message}")
 
     def get(self, motion: str, branch: str) -> ErrorPolynomial:
         for p in self.polynomials:
@@ -95,56 +111,114 @@ class Calibration:
         return zlib.crc32(bytes(blob)) & 0xFFFFFFFF
 
 
-def _check_domain(path: Path, key: str, motion: str, domain: tuple[float, float]) -> None:
-    lo, hi = domain
+def max_abs(p: ErrorPolynomial, lo: float, hi: float) -> tuple[float, float]:
+    """max |p| on [lo, hi] and an angle where it is reached: exact, from the ends and the real critical points."""
+    c = np.asarray(p.coefficients, dtype=float)
+    candidates = [lo, hi]
+    if c.size > 2:
+        with np.errstate(all="ignore"):
+            roots = np.roots(np.polyder(c))
+        candidates += [float(r.real) for r in roots if abs(r.imag) <= 1e-9 * max(1.0, abs(r)) and lo < r.real < hi]
+    with np.errstate(all="ignore"):
+        values = np.abs(np.polyval(c, np.asarray(candidates)))
+    if not np.all(np.isfinite(values)):
+        k = int(np.argmin(np.isfinite(values)))
+        return float("inf"), candidates[k]
+    k = int(np.argmax(values))
+    return float(values[k]), candidates[k]
+
+
+def _check_polynomial(cal: Calibration, p: ErrorPolynomial, robot: Robot) -> None:
+    """One polynomial against the robot: a domain inside the MAW on its motion's side, a correction < the stroke."""
+    lo, hi = p.domain_deg
     if not lo < hi:
-        raise InputError(path, f"domain must satisfy min < max, got [{lo}, {hi}]", field=key)
-    sign = MOTION_SIGN[motion]
+        raise cal.error(p, "domain_deg", f"domain must satisfy min < max, got [{lo:g}, {hi:g}] deg")
+    if hi - lo < MIN_DOMAIN_DEG:
+        raise cal.error(p, "domain_deg", f"domain [{lo:g}, {hi:g}] deg is narrower than {MIN_DOMAIN_DEG:g} deg")
+    sign, axis = MOTION_SIGN[p.motion], MOTION_AXIS[p.motion]
     if (sign > 0 and lo < 0) or (sign < 0 and hi > 0):
         side = ">= 0" if sign > 0 else "<= 0"
-        raise InputError(path, f"{motion} angles are {side}; domain [{lo}, {hi}] crosses neutral", field=key)
+        raise cal.error(p, "domain_deg", f"{p.motion} angles are {side} ({axis}); domain [{lo:g}, {hi:g}] deg "
+                                         "crosses neutral")
+    m_lo, m_hi = robot.limit(axis)
+    if lo < m_lo or hi > m_hi:
+        raise cal.error(p, "domain_deg", f"domain [{lo:g}, {hi:g}] deg leaves the MAW of {axis}, [{m_lo:g}, "
+                                         f"{m_hi:g}] deg ({robot.source_name}): a correction is never evaluated "
+                                         "outside the workspace")
+    stroke = robot.actuator.stroke_mm
+    worst, at = max_abs(p, lo, hi)
+    if not worst <= stroke:
+        raise cal.error(p, "coefficients", f"|dl| reaches {worst:g} mm at {at:g} deg inside the domain, more than "
+                                           f"the whole actuator stroke ({stroke:g} mm, {robot.source_name}): not a "
+                                           "length correction")
 
 
-def load_calibration(path: str | Path = DEFAULT_CALIBRATION) -> Calibration:
-    """Load and validate; every motion/branch pair must appear exactly once."""
+def check_calibration(cal: Calibration, robot: Robot) -> None:
+    """The semantic rules every command applies to a calibration (one place, so all accept and refuse alike).
+
+    Each polynomial: min < max, at least MIN_DOMAIN_DEG wide, on its motion's side of neutral (DO/IN >= 0,
+    PL/EV <= 0; touching 0 is allowed), inside the robot's MAW of its axis (inclusive), and |dl| at most the
+    actuator stroke over the domain. Each motion: l1 and l2 share one domain (the firmware has one per motion).
+    Every motion/branch pair once. A violation is an InputError naming the file, the line and the key.
+    """
+    seen: dict[tuple[str, str], ErrorPolynomial] = {}
+    for p in cal.polynomials:
+        if (p.motion, p.branch) in seen:
+            first = cal.key(seen[(p.motion, p.branch)])
+            raise cal.error(p, "branch", f"given more than once (first as {user_key(first)})")
+        seen[(p.motion, p.branch)] = p
+        _check_polynomial(cal, p, robot)
+    for m in MOTIONS:
+        for b in BRANCHES:
+            if (m, b) not in seen:
+                raise cal.origin.error("polynomial", f"the polynomial for motion {m}, branch {b} is missing")
+    for m in MOTIONS:
+        p1, p2 = cal.get(m, "l1"), cal.get(m, "l2")
+        if p1.domain_deg != p2.domain_deg:
+            later, other = (p2, p1) if cal.polynomials.index(p2) > cal.polynomials.index(p1) else (p1, p2)
+            line = cal.origin.line(f"{cal.key(other)}.domain_deg")
+            raise cal.error(later, "domain_deg", f"domain [{later.domain_deg[0]:g}, {later.domain_deg[1]:g}] deg "
+                            f"differs from {m} {other.branch}'s [{other.domain_deg[0]:g}, {other.domain_deg[1]:g}] "
+                            f"deg ({user_key(cal.key(other))}.domain_deg{f', line {line}' if line else ''}): the "
+                            "firmware has one domain per motion, give l1 and l2 the same one")
+
+
+def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None = None) -> Calibration:
+    """Load and validate against a robot (the bundled one when None): structure here, semantics in
+    check_calibration. Every command loads its calibration through this function with its --robot."""
     p = Path(path)
-    doc, raw = read_toml(p)
-    root = TableReader(p, doc)
+    doc, raw, origin = read_toml_located(p)
+    root = TableReader(p, doc, origin=origin)
     root.reject_unknown({"schema", "description", "source", "polynomial"})
     schema = root.string("schema")
     if schema != CALIBRATION_SCHEMA:
-        raise InputError(p, f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r})", field="schema")
+        raise root.error("schema", f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r})")
     items = root.raw("polynomial")
     if not isinstance(items, list):
-        raise InputError(p, "expected an array of tables [[polynomial]]", field="polynomial")
+        raise root.error("polynomial", "expected an array of tables [[polynomial]]")
     polys: list[ErrorPolynomial] = []
     for i, item in enumerate(items):
-        t = TableReader(p, item, f"polynomial[{i}]")
+        t = TableReader(p, item, f"polynomial[{i}]", origin)
         t.reject_unknown(_POLY_KEYS)
         motion, branch = t.string("motion"), t.string("branch")
         if motion not in MOTIONS:
-            raise InputError(p, f"unknown motion {motion!r} (expected one of {', '.join(MOTIONS)})", field=t.key("motion"))
+            raise t.error("motion", f"unknown motion {motion!r} (expected one of {', '.join(MOTIONS)})")
         if branch not in BRANCHES:
-            raise InputError(p, f"unknown branch {branch!r} (expected l1 or l2)", field=t.key("branch"))
+            raise t.error("branch", f"unknown branch {branch!r} (expected l1 or l2)")
         coeffs = t.numbers("coefficients", min_length=1)
         domain = t.numbers("domain_deg", length=2)
-        _check_domain(p, t.key("domain_deg"), motion, (domain[0], domain[1]))
         n_points = t.integer("n_points", minimum=1) if t.has("n_points") else None
         fit = t.raw("fit") if t.has("fit") else {}
         if not isinstance(fit, dict):
-            raise InputError(p, "expected a table", field=t.key("fit"))
+            raise t.error("fit", "expected a table")
         polys.append(ErrorPolynomial(motion, branch, coeffs, (domain[0], domain[1]), t.boolean("domain_assumed", False),
                                      t.string("equation", ""), t.string("note", ""), n_points, fit))
-    seen = [(q.motion, q.branch) for q in polys]
-    for m in MOTIONS:
-        for b in BRANCHES:
-            if seen.count((m, b)) != 1:
-                what = "missing" if (m, b) not in seen else "given more than once"
-                raise InputError(p, f"polynomial for motion {m}, branch {b} is {what}", field="polynomial")
     source = root.raw("source") if root.has("source") else {}
     if not isinstance(source, dict):
-        raise InputError(p, "expected a table", field="source")
-    return Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw))
+        raise root.error("source", "expected a table")
+    cal = Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), origin=origin)
+    check_calibration(cal, robot if robot is not None else load_robot())
+    return cal
 
 
 def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:

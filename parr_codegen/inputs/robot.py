@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from parr_codegen.errors import InputError
-from parr_codegen.inputs.tomlio import TableReader, read_toml, sha256_hex
+from parr_codegen.inputs.tomlio import Origin, TableReader, read_toml_located, sha256_hex
 
 ROBOT_SCHEMA = "parr-robot/1"
 DEFAULT_ROBOT = Path(__file__).resolve().parent.parent / "data" / "robot.toml"
@@ -38,6 +37,8 @@ class Robot:
     actuator: Actuator
     source_name: str = "robot.toml"
     sha256: str = ""
+    #: the file and the line of each key, so that a later check (a generated constant) can point at its input
+    origin: Origin = field(default_factory=lambda: Origin(Path("robot.toml")), compare=False, hash=False, repr=False)
 
     def limit(self, axis: str) -> tuple[float, float]:
         return self.limits_deg[axis]
@@ -45,12 +46,12 @@ class Robot:
 
 def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
     """Load and validate a robot file; any defect raises InputError naming the file and key."""
-    doc, raw = read_toml(path)
-    root = TableReader(path, doc)
+    doc, raw, origin = read_toml_located(path)
+    root = TableReader(path, doc, origin=origin)
     root.reject_unknown({"schema", "name", "geometry", "limits_deg", "actuator"})
     schema = root.string("schema")
     if schema != ROBOT_SCHEMA:
-        raise InputError(path, f"unsupported schema {schema!r} (expected {ROBOT_SCHEMA!r})", field="schema")
+        raise root.error("schema", f"unsupported schema {schema!r} (expected {ROBOT_SCHEMA!r})")
     geo = root.sub("geometry")
     geo.reject_unknown({"r_M", "B1", "B2", "A1", "A2"})
     lim = root.sub("limits_deg")
@@ -59,8 +60,8 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
     for axis in AXES:
         lo, hi = lim.numbers(axis, length=2)
         if not (-90.0 < lo <= 0.0 <= hi < 90.0 and lo < hi):
-            raise InputError(path, f"limits must satisfy -90 < min <= 0 <= max < 90 (the home pose lies in the "
-                                   f"MAW), got [{lo}, {hi}]", field=f"limits_deg.{axis}")
+            raise lim.error(axis, f"limits must satisfy -90 < min <= 0 <= max < 90 (the home pose lies in the "
+                                  f"MAW), got [{lo}, {hi}]")
         limits[axis] = (lo, hi)
     act = root.sub("actuator")
     act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step"})
@@ -71,4 +72,5 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
         return (x, y, z)
 
     return Robot(name=root.string("name"), r_M=vec("r_M"), B=(vec("B1"), vec("B2")), A=(vec("A1"), vec("A2")),
-                 limits_deg=limits, actuator=actuator, source_name=Path(path).name, sha256=sha256_hex(raw))
+                 limits_deg=limits, actuator=actuator, source_name=Path(path).name, sha256=sha256_hex(raw),
+                 origin=origin)

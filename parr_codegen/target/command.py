@@ -50,7 +50,7 @@ def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAU
           ) -> None:
     """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT."""
     rob = or_exit_2("bench", lambda: load_robot(robot))
-    cal = or_exit_2("bench", lambda: load_calibration(calibration))
+    cal = or_exit_2("bench", lambda: load_calibration(calibration, rob))
     with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:
         work = Path(tmp)
         reports = or_exit_2("bench", lambda: run_bench(_generate_into(rob, cal), rob, cal, work, points,

@@ -96,7 +96,7 @@ def test_order_change_aligns_powers(cal: Calibration, robot: Robot) -> None:
 def test_domain_shrink_moves_the_held_region(cal: Calibration, robot: Robot) -> None:
     """Same polynomial, DO domain 0..10: no change on the common domain, but beyond 10 deg the new
     calibration holds dl(10) where the old one followed the polynomial up to 14.481 and held from there."""
-    new = with_poly(cal, "DO", "l1", domain_deg=(0.0, 10.0))
+    new = with_poly(with_poly(cal, "DO", "l1", domain_deg=(0.0, 10.0)), "DO", "l2", domain_deg=(0.0, 10.0))
     d = diff_calibrations(cal, new, robot)
     pd = piece(d, "DO", "l1")
     assert pd.changed and pd.coefficients == ()
@@ -104,9 +104,9 @@ def test_domain_shrink_moves_the_held_region(cal: Calibration, robot: Robot) -> 
     coeffs = cal.get("DO", "l1").coefficients
     t = np.linspace(0.0, 30.0, 3_000_001)          # 1e-5 deg: a scan 1000x denser than the module's grid
     brute = np.max(np.abs(np.polyval(coeffs, np.clip(t, 0.0, DO_EDGE)) - np.polyval(coeffs, np.clip(t, 0.0, 10.0))))
-    got = axis(d, "alpha", "l1").max_change.mm
-    assert brute - 1e-12 <= got <= brute + 1e-6
-    assert axis(d, "alpha", "l2").max_change.mm == 0.0
+    for branch in ("l1", "l2"):       # DO's two branches share one polynomial, so also one domain
+        got = axis(d, "alpha", branch).max_change.mm
+        assert brute - 1e-12 <= got <= brute + 1e-6
 
 
 def test_pl_change_peaking_at_neutral_uses_the_limit_from_below(cal: Calibration, robot: Robot) -> None:
@@ -131,8 +131,8 @@ def new_dl_at_zero_unchanged(old: Calibration, new: Calibration) -> bool:
 
 
 def test_disjoint_domains_have_no_common_domain_but_still_gate(cal: Calibration, robot: Robot) -> None:
-    old = with_poly(cal, "IN", "l1", domain_deg=(0.0, 5.0))
-    new = with_poly(cal, "IN", "l1", domain_deg=(6.0, DO_EDGE))
+    old = with_poly(with_poly(cal, "IN", "l1", domain_deg=(0.0, 5.0)), "IN", "l2", domain_deg=(0.0, 5.0))
+    new = with_poly(with_poly(cal, "IN", "l1", domain_deg=(6.0, DO_EDGE)), "IN", "l2", domain_deg=(6.0, DO_EDGE))
     d = diff_calibrations(old, new, robot)
     pd = piece(d, "IN", "l1")
     assert pd.common_domain is None and pd.max_change is None

@@ -39,7 +39,7 @@ def test_bad_robot_exits_2_and_writes_nothing(tmp_path):
     (out / "parr_kinematics.h").write_text("previous\n")
     r = cli("generate", "--robot", str(bad), "--out", str(out))
     assert r.returncode == 2
-    assert "robot.toml" in r.stderr and "geometry.B1[1]" in r.stderr
+    assert "robot.toml" in r.stderr and "robot.toml:11: field 'geometry.B1[2]'" in r.stderr
     assert sorted(p.name for p in out.iterdir()) == ["parr_kinematics.h"]
     assert (out / "parr_kinematics.h").read_text() == "previous\n"
 

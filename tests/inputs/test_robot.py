@@ -23,8 +23,8 @@ def _variant(tmp_path, old: str, new: str):
 
 @pytest.mark.parametrize("old, new, field, words", [
     ("B1 = [120.0, 110.0, -4.5]\n", "", "geometry.B1", "missing key"),
-    ("A2 = [-175.0, 80.0, -406.0]", 'A2 = [-175.0, "80", -406.0]', "geometry.A2[1]", "expected a number"),
-    ("A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, nan, -406.0]", "geometry.A1[1]", "finite"),
+    ("A2 = [-175.0, 80.0, -406.0]", 'A2 = [-175.0, "80", -406.0]', "geometry.A2[2]", "expected a number"),
+    ("A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, nan, -406.0]", "geometry.A1[2]", "finite"),
     ("r_M = [0.0, 0.0, 0.0]", "r_M = [0.0, 0.0]", "geometry.r_M", "expected 3 numbers"),
     ("stroke_mm = 150.0", "stroke_mm = inf", "actuator.stroke_mm", "finite"),
     ("pulses_per_step = 100", "pulses_per_step = 1.5", "actuator.pulses_per_step", "integer"),
