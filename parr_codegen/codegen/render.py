@@ -16,9 +16,11 @@ import jinja2
 
 from parr_codegen import __version__, templating
 from parr_codegen.codegen.lowering import FunctionIR, Lowered, Piece, domain_q
+from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.ir import ADD, ADDC, MUL, MULC, OFFSET, SCALE, SUB, Op
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.tomlio import Origin
 
 HEADER = "parr_kinematics.h"
 SOURCE = "parr_kinematics.c"
@@ -60,8 +62,23 @@ def environment() -> jinja2.Environment:
 
 # ---------------------------------------------------------------- ops -> C
 
-def _c_int(v: int) -> str:
-    return f"INT32_C({v})" if v >= -(2**31) + 1 else "INT32_MIN"
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+
+
+def _fits_int32(v: int, what: str, source: tuple[Origin, str] | None) -> int:
+    """Every integer constant of the generated C passes here: it fits int32_t, or generation fails naming the
+    input key it comes from (source = where that key is), so no constant is ever truncated or retyped."""
+    if INT32_MIN <= v <= INT32_MAX:
+        return v
+    message = f"{what} = {v} does not fit int32_t [{INT32_MIN}, {INT32_MAX}]"
+    if source is not None:
+        raise source[0].error(source[1], message)
+    raise GenerationError(message)
+
+
+def _c_int(v: int, what: str = "an integer constant", source: tuple[Origin, str] | None = None) -> str:
+    v = _fits_int32(v, what, source)
+    return f"INT32_C({v})" if v > INT32_MIN else "INT32_MIN"
 
 
 def op_expression(op: Op) -> str:
@@ -155,29 +172,42 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
     af, lf = low.angle_frac, low.length_frac
     lsb = 2.0**-af
     limits = []
+    def macro(name: str, value: int, origin: Origin, key: str) -> str:
+        return _c_int(value, name, (origin, key))
+
     for ax in ("alpha", "beta", "gamma"):
         lo, hi = low.limits_q[ax]
-        limits.append({"name": f"PARR_{ax.upper()}_MIN", "value": _c_int(lo), "comment": f"{lo * lsb:g} deg"})
-        limits.append({"name": f"PARR_{ax.upper()}_MAX", "value": _c_int(hi), "comment": f"{hi * lsb:g} deg"})
+        for end, q, k in (("MIN", lo, 0), ("MAX", hi, 1)):
+            name = f"PARR_{ax.upper()}_{end}"
+            limits.append({"name": name, "value": macro(name, q, robot.origin, f"limits_deg.{ax}[{k}]"),
+                           "comment": f"{q * lsb:g} deg"})
     domains = []
     for motions in AXIS_MOTIONS.values():
         for motion in motions:
             p = cal.get(motion, "l1")
-            d_lo, d_hi = p.domain_deg
             q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
             note = " (assumed)" if p.domain_assumed else ""
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
+            for end, q, k in (("MIN", q_lo, 0), ("MAX", q_hi, 1)):
+                name = f"PARR_{motion}_DOMAIN_{end}"
+                domains.append({"name": name, "value": macro(name, q, cal.origin, f"{cal.key(p)}.domain_deg[{k}]"),
+                                "comment": f"{p.domain_deg[k]:g} deg{note}"})
     act = robot.actuator
+    length_format = f"mm * 2^{lf}, the length format"
     funcs = [function_view(f, low) for f in low.functions]
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
-        "angle_frac": af, "length_frac": lf, "l0": _c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
+        "angle_frac": af, "length_frac": lf, "l0_mm": f"{low.l0:.6f}",
+        "l0": macro(f"PARR_L0 ({low.l0:g} {length_format})", low.l0_q, robot.origin, "geometry"),
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
         "limits": limits, "domains": domains, "functions": funcs,
-        "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
-        "step_length": _c_int(round(act.mm_per_step * 2**lf)), "stroke_length": _c_int(round(act.stroke_mm * 2**lf)),
+        "pulses_per_step": _fits_int32(act.pulses_per_step, "PARR_PULSES_PER_STEP",
+                                       (robot.origin, "actuator.pulses_per_step")),
+        "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
+        "step_length": macro(f"PARR_STEP_LENGTH ({act.mm_per_step:g} {length_format})",
+                             round(act.mm_per_step * 2**lf), robot.origin, "actuator.mm_per_step"),
+        "stroke_length": macro(f"PARR_STROKE_LENGTH ({act.stroke_mm:g} {length_format})",
+                               round(act.stroke_mm * 2**lf), robot.origin, "actuator.stroke_mm"),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
     }
 
