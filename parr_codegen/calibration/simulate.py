@@ -27,8 +27,11 @@ from parr_codegen.kinematics.reference import home_length, ik_lengths
 
 T = TypeVar("T", float, np.ndarray)
 
-#: nominal angle each motion is stepped towards (deg); inside the MAW with margin, like Table 8's 14.5 deg
-STOP_DEG = {"DO": 15.0, "PL": -15.0, "IN": 15.0, "EV": -15.0}
+#: the farthest nominal angle a motion is stepped to (deg), like Table 8's 14.5 deg; see stop_deg()
+STOP_DEG_MAX = 15.0
+#: the share of the robot's MAW (on the motion's side) a motion may use: the true robot (machining errors, actuator
+#: gain up to 5 %, backlash, noise) reaches further than the nominal angle, and its pose must stay inside the MAW
+STOP_MAW_FRACTION = 0.8
 #: the actuator stepped 1.875 mm at a time: the one that moves most in that motion (index into l1, l2)
 LEADER = {"DO": 0, "PL": 0, "IN": 1, "EV": 0}
 ANGLE_DECIMALS = 3
@@ -40,10 +43,19 @@ MAX_NOISE_MM = 1.0
 #: Newton steps allowed to settle the platform, and the step size (deg) that counts as converged
 SETTLE_ITERATIONS = 30
 SETTLE_TOLERANCE_DEG = 1e-12
+#: Newton steps allowed to find the nominal angle of a stroke (a smooth monotone map: 5-6 steps suffice)
+NOMINAL_ITERATIONS = 50
 
 
 class SimulationError(ParrError):
     """The simulated platform cannot settle inside the MAW (too much noise, or an unreachable command)."""
+
+
+def stop_deg(robot: Robot, motion: str) -> float:
+    """The nominal angle a motion is stepped towards: STOP_DEG_MAX, or less inside a smaller MAW (sign = motion's)."""
+    lo, hi = robot.limit(MOTION_AXIS[motion])
+    room = hi if MOTION_SIGN[motion] > 0 else -lo
+    return MOTION_SIGN[motion] * min(STOP_DEG_MAX, STOP_MAW_FRACTION * room)
 
 
 def single_axis_pose(motion: str, theta: T) -> tuple[T, T]:
@@ -82,7 +94,7 @@ class SimulatedRobot:
 
     def direction(self, motion: str, branch: int) -> int:
         """Whether a branch extends (+1) or retracts (-1) during a motion, from the nominal IK."""
-        return 1 if _stroke(self.nominal, motion, STOP_DEG[motion])[branch] > 0 else -1
+        return 1 if _stroke(self.nominal, motion, stop_deg(self.nominal, motion))[branch] > 0 else -1
 
     def true_error(self, motion: str, branch: int, theta_deg: np.ndarray) -> np.ndarray:
         """The injected length error of a single-axis pose (what the firmware corrects): see true_error_at."""
@@ -124,14 +136,19 @@ def make_robot(nominal: Robot, seed: int, noise_mm: float = DEFAULT_NOISE_MM, ge
 def _nominal_angle(robot: Robot, motion: str, branch: int, stroke: float) -> float:
     """The single-axis angle at which the nominal branch has this stroke (Newton: the map is smooth, monotone)."""
     theta = 0.0
-    for _ in range(50):
+    for _ in range(NOMINAL_ITERATIONS):
         f = float(_stroke(robot, motion, theta)[branch]) - stroke
         slope = float(_stroke(robot, motion, theta + 1e-6)[branch] - _stroke(robot, motion, theta - 1e-6)[branch]) / 2e-6
-        step = f / slope
+        step = f / slope if slope != 0 else float("nan")
         theta -= step
+        if not np.isfinite(theta):
+            raise SimulationError(f"{robot.source_name}: no nominal {motion} angle gives an l{branch + 1} stroke of "
+                                  f"{stroke:g} mm (Newton reached a non-finite angle: the leg does not move with "
+                                  "this motion)")
         if abs(step) < 1e-12:
-            break
-    return theta
+            return theta
+    raise SimulationError(f"{robot.source_name}: the nominal {motion} angle of an l{branch + 1} stroke of {stroke:g} mm "
+                          f"did not converge in {NOMINAL_ITERATIONS} Newton steps")
 
 
 def _stroke(robot: Robot, motion: str, theta: float) -> np.ndarray:
@@ -140,21 +157,31 @@ def _stroke(robot: Robot, motion: str, theta: float) -> np.ndarray:
 
 
 def commands(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:
-    """The commanded (l1, l2) strokes of one pass, step by step, until the nominal pose passes STOP_DEG."""
+    """The commanded (l1, l2) strokes of one pass, step by step, until the nominal pose passes stop_deg().
+
+    At most stroke / step steps: the leading actuator cannot travel further, so the loop is bounded even for a
+    robot whose nominal angle never reaches the stop; no step at all is an error naming the robot file's limits.
+    """
     lead = LEADER[motion]
+    robot = sim.nominal
+    stop = stop_deg(robot, motion)
     d = sim.direction(motion, lead)
-    step = sim.nominal.actuator.mm_per_step
-    ppm = sim.nominal.actuator.pulses_per_mm
+    step = robot.actuator.mm_per_step
+    ppm = robot.actuator.pulses_per_mm
     out: list[tuple[float, float]] = []
-    k = 1
-    while True:
+    for k in range(1, int(robot.actuator.stroke_mm // step) + 1):
         c_lead = d * k * step
-        theta = _nominal_angle(sim.nominal, motion, lead, c_lead)
-        if abs(theta) > abs(STOP_DEG[motion]):
-            return out
-        c_other = round(float(_stroke(sim.nominal, motion, theta)[1 - lead]) * ppm) / ppm
+        theta = _nominal_angle(robot, motion, lead, c_lead)
+        if abs(theta) > abs(stop):
+            break
+        c_other = round(float(_stroke(robot, motion, theta)[1 - lead]) * ppm) / ppm
         out.append((c_lead, c_other) if lead == 0 else (c_other, c_lead))
-        k += 1
+    if not out:
+        axis = MOTION_AXIS[motion]
+        raise robot.origin.error(f"limits_deg.{axis}", f"the MAW of {axis}, {list(robot.limit(axis))} deg, leaves "
+                                 f"{motion} no room for one {step:g} mm actuator step within {stop:g} deg "
+                                 f"({STOP_MAW_FRACTION:g} of the MAW on that side): nothing to simulate")
+    return out
 
 
 def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float]) -> tuple[float, float]:
@@ -175,7 +202,8 @@ def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float]) -> tup
             step = np.linalg.solve(J, f) if np.all(np.isfinite(J)) else np.full(2, np.nan)
         x = x - step
         if not np.all(np.isfinite(x)):
-            break
+            raise SimulationError(f"the platform does not settle for leg lengths {_mm(lengths)} mm (Newton reached "
+                                  "a non-finite pose: the lengths are not finite, or no pose has them)")
         if np.max(np.abs(step)) < SETTLE_TOLERANCE_DEG:
             return _inside_maw(robot, float(x[0]), float(x[1]), lengths)
     raise SimulationError(f"the platform does not settle for leg lengths {_mm(lengths)} mm (Newton did not converge "
@@ -224,8 +252,9 @@ def _settle_step(sim: SimulatedRobot, reached: np.ndarray, guess: tuple[float, f
     try:
         return settle(sim.true, reached, guess)
     except SimulationError as exc:
-        raise SimulationError(f"seed {sim.seed}, {where}: {exc} (with --noise-mm {sim.noise_mm:g}: lower the "
-                              "noise)") from exc
+        hint = ("without noise: the injected machining and actuator errors alone carry the platform there"
+                if sim.noise_mm == 0 else f"with --noise-mm {sim.noise_mm:g}: lower the noise")
+        raise SimulationError(f"seed {sim.seed}, {where}: {exc} ({hint})") from exc
 
 
 def _signed(value: float, motion: str, axis: str) -> float:

@@ -84,11 +84,14 @@ def test_settle_refuses_lengths_it_cannot_reach_inside_the_maw() -> None:
     outside = ik_lengths(sim.true, 0.0, -26.0)               # beta beyond the MAW's -22 deg
     with pytest.raises(SimulationError, match=r"beta = -26\.000 deg, outside the MAW \[-22, 22\] deg"):
         settle(sim.true, outside, (0.0, 0.0))
-    with pytest.raises(SimulationError, match="does not settle.*did not converge in 30 steps"):
+    with pytest.raises(SimulationError, match="does not settle.*non-finite pose"):
         settle(sim.true, np.array([np.nan, 400.0]), (0.0, 0.0))
+    with pytest.raises(SimulationError, match=r"does not settle for leg lengths \(1000\.0000, 1000\.0000\) mm "
+                                              "\\(Newton did not converge in 30 steps\\)"):
+        settle(sim.true, np.array([1000.0, 1000.0]), (0.0, 0.0))   # longer than any pose: Newton wanders
 
 
-@pytest.mark.parametrize("noise_mm, words", [(100.0, "outside the MAW"), (float("nan"), "does not settle")])
+@pytest.mark.parametrize("noise_mm, words", [(100.0, "outside the MAW"), (float("nan"), "does not settle.*non-finite")])
 def test_measure_names_the_step_whose_noise_breaks_the_experiment(noise_mm: float, words: str) -> None:
     with pytest.raises(SimulationError, match=rf"seed 0, DO pass 1, step 1: .*{words}.*--noise-mm"):
         measure(make_robot(ROBOT, 0, noise_mm=noise_mm), passes=1)
