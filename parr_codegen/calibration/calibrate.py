@@ -244,8 +244,14 @@ def calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions = Calibra
     steps = steps_at_zero(draft)
     description = f"Calibration fitted by parr-codegen calibrate from {meas.path.name} ({len(meas)} rows)"
     cal = Calibration(tuple(polys), description, _source(meas, robot, opts, steps))
-    warnings = off_axis_warnings(meas) + neutral_gap_warnings(meas) + step_warnings(steps, robot)
+    warnings = measurement_warnings(meas) + step_warnings(steps, robot)
     return CalibrationResult(cal, fits, steps, warnings)
+
+
+def measurement_warnings(meas: Measurements) -> tuple[str, ...]:
+    """The warnings about the measurements themselves, known before any fit: the CLI prints them also when the
+    fit then fails, since they often explain why (off-axis rows, a gap at neutral, rows given twice)."""
+    return meas.warnings + off_axis_warnings(meas) + neutral_gap_warnings(meas)
 
 
 def header_comment(meas: Measurements) -> str:

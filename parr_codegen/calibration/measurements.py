@@ -46,6 +46,7 @@ class Measurements:
     lines: tuple[int, ...]          # 1-based line number of each row in the file
     header_line: int
     stroke_columns: tuple[str, str]  # the columns the strokes came from (for error messages)
+    warnings: tuple[str, ...] = ()   # what a user should know but that does not stop the run (rows given twice)
 
     def __len__(self) -> int:
         return len(self.motion)
@@ -90,11 +91,22 @@ def _records(path: Path, text: str) -> list[tuple[int, list[str]]]:
     return out
 
 
+def _separator_hint(cells: list[str]) -> str:
+    """A hint when the cells look separated by ';' or a tab (a spreadsheet's export), not by commas."""
+    text = ",".join(cells)
+    for sep, name in ((";", "';'"), ("\t", "a tab")):
+        if sep in text:
+            return (f" (the line seems to use {name} as the separator: the measurement file is comma-separated; "
+                    "export it as CSV with ',' between the cells and '.' as the decimal point)")
+    return ""
+
+
 def _check_header(path: Path, line: int, header: list[str]) -> tuple[str, str]:
     """Validate the column names; return the pair of stroke columns in use."""
     for name in header:
         if name not in KNOWN_COLUMNS:
-            raise InputError(path, f"unknown column (known: {', '.join(KNOWN_COLUMNS)})", line=line, field=name or "<empty>")
+            raise InputError(path, f"unknown column (known: {', '.join(KNOWN_COLUMNS)}){_separator_hint(header)}",
+                             line=line, field=name or "<empty>")
         if header.count(name) > 1:
             raise InputError(path, "column given more than once", line=line, field=name)
     for name in REQUIRED_COLUMNS:
@@ -149,10 +161,13 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     angles_all: dict[str, list[float]] = {c: [] for c in ANGLE_COLUMNS}
     strokes: list[tuple[float, float]] = []
     lines: list[int] = []
+    seen: dict[tuple[object, ...], int] = {}
+    duplicates: list[tuple[int, int]] = []     # (line, the earlier line it repeats)
     for line, cells in records[1:]:
         if len(cells) != len(header):
             column = header[len(cells)] if len(cells) < len(header) else "<extra>"
-            raise InputError(p, f"expected {len(header)} cells, got {len(cells)}", line=line, field=column)
+            raise InputError(p, f"expected {len(header)} cells, got {len(cells)}{_separator_hint(cells)}", line=line,
+                             field=column)
         row = dict(zip(header, cells))
         motion = row["motion"]
         if motion not in MOTIONS:
@@ -164,6 +179,10 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
             if abs(value) > robot.actuator.stroke_mm:
                 raise InputError(p, f"stroke {value:g} mm exceeds the actuator stroke {robot.actuator.stroke_mm:g} mm",
                                  line=line, field=column)
+        row_key = (motion, *(angles[c] for c in ANGLE_COLUMNS), *pair)
+        if row_key in seen:
+            duplicates.append((line, seen[row_key]))
+        seen.setdefault(row_key, line)
         motions.append(motion)
         for c in ANGLE_COLUMNS:
             angles_all[c].append(angles[c])
@@ -171,7 +190,23 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
         lines.append(line)
     return Measurements(p, sha256_hex(raw), tuple(motions), np.array(angles_all["alpha_deg"]),
                         np.array(angles_all["beta_deg"]), np.array(angles_all["gamma_deg"]),
-                        np.array(strokes, dtype=float).reshape(-1, 2), tuple(lines), header_line, stroke_cols)
+                        np.array(strokes, dtype=float).reshape(-1, 2), tuple(lines), header_line, stroke_cols,
+                        _duplicate_warnings(p, duplicates))
+
+
+def _duplicate_warnings(path: Path, duplicates: list[tuple[int, int]]) -> tuple[str, ...]:
+    """One warning for rows that repeat an earlier row in every value: a row pasted twice counts twice in a fit.
+
+    (Repeated passes of a noise-free experiment also repeat rows; then the warning is expected and harmless.)"""
+    if not duplicates:
+        return ()
+    line, first = duplicates[0]
+    more = ""
+    if len(duplicates) > 1:
+        shown = ", ".join(str(d[0]) for d in duplicates[1:6]) + (", ..." if len(duplicates) > 6 else "")
+        more = f"; {len(duplicates) - 1} more rows repeat earlier ones (lines {shown})"
+    return (f"warning: {path}:{line}: field 'motion': this row repeats line {first} in every value (motion, angles, "
+            f"strokes){more}: each copy counts as a measurement; remove rows entered twice",)
 
 
 def require_fit_points(meas: Measurements, max_order: int) -> None:

@@ -15,9 +15,17 @@ from typing import Annotated
 
 import typer
 
-from parr_codegen.calibration.calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, calibrate, header_comment
+from parr_codegen.calibration.calibrate import (
+    FIT_UNITS,
+    STAT_ROWS,
+    CalibrateOptions,
+    CalibrationResult,
+    calibrate,
+    header_comment,
+    measurement_warnings,
+)
 from parr_codegen.calibration.fit import FALLBACKS, SELECTIONS, Thresholds
-from parr_codegen.calibration.measurements import read_measurements
+from parr_codegen.calibration.measurements import Measurements, read_measurements
 from parr_codegen.calibration.simulate import (
     DEFAULT_NOISE_MM,
     DEFAULT_PASSES,
@@ -30,9 +38,9 @@ from parr_codegen.calibration.simulate import (
 )
 from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
 from parr_codegen.cli.options import RobotOpt
-from parr_codegen.errors import InputError
+from parr_codegen.errors import InputError, ParrError
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
-from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 
@@ -43,12 +51,27 @@ def _bad_option(message: str, option: str) -> None:
     raise InputError("<command line>", message, field=option)
 
 
-def _reload(text: str, name: str) -> Calibration:
-    """Parse the text about to be written with the reader `generate` uses: what the report shows is what it reads."""
+def _reload(text: str, output: Path, robot: Robot) -> Calibration:
+    """Parse the text about to be written with the reader every command uses: what the report shows is what
+    `generate` reads, and a calibration it would refuse is never written (the error names --output's path)."""
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / name
+        path = Path(tmp) / output.name
         path.write_text(text, encoding="utf-8")
-        return load_calibration(path)
+        try:
+            return load_calibration(path, robot)
+        except InputError as exc:
+            raise InputError(output, f"{exc.message} (in the calibration computed for this file; nothing written)",
+                             line=exc.line, field=exc.field) from exc
+
+
+def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions) -> CalibrationResult:
+    """calibrate(); when it fails, the measurements' warnings are printed first, since they often explain why."""
+    try:
+        return calibrate(meas, robot, opts)
+    except ParrError:
+        for warning in measurement_warnings(meas):
+            typer.echo(warning, err=True)
+        raise
 
 
 def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
@@ -113,16 +136,16 @@ def calibrate_command(
     opts = or_exit_2("calibrate", lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
     rob = or_exit_2("calibrate", lambda: load_robot(robot))
     meas = or_exit_2("calibrate", lambda: read_measurements(measurements, rob))
-    result = or_exit_2("calibrate", lambda: calibrate(meas, rob, opts))
+    result = or_exit_2("calibrate", lambda: _calibrate(meas, rob, opts))
+    for warning in result.warnings:   # before anything else can fail: they may explain the failure
+        typer.echo(warning, err=True)
     text = calibration_to_toml(result.calibration, header_comment(meas))
-    cal = or_exit_2("calibrate", lambda: _reload(text, output.name))
+    cal = or_exit_2("calibrate", lambda: _reload(text, output, rob))
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.report import build_calibration_report
         files = build_calibration_report(cal, result.fits)
     sys.stdout.write(_stats_text(cal))
-    for warning in result.warnings:
-        typer.echo(warning, err=True)
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}
@@ -139,8 +162,10 @@ def validate_command(
     """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
     from parr_codegen.calibration.validate import rows_text, summary_text, validate
     rob = or_exit_2("validate", lambda: load_robot(robot))
-    cal = or_exit_2("validate", lambda: load_calibration(calibration))
+    cal = or_exit_2("validate", lambda: load_calibration(calibration, rob))
     meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
+    for warning in meas.warnings:
+        typer.echo(warning, err=True)
     results = validate(meas, rob, cal)
     files: dict[str, str | bytes] = {}
     if report is not None:
@@ -184,7 +209,7 @@ def simulate_command(
     rob = or_exit_2("simulate", lambda: load_robot(robot))
     sim = make_robot(rob, seed, noise_mm)
     if compare is not None:
-        cal = or_exit_2("simulate", lambda: load_calibration(compare))
+        cal = or_exit_2("simulate", lambda: load_calibration(compare, rob))
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
         if output is None:
             return
