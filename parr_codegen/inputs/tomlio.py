@@ -273,6 +273,7 @@ class _Locator:
         path = ""
         for k, part in enumerate(parts):
             path = f"{path}.{part}" if path else part
+            self.record(path, line)        # the array itself: at its first [[...]]
             if k == len(parts) - 1 and array:
                 self._aot[path] = self._aot.get(path, -1) + 1
             if path in self._aot:

@@ -7,8 +7,15 @@ import dataclasses
 import pytest
 from conftest import variant_file
 
+from parr_codegen.codegen.lowering import ANGLE_FRAC_BITS
 from parr_codegen.errors import InputError
-from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, calibration_to_toml, load_calibration
+from parr_codegen.inputs.calibration import (
+    DEFAULT_CALIBRATION,
+    MIN_DOMAIN_DEG,
+    calibration_to_toml,
+    check_calibration,
+    load_calibration,
+)
 
 
 def test_default_has_every_motion_and_branch(cal):
@@ -49,6 +56,81 @@ def test_bad_calibration_is_rejected(tmp_path, old, new, words):
     with pytest.raises(InputError) as exc:
         load_calibration(_variant(tmp_path, old, new))
     assert "calibration.toml" in str(exc.value) and words in str(exc.value), str(exc.value)
+
+
+DO_L1_COEFFS = "coefficients = [1.4469e-4, -0.0056, 0.0781, -0.4739, 1.2322, -0.136]"
+DOMAIN = "domain_deg = [0.0, 14.481]"      # first occurrence: DO l1 (polynomial[1] as a user counts)
+
+
+def _line_of(path, text: str) -> int:
+    return next(i for i, line in enumerate(path.read_text().splitlines(), 1) if text in line)
+
+
+@pytest.mark.parametrize("old, new, at, field, words", [
+    # the issue's case: a DO domain beyond the MAW's 30 deg
+    (DOMAIN, "domain_deg = [0.0, 40.0]", "[0.0, 40.0]", "polynomial[1].domain_deg",
+     "DO l1: domain [0, 40] deg leaves the MAW of alpha, [-45, 30] deg (robot.toml)"),
+    ("domain_deg = [-14.481, 0.0]", "domain_deg = [-45.5, 0.0]", "[-45.5, 0.0]", "polynomial[3].domain_deg",
+     "PL l1: domain [-45.5, 0] deg leaves the MAW of alpha"),
+    ("domain_deg = [-14.481, 0.0]", "domain_deg = [-14.481, 0.5]", "[-14.481, 0.5]", "polynomial[3].domain_deg",
+     "PL angles are <= 0 (alpha); domain [-14.481, 0.5] deg crosses neutral"),
+    (DOMAIN, "domain_deg = [0.0, 0.0005]", "[0.0, 0.0005]", "polynomial[1].domain_deg", "narrower than 0.001 deg"),
+    (DOMAIN, "domain_deg = [3.0, 3.0]", "[3.0, 3.0]", "polynomial[1].domain_deg", "min < max"),
+    # the issue's case: a 1e30 coefficient, which diff used to accept
+    (DO_L1_COEFFS, "coefficients = [1e30, -0.0056, 0.0781, -0.4739, 1.2322, -0.136]", "[1e30,",
+     "polynomial[1].coefficients", "DO l1: |dl| reaches 6.3"),
+    # l1 and l2 domains differ: reported at the later of the two, naming the other with its line
+    (DOMAIN, "domain_deg = [0.0, 10.0]", DOMAIN, "polynomial[2].domain_deg",
+     "DO l2: domain [0, 14.481] deg differs from DO l1's [0, 10] deg (polynomial[1].domain_deg, line 19)"),
+    ('motion = "EV"\nbranch = "l2"', 'motion = "EV"\nbranch = "l1"', 'motion = "EV"', "polynomial[8].branch",
+     "EV l1: given more than once (first as polynomial[6])"),
+    ("coefficients = [-0.0035, 0.0106, -1.1415]", 'coefficients = "x"', 'coefficients = "x"',
+     "polynomial[3].coefficients", "expected an array of numbers"),
+    ("coefficients = [-0.0035, 0.0106, -1.1415]", 'coefficients = [-0.0035, true, -1.1415]', "true",
+     "polynomial[3].coefficients[2]", "expected a number, got True"),
+])
+def test_semantic_errors_name_file_line_and_user_key(tmp_path, old, new, at, field, words):
+    path = _variant(tmp_path, old, new)
+    if "EV" in at:      # the duplicate: the second of the two EV tables
+        expected_line = [i for i, ln in enumerate(path.read_text().splitlines(), 1) if 'branch = "l1"' in ln][-1]
+    else:
+        expected_line = _line_of(path, at)
+    with pytest.raises(InputError) as exc:
+        load_calibration(path)
+    assert str(exc.value).startswith(f"{path}:{expected_line}: field '{field}': "), str(exc.value)
+    assert words in str(exc.value), str(exc.value)
+
+
+def test_domains_may_touch_neutral_and_the_maw_edges(robot):
+    """Inclusive rules: every bundled domain touches 0, and a MAW of exactly +-14.481 deg still holds them."""
+    tight = dataclasses.replace(robot, limits_deg={"alpha": (-14.481, 14.481), "beta": (-14.481, 14.481),
+                                                   "gamma": (-1.0, 1.0)})
+    cal = load_calibration(DEFAULT_CALIBRATION, tight)
+    assert {p.domain_deg for p in cal.polynomials} == {(0.0, 14.481), (-14.481, 0.0)}
+    nudged = dataclasses.replace(tight, limits_deg={**tight.limits_deg, "beta": (-14.481, 14.48)})
+    with pytest.raises(InputError, match=r"IN l1: domain \[0, 14.481\] deg leaves the MAW of beta"):
+        load_calibration(DEFAULT_CALIBRATION, nudged)
+
+
+def test_a_correction_beyond_the_stroke_is_refused(tmp_path):
+    """Eq. 13 on [0, 30] deg (the MAW's whole DO side) reaches +699 mm: the extrapolation hazard, refused."""
+    path = _variant(tmp_path, DOMAIN, "domain_deg = [0.0, 30.0]")
+    with pytest.raises(InputError, match=r"DO l1: \|dl\| reaches 698.98\d* mm at 30 deg .* stroke \(150 mm"):
+        load_calibration(path)
+
+
+def test_the_maw_is_the_given_robots(tmp_path, robot):
+    """The same file passes with the bundled robot and fails with one whose MAW ends before the DO domain."""
+    small = dataclasses.replace(robot, limits_deg={**robot.limits_deg, "alpha": (-45.0, 12.0)})
+    with pytest.raises(InputError, match=r"DO l1: domain \[0, 14.481\] deg leaves the MAW of alpha, \[-45, 12\]"):
+        load_calibration(DEFAULT_CALIBRATION, small)
+    cal = load_calibration(DEFAULT_CALIBRATION, robot)
+    with pytest.raises(InputError, match="leaves the MAW"):     # the same rule in memory, e.g. from lowering
+        check_calibration(cal, small)
+
+
+def test_min_domain_holds_an_angle_of_the_firmware():
+    assert MIN_DOMAIN_DEG >= 2.0 ** -ANGLE_FRAC_BITS
 
 
 def test_round_trip_and_content_id(tmp_path, cal):

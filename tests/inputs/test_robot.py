@@ -34,10 +34,15 @@ def _variant(tmp_path, old: str, new: str):
     ("[actuator]", "colour = 3\n[actuator]", "limits_deg.colour", "unknown key"),
 ])
 def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
+    path = _variant(tmp_path, old, new)
     with pytest.raises(InputError) as exc:
-        load_robot(_variant(tmp_path, old, new))
+        load_robot(path)
     msg = str(exc.value)
-    assert "robot.toml" in msg and f"'{field}'" in msg and words in msg, msg
+    assert msg.startswith(f"{path}:{exc.value.line}: field '{field}': ") and words in msg, msg
+    # the line a user goes to spells the key (a missing key: the table it belongs in)
+    line = path.read_text().splitlines()[exc.value.line - 1]
+    last = field.rsplit(".", 1)[-1].split("[")[0]
+    assert (f"[{field.rsplit('.', 1)[0]}]" if words == "missing key" else last) in line, (field, line)
 
 
 def test_malformed_toml_names_the_line(tmp_path):
