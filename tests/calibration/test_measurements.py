@@ -151,3 +151,37 @@ def test_unreadable_and_non_utf8_files(tmp_path: Path) -> None:
     with pytest.raises(InputError) as info:
         read_measurements(path, ROBOT)
     assert info.value.line == 3
+
+
+def test_a_row_given_twice_is_warned_about_by_line(tmp_path: Path) -> None:
+    lines = full_text().splitlines()
+    clean = read_measurements(write(tmp_path, "\n".join(lines) + "\n"), ROBOT)
+    assert clean.warnings == ()
+    doubled = lines[:4] + [lines[2]] + lines[4:] + [lines[3], lines[2]]
+    path = write(tmp_path, "\n".join(doubled) + "\n", "d.csv")
+    meas = read_measurements(path, ROBOT)
+    assert len(meas) == len(clean) + 3                       # still read: a warning, not an error
+    assert meas.warnings == (f"warning: {path}:5: field 'motion': this row repeats line 3 in every value (motion, "
+                             f"angles, strokes); 2 more rows repeat earlier ones (lines {len(doubled) - 1}, "
+                             f"{len(doubled)}): each copy counts as a measurement; remove rows entered twice",)
+    # a value that differs, even in the last digit, is another measurement
+    tweaked = lines[:4] + [lines[2] + "1"] + lines[4:]      # l2 stroke 3.75 -> 3.751
+    assert read_measurements(write(tmp_path, "\n".join(tweaked) + "\n", "t.csv"), ROBOT).warnings == ()
+
+
+@pytest.mark.parametrize("sep, name", [(";", "';'"), ("\t", "a tab")])
+def test_a_semicolon_or_tab_file_gets_a_separator_hint(tmp_path: Path, sep: str, name: str) -> None:
+    text = full_text().replace(",", sep)
+    err = error_of(tmp_path, text)
+    assert (err.line, err.field) == (1, text.splitlines()[0].strip())
+    assert f"seems to use {name} as the separator: the measurement file is comma-separated" in str(err)
+    # a data row of another separator in a comma file (a row pasted from a spreadsheet)
+    lines = full_text().splitlines()
+    lines[3] = lines[3].replace(",", sep)
+    err = error_of(tmp_path, "\n".join(lines) + "\n")
+    assert err.line == 4 and f"expected 5 cells, got 1 (the line seems to use {name}" in str(err)
+
+
+def test_a_comma_file_gets_no_separator_hint(tmp_path: Path) -> None:
+    err = error_of(tmp_path, full_text().replace("l2_stroke_mm", "l2_strokes"))
+    assert "unknown column" in str(err) and "separator" not in str(err)

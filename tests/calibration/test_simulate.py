@@ -20,8 +20,10 @@ from parr_codegen.calibration.simulate import (
     measure,
     settle,
     single_axis_pose,
+    stop_deg,
     to_csv,
 )
+from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import MOTIONS
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths
@@ -199,3 +201,32 @@ def test_runs_are_independent_experiments_on_one_robot() -> None:
     a, b = measure(sim, 1, run=0), measure(sim, 1, run=1)
     assert [r[0] for r in a] == [r[0] for r in b] and [r[3:] for r in a] == [r[3:] for r in b]   # same commands
     assert [r[1:3] for r in a] != [r[1:3] for r in b]                                             # other noise
+
+
+def _with_maw(alpha: tuple[float, float], beta: tuple[float, float]):
+    import dataclasses
+    return dataclasses.replace(ROBOT, limits_deg={**ROBOT.limits_deg, "alpha": alpha, "beta": beta})
+
+
+def test_the_stop_angle_follows_the_robots_maw() -> None:
+    assert [stop_deg(ROBOT, m) for m in MOTIONS] == [15.0, -15.0, 15.0, -15.0]   # the bundled MAW: as the paper
+    small = _with_maw((-12.0, 12.0), (-10.0, 20.0))
+    assert [stop_deg(small, m) for m in MOTIONS] == pytest.approx([9.6, -9.6, 15.0, -8.0])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_small_maw_simulates_at_zero_noise_and_every_pose_is_inside_it(seed: int) -> None:
+    """A +-12 deg MAW used to fail even without noise (the 15 deg stop lay outside it)."""
+    small = _with_maw((-12.0, 12.0), (-12.0, 12.0))
+    for noise in (0.0, 0.16):
+        rows = measure(make_robot(small, seed, noise_mm=noise), passes=1)
+        assert {r[0] for r in rows} == set(MOTIONS)
+        assert all(-12.0 <= r[1] <= 12.0 and -12.0 <= r[2] <= 12.0 for r in rows)
+        assert max(abs(r[1]) for r in rows if r[0] == "DO") > 8.0      # it still uses most of the room
+
+
+def test_a_maw_with_no_room_for_a_step_is_an_error_naming_the_limit() -> None:
+    flat = _with_maw((-45.0, 30.0), (0.0, 22.0))           # EV (beta < 0) has no room at all
+    with pytest.raises(InputError, match=r"field 'limits_deg.beta': the MAW of beta, \[0.0, 22.0\] deg, leaves EV "
+                                         "no room for one 1.875 mm actuator step"):
+        commands(make_robot(flat, 0), "EV")

@@ -321,3 +321,45 @@ def test_a_fallback_needs_the_criterion(sim_csv: Path, tmp_path: Path, rule: str
     assert ("field '--fallback': --fallback bic applies only to --select criterion" in result.stderr
             and f"--select {rule} always chooses" in result.stderr)
     assert run("calibrate", sim_csv, "-o", out, "--select", rule, "--fallback", "none").exit_code == 0
+
+
+def test_calibrate_prints_its_warnings_also_when_it_fails(sim_csv: Path, tmp_path: Path) -> None:
+    """Rows far off their axis spoil the fit; the warning that says so comes before the criterion (12) error."""
+    def tilt(lines: list[str]) -> list[str]:
+        for i, line in enumerate(lines):
+            if line.startswith("DO,") and i % 3 == 0:       # every third DO row 3 deg off its axis
+                lines = _set(lines, i, 2, "-3.0")
+        return lines
+
+    bad = _with(sim_csv, tmp_path, tilt)
+    out = tmp_path / "c.toml"
+    result = run("calibrate", bad, "-o", out)
+    assert result.exit_code == 2, result.output
+    err = result.stderr.splitlines()
+    warning = next(i for i, ln in enumerate(err) if ln.startswith(f"warning: {bad}:") and "3 deg off its axis" in ln)
+    failure = next(i for i, ln in enumerate(err) if "error:" in ln and "no order meets criterion (12)" in ln)
+    assert warning < failure and not out.exists()
+
+
+def test_duplicate_rows_are_warned_about_by_calibrate_and_validate(sim_csv: Path, tmp_path: Path) -> None:
+    lines = sim_csv.read_text().splitlines()
+    i = _first(lines, "IN")
+    doubled = tmp_path / "doubled.csv"
+    doubled.write_text("\n".join(lines[: i + 1] + [lines[i]] + lines[i + 1:]) + "\n")
+    expected = f"warning: {doubled}:{i + 2}: field 'motion': this row repeats line {i + 1} in every value"
+    cal = tmp_path / "c.toml"
+    for args in (["calibrate", doubled, "-o", cal], ["validate", doubled, "--calibration", cal]):
+        result = run(*args)
+        assert result.exit_code == 0 and expected in result.stderr, (args[0], result.stderr)
+    assert "repeats line" not in run("validate", sim_csv, "--calibration", cal).stderr
+
+
+def test_simulate_steps_inside_a_small_maw_even_without_noise(tmp_path: Path) -> None:
+    from parr_codegen.inputs.robot import DEFAULT_ROBOT
+    robot = tmp_path / "robot.toml"
+    robot.write_text(DEFAULT_ROBOT.read_text().replace("alpha = [-45.0, 30.0]", "alpha = [-12.0, 12.0]")
+                     .replace("beta = [-22.0, 22.0]", "beta = [-12.0, 12.0]"))
+    result = run("simulate", "--robot", robot, "--noise-mm", "0", "-o", tmp_path / "s.csv")
+    assert result.exit_code == 0, result.output
+    rows = [ln.split(",") for ln in (tmp_path / "s.csv").read_text().splitlines()[5:]]
+    assert rows and all(abs(float(r[1])) <= 12.0 and abs(float(r[2])) <= 12.0 for r in rows)

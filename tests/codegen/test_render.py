@@ -72,3 +72,25 @@ def test_design_uses_no_blas(robot, cal, monkeypatch, lowered):
     from parr_codegen.codegen.generate import design
     again = design(robot, cal)
     assert again == lowered
+
+
+def test_every_integer_constant_of_the_generated_c_fits_int32(robot, cal, lowered):
+    """Scan the emitted text itself: every INT32_C(...) and every integer macro lies in int32_t."""
+    for numeric in ("fixed", "float32", "float64"):
+        for name, text in generate(robot, cal, numeric=numeric).items():
+            wrapped = [int(v) for v in re.findall(r"INT32_C\((-?\d+)\)", text)]
+            macros = [int(v) for v in re.findall(r"^#define PARR_\w+ (-?\d+)\b", text, flags=re.M)]
+            if name.endswith(".h") or numeric == "fixed":    # the float .c computes in floating point
+                assert wrapped, (numeric, name)
+            if name.endswith(".h"):
+                assert macros, (numeric, name)
+            for v in wrapped + macros:
+                assert -(2**31) <= v <= 2**31 - 1, (numeric, name, v)
+
+
+def test_an_out_of_range_constant_is_an_error_not_a_literal():
+    from parr_codegen.codegen.render import _c_int
+    from parr_codegen.errors import GenerationError
+    assert _c_int(2**31 - 1) == "INT32_C(2147483647)" and _c_int(-(2**31)) == "INT32_MIN"
+    with pytest.raises(GenerationError, match="PARR_X = 2147483648 does not fit int32_t"):
+        _c_int(2**31, "PARR_X")
