@@ -13,7 +13,7 @@ from typing import Any
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
-from parr_codegen.codegen.lowering import Lowered
+from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration
 from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested
 

@@ -9,9 +9,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from parr_codegen.codegen import float_backend
-from parr_codegen.codegen.lowering import Lowered, lower
+from parr_codegen.codegen.lowering import lower
 from parr_codegen.codegen.render import Provenance, context, render
 from parr_codegen.errors import ParrError
+from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot
 from parr_codegen.inputs.tomlio import sha256_hex

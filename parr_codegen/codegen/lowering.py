@@ -1,7 +1,8 @@
 """Fixed-point lowering of the three API functions: formats, ranges, kernels and the proven error bound.
 
-Input: the Robot, the Calibration and the symbolic Derivation. Output: a `Lowered` design (plain dataclasses)
-that both the C templates and the bit-exact Python model (fixedpoint.model) consume, so they cannot disagree.
+Input: the Robot, the Calibration and the symbolic Derivation. Output: a `Lowered` design (fixedpoint.design,
+plain dataclasses) that both the C templates and the bit-exact Python model (fixedpoint.model) consume, so they
+cannot disagree.
 """
 
 from __future__ import annotations
@@ -16,10 +17,28 @@ import sympy as sp
 
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
-from parr_codegen.fixedpoint.ir import Builder, Op
-from parr_codegen.fixedpoint.kernels import KernelInfo, normalize, poly_kernel, renormalize, sin_cos_deg
+from parr_codegen.fixedpoint.design import (
+    STATUS_OK,
+    STATUS_OUTSIDE,
+    FunctionIR,
+    KernelInfo,
+    Lowered,
+    Piece,
+)
+from parr_codegen.fixedpoint.ir import Builder
+from parr_codegen.fixedpoint.kernels import (
+    normalize,
+    poly_kernel,
+    renormalize,
+    sin_cos_deg,
+)
 from parr_codegen.fixedpoint.rules import frac_for_range
-from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
+from parr_codegen.inputs.calibration import (
+    AXIS_MOTIONS,
+    BRANCHES,
+    Calibration,
+    ErrorPolynomial,
+)
 from parr_codegen.inputs.robot import AXES, Robot
 from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
 
@@ -31,58 +50,6 @@ PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibrat
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
 T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
 BOUND_LIMIT_NM = 1000         # the issue's hard limit
-
-STATUS_OK = "PARR_OK"
-STATUS_OUTSIDE = "PARR_OUTSIDE_CALIBRATION"
-
-
-@dataclass(frozen=True)
-class Piece:
-    """One branch of a function: inputs lo_q <= x <= hi_q (raw int32) evaluate `ops` into `outputs`."""
-
-    lo_q: int
-    hi_q: int
-    status: str
-    ops: tuple[Op, ...]
-    outputs: tuple[str, str]
-    label: str
-    bound: float                      # mm, max over both outputs
-    kernels: tuple[KernelInfo, ...]
-
-
-@dataclass(frozen=True)
-class FunctionIR:
-    name: str
-    args: tuple[str, ...]             # axis names, in argument order
-    pieces: tuple[Piece, ...]         # ordered by lo_q; cover the MAW of the (single) selector argument
-    bound: float                      # mm
-
-    @property
-    def selector(self) -> str:
-        return self.args[0]
-
-
-@dataclass(frozen=True)
-class Lowered:
-    angle_frac: int
-    length_frac: int
-    limits_q: dict[str, tuple[int, int]]   # MAW in the angle format (inclusive)
-    l0: float                              # home length, mm (exact reference)
-    l0_q: int
-    functions: tuple[FunctionIR, ...]
-    length_range: tuple[float, float]      # proven range of l over the MAW, mm
-
-    @property
-    def bound_mm(self) -> float:
-        return max(f.bound for f in self.functions)
-
-    @property
-    def bound_nm(self) -> int:
-        return math.ceil(self.bound_mm * 1e6)
-
-    def function(self, name: str) -> FunctionIR:
-        return next(f for f in self.functions if f.name == name)
-
 
 # ---------------------------------------------------------------- helpers
 

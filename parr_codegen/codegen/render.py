@@ -15,8 +15,9 @@ from typing import Any
 import jinja2
 
 from parr_codegen import __version__, templating
-from parr_codegen.codegen.lowering import FunctionIR, Lowered, Piece, domain_q
-from parr_codegen.fixedpoint.ir import ADD, ADDC, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.codegen.lowering import domain_q
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
+from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 from parr_codegen.inputs.robot import Robot
 
@@ -60,38 +61,21 @@ def environment() -> jinja2.Environment:
 
 # ---------------------------------------------------------------- ops -> C
 
-def _c_int(v: int) -> str:
-    return f"INT32_C({v})" if v >= -(2**31) + 1 else "INT32_MIN"
-
-
 def op_expression(op: Op) -> str:
-    if op.kind == SCALE:
-        return f"{op.a} * {_c_int(op.const)}"
-    if op.kind == OFFSET:
-        return f"{op.a} - {_c_int(op.const)}"
-    if op.kind in (MUL, MULC):
-        b = op.b if op.kind == MUL else _c_int(op.const)
-        if op.shift == 32:
-            return f"parr_mulhi({op.a}, {b})"
-        if op.shift > 32:
-            return f"parr_mulhi_asr({op.a}, {b}, {op.shift - 32}u)"
-        return f"parr_mullo({op.a}, {b}, {op.shift}u)"
-    if op.kind == ADD:
-        return f"{op.a} + {op.b}"
-    if op.kind == SUB:
-        return f"{op.a} - {op.b}"
-    if op.kind == ADDC:
-        return f"{op.a} + {_c_int(op.const)}"
-    raise ValueError(op.kind)
+    """The op's C right-hand side, from its kind's row of fixedpoint.ops.RULES."""
+    expr = RULES[op.kind].c_expression
+    if expr is None:
+        raise ValueError(f"{op.name}: a {op.kind.value} op is not a C statement")
+    return expr(op)
 
 
 def op_comment(op: Op, fracs: dict[str, int]) -> str:
+    """Format, proven range and error of the op, its constant (a product's with the constant's own format)."""
+    rule = RULES[op.kind]
     const = ""
-    if op.kind == MULC:
-        fc = op.frac + op.shift - fracs[op.a]
-        const = f"c = {op.const * 2.0 ** -fc:.9g} (Q{fc}); "
-    elif op.kind == ADDC:
-        const = f"c = {op.const * 2.0 ** -op.frac:.9g}; "
+    if rule.const_frac is not None:
+        fc = rule.const_frac(op, fracs[op.a])
+        const = f"c = {op.const * 2.0 ** -fc:.9g}" + (f" (Q{fc}); " if rule.family == "mul" else "; ")
     text = f"Q{op.frac}, [{op.lo:.6g}, {op.hi:.6g}], err <= {op.err:.3g}; {const}{op.comment}"
     return text.replace("*/", "* /")
 
@@ -99,7 +83,7 @@ def op_comment(op: Op, fracs: dict[str, int]) -> str:
 def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
     fracs = {o.name: o.frac for o in ops}
     rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
-                                  for o in ops if o.kind != "input"]
+                                  for o in ops if RULES[o.kind].c_expression is not None]
     width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
     for r in rows:
         r["pad"] = width - len(r["name"]) - len(r["expr"])
@@ -107,8 +91,7 @@ def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
 
 
 def ops_summary(ops: tuple[Op, ...]) -> str:
-    counts = Counter("mul" if o.kind in (MUL, MULC) else "add" if o.kind in (ADD, SUB, ADDC, OFFSET) else o.kind
-                     for o in ops if o.kind != "input")
+    counts = Counter(RULES[o.kind].family for o in ops if o.kind is not Kind.INPUT)
     return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
 
 
@@ -130,7 +113,7 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
         return {"leaf": True, "piece": _piece_view(pieces[0])}
     mid = len(pieces) // 2
     t = pieces[mid - 1].hi_q
-    return {"leaf": False, "arg": fn.selector, "threshold": _c_int(t),
+    return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
             "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
 
@@ -157,8 +140,8 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
     limits = []
     for ax in ("alpha", "beta", "gamma"):
         lo, hi = low.limits_q[ax]
-        limits.append({"name": f"PARR_{ax.upper()}_MIN", "value": _c_int(lo), "comment": f"{lo * lsb:g} deg"})
-        limits.append({"name": f"PARR_{ax.upper()}_MAX", "value": _c_int(hi), "comment": f"{hi * lsb:g} deg"})
+        limits.append({"name": f"PARR_{ax.upper()}_MIN", "value": c_int(lo), "comment": f"{lo * lsb:g} deg"})
+        limits.append({"name": f"PARR_{ax.upper()}_MAX", "value": c_int(hi), "comment": f"{hi * lsb:g} deg"})
     domains = []
     for motions in AXIS_MOTIONS.values():
         for motion in motions:
@@ -166,18 +149,18 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
             d_lo, d_hi = p.domain_deg
             q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
             note = " (assumed)" if p.domain_assumed else ""
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": _c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": _c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
+            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
     act = robot.actuator
     funcs = [function_view(f, low) for f in low.functions]
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
-        "angle_frac": af, "length_frac": lf, "l0": _c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
+        "angle_frac": af, "length_frac": lf, "l0": c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
         "limits": limits, "domains": domains, "functions": funcs,
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
-        "step_length": _c_int(round(act.mm_per_step * 2**lf)), "stroke_length": _c_int(round(act.stroke_mm * 2**lf)),
+        "step_length": c_int(round(act.mm_per_step * 2**lf)), "stroke_length": c_int(round(act.stroke_mm * 2**lf)),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
     }
 

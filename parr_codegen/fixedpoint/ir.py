@@ -1,6 +1,6 @@
-"""The fixed-point IR: straight-line int32 operations, each with its proven range, format and error bound.
+"""The fixed-point IR builder: straight-line int32 operations, each with its proven range, format and error bound.
 
-Every op stands for a real quantity (its "true" value). Each carries
+What an op is and means (its kinds, C and evaluation) lives in fixedpoint.ops. Every op stands for a real quantity (its "true" value). Each carries
 * `frac`: its Q-format (fraction bits of the int32),
 * `lo, hi`: a proven interval holding the *fixed-point* value (true range widened by the error), so the
   generator can prove that no int32 overflows,
@@ -12,46 +12,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+from parr_codegen.fixedpoint.ops import Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
-
-# op kinds
-INPUT = "input"     # a function argument (already range-checked)
-SCALE = "scale"     # a * 2**k, exact
-OFFSET = "offset"   # a - const (same format), exact
-MUL = "mul"         # floor(a * b / 2**shift)
-MULC = "mulc"       # floor(a * const / 2**shift)
-ADD = "add"         # a + b (same format)
-SUB = "sub"         # a - b (same format)
-ADDC = "addc"       # a + const (same format)
-
-
-@dataclass(frozen=True)
-class Op:
-    name: str
-    kind: str
-    frac: int
-    lo: float
-    hi: float
-    err: float
-    a: str = ""
-    b: str = ""
-    const: int = 0
-    shift: int = 0
-    comment: str = ""
-
-    @property
-    def max_abs(self) -> float:
-        return max(abs(self.lo), abs(self.hi))
 
 
 @dataclass
 class Builder:
-    """Appends ops in evaluation order; identical ops are shared (hash-consing gives deterministic CSE)."""
+    """Appends ops in evaluation order; identical ops are shared (hash-consing gives deterministic CSE).
+
+    An op is identical to an earlier one when its key (Op.key: every field but name and comment) is, so the
+    sharing can never merge two ops that compute or prove different things.
+    """
 
     prefix: str = "t"
     ops: list[Op] = field(default_factory=list)
     _by_name: dict[str, Op] = field(default_factory=dict)
-    _memo: dict[tuple, str] = field(default_factory=dict)
+    _memo: dict[Op, str] = field(default_factory=dict)
     _count: int = 0
 
     def __getitem__(self, name: str) -> Op:
@@ -65,10 +41,15 @@ class Builder:
             self._count += 1
         return f"{self.prefix}{self._count}"
 
-    def _emit(self, key: tuple, make, name: str | None) -> str:
+    def _emit(self, op: Op, name: str | None) -> str:
+        """Add op (built without a name) under a fresh name, or return the name of the identical op built before.
+
+        The key is taken as built: a later widen_error does not change which requests share the op.
+        """
+        key = op.key()
         if key in self._memo:
             return self._memo[key]
-        op: Op = make(self._fresh(name))
+        op = replace(op, name=self._fresh(name))
         if op.max_abs * 2.0**op.frac > INT32_MAX:
             raise OverflowError(f"{op.name}: range [{op.lo}, {op.hi}] overflows Q{op.frac}")
         self.ops.append(op)
@@ -84,7 +65,11 @@ class Builder:
 
     # ---------------------------------------------------------------- leaves
     def input(self, name: str, frac: int, lo: float, hi: float, comment: str = "") -> str:
-        return self._emit((INPUT, name), lambda n: Op(n, INPUT, frac, lo, hi, 0.0, comment=comment), name)
+        """The function argument `name`; the C reads it by that name, so no other op may hold the name."""
+        op = Op("", Kind.INPUT, frac, lo, hi, 0.0, a=name, comment=comment)
+        if name in self._by_name and op.key() not in self._memo:
+            raise ValueError(f"argument {name!r}: the name is taken by another op")
+        return self._emit(op, name)
 
     # ---------------------------------------------------------------- exact ops
     def scale(self, a: str, k: int, unit_exp: int = 0, name: str | None = None, comment: str = "",
@@ -98,17 +83,15 @@ class Builder:
         x = self[a]
         u = 2.0**-unit_exp
         err = 0.0 if exact_view else x.err * u
-        return self._emit((SCALE, a, k, unit_exp, exact_view),
-                          lambda n: Op(n, SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u, err, a=a, const=2**k,
-                                       shift=unit_exp, comment=comment), name)
+        return self._emit(Op("", Kind.SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u, err, a=a, const=2**k,
+                             shift=unit_exp, comment=comment), name)
 
     def offset(self, a: str, value: float, name: str | None = None, comment: str = "") -> tuple[str, float]:
         """a - c with c rounded to a's format; returns (name, the exact c subtracted)."""
         x = self[a]
         q = quantize(value, x.frac)
         c = q * 2.0**-x.frac
-        n = self._emit((OFFSET, a, q), lambda n: Op(n, OFFSET, x.frac, x.lo - c, x.hi - c, x.err, a=a, const=q,
-                                                    comment=comment), name)
+        n = self._emit(Op("", Kind.OFFSET, x.frac, x.lo - c, x.hi - c, x.err, a=a, const=q, comment=comment), name)
         return n, c
 
     # ---------------------------------------------------------------- products
@@ -126,9 +109,8 @@ class Builder:
         f = self._product_frac(x.frac + y.frac, lo, hi, frac, reserve)
         shift = x.frac + y.frac - f
         lsb = 2.0**-f
-        key = (MUL, min(a, b), max(a, b), shift)
-        return self._emit(key, lambda n: Op(n, MUL, f, lo - lsb, hi, base_err + lsb, a=a, b=b, shift=shift,
-                                            comment=comment), name)
+        return self._emit(Op("", Kind.MUL, f, lo - lsb, hi, base_err + lsb, a=a, b=b, shift=shift, comment=comment),
+                          name)
 
     def mulc(self, a: str, value: float, frac: int | None = None, exact_const: bool = False,
              name: str | None = None, comment: str = "", reserve: float = 0.0) -> str:
@@ -158,10 +140,8 @@ class Builder:
         base_err = x.max_abs * c_err + abs(value) * x.err   # |x^c^ - xc| <= |x^||c^ - c| + |c||x^ - x|
         lo, hi = _mul_interval(x.lo, x.hi, cq, cq)
         lsb = 2.0**-f
-        # the key names the constant by its integer AND its format: q/2^fc, not q, is the value
-        key = (MULC, a, q, fc, shift, exact_const, None if exact_const else value)
-        return self._emit(key, lambda n: Op(n, MULC, f, lo - lsb, hi, base_err + lsb, a=a,
-                                                            const=q, shift=shift, comment=comment), name)
+        return self._emit(Op("", Kind.MULC, f, lo - lsb, hi, base_err + lsb, a=a, const=q, shift=shift,
+                             comment=comment), name)
 
     def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float) -> int:
         f_fit = min(frac_for_range(max(abs(lo), abs(hi)) + reserve + 2.0**-30), raw_frac - 1)
@@ -185,20 +165,18 @@ class Builder:
         lo, hi, err = x.lo + ylo, x.hi + yhi, x.err + y.err
         if true_range is not None:
             lo, hi = max(lo, true_range[0] - err), min(hi, true_range[1] + err)
-        kind = SUB if negate_b else ADD
-        key = (kind, a, b) if negate_b else (kind, min(a, b), max(a, b))
-        return self._emit(key, lambda n: Op(n, kind, x.frac, lo, hi, err, a=a, b=b, comment=comment), name)
+        kind = Kind.SUB if negate_b else Kind.ADD
+        return self._emit(Op("", kind, x.frac, lo, hi, err, a=a, b=b, comment=comment), name)
 
     def rename(self, name: str, new: str) -> str:
         """Give an op a readable name (references follow); returns the new name."""
         if new in self._by_name:
             return name if self._by_name[new] is not self[name] else new
-        ops = [replace(op, name=new if op.name == name else op.name, a=new if op.a == name else op.a,
-                       b=new if op.b == name else op.b) for op in self.ops]
+        ops = [_renamed_operands(replace(op, name=new if op.name == name else op.name), name, new)
+               for op in self.ops]
         self.ops = ops
         self._by_name = {op.name: op for op in ops}
-        self._memo = {tuple(new if part == name else part for part in k): (new if v == name else v)
-                      for k, v in self._memo.items()}
+        self._memo = {_renamed_operands(k, name, new).key(): (new if v == name else v) for k, v in self._memo.items()}
         return new
 
     def live_ops(self, outputs: list[str]) -> list[Op]:
@@ -210,7 +188,7 @@ class Builder:
             if n in live or not n:
                 continue
             live.add(n)
-            stack.extend([self[n].a, self[n].b])
+            stack.extend(self[n].operands)
         return [op for op in self.ops if op.name in live]
 
     def addc(self, a: str, value: float, exact_const: bool = False, name: str | None = None,
@@ -219,9 +197,14 @@ class Builder:
         q = quantize(value, x.frac)
         cq = q * 2.0**-x.frac
         c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52
-        key = (ADDC, a, q, exact_const, None if exact_const else value)   # c_err depends on the value
-        return self._emit(key, lambda n: Op(n, ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a,
-                                            const=q, comment=comment), name)
+        return self._emit(Op("", Kind.ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a, const=q,
+                             comment=comment), name)
+
+
+def _renamed_operands(op: Op, name: str, new: str) -> Op:
+    if op.kind is Kind.INPUT:
+        return op
+    return replace(op, a=new if op.a == name else op.a, b=new if op.b == name else op.b)
 
 
 def _mul_interval(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:

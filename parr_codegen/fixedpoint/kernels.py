@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import mpmath
 import numpy as np
@@ -22,21 +21,11 @@ from parr_codegen.fixedpoint.approx import (
     poly_value,
     second_derivative_bound,
 )
+from parr_codegen.fixedpoint.design import KernelInfo
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range
 
 MAX_DEGREE = 16
-
-
-@dataclass(frozen=True)
-class KernelInfo:
-    """What the summary and the C comments say about one kernel."""
-
-    output: str                      # the op holding the result
-    function: str
-    degree: int
-    approx_error: float
-    unit: str                        # of approx_error: "mm", or "" for a dimensionless sin/cos
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
@@ -200,4 +189,4 @@ def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, pre
     return out, KernelInfo(out, label, 0, 0.0, "mm")
 
 
-__all__ = ["KernelInfo", "horner", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]
+__all__ = ["horner", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]

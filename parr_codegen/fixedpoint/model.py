@@ -1,4 +1,5 @@
-"""Bit-exact Python model of the generated C: it runs the same lowered ops with the same rule (fixedpoint.rules).
+"""Bit-exact Python model of the generated C: it runs the same lowered ops with the same rule (fixedpoint.rules),
+each by the evaluation of its kind's row in fixedpoint.ops, the table the C renderer also reads.
 
 Vectorised over numpy int64 arrays. It also checks, on every value it computes, the proofs the generator relies
 on: each op's value stays inside its proven range, hence inside int32 (a failed check is a generator bug).
@@ -10,9 +11,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from parr_codegen.codegen.lowering import STATUS_OK, STATUS_OUTSIDE, FunctionIR, Lowered
-from parr_codegen.fixedpoint.ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
-from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, mul_floor
+from parr_codegen.fixedpoint.design import (
+    STATUS_OK,
+    STATUS_OUTSIDE,
+    FunctionIR,
+    Lowered,
+)
+from parr_codegen.fixedpoint.ops import RULES, Kind, Op
+from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 
 STATUS_CODES = {STATUS_OK: 0, "PARR_OUT_OF_RANGE": 1, STATUS_OUTSIDE: 2}
 PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = 0, 1, 2
@@ -23,26 +29,11 @@ class RangeProofViolation(AssertionError):
 
 
 def eval_ops(ops: Sequence[Op], inputs: dict[str, np.ndarray], check: bool = True) -> dict[str, np.ndarray]:
+    """Run ops in order on int64 arrays; inputs maps each argument name to its raw values."""
     env: dict[str, np.ndarray] = {}
     for op in ops:
-        if op.kind == INPUT:
-            v = np.asarray(inputs[op.name], dtype=np.int64)
-        elif op.kind == SCALE:
-            v = env[op.a] * np.int64(op.const)
-        elif op.kind == OFFSET:
-            v = env[op.a] - np.int64(op.const)
-        elif op.kind == MUL:
-            v = mul_floor(env[op.a], env[op.b], op.shift)
-        elif op.kind == MULC:
-            v = mul_floor(env[op.a], op.const, op.shift)
-        elif op.kind == ADD:
-            v = env[op.a] + env[op.b]
-        elif op.kind == SUB:
-            v = env[op.a] - env[op.b]
-        elif op.kind == ADDC:
-            v = env[op.a] + np.int64(op.const)
-        else:
-            raise ValueError(f"unknown op kind {op.kind}")
+        a = inputs[op.a] if op.kind is Kind.INPUT else env[op.a] if op.a else None
+        v = RULES[op.kind].evaluate(op, a, env[op.b] if op.b else None)
         if check and v.size:
             _check(op, v)
         env[op.name] = v

@@ -1,0 +1,114 @@
+"""What an IR op is and what it means: the op kinds, and ONE table giving per kind its C and its evaluation.
+
+The renderer (codegen.render) spells an op with `c_expression`, the bit-exact model (fixedpoint.model) runs it
+with `evaluate`: both read the same row of `RULES`, so the C and the model cannot drift apart, and a new kind
+is one enum member plus one row. The products follow the rule of fixedpoint.rules (floor(a*b / 2**s)); the C
+helpers they name live in templates/_runtime.c.j2.
+
+The hash-consing key of an op (`Op.key`) is the op itself minus its presentation (name, comment): two ops that
+differ in any field that changes their value or their proof are never shared, whatever a builder method forgets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from enum import Enum
+
+import numpy as np
+
+from parr_codegen.fixedpoint.rules import INT32_MIN, mul_floor
+
+
+class Kind(Enum):
+    """The op kinds of the IR: every op is one int32 operation (or a function argument)."""
+
+    INPUT = "input"     # the function argument named `a` (already range-checked)
+    SCALE = "scale"     # a * const with const = 2**k, exact
+    OFFSET = "offset"   # a - const (same format), exact
+    MUL = "mul"         # floor(a * b / 2**shift)
+    MULC = "mulc"       # floor(a * const / 2**shift)
+    ADD = "add"         # a + b (same format)
+    SUB = "sub"         # a - b (same format)
+    ADDC = "addc"       # a + const (same format)
+
+
+@dataclass(frozen=True)
+class Op:
+    """One int32 value: how it is computed (kind, operands, const, shift) and what is proven about it."""
+
+    name: str
+    kind: Kind
+    frac: int           # Q-format: fraction bits of the int32
+    lo: float           # proven interval of the fixed-point value, real units
+    hi: float
+    err: float          # proven bound on |fixed value - true value|, real units
+    a: str = ""
+    b: str = ""
+    const: int = 0
+    shift: int = 0
+    comment: str = ""
+
+    @property
+    def max_abs(self) -> float:
+        return max(abs(self.lo), abs(self.hi))
+
+    @property
+    def operands(self) -> tuple[str, ...]:
+        """The ops this one reads (an input reads a function argument, not an op)."""
+        return () if self.kind is Kind.INPUT else tuple(x for x in (self.a, self.b) if x)
+
+    def key(self) -> Op:
+        """The hash-consing key: every field but the presentation (name, comment); the operands of a
+        commutative kind in a canonical order."""
+        a, b = (min(self.a, self.b), max(self.a, self.b)) if RULES[self.kind].commutative else (self.a, self.b)
+        return replace(self, name="", comment="", a=a, b=b)
+
+
+def c_int(v: int) -> str:
+    """An int32 literal in C: INT32_C(v), or INT32_MIN, whose negation would overflow as a literal."""
+    return f"INT32_C({v})" if v > INT32_MIN else "INT32_MIN"
+
+
+def _c_product(a: str, b: str, shift: int) -> str:
+    """floor(a*b / 2**shift) by the runtime helper for the shift: SMULL's high word, and a shift of it or below it."""
+    if shift == 32:
+        return f"parr_mulhi({a}, {b})"
+    if shift > 32:
+        return f"parr_mulhi_asr({a}, {b}, {shift - 32}u)"
+    return f"parr_mullo({a}, {b}, {shift}u)"
+
+
+Value = np.ndarray
+
+
+@dataclass(frozen=True)
+class KindRule:
+    """Everything that depends on an op's kind."""
+
+    c_expression: Callable[[Op], str] | None          # the C right-hand side; None: not a statement (an argument)
+    evaluate: Callable[[Op, Value, Value | None], Value]   # (op, value of a, value of b) -> int64 values
+    family: str                                       # what the op counts as: "input" | "mul" | "add" | "scale"
+    commutative: bool = False
+    #: the Q-format of the op's constant, given its operand's format (for the C comment); None: not shown
+    const_frac: Callable[[Op, int], int] | None = None
+
+
+RULES: dict[Kind, KindRule] = {
+    Kind.INPUT: KindRule(None, lambda op, a, b: np.asarray(a, dtype=np.int64), "input"),
+    Kind.SCALE: KindRule(lambda op: f"{op.a} * {c_int(op.const)}",
+                         lambda op, a, b: a * np.int64(op.const), "scale"),
+    Kind.OFFSET: KindRule(lambda op: f"{op.a} - {c_int(op.const)}",
+                          lambda op, a, b: a - np.int64(op.const), "add"),
+    Kind.MUL: KindRule(lambda op: _c_product(op.a, op.b, op.shift),
+                       lambda op, a, b: mul_floor(a, b, op.shift), "mul", commutative=True),
+    Kind.MULC: KindRule(lambda op: _c_product(op.a, c_int(op.const), op.shift),
+                        lambda op, a, b: mul_floor(a, op.const, op.shift), "mul",
+                        const_frac=lambda op, a_frac: op.frac + op.shift - a_frac),
+    Kind.ADD: KindRule(lambda op: f"{op.a} + {op.b}", lambda op, a, b: a + b, "add", commutative=True),
+    Kind.SUB: KindRule(lambda op: f"{op.a} - {op.b}", lambda op, a, b: a - b, "add"),
+    Kind.ADDC: KindRule(lambda op: f"{op.a} + {c_int(op.const)}", lambda op, a, b: a + np.int64(op.const), "add",
+                        const_frac=lambda op, a_frac: op.frac),
+}
+
+assert set(RULES) == set(Kind), "every op kind needs its row"
