@@ -37,7 +37,7 @@ typedef struct {
     int32_t pulses[2];      /* last set-points of actuators 1 and 2, pulses from the retracted end */
     parr_status_t status;   /* status of the last parr_ik_dopl() call */
     uint32_t outside_calibration_ticks; /* ticks whose correction was held at a domain edge */
-    uint32_t neutral_crossings;         /* alpha crossed 0: the paper's DO/PL pieces step there (SPEC.md) */
+    uint32_t neutral_crossings;         /* alpha crossed 0: the paper's DO/PL pieces step there (docs/mathematics.md) */
     int32_t fault;          /* 1 after PARR_OUT_OF_RANGE: set-points are frozen */
 } exercise_t;
 

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import csv
 import shutil
 import subprocess
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -14,16 +16,28 @@ from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 
 REPO = Path(__file__).resolve().parent.parent
-SHARED = REPO.parent / "shared"
 HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror", "-pedantic", "-O2"]
 FUNC_IDS = {"parr_ik": 0, "parr_ik_dopl": 1, "parr_ik_inev": 2}
 
 
-def shared_data(name: str) -> Path:
-    """A file of ../shared/data (the paper's tables); tests that need it fail loudly if it is missing."""
-    path = SHARED / "data" / name
-    assert path.exists(), f"missing {path}: the shared/ folder must sit beside the repository"
+def paper_data(name: str) -> Path:
+    """One of the paper's tables as the package ships it (parr_codegen/data/paper/), read through the import system."""
+    path = Path(str(resources.files("parr_codegen").joinpath("data", "paper", name)))
+    assert path.is_file(), f"missing {path}: the package must carry the paper's tables"
     return path
+
+
+def paper_rows(name: str) -> list[dict[str, str]]:
+    """The rows of a bundled paper table (lines starting with # are its citation and notes)."""
+    lines = [line for line in paper_data(name).read_text(encoding="utf-8").splitlines()
+             if line and not line.startswith("#")]
+    return list(csv.DictReader(lines))
+
+
+def paper_array(name: str) -> np.ndarray:
+    """A numeric paper table as a 2-D array, columns in file order."""
+    rows = paper_rows(name)
+    return np.array([[float(v) for v in r.values()] for r in rows])
 
 
 @pytest.fixture(scope="session")

@@ -46,7 +46,7 @@ STATISTICS_DOC = ("Var = SSR/(n-1) (sample variance of the residuals), Std = sqr
 #: first reading of Table 8 is 0.748 deg, and homing offset, backlash and noise put the simulated first readings at
 #: 0.47-0.95 deg. 1.5 deg admits every experiment that recorded its first step, with half a step of margin, while
 #: the extension (an extrapolation) stays shorter than two steps; a wider gap means the steps near neutral were not
-#: measured, and nothing may be extrapolated across them silently (SPEC.md, hazard 1).
+#: measured, and nothing may be extrapolated across them silently (docs/mathematics.md, hazard 1).
 EXTEND_TO_NEUTRAL_DEG = 1.5
 DOMAIN_DOC = ("[min, max] measured angle of the motion; the edge on the neutral side is moved to 0 when the measured "
               f"angle nearest neutral lies within {EXTEND_TO_NEUTRAL_DEG:g} deg of it (every exercise starts at the home "
@@ -187,7 +187,7 @@ def _polynomial(fit: MotionFit, branch: str) -> ErrorPolynomial:
 
 
 def steps_at_zero(cal: Calibration) -> dict[str, float]:
-    """dl(0+) - dl(0-) of each axis and branch: the set-point step when an exercise crosses neutral (SPEC.md, 2)."""
+    """dl(0+) - dl(0-) of each axis and branch: the set-point step when an exercise crosses neutral (docs/mathematics.md, hazard 2)."""
     out: dict[str, float] = {}
     for axis, (pos, neg) in AXIS_MOTIONS.items():
         for b in BRANCHES:

@@ -10,7 +10,7 @@ The per-piece figure alone would miss what the firmware does outside the domains
 nearer edge), so a second figure per axis and branch covers the whole MAW range of the axis with the calibration's
 own evaluation (Calibration.correction: piece rule theta >= 0 -> DO/IN, theta < 0 -> PL/EV, hold outside the
 domain). That figure is what --tolerance-um gates: it is the largest change of any commanded length. Beside it
-stands the set-point step at neutral, dl(0+) - dl(0-), before and after (SPEC.md, hazard 2), since a
+stands the set-point step at neutral, dl(0+) - dl(0-), before and after (docs/mathematics.md, hazard 2), since a
 recalibration can make crossing neutral better or worse.
 
 Maxima are searched on a dense grid (<= GRID_STEP_DEG) plus the exact candidates of a piecewise polynomial: every
@@ -98,7 +98,7 @@ class AxisDiff:
     branch: str
     range_deg: tuple[float, float]
     max_change: MaxChange
-    step_mm: tuple[float, float]    # set-point step dl(0+) - dl(0-) at neutral (SPEC.md, hazard 2): old, new
+    step_mm: tuple[float, float]    # set-point step dl(0+) - dl(0-) at neutral (docs/mathematics.md, hazard 2): old, new
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ DEFAULT_CALIBRATION = Path(__file__).resolve().parent.parent / "data" / "calibra
 
 MOTIONS = ("DO", "PL", "IN", "EV")
 BRANCHES = ("l1", "l2")
-#: which platform angle drives each motion, and the sign of that angle during it (SPEC.md; erratum 4.2)
+#: which platform angle drives each motion, and the sign of that angle during it (docs/mathematics.md; misprint of section 4.2)
 MOTION_AXIS = {"DO": "alpha", "PL": "alpha", "IN": "beta", "EV": "beta"}
 MOTION_SIGN = {"DO": +1, "PL": -1, "IN": +1, "EV": -1}
 #: the two motions of each single-axis exercise: (theta >= 0 piece, theta < 0 piece)

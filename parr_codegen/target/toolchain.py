@@ -9,7 +9,7 @@ from pathlib import Path
 
 from parr_codegen.errors import ParrError
 
-#: the controller of SPEC.md: Cortex-M3, Thumb-2, no FPU (soft-float ABI)
+#: the controller (docs/mathematics.md): Cortex-M3, Thumb-2, no FPU (soft-float ABI)
 CM3_ARCH = ("-mcpu=cortex-m3", "-mthumb", "-mfloat-abi=soft")
 #: the warning set every generated file must pass (issue 2 and issue 4)
 WARNINGS = ("-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-pedantic", "-Werror")

@@ -120,7 +120,7 @@ def test_pl_change_peaking_at_neutral_uses_the_limit_from_below(cal: Calibration
         assert mc.angle_deg == BELOW_ZERO
     assert "at alpha = -0.0000 deg" in format_diff(d, "old.toml", "new.toml", 0.0)
     old_step, new_step = axis(d, "alpha", "l2").step_mm
-    assert old_step == pytest.approx(-0.136 - -1.1415, abs=1e-12)     # eq. 13 at 0 minus eq. 14 at 0 (SPEC.md)
+    assert old_step == pytest.approx(-0.136 - -1.1415, abs=1e-12)     # eq. 13 at 0 minus eq. 14 at 0 (docs/mathematics.md)
     assert new_step - old_step == pytest.approx(-e * DO_EDGE, rel=1e-9)
     assert axis(d, "alpha", "l1").step_mm[0] == axis(d, "alpha", "l1").step_mm[1] == old_step
     assert new_dl_at_zero_unchanged(cal, with_poly(cal, "PL", "l2", coefficients=coeffs))

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 import math
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import paper_rows
 
 from parr_codegen.calibration.fit import (
     SelectionError,
@@ -20,8 +19,6 @@ from parr_codegen.calibration.fit import (
     standard_error,
 )
 
-DATA = Path(__file__).resolve().parents[3] / "shared" / "data"     # the paper's tables, beside the repository
-STATS_CSV = DATA / "fit_statistics.csv"
 
 
 @dataclass(frozen=True)
@@ -34,10 +31,8 @@ class PaperRow:
 
 
 def paper_tables() -> dict[tuple[str, str], list[PaperRow]]:
-    assert STATS_CSV.is_file(), f"missing {STATS_CSV}: the shared/ folder must sit beside the repository"
-    lines = [l for l in STATS_CSV.read_text(encoding="utf-8").splitlines() if l and not l.startswith("#")]
     tables: dict[tuple[str, str], list[PaperRow]] = {}
-    for r in csv.DictReader(lines):
+    for r in paper_rows("fit_statistics.csv"):
         tables.setdefault((r["motion"], r["branch"]), []).append(
             PaperRow(int(r["order"]), float(r["var"]), float(r["std"]), float(r["r2"]), r["selected"] == "1"))
     return tables

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import paper_rows
 
 from parr_codegen.calibration.measurements import read_measurements
 from parr_codegen.calibration.validate import overall, reduction_pct, rows_text, summary_text, validate
@@ -14,17 +14,13 @@ from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths
 
-DATA = Path(__file__).resolve().parents[3] / "shared" / "data"     # the paper's tables, beside the repository
-TABLE8 = DATA / "table8_do_validation.csv"
 ROBOT = load_robot()
 CAL = load_calibration()
-TOLERANCE_MM = 0.0015          # the table prints 3 decimals (SPEC.md)
+TOLERANCE_MM = 0.0015          # the table prints 3 decimals (docs/mathematics.md)
 
 
 def table8_rows() -> list[dict[str, str]]:
-    assert TABLE8.is_file(), f"missing {TABLE8}: the shared/ folder must sit beside the repository"
-    lines = [l for l in TABLE8.read_text(encoding="utf-8").splitlines() if l and not l.startswith("#")]
-    return list(csv.DictReader(lines))
+    return paper_rows("table8_do_validation.csv")
 
 
 def table8_as_measurements(tmp_path: Path) -> Path:

@@ -12,7 +12,7 @@ import re
 import mpmath
 import numpy as np
 import pytest
-from conftest import build_host, shared_data
+from conftest import build_host, paper_array
 
 from parr_codegen.fixedpoint.model import PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION, run
 from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths, mp_calibrated_lengths, mp_ik_lengths
@@ -161,7 +161,7 @@ def test_hold_outside_domain_is_the_edge_correction(host, lowered, robot, cal):
 # ---------------------------------------------------------------- Table 8
 
 def test_table8_strokes(host, lowered, generated_dir):
-    rows = np.loadtxt(shared_data("table8_do_validation.csv"), delimiter=",", comments="#", skiprows=4)
+    rows = paper_array("table8_do_validation.csv")
     alpha = np.round(rows[:, 1] * 2**lowered.angle_frac).astype(np.int64)
     l0 = header_macro(generated_dir, "PARR_L0")
     zero = np.zeros_like(alpha)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import mpmath
 import numpy as np
-from conftest import shared_data
+from conftest import paper_array
 
 from parr_codegen.kinematics.reference import (
     calibrated_lengths,
@@ -35,7 +35,7 @@ def test_mpmath_uses_enough_digits(robot):
 
 
 def test_table8(robot, cal):
-    rows = np.loadtxt(shared_data("table8_do_validation.csv"), delimiter=",", comments="#", skiprows=4)
+    rows = paper_array("table8_do_validation.csv")
     alpha = rows[:, 1]
     l0 = home_length(robot)[0]
     zero = np.zeros_like(alpha)
