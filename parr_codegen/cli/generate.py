@@ -6,8 +6,9 @@ from pathlib import Path
 
 import typer
 
+from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
 from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
-from parr_codegen.codegen.generate import DEFAULT_OUT, NUMERIC_BACKENDS, design, generate, regenerate_command
+from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
 from parr_codegen.codegen.lowering import Lowered
 from parr_codegen.codegen.render import ops_summary
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
@@ -31,17 +32,19 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
 def generate_command(
     robot: Path = typer.Option(DEFAULT_ROBOT, "--robot", help="robot description (TOML)"),
     calibration: Path = typer.Option(DEFAULT_CALIBRATION, "--calibration", help="calibration file (TOML)"),
-    out: Path = typer.Option(DEFAULT_OUT, "--out", help="output folder"),
+    out: Path | None = typer.Option(None, "--out", show_default=False,
+                                    help=f"output folder (default: {CHECKOUT_OUT.as_posix()}/ of the parr-codegen "
+                                         "checkout you are in; required anywhere else)"),
     numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
+    folder = or_exit_2("generate", lambda: resolve_out(out))
     rob = or_exit_2("generate", lambda: load_robot(robot))
     cal = or_exit_2("generate", lambda: load_calibration(calibration))
     low = or_exit_2("generate", lambda: design(rob, cal))
-    command = regenerate_command(robot, calibration, out, numeric)
-    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, command=command, lowered=low))
-    write_or_exit_2("generate", {out / name: text for name, text in sorted(files.items())})
-    print(summary(low, out, sorted(files), numeric))
+    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
+    write_or_exit_2("generate", {folder / name: text for name, text in sorted(files.items())})
+    print(summary(low, folder, sorted(files), numeric))
 
 
 def register(app: typer.Typer) -> None:

@@ -13,10 +13,11 @@ from typing import Annotated
 import typer
 
 from parr_codegen.calibration.diff import diff_calibrations, format_diff
+from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
 from parr_codegen.cli.errors import or_exit_2
 from parr_codegen.cli.options import CalOpt, RobotOpt
 from parr_codegen.codegen.check import check, format_report
-from parr_codegen.codegen.generate import DEFAULT_OUT, regenerate_command
+from parr_codegen.codegen.generate import regenerate_command
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
@@ -28,7 +29,9 @@ EXIT_OK, EXIT_CHANGED = 0, 1
 def check_command(
     robot: RobotOpt = DEFAULT_ROBOT,
     calibration: CalOpt = DEFAULT_CALIBRATION,
-    out: Annotated[Path, typer.Option("--out", help="folder of the generated files to check")] = DEFAULT_OUT,
+    out: Annotated[Path | None, typer.Option("--out", show_default=False, help=(
+        f"folder of the generated files to check (default: {CHECKOUT_OUT.as_posix()}/ of the parr-codegen checkout "
+        "you are in; required anywhere else)"))] = None,
     numeric: Annotated[str, typer.Option("--numeric", help="numeric backend the files were generated with")] = "fixed",
 ) -> None:
     """Fail (exit 1, unified diff) when the generated files in --out are stale; writes nothing.
@@ -36,13 +39,13 @@ def check_command(
     Regenerates in memory from --robot and --calibration and compares byte for byte.
     Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
     """
+    folder = or_exit_2("check", lambda: resolve_out(out))
     rob = or_exit_2("check", lambda: load_robot(robot))
     cal = or_exit_2("check", lambda: load_calibration(calibration))
-    command = regenerate_command(robot, calibration, out, numeric)   # the banner generate writes, too
-    result = or_exit_2("check", lambda: check(rob, cal, out, numeric=numeric, command=command))
+    result = or_exit_2("check", lambda: check(rob, cal, folder, numeric=numeric))
     sys.stdout.write(format_report(result))
     if not result.ok:
-        typer.echo(f"regenerate with: {regenerate_command(robot, calibration, out, numeric, as_typed=True)}")
+        typer.echo(f"regenerate with: {regenerate_command(robot, calibration, folder, numeric)}")
         raise typer.Exit(EXIT_CHANGED)
 
 

@@ -120,14 +120,13 @@ def compare_files(expected: dict[str, str], out_dir: str | Path) -> CheckResult:
     return CheckResult(out, tuple(identical), stale, tuple(missing), find_extra(set(expected), out))
 
 
-def check(robot: Robot, calibration: Calibration, out_dir: str | Path, numeric: str = "fixed",
-          command: str | None = None) -> CheckResult:
+def check(robot: Robot, calibration: Calibration, out_dir: str | Path, numeric: str = "fixed") -> CheckResult:
     """Regenerate in memory from the loaded inputs and compare with out_dir (writes nothing)."""
     require_folder_or_absent(out_dir)   # fail before the (slow) generation, not after it
     # imported here, not at the top: the generator's SymPy stack loads only when a check runs
     from parr_codegen.codegen.generate import generate
 
-    return compare_files(generate(robot, calibration, numeric=numeric, command=command), out_dir)
+    return compare_files(generate(robot, calibration, numeric=numeric), out_dir)
 
 
 def format_report(result: CheckResult) -> str:

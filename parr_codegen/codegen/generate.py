@@ -20,26 +20,35 @@ from parr_codegen.kinematics.symbolic import derive
 NUMERIC_BACKENDS = ("fixed", "float32", "float64")
 
 
-#: where `generate` writes by default, relative to the folder it runs in (the repository root)
-DEFAULT_OUT = Path("firmware_stub/generated")
+#: the --out of the command in a banner: a banner never names the folder it was written to, so that the same
+#: inputs give the same bytes whatever --out and the current folder are (inputs are named by file name only)
+OUT_PLACEHOLDER = "<this folder>"
 
 
-def regenerate_command(robot: Path = DEFAULT_ROBOT, calibration: Path = DEFAULT_CALIBRATION,
-                       out: Path = DEFAULT_OUT, numeric: str = "fixed", as_typed: bool = False) -> str:
-    """The exact command that reproduces the files: the options that differ from the defaults, with paths
-    relative to the current folder. In a banner a path outside it is shown by its name only, so no absolute
-    path, and nothing else of the machine, ever reaches a generated file; as_typed: the paths as given (for a
-    hint printed to a terminal)."""
-    shown = (lambda p: Path(p).as_posix()) if as_typed else _shown
+def banner_command(robot: Robot, cal: Calibration, numeric: str) -> str:
+    """The command a banner shows: a function of the inputs and options only, never of the current folder or of
+    --out. An input is named (by file name) unless it is the bundled file itself, by content and name."""
     parts = ["parr-codegen generate"]
-    if not _same(robot, DEFAULT_ROBOT):
-        parts += ["--robot", shown(robot)]
-    if not _same(calibration, DEFAULT_CALIBRATION):
-        parts += ["--calibration", shown(calibration)]
+    if not _is_bundled(robot.sha256, robot.source_name, DEFAULT_ROBOT):
+        parts += ["--robot", robot.source_name]
+    if not _is_bundled(cal.sha256, cal.source_name, DEFAULT_CALIBRATION):
+        parts += ["--calibration", cal.source_name]
     if numeric != "fixed":
         parts += ["--numeric", numeric]
-    if not _same(out, DEFAULT_OUT):
-        parts += ["--out", shown(out)]
+    parts += ["--out", OUT_PLACEHOLDER]
+    return " ".join(parts)
+
+
+def regenerate_command(robot: Path, calibration: Path, out: Path, numeric: str = "fixed") -> str:
+    """The command as the user would type it here (paths as given): the hint `check` prints on a terminal."""
+    parts = ["parr-codegen generate"]
+    if not _same(robot, DEFAULT_ROBOT):
+        parts += ["--robot", Path(robot).as_posix()]
+    if not _same(calibration, DEFAULT_CALIBRATION):
+        parts += ["--calibration", Path(calibration).as_posix()]
+    if numeric != "fixed":
+        parts += ["--numeric", numeric]
+    parts += ["--out", Path(out).as_posix()]
     return " ".join(parts)
 
 
@@ -47,29 +56,8 @@ def _same(a: Path, b: Path) -> bool:
     return Path(a).resolve() == Path(b).resolve()
 
 
-def _shown(path: Path) -> str:
-    p = Path(path)
-    try:
-        return p.resolve().relative_to(Path.cwd().resolve()).as_posix()
-    except ValueError:
-        return p.name
-
-
-def default_command(robot: Robot, cal: Calibration, numeric: str) -> str:
-    """For callers of generate() that give no command (the bench, tests): the inputs by file name, and for a
-    float baseline an explicit --out placeholder, so that the command never overwrites the fixed-point files."""
-    parts = ["parr-codegen generate"]
-    if robot.sha256 != _default_sha(DEFAULT_ROBOT):
-        parts += ["--robot", robot.source_name]
-    if cal.sha256 != _default_sha(DEFAULT_CALIBRATION):
-        parts += ["--calibration", cal.source_name]
-    if numeric != "fixed":
-        parts += ["--numeric", numeric, "--out", "DIR"]
-    return " ".join(parts)
-
-
-def _default_sha(path: Path) -> str:
-    return sha256_hex(path.read_bytes())
+def _is_bundled(sha256: str, name: str, bundled: Path) -> bool:
+    return name == bundled.name and sha256 == sha256_hex(bundled.read_bytes())
 
 
 def design(robot: Robot, cal: Calibration) -> Lowered:
@@ -77,14 +65,17 @@ def design(robot: Robot, cal: Calibration) -> Lowered:
     return lower(robot, cal, derive(robot))
 
 
-def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed", command: str | None = None,
+def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed",
              lowered: Lowered | None = None) -> dict[str, str]:
-    """Return {"parr_kinematics.h": text, "parr_kinematics.c": text} for the chosen numeric backend."""
+    """Return {"parr_kinematics.h": text, "parr_kinematics.c": text} for the chosen numeric backend.
+
+    The texts depend on the inputs' contents (and file names) and numeric only: not on where they are read from,
+    where they will be written, or the current folder."""
     if numeric not in NUMERIC_BACKENDS:
         raise ParrError(f"unknown numeric backend {numeric!r} (choose one of {', '.join(NUMERIC_BACKENDS)})")
     low = lowered if lowered is not None else design(robot, calibration)
     prov = Provenance(robot.source_name, robot.sha256, calibration.source_name, calibration.sha256,
-                      command or default_command(robot, calibration, numeric))
+                      banner_command(robot, calibration, numeric))
     ctx = context(robot, calibration, low, numeric)
     if numeric == "fixed":
         return render(ctx, prov, "parr_kinematics.c.j2")

@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from parr_codegen.codegen.generate import generate, regenerate_command
+from parr_codegen.codegen.generate import OUT_PLACEHOLDER, generate
 from parr_codegen.inputs.robot import DEFAULT_ROBOT
 
 REPO = Path(__file__).resolve().parents[2]
@@ -26,7 +26,7 @@ def test_generate_writes_files_and_summary(tmp_path):
 
 def test_generate_matches_committed_default_output(robot, cal, lowered):
     """firmware_stub/generated/ is what `parr-codegen generate` (no options) writes for the bundled inputs."""
-    files = generate(robot, cal, command=regenerate_command(), lowered=lowered)
+    files = generate(robot, cal, lowered=lowered)
     for name, text in files.items():
         assert text == (REPO / "firmware_stub" / "generated" / name).read_text()
 
@@ -66,26 +66,66 @@ def test_unwritable_output_exits_2_and_leaves_old_files(tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["parr_kinematics.c", "parr_kinematics.h"]   # no temp left
 
 
+def banner_command(folder: Path) -> str:
+    return (folder / "parr_kinematics.c").read_text().splitlines()[2].split("regenerate with: ", 1)[1]
+
+
 def test_banner_command_reproduces_the_files(tmp_path):
-    """The banner's 'regenerate with:' is exact: run as written, from the same folder, it rewrites the same bytes."""
+    """The banner's 'regenerate with:' is exact: run from the folder of the inputs, with <this folder> filled
+    in, it rewrites the same bytes; the command names the inputs by file name and never the output folder."""
     work = tmp_path / "work"
     (work / "in").mkdir(parents=True)
     cal = (REPO / "parr_codegen" / "data" / "calibration.toml").read_text().replace("-0.136]", "-0.140]")
     (work / "in" / "mine.toml").write_text(cal)
     assert cli("generate", "--calibration", "in/mine.toml", "--out", "gen", cwd=work).returncode == 0
     first = {p.name: p.read_bytes() for p in (work / "gen").iterdir()}
-    command = first["parr_kinematics.c"].decode().splitlines()[2].split("regenerate with: ", 1)[1]
-    assert command == "parr-codegen generate --calibration in/mine.toml --out gen"
+    command = banner_command(work / "gen")
+    assert command == f"parr-codegen generate --calibration mine.toml --out {OUT_PLACEHOLDER}"
     for p in (work / "gen").iterdir():
         p.unlink()
-    assert cli(*command.split()[1:], cwd=work).returncode == 0
+    args = command.replace(OUT_PLACEHOLDER, str(work / "gen")).split()[1:]
+    assert cli(*args, cwd=work / "in").returncode == 0
     assert {p.name: p.read_bytes() for p in (work / "gen").iterdir()} == first
 
 
-def test_banner_has_no_absolute_path(tmp_path):
-    """Inputs and outputs outside the current folder are named, never given as absolute paths."""
+def test_banner_has_no_path_at_all(tmp_path):
+    """Inputs are named by file name, the output not at all: no absolute or relative path reaches a file."""
     cal = tmp_path / "cal.toml"
     cal.write_text((REPO / "parr_codegen" / "data" / "calibration.toml").read_text())
-    assert cli("generate", "--calibration", str(cal), "--out", str(tmp_path / "g")).returncode == 0
-    text = (tmp_path / "g" / "parr_kinematics.h").read_text()
-    assert str(tmp_path) not in text and "--calibration cal.toml --out g" in text
+    assert cli("generate", "--calibration", str(cal), "--out", str(tmp_path / "outfolder")).returncode == 0
+    text = (tmp_path / "outfolder" / "parr_kinematics.h").read_text()
+    assert str(tmp_path) not in text and "outfolder" not in text
+    assert f"--calibration cal.toml --out {OUT_PLACEHOLDER}" in text
+
+
+def test_same_inputs_same_bytes_from_any_folder_into_any_out(tmp_path):
+    """From a folder outside the checkout, and from firmware_stub/ inside it, into two different --out folders:
+    both give the committed files byte for byte."""
+    committed = {p.name: p.read_bytes() for p in (REPO / "firmware_stub" / "generated").iterdir()}
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert cli("generate", "--out", "a/b", cwd=elsewhere).returncode == 0
+    assert cli("generate", "--out", str(tmp_path / "c"), cwd=REPO / "firmware_stub").returncode == 0
+    for folder in (elsewhere / "a" / "b", tmp_path / "c"):
+        assert {p.name: p.read_bytes() for p in folder.iterdir()} == committed, folder
+
+
+def test_crlf_inputs_give_the_same_bytes(tmp_path):
+    """The inputs' sha256 reads CRLF as LF: a Windows copy of the bundled files generates the committed bytes."""
+    data = REPO / "parr_codegen" / "data"
+    for name in ("robot.toml", "calibration.toml"):
+        raw = (data / name).read_bytes()
+        assert b"\r" not in raw
+        (tmp_path / name).write_bytes(raw.replace(b"\n", b"\r\n"))
+    r = cli("generate", "--robot", "robot.toml", "--calibration", "calibration.toml", "--out", "g", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    for p in (REPO / "firmware_stub" / "generated").iterdir():
+        assert (tmp_path / "g" / p.name).read_bytes() == p.read_bytes(), p.name
+
+
+def test_no_out_outside_a_checkout_exits_2_and_creates_nothing(tmp_path):
+    for command in ("generate", "check"):
+        r = cli(command, cwd=tmp_path)
+        assert r.returncode == 2, r.stdout + r.stderr
+        assert "--out" in r.stderr and "required outside a parr-codegen checkout" in r.stderr
+        assert list(tmp_path.iterdir()) == []

@@ -73,7 +73,6 @@ def test_committed_firmware_is_up_to_date() -> None:
 
 def test_check_clean_then_stale_then_regenerated(tmp_path: Path, out: Path) -> None:
     folder = tmp_path / "gen"
-    # (a copy of the committed files would be stale here: their banner's command names the default --out)
     assert run("generate", "--out", folder).exit_code == 0
     assert run("check", "--out", folder).exit_code == 0
     new_cal = edited_calibration(tmp_path)
