@@ -15,9 +15,10 @@ from typing import Any
 import jinja2
 
 from parr_codegen import __version__, templating
-from parr_codegen.codegen.lowering import FunctionIR, Lowered, Piece, domain_q
+from parr_codegen.codegen.lowering import domain_q
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.errors import GenerationError
-from parr_codegen.fixedpoint.ir import ADD, ADDC, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int, fits_int32
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.inputs.tomlio import Origin
@@ -62,53 +63,21 @@ def environment() -> jinja2.Environment:
 
 # ---------------------------------------------------------------- ops -> C
 
-INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
-
-
-def _fits_int32(v: int, what: str, source: tuple[Origin, str] | None) -> int:
-    """Every integer constant of the generated C passes here: it fits int32_t, or generation fails naming the
-    input key it comes from (source = where that key is), so no constant is ever truncated or retyped."""
-    if INT32_MIN <= v <= INT32_MAX:
-        return v
-    message = f"{what} = {v} does not fit int32_t [{INT32_MIN}, {INT32_MAX}]"
-    if source is not None:
-        raise source[0].error(source[1], message)
-    raise GenerationError(message)
-
-
-def _c_int(v: int, what: str = "an integer constant", source: tuple[Origin, str] | None = None) -> str:
-    v = _fits_int32(v, what, source)
-    return f"INT32_C({v})" if v > INT32_MIN else "INT32_MIN"
-
-
 def op_expression(op: Op) -> str:
-    if op.kind == SCALE:
-        return f"{op.a} * {_c_int(op.const)}"
-    if op.kind == OFFSET:
-        return f"{op.a} - {_c_int(op.const)}"
-    if op.kind in (MUL, MULC):
-        b = op.b if op.kind == MUL else _c_int(op.const)
-        if op.shift == 32:
-            return f"parr_mulhi({op.a}, {b})"
-        if op.shift > 32:
-            return f"parr_mulhi_asr({op.a}, {b}, {op.shift - 32}u)"
-        return f"parr_mullo({op.a}, {b}, {op.shift}u)"
-    if op.kind == ADD:
-        return f"{op.a} + {op.b}"
-    if op.kind == SUB:
-        return f"{op.a} - {op.b}"
-    if op.kind == ADDC:
-        return f"{op.a} + {_c_int(op.const)}"
-    raise ValueError(op.kind)
+    """The op's C right-hand side, from its kind's row of fixedpoint.ops.RULES."""
+    expr = RULES[op.kind].c_expression
+    if expr is None:
+        raise ValueError(f"{op.name}: a {op.kind.value} op is not a C statement")
+    return expr(op)
 
 
 def op_comment(op: Op, fracs: dict[str, int]) -> str:
+    """Format, proven range and error of the op, its constant (a product's with the constant's own format)."""
+    rule = RULES[op.kind]
     const = ""
-    if op.kind == MULC:
-        fc = op.frac + op.shift - fracs[op.a]
-        const = f"c = {op.const * 2.0 ** -fc:.9g} (Q{fc}); "
-    elif op.kind == ADDC:
-        const = f"c = {op.const * 2.0 ** -op.frac:.9g}; "
+    if rule.const_frac is not None:
+        fc = rule.const_frac(op, fracs[op.a])
+        const = f"c = {op.const * 2.0 ** -fc:.9g}" + (f" (Q{fc}); " if rule.family == "mul" else "; ")
     text = f"Q{op.frac}, [{op.lo:.6g}, {op.hi:.6g}], err <= {op.err:.3g}; {const}{op.comment}"
     return text.replace("*/", "* /")
 
@@ -116,7 +85,7 @@ def op_comment(op: Op, fracs: dict[str, int]) -> str:
 def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
     fracs = {o.name: o.frac for o in ops}
     rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
-                                  for o in ops if o.kind != "input"]
+                                  for o in ops if RULES[o.kind].c_expression is not None]
     width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
     for r in rows:
         r["pad"] = width - len(r["name"]) - len(r["expr"])
@@ -124,8 +93,7 @@ def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
 
 
 def ops_summary(ops: tuple[Op, ...]) -> str:
-    counts = Counter("mul" if o.kind in (MUL, MULC) else "add" if o.kind in (ADD, SUB, ADDC, OFFSET) else o.kind
-                     for o in ops if o.kind != "input")
+    counts = Counter(RULES[o.kind].family for o in ops if o.kind is not Kind.INPUT)
     return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
 
 
@@ -147,7 +115,7 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
         return {"leaf": True, "piece": _piece_view(pieces[0])}
     mid = len(pieces) // 2
     t = pieces[mid - 1].hi_q
-    return {"leaf": False, "arg": fn.selector, "threshold": _c_int(t),
+    return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
             "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
 
@@ -172,8 +140,12 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
     af, lf = low.angle_frac, low.length_frac
     lsb = 2.0**-af
     limits = []
-    def macro(name: str, value: int, origin: Origin, key: str) -> str:
-        return _c_int(value, name, (origin, key))
+    def macro(name: str, value: int, origin: Origin, key: str, literal: bool = True) -> str | int:
+        """A header constant computed from an input key: one that does not fit int32_t names that key."""
+        try:
+            return c_int(value, name) if literal else fits_int32(value, name)
+        except GenerationError as exc:
+            raise origin.error(key, str(exc)) from exc
 
     for ax in ("alpha", "beta", "gamma"):
         lo, hi = low.limits_q[ax]
@@ -201,8 +173,8 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
         "l0": macro(f"PARR_L0 ({low.l0:g} {length_format})", low.l0_q, robot.origin, "geometry"),
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
         "limits": limits, "domains": domains, "functions": funcs,
-        "pulses_per_step": _fits_int32(act.pulses_per_step, "PARR_PULSES_PER_STEP",
-                                       (robot.origin, "actuator.pulses_per_step")),
+        "pulses_per_step": macro("PARR_PULSES_PER_STEP", act.pulses_per_step, robot.origin, "actuator.pulses_per_step",
+                                 literal=False),
         "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": macro(f"PARR_STEP_LENGTH ({act.mm_per_step:g} {length_format})",
                              round(act.mm_per_step * 2**lf), robot.origin, "actuator.mm_per_step"),

@@ -89,8 +89,8 @@ def test_every_integer_constant_of_the_generated_c_fits_int32(robot, cal, lowere
 
 
 def test_an_out_of_range_constant_is_an_error_not_a_literal():
-    from parr_codegen.codegen.render import _c_int
+    from parr_codegen.fixedpoint.ops import c_int
     from parr_codegen.errors import GenerationError
-    assert _c_int(2**31 - 1) == "INT32_C(2147483647)" and _c_int(-(2**31)) == "INT32_MIN"
+    assert c_int(2**31 - 1) == "INT32_C(2147483647)" and c_int(-(2**31)) == "INT32_MIN"
     with pytest.raises(GenerationError, match="PARR_X = 2147483648 does not fit int32_t"):
-        _c_int(2**31, "PARR_X")
+        c_int(2**31, "PARR_X")
