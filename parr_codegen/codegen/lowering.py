@@ -168,6 +168,11 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     if s_lo <= 0:
         raise robot.origin.error("geometry", f"a leg length may reach zero inside the MAW "
                                              f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
+    l_max = 2.0 ** (31 - LENGTH_FRAC_BITS)
+    if math.sqrt(s_hi) >= l_max:
+        raise robot.origin.error("geometry", f"a leg length may reach {math.sqrt(s_hi):.1f} mm inside the MAW; the "
+                                             f"length format Q{31 - LENGTH_FRAC_BITS}.{LENGTH_FRAC_BITS} holds lengths "
+                                             f"below {l_max:g} mm")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))

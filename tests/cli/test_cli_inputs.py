@@ -137,3 +137,11 @@ def test_calibrate_refuses_the_robot_every_command_refuses(tmp_path: Path) -> No
     assert messages == {f"{robot}:{_line(robot, 'beta = [')}: field 'limits_deg.beta': limits must satisfy -90 < min "
                         "<= 0 <= max < 90 (the home pose lies in the MAW), got [-22.0, 95.0]"}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["robot.toml", "rows.csv"]
+
+
+def test_legs_too_long_for_the_length_format_name_the_geometry(tmp_path: Path) -> None:
+    robot = _edit(tmp_path, DEFAULT_ROBOT, "A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, 80.0, -3000.0]")
+    result = run("generate", "--robot", robot, "--out", tmp_path / "gen")
+    assert result.exit_code == 2 and not (tmp_path / "gen").exists()
+    assert (f"{robot}:{_line(robot, '[geometry]')}: field 'geometry': a leg length may reach" in result.stderr
+            and "holds lengths below 2048 mm" in result.stderr), result.stderr
