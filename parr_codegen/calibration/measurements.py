@@ -161,7 +161,7 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     angles_all: dict[str, list[float]] = {c: [] for c in ANGLE_COLUMNS}
     strokes: list[tuple[float, float]] = []
     lines: list[int] = []
-    seen: dict[tuple[object, ...], int] = {}
+    seen: dict[tuple[float | str, ...], int] = {}
     duplicates: list[tuple[int, int]] = []     # (line, the earlier line it repeats)
     for line, cells in records[1:]:
         if len(cells) != len(header):
@@ -179,7 +179,7 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
             if abs(value) > robot.actuator.stroke_mm:
                 raise InputError(p, f"stroke {value:g} mm exceeds the actuator stroke {robot.actuator.stroke_mm:g} mm",
                                  line=line, field=column)
-        row_key = (motion, *(angles[c] for c in ANGLE_COLUMNS), *pair)
+        row_key = tuple(_canonical(row[c]) for c in header)      # 1.0 and 1.00 are the same value
         if row_key in seen:
             duplicates.append((line, seen[row_key]))
         seen.setdefault(row_key, line)
@@ -194,8 +194,16 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
                         _duplicate_warnings(p, duplicates))
 
 
+def _canonical(cell: str) -> float | str:
+    """A cell as a value, for comparing rows: a number by its value, anything else by its text."""
+    try:
+        return float(cell)
+    except ValueError:
+        return cell
+
+
 def _duplicate_warnings(path: Path, duplicates: list[tuple[int, int]]) -> tuple[str, ...]:
-    """One warning for rows that repeat an earlier row in every value: a row pasted twice counts twice in a fit.
+    """One warning for rows that repeat an earlier row in every cell's value: a row pasted twice counts twice.
 
     (Repeated passes of a noise-free experiment also repeat rows; then the warning is expected and harmless.)"""
     if not duplicates:
@@ -205,8 +213,8 @@ def _duplicate_warnings(path: Path, duplicates: list[tuple[int, int]]) -> tuple[
     if len(duplicates) > 1:
         shown = ", ".join(str(d[0]) for d in duplicates[1:6]) + (", ..." if len(duplicates) > 6 else "")
         more = f"; {len(duplicates) - 1} more rows repeat earlier ones (lines {shown})"
-    return (f"warning: {path}:{line}: field 'motion': this row repeats line {first} in every value (motion, angles, "
-            f"strokes){more}: each copy counts as a measurement; remove rows entered twice",)
+    return (f"warning: {path}:{line}: field 'motion': this row repeats line {first} in every column"
+            f"{more}: each copy counts as a measurement; remove rows entered twice",)
 
 
 def require_fit_points(meas: Measurements, max_order: int) -> None:

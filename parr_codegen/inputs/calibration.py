@@ -84,7 +84,8 @@ class Calibration:
 
     def key(self, p: ErrorPolynomial) -> str:
         """The polynomial's table in the file (0-based internal path; messages show it 1-based)."""
-        return f"polynomial[{self.polynomials.index(p)}]"
+        index = next((i for i, q in enumerate(self.polynomials) if q is p), None)   # a copy-pasted twin is equal
+        return f"polynomial[{self.polynomials.index(p) if index is None else index}]"
 
     def error(self, p: ErrorPolynomial, name: str, message: str) -> InputError:
         """An InputError at key `name` of polynomial p, naming its motion and branch as well."""

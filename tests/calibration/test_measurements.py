@@ -161,12 +161,15 @@ def test_a_row_given_twice_is_warned_about_by_line(tmp_path: Path) -> None:
     path = write(tmp_path, "\n".join(doubled) + "\n", "d.csv")
     meas = read_measurements(path, ROBOT)
     assert len(meas) == len(clean) + 3                       # still read: a warning, not an error
-    assert meas.warnings == (f"warning: {path}:5: field 'motion': this row repeats line 3 in every value (motion, "
-                             f"angles, strokes); 2 more rows repeat earlier ones (lines {len(doubled) - 1}, "
+    assert meas.warnings == (f"warning: {path}:5: field 'motion': this row repeats line 3 in every column; "
+                             f"2 more rows repeat earlier ones (lines {len(doubled) - 1}, "
                              f"{len(doubled)}): each copy counts as a measurement; remove rows entered twice",)
     # a value that differs, even in the last digit, is another measurement
     tweaked = lines[:4] + [lines[2] + "1"] + lines[4:]      # l2 stroke 3.75 -> 3.751
     assert read_measurements(write(tmp_path, "\n".join(tweaked) + "\n", "t.csv"), ROBOT).warnings == ()
+    respelled = lines[:4] + [lines[2].replace(",0.0,", ",0.000,", 1)] + lines[4:]   # the same value, other digits
+    assert ",0.000," in respelled[4]
+    assert "repeats line 3" in read_measurements(write(tmp_path, "\n".join(respelled) + "\n", "r.csv"), ROBOT).warnings[0]
 
 
 @pytest.mark.parametrize("sep, name", [(";", "';'"), ("\t", "a tab")])

@@ -346,7 +346,7 @@ def test_duplicate_rows_are_warned_about_by_calibrate_and_validate(sim_csv: Path
     i = _first(lines, "IN")
     doubled = tmp_path / "doubled.csv"
     doubled.write_text("\n".join(lines[: i + 1] + [lines[i]] + lines[i + 1:]) + "\n")
-    expected = f"warning: {doubled}:{i + 2}: field 'motion': this row repeats line {i + 1} in every value"
+    expected = f"warning: {doubled}:{i + 2}: field 'motion': this row repeats line {i + 1} in every column"
     cal = tmp_path / "c.toml"
     for args in (["calibrate", doubled, "-o", cal], ["validate", doubled, "--calibration", cal]):
         result = run(*args)

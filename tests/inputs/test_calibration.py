@@ -144,3 +144,15 @@ def test_round_trip_and_content_id(tmp_path, cal):
     p0 = dataclasses.replace(cal.polynomials[0], coefficients=(1.0,) + cal.polynomials[0].coefficients[1:])
     changed = dataclasses.replace(cal, polynomials=(p0,) + cal.polynomials[1:])
     assert changed.content_id() != cal.content_id()
+
+
+def test_a_table_pasted_twice_is_named_by_its_own_index(tmp_path):
+    text = DEFAULT_CALIBRATION.read_text()
+    last = text[text.rindex("[[polynomial]]"):]
+    path = tmp_path / "calibration.toml"
+    path.write_text(text + "\n" + last)
+    with pytest.raises(InputError) as exc:
+        load_calibration(path)
+    line = [i for i, ln in enumerate(path.read_text().splitlines(), 1) if ln.startswith("branch")][-1]
+    assert str(exc.value).startswith(f"{path}:{line}: field 'polynomial[9].branch': EV l2: given more than once "
+                                     "(first as polynomial[8])"), str(exc.value)

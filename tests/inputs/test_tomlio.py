@@ -57,14 +57,14 @@ def _paths(value: Any, prefix: str = "") -> list[str]:
     return out
 
 
-def _documents(tmp_path: Path) -> dict[str, str]:
+def _documents() -> dict[str, str]:
     written = calibration_to_toml(load_calibration(), "a header\nof two lines")
     return {"robot": DEFAULT_ROBOT.read_text(), "calibration": DEFAULT_CALIBRATION.read_text(),
             "written by calibrate": written, "tricky": TRICKY}
 
 
-def test_every_key_tomllib_sees_is_located_on_a_line_that_spells_it(tmp_path: Path) -> None:
-    for name, text in _documents(tmp_path).items():
+def test_every_key_tomllib_sees_is_located_on_a_line_that_spells_it() -> None:
+    for name, text in _documents().items():
         lines = key_lines(text)
         source = text.splitlines()
         for path in _paths(tomllib.loads(text)):
