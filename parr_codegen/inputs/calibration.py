@@ -113,9 +113,10 @@ class Calibration:
 
 
 def max_abs(p: ErrorPolynomial, lo: float, hi: float) -> tuple[float, float]:
-    """max |p| on [lo, hi] and an angle where it is reached: exact, from the ends and the real critical points."""
+    """max |p| on [lo, hi] and an angle where it is reached: from the ends and the real critical points (exact),
+    plus a 257-point grid in case a double critical point comes out of np.roots with a tiny imaginary part."""
     c = np.asarray(p.coefficients, dtype=float)
-    candidates = [lo, hi]
+    candidates = [lo, hi, *np.linspace(lo, hi, 257)[1:-1].tolist()]
     if c.size > 2:
         with np.errstate(all="ignore"):
             roots = np.roots(np.polyder(c))

@@ -156,3 +156,19 @@ def test_a_table_pasted_twice_is_named_by_its_own_index(tmp_path):
     line = [i for i, ln in enumerate(path.read_text().splitlines(), 1) if ln.startswith("branch")][-1]
     assert str(exc.value).startswith(f"{path}:{line}: field 'polynomial[9].branch': EV l2: given more than once "
                                      "(first as polynomial[8])"), str(exc.value)
+
+
+def test_max_abs_is_the_true_maximum(cal):
+    """max |dl| over a domain (the stroke rule's figure) against a scan 1000x denser than its grid."""
+    import numpy as np
+
+    from parr_codegen.inputs.calibration import ErrorPolynomial, max_abs
+    rng = np.random.default_rng(5)
+    polys = list(cal.polynomials) + [ErrorPolynomial("DO", "l1", tuple(rng.normal(0, 1, 6) * 10.0 ** -np.arange(6)[::-1]),
+                                                     (0.0, 14.0)) for _ in range(20)]
+    for p in polys:
+        lo, hi = p.domain_deg
+        t = np.linspace(lo, hi, 257_001)
+        brute = float(np.max(np.abs(p(t))))
+        worst, at = max_abs(p, lo, hi)
+        assert brute <= worst <= brute * (1 + 1e-9) + 1e-12 and abs(p(at)) == pytest.approx(worst)
