@@ -19,10 +19,9 @@ from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengt
 from parr_codegen.target.build import API, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import CortexM3
 from parr_codegen.target.elfinfo import section_sizes
-from parr_codegen.target.vectors import Limits, random_points
+from parr_codegen.target.vectors import N_POINTS, Limits, random_points
 
 VARIANTS = ("fixed", "float32", "float64")
-N_POINTS = 1000
 STATUS_OK = 0
 #: mean executed instructions per call, over calls inside the calibration domain (issue 4)
 TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}

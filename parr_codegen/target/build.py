@@ -13,10 +13,13 @@ from parr_codegen.target.elfinfo import (
     section_sizes,
     stack_usage,
 )
-from parr_codegen.target.toolchain import cross_compile, cross_link
+from parr_codegen.target.toolchain import ToolchainError, cross_compile, cross_link
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-FIRMWARE_DIR = REPO_ROOT / "firmware_stub"
+_PACKAGE = Path(__file__).resolve().parents[1]
+#: the firmware stub's start-up code and linker scripts, which every Cortex-M3 image here shares: the copy an
+#: installed wheel carries (pyproject.toml maps firmware_stub/ to parr_codegen/firmware_stub), else the checkout's
+FIRMWARE_DIR = next((d for d in (_PACKAGE / "firmware_stub", _PACKAGE.parent / "firmware_stub")
+                     if (d / "sections.ld").is_file()), _PACKAGE.parent / "firmware_stub")
 C_DIR = Path(__file__).parent / "c"
 SOURCE = "parr_kinematics.c"
 API = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
@@ -69,11 +72,20 @@ def header_constants(gen_dir: Path, work: Path) -> dict[str, int]:
     return values
 
 
+def require_firmware_dir() -> Path:
+    """FIRMWARE_DIR, or a clear error when neither a wheel nor a checkout provides it (a broken install)."""
+    if not (FIRMWARE_DIR / "sections.ld").is_file():
+        raise ToolchainError(f"{FIRMWARE_DIR / 'sections.ld'} not found: the installation lacks the firmware stub's "
+                             "linker sections; reinstall parr-codegen or run from a checkout")
+    return FIRMWARE_DIR
+
+
 def link_call_image(objects: list[Path], elf: Path) -> Path:
     """An image with the API functions and whatever they pull in (libgcc, newlib's libm), for unicorn.
 
     -lm is harmless for the fixed-point code: an archive only contributes the members that are referenced.
     """
+    require_firmware_dir()
     ldflags = ["--specs=nano.specs", "-nostartfiles", "-Wl,--gc-sections", f"-L{FIRMWARE_DIR}",
                "-T", str(C_DIR / "lm3s6965evb.ld"), f"-Wl,--entry={API[0]}",
                *(f"-Wl,--undefined={f}" for f in API)]

@@ -1,4 +1,9 @@
-"""`parr-codegen bench`: the command-line face of bench.py (arguments, progress, writing BENCHMARKS.md)."""
+"""`parr-codegen bench`: the command-line face of bench.py (arguments, progress, writing BENCHMARKS.md).
+
+Importing this module (every `parr-codegen` run does, to register the command) must not need the optional
+[target] extra: bench.py and report.py, which import unicorn, capstone and pyelftools, load inside the command,
+after require_target_extra() has said what is missing.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ import subprocess
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -15,10 +20,12 @@ from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
 from parr_codegen.files import write_all_atomic
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
-from parr_codegen.target.bench import N_POINTS, run_bench
-from parr_codegen.target.report import BenchMeta, render
+from parr_codegen.target.extra import require_target_extra
 from parr_codegen.target.toolchain import CM3_CFLAGS, require_tool
-from parr_codegen.target.vectors import SEED
+from parr_codegen.target.vectors import N_POINTS, SEED
+
+if TYPE_CHECKING:
+    from parr_codegen.target.report import BenchMeta
 
 
 def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None]:
@@ -36,6 +43,8 @@ def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None
 def _meta(n_points: int, header: Path) -> BenchMeta:
     import unicorn
 
+    from parr_codegen.target.report import BenchMeta
+
     gcc = require_tool("arm-none-eabi-gcc")
     version = subprocess.run([gcc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
     m = re.search(r'#define\s+PARR_GENERATOR_VERSION\s+"([^"]*)"', header.read_text())
@@ -48,7 +57,14 @@ def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAU
           points: Annotated[int, typer.Option(min=1, help="random MAW points per function (fixed seed)")] = N_POINTS,
           out: Annotated[Path, typer.Option(help="where the Markdown table goes")] = Path("BENCHMARKS.md"),
           ) -> None:
-    """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT."""
+    """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT.
+
+    Needs the optional extra [target] (pip install 'parr-codegen[target]') and arm-none-eabi-gcc.
+    """
+    or_exit_2("bench", lambda: require_target_extra("bench"))
+    from parr_codegen.target.bench import run_bench
+    from parr_codegen.target.report import render
+
     rob = or_exit_2("bench", lambda: load_robot(robot))
     cal = or_exit_2("bench", lambda: load_calibration(calibration))
     with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:

@@ -6,7 +6,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from parr_codegen.target.build import C_DIR, FIRMWARE_DIR, SOURCE
+from parr_codegen.target.build import C_DIR, FIRMWARE_DIR, SOURCE, require_firmware_dir
 from parr_codegen.target.toolchain import WARNINGS, ToolchainError, cross_compile, cross_link, require_tool, run_checked
 
 QEMU_MACHINE = "lm3s6965evb"
@@ -65,6 +65,7 @@ def run_host(exe: Path, timeout: float = QEMU_TIMEOUT_S) -> str:
 def build_qemu_image(gen_dir: Path, vectors_h: str, work: Path) -> Path:
     """Cortex-M3 image: the firmware's start-up and sections, the runner, the generated C."""
     _write_vectors(work, vectors_h)
+    require_firmware_dir()
     objs = []
     for src in (FIRMWARE_DIR / "startup.c", C_DIR / "golden_runner.c", gen_dir / SOURCE):
         obj = work / (src.stem + ".o")

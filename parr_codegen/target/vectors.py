@@ -14,6 +14,8 @@ from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 FUNCTIONS = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 SEED = 20200417
+#: random MAW points per function in the bench
+N_POINTS = 1000
 
 
 @dataclass(frozen=True)
