@@ -40,7 +40,7 @@ def generate_command(
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
     folder = or_exit_2("generate", lambda: resolve_out(out))
     rob = or_exit_2("generate", lambda: load_robot(robot))
-    cal = or_exit_2("generate", lambda: load_calibration(calibration))
+    cal = or_exit_2("generate", lambda: load_calibration(calibration, rob))
     low = or_exit_2("generate", lambda: design(rob, cal))
     files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
     write_or_exit_2("generate", {folder / name: text for name, text in sorted(files.items())})

@@ -41,7 +41,7 @@ def check_command(
     """
     folder = or_exit_2("check", lambda: resolve_out(out))
     rob = or_exit_2("check", lambda: load_robot(robot))
-    cal = or_exit_2("check", lambda: load_calibration(calibration))
+    cal = or_exit_2("check", lambda: load_calibration(calibration, rob))
     result = or_exit_2("check", lambda: check(rob, cal, folder, numeric=numeric))
     sys.stdout.write(format_report(result))
     if not result.ok:
@@ -71,8 +71,8 @@ def diff_command(
     """
     tol = or_exit_2("diff", lambda: _check_tolerance(tolerance_um))
     rob = or_exit_2("diff", lambda: load_robot(robot))
-    cal_old = or_exit_2("diff", lambda: load_calibration(old))
-    cal_new = or_exit_2("diff", lambda: load_calibration(new))
+    cal_old = or_exit_2("diff", lambda: load_calibration(old, rob))
+    cal_new = or_exit_2("diff", lambda: load_calibration(new, rob))
     result = diff_calibrations(cal_old, cal_new, rob)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
     if result.exceeds(tol):

@@ -66,7 +66,7 @@ def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAU
     from parr_codegen.target.report import render
 
     rob = or_exit_2("bench", lambda: load_robot(robot))
-    cal = or_exit_2("bench", lambda: load_calibration(calibration))
+    cal = or_exit_2("bench", lambda: load_calibration(calibration, rob))
     with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:
         work = Path(tmp)
         reports = or_exit_2("bench", lambda: run_bench(_generate_into(rob, cal), rob, cal, work, points,

@@ -23,8 +23,8 @@ def _variant(tmp_path, old: str, new: str):
 
 @pytest.mark.parametrize("old, new, field, words", [
     ("B1 = [120.0, 110.0, -4.5]\n", "", "geometry.B1", "missing key"),
-    ("A2 = [-175.0, 80.0, -406.0]", 'A2 = [-175.0, "80", -406.0]', "geometry.A2[1]", "expected a number"),
-    ("A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, nan, -406.0]", "geometry.A1[1]", "finite"),
+    ("A2 = [-175.0, 80.0, -406.0]", 'A2 = [-175.0, "80", -406.0]', "geometry.A2[2]", "expected a number"),
+    ("A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, nan, -406.0]", "geometry.A1[2]", "finite"),
     ("r_M = [0.0, 0.0, 0.0]", "r_M = [0.0, 0.0]", "geometry.r_M", "expected 3 numbers"),
     ("stroke_mm = 150.0", "stroke_mm = inf", "actuator.stroke_mm", "finite"),
     ("pulses_per_step = 100", "pulses_per_step = 1.5", "actuator.pulses_per_step", "integer"),
@@ -34,10 +34,15 @@ def _variant(tmp_path, old: str, new: str):
     ("[actuator]", "colour = 3\n[actuator]", "limits_deg.colour", "unknown key"),
 ])
 def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
+    path = _variant(tmp_path, old, new)
     with pytest.raises(InputError) as exc:
-        load_robot(_variant(tmp_path, old, new))
+        load_robot(path)
     msg = str(exc.value)
-    assert "robot.toml" in msg and f"'{field}'" in msg and words in msg, msg
+    assert msg.startswith(f"{path}:{exc.value.line}: field '{field}': ") and words in msg, msg
+    # the line a user goes to spells the key (a missing key: the table it belongs in)
+    line = path.read_text().splitlines()[exc.value.line - 1]
+    last = field.rsplit(".", 1)[-1].split("[")[0]
+    assert (f"[{field.rsplit('.', 1)[0]}]" if words == "missing key" else last) in line, (field, line)
 
 
 def test_malformed_toml_names_the_line(tmp_path):
