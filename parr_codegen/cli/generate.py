@@ -6,9 +6,10 @@ from pathlib import Path
 
 import typer
 
+from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
 from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
-from parr_codegen.codegen.generate import DEFAULT_OUT, NUMERIC_BACKENDS, design, generate, regenerate_command
-from parr_codegen.codegen.lowering import Lowered
+from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
+from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.codegen.render import ops_summary
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
@@ -31,27 +32,29 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
 def generate_command(
     robot: Path = typer.Option(DEFAULT_ROBOT, "--robot", help="robot description (TOML)"),
     calibration: Path = typer.Option(DEFAULT_CALIBRATION, "--calibration", help="calibration file (TOML)"),
-    out: Path = typer.Option(DEFAULT_OUT, "--out", help="output folder"),
+    out: Path | None = typer.Option(None, "--out", show_default=False,
+                                    help=f"output folder (default: {CHECKOUT_OUT.as_posix()}/ of the parr-codegen "
+                                         "checkout you are in; required anywhere else)"),
     numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
     evidence: Path | None = typer.Option(None, "--evidence", help="then prove the C with Frama-C Eva and check "
                                          "MISRA C (cppcheck); write the drivers, logs and report.md here"),
     misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
+    folder = or_exit_2("generate", lambda: resolve_out(out))
     rob = or_exit_2("generate", lambda: load_robot(robot))
-    cal = or_exit_2("generate", lambda: load_calibration(calibration))
+    cal = or_exit_2("generate", lambda: load_calibration(calibration, rob))
     low = or_exit_2("generate", lambda: design(rob, cal))
-    command = regenerate_command(robot, calibration, out, numeric)
-    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, command=command, lowered=low))
-    write_or_exit_2("generate", {out / name: text for name, text in sorted(files.items())})
-    print(summary(low, out, sorted(files), numeric))
+    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
+    write_or_exit_2("generate", {folder / name: text for name, text in sorted(files.items())})
+    print(summary(low, folder, sorted(files), numeric))
     if evidence is not None:
         if numeric != "fixed":
             typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
             raise typer.Exit(2)
         from parr_codegen.evidence.prove import prove
 
-        ev = prove(low, out, evidence, list(misra_extra))
+        ev = prove(low, folder, evidence, list(misra_extra))
         for p in ev.problems():
             typer.echo(p, err=True)
         boxes = sum(len(fb.boxes) for fb in ev.parts)

@@ -11,7 +11,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from parr_codegen.fixedpoint.ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.fixedpoint.ops import Kind, Op
+
+ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB = (Kind.ADD, Kind.ADDC, Kind.INPUT, Kind.MUL, Kind.MULC, Kind.OFFSET,
+                                                  Kind.SCALE, Kind.SUB)
 
 
 def _mul(alo: np.ndarray, ahi: np.ndarray, blo, bhi) -> tuple[np.ndarray, np.ndarray]:
@@ -28,7 +31,7 @@ def evaluate(ops: Sequence[Op], boxes: dict[str, tuple[np.ndarray, np.ndarray]]
     env: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for op in ops:
         if op.kind == INPUT:
-            lo, hi = (np.asarray(v, dtype=np.int64) for v in boxes[op.name])
+            lo, hi = (np.asarray(v, dtype=np.int64) for v in boxes[op.a or op.name])
         elif op.kind == SCALE:
             lo, hi = env[op.a][0] * op.const, env[op.a][1] * op.const
         elif op.kind == OFFSET:

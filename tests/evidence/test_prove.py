@@ -11,7 +11,7 @@ import pytest
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.codegen.lowering import FunctionIR, Lowered
 from parr_codegen.evidence import boxes, driver, eva, misra
-from parr_codegen.fixedpoint.ir import MULC
+from parr_codegen.fixedpoint.ops import Kind
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
 
@@ -92,7 +92,7 @@ def test_eva_catches_a_constant_that_overflows(low, tmp_path):
     """A lowering bug: one Horner constant 4x too large while its claimed range stays: Eva must object."""
     fn = low.function("parr_ik_dopl")
     piece = fn.pieces[1]
-    k = next(i for i, op in enumerate(piece.ops) if op.kind == MULC)
+    k = next(i for i, op in enumerate(piece.ops) if op.kind is Kind.MULC)
     ops = list(piece.ops)
     ops[k] = dataclasses.replace(ops[k], const=ops[k].const * 4)
     bad_fn = dataclasses.replace(fn, pieces=(fn.pieces[0], dataclasses.replace(piece, ops=tuple(ops)), *fn.pieces[2:]))
