@@ -35,7 +35,8 @@ check-generated:
 # Generates into build/prove/ (never touches the committed files) and proves that C: same bytes as $(GEN)/
 # whenever check-generated passes.
 prove:
-	$(CLI) generate --out build/prove/generated --evidence build/prove/evidence
+	$(CLI) generate --out build/prove/generated --evidence build/prove/evidence \
+	    --misra-also firmware_stub/main.c --misra-also firmware_stub/startup.c --misra-also firmware_stub/exercise.c
 
 # ---- the Cortex-M3 target (issue 4): firmware stub and the instruction-count bench ----
 firmware:

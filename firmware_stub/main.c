@@ -28,6 +28,7 @@
 void SysTick_Handler(void);
 
 static volatile uint32_t g_ticks;
+extern exercise_t g_exercise;
 exercise_t g_exercise; /* global so a debugger can watch the set-points */
 
 void SysTick_Handler(void)
@@ -37,7 +38,7 @@ void SysTick_Handler(void)
 
 static void systick_start(void)
 {
-    SYST_RVR = CORE_CLOCK_HZ / EXERCISE_TICK_HZ - 1u;
+    SYST_RVR = (CORE_CLOCK_HZ / (uint32_t)EXERCISE_TICK_HZ) - 1u;
     SYST_CVR = 0u;
     SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_TICKINT | SYST_CSR_CLKSOURCE_CPU;
 }

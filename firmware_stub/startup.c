@@ -31,6 +31,7 @@ void PendSV_Handler(void) __attribute__((weak, alias("Default_Handler")));
 typedef void (*vector_t)(void);
 
 /* Entry 0 is the initial stack pointer, not a handler: the cast through uintptr_t is the usual idiom. */
+extern const vector_t vector_table[16];
 __attribute__((section(".isr_vector"), used)) const vector_t vector_table[16] = {
     (vector_t)(uintptr_t)&_estack,
     Reset_Handler,
@@ -49,13 +50,18 @@ __attribute__((section(".isr_vector"), used)) const vector_t vector_table[16] = 
 
 void Reset_Handler(void)
 {
+    /* the linker's section bounds are distinct objects: compare their addresses, not the pointers (C99 6.5.8p5) */
     const uint32_t *src = &_sidata;
-    uint32_t *dst;
-    for (dst = &_sdata; dst < &_edata; ++dst) {
-        *dst = *src++;
+    uint32_t *dst = &_sdata;
+    while ((uintptr_t)dst < (uintptr_t)&_edata) {
+        *dst = *src;
+        ++dst;
+        ++src;
     }
-    for (dst = &_sbss; dst < &_ebss; ++dst) {
+    dst = &_sbss;
+    while ((uintptr_t)dst < (uintptr_t)&_ebss) {
         *dst = 0u;
+        ++dst;
     }
     (void)main();
     for (;;) {

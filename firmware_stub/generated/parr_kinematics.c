@@ -9,7 +9,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x48a16c00u
+#if PARR_GENERATION_ID != 0x7495dbc7u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 

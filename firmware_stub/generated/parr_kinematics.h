@@ -18,13 +18,14 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x48a16c00u
+#define PARR_GENERATION_ID 0x7495dbc7u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
 
 /* Fixed-point formats of the API */
 #define PARR_ANGLE_FRAC_BITS 16  /* angle argument  = degrees * 2^16, int32_t */
+#define PARR_ANGLE_ONE INT32_C(65536) /* 1 degree in the angle format (2^PARR_ANGLE_FRAC_BITS) */
 #define PARR_LENGTH_FRAC_BITS 20 /* length result   = millimetres * 2^20, int32_t */
 
 /* Home length l0 = l1 = l2 at alpha = beta = gamma = 0 (eq. 6): 406.358524 mm */
