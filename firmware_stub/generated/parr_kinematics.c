@@ -14,7 +14,7 @@
 #endif
 
 /* ---- The fixed-point rule (parr_codegen/fixedpoint/rules.py): products are floor(a*b / 2^s). ----------
- * Fully defined C99 for every argument: no shift or bitwise operation on a signed value, no conversion of an
+ * Fully defined C99 for every argument: no shift of a negative value (6.5.7p5), no conversion of an
  * out-of-range value to a signed type (6.3.1.3p3); unsigned arithmetic is modulo 2^n (6.2.5p9). The generator
  * proves, and Frama-C Eva checks, that every result fits an int32. Only the helpers the functions use are
  * emitted. The split annotations are ACSL for Frama-C (compilers read comments): they make Eva analyse each
@@ -52,14 +52,13 @@ static inline int32_t parr_sqhi(int32_t a)
     return parr_s32((uint32_t)h);
 }
 
-/* floor(x / 2^k) for 0 < k < 32: x + 2^31 is in [0, 2^32), so an unsigned shift gives floor(x / 2^k) + 2^(31-k) */
+/* floor(x / 2^k) for 0 < k < 32. Only non-negative values are shifted: ~x = -x - 1 >= 0 for x < 0, so
+ * ~(~x >> k) = floor(x / 2^k); GCC and Clang compile it to one ASR. MISRA C:2012 rule 10.1 asks for unsigned
+ * operands of ~ and >>: deviation record in parr_codegen/data/misra_deviations.toml (the unsigned forms cost
+ * GCC two more instructions per call of this helper). */
 static inline int32_t parr_asr(int32_t x, uint32_t k)
 {
-    //@ split x < 0;
-    const uint32_t u = (uint32_t)x + 0x80000000u;
-    const uint32_t w = u >> k;
-    const uint32_t bias = 0x80000000u >> k;
-    return (int32_t)w - (int32_t)bias;
+    return (x >= 0) ? (x >> k) : ~(~x >> k);
 }
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.

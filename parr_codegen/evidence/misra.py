@@ -1,5 +1,5 @@
-"""MISRA C:2012 with cppcheck's MISRA addon: no mandatory or required finding, and a deviation record for
-every advisory finding (parr_codegen/data/misra_deviations.toml).
+"""MISRA C:2012 with cppcheck's MISRA addon: no mandatory finding, and a deviation record for every other one
+(parr_codegen/data/misra_deviations.toml); a required rule is deviated only inside one named function.
 
 cppcheck's addon needs the rule texts (copyrighted, not shipped) to name categories, so the categories of
 MISRA C:2012 (Amendments 1-2) are listed here: they are public, only the texts are not.
@@ -44,18 +44,44 @@ class Finding:
 @dataclass(frozen=True)
 class Deviation:
     rule: str
+    category: str
     files: tuple[str, ...]
+    function: str | None
     scope: str
     reason: str
 
     def covers(self, f: Finding) -> bool:
-        return f.rule == self.rule and any(fnmatch.fnmatch(Path(f.file).name, g) for g in self.files)
+        if f.rule != self.rule or f.category != self.category or f.category == "Mandatory":
+            return False
+        if not any(fnmatch.fnmatch(Path(f.file).name, g) for g in self.files):
+            return False
+        return self.function is None or f.line in function_lines(Path(f.file), self.function)
+
+
+def function_lines(path: Path, function: str) -> range:
+    """The lines of a function's definition: from its signature to the first closing brace in column 0."""
+    try:
+        lines = path.read_text().splitlines()
+    except OSError:
+        return range(0)
+    sig = re.compile(rf"^\S.*\b{re.escape(function)}\s*\([^;]*$")
+    for i, line in enumerate(lines):
+        if sig.match(line):
+            end = next((j for j in range(i + 1, len(lines)) if lines[j].startswith("}")), i)
+            return range(i + 1, end + 2)
+    return range(0)
 
 
 def deviations(path: Path | None = None) -> list[Deviation]:
     text = path.read_text() if path else resources.files("parr_codegen").joinpath("data/misra_deviations.toml").read_text()
-    return [Deviation(d["rule"], tuple(d["files"]), d["scope"], " ".join(d["reason"].split()))
-            for d in tomllib.loads(text)["deviation"]]
+    devs = [Deviation(d["rule"], d["category"], tuple(d["files"]), d.get("function"), d["scope"],
+                      " ".join(d["reason"].split())) for d in tomllib.loads(text)["deviation"]]
+    for d in devs:
+        if d.category != category(d.rule):
+            raise ValueError(f"deviation of rule {d.rule}: category {d.category}, but the rule is {category(d.rule)}")
+        if d.category == "Mandatory" or (d.category == "Required" and d.function is None):
+            raise ValueError(f"deviation of {d.category.lower()} rule {d.rule} must name one function")
+    return devs
 
 
 def version() -> str:
@@ -84,11 +110,11 @@ def run(files: list[Path], include: list[Path]) -> list[Finding]:
 
 
 def verdict(findings: list[Finding], devs: list[Deviation]) -> tuple[list[Finding], dict[str, int]]:
-    """(the findings that fail the check, {deviated rule: count}): mandatory, required, cppcheck's own
-    errors, and advisory findings without a record fail."""
+    """(the findings that fail the check, {deviated rule: count}): every finding without a record that covers
+    it fails, so do cppcheck's own errors and every mandatory finding."""
     failing, deviated = [], {}
     for f in findings:
-        dev = next((d for d in devs if d.covers(f)), None) if f.category == "Advisory" else None
+        dev = next((d for d in devs if d.covers(f)), None)
         if dev is None:
             failing.append(f)
         else:
