@@ -54,7 +54,11 @@ def generate_command(
             raise typer.Exit(2)
         from parr_codegen.evidence.prove import prove
 
-        ev = prove(low, folder, evidence, list(misra_extra))
+        try:
+            ev = prove(low, folder, evidence, list(misra_extra))
+        except OverflowError as exc:   # no box partition meets the claims: a claimed range is wrong
+            typer.echo(f"parr-codegen generate: evidence: NOT PROVEN: {exc}", err=True)
+            raise typer.Exit(1) from exc
         for p in ev.problems():
             typer.echo(p, err=True)
         boxes = sum(len(fb.boxes) for fb in ev.parts)
