@@ -9,14 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from parr_codegen import api
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
+from parr_codegen.target.dispatch import write_dispatch
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = REPO.parent / "shared"
 HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror", "-pedantic", "-O2"]
-FUNC_IDS = {"parr_ik": 0, "parr_ik_dopl": 1, "parr_ik_inev": 2}
 
 
 def shared_data(name: str) -> Path:
@@ -66,12 +67,12 @@ class HostBuild:
 
     def call(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)
              ) -> tuple[np.ndarray, np.ndarray]:
-        n = len(args[0])
-        rec = np.zeros((n, 6), dtype="<i4")
-        rec[:, 0] = FUNC_IDS[fn]
+        n, k = len(args[0]), api.MAX_ANGLES
+        rec = np.zeros((n, 1 + k + 2), dtype="<i4")   # {function number, angles, prior len} (host_runner.c)
+        rec[:, 0] = api.function_id(fn)
         for i, a in enumerate(args):
             rec[:, 1 + i] = a
-        rec[:, 4], rec[:, 5] = prior
+        rec[:, 1 + k], rec[:, 2 + k] = prior
         proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=300)
         out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 3).astype(np.int64)
         return out[:, 0], out[:, 1:]
@@ -82,7 +83,8 @@ def build_host(src_dir: Path, out_dir: Path, extra_flags: list[str] | None = Non
     cc = shutil.which("gcc") or shutil.which("cc")
     assert cc, "a host C compiler (gcc) is needed"
     exe = out_dir / "host_runner"
-    cmd = [cc, *HOST_CFLAGS, *(extra_flags or []), f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
+    write_dispatch(out_dir)
+    cmd = [cc, *HOST_CFLAGS, *(extra_flags or []), f"-I{src_dir}", f"-I{out_dir}", str(src_dir / "parr_kinematics.c"),
            str(REPO / "tests" / "c" / "host_runner.c"), "-o", str(exe), *(libs or [])]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     return HostBuild(exe)

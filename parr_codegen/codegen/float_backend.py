@@ -13,6 +13,7 @@ from typing import Any
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
+from parr_codegen.api import Family, Function, limit_macro
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration
 from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested
@@ -38,28 +39,60 @@ def _horner_c(coeffs: tuple[float, ...], var: str, numeric: str) -> str:
     return expr
 
 
+def _range_check(checks: list[tuple[str, str, str]], indent: str = "    ", width: int = 120) -> str:
+    """`if (a < MIN || a > MAX || ...) {` for every angle argument, wrapped greedily at `width` columns."""
+    terms = [f"{a} < {lo} || {a} > {hi}" for a, lo, hi in checks]
+    lines = [f"{indent}if ({terms[0]}"]
+    for t in terms[1:]:
+        if len(lines[-1]) + len(f" || {t}") + len(") {") > width:
+            lines[-1] += " ||"
+            lines.append(f"{indent}    {t}")
+        else:
+            lines[-1] += f" || {t}"
+    return "\n".join(lines) + ") {"
+
+
+def _ik_view(fn: Function, deriv: Derivation, pr: C99CodePrinter) -> dict[str, Any]:
+    return {"even": pr.doprint(nested(deriv.even)), "odd": pr.doprint(nested(deriv.odd)),
+            "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in fn.angles]}
+
+
+def _single_axis_view(fn: Function, cal: Calibration, deriv: Derivation, pr: C99CodePrinter,
+                      numeric: str) -> dict[str, Any]:
+    axis = fn.axis
+    pieces = []
+    for motion in AXIS_MOTIONS[axis]:
+        lo, hi = cal.get(motion, "l1").domain_deg
+        pieces.append({
+            "motion": motion, "lo": _lit(lo, numeric), "hi": _lit(hi, numeric),
+            "dl": [_horner_c(cal.get(motion, b).coefficients, "th", numeric) for b in BRANCHES],
+            "equations": "/".join(sorted({cal.get(motion, b).equation for b in BRANCHES if cal.get(motion, b).equation})),
+        })
+    return {"arg": axis, "s": TRIG[axis][0].name, "c": TRIG[axis][1].name,
+            "l_sq": [pr.doprint(e) for e in deriv.single_axis_l_sq(axis)], "pos": pieces[0], "neg": pieces[1]}
+
+
+#: the float C of each family of API functions (its template branch reads what this returns)
+FAMILY_VIEWS = {
+    Family.IK: lambda fn, cal, deriv, pr, numeric: _ik_view(fn, deriv, pr),
+    Family.SINGLE_AXIS: _single_axis_view,
+}
+
+
 def view(cal: Calibration, deriv: Derivation, low: Lowered, numeric: str) -> dict[str, Any]:
     pr = _printer(numeric)
-    single = {}
-    for axis, (pos, neg) in AXIS_MOTIONS.items():
-        l_sq = deriv.single_axis_l_sq(axis)
-        pieces = []
-        for motion in (pos, neg):
-            lo, hi = cal.get(motion, "l1").domain_deg
-            pieces.append({
-                "motion": motion, "lo": _lit(lo, numeric), "hi": _lit(hi, numeric),
-                "dl": [_horner_c(cal.get(motion, b).coefficients, "th", numeric) for b in BRANCHES],
-                "equations": "/".join(sorted({cal.get(motion, b).equation for b in BRANCHES if cal.get(motion, b).equation})),
-            })
-        single[axis] = {"s": TRIG[axis][0].name, "c": TRIG[axis][1].name,
-                        "l_sq": [pr.doprint(e) for e in l_sq], "pos": pieces[0], "neg": pieces[1]}
+    per_function = {}
+    for f in low.functions:
+        fn = f.api
+        v = FAMILY_VIEWS[fn.family](fn, cal, deriv, pr, numeric)
+        v["range_check"] = _range_check([(a, limit_macro(a, "MIN"), limit_macro(a, "MAX")) for a in fn.angles])
+        v["family"] = fn.family.value
+        per_function[fn.name] = v
     return {
         **NUMERIC[numeric],
         "deg_to_rad": _lit(math.pi / 180 * 2.0**-low.angle_frac, numeric),
         "lsb_deg": _lit(2.0**-low.angle_frac, numeric),
         "length_scale": _lit(2.0**low.length_frac, numeric),
         "half": _lit(0.5, numeric),
-        "even": pr.doprint(nested(deriv.even)), "odd": pr.doprint(nested(deriv.odd)),
-        "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in ("alpha", "beta", "gamma")],
-        "dopl": single["alpha"], "inev": single["beta"],
+        "float_functions": per_function,
     }

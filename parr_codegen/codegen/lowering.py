@@ -1,4 +1,6 @@
-"""Fixed-point lowering of the three API functions: formats, ranges, kernels and the proven error bound.
+"""Fixed-point lowering of the API functions (parr_codegen.api): formats, ranges, kernels, the proven bound.
+
+One lowering per family of functions (LOWERINGS); they share the analyses of the MAW (LoweringContext).
 
 Input: the Robot, the Calibration and the symbolic Derivation. Output: a `Lowered` design (fixedpoint.design,
 plain dataclasses) that both the C templates and the bit-exact Python model (fixedpoint.model) consume, so they
@@ -15,30 +17,15 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from parr_codegen import api
+from parr_codegen.api import Family, Function, Status
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
-from parr_codegen.fixedpoint.design import (
-    STATUS_OK,
-    STATUS_OUTSIDE,
-    FunctionIR,
-    KernelInfo,
-    Lowered,
-    Piece,
-)
+from parr_codegen.fixedpoint.design import FunctionIR, KernelInfo, Lowered, Piece
 from parr_codegen.fixedpoint.ir import Builder
-from parr_codegen.fixedpoint.kernels import (
-    normalize,
-    poly_kernel,
-    renormalize,
-    sin_cos_deg,
-)
+from parr_codegen.fixedpoint.kernels import normalize, poly_kernel, renormalize, sin_cos_deg
 from parr_codegen.fixedpoint.rules import frac_for_range
-from parr_codegen.inputs.calibration import (
-    AXIS_MOTIONS,
-    BRANCHES,
-    Calibration,
-    ErrorPolynomial,
-)
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
 from parr_codegen.inputs.robot import AXES, Robot
 from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
 
@@ -147,26 +134,46 @@ def _short(expr: sp.Expr, limit: int = 70) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+# ---------------------------------------------------------------- what every function's lowering shares
+
+@dataclass(frozen=True)
+class LoweringContext:
+    """The inputs of every function's lowering, and the analyses of the MAW they share (computed once)."""
+
+    robot: Robot
+    cal: Calibration
+    deriv: Derivation
+    limits_q: dict[str, tuple[int, int]]
+    l_sq_ranges: tuple[tuple[float, float], ...]   # proven range of l_i^2 over the MAW, mm^2, per leg
+    l_range: tuple[float, float]                   # proven range of l over the MAW, mm
+
+    @classmethod
+    def build(cls, robot: Robot, cal: Calibration, deriv: Derivation) -> LoweringContext:
+        ranges = l_sq_range(robot, deriv)
+        s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
+        if s_lo <= 0:
+            raise GenerationError(f"{robot.source_name}: a leg length may reach zero inside the MAW "
+                                  f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
+        return cls(robot, cal, deriv, angle_limits_q(robot), ranges, (math.sqrt(s_lo), math.sqrt(s_hi)))
+
+
 # ---------------------------------------------------------------- parr_ik (eqs. 4/5)
 
-def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int, int]]
-                  ) -> tuple[FunctionIR, tuple[float, float]]:
-    """parr_ik, and the proven range of l over the MAW (the single-axis bounds use it)."""
+def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
+    """Eqs. 4-5 for any pose of the MAW: sin/cos kernels, l^2 = E +- O, a sqrt kernel per leg."""
+    deriv, limits_q = ctx.deriv, ctx.limits_q
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
     kernels: list[KernelInfo] = []
-    for ax in AXES:
+    for ax in api_fn.angles:
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
                        comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
         s, c, infos = sin_cos_deg(b, name, ax, TRIG_TARGET)
         env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
         kernels += infos
-    ranges = l_sq_range(robot, deriv)
+    ranges = ctx.l_sq_ranges
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
-    if s_lo <= 0:
-        raise GenerationError(f"{robot.source_name}: a leg length may reach zero inside the MAW "
-                              f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
@@ -195,10 +202,9 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         kernels.append(info)
     ops = tuple(b.live_ops(outs))
     bound = max(b[o].err for o in outs)
-    lo_q, hi_q = limits_q["alpha"]
-    piece = Piece(lo_q, hi_q, STATUS_OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels))
-    l_range = (math.sqrt(s_lo), math.sqrt(s_hi))
-    return FunctionIR("parr_ik", AXES, (piece,), bound), l_range
+    lo_q, hi_q = limits_q[api_fn.angles[0]]
+    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels))
+    return FunctionIR(api_fn, (piece,), bound)
 
 
 # ---------------------------------------------------------------- single-axis functions (eqs. 19-22)
@@ -309,22 +315,29 @@ def lower_piece(cal: Calibration, deriv: Derivation, axis: str, span: _Span, axi
                                 PIECE_TARGET, prefix=f"{tag}_{branch}", label=label)
         outs.append(out)
         kernels.append(info)
-    status = STATUS_OK if span.hold is None else STATUS_OUTSIDE
+    status = Status.OK if span.hold is None else Status.OUTSIDE_CALIBRATION
     return Piece(span.lo_q, span.hi_q, status, tuple(b.live_ops(outs)), (outs[0], outs[1]),
                  f"{span.motion} {'inside its domain' if span.hold is None else 'outside its domain'}",
                  max(b[o].err for o in outs), tuple(kernels))
 
 
-def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: str,
-                      limits_q: dict[str, tuple[int, int]], l_range: tuple[float, float]) -> FunctionIR:
-    lengths = deriv.single_axis_lengths(axis)
+def lower_single_axis(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
+    """Eqs. 19-22: one angle, geometry and correction folded into one polynomial per piece (and leg)."""
+    axis = api_fn.axis
+    lengths = ctx.deriv.single_axis_lengths(axis)
     axis_geo = _AxisGeometry(tuple(sp.lambdify(theta, e, "numpy") for e in lengths),
                              tuple(sp.lambdify(theta, e, "mpmath") for e in lengths),
-                             _geometry_f2_bound(robot, l_range))
-    pieces = tuple(lower_piece(cal, deriv, axis, span, axis_geo)
-                   for span in single_axis_spans(axis, cal, limits_q[axis]))
-    name = "parr_ik_dopl" if axis == "alpha" else "parr_ik_inev"
-    return FunctionIR(name, (axis,), pieces, max(p.bound for p in pieces))
+                             _geometry_f2_bound(ctx.robot, ctx.l_range))
+    pieces = tuple(lower_piece(ctx.cal, ctx.deriv, axis, span, axis_geo)
+                   for span in single_axis_spans(axis, ctx.cal, ctx.limits_q[axis]))
+    return FunctionIR(api_fn, pieces, max(p.bound for p in pieces))
+
+
+#: how each family of API functions is lowered; a new API function of a new family adds its lowering here
+LOWERINGS: dict[Family, Callable[[LoweringContext, Function], FunctionIR]] = {
+    Family.IK: lower_full_ik,
+    Family.SINGLE_AXIS: lower_single_axis,
+}
 
 
 # ---------------------------------------------------------------- all of it
@@ -339,13 +352,11 @@ def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
 
 
 def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
-    limits_q = angle_limits_q(robot)
-    full, l_range = lower_full_ik(robot, deriv, limits_q)
-    dopl = lower_single_axis(robot, cal, deriv, "alpha", limits_q, l_range)
-    inev = lower_single_axis(robot, cal, deriv, "beta", limits_q, l_range)
+    ctx = LoweringContext.build(robot, cal, deriv)
+    functions = tuple(LOWERINGS[fn.family](ctx, fn) for fn in api.FUNCTIONS)
     l0 = deriv.home_length()
-    low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, round(l0 * 2**LENGTH_FRAC_BITS),
-                  (full, dopl, inev), l_range)
+    low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, ctx.limits_q, l0, round(l0 * 2**LENGTH_FRAC_BITS),
+                  functions, ctx.l_range)
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     return low

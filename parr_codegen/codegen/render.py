@@ -14,35 +14,15 @@ from typing import Any
 
 import jinja2
 
-from parr_codegen import __version__, templating
+from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.lowering import domain_q
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
-from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.robot import AXES, Robot
 
 HEADER = "parr_kinematics.h"
 SOURCE = "parr_kinematics.c"
-
-SIGNATURES = {
-    "parr_ik": "parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])",
-    "parr_ik_dopl": "parr_ik_dopl(int32_t alpha, int32_t len[2])",
-    "parr_ik_inev": "parr_ik_inev(int32_t beta, int32_t len[2])",
-}
-DOCS = {
-    "parr_ik": "Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.",
-    "parr_ik_dopl": "Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), "
-                    "dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).",
-    "parr_ik_inev": "Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), "
-                    "dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).",
-}
-METHODS = {
-    "parr_ik": "sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); "
-               "sqrt by a polynomial on the proven l^2 interval of the MAW.",
-    "parr_ik_dopl": "geometry and calibration folded into one polynomial per piece, fitted at generation time.",
-    "parr_ik_inev": "geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.",
-}
-
 
 @dataclass(frozen=True)
 class Provenance:
@@ -105,7 +85,8 @@ def _piece_view(piece: Piece) -> dict[str, Any]:
     kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
                         + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
     return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
-            "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1], "status": piece.status}
+            "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1],
+            "status": piece.status.c_name}
 
 
 def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
@@ -120,14 +101,25 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
 
 def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     all_ops = tuple(op for p in fn.pieces for op in p.ops)
+    entry = fn.api
     return {
-        "name": fn.name, "signature": SIGNATURES[fn.name], "doc": DOCS[fn.name], "method": METHODS[fn.name],
-        "bound_nm": _nm(fn.bound), "bound_macro": f"PARR_ERROR_BOUND_{fn.name[5:].upper()}_NM",
+        "name": fn.name, "signature": entry.signature, "doc": entry.doc, "method": entry.method,
+        "bound_nm": _nm(fn.bound), "bound_macro": entry.bound_macro,
         "ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
                                                if len(fn.pieces) > 1 else ""),
-        "checks": [{"arg": a, "min": f"PARR_{a.upper()}_MIN", "max": f"PARR_{a.upper()}_MAX"} for a in fn.args],
+        "checks": [{"arg": a, "min": api.limit_macro(a, "MIN"), "max": api.limit_macro(a, "MAX")} for a in fn.args],
         "tree": _tree(fn, fn.pieces, low.angle_frac),
     }
+
+
+def statuses_view() -> list[dict[str, Any]]:
+    """parr_status_t's members, their comments aligned in one column (a long comment continues under itself)."""
+    members = list(api.Status)
+    decls = [s.c_name + (f" = {int(s)}" if i == 0 else "") + ("," if i < len(members) - 1 else "")
+             for i, s in enumerate(members)]
+    width = max(len(d) for d in decls) + 2
+    return [{"decl": d, "pad": width - len(d), "doc": s.doc, "indent": 4 + width + 3}
+            for d, s in zip(decls, members)]
 
 
 def generation_id(texts_key: str) -> str:
@@ -138,10 +130,10 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
     af, lf = low.angle_frac, low.length_frac
     lsb = 2.0**-af
     limits = []
-    for ax in ("alpha", "beta", "gamma"):
+    for ax in AXES:
         lo, hi = low.limits_q[ax]
-        limits.append({"name": f"PARR_{ax.upper()}_MIN", "value": c_int(lo), "comment": f"{lo * lsb:g} deg"})
-        limits.append({"name": f"PARR_{ax.upper()}_MAX", "value": c_int(hi), "comment": f"{hi * lsb:g} deg"})
+        limits.append({"name": api.limit_macro(ax, "MIN"), "value": c_int(lo), "comment": f"{lo * lsb:g} deg"})
+        limits.append({"name": api.limit_macro(ax, "MAX"), "value": c_int(hi), "comment": f"{hi * lsb:g} deg"})
     domains = []
     for motions in AXIS_MOTIONS.values():
         for motion in motions:
@@ -149,8 +141,10 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
             d_lo, d_hi = p.domain_deg
             q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
             note = " (assumed)" if p.domain_assumed else ""
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
+            domains.append({"name": api.domain_macro(motion, "MIN"), "value": c_int(q_lo),
+                            "comment": f"{d_lo:g} deg{note}"})
+            domains.append({"name": api.domain_macro(motion, "MAX"), "value": c_int(q_hi),
+                            "comment": f"{d_hi:g} deg{note}"})
     act = robot.actuator
     funcs = [function_view(f, low) for f in low.functions]
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
@@ -158,7 +152,9 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
         "angle_frac": af, "length_frac": lf, "l0": c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
-        "limits": limits, "domains": domains, "functions": funcs,
+        "limits": limits, "domains": domains, "functions": funcs, "statuses": statuses_view(),
+        "status": {st.name: st.c_name for st in api.Status},
+        "bound_macro": api.BOUND_MACRO,
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": c_int(round(act.mm_per_step * 2**lf)), "stroke_length": c_int(round(act.stroke_mm * 2**lf)),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
@@ -174,7 +170,7 @@ def banner(file_name: str, prov: Provenance, numeric: str, bound_nm: int | None)
         f"  calibration  {prov.calibration_name}  sha256 {prov.calibration_sha256}",
     ]
     if bound_nm is not None:
-        lines.append(f"Proven error bound over the MAW: {bound_nm} nm (PARR_ERROR_BOUND_NM).")
+        lines.append(f"Proven error bound over the MAW: {bound_nm} nm ({api.BOUND_MACRO}).")
     return "/*\n" + "".join(f" * {ln}".rstrip() + "\n" for ln in lines) + " */\n"
 
 

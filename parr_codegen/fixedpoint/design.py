@@ -9,10 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from parr_codegen.api import Function, Status
 from parr_codegen.fixedpoint.ops import Op
-
-STATUS_OK = "PARR_OK"
-STATUS_OUTSIDE = "PARR_OUTSIDE_CALIBRATION"
 
 
 @dataclass(frozen=True)
@@ -32,7 +30,7 @@ class Piece:
 
     lo_q: int
     hi_q: int
-    status: str
+    status: Status
     ops: tuple[Op, ...]
     outputs: tuple[str, str]
     label: str
@@ -42,10 +40,20 @@ class Piece:
 
 @dataclass(frozen=True)
 class FunctionIR:
-    name: str
-    args: tuple[str, ...]             # axis names, in argument order
+    """One API function as lowered: its entry in the API and its pieces."""
+
+    api: Function
     pieces: tuple[Piece, ...]         # ordered by lo_q; cover the MAW of the (single) selector argument
     bound: float                      # mm
+
+    @property
+    def name(self) -> str:
+        return self.api.name
+
+    @property
+    def args(self) -> tuple[str, ...]:
+        """The angle arguments (axis names), in argument order."""
+        return self.api.angles
 
     @property
     def selector(self) -> str:

@@ -11,17 +11,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from parr_codegen.fixedpoint.design import (
-    STATUS_OK,
-    STATUS_OUTSIDE,
-    FunctionIR,
-    Lowered,
-)
+from parr_codegen.api import Status
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
-
-STATUS_CODES = {STATUS_OK: 0, "PARR_OUT_OF_RANGE": 1, STATUS_OUTSIDE: 2}
-PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = 0, 1, 2
 
 
 class RangeProofViolation(AssertionError):
@@ -54,12 +47,12 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         check: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Evaluate one API function on arrays of raw int32 arguments.
 
-    Returns (status, len) with len of shape (n, 2); where the status is PARR_OUT_OF_RANGE, len keeps `prior`
+    Returns (status, len) with len of shape (n, 2); where the status is Status.OUT_OF_RANGE, len keeps `prior`
     (the C leaves the caller's array untouched).
     """
     arrs = [np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args]
     n = arrs[0].shape[0]
-    status = np.full(n, PARR_OUT_OF_RANGE, dtype=np.int64)
+    status = np.full(n, Status.OUT_OF_RANGE, dtype=np.int64)
     out = np.zeros((n, 2), dtype=np.int64) if prior is None else np.array(prior, dtype=np.int64).reshape(n, 2)
     ok = np.ones(n, dtype=bool)
     for axis, a in zip(fn.args, arrs):
@@ -73,5 +66,5 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         env = eval_ops(piece.ops, {ax: a[mask] for ax, a in zip(fn.args, arrs)}, check)
         out[mask, 0] = env[piece.outputs[0]]
         out[mask, 1] = env[piece.outputs[1]]
-        status[mask] = STATUS_CODES[piece.status]
+        status[mask] = piece.status
     return status, out

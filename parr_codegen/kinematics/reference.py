@@ -11,6 +11,7 @@ from typing import Any
 import mpmath
 import numpy as np
 
+from parr_codegen.api import Family, Function
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 from parr_codegen.inputs.robot import Robot
 
@@ -97,3 +98,24 @@ def mp_calibrated_lengths(robot: Robot, cal: Calibration, axis: str, theta_deg: 
         angles = (theta_deg, 0, 0) if axis == "alpha" else (0, theta_deg, 0)
         geo = mp_ik_lengths(robot, *angles)
         return tuple(geo[i] + mp_correction(cal, axis, b, theta_deg) for i, b in enumerate(("l1", "l2")))  # type: ignore[return-value]
+
+
+# ---------------------------------------------------------------- per API function (parr_codegen.api)
+
+def function_lengths(fn: Function, robot: Robot, cal: Calibration, *angles_deg: Any) -> np.ndarray:
+    """What API function fn computes, float64, at its angle arguments (degrees); shape (..., 2), mm."""
+    if fn.family is Family.IK:
+        return ik_lengths(robot, *angles_deg)
+    if fn.family is Family.SINGLE_AXIS:
+        return calibrated_lengths(robot, cal, fn.axis, angles_deg[0])
+    raise ValueError(f"{fn.name}: no float64 reference for the {fn.family.value} family")
+
+
+def mp_function_lengths(fn: Function, robot: Robot, cal: Calibration,
+                        *angles_deg: Any) -> tuple[mpmath.mpf, mpmath.mpf]:
+    """What API function fn computes, at REFERENCE_DIGITS digits, for one call."""
+    if fn.family is Family.IK:
+        return mp_ik_lengths(robot, *angles_deg)
+    if fn.family is Family.SINGLE_AXIS:
+        return mp_calibrated_lengths(robot, cal, fn.axis, angles_deg[0])
+    raise ValueError(f"{fn.name}: no mpmath reference for the {fn.family.value} family")

@@ -13,9 +13,11 @@ from pathlib import Path
 
 import mpmath
 
+from parr_codegen import api
+from parr_codegen.api import Status
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
-from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
+from parr_codegen.kinematics.reference import mp_function_lengths
 from parr_codegen.target.build import API, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import CortexM3
 from parr_codegen.target.elfinfo import section_sizes
@@ -23,9 +25,8 @@ from parr_codegen.target.vectors import Limits, random_points
 
 VARIANTS = ("fixed", "float32", "float64")
 N_POINTS = 1000
-STATUS_OK = 0
-#: mean executed instructions per call, over calls inside the calibration domain (issue 4)
-TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+#: mean executed instructions per call, over calls inside the calibration domain (api.Function.instructions_max)
+TARGETS = {f.name: f.instructions_max for f in api.FUNCTIONS}
 CORE_MHZ = 72
 
 
@@ -63,13 +64,8 @@ def reference_lengths(robot: Robot, cal: Calibration, points: dict[str, list[tup
                       angle_frac_bits: int) -> Reference:
     """mpmath lengths (mm) at the exact quantised angles of every point."""
     scale = mpmath.mpf(2) ** angle_frac_bits
-    ref: Reference = {}
-    ref["parr_ik"] = [mp_ik_lengths(robot, *(mpmath.mpf(x) / scale for x in p)) for p in points["parr_ik"]]
-    ref["parr_ik_dopl"] = [mp_calibrated_lengths(robot, cal, "alpha", mpmath.mpf(p[0]) / scale)
-                           for p in points["parr_ik_dopl"]]
-    ref["parr_ik_inev"] = [mp_calibrated_lengths(robot, cal, "beta", mpmath.mpf(p[0]) / scale)
-                           for p in points["parr_ik_inev"]]
-    return ref
+    return {fn.name: [mp_function_lengths(fn, robot, cal, *(mpmath.mpf(x) / scale for x in p))
+                      for p in points[fn.name]] for fn in api.FUNCTIONS}
 
 
 def _error_nm(out: tuple[int, int], ref: tuple[mpmath.mpf, mpmath.mpf], length_frac_bits: int) -> float:
@@ -91,7 +87,7 @@ def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref:
         mix.update(cpu.last_mix())
         counts.append(res.instructions)
         cycles.append(res.cycles)
-        if res.ret == STATUS_OK:
+        if res.ret == Status.OK:
             inside.append(res.instructions)
         errors.append(_error_nm(res.out, r, length_frac_bits))
     mean_mix = tuple((cls, n / len(points)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
@@ -124,7 +120,7 @@ def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Cal
         generate_into(numeric, dirs[numeric])
     consts = header_constants(dirs["fixed"], work)
     points = random_points(Limits.from_constants(consts), n_points)
-    progress(f"reference: {3 * n_points} mpmath evaluations")
+    progress(f"reference: {len(api.FUNCTIONS) * n_points} mpmath evaluations")
     ref = reference_lengths(robot, cal, points, consts["ANGLE_FRAC_BITS"])
     reports = []
     for numeric in VARIANTS:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from parr_codegen import api
 from parr_codegen.target.elfinfo import (
     SectionSizes,
     StackUse,
@@ -19,11 +20,14 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE_DIR = REPO_ROOT / "firmware_stub"
 C_DIR = Path(__file__).parent / "c"
 SOURCE = "parr_kinematics.c"
-API = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
+#: the functions of the generated API, in API order
+API = tuple(f.name for f in api.FUNCTIONS)
 
-#: integer macros of the generated header that the harness reads (PARR_ prefix dropped)
-OPTIONAL_CONSTANTS = ("ERROR_BOUND_NM",)
-HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", "ERROR_BOUND_NM", "PULSES_PER_STEP",
+#: integer macros of the generated header that the harness reads (PARR_ prefix dropped); a float baseline
+#: defines no proven bound, so the bounds are optional (read as -1)
+_BOUNDS = tuple(m.removeprefix("PARR_") for m in (api.BOUND_MACRO, *(f.bound_macro for f in api.FUNCTIONS)))
+OPTIONAL_CONSTANTS = _BOUNDS
+HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *_BOUNDS, "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
                     "GAMMA_MIN", "GAMMA_MAX")
 _CONST_PREFIX = "parr_const_"

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from parr_codegen.target.build import C_DIR, FIRMWARE_DIR, SOURCE
+from parr_codegen.target.dispatch import write_dispatch
 from parr_codegen.target.toolchain import WARNINGS, ToolchainError, cross_compile, cross_link, require_tool, run_checked
 
 QEMU_MACHINE = "lm3s6965evb"
@@ -41,8 +42,10 @@ def parse_output(text: str, n_cases: int) -> list[Output]:
 
 
 def _write_vectors(work: Path, vectors_h: str) -> None:
+    """The runner's two generated headers: the cases, and the dispatch of the API by function number."""
     work.mkdir(parents=True, exist_ok=True)
     (work / "golden_vectors.h").write_text(vectors_h)
+    write_dispatch(work)
 
 
 def build_host_runner(gen_dir: Path, vectors_h: str, work: Path) -> Path:

@@ -7,6 +7,7 @@ numpy reference (dense grids; its own error is checked against mpmath below, ~1e
 from __future__ import annotations
 
 import itertools
+import math
 import re
 
 import mpmath
@@ -14,11 +15,17 @@ import numpy as np
 import pytest
 from conftest import build_host, shared_data
 
-from parr_codegen.fixedpoint.model import PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION, run
-from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths, mp_calibrated_lengths, mp_ik_lengths
+from parr_codegen import api
+from parr_codegen.api import Family, Status
+from parr_codegen.fixedpoint.model import run
+from parr_codegen.inputs.calibration import AXIS_MOTIONS
+from parr_codegen.kinematics.reference import function_lengths, ik_lengths, mp_function_lengths, mp_ik_lengths
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 SEED = 20201
+IK = api.of_family(Family.IK)[0]                  # parr_ik: any pose, uncalibrated
+SINGLE_AXIS = api.of_family(Family.SINGLE_AXIS)  # the calibrated one-angle functions
+DOPL = api.single_axis_function("alpha")         # DO/PL, the motion of Table 8
 
 
 def header_macro(generated_dir, name: str) -> int:
@@ -37,21 +44,20 @@ def grid(lo_q: int, hi_q: int, step_deg: float, frac: int) -> np.ndarray:
 def full_ik_vectors(lowered) -> list[np.ndarray]:
     lq = lowered.limits_q
     f = lowered.angle_frac
-    axes = [grid(*lq[ax], 1.0, f) for ax in ("alpha", "beta", "gamma")]
+    axes = [grid(*lq[ax], 1.0, f) for ax in IK.angles]
     mesh = np.meshgrid(*axes, indexing="ij")
     pts = [m.ravel() for m in mesh]
     rng = np.random.default_rng(SEED)
-    rand = [rng.integers(lq[ax][0], lq[ax][1] + 1, 10_000) for ax in ("alpha", "beta", "gamma")]
-    corners = np.array(list(itertools.product(*[(lq[ax][0], 0, lq[ax][1]) for ax in ("alpha", "beta", "gamma")]))).T
+    rand = [rng.integers(lq[ax][0], lq[ax][1] + 1, 10_000) for ax in IK.angles]
+    corners = np.array(list(itertools.product(*[(lq[ax][0], 0, lq[ax][1]) for ax in IK.angles]))).T
     return [np.concatenate([p, r, c]) for p, r, c in zip(pts, rand, corners)]
 
 
-def single_axis_vectors(lowered, axis: str) -> np.ndarray:
-    lo, hi = lowered.limits_q[axis]
+def single_axis_vectors(lowered, fn: api.Function) -> np.ndarray:
+    lo, hi = lowered.limits_q[fn.axis]
     rng = np.random.default_rng(SEED + 1)
     edges = []
-    fn = lowered.function("parr_ik_dopl" if axis == "alpha" else "parr_ik_inev")
-    for p in fn.pieces:
+    for p in lowered.function(fn.name).pieces:
         edges += [p.lo_q - 1, p.lo_q, p.lo_q + 1, p.hi_q - 1, p.hi_q, p.hi_q + 1]
     edges = [e for e in edges if lo <= e <= hi]
     return np.concatenate([grid(lo, hi, 0.05, lowered.angle_frac), rng.integers(lo, hi + 1, 10_000), edges])
@@ -66,13 +72,13 @@ def to_mm(q: np.ndarray, frac: int) -> np.ndarray:
 @pytest.fixture(scope="module")
 def ik_run(host, lowered, robot):
     args = full_ik_vectors(lowered)
-    status, out = host.call("parr_ik", args)
+    status, out = host.call(IK.name, args)
     return args, status, out
 
 
 def test_parr_ik_bit_exact_with_model(ik_run, lowered):
     args, status, out = ik_run
-    m_status, m_out = run(lowered.function("parr_ik"), lowered, args, prior=np.tile([0x5A5A5A5A, -0x5A5A5A5A], (len(args[0]), 1)))
+    m_status, m_out = run(lowered.function(IK.name), lowered, args, prior=np.tile([0x5A5A5A5A, -0x5A5A5A5A], (len(args[0]), 1)))
     assert np.array_equal(status, m_status)
     mismatch = np.flatnonzero(np.any(out != m_out, axis=1))
     assert mismatch.size == 0, f"C and model disagree at {mismatch.size} points, first {[a[mismatch[0]] for a in args]}"
@@ -80,22 +86,22 @@ def test_parr_ik_bit_exact_with_model(ik_run, lowered):
 
 def test_parr_ik_error_within_proven_bound(ik_run, lowered, robot, generated_dir):
     args, status, out = ik_run
-    assert np.all(status == PARR_OK)
+    assert np.all(status == Status.OK)
     f = lowered.angle_frac
     ref = ik_lengths(robot, *(a * 2.0**-f for a in args))
     err_nm = np.abs(to_mm(out, lowered.length_frac) - ref).max() * 1e6
-    bound = header_macro(generated_dir, "PARR_ERROR_BOUND_IK_NM")
-    assert bound <= header_macro(generated_dir, "PARR_ERROR_BOUND_NM") <= 1000
+    bound = header_macro(generated_dir, IK.bound_macro)
+    assert bound <= header_macro(generated_dir, api.BOUND_MACRO) <= 1000
     assert err_nm <= bound, f"measured {err_nm:.2f} nm > proven {bound} nm"
-    print(f"parr_ik: {len(args[0])} points, max |C - ref| = {err_nm:.2f} nm, bound {bound} nm")
+    print(f"{IK.name}: {len(args[0])} points, max |C - ref| = {err_nm:.2f} nm, bound {bound} nm")
 
 
 def test_parr_ik_against_mpmath(host, lowered, robot):
     """The 40-digit reference on random poses and corners; also validates the float64 reference used above."""
     lq = lowered.limits_q
     rng = np.random.default_rng(SEED + 7)
-    args = [np.concatenate([rng.integers(lq[ax][0], lq[ax][1] + 1, 150), lq[ax]]) for ax in ("alpha", "beta", "gamma")]
-    status, out = host.call("parr_ik", args)
+    args = [np.concatenate([rng.integers(lq[ax][0], lq[ax][1] + 1, 150), lq[ax]]) for ax in IK.angles]
+    status, out = host.call(IK.name, args)
     f = lowered.angle_frac
     worst = 0.0
     for i in range(len(args[0])):
@@ -104,28 +110,28 @@ def test_parr_ik_against_mpmath(host, lowered, robot):
         for leg in range(2):
             assert abs(float(exact[leg]) - ref64[leg]) < 1e-10
             worst = max(worst, abs(float(mpmath.mpf(int(out[i, leg])) / 2**lowered.length_frac - exact[leg])))
-    assert worst * 1e6 <= lowered.function("parr_ik").bound * 1e6
+    assert worst * 1e6 <= lowered.function(IK.name).bound * 1e6
 
 
 # ---------------------------------------------------------------- single-axis functions
 
-@pytest.mark.parametrize("fn, axis", [("parr_ik_dopl", "alpha"), ("parr_ik_inev", "beta")])
-def test_single_axis_golden(host, lowered, robot, cal, generated_dir, fn, axis):
-    x = single_axis_vectors(lowered, axis)
-    status, out = host.call(fn, [x])
-    m_status, m_out = run(lowered.function(fn), lowered, [x])
+@pytest.mark.parametrize("fn", SINGLE_AXIS, ids=lambda f: f.name)
+def test_single_axis_golden(host, lowered, robot, cal, generated_dir, fn):
+    x = single_axis_vectors(lowered, fn)
+    status, out = host.call(fn.name, [x])
+    m_status, m_out = run(lowered.function(fn.name), lowered, [x])
     assert np.array_equal(status, m_status) and np.array_equal(out, m_out), "C and model disagree"
     theta = x * 2.0**-lowered.angle_frac
-    ref = calibrated_lengths(robot, cal, axis, theta)
+    ref = function_lengths(fn, robot, cal, theta)
     err_nm = np.abs(to_mm(out, lowered.length_frac) - ref).max() * 1e6
-    bound = header_macro(generated_dir, f"PARR_ERROR_BOUND_{fn[5:].upper()}_NM")
-    assert err_nm <= bound, f"{fn}: measured {err_nm:.2f} nm > proven {bound} nm"
+    bound = header_macro(generated_dir, fn.bound_macro)
+    assert err_nm <= bound, f"{fn.name}: measured {err_nm:.2f} nm > proven {bound} nm"
     # statuses follow the domains: OK inside, OUTSIDE_CALIBRATION in the MAW beyond them
-    pos, neg = ("DO", "PL") if axis == "alpha" else ("IN", "EV")
+    pos, neg = AXIS_MOTIONS[fn.axis]
     inside = np.where(theta >= 0, _inside(cal.get(pos, "l1"), theta), _inside(cal.get(neg, "l1"), theta))
-    assert np.array_equal(status == PARR_OK, inside)
-    assert np.all((status == PARR_OK) | (status == PARR_OUTSIDE_CALIBRATION))
-    print(f"{fn}: {len(x)} points, max |C - ref| = {err_nm:.2f} nm, bound {bound} nm")
+    assert np.array_equal(status == Status.OK, inside)
+    assert np.all((status == Status.OK) | (status == Status.OUTSIDE_CALIBRATION))
+    print(f"{fn.name}: {len(x)} points, max |C - ref| = {err_nm:.2f} nm, bound {bound} nm")
 
 
 def _inside(poly, theta):
@@ -133,15 +139,15 @@ def _inside(poly, theta):
     return (theta >= lo) & (theta <= hi)
 
 
-@pytest.mark.parametrize("fn, axis", [("parr_ik_dopl", "alpha"), ("parr_ik_inev", "beta")])
-def test_single_axis_against_mpmath(host, lowered, robot, cal, fn, axis):
+@pytest.mark.parametrize("fn", SINGLE_AXIS, ids=lambda f: f.name)
+def test_single_axis_against_mpmath(host, lowered, robot, cal, fn):
     rng = np.random.default_rng(SEED + 3)
-    lo, hi = lowered.limits_q[axis]
+    lo, hi = lowered.limits_q[fn.axis]
     x = np.concatenate([rng.integers(lo, hi + 1, 120), [lo, hi, 0, -1, 1]])
-    _, out = host.call(fn, [x])
-    bound = lowered.function(fn).bound
+    _, out = host.call(fn.name, [x])
+    bound = lowered.function(fn.name).bound
     for i, xi in enumerate(x):
-        exact = mp_calibrated_lengths(robot, cal, axis, mpmath.mpf(int(xi)) / 2**lowered.angle_frac)
+        exact = mp_function_lengths(fn, robot, cal, mpmath.mpf(int(xi)) / 2**lowered.angle_frac)
         for leg in range(2):
             assert abs(float(mpmath.mpf(int(out[i, leg])) / 2**lowered.length_frac - exact[leg])) <= bound
 
@@ -149,11 +155,11 @@ def test_single_axis_against_mpmath(host, lowered, robot, cal, fn, axis):
 def test_hold_outside_domain_is_the_edge_correction(host, lowered, robot, cal):
     """Past DO's domain the correction is dl(edge), not an extrapolation (eq. 13 at 30 deg would be +699 mm)."""
     lo, hi = cal.get("DO", "l1").domain_deg
-    x = np.array([lowered.limits_q["alpha"][1]])
-    status, out = host.call("parr_ik_dopl", [x])
+    x = np.array([lowered.limits_q[DOPL.axis][1]])
+    status, out = host.call(DOPL.name, [x])
     geo = ik_lengths(robot, x * 2.0**-lowered.angle_frac)[0]
     dl = to_mm(out[0], lowered.length_frac) - geo
-    assert status[0] == PARR_OUTSIDE_CALIBRATION
+    assert status[0] == Status.OUTSIDE_CALIBRATION
     assert np.allclose(dl, cal.get("DO", "l1")(hi), atol=1e-5)
     assert abs(cal.get("DO", "l1")(30.0)) > 600   # what extrapolation would have commanded
 
@@ -165,8 +171,8 @@ def test_table8_strokes(host, lowered, generated_dir):
     alpha = np.round(rows[:, 1] * 2**lowered.angle_frac).astype(np.int64)
     l0 = header_macro(generated_dir, "PARR_L0")
     zero = np.zeros_like(alpha)
-    _, no = host.call("parr_ik", [alpha, zero, zero])
-    _, yes = host.call("parr_ik_dopl", [alpha])
+    _, no = host.call(IK.name, [alpha, zero, zero])
+    _, yes = host.call(DOPL.name, [alpha])
     for col, got in ((2, no), (3, yes)):
         stroke = to_mm(got - l0, lowered.length_frac)
         assert np.abs(stroke[:, 0] - rows[:, col]).max() <= 0.0015
@@ -182,17 +188,18 @@ def _edges(lo: int, hi: int) -> list[int]:
 def test_out_of_range_returns_status_and_leaves_len(host, lowered):
     lq = lowered.limits_q
     prior = (123456789, -987654321)
-    for i, ax in enumerate(("alpha", "beta", "gamma")):
-        bad = np.array(_edges(*lq[ax]))
-        args = [np.zeros_like(bad) for _ in range(3)]
-        args[i] = bad
-        status, out = host.call("parr_ik", args, prior)
-        assert np.all(status == PARR_OUT_OF_RANGE) and np.all(out == prior)
-    for fn, ax in (("parr_ik_dopl", "alpha"), ("parr_ik_inev", "beta")):
-        status, out = host.call(fn, [np.array(_edges(*lq[ax]))], prior)
-        assert np.all(status == PARR_OUT_OF_RANGE) and np.all(out == prior)
-        status, _ = host.call(fn, [np.array(lq[ax])], prior)
-        assert np.all(status != PARR_OUT_OF_RANGE)   # the MAW limits themselves are accepted
+    for fn in api.FUNCTIONS:
+        for i, ax in enumerate(fn.angles):
+            bad = np.array(_edges(*lq[ax]))
+            args = [np.zeros_like(bad) for _ in fn.angles]
+            args[i] = bad
+            status, out = host.call(fn.name, args, prior)
+            assert np.all(status == Status.OUT_OF_RANGE) and np.all(out == prior), (fn.name, ax)
+            limits = np.array(lq[ax])
+            args = [np.zeros_like(limits) for _ in fn.angles]
+            args[i] = limits
+            status, _ = host.call(fn.name, args, prior)
+            assert np.all(status != Status.OUT_OF_RANGE), (fn.name, ax)   # the MAW limits themselves are accepted
 
 
 def test_sanitized_build_has_no_undefined_behaviour(generated_dir, lowered, tmp_path):
@@ -201,12 +208,12 @@ def test_sanitized_build_has_no_undefined_behaviour(generated_dir, lowered, tmp_
     lq = lowered.limits_q
     rng = np.random.default_rng(SEED + 5)
     args = [np.concatenate([rng.integers(lq[ax][0], lq[ax][1] + 1, 5000), lq[ax], _edges(*lq[ax])])
-            for ax in ("alpha", "beta", "gamma")]
-    san.call("parr_ik", args)
-    for fn, ax in (("parr_ik_dopl", "alpha"), ("parr_ik_inev", "beta")):
-        x = np.concatenate([single_axis_vectors(lowered, ax), _edges(*lq[ax]),
+            for ax in IK.angles]
+    san.call(IK.name, args)
+    for fn in SINGLE_AXIS:
+        x = np.concatenate([single_axis_vectors(lowered, fn), _edges(*lq[fn.axis]),
                             rng.integers(INT32_MIN, INT32_MAX, 2000, endpoint=True)])
-        san.call(fn, [x])
+        san.call(fn.name, [x])
 
 
 # ---------------------------------------------------------------- the text of the generated files
@@ -227,6 +234,8 @@ def test_generated_files_are_integer_only(generated_dir):
 
 
 def test_bound_macro_matches_design(generated_dir, lowered):
-    assert header_macro(generated_dir, "PARR_ERROR_BOUND_NM") == lowered.bound_nm <= 1000
+    assert header_macro(generated_dir, api.BOUND_MACRO) == lowered.bound_nm <= 1000
+    for fn in lowered.functions:
+        assert header_macro(generated_dir, fn.api.bound_macro) == math.ceil(fn.bound * 1e6)
     assert header_macro(generated_dir, "PARR_ANGLE_FRAC_BITS") >= 16
     assert header_macro(generated_dir, "PARR_LENGTH_FRAC_BITS") >= 16

@@ -11,11 +11,13 @@ import numpy as np
 import pytest
 from conftest import build_host
 
+from parr_codegen import api
+from parr_codegen.api import Family
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.fixedpoint.model import run
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
-from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
+from parr_codegen.kinematics.reference import function_lengths, ik_lengths
 
 ROBOTS = {"asymmetric": {
     "r_M = [0.0, 0.0, 0.0]": "r_M = [0.5, -1.0, 2.0]",
@@ -30,6 +32,8 @@ ROBOTS = {"asymmetric": {
     "A1 = [175.0, 80.0, -406.0]": "A1 = [96.0, 192.0, -400.0]",
     "A2 = [-175.0, 80.0, -406.0]": "A2 = [-96.0, 192.0, -400.0]",
 }}
+
+IK = api.of_family(Family.IK)[0]
 
 
 @pytest.fixture(scope="module", params=sorted(ROBOTS))
@@ -52,19 +56,19 @@ def test_other_robot_full_ik(asym):
     robot, _, low, host = asym
     rng = np.random.default_rng(5)
     lq = low.limits_q
-    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 20_000) for ax in ("alpha", "beta", "gamma")]
-    status, out = host.call("parr_ik", args)
-    m_status, m_out = run(low.function("parr_ik"), low, args)
+    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 20_000) for ax in IK.angles]
+    status, out = host.call(IK.name, args)
+    m_status, m_out = run(low.function(IK.name), low, args)
     assert np.array_equal(out, m_out)
     ref = ik_lengths(robot, *(a * 2.0**-low.angle_frac for a in args))
-    assert np.abs(out * 2.0**-low.length_frac - ref).max() <= low.function("parr_ik").bound <= 1e-3
+    assert np.abs(out * 2.0**-low.length_frac - ref).max() <= low.function(IK.name).bound <= 1e-3
 
 
 def test_other_robot_single_axis(asym):
     robot, cal, low, host = asym
-    for fn, axis in (("parr_ik_dopl", "alpha"), ("parr_ik_inev", "beta")):
-        lo, hi = low.limits_q[axis]
+    for fn in api.of_family(Family.SINGLE_AXIS):
+        lo, hi = low.limits_q[fn.axis]
         x = np.arange(lo, hi + 1, 1999)
-        _, out = host.call(fn, [x])
-        ref = calibrated_lengths(robot, cal, axis, x * 2.0**-low.angle_frac)
-        assert np.abs(out * 2.0**-low.length_frac - ref).max() <= low.function(fn).bound
+        _, out = host.call(fn.name, [x])
+        ref = function_lengths(fn, robot, cal, x * 2.0**-low.angle_frac)
+        assert np.abs(out * 2.0**-low.length_frac - ref).max() <= low.function(fn.name).bound

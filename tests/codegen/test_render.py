@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from conftest import HOST_CFLAGS, build_host
 
-from parr_codegen import __version__
+from parr_codegen import __version__, api
 from parr_codegen.codegen.generate import generate
-from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
+from parr_codegen.kinematics.reference import function_lengths
 
 
 def test_banner_says_where_the_files_come_from(generated_dir, robot, cal):
@@ -52,13 +52,11 @@ def test_float_baselines_compile_and_compute(tmp_path, robot, cal, lowered, nume
     host = build_host(tmp_path, tmp_path, libs=["-lm"])
     rng = np.random.default_rng(2)
     lq = lowered.limits_q
-    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 3000) for ax in ("alpha", "beta", "gamma")]
-    _, out = host.call("parr_ik", args)
-    ref = ik_lengths(robot, *(a * 2.0**-16 for a in args))
-    assert np.abs(out * 2.0**-20 - ref).max() < tol_mm
-    x = rng.integers(lq["alpha"][0], lq["alpha"][1] + 1, 3000)
-    _, out = host.call("parr_ik_dopl", [x])
-    assert np.abs(out * 2.0**-20 - calibrated_lengths(robot, cal, "alpha", x * 2.0**-16)).max() < tol_mm
+    for fn in api.FUNCTIONS:
+        args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 3000) for ax in fn.angles]
+        _, out = host.call(fn.name, args)
+        ref = function_lengths(fn, robot, cal, *(a * 2.0**-16 for a in args))
+        assert np.abs(out * 2.0**-20 - ref).max() < tol_mm, fn.name
 
 
 def test_design_uses_no_blas(robot, cal, monkeypatch, lowered):

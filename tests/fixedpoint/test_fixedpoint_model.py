@@ -4,27 +4,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from parr_codegen.fixedpoint.model import PARR_OK, run
-from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
+from parr_codegen import api
+from parr_codegen.api import Family, Status
+from parr_codegen.fixedpoint.model import run
+from parr_codegen.kinematics.reference import function_lengths, ik_lengths
+
+IK = api.of_family(Family.IK)[0]
 
 
 def test_full_ik_model_within_bound(lowered, robot):
     rng = np.random.default_rng(11)
     lq = lowered.limits_q
-    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 200_000) for ax in ("alpha", "beta", "gamma")]
-    status, out = run(lowered.function("parr_ik"), lowered, args, check=True)   # raises on a broken range proof
-    assert np.all(status == PARR_OK)
+    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 200_000) for ax in IK.angles]
+    status, out = run(lowered.function(IK.name), lowered, args, check=True)   # raises on a broken range proof
+    assert np.all(status == Status.OK)
     ref = ik_lengths(robot, *(a * 2.0**-lowered.angle_frac for a in args))
-    assert np.abs(out * 2.0**-lowered.length_frac - ref).max() <= lowered.function("parr_ik").bound
+    assert np.abs(out * 2.0**-lowered.length_frac - ref).max() <= lowered.function(IK.name).bound
 
 
 def test_single_axis_model_within_bound(lowered, robot, cal):
-    for fn, axis in (("parr_ik_dopl", "alpha"), ("parr_ik_inev", "beta")):
-        lo, hi = lowered.limits_q[axis]
+    for fn in api.of_family(Family.SINGLE_AXIS):
+        lo, hi = lowered.limits_q[fn.axis]
         x = np.arange(lo, hi + 1, 37)
-        _, out = run(lowered.function(fn), lowered, [x], check=True)
-        ref = calibrated_lengths(robot, cal, axis, x * 2.0**-lowered.angle_frac)
-        assert np.abs(out * 2.0**-lowered.length_frac - ref).max() <= lowered.function(fn).bound
+        _, out = run(lowered.function(fn.name), lowered, [x], check=True)
+        ref = function_lengths(fn, robot, cal, x * 2.0**-lowered.angle_frac)
+        assert np.abs(out * 2.0**-lowered.length_frac - ref).max() <= lowered.function(fn.name).bound
 
 
 def test_pieces_cover_the_maw_without_gaps(lowered):

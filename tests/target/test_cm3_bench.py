@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from parr_codegen import api
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.target.bench import VariantReport
@@ -54,12 +55,8 @@ def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
     text = out.read_text()
     assert "make bench" in text
     for variant in ("fixed", "float32", "float64"):
-        for fn in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"):
-            assert f"| {variant} | `{fn}` |" in text
-
-
-#: issue 4's budget for the fixed-point code: mean executed instructions per call inside the calibration domain
-INSTRUCTION_TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+        for fn in api.FUNCTIONS:
+            assert f"| {variant} | `{fn.name}` |" in text
 
 
 def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]]) -> None:
@@ -67,5 +64,6 @@ def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]
     fixed = next(r for r in reports[0] if r.numeric == "fixed")
     for f in fixed.functions:
         if f.in_domain:
-            assert f.mean_in_domain <= INSTRUCTION_TARGETS[f.function], f
-        assert f.mean_all <= INSTRUCTION_TARGETS[f.function], f
+            assert f.mean_in_domain <= api.function(f.function).instructions_max, f
+        assert f.mean_all <= api.function(f.function).instructions_max, f
+    assert [f.function for f in fixed.functions] == [f.name for f in api.FUNCTIONS]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from parr_codegen import api
 from parr_codegen.target.build import API, ObjectReport, build_object
 
 CODE_BUDGET = 2048   # .text + .rodata of all generated functions, bytes (issue 4)
@@ -75,7 +76,8 @@ def test_forbidden_pattern_flags(name: str) -> None:
     assert FORBIDDEN_RE.match(name)
 
 
-@pytest.mark.parametrize("name", ["memcpy", "memset", "__aeabi_lmul", "parr_sin", "sinus", "parr_ik"])
+@pytest.mark.parametrize("name", ["memcpy", "memset", "__aeabi_lmul", "parr_sin", "sinus",
+                                  *(f.name for f in api.FUNCTIONS)])
 def test_forbidden_pattern_spares(name: str) -> None:
     """32x32->64 multiplies and 64-bit shifts are inline on the M3 and allowed; so are the API's own names."""
     from parr_codegen.target.elfinfo import FORBIDDEN_RE

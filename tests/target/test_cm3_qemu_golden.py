@@ -9,15 +9,17 @@ from pathlib import Path
 import mpmath
 import pytest
 
+from parr_codegen import api
+from parr_codegen.api import Family, Status
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration, load_calibration
 from parr_codegen.inputs.robot import Robot, load_robot
-from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
+from parr_codegen.kinematics.reference import mp_function_lengths
 from parr_codegen.target import golden
 from parr_codegen.target.build import FIRMWARE_DIR, header_constants
 from parr_codegen.target.toolchain import ToolchainError, cross_compile, cross_link
 from parr_codegen.target.vectors import Case, Limits, golden_cases, render_header
 
-OK, OUT_OF_RANGE, OUTSIDE_CALIBRATION = 0, 1, 2
+OK, OUT_OF_RANGE, OUTSIDE_CALIBRATION = Status.OK, Status.OUT_OF_RANGE, Status.OUTSIDE_CALIBRATION
 UNTOUCHED = 0x5A5A5A5A
 
 
@@ -43,7 +45,7 @@ def run(qemu: str, host_gcc: str, committed_gen: Path, tmp_path_factory: pytest.
 
 
 def test_golden_vectors_cover_the_maw_and_its_edges(run: Run) -> None:
-    per_fn = {fn: sum(c.function == fn for c in run.cases) for fn in ("parr_ik", "parr_ik_dopl", "parr_ik_inev")}
+    per_fn = {fn.name: sum(c.function == fn.name for c in run.cases) for fn in api.FUNCTIONS}
     assert all(n >= 1000 for n in per_fn.values()), per_fn
     assert any(c.args[0] == -(2**31) for c in run.cases) and any(c.args[0] == 2**31 - 1 for c in run.cases)
 
@@ -60,13 +62,13 @@ def _in(v: int, lo_hi: tuple[int, int]) -> bool:
 
 def _expected_status(case: Case, lim: Limits, cal: Calibration) -> set[int]:
     """Status by the API's rules; within one LSB of a calibration domain edge either answer is accepted."""
-    if case.function == "parr_ik":
-        inside = all(_in(v, r) for v, r in zip(case.args, (lim.alpha, lim.beta, lim.gamma)))
-        return {OK} if inside else {OUT_OF_RANGE}
-    axis = "alpha" if case.function == "parr_ik_dopl" else "beta"
-    theta = case.args[0]
-    if not _in(theta, getattr(lim, axis)):
+    fn = api.function(case.function)
+    if not all(_in(v, lim.of(ax)) for v, ax in zip(case.args, fn.angles)):
         return {OUT_OF_RANGE}
+    if fn.family is Family.IK:
+        return {OK}
+    assert fn.family is Family.SINGLE_AXIS, fn
+    axis, theta = fn.axis, case.args[0]
     motion = AXIS_MOTIONS[axis][0 if theta >= 0 else 1]
     one = 2**lim.angle_frac_bits
     verdicts = set()
@@ -85,9 +87,7 @@ def _expected_status(case: Case, lim: Limits, cal: Calibration) -> set[int]:
 
 def _reference(case: Case, robot: Robot, cal: Calibration, frac_bits: int) -> tuple[mpmath.mpf, mpmath.mpf]:
     angles = [mpmath.mpf(v) / 2**frac_bits for v in case.args]
-    if case.function == "parr_ik":
-        return mp_ik_lengths(robot, *angles)
-    return mp_calibrated_lengths(robot, cal, "alpha" if case.function == "parr_ik_dopl" else "beta", angles[0])
+    return mp_function_lengths(api.function(case.function), robot, cal, *angles)
 
 
 def test_target_statuses_and_untouched_outputs(run: Run) -> None:

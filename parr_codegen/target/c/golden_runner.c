@@ -6,8 +6,8 @@
  */
 #include <stdint.h>
 
-#include "parr_kinematics.h"
-#include "golden_vectors.h" /* PARR_GOLDEN_N, parr_golden[][4] = {function, a, b, c} */
+#include "parr_api_dispatch.h" /* parr_api_call(): the API functions by number, generated from the API */
+#include "golden_vectors.h"    /* PARR_GOLDEN_N, parr_golden[][1 + PARR_API_MAX_ANGLES] = {function, angles} */
 
 #ifdef PARR_HOST
 #include <stdio.h>
@@ -57,17 +57,11 @@ int main(void)
     static char buf[LINES_PER_WRITE * 27 + 1];
     char *p = buf;
     uint32_t i;
+    parr_api_init();
     for (i = 0u; i < (uint32_t)PARR_GOLDEN_N; ++i) {
         const int32_t *c = parr_golden[i];
         int32_t len[2] = {0x5A5A5A5A, 0x5A5A5A5A};
-        parr_status_t st;
-        if (c[0] == 0) {
-            st = parr_ik(c[1], c[2], c[3], len);
-        } else if (c[0] == 1) {
-            st = parr_ik_dopl(c[1], len);
-        } else {
-            st = parr_ik_inev(c[1], len);
-        }
+        const int32_t st = parr_api_call(c[0], &c[1], len);
         p = put_hex(p, (uint32_t)st);
         *p++ = ' ';
         p = put_hex(p, (uint32_t)len[0]);

@@ -1,0 +1,161 @@
+"""The generated C API, defined once: its functions, their arguments, the status codes and the macros.
+
+Everything that names a function of the API iterates over `FUNCTIONS`: the lowering (one lowering per entry),
+the renderer (prototypes, docs, bound macros), the float backends, the golden vectors, the test runners'
+dispatch (templates/harness/parr_dispatch.h.j2), the bench and the tests. Adding a function is one entry here
+plus its lowering (codegen.lowering.LOWERINGS) and its reference (kinematics.reference.function_lengths).
+
+This module imports nothing of the pipeline: every stage may depend on it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum, IntEnum
+
+#: the C type every angle argument and every length result has
+WORD = "int32_t"
+#: the output parameter every function writes: len[0] = l1, len[1] = l2
+OUT_PARAM = "len"
+N_OUTPUTS = 2
+#: the overall proven bound (the maximum over the functions), nanometres
+BOUND_MACRO = "PARR_ERROR_BOUND_NM"
+
+
+class Status(IntEnum):
+    """parr_status_t: the value every API function returns."""
+
+    OK = 0
+    OUT_OF_RANGE = 1
+    OUTSIDE_CALIBRATION = 2
+
+    @property
+    def c_name(self) -> str:
+        return f"PARR_{self.name}"
+
+    @property
+    def doc(self) -> tuple[str, ...]:
+        """Its comment in the header, one string per line."""
+        return STATUS_DOCS[self]
+
+
+STATUS_DOCS = {
+    Status.OK: ("len written, inside the calibration domain (or uncalibrated parr_ik)",),
+    Status.OUT_OF_RANGE: ("an angle outside the MAW: len left untouched",),
+    Status.OUTSIDE_CALIBRATION: ("inside the MAW, outside the polynomial's domain: len written with the",
+                                 "correction held at the nearer domain edge (never extrapolated)"),
+}
+
+
+class Family(Enum):
+    """How a function is computed, which decides its lowering, its float baseline and its reference."""
+
+    IK = "ik"                     # eqs. 4-5 for any pose of the MAW, uncalibrated
+    SINGLE_AXIS = "single_axis"   # one angle, the others 0, calibrated: geometry + correction polynomial
+
+
+@dataclass(frozen=True)
+class State:
+    """A caller-owned state the function reads and updates, passed first by pointer (`type *param`)."""
+
+    c_type: str                   # e.g. "parr_track_t"
+    param: str                    # e.g. "t"
+    init: str                     # the function that sets it to its state after homing, e.g. "parr_track_init"
+
+
+@dataclass(frozen=True)
+class Function:
+    """One function of the API: parr_status_t name([State *s,] int32_t angle..., int32_t len[2])."""
+
+    name: str
+    angles: tuple[str, ...]       # the angle arguments, in order; each is an axis of the MAW (alpha, beta, gamma)
+    family: Family
+    doc: str                      # what it computes (header and source comment)
+    method: str                   # how (source comment)
+    calibrated: bool              # applies the calibration's correction (its domains matter)
+    instructions_max: int         # budget: mean Cortex-M3 instructions per call in the calibration domain (bench)
+    state: State | None = None
+
+    @property
+    def macro_stem(self) -> str:
+        """parr_ik_dopl -> IK_DOPL, the stem of the function's macros."""
+        return self.name.removeprefix("parr_").upper()
+
+    @property
+    def bound_macro(self) -> str:
+        """Its proven bound, nanometres."""
+        return f"PARR_ERROR_BOUND_{self.macro_stem}_NM"
+
+    @property
+    def params(self) -> tuple[str, ...]:
+        """The C parameter declarations, in order."""
+        state = (f"{self.state.c_type} *{self.state.param}",) if self.state else ()
+        return (*state, *(f"{WORD} {a}" for a in self.angles), f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]")
+
+    @property
+    def signature(self) -> str:
+        return f"{self.name}({', '.join(self.params)})"
+
+    @property
+    def axis(self) -> str:
+        """The one angle of a single-axis function."""
+        if len(self.angles) != 1:
+            raise ValueError(f"{self.name} has {len(self.angles)} angle arguments, not one")
+        return self.angles[0]
+
+
+FUNCTIONS: tuple[Function, ...] = (
+    Function(
+        "parr_ik", ("alpha", "beta", "gamma"), Family.IK,
+        "Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.",
+        "sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); "
+        "sqrt by a polynomial on the proven l^2 interval of the MAW.",
+        calibrated=False, instructions_max=200),
+    Function(
+        "parr_ik_dopl", ("alpha",), Family.SINGLE_AXIS,
+        "Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), "
+        "dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).",
+        "geometry and calibration folded into one polynomial per piece, fitted at generation time.",
+        calibrated=True, instructions_max=100),
+    Function(
+        "parr_ik_inev", ("beta",), Family.SINGLE_AXIS,
+        "Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), "
+        "dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).",
+        "geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.",
+        calibrated=True, instructions_max=100),
+)
+
+#: the most angle arguments a function takes (the test runners' record width)
+MAX_ANGLES = max(len(f.angles) for f in FUNCTIONS)
+
+
+def function(name: str) -> Function:
+    """The API entry of that name."""
+    for f in FUNCTIONS:
+        if f.name == name:
+            return f
+    raise KeyError(f"no API function {name!r} (the API: {', '.join(f.name for f in FUNCTIONS)})")
+
+
+def function_id(name: str) -> int:
+    """The function's number in the test runners' records: its index in FUNCTIONS."""
+    return FUNCTIONS.index(function(name))
+
+
+def of_family(family: Family) -> tuple[Function, ...]:
+    return tuple(f for f in FUNCTIONS if f.family is family)
+
+
+def single_axis_function(axis: str) -> Function:
+    """The calibrated single-axis function of an axis (alpha -> parr_ik_dopl)."""
+    return next(f for f in of_family(Family.SINGLE_AXIS) if f.axis == axis)
+
+
+def limit_macro(axis: str, end: str) -> str:
+    """PARR_ALPHA_MIN ...: an axis' MAW limit in the angle format (end: MIN or MAX)."""
+    return f"PARR_{axis.upper()}_{end}"
+
+
+def domain_macro(motion: str, end: str) -> str:
+    """PARR_DO_DOMAIN_MIN ...: a motion's calibration domain in the angle format (end: MIN or MAX)."""
+    return f"PARR_{motion}_DOMAIN_{end}"
