@@ -13,7 +13,7 @@ import re
 import mpmath
 import numpy as np
 import pytest
-from conftest import build_host, shared_data
+from conftest import build_host, paper_array
 
 from parr_codegen import api
 from parr_codegen.api import Family, Status
@@ -167,7 +167,7 @@ def test_hold_outside_domain_is_the_edge_correction(host, lowered, robot, cal):
 # ---------------------------------------------------------------- Table 8
 
 def test_table8_strokes(host, lowered, generated_dir):
-    rows = np.loadtxt(shared_data("table8_do_validation.csv"), delimiter=",", comments="#", skiprows=4)
+    rows = paper_array("table8_do_validation.csv")
     alpha = np.round(rows[:, 1] * 2**lowered.angle_frac).astype(np.int64)
     l0 = header_macro(generated_dir, "PARR_L0")
     zero = np.zeros_like(alpha)
