@@ -11,7 +11,8 @@ import pytest
 
 from parr_codegen import api
 from parr_codegen.api import Family, Function, State, Status
-from parr_codegen.codegen import float_backend, lowering
+from parr_codegen.codegen import lowering
+from parr_codegen.codegen.float_backend import FLOAT32, FLOAT64
 from parr_codegen.codegen.generate import generate
 from parr_codegen.kinematics.reference import function_lengths
 from parr_codegen.target import dispatch
@@ -22,10 +23,11 @@ RUNNERS = (REPO / "tests" / "c" / "host_runner.c", REPO / "parr_codegen" / "targ
 
 def test_every_family_has_a_lowering_a_float_baseline_and_a_reference(robot, cal):
     for fn in api.FUNCTIONS:
-        assert fn.family in lowering.LOWERINGS and fn.family in float_backend.FAMILY_VIEWS, fn.name
+        assert fn.family in lowering.LOWERINGS, fn.name
+        assert fn.family in FLOAT32.families and fn.family in FLOAT64.families, fn.name
         out = function_lengths(fn, robot, cal, *(np.zeros(1) for _ in fn.angles))
         assert out.shape == (1, 2)
-    assert set(lowering.LOWERINGS) == set(Family) == set(float_backend.FAMILY_VIEWS)
+    assert set(lowering.LOWERINGS) == set(Family) == FLOAT32.families
 
 
 def test_design_lowers_the_api_in_its_order(lowered):

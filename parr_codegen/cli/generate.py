@@ -8,8 +8,8 @@ import typer
 
 from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
 from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
+from parr_codegen.codegen.fixed_backend import ops_summary
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
-from parr_codegen.codegen.render import ops_summary
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot

@@ -1,42 +1,24 @@
 """The float32/float64 backends: the same API and kinematics in plain floating-point C with <math.h>.
 
 They are the baseline a user would otherwise write (or use on a controller with an FPU): the bench compares
-their instruction counts and accuracy with the fixed-point backend. Expressions come from the same SymPy
-derivation; the printer only formats them.
+their instruction counts and accuracy with the fixed-point backend. Expressions come from the design's exact
+kinematics (the same SymPy derivation); the printer only formats them, every literal in the backend's type.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
-from parr_codegen.api import Family, Function, limit_macro
-from parr_codegen.fixedpoint.design import Lowered
-from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration
-from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested
-
-NUMERIC = {
-    "float64": {"real": "double", "sin": "sin", "cos": "cos", "sqrt": "sqrt", "floor": "floor", "suffix": ""},
-    "float32": {"real": "float", "sin": "sinf", "cos": "cosf", "sqrt": "sqrtf", "floor": "floorf", "suffix": "F"},
-}
-
-
-def _printer(numeric: str) -> C99CodePrinter:
-    return C99CodePrinter({"type_aliases": {real: float32}} if numeric == "float32" else {})
-
-
-def _lit(x: float, numeric: str) -> str:
-    return f"{x!r}{NUMERIC[numeric]['suffix']}"
-
-
-def _horner_c(coeffs: tuple[float, ...], var: str, numeric: str) -> str:
-    expr = _lit(coeffs[0], numeric)
-    for c in coeffs[1:]:
-        expr = f"({expr}) * {var} + {_lit(c, numeric)}"
-    return expr
+from parr_codegen.api import Family, limit_macro
+from parr_codegen.codegen.backend import Backend
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES
+from parr_codegen.kinematics.symbolic import TRIG
 
 
 def _range_check(checks: list[tuple[str, str, str]], indent: str = "    ", width: int = 120) -> str:
@@ -52,47 +34,68 @@ def _range_check(checks: list[tuple[str, str, str]], indent: str = "    ", width
     return "\n".join(lines) + ") {"
 
 
-def _ik_view(fn: Function, deriv: Derivation, pr: C99CodePrinter) -> dict[str, Any]:
-    return {"even": pr.doprint(nested(deriv.even)), "odd": pr.doprint(nested(deriv.odd)),
-            "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in fn.angles]}
+class FloatBackend(Backend):
+    """One floating-point type: its C type, its <math.h> functions, its literal suffix."""
+
+    source_template = "float_kinematics.c.j2"
+
+    def __init__(self, name: str, real_type: str, suffix: str, math_suffix: str):
+        self.name = name
+        self.real = real_type
+        self.suffix = suffix                 # of a literal: "F" for float
+        self.math = {f: f + math_suffix for f in ("sin", "cos", "sqrt", "floor")}
+        self._families: dict[Family, Callable[[FunctionIR, Lowered], dict[str, Any]]] = {
+            Family.IK: self._ik_view, Family.SINGLE_AXIS: self._single_axis_view}
+
+    @property
+    def families(self) -> frozenset[Family]:
+        """The API families this backend can print."""
+        return frozenset(self._families)
+
+    def printer(self) -> C99CodePrinter:
+        return C99CodePrinter({"type_aliases": {real: float32}} if self.real == "float" else {})
+
+    def lit(self, x: float) -> str:
+        return f"{x!r}{self.suffix}"
+
+    def horner(self, coeffs: tuple[float, ...], var: str) -> str:
+        expr = self.lit(coeffs[0])
+        for c in coeffs[1:]:
+            expr = f"({expr}) * {var} + {self.lit(c)}"
+        return expr
+
+    def view(self, low: Lowered) -> dict[str, Any]:
+        return {"real": self.real, **self.math, "suffix": self.suffix,
+                "deg_to_rad": self.lit(math.pi / 180 * 2.0**-low.angle_frac),
+                "lsb_deg": self.lit(2.0**-low.angle_frac),
+                "length_scale": self.lit(2.0**low.length_frac),
+                "half": self.lit(0.5)}
+
+    def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        entry = fn.api
+        v = self._families[entry.family](fn, low)
+        v["range_check"] = _range_check([(a, limit_macro(a, "MIN"), limit_macro(a, "MAX")) for a in entry.angles])
+        v["family"] = entry.family.value
+        return v
+
+    def _ik_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        pr = self.printer()
+        return {"even": pr.doprint(low.exact.even), "odd": pr.doprint(low.exact.odd),
+                "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in fn.args]}
+
+    def _single_axis_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        pr, axis, exact = self.printer(), fn.api.axis, low.exact
+        pieces = []
+        for motion in AXIS_MOTIONS[axis]:
+            corr = [exact.correction(motion, b) for b in BRANCHES]
+            pieces.append({
+                "motion": motion, "lo": self.lit(corr[0].lo_deg), "hi": self.lit(corr[0].hi_deg),
+                "dl": [self.horner(c.coefficients, "th") for c in corr],
+                "equations": "/".join(sorted({c.equation for c in corr if c.equation})),
+            })
+        return {"arg": axis, "s": TRIG[axis][0].name, "c": TRIG[axis][1].name,
+                "l_sq": [pr.doprint(e) for e in exact.single_axis_l_sq[axis]], "pos": pieces[0], "neg": pieces[1]}
 
 
-def _single_axis_view(fn: Function, cal: Calibration, deriv: Derivation, pr: C99CodePrinter,
-                      numeric: str) -> dict[str, Any]:
-    axis = fn.axis
-    pieces = []
-    for motion in AXIS_MOTIONS[axis]:
-        lo, hi = cal.get(motion, "l1").domain_deg
-        pieces.append({
-            "motion": motion, "lo": _lit(lo, numeric), "hi": _lit(hi, numeric),
-            "dl": [_horner_c(cal.get(motion, b).coefficients, "th", numeric) for b in BRANCHES],
-            "equations": "/".join(sorted({cal.get(motion, b).equation for b in BRANCHES if cal.get(motion, b).equation})),
-        })
-    return {"arg": axis, "s": TRIG[axis][0].name, "c": TRIG[axis][1].name,
-            "l_sq": [pr.doprint(e) for e in deriv.single_axis_l_sq(axis)], "pos": pieces[0], "neg": pieces[1]}
-
-
-#: the float C of each family of API functions (its template branch reads what this returns)
-FAMILY_VIEWS = {
-    Family.IK: lambda fn, cal, deriv, pr, numeric: _ik_view(fn, deriv, pr),
-    Family.SINGLE_AXIS: _single_axis_view,
-}
-
-
-def view(cal: Calibration, deriv: Derivation, low: Lowered, numeric: str) -> dict[str, Any]:
-    pr = _printer(numeric)
-    per_function = {}
-    for f in low.functions:
-        fn = f.api
-        v = FAMILY_VIEWS[fn.family](fn, cal, deriv, pr, numeric)
-        v["range_check"] = _range_check([(a, limit_macro(a, "MIN"), limit_macro(a, "MAX")) for a in fn.angles])
-        v["family"] = fn.family.value
-        per_function[fn.name] = v
-    return {
-        **NUMERIC[numeric],
-        "deg_to_rad": _lit(math.pi / 180 * 2.0**-low.angle_frac, numeric),
-        "lsb_deg": _lit(2.0**-low.angle_frac, numeric),
-        "length_scale": _lit(2.0**low.length_frac, numeric),
-        "half": _lit(0.5, numeric),
-        "float_functions": per_function,
-    }
+FLOAT32 = FloatBackend("float32", "float", "F", "f")
+FLOAT64 = FloatBackend("float64", "double", "", "")

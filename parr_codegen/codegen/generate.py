@@ -1,24 +1,29 @@
 """generate(): robot + calibration -> the generated C files as texts. Pure: it never touches the disk.
 
-Pipeline, one way: robot/calibration (validated dataclasses) -> kinematics (SymPy) -> lowering (fixed-point IR
-with formats, ranges and error bounds) -> render (jinja2) -> {file name: text}. The CLI writes the files.
+Pipeline, one way: robot/calibration (validated dataclasses) -> kinematics (SymPy) -> lowering (the design:
+fixed-point IR with formats, ranges and error bounds, header constants, exact kinematics) -> render with a
+numeric backend (jinja2) -> {file name: text}. The CLI writes the files.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from parr_codegen.codegen import float_backend
+from parr_codegen.codegen.backend import Backend
+from parr_codegen.codegen.fixed_backend import FIXED
+from parr_codegen.codegen.float_backend import FLOAT32, FLOAT64
 from parr_codegen.codegen.lowering import lower
-from parr_codegen.codegen.render import Provenance, context, render
+from parr_codegen.codegen.render import render
 from parr_codegen.errors import ParrError
-from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.design import Inputs, Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot
 from parr_codegen.inputs.tomlio import sha256_hex
 from parr_codegen.kinematics.symbolic import derive
 
-NUMERIC_BACKENDS = ("fixed", "float32", "float64")
+#: the numeric backends, by their --numeric name
+BACKENDS: dict[str, Backend] = {b.name: b for b in (FIXED, FLOAT32, FLOAT64)}
+NUMERIC_BACKENDS = tuple(BACKENDS)
 
 
 #: the --out of the command in a banner: a banner never names the folder it was written to, so that the same
@@ -26,14 +31,14 @@ NUMERIC_BACKENDS = ("fixed", "float32", "float64")
 OUT_PLACEHOLDER = "<this folder>"
 
 
-def banner_command(robot: Robot, cal: Calibration, numeric: str) -> str:
+def banner_command(inputs: Inputs, numeric: str) -> str:
     """The command a banner shows: a function of the inputs and options only, never of the current folder or of
     --out. An input is named (by file name) unless it is the bundled file itself, by content and name."""
     parts = ["parr-codegen generate"]
-    if not _is_bundled(robot.sha256, robot.source_name, DEFAULT_ROBOT):
-        parts += ["--robot", robot.source_name]
-    if not _is_bundled(cal.sha256, cal.source_name, DEFAULT_CALIBRATION):
-        parts += ["--calibration", cal.source_name]
+    if not _is_bundled(inputs.robot_sha256, inputs.robot_name, DEFAULT_ROBOT):
+        parts += ["--robot", inputs.robot_name]
+    if not _is_bundled(inputs.calibration_sha256, inputs.calibration_name, DEFAULT_CALIBRATION):
+        parts += ["--calibration", inputs.calibration_name]
     if numeric != "fixed":
         parts += ["--numeric", numeric]
     parts += ["--out", OUT_PLACEHOLDER]
@@ -72,13 +77,13 @@ def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed",
 
     The texts depend on the inputs' contents (and file names) and numeric only: not on where they are read from,
     where they will be written, or the current folder."""
-    if numeric not in NUMERIC_BACKENDS:
-        raise ParrError(f"unknown numeric backend {numeric!r} (choose one of {', '.join(NUMERIC_BACKENDS)})")
+    backend = backend_named(numeric)
     low = lowered if lowered is not None else design(robot, calibration)
-    prov = Provenance(robot.source_name, robot.sha256, calibration.source_name, calibration.sha256,
-                      banner_command(robot, calibration, numeric))
-    ctx = context(robot, calibration, low, numeric)
-    if numeric == "fixed":
-        return render(ctx, prov, "parr_kinematics.c.j2")
-    ctx.update(float_backend.view(calibration, derive(robot), low, numeric))
-    return render(ctx, prov, "float_kinematics.c.j2")
+    return render(low, backend, banner_command(low.inputs, numeric))
+
+
+def backend_named(numeric: str) -> Backend:
+    """The backend of a --numeric name; an unknown name is an error listing the choices."""
+    if numeric not in BACKENDS:
+        raise ParrError(f"unknown numeric backend {numeric!r} (choose one of {', '.join(NUMERIC_BACKENDS)})")
+    return BACKENDS[numeric]

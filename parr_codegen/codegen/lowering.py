@@ -21,12 +21,24 @@ from parr_codegen import api
 from parr_codegen.api import Family, Function, Status
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
-from parr_codegen.fixedpoint.design import FunctionIR, KernelInfo, Lowered, Piece
+from parr_codegen.fixedpoint.design import (
+    Actuator,
+    Correction,
+    Domain,
+    ExactKinematics,
+    FunctionIR,
+    Inputs,
+    KernelInfo,
+    Lowered,
+    Piece,
+)
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.kernels import normalize, poly_kernel, renormalize, sin_cos_deg
+from parr_codegen.fixedpoint.ops import fits_int32
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial, check_calibration
 from parr_codegen.inputs.robot import AXES, Robot
+from parr_codegen.inputs.tomlio import Origin
 from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
@@ -43,7 +55,12 @@ BOUND_LIMIT_NM = 1000         # the issue's hard limit
 def angle_limits_q(robot: Robot) -> dict[str, tuple[int, int]]:
     """The MAW in the angle format, rounded inwards so an accepted input never lies outside the MAW."""
     scale = 2**ANGLE_FRAC_BITS
-    return {ax: (math.ceil(lo * scale), math.floor(hi * scale)) for ax, (lo, hi) in robot.limits_deg.items()}
+    out = {}
+    for ax, (lo, hi) in robot.limits_deg.items():
+        q = (math.ceil(lo * scale), math.floor(hi * scale))
+        out[ax] = tuple(_fitting(q[k], api.limit_macro(ax, end), robot.origin, f"limits_deg.{ax}[{k}]")
+                        for k, end in enumerate(("MIN", "MAX")))
+    return out
 
 
 def domain_q(domain_deg: tuple[float, float]) -> tuple[int, int]:
@@ -148,13 +165,14 @@ class LoweringContext:
     l_range: tuple[float, float]                   # proven range of l over the MAW, mm
 
     @classmethod
-    def build(cls, robot: Robot, cal: Calibration, deriv: Derivation) -> LoweringContext:
+    def build(cls, robot: Robot, cal: Calibration, deriv: Derivation,
+              limits_q: dict[str, tuple[int, int]]) -> LoweringContext:
         ranges = l_sq_range(robot, deriv)
         s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
         if s_lo <= 0:
             raise robot.origin.error("geometry", f"a leg length may reach zero inside the MAW "
                                                  f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
-        return cls(robot, cal, deriv, angle_limits_q(robot), ranges, (math.sqrt(s_lo), math.sqrt(s_hi)))
+        return cls(robot, cal, deriv, limits_q, ranges, (math.sqrt(s_lo), math.sqrt(s_hi)))
 
 
 # ---------------------------------------------------------------- parr_ik (eqs. 4/5)
@@ -355,11 +373,60 @@ def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
 
 
 def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
-    ctx = LoweringContext.build(robot, cal, deriv)
-    functions = tuple(LOWERINGS[fn.family](ctx, fn) for fn in api.FUNCTIONS)
+    # the header constants first: one that cannot be emitted names its input key before any kernel is fitted
+    limits_q, domains = angle_limits_q(robot), _domains(cal)
     l0 = deriv.home_length()
-    low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, ctx.limits_q, l0, round(l0 * 2**LENGTH_FRAC_BITS),
-                  functions, ctx.l_range)
+    length_format = f"mm * 2^{LENGTH_FRAC_BITS}, the length format"
+    l0_q = _fitting(round(l0 * 2**LENGTH_FRAC_BITS), f"PARR_L0 ({l0:g} {length_format})", robot.origin, "geometry")
+    actuator = _actuator(robot)
+    ctx = LoweringContext.build(robot, cal, deriv, limits_q)
+    functions = tuple(LOWERINGS[fn.family](ctx, fn) for fn in api.FUNCTIONS)
+    inputs = Inputs(robot.source_name, robot.sha256, cal.source_name, cal.sha256, cal.content_id())
+    low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, l0_q, functions, ctx.l_range, inputs,
+                  domains, actuator, _exact(cal, deriv))
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     return low
+
+
+# ---------------------------------------------------------------- what the header and the float baselines need
+
+def _fitting(value: int, what: str, origin: Origin, key: str) -> int:
+    """A header constant computed from an input key: one that does not fit int32_t is an error naming that key."""
+    try:
+        return fits_int32(value, what)
+    except GenerationError as exc:
+        raise origin.error(key, str(exc)) from exc
+
+
+def _domains(cal: Calibration) -> tuple[Domain, ...]:
+    """Every motion's domain, rounded as the pieces test it (domain_q); one per motion (check_calibration)."""
+    out = []
+    for motions in AXIS_MOTIONS.values():
+        for motion in motions:
+            p = cal.get(motion, "l1")
+            q = domain_q(p.domain_deg)
+            lo_q, hi_q = (_fitting(q[k], api.domain_macro(motion, end), cal.origin, f"{cal.key(p)}.domain_deg[{k}]")
+                          for k, end in enumerate(("MIN", "MAX")))
+            out.append(Domain(motion, p.domain_deg[0], p.domain_deg[1], lo_q, hi_q, p.domain_assumed))
+    return tuple(out)
+
+
+def _actuator(robot: Robot) -> Actuator:
+    act, lf = robot.actuator, LENGTH_FRAC_BITS
+    length_format = f"mm * 2^{lf}, the length format"
+    return Actuator(
+        _fitting(act.pulses_per_step, "PARR_PULSES_PER_STEP", robot.origin, "actuator.pulses_per_step"),
+        act.mm_per_step, act.stroke_mm,
+        _fitting(round(act.mm_per_step * 2**lf), f"PARR_STEP_LENGTH ({act.mm_per_step:g} {length_format})",
+                 robot.origin, "actuator.mm_per_step"),
+        _fitting(round(act.stroke_mm * 2**lf), f"PARR_STROKE_LENGTH ({act.stroke_mm:g} {length_format})",
+                 robot.origin, "actuator.stroke_mm"))
+
+
+def _exact(cal: Calibration, deriv: Derivation) -> ExactKinematics:
+    corrections = tuple(Correction(p.motion, p.branch, tuple(p.coefficients), p.domain_deg[0], p.domain_deg[1],
+                                   p.equation)
+                        for motions in AXIS_MOTIONS.values() for p in (cal.get(m, b) for m in motions for b in BRANCHES))
+    return ExactKinematics(nested(deriv.even), nested(deriv.odd),
+                           {axis: deriv.single_axis_l_sq(axis) for axis in AXIS_MOTIONS}, corrections)

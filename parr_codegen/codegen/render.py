@@ -1,116 +1,38 @@
-"""Rendering: a thin view layer that computes every C name, constant and comment, then the jinja2 templates.
+"""Rendering: the lowered design -> the view every backend shares + the backend's own view -> jinja2 -> texts.
 
-The templates under templates/ receive plain dicts and do no arithmetic. The renderer injects the provenance
-banner (tool version, input names and sha256, "DO NOT EDIT") so no template repeats it.
+It reads the lowered design (fixedpoint.design) and the backend (codegen.backend) and nothing else: no input
+file, no calibration, no lowering. The templates under templates/ receive plain dicts and do no arithmetic. The
+renderer injects the provenance banner (tool version, input names and sha256, "DO NOT EDIT") so no template
+repeats it.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-from collections import Counter
-from dataclasses import dataclass
 from typing import Any
 
 import jinja2
 
 from parr_codegen import __version__, api, templating
-from parr_codegen.codegen.lowering import domain_q
-from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
-from parr_codegen.errors import GenerationError
-from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int, fits_int32
-from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
-from parr_codegen.inputs.robot import AXES, Robot
-from parr_codegen.inputs.tomlio import Origin
-
-HEADER = "parr_kinematics.h"
-SOURCE = "parr_kinematics.c"
-
-@dataclass(frozen=True)
-class Provenance:
-    """What the banner says about the inputs; never a date, an absolute path or anything of the environment."""
-
-    robot_name: str
-    robot_sha256: str
-    calibration_name: str
-    calibration_sha256: str
-    command: str
+from parr_codegen.codegen.backend import HEADER, Backend
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered
+from parr_codegen.fixedpoint.ops import c_int
+from parr_codegen.inputs.robot import AXES
 
 
 def environment() -> jinja2.Environment:
     return templating.environment()
 
 
-# ---------------------------------------------------------------- ops -> C
-
-def op_expression(op: Op) -> str:
-    """The op's C right-hand side, from its kind's row of fixedpoint.ops.RULES."""
-    expr = RULES[op.kind].c_expression
-    if expr is None:
-        raise ValueError(f"{op.name}: a {op.kind.value} op is not a C statement")
-    return expr(op)
-
-
-def op_comment(op: Op, fracs: dict[str, int]) -> str:
-    """Format, proven range and error of the op, its constant (a product's with the constant's own format)."""
-    rule = RULES[op.kind]
-    const = ""
-    if rule.const_frac is not None:
-        fc = rule.const_frac(op, fracs[op.a])
-        const = f"c = {op.const * 2.0 ** -fc:.9g}" + (f" (Q{fc}); " if rule.family == "mul" else "; ")
-    text = f"Q{op.frac}, [{op.lo:.6g}, {op.hi:.6g}], err <= {op.err:.3g}; {const}{op.comment}"
-    return text.replace("*/", "* /")
-
-
-def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
-    fracs = {o.name: o.frac for o in ops}
-    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
-                                  for o in ops if RULES[o.kind].c_expression is not None]
-    width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
-    for r in rows:
-        r["pad"] = width - len(r["name"]) - len(r["expr"])
-    return rows
-
-
-def ops_summary(ops: tuple[Op, ...]) -> str:
-    counts = Counter(RULES[o.kind].family for o in ops if o.kind is not Kind.INPUT)
-    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
-
-
-# ---------------------------------------------------------------- functions
-
-def _nm(mm: float) -> int:
-    return math.ceil(mm * 1e6)
-
-
-def _piece_view(piece: Piece) -> dict[str, Any]:
-    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
-                        + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
-    return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
-            "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1],
-            "status": piece.status.c_name}
-
-
-def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
-    if len(pieces) == 1:
-        return {"leaf": True, "piece": _piece_view(pieces[0])}
-    mid = len(pieces) // 2
-    t = pieces[mid - 1].hi_q
-    return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
-            "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
-            "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
-
-
-def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
-    all_ops = tuple(op for p in fn.pieces for op in p.ops)
+def function_view(fn: FunctionIR, low: Lowered, backend: Backend) -> dict[str, Any]:
+    """One API function as every backend shows it, with the backend's own view under `backend`."""
     entry = fn.api
     return {
         "name": fn.name, "signature": entry.signature, "doc": entry.doc, "method": entry.method,
-        "bound_nm": _nm(fn.bound), "bound_macro": entry.bound_macro,
-        "ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
-                                               if len(fn.pieces) > 1 else ""),
+        "bound_nm": math.ceil(fn.bound * 1e6), "bound_macro": entry.bound_macro,
         "checks": [{"arg": a, "min": api.limit_macro(a, "MIN"), "max": api.limit_macro(a, "MAX")} for a in fn.args],
-        "tree": _tree(fn, fn.pieces, low.angle_frac),
+        "backend": backend.function_view(fn, low),
     }
 
 
@@ -128,78 +50,61 @@ def generation_id(texts_key: str) -> str:
     return "0x" + hashlib.sha256(texts_key.encode()).hexdigest()[:8] + "u"
 
 
-def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[str, Any]:
+def context(low: Lowered, backend: Backend) -> dict[str, Any]:
+    """The templates' context: the shared view of the design, then the backend's."""
     af, lf = low.angle_frac, low.length_frac
     lsb = 2.0**-af
     limits = []
-    def macro(name: str, value: int, origin: Origin, key: str, literal: bool = True) -> str | int:
-        """A header constant computed from an input key: one that does not fit int32_t names that key."""
-        try:
-            return c_int(value, name) if literal else fits_int32(value, name)
-        except GenerationError as exc:
-            raise origin.error(key, str(exc)) from exc
-
     for ax in AXES:
-        lo, hi = low.limits_q[ax]
-        for end, q, k in (("MIN", lo, 0), ("MAX", hi, 1)):
-            name = api.limit_macro(ax, end)
-            limits.append({"name": name, "value": macro(name, q, robot.origin, f"limits_deg.{ax}[{k}]"),
-                           "comment": f"{q * lsb:g} deg"})
+        for end, q in zip(("MIN", "MAX"), low.limits_q[ax]):
+            limits.append({"name": api.limit_macro(ax, end), "value": c_int(q), "comment": f"{q * lsb:g} deg"})
     domains = []
-    for motions in AXIS_MOTIONS.values():
-        for motion in motions:
-            p = cal.get(motion, "l1")
-            q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
-            note = " (assumed)" if p.domain_assumed else ""
-            for end, q, k in (("MIN", q_lo, 0), ("MAX", q_hi, 1)):
-                name = api.domain_macro(motion, end)
-                domains.append({"name": name, "value": macro(name, q, cal.origin, f"{cal.key(p)}.domain_deg[{k}]"),
-                                "comment": f"{p.domain_deg[k]:g} deg{note}"})
-    act = robot.actuator
-    length_format = f"mm * 2^{lf}, the length format"
-    funcs = [function_view(f, low) for f in low.functions]
+    for d in low.domains:
+        note = " (assumed)" if d.assumed else ""
+        for end, q, deg in (("MIN", d.lo_q, d.lo_deg), ("MAX", d.hi_q, d.hi_deg)):
+            domains.append({"name": api.domain_macro(d.motion, end), "value": c_int(q), "comment": f"{deg:g} deg{note}"})
+    act = low.actuator
+    funcs = [function_view(f, low, backend) for f in low.functions]
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
-        "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
-        "angle_frac": af, "length_frac": lf, "l0_mm": f"{low.l0:.6f}",
-        "l0": macro(f"PARR_L0 ({low.l0:g} {length_format})", low.l0_q, robot.origin, "geometry"),
-        "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
+        "version": __version__, "numeric": backend.name, "calibration_id": f"0x{low.inputs.calibration_id:08X}u",
+        "angle_frac": af, "length_frac": lf, "l0_mm": f"{low.l0:.6f}", "l0": c_int(low.l0_q),
+        "proven": backend.proven, "bound_nm": low.bound_nm, "bound_detail": bound_detail,
         "limits": limits, "domains": domains, "functions": funcs, "statuses": statuses_view(),
         "status": {st.name: st.c_name for st in api.Status},
         "bound_macro": api.BOUND_MACRO,
-        "pulses_per_step": macro("PARR_PULSES_PER_STEP", act.pulses_per_step, robot.origin, "actuator.pulses_per_step",
-                                 literal=False),
-        "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
-        "step_length": macro(f"PARR_STEP_LENGTH ({act.mm_per_step:g} {length_format})",
-                             round(act.mm_per_step * 2**lf), robot.origin, "actuator.mm_per_step"),
-        "stroke_length": macro(f"PARR_STROKE_LENGTH ({act.stroke_mm:g} {length_format})",
-                               round(act.stroke_mm * 2**lf), robot.origin, "actuator.stroke_mm"),
+        "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
+        "step_length": c_int(act.step_q), "stroke_length": c_int(act.stroke_q),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
+        **backend.view(low),
     }
 
 
-def banner(file_name: str, prov: Provenance, numeric: str, bound_nm: int | None) -> str:
+def banner(file_name: str, low: Lowered, command: str, numeric: str, bound_nm: int | None) -> str:
+    """Provenance: tool version, input names and sha256, "DO NOT EDIT" and the command; never a date, an
+    absolute path or anything else of the environment."""
+    inputs = low.inputs
     lines = [
         f"{file_name}: generated by parr-codegen {__version__}, numeric backend: {numeric}",
-        f"DO NOT EDIT \u2014 regenerate with: {prov.command}",
+        f"DO NOT EDIT \u2014 regenerate with: {command}",
         "Inputs:",
-        f"  robot        {prov.robot_name}  sha256 {prov.robot_sha256}",
-        f"  calibration  {prov.calibration_name}  sha256 {prov.calibration_sha256}",
+        f"  robot        {inputs.robot_name}  sha256 {inputs.robot_sha256}",
+        f"  calibration  {inputs.calibration_name}  sha256 {inputs.calibration_sha256}",
     ]
     if bound_nm is not None:
         lines.append(f"Proven error bound over the MAW: {bound_nm} nm ({api.BOUND_MACRO}).")
     return "/*\n" + "".join(f" * {ln}".rstrip() + "\n" for ln in lines) + " */\n"
 
 
-def render(ctx: dict[str, Any], prov: Provenance, source_template: str) -> dict[str, str]:
+def render(low: Lowered, backend: Backend, command: str) -> dict[str, str]:
+    """The design through the backend's templates: {file name: text}, each with its banner."""
     env = environment()
-    ctx = dict(ctx)
-    body_h = env.get_template("parr_kinematics.h.j2").render(ctx, generation_id="")
-    gid = generation_id(prov.robot_sha256 + prov.calibration_sha256 + ctx["numeric"] + __version__ + body_h)
-    ctx["generation_id"] = gid
-    out = {}
-    bound = ctx["bound_nm"] if ctx["proven"] else None
-    for name, tmpl in ((HEADER, "parr_kinematics.h.j2"), (SOURCE, source_template)):
-        text = env.get_template(tmpl).render(ctx)
-        out[name] = banner(name, prov, ctx["numeric"], bound) + "\n" + text
-    return out
+    ctx = context(low, backend)
+    templates = backend.templates
+    body_h = env.get_template(templates[HEADER]).render(ctx, generation_id="")
+    inputs = low.inputs
+    ctx["generation_id"] = generation_id(inputs.robot_sha256 + inputs.calibration_sha256 + backend.name
+                                         + __version__ + body_h)
+    bound = low.bound_nm if backend.proven else None
+    return {name: banner(name, low, command, backend.name, bound) + "\n" + env.get_template(tmpl).render(ctx)
+            for name, tmpl in templates.items()}

@@ -1,13 +1,17 @@
 """The lowered design: plain, frozen dataclasses that the lowering produces and everything after it reads.
 
 The C templates (through codegen.render) and the bit-exact Python model (fixedpoint.model) consume the same
-design, so they cannot disagree; neither imports the lowering that builds it.
+design, so they cannot disagree; neither imports the lowering that builds it. The design holds everything the
+templates need (the inputs' identity, every header constant already quantised and proven to fit int32_t, and
+the exact kinematics the float baselines print), so rendering reads the design and nothing else.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+import sympy as sp
 
 from parr_codegen.api import Function, Status
 from parr_codegen.fixedpoint.ops import Op
@@ -61,6 +65,66 @@ class FunctionIR:
 
 
 @dataclass(frozen=True)
+class Inputs:
+    """Which inputs the design comes from: names and contents, for the banner and the generation id."""
+
+    robot_name: str
+    robot_sha256: str
+    calibration_name: str
+    calibration_sha256: str
+    calibration_id: int                    # CRC-32 of the calibration's content (Calibration.content_id)
+
+
+@dataclass(frozen=True)
+class Domain:
+    """A motion's calibration domain: as given (degrees) and as the pieces test it (angle format, inclusive)."""
+
+    motion: str
+    lo_deg: float
+    hi_deg: float
+    lo_q: int                              # rounded inwards: the inputs that count as inside it
+    hi_q: int
+    assumed: bool                          # the paper gives no domain: the file assumes one
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """The actuator constants of the header, in the robot file's units and in the length format."""
+
+    pulses_per_step: int
+    mm_per_step: float
+    stroke_mm: float
+    step_q: int
+    stroke_q: int
+
+
+@dataclass(frozen=True)
+class Correction:
+    """One calibration polynomial as the float baselines evaluate it: dl(theta), theta in degrees."""
+
+    motion: str
+    branch: str
+    coefficients: tuple[float, ...]        # highest power first
+    lo_deg: float                          # its domain; outside it the correction is held at the nearer edge
+    hi_deg: float
+    equation: str
+
+
+@dataclass(frozen=True)
+class ExactKinematics:
+    """The kinematics as real-number expressions in the TRIG symbols (SymPy), and the corrections: what a
+    floating-point backend computes directly."""
+
+    even: sp.Expr                          # E = (l1^2 + l2^2)/2, nested for evaluation
+    odd: sp.Expr                           # O = (l1^2 - l2^2)/2
+    single_axis_l_sq: dict[str, tuple[sp.Expr, sp.Expr]]   # per axis: l_i^2 with the other angles at 0
+    corrections: tuple[Correction, ...]
+
+    def correction(self, motion: str, branch: str) -> Correction:
+        return next(c for c in self.corrections if (c.motion, c.branch) == (motion, branch))
+
+
+@dataclass(frozen=True)
 class Lowered:
     angle_frac: int
     length_frac: int
@@ -69,6 +133,10 @@ class Lowered:
     l0_q: int
     functions: tuple[FunctionIR, ...]
     length_range: tuple[float, float]      # proven range of l over the MAW, mm
+    inputs: Inputs
+    domains: tuple[Domain, ...]            # every motion's, in AXIS_MOTIONS order
+    actuator: Actuator
+    exact: ExactKinematics
 
     @property
     def bound_mm(self) -> float:

@@ -1,0 +1,86 @@
+"""The fixed-point backend: integer-only C99, every op of the lowered design one statement with its proof.
+
+Each op is spelled by its kind's row of fixedpoint.ops (the table the bit-exact model evaluates); a function's
+pieces become a binary decision tree on its selector argument.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Any
+
+from parr_codegen.codegen.backend import Backend
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
+from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
+
+
+def op_expression(op: Op) -> str:
+    """The op's C right-hand side, from its kind's row of fixedpoint.ops.RULES."""
+    expr = RULES[op.kind].c_expression
+    if expr is None:
+        raise ValueError(f"{op.name}: a {op.kind.value} op is not a C statement")
+    return expr(op)
+
+
+def op_comment(op: Op, fracs: dict[str, int]) -> str:
+    """Format, proven range and error of the op, its constant (a product's with the constant's own format)."""
+    rule = RULES[op.kind]
+    const = ""
+    if rule.const_frac is not None:
+        fc = rule.const_frac(op, fracs[op.a])
+        const = f"c = {op.const * 2.0 ** -fc:.9g}" + (f" (Q{fc}); " if rule.family == "mul" else "; ")
+    text = f"Q{op.frac}, [{op.lo:.6g}, {op.hi:.6g}], err <= {op.err:.3g}; {const}{op.comment}"
+    return text.replace("*/", "* /")
+
+
+def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
+    fracs = {o.name: o.frac for o in ops}
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
+                                  for o in ops if RULES[o.kind].c_expression is not None]
+    width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
+    for r in rows:
+        r["pad"] = width - len(r["name"]) - len(r["expr"])
+    return rows
+
+
+def ops_summary(ops: tuple[Op, ...]) -> str:
+    counts = Counter(RULES[o.kind].family for o in ops if o.kind is not Kind.INPUT)
+    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
+
+
+def _nm(mm: float) -> int:
+    return math.ceil(mm * 1e6)
+
+
+def _piece_view(piece: Piece) -> dict[str, Any]:
+    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
+                        + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
+    return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
+            "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1],
+            "status": piece.status.c_name}
+
+
+def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
+    if len(pieces) == 1:
+        return {"leaf": True, "piece": _piece_view(pieces[0])}
+    mid = len(pieces) // 2
+    t = pieces[mid - 1].hi_q
+    return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
+            "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
+            "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
+
+
+class FixedBackend(Backend):
+    name = "fixed"
+    proven = True
+    source_template = "parr_kinematics.c.j2"
+
+    def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        all_ops = tuple(op for p in fn.pieces for op in p.ops)
+        return {"ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
+                                                       if len(fn.pieces) > 1 else ""),
+                "tree": _tree(fn, fn.pieces, low.angle_frac)}
+
+
+FIXED = FixedBackend()
