@@ -36,15 +36,14 @@ from parr_codegen.calibration.simulate import (
     recovery_text,
     to_csv,
 )
-from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
-from parr_codegen.cli.options import RobotOpt
+from parr_codegen.cli.errors import add_command, write_files
+from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt
 from parr_codegen.errors import InputError, ParrError
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 
-ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
 
 
 def _bad_option(message: str, option: str) -> None:
@@ -133,14 +132,14 @@ def calibrate_command(
     r2_min: Annotated[float, typer.Option("--r2-min", help="criterion (12): R^2 >= this")] = 0.6,
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
-    opts = or_exit_2("calibrate", lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
-    rob = or_exit_2("calibrate", lambda: load_robot(robot))
-    meas = or_exit_2("calibrate", lambda: read_measurements(measurements, rob))
-    result = or_exit_2("calibrate", lambda: _calibrate(meas, rob, opts))
+    opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
+    rob = load_robot(robot)
+    meas = read_measurements(measurements, rob)
+    result = _calibrate(meas, rob, opts)
     for warning in result.warnings:   # before anything else can fail: they may explain the failure
         typer.echo(warning, err=True)
     text = calibration_to_toml(result.calibration, header_comment(meas))
-    cal = or_exit_2("calibrate", lambda: _reload(text, output, rob))
+    cal = _reload(text, output, rob)
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.report import build_calibration_report
@@ -149,21 +148,21 @@ def calibrate_command(
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}
-    write_or_exit_2("calibrate", outputs)
+    write_files(outputs)
     typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
 
 
 def validate_command(
     validation: Annotated[Path, typer.Argument(help="validation CSV (same columns as the measurements)")],
-    calibration: Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)")] = DEFAULT_CALIBRATION,
+    calibration: CalOpt = DEFAULT_CALIBRATION,
     robot: RobotOpt = DEFAULT_ROBOT,
     report: ReportOpt = None,
 ) -> None:
     """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
     from parr_codegen.calibration.validate import rows_text, summary_text, validate
-    rob = or_exit_2("validate", lambda: load_robot(robot))
-    cal = or_exit_2("validate", lambda: load_calibration(calibration, rob))
-    meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
+    rob = load_robot(robot)
+    cal = load_calibration(calibration, rob)
+    meas = read_measurements(validation, rob)
     for warning in meas.warnings:
         typer.echo(warning, err=True)
     results = validate(meas, rob, cal)
@@ -178,7 +177,7 @@ def validate_command(
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
                    "was held at the domain edge there", err=True)
     if report is not None:
-        write_or_exit_2("validate", {report / name: content for name, content in sorted(files.items())})
+        write_files({report / name: content for name, content in sorted(files.items())})
         typer.echo(f"wrote the report in {report}/")
 
 
@@ -205,24 +204,24 @@ def simulate_command(
                                                  "injected error of the simulated robot")] = None,
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
-    or_exit_2("simulate", lambda: _check_simulate_options(seed, noise_mm, passes, run))
-    rob = or_exit_2("simulate", lambda: load_robot(robot))
+    _check_simulate_options(seed, noise_mm, passes, run)
+    rob = load_robot(robot)
     sim = make_robot(rob, seed, noise_mm)
     if compare is not None:
-        cal = or_exit_2("simulate", lambda: load_calibration(compare, rob))
+        cal = load_calibration(compare, rob)
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
         if output is None:
             return
-    text = or_exit_2("simulate", lambda: to_csv(sim, measure(sim, passes, run), passes, run))
+    text = to_csv(sim, measure(sim, passes, run), passes, run)
     if output is None:
         sys.stdout.write(text)
     else:
-        write_or_exit_2("simulate", {output: text})
+        write_files({output: text})
         typer.echo(f"wrote {output}", err=True)
 
 
 def register(app: typer.Typer) -> None:
     """Add `calibrate`, `validate` and `simulate` to the parr-codegen command line (called from cli.py)."""
-    app.command("calibrate")(calibrate_command)
-    app.command("validate")(validate_command)
-    app.command("simulate")(simulate_command)
+    add_command(app, "calibrate", calibrate_command)
+    add_command(app, "validate", validate_command)
+    add_command(app, "simulate", simulate_command)

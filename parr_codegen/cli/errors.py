@@ -1,10 +1,17 @@
-"""How every command reports a user's error: the message on stderr, exit code 2, nothing written."""
+"""How every command reports a user's error: the message on stderr, exit code 2, nothing written.
+
+One decorator, applied to every command when it is registered (`add_command`): a ParrError raised anywhere in
+a command (bad input, an impossible generation, an unwritable output) becomes
+`parr-codegen CMD: error: <message>` on stderr and exit code 2. Commands compute everything first and write
+last, through `write_files` (all or none), so an error leaves nothing half-written.
+"""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from pathlib import Path
-from typing import TypeVar
+from typing import ParamSpec, TypeVar
 
 import typer
 
@@ -12,23 +19,37 @@ from parr_codegen.errors import ParrError
 from parr_codegen.files import write_all_atomic
 
 EXIT_BAD_INPUT = 2
+P = ParamSpec("P")
 T = TypeVar("T")
 
 
-def or_exit_2(command: str, action: Callable[[], T]) -> T:
-    """Run action; a ParrError (bad input, an impossible generation) becomes `parr-codegen CMD: error: ...`, exit 2."""
-    try:
-        return action()
-    except ParrError as exc:
-        typer.echo(f"parr-codegen {command}: error: {exc}", err=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from exc
+class WriteError(ParrError):
+    """An output could not be written (no permission, a folder in the way); nothing was written."""
 
 
-def write_or_exit_2(command: str, files: dict[Path, str | bytes]) -> None:
-    """Write the files atomically, all or none; an OS error (no permission, a folder in the way) is exit 2."""
+def reports_errors(command: str) -> Callable[[Callable[P, T]], Callable[P, T]]:
+    """Decorator: a ParrError escaping the command is reported as `parr-codegen COMMAND: error: ...`, exit 2."""
+    def decorate(fn: Callable[P, T]) -> Callable[P, T]:
+        @functools.wraps(fn)
+        def run(*args: P.args, **kwargs: P.kwargs) -> T:
+            try:
+                return fn(*args, **kwargs)
+            except ParrError as exc:
+                typer.echo(f"parr-codegen {command}: error: {exc}", err=True)
+                raise typer.Exit(EXIT_BAD_INPUT) from exc
+        return run
+    return decorate
+
+
+def add_command(app: typer.Typer, name: str, fn: Callable[..., object]) -> None:
+    """Register a command with the error mapping every command shares."""
+    app.command(name)(reports_errors(name)(fn))
+
+
+def write_files(files: dict[Path, str | bytes]) -> None:
+    """Write the files atomically, all or none; an OS error is a WriteError naming the file (exit 2)."""
     try:
         write_all_atomic(files)
     except OSError as exc:
         where = exc.filename or ", ".join(str(p) for p in files)
-        typer.echo(f"parr-codegen {command}: error: {where}: cannot write ({exc.strerror})", err=True)
-        raise typer.Exit(EXIT_BAD_INPUT) from exc
+        raise WriteError(f"{where}: cannot write ({exc.strerror})") from exc

@@ -6,10 +6,11 @@ from pathlib import Path
 
 import typer
 
-from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
-from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
+from parr_codegen.cli.checkout import resolve_out
+from parr_codegen.cli.errors import add_command, write_files
+from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.fixed_backend import ops_summary
-from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
+from parr_codegen.codegen.generate import design, generate
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
@@ -30,22 +31,20 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
 
 
 def generate_command(
-    robot: Path = typer.Option(DEFAULT_ROBOT, "--robot", help="robot description (TOML)"),
-    calibration: Path = typer.Option(DEFAULT_CALIBRATION, "--calibration", help="calibration file (TOML)"),
-    out: Path | None = typer.Option(None, "--out", show_default=False,
-                                    help=f"output folder (default: {CHECKOUT_OUT.as_posix()}/ of the parr-codegen "
-                                         "checkout you are in; required anywhere else)"),
-    numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
+    robot: RobotOpt = DEFAULT_ROBOT,
+    calibration: CalOpt = DEFAULT_CALIBRATION,
+    out: GeneratedOutOpt = None,
+    numeric: NumericOpt = "fixed",
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
-    folder = or_exit_2("generate", lambda: resolve_out(out))
-    rob = or_exit_2("generate", lambda: load_robot(robot))
-    cal = or_exit_2("generate", lambda: load_calibration(calibration, rob))
-    low = or_exit_2("generate", lambda: design(rob, cal))
-    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
-    write_or_exit_2("generate", {folder / name: text for name, text in sorted(files.items())})
+    folder = resolve_out(out)
+    rob = load_robot(robot)
+    cal = load_calibration(calibration, rob)
+    low = design(rob, cal)
+    files = generate(rob, cal, numeric, lowered=low)
+    write_files({folder / name: text for name, text in sorted(files.items())})
     print(summary(low, folder, sorted(files), numeric))
 
 
 def register(app: typer.Typer) -> None:
-    app.command("generate")(generate_command)
+    add_command(app, "generate", generate_command)

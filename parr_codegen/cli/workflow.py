@@ -13,9 +13,9 @@ from typing import Annotated
 import typer
 
 from parr_codegen.calibration.diff import diff_calibrations, format_diff
-from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
-from parr_codegen.cli.errors import or_exit_2
-from parr_codegen.cli.options import CalOpt, RobotOpt
+from parr_codegen.cli.checkout import resolve_out
+from parr_codegen.cli.errors import add_command
+from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.check import check, format_report
 from parr_codegen.codegen.generate import regenerate_command
 from parr_codegen.errors import InputError
@@ -29,20 +29,18 @@ EXIT_OK, EXIT_CHANGED = 0, 1
 def check_command(
     robot: RobotOpt = DEFAULT_ROBOT,
     calibration: CalOpt = DEFAULT_CALIBRATION,
-    out: Annotated[Path | None, typer.Option("--out", show_default=False, help=(
-        f"folder of the generated files to check (default: {CHECKOUT_OUT.as_posix()}/ of the parr-codegen checkout "
-        "you are in; required anywhere else)"))] = None,
-    numeric: Annotated[str, typer.Option("--numeric", help="numeric backend the files were generated with")] = "fixed",
+    out: GeneratedOutOpt = None,
+    numeric: NumericOpt = "fixed",
 ) -> None:
     """Fail (exit 1, unified diff) when the generated files in --out are stale; writes nothing.
 
     Regenerates in memory from --robot and --calibration and compares byte for byte.
     Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
     """
-    folder = or_exit_2("check", lambda: resolve_out(out))
-    rob = or_exit_2("check", lambda: load_robot(robot))
-    cal = or_exit_2("check", lambda: load_calibration(calibration, rob))
-    result = or_exit_2("check", lambda: check(rob, cal, folder, numeric=numeric))
+    folder = resolve_out(out)
+    rob = load_robot(robot)
+    cal = load_calibration(calibration, rob)
+    result = check(rob, cal, folder, numeric=numeric)
     sys.stdout.write(format_report(result))
     if not result.ok:
         typer.echo(f"regenerate with: {regenerate_command(robot, calibration, folder, numeric)}")
@@ -69,10 +67,10 @@ def diff_command(
 
     Exit 0 when no commanded length changes by more than --tolerance-um, 1 otherwise, 2 on bad input.
     """
-    tol = or_exit_2("diff", lambda: _check_tolerance(tolerance_um))
-    rob = or_exit_2("diff", lambda: load_robot(robot))
-    cal_old = or_exit_2("diff", lambda: load_calibration(old, rob))
-    cal_new = or_exit_2("diff", lambda: load_calibration(new, rob))
+    tol = _check_tolerance(tolerance_um)
+    rob = load_robot(robot)
+    cal_old = load_calibration(old, rob)
+    cal_new = load_calibration(new, rob)
     result = diff_calibrations(cal_old, cal_new, rob)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
     if result.exceeds(tol):
@@ -81,5 +79,5 @@ def diff_command(
 
 def register(app: typer.Typer) -> None:
     """Add `check` and `diff` to the parr-codegen command line (called from cli.py)."""
-    app.command("check")(check_command)
-    app.command("diff")(diff_command)
+    add_command(app, "check", check_command)
+    add_command(app, "diff", diff_command)

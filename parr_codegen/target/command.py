@@ -11,7 +11,8 @@ from typing import Annotated
 
 import typer
 
-from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
+from parr_codegen.cli.errors import add_command, write_files
+from parr_codegen.cli.options import CalOpt, RobotOpt
 from parr_codegen.files import write_all_atomic
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
@@ -22,9 +23,7 @@ from parr_codegen.target.vectors import SEED
 
 
 def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None]:
-    from parr_codegen.codegen.generate import (
-        generate,  # the core generator (issue 2); imported late so `bench --help` never needs it
-    )
+    from parr_codegen.codegen.generate import generate  # imported late: `bench --help` never needs it
 
     def write(numeric: str, folder: Path) -> None:
         files = generate(robot, cal, numeric=numeric)
@@ -43,23 +42,23 @@ def _meta(n_points: int, header: Path) -> BenchMeta:
                      " ".join(CM3_CFLAGS))
 
 
-def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAULT_ROBOT,
-          calibration: Annotated[Path, typer.Option(help="calibration file (TOML)")] = DEFAULT_CALIBRATION,
+def bench(robot: RobotOpt = DEFAULT_ROBOT,
+          calibration: CalOpt = DEFAULT_CALIBRATION,
           points: Annotated[int, typer.Option(min=1, help="random MAW points per function (fixed seed)")] = N_POINTS,
           out: Annotated[Path, typer.Option(help="where the Markdown table goes")] = Path("BENCHMARKS.md"),
           ) -> None:
     """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT."""
-    rob = or_exit_2("bench", lambda: load_robot(robot))
-    cal = or_exit_2("bench", lambda: load_calibration(calibration, rob))
+    rob = load_robot(robot)
+    cal = load_calibration(calibration, rob)
     with tempfile.TemporaryDirectory(prefix="parr-bench-") as tmp:
         work = Path(tmp)
-        reports = or_exit_2("bench", lambda: run_bench(_generate_into(rob, cal), rob, cal, work, points,
-                                                       progress=lambda msg: typer.echo(f"bench: {msg}", err=True)))
-        text = or_exit_2("bench", lambda: render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h")))
-    write_or_exit_2("bench", {out: text})
+        reports = run_bench(_generate_into(rob, cal), rob, cal, work, points,
+                            progress=lambda msg: typer.echo(f"bench: {msg}", err=True))
+        text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"))
+    write_files({out: text})
     typer.echo(text)
     typer.echo(f"wrote {out}", err=True)
 
 
 def register(app: typer.Typer) -> None:
-    app.command("bench")(bench)
+    add_command(app, "bench", bench)
