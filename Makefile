@@ -31,7 +31,7 @@ test: deps
 check-generated:
 	$(CLI) check --out $(GEN)
 
-# ---- the Cortex-M3 target (issue 4): firmware stub and the instruction-count bench ----
+# ---- the Cortex-M3 target: firmware stub and the instruction-count bench ----
 firmware:
 	$(MAKE) -C firmware_stub
 

@@ -14,15 +14,15 @@ def _main() -> None:
 
 
 # --- command registration: each command module adds its commands here (one line each) ---
-from parr_codegen.cli.generate import register as _register_generate  # noqa: E402  (issue 2: generate)
+from parr_codegen.cli.generate import register as _register_generate  # noqa: E402  (generate)
 
 _register_generate(app)
-from parr_codegen.cli.workflow import register as _register_workflow  # noqa: E402  (issue 5: check, diff)
+from parr_codegen.cli.workflow import register as _register_workflow  # noqa: E402  (check, diff)
 
 _register_workflow(app)
-from parr_codegen.target.command import register as _register_bench  # noqa: E402  (issue 4: bench)
+from parr_codegen.target.command import register as _register_bench  # noqa: E402  (bench)
 
 _register_bench(app)
-from parr_codegen.cli.calibration import register as _register_calibration  # noqa: E402  (issue 3: calibrate, validate, simulate)
+from parr_codegen.cli.calibration import register as _register_calibration  # noqa: E402  (calibrate, validate, simulate)
 
 _register_calibration(app)

@@ -5,7 +5,7 @@ fail when someone changes an input (or hand-edits an output) without regeneratin
 exactly what would change. So `check` regenerates in memory (the generator never touches the disk) and compares
 byte for byte; it writes nothing.
 
-Which files count as "extra" (the issue leaves it open): a file in the output folder that the generator did not
+Which files count as "extra" (a rule of this tool): a file in the output folder that the generator did not
 produce now but that looks generated, i.e. a regular, non-hidden file in the folder itself (not in sub-folders)
 whose name starts with the stem of a generated file and ends with one of their suffixes (`parr_kinematics*.c`,
 `parr_kinematics*.h`: e.g. a leftover `parr_kinematics_q15.h` from an older generator), or whose first lines
@@ -24,7 +24,7 @@ from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
 
-#: text every generated file carries near its top (issue 5: "DO NOT EDIT — regenerate with: <command>")
+#: text every generated file carries near its top ("DO NOT EDIT — regenerate with: <command>")
 BANNER_MARKER = "DO NOT EDIT"
 #: how many leading lines of a file are searched for the banner marker
 BANNER_LINES = 12

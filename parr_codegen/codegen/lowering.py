@@ -48,7 +48,7 @@ SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik (degree 10: the budge
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
 T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
-BOUND_LIMIT_NM = 1000         # the hard limit
+BOUND_LIMIT_NM = 1000         # the hard limit on the proven bound (nm) the tool accepts
 
 # ---------------------------------------------------------------- helpers
 

@@ -18,7 +18,6 @@ from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.backend import HEADER, Backend
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import c_int
-from parr_codegen.inputs.robot import AXES
 
 
 def environment() -> jinja2.Environment:
@@ -55,8 +54,8 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
     af, lf = low.angle_frac, low.length_frac
     lsb = 2.0**-af
     limits = []
-    for ax in AXES:
-        for end, q in zip(("MIN", "MAX"), low.limits_q[ax]):
+    for ax, limits_q in low.limits_q.items():
+        for end, q in zip(("MIN", "MAX"), limits_q):
             limits.append({"name": api.limit_macro(ax, end), "value": c_int(q), "comment": f"{q * lsb:g} deg"})
     domains = []
     for d in low.domains:

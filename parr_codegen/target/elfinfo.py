@@ -10,7 +10,7 @@ from pathlib import Path
 from elftools.elf.elffile import ELFFile
 from elftools.elf.sections import SymbolTableSection
 
-#: symbols that betray floating point or 64-bit division in code meant to be integer-only (issue 4)
+#: symbols that betray floating point or 64-bit division in code meant to be integer-only
 FORBIDDEN_PATTERNS = (
     r"__aeabi_f\w*", r"__aeabi_d\w*", r"__aeabi_[iu]?l\w*div\w*", r"__aeabi_l\w*mod", r"__(div|mod|udiv|umod)di3",
     r"__\w*(sf|df)\w*",  # libgcc's soft-float helpers by their generic names (__addsf3, __floatsidf, ...)

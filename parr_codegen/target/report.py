@@ -98,7 +98,7 @@ def render(reports: list[VariantReport], meta: BenchMeta) -> str:
         "",
         *size_table(reports),
         "",
-        "## Targets for the fixed-point code (issue 4)",
+        "## Targets for the fixed-point code",
         "",
         *target_lines(reports),
         "",

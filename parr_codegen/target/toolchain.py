@@ -11,7 +11,7 @@ from parr_codegen.errors import ParrError
 
 #: the controller (docs/mathematics.md): Cortex-M3, Thumb-2, no FPU (soft-float ABI)
 CM3_ARCH = ("-mcpu=cortex-m3", "-mthumb", "-mfloat-abi=soft")
-#: the warning set every generated file must pass (issue 2 and issue 4)
+#: the warning set every generated file must pass, for the host and for the Cortex-M3
 WARNINGS = ("-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-pedantic", "-Werror")
 CM3_CFLAGS = (*CM3_ARCH, "-O2", "-std=c99", *WARNINGS, "-ffunction-sections", "-fdata-sections")
 

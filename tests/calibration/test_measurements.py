@@ -1,4 +1,4 @@
-"""Reading measurement CSVs: the format of the issue, and every bad input located by file, line and column."""
+"""Reading measurement CSVs: the format of docs/calibration.md, and every bad input located by file, line and column."""
 
 from __future__ import annotations
 

@@ -185,7 +185,7 @@ def test_pulse_columns_give_the_same_calibration(sim_csv: Path, tmp_path: Path) 
 
 
 def test_generate_accepts_a_simulated_calibration(sim_csv: Path, tmp_path: Path) -> None:
-    generate = pytest.importorskip("parr_codegen.codegen.generate", reason="the generator (issue 2) is not committed yet")
+    generate = pytest.importorskip("parr_codegen.codegen.generate", reason="the generator is not installed")
     from parr_codegen.inputs.robot import load_robot
     out = tmp_path / "cal.toml"
     assert run("calibrate", sim_csv, "-o", out).exit_code == 0

@@ -152,7 +152,7 @@ def test_diff_of_a_hand_edit_gates_on_the_tolerance(tmp_path: Path) -> None:
 
 @pytest.fixture(scope="module")
 def simulated_calibrations(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
-    """Two calibrations fitted by the issue-3 commands from two simulated measurement runs (seeds 1 and 2)."""
+    """Two calibrations fitted by the calibration commands from two simulated measurement runs (seeds 1 and 2)."""
     folder = tmp_path_factory.mktemp("sim")
     cals = []
     for seed in (1, 2):

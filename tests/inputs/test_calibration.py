@@ -67,7 +67,7 @@ def _line_of(path, text: str) -> int:
 
 
 @pytest.mark.parametrize("old, new, at, field, words", [
-    # the case: a DO domain beyond the MAW's 30 deg
+    # a DO domain beyond the MAW's 30 deg
     (DOMAIN, "domain_deg = [0.0, 40.0]", "[0.0, 40.0]", "polynomial[1].domain_deg",
      "DO l1: domain [0, 40] deg leaves the MAW of alpha, [-45, 30] deg (robot.toml)"),
     ("domain_deg = [-14.481, 0.0]", "domain_deg = [-45.5, 0.0]", "[-45.5, 0.0]", "polynomial[3].domain_deg",
@@ -76,7 +76,7 @@ def _line_of(path, text: str) -> int:
      "PL angles are <= 0 (alpha); domain [-14.481, 0.5] deg crosses neutral"),
     (DOMAIN, "domain_deg = [0.0, 0.0005]", "[0.0, 0.0005]", "polynomial[1].domain_deg", "narrower than 0.001 deg"),
     (DOMAIN, "domain_deg = [3.0, 3.0]", "[3.0, 3.0]", "polynomial[1].domain_deg", "min < max"),
-    # the case: a 1e30 coefficient, which diff used to accept
+    # a 1e30 coefficient, which diff used to accept
     (DO_L1_COEFFS, "coefficients = [1e30, -0.0056, 0.0781, -0.4739, 1.2322, -0.136]", "[1e30,",
      "polynomial[1].coefficients", "DO l1: |dl| reaches 6.3"),
     # l1 and l2 domains differ: reported at the later of the two, naming the other with its line

@@ -1,6 +1,6 @@
 """Fixtures of the Cortex-M3 target tests: required tools, generated sources, shared builds.
 
-One rule for missing tools (issue 4): on a user's machine the test skips and says what to install; in CI
+One rule for missing tools: on a user's machine the test skips and says what to install; in CI
 (the CI environment variable set, as .ci/run is run) it fails, so a broken set-up can never pass as green.
 """
 

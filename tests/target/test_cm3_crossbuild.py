@@ -10,7 +10,7 @@ import pytest
 from parr_codegen import api
 from parr_codegen.target.build import API, ObjectReport, build_object
 
-CODE_BUDGET = 2048   # .text + .rodata of all generated functions, bytes (issue 4)
+CODE_BUDGET = 2048   # .text + .rodata of all generated functions, bytes
 STACK_BUDGET = 128   # worst -fstack-usage, bytes
 
 
