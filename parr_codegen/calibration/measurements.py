@@ -4,9 +4,13 @@ Format (a header row names the columns; lines starting with '#' and blank lines 
 
     motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm      required (or l1_pulses,l2_pulses instead of the strokes)
     gamma_deg                                                optional, default 0
+    pass                                                     optional: which pass (run from homing) a row belongs to
 
-`motion` is DO, PL, IN or EV; the angles are the measured platform angles in degrees; the strokes are the
-commanded actuator displacements from home (mm, or pulses converted with the robot file's pulses per mm).
+`motion` is DO, PL, IN, EV or MIX (any pose in the MAW, no sign rule); the angles are the measured platform angles
+in degrees; the strokes are the commanded actuator displacements from home (mm, or pulses converted with the robot
+file's pulses per mm). The rows of one pass are consecutive, in recording order, of one motion, and each pass starts
+right after homing; between two rows each motor moves monotonically. A DO/PL/IN/EV pass may come back toward
+neutral (its driving angle keeps its sign). Without a `pass` column the passes are inferred (infer_passes).
 Every error raises InputError naming the file, the line and the column, so a user can go straight to it.
 """
 
@@ -15,7 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +33,10 @@ ANGLE_COLUMNS = ("alpha_deg", "beta_deg", "gamma_deg")
 MM_COLUMNS = ("l1_stroke_mm", "l2_stroke_mm")
 PULSE_COLUMNS = ("l1_pulses", "l2_pulses")
 REQUIRED_COLUMNS = ("motion", "alpha_deg", "beta_deg")
-KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg",) + MM_COLUMNS + PULSE_COLUMNS
+KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg", "pass") + MM_COLUMNS + PULSE_COLUMNS
+#: a combined pose anywhere in the MAW (calibrates the actuator model; the paper model has no polynomial for it)
+MIX = "MIX"
+ROW_MOTIONS = MOTIONS + (MIX,)
 
 
 @dataclass(frozen=True)
@@ -46,9 +53,33 @@ class Measurements:
     lines: tuple[int, ...]          # 1-based line number of each row in the file
     header_line: int
     stroke_columns: tuple[str, str]  # the columns the strokes came from (for error messages)
+    #: 0-based pass index of each row (consecutive), from the `pass` column or inferred (infer_passes)
+    passes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    pass_column: bool = False        # whether the file had a `pass` column
 
     def __len__(self) -> int:
         return len(self.motion)
+
+    def pass_ids(self) -> np.ndarray:
+        """The pass of each row; inferred when the file had no `pass` column (or when built by hand)."""
+        if self.passes.size == len(self):
+            return self.passes
+        return infer_passes(self.motion, self.stroke_mm)
+
+    def subset(self, keep: np.ndarray) -> "Measurements":
+        """The same file restricted to some rows (a boolean mask), lines and passes kept."""
+        idx = np.flatnonzero(keep)
+        return replace(self, motion=tuple(self.motion[i] for i in idx), alpha_deg=self.alpha_deg[idx],
+                       beta_deg=self.beta_deg[idx], gamma_deg=self.gamma_deg[idx], stroke_mm=self.stroke_mm[idx],
+                       lines=tuple(self.lines[i] for i in idx), passes=self.pass_ids()[idx])
+
+    def away_from_neutral(self) -> np.ndarray:
+        """Per row: does this row move away from home (the paper's measurement), see moving_away()."""
+        return moving_away(self.pass_ids(), self.stroke_mm) if self.pass_column else np.ones(len(self), dtype=bool)
+
+    def leg_direction(self) -> np.ndarray:
+        """(n, 2): +1 where a leg's command moved up since the previous row of its pass, -1 down (travel_direction)."""
+        return travel_direction(self.pass_ids(), self.stroke_mm)
 
     def indices(self, motion: str) -> np.ndarray:
         """Row indices of one motion, in file order."""
@@ -127,6 +158,8 @@ def _check_angles(path: Path, line: int, motion: str, angles: dict[str, float], 
         lo, hi = robot.limit(column.removesuffix("_deg"))
         if not lo <= angles[column] <= hi:
             raise InputError(path, f"angle {angles[column]} deg is outside the MAW [{lo}, {hi}] deg", line=line, field=column)
+    if motion == MIX:
+        return
     column = f"{MOTION_AXIS[motion]}_deg"
     if angles[column] * MOTION_SIGN[motion] < 0:
         side = ">= 0" if MOTION_SIGN[motion] > 0 else "<= 0"
@@ -149,14 +182,18 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     angles_all: dict[str, list[float]] = {c: [] for c in ANGLE_COLUMNS}
     strokes: list[tuple[float, float]] = []
     lines: list[int] = []
+    labels: list[str] = []
     for line, cells in records[1:]:
         if len(cells) != len(header):
             column = header[len(cells)] if len(cells) < len(header) else "<extra>"
             raise InputError(p, f"expected {len(header)} cells, got {len(cells)}", line=line, field=column)
         row = dict(zip(header, cells))
         motion = row["motion"]
-        if motion not in MOTIONS:
-            raise InputError(p, f"unknown motion {motion!r} (expected one of {', '.join(MOTIONS)})", line=line, field="motion")
+        if motion not in ROW_MOTIONS:
+            raise InputError(p, f"unknown motion {motion!r} (expected one of {', '.join(ROW_MOTIONS)})", line=line,
+                             field="motion")
+        if "pass" in row:
+            labels.append(_pass_label(p, line, row["pass"]))
         angles = {c: _number(p, line, c, row[c]) if c in row else 0.0 for c in ANGLE_COLUMNS}
         _check_angles(p, line, motion, angles, robot)
         pair = tuple(_number(p, line, c, row[c]) * scale for c in stroke_cols)
@@ -169,9 +206,84 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
             angles_all[c].append(angles[c])
         strokes.append((pair[0], pair[1]))
         lines.append(line)
+    stroke = np.array(strokes, dtype=float).reshape(-1, 2)
+    passes = _passes_from_labels(p, labels, motions, lines) if "pass" in header else infer_passes(motions, stroke)
     return Measurements(p, sha256_hex(raw), tuple(motions), np.array(angles_all["alpha_deg"]),
                         np.array(angles_all["beta_deg"]), np.array(angles_all["gamma_deg"]),
-                        np.array(strokes, dtype=float).reshape(-1, 2), tuple(lines), header_line, stroke_cols)
+                        stroke, tuple(lines), header_line, stroke_cols, passes, "pass" in header)
+
+
+def _pass_label(path: Path, line: int, cell: str) -> str:
+    if not cell:
+        raise InputError(path, "empty pass label (every row of a file with a pass column names its pass)",
+                         line=line, field="pass")
+    return cell
+
+
+def _passes_from_labels(path: Path, labels: list[str], motions: list[str], lines: list[int]) -> np.ndarray:
+    """0-based pass indices from the `pass` column: each label's rows consecutive and of one motion."""
+    out = np.empty(len(labels), dtype=int)
+    seen: dict[str, int] = {}
+    for k, label in enumerate(labels):
+        if k > 0 and label == labels[k - 1]:
+            if motions[k] != motions[k - 1]:
+                raise InputError(path, f"pass {label!r} changes motion from {motions[k - 1]} to {motions[k]} (one "
+                                 "pass is one motion)", line=lines[k], field="motion")
+            out[k] = out[k - 1]
+            continue
+        if label in seen:
+            raise InputError(path, f"pass {label!r} appears again after other rows (line {seen[label]} began it): the "
+                             "rows of one pass must be consecutive", line=lines[k], field="pass")
+        seen[label] = lines[k]
+        out[k] = 0 if k == 0 else out[k - 1] + 1
+    return out
+
+
+def infer_passes(motions: tuple[str, ...] | list[str], stroke_mm: np.ndarray) -> np.ndarray:
+    """Passes of a file without a `pass` column, which keeps its old meaning: every row moves away from home.
+
+    A new pass starts at the first row, wherever the motion changes, and wherever the commands come back toward
+    home (sum of |stroke| of both legs decreases): such a row can only follow an unrecorded homing.
+    """
+    out = np.zeros(len(motions), dtype=int)
+    reach = np.abs(np.asarray(stroke_mm, dtype=float)).sum(axis=1) if len(motions) else np.zeros(0)
+    for k in range(1, len(motions)):
+        new = motions[k] != motions[k - 1] or reach[k] < reach[k - 1]
+        out[k] = out[k - 1] + int(new)
+    return out
+
+
+def moving_away(passes: np.ndarray, stroke_mm: np.ndarray) -> np.ndarray:
+    """Per row: True when the commands moved away from home since the previous row of the pass (sum of |stroke|
+    grew; from home for a pass's first row), False when they came back; a row that did not move keeps the
+    previous row's answer. MIX rows get an answer too, but nothing uses it."""
+    reach = np.abs(np.asarray(stroke_mm, dtype=float)).sum(axis=1)
+    out = np.ones(len(reach), dtype=bool)
+    for k in range(len(reach)):
+        first = k == 0 or passes[k] != passes[k - 1]
+        before = 0.0 if first else reach[k - 1]
+        if reach[k] != before:
+            out[k] = reach[k] > before
+        elif not first:
+            out[k] = out[k - 1]
+    return out
+
+
+def travel_direction(passes: np.ndarray, stroke_mm: np.ndarray) -> np.ndarray:
+    """(n, 2) direction of travel of each leg into each row: sign of the command change since the previous row
+    of the pass (home, 0, before its first row); a leg that did not move keeps its previous direction (+1 at a
+    pass's start: homing)."""
+    u = np.asarray(stroke_mm, dtype=float)
+    out = np.ones(u.shape, dtype=int)
+    for k in range(len(u)):
+        first = k == 0 or passes[k] != passes[k - 1]
+        step = u[k] - (0.0 if first else u[k - 1])
+        for leg in (0, 1):
+            if step[leg] != 0:
+                out[k, leg] = 1 if step[leg] > 0 else -1
+            elif not first:
+                out[k, leg] = out[k - 1, leg]
+    return out
 
 
 def require_fit_points(meas: Measurements, max_order: int) -> None:

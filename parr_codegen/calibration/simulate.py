@@ -157,20 +157,20 @@ def commands(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:
         k += 1
 
 
-def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float]) -> tuple[float, float]:
-    """(alpha, beta) in degrees at which the true branches have these lengths, gamma = 0 (Newton, 2x2).
+def settle(robot: Robot, lengths: np.ndarray, guess: tuple[float, float], gamma_deg: float = 0.0) -> tuple[float, float]:
+    """(alpha, beta) in degrees at which the true branches have these lengths at this gamma (Newton, 2x2).
 
     Raises SimulationError when the solve does not converge or the pose it finds lies outside the robot's MAW:
     such lengths are not reachable, and a measurement file must not contain them.
     """
     x = np.array(guess, float)
     for _ in range(SETTLE_ITERATIONS):
-        f = ik_lengths(robot, x[0], x[1]) - lengths
+        f = ik_lengths(robot, x[0], x[1], gamma_deg) - lengths
         J = np.empty((2, 2))
         for j in range(2):
             dx = np.zeros(2)
             dx[j] = 1e-6
-            J[:, j] = (ik_lengths(robot, *(x + dx)) - ik_lengths(robot, *(x - dx))) / 2e-6
+            J[:, j] = (ik_lengths(robot, *(x + dx), gamma_deg) - ik_lengths(robot, *(x - dx), gamma_deg)) / 2e-6
         with np.errstate(all="ignore"):
             step = np.linalg.solve(J, f) if np.all(np.isfinite(J)) else np.full(2, np.nan)
         x = x - step

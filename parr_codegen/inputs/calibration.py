@@ -1,5 +1,9 @@
 """Calibration file: one length-error polynomial per motion and branch (eqs. 13-18), each with its domain.
 
+Schema "parr-calibration/1" holds only those (the paper model). Schema "parr-calibration/2" (model = "actuator")
+holds them too, fitted on the rows moving away from neutral so that parr_ik_dopl/inev keep working, plus one
+[[actuator]] table per leg: the direction-aware Prandtl-Ishlinskii model (inputs/actuator.py).
+
 The same format is written by `parr-codegen calibrate` and read by `parr-codegen generate`.
 """
 
@@ -16,9 +20,13 @@ import tomli_w
 
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis
 from parr_codegen.errors import InputError
+from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
 from parr_codegen.inputs.tomlio import TableReader, read_toml, sha256_hex
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
+#: the schema of a calibration that also carries one actuator model per leg ([[actuator]], inputs/actuator.py)
+ACTUATOR_SCHEMA = "parr-calibration/2"
+MODELS = ("paper", "actuator")
 DEFAULT_CALIBRATION = Path(__file__).resolve().parent.parent / "data" / "calibration.toml"
 
 MOTIONS = ("DO", "PL", "IN", "EV")
@@ -88,10 +96,16 @@ class Calibration:
 
     def content_id(self) -> int:
         """A 32-bit identity of the calibration's content (not its formatting): CRC-32 of a canonical encoding."""
-        blob = bytearray(CALIBRATION_SCHEMA.encode())
+        blob = bytearray((ACTUATOR_SCHEMA if self.actuators else CALIBRATION_SCHEMA).encode())
         for p in sorted(self.polynomials, key=lambda q: (MOTIONS.index(q.motion), q.branch)):
             blob += f"|{p.motion}|{p.branch}|".encode()
             blob += struct.pack(f"<{len(p.coefficients) + 2}d", *p.coefficients, *p.domain_deg)
+        for a in self.actuators:
+            op = a.operator
+            numbers = (op.gain, *op.widths, *op.weights, *a.output_poly, *a.extending_range_mm,
+                       *a.retracting_range_mm, a.take_up_smoothing_mm)
+            blob += f"|{a.leg}|{op.home_from}|{len(op.widths)}|{len(a.output_poly)}|".encode()
+            blob += struct.pack(f"<{len(numbers)}d", *numbers)
         return zlib.crc32(bytes(blob)) & 0xFFFFFFFF
 
 
@@ -110,10 +124,16 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION) -> Calibration:
     p = Path(path)
     doc, raw = read_toml(p)
     root = TableReader(p, doc)
-    root.reject_unknown({"schema", "description", "source", "polynomial"})
     schema = root.string("schema")
-    if schema != CALIBRATION_SCHEMA:
-        raise InputError(p, f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r})", field="schema")
+    if schema not in (CALIBRATION_SCHEMA, ACTUATOR_SCHEMA):
+        raise InputError(p, f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r} or {ACTUATOR_SCHEMA!r})",
+                         field="schema")
+    actuator_file = schema == ACTUATOR_SCHEMA
+    root.reject_unknown({"schema", "description", "source", "polynomial"} | ({"model", "actuator"} if actuator_file else set()))
+    if actuator_file:
+        model = root.string("model")
+        if model != "actuator":
+            raise InputError(p, f"schema {ACTUATOR_SCHEMA!r} needs model = \"actuator\", got {model!r}", field="model")
     items = root.raw("polynomial")
     if not isinstance(items, list):
         raise InputError(p, "expected an array of tables [[polynomial]]", field="polynomial")
@@ -144,12 +164,16 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION) -> Calibration:
     source = root.raw("source") if root.has("source") else {}
     if not isinstance(source, dict):
         raise InputError(p, "expected a table", field="source")
-    return Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw))
+    actuators = parse_actuators(p, raw.decode("utf-8"), root.raw("actuator")) if actuator_file else ()
+    return Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), actuators)
 
 
 def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
     """Serialise deterministically (key order fixed, no timestamps): what `calibrate` writes."""
-    doc: dict[str, Any] = {"schema": CALIBRATION_SCHEMA, "description": cal.description, "source": dict(cal.source)}
+    doc: dict[str, Any] = {"schema": ACTUATOR_SCHEMA if cal.actuators else CALIBRATION_SCHEMA}
+    if cal.actuators:
+        doc["model"] = "actuator"
+    doc |= {"description": cal.description, "source": dict(cal.source)}
     polys = []
     for q in cal.polynomials:
         item: dict[str, Any] = {"motion": q.motion, "branch": q.branch}
@@ -166,6 +190,8 @@ def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
             item["fit"] = q.fit
         polys.append(item)
     doc["polynomial"] = polys
+    if cal.actuators:
+        doc["actuator"] = [actuator_to_doc(a) for a in cal.actuators]
     text = tomli_w.dumps(doc)
     prefix = "".join(f"# {line}\n" if line else "#\n" for line in header_comment.splitlines())
     return prefix + text

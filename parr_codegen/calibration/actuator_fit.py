@@ -1,0 +1,263 @@
+"""Identify one Prandtl-Ishlinskii actuator model per leg from every pass of a measurement file.
+
+Data: at each row, the command u of a leg (its commanded stroke) and the rod stroke it reached, y = IK(measured
+pose) - l0 of that leg, so every motion's rows (DO, PL, IN, EV and MIX) inform the same model. Each pass starts
+right after homing, so the play operators restart from the home state at each pass, and between rows the command
+moves monotonically, so evaluating them at the rows is exact.
+
+The model y = h(P[u]) (hysteresis.py) with h(v) = v + c0 + a_2 v^2 + ... (slope 1 at 0 fixes the scale that P and h
+would otherwise trade). Method, for a fixed grid of play widths, home state and order of h, by alternating least
+squares: with h fixed, P is linear in (gain, weights) and is fitted by non-negative least squares (scipy nnls, gain
+>= GAIN_MIN so P stays invertible with a bounded inverse gain) to h^-1(y), each row weighted by h'(v) so that the
+step minimises the output error to first order; with P fixed, h is an ordinary linear least-squares fit of y - v
+on powers of v. Each step is a convex problem solved exactly, so the output SSR cannot rise much and the loop
+converges in a few rounds (h is close to the identity: its nonlinear part is the actuator's bow). Why not one
+joint nonlinear solve: the alternation keeps the weights' non-negativity exact (NNLS) without a constrained
+nonlinear optimiser, and each sub-problem has a unique answer.
+
+Selection: the home state (homing from below or above) is the one with the smaller SSR on all the data, when the
+two differ by more than HOME_MARGIN residual variances (otherwise no move after homing was shorter than the slack,
+the data cannot tell, and DEFAULT_HOME is kept and flagged in the file's statistics); the width
+grid and the order of h are chosen by leave-one-pass-out cross-validation: each pass in turn is predicted, from
+its homing on, by a model fitted to all the other passes; the candidate with the smallest pooled RMS wins (ties:
+the fewer parameters).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import nnls
+
+from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator, play
+from parr_codegen.calibration.measurements import Measurements
+from parr_codegen.errors import InputError
+from parr_codegen.inputs.calibration import BRANCHES
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.kinematics.reference import home_length, ik_lengths
+
+#: the smallest PI gain (rod speed right after a reversal, per unit of command) the fit may choose: keeps the
+#: inverse's gain 1/gain <= 50, i.e. at most a 50-fold command step across the slack
+GAIN_MIN = 0.02
+#: candidate width grids: widths max * (1..n) / n
+MAX_WIDTHS_MM = (0.3, 0.45, 0.6, 0.8, 1.0)
+WIDTH_COUNTS = (3, 5, 8)
+OUTPUT_ORDERS = (1, 2, 3)
+ALS_ROUNDS = 12
+#: the home states count as told apart when their SSRs differ by more than this many residual variances (the
+#: AIC's price of one parameter); otherwise the data hold no move after homing shorter than the slack
+HOME_MARGIN = 2.0
+#: what homing does when the data cannot tell: approach home extending, the usual limit-switch homing
+DEFAULT_HOME = "below"
+#: scale of v in h's least-squares columns (mm), for conditioning
+V_SCALE_MM = 30.0
+METHOD_DOC = ("y = h(P[u]); P by NNLS (gain >= {gmin}) and h (slope 1 at 0) by least squares, alternated "
+              "{rounds} rounds; home state by SSR; width grid (max {widths} mm, {counts} widths) and order of h "
+              "{orders} by leave-one-pass-out cross-validation (pooled RMS)")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    count: int
+    max_width_mm: float
+    order: int
+
+    @property
+    def widths(self) -> tuple[float, ...]:
+        return tuple(self.max_width_mm * (j + 1) / self.count for j in range(self.count))
+
+    @property
+    def parameters(self) -> int:
+        return 1 + self.count + self.order
+
+
+@dataclass(frozen=True)
+class LegFit:
+    """What the report shows for one leg: the data, the model, its residuals and the cross-validation."""
+
+    leg: str
+    actuator: ActuatorHysteresis
+    u: np.ndarray
+    y: np.ndarray
+    passes: np.ndarray
+    direction: np.ndarray      # +1 extending, -1 retracting into each row
+    residual: np.ndarray       # y - model, mm
+    cv_rms_mm: tuple[float, ...]   # per pass (in pass order)
+
+
+def reached_strokes(meas: Measurements, robot: Robot) -> np.ndarray:
+    """(n, 2) the stroke each leg had at each row: IK of the measured pose minus l0."""
+    return ik_lengths(robot, meas.alpha_deg, meas.beta_deg, meas.gamma_deg) - home_length(robot)
+
+
+def features(u: np.ndarray, passes: np.ndarray, widths: tuple[float, ...], home_from: str) -> np.ndarray:
+    """(n, 1 + len(widths)): u and each play operator's output, every pass restarted from the home state."""
+    sign = -1.0 if home_from == "below" else 1.0
+    out = np.empty((u.size, 1 + len(widths)))
+    out[:, 0] = u
+    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
+    ends = np.r_[starts[1:], u.size]
+    for s, e in zip(starts, ends):
+        for j, r in enumerate(widths):
+            out[s:e, 1 + j] = play(r, u[s:e], sign * r)
+    return out
+
+
+def _h(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """h(v) = v + a[0] + sum_k a[k-1] (v/S)^k for k >= 2 (a holds c0 then the scaled higher coefficients)."""
+    out = v + a[0]
+    for k, coef in enumerate(a[1:], start=2):
+        out = out + coef * (v / V_SCALE_MM) ** k
+    return out
+
+
+def _dh(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+    out = np.ones_like(v)
+    for k, coef in enumerate(a[1:], start=2):
+        out = out + coef * k * (v / V_SCALE_MM) ** (k - 1) / V_SCALE_MM
+    return out
+
+
+def _fit_p(phi: np.ndarray, target: np.ndarray, weight: np.ndarray, with_offset: bool) -> tuple[np.ndarray, float]:
+    """NNLS for (gain - GAIN_MIN, weights) [and a free offset], rows weighted."""
+    cols = [phi]
+    if with_offset:
+        cols.append(np.stack([np.ones(len(target)), -np.ones(len(target))], axis=1))
+    a = np.concatenate(cols, axis=1) * weight[:, None]
+    b = (target - GAIN_MIN * phi[:, 0]) * weight
+    x, _ = nnls(a, b, maxiter=50 * a.shape[1])
+    theta = x[: phi.shape[1]].copy()
+    theta[0] += GAIN_MIN
+    return theta, float(x[-2] - x[-1]) if with_offset else 0.0
+
+
+def fit(phi: np.ndarray, y: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """(theta = gain and weights, a = h's coefficients as in _h) minimising sum (y - h(phi theta))^2 (module doc)."""
+    theta, c0 = _fit_p(phi, y, np.ones(len(y)), with_offset=True)
+    a = np.zeros(order)
+    a[0] = c0
+    if order == 1:
+        return theta, a
+    for _ in range(ALS_ROUNDS):
+        v = phi @ theta
+        cols = np.stack([np.ones_like(v)] + [(v / V_SCALE_MM) ** k for k in range(2, order + 1)], axis=1)
+        a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
+        target = v.copy()
+        for _ in range(6):          # Newton for h(target) = y, from the current v
+            target -= (_h(a, target) - y) / _dh(a, target)
+        theta, _ = _fit_p(phi, target, np.abs(_dh(a, v)), with_offset=False)
+    v = phi @ theta
+    cols = np.stack([np.ones_like(v)] + [(v / V_SCALE_MM) ** k for k in range(2, order + 1)], axis=1)
+    a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
+    return theta, a
+
+
+def predict(phi: np.ndarray, theta: np.ndarray, a: np.ndarray) -> np.ndarray:
+    return _h(a, phi @ theta)
+
+
+def output_poly(a: np.ndarray) -> tuple[float, ...]:
+    """h's coefficients in mm, highest power first (the file's output_poly)."""
+    order = len(a)
+    powers = {0: float(a[0]), 1: 1.0}
+    for k in range(2, order + 1):
+        powers[k] = float(a[k - 1]) / V_SCALE_MM ** k
+    return tuple(powers[k] for k in range(max(order, 1), -1, -1))
+
+
+def _cv(phi: np.ndarray, y: np.ndarray, passes: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Held-out residuals of every row and the RMS per pass (leave one pass out)."""
+    resid = np.empty_like(y)
+    ids = np.unique(passes)
+    per = np.empty(ids.size)
+    for i, p in enumerate(ids):
+        test = passes == p
+        theta, a = fit(phi[~test], y[~test], order)
+        resid[test] = y[test] - predict(phi[test], theta, a)
+        per[i] = float(np.sqrt(np.mean(resid[test] ** 2)))
+    return resid, per
+
+
+def home_identified(ssr: dict[str, float], dof: int) -> bool:
+    """Whether the data tell the home states apart: their SSRs differ by more than HOME_MARGIN residual variances."""
+    best = min(ssr.values())
+    return max(ssr.values()) - best > HOME_MARGIN * best / max(dof, 1)
+
+
+def choose_home(ssr: dict[str, float], dof: int) -> str:
+    """The home state with the smaller SSR; DEFAULT_HOME when the data cannot tell (home_identified)."""
+    if not home_identified(ssr, dof):
+        return DEFAULT_HOME
+    return min(ssr, key=lambda h: ssr[h])
+
+
+def _ranges(u: np.ndarray, direction: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]]:
+    def hull(mask: np.ndarray) -> tuple[float, float]:
+        return (float(u[mask].min()), float(u[mask].max())) if mask.any() else (0.0, 0.0)
+    return hull(direction > 0), hull(direction < 0)
+
+
+def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
+    """Choose and fit one leg's model (module docstring)."""
+    u = meas.stroke_mm[:, leg]
+    passes = meas.pass_ids()
+    table: list[dict[str, Any]] = []
+    best: tuple[float, int, Candidate, str, np.ndarray] | None = None
+    homes: dict[tuple[int, float], dict[str, float]] = {}
+    for count in WIDTH_COUNTS:
+        for rmax in MAX_WIDTHS_MM:
+            for order in OUTPUT_ORDERS:
+                cand = Candidate(count, rmax, order)
+                ssr = {}
+                for home in ("below", "above"):
+                    phi = features(u, passes, cand.widths, home)
+                    theta, a = fit(phi, y, order)
+                    ssr[home] = float(np.sum((y - predict(phi, theta, a)) ** 2))
+                home = choose_home(ssr, u.size - cand.parameters)
+                homes[(count, rmax)] = ssr
+                _, per = _cv(features(u, passes, cand.widths, home), y, passes, order)
+                pooled = float(np.sqrt(np.sum(per ** 2 * np.bincount(np.searchsorted(np.unique(passes), passes)))
+                                       / u.size))
+                table.append({"n_widths": count, "max_width_mm": rmax, "output_order": order, "home_from": home,
+                              "train_rms_mm": float(np.sqrt(ssr[home] / u.size)), "cv_rms_mm": pooled})
+                key = (pooled, cand.parameters)
+                if best is None or key < (best[0], best[1]):
+                    best = (pooled, cand.parameters, cand, home, per)
+    assert best is not None
+    _, _, cand, home, per = best
+    phi = features(u, passes, cand.widths, home)
+    theta, a = fit(phi, y, cand.order)
+    resid = y - predict(phi, theta, a)
+    direction = meas.leg_direction()[:, leg]
+    ext, ret = _ranges(u, direction)
+    n = u.size
+    sst = float(np.sum((y - y.mean()) ** 2))
+    stats: dict[str, Any] = {
+        "method": METHOD_DOC.format(gmin=GAIN_MIN, rounds=ALS_ROUNDS, widths=list(MAX_WIDTHS_MM),
+                                    counts=list(WIDTH_COUNTS), orders=list(OUTPUT_ORDERS)),
+        "n_points": n, "n_passes": int(np.unique(passes).size),
+        "n_widths": cand.count, "max_width_mm": cand.max_width_mm, "output_order": cand.order,
+        "home_from": home, "home_ssr_mm2": homes[(cand.count, cand.max_width_mm)],
+        "home_identified": home_identified(homes[(cand.count, cand.max_width_mm)], n - cand.parameters),
+        "residual_std_mm": float(np.std(resid, ddof=1)), "residual_max_mm": float(np.max(np.abs(resid))),
+        "r2": 1.0 - float(np.sum(resid ** 2)) / sst if sst > 0 else float("nan"),
+        "cv_rms_pooled_mm": best[0], "cv_rms_mm": [float(x) for x in per],
+        "cv_passes": [int(p) + 1 for p in np.unique(passes)],
+        "candidates": table,
+    }
+    op = PIOperator(float(theta[0]), cand.widths, tuple(float(w) for w in theta[1:]), home)  # type: ignore[arg-type]
+    act = ActuatorHysteresis(BRANCHES[leg], op, output_poly(a), ext, ret, 0.0, stats)
+    return LegFit(BRANCHES[leg], act, u, y, passes, direction, resid, tuple(float(x) for x in per))
+
+
+def identify(meas: Measurements, robot: Robot) -> tuple[LegFit, LegFit]:
+    """Both legs; needs at least two passes (cross-validation leaves one out)."""
+    passes = np.unique(meas.pass_ids())
+    if passes.size < 2:
+        last = meas.lines[-1] if meas.lines else meas.header_line
+        raise InputError(meas.path, f"the actuator model needs at least 2 passes for leave-one-pass-out "
+                         f"cross-validation, found {passes.size}", line=last, field="pass")
+    y = reached_strokes(meas, robot)
+    return identify_leg(meas, 0, y[:, 0]), identify_leg(meas, 1, y[:, 1])
