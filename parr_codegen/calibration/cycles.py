@@ -94,6 +94,11 @@ def commanded_strokes(cal: Calibration, robot: Robot, path: ExercisePath, model:
     raise ValueError(f"unknown model {model!r}")
 
 
+def firmware_model(cal: Calibration) -> str:
+    """The model parr_ik_track commands with for this calibration: the actuator model when it has one."""
+    return "actuator" if cal.actuators else "paper"
+
+
 def models_of(cal: Calibration) -> tuple[str, ...]:
     """The models a calibration can command with: always uncalibrated and paper, actuator when it has one."""
     return MODELS if cal.actuators else MODELS[:2]

@@ -13,6 +13,10 @@ domain). That figure is what --tolerance-um gates: it is the largest change of a
 stands the set-point step at neutral, dl(0+) - dl(0-), before and after (SPEC.md, hazard 2), since a
 recalibration can make crossing neutral better or worse.
 
+When either calibration carries an actuator model, its commands depend on the path travelled, not only on the pose,
+so a third figure compares the commanded strokes tick by tick along the exercise cycles (cycles.py), each calibration
+commanding with the model its firmware uses (actuator when it has one, else paper); --tolerance-um gates it too.
+
 Maxima are searched on a dense grid (<= GRID_STEP_DEG) plus the exact candidates of a piecewise polynomial: every
 breakpoint (MAW ends, 0, domain edges) and every real critical point of the difference on each piece. The maximum
 of |a polynomial| on an interval lies at one of those, so the figure is exact, not just grid-accurate. At theta = 0
@@ -102,15 +106,29 @@ class AxisDiff:
 
 
 @dataclass(frozen=True)
+class CycleDiff:
+    """One exercise cycle and leg: the largest change of the commanded stroke between the two calibrations, each
+    commanding with its own model (cycles.firmware_model), and the tick where it happens."""
+
+    path: str
+    leg: str
+    models: tuple[str, str]         # old, new
+    max_change: MaxChange           # angle_deg holds the time of the tick, seconds from home
+    rms_mm: float
+
+
+@dataclass(frozen=True)
 class CalibrationDiff:
     old_id: int
     new_id: int
     pieces: tuple[PieceDiff, ...]
     axes: tuple[AxisDiff, ...]
+    cycles: tuple[CycleDiff, ...] = ()   # only when either calibration has an actuator model
 
     def worst_um(self) -> float:
-        """The largest change of any commanded length over the MAW, um: the figure --tolerance-um gates."""
-        return max(a.max_change.um for a in self.axes)
+        """The largest change of any commanded length over the MAW, um, and along the exercise cycles when an
+        actuator model is involved (its commands depend on the path, not only on the pose): what --tolerance-um gates."""
+        return max([a.max_change.um for a in self.axes] + [c.max_change.um for c in self.cycles])
 
     def exceeds(self, tolerance_um: float) -> bool:
         return self.worst_um() > tolerance_um
@@ -233,12 +251,28 @@ def diff_piece(old: Calibration, new: Calibration, motion: str, branch: str, pul
     return PieceDiff(motion, branch, po, pn, coefficient_changes(po, pn), dom, mc)
 
 
+def diff_cycles(old: Calibration, new: Calibration, robot: Robot) -> tuple[CycleDiff, ...]:
+    """The change of the commanded strokes along each exercise cycle, each calibration with its firmware model."""
+    from parr_codegen.calibration.cycles import TICK_HZ, commanded_strokes, exercise_paths, firmware_model
+    ppm = robot.actuator.pulses_per_mm
+    models = (firmware_model(old), firmware_model(new))
+    out = []
+    for path in exercise_paths():
+        delta = commanded_strokes(new, robot, path, models[1]) - commanded_strokes(old, robot, path, models[0])
+        time_s = np.arange(len(delta)) / TICK_HZ
+        for b, leg in enumerate(BRANCHES):
+            out.append(CycleDiff(path.name, leg, models, _argmax(time_s, delta[:, b], ppm),
+                                 float(np.sqrt(np.mean(delta[:, b] ** 2)))))
+    return tuple(out)
+
+
 def diff_calibrations(old: Calibration, new: Calibration, robot: Robot) -> CalibrationDiff:
     """The full semantic diff; pure (no I/O), so the CLI and the tests share it."""
     ppm = robot.actuator.pulses_per_mm
     pieces = tuple(diff_piece(old, new, m, b, ppm) for m in MOTIONS for b in BRANCHES)
     axes = tuple(axis_max_change(old, new, robot, axis, b) for axis in AXIS_MOTIONS for b in BRANCHES)
-    return CalibrationDiff(old.content_id(), new.content_id(), pieces, axes)
+    cycles = diff_cycles(old, new, robot) if (old.actuators or new.actuators) else ()
+    return CalibrationDiff(old.content_id(), new.content_id(), pieces, axes, cycles)
 
 
 # ---------------------------------------------------------------- text report
@@ -282,6 +316,16 @@ def format_diff(d: CalibrationDiff, old_name: str, new_name: str, tolerance_um: 
     for a in d.axes:
         lines.append(f"  {a.axis:5s} {a.branch}, {_fmt_domain(a.range_deg)} deg: {_fmt_change(a.max_change, a.axis)}")
         lines.append(f"        step at {a.axis} = 0 (dl(0+) - dl(0-)): {a.step_mm[0]:+.4f} -> {a.step_mm[1]:+.4f} mm")
+    if d.cycles:
+        old_m, new_m = d.cycles[0].models
+        lines += ["", f"commanded strokes along the exercise cycles from home ({old_m} model -> {new_m} model, "
+                  "1 ms ticks):"]
+        for c in d.cycles:
+            mc = c.max_change
+            change = ("no change of the commanded stroke" if mc.mm == 0.0 else
+                      f"max |delta l| = {mc.um:.3f} um = {mc.pulses:.4f} pulses at t = {mc.angle_deg:.3f} s, "
+                      f"rms {c.rms_mm * 1000.0:.3f} um")
+            lines.append(f"  {c.path:<9} {c.leg}: {change}")
     verdict = "exceeds" if d.exceeds(tolerance_um) else "within"
     lines += ["", f"largest change {d.worst_um():.3f} um {verdict} the tolerance of {tolerance_um:g} um"]
     return "\n".join(lines) + "\n"

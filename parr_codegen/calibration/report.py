@@ -179,8 +179,9 @@ def render_html(context: dict[str, Any]) -> str:
     return templating.environment(autoescape=True).get_template("report/index.html.j2").render(**context)
 
 
-def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dict[str, str | bytes]:
-    """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration."""
+def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = ()) -> dict[str, str | bytes]:
+    """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration;
+    with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table."""
     files: dict[str, str | bytes] = {}
     figures = []
     for name, axis, branches in (("error_alpha.png", "alpha", BRANCHES), ("error_beta_l1.png", "beta", ("l1",)),
@@ -191,7 +192,14 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dic
         name = _fit_name(fit.motion, fit.branches)
         files[name] = _fit_figure(fit, cal.get(fit.motion, fit.branches[0]))
         figures.append({"file": name, "caption": f"candidate fits, {fit.label}"})
-    ctx = {"title": "parr-codegen calibration report", "calibration": calibration_context(cal),
+    context = calibration_context(cal)
+    if legs:
+        from parr_codegen.calibration.report_actuator import actuator_figures, actuator_rows
+        extra, more = actuator_figures(cal, legs)
+        files |= extra
+        figures += more
+        context["actuators"] = actuator_rows(cal)
+    ctx = {"title": "parr-codegen calibration report", "calibration": context,
            "calibration_figures": figures, "validation": None, "validation_figures": []}
     files["index.html"] = render_html(ctx)
     return files

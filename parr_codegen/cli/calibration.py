@@ -15,7 +15,8 @@ from typing import Annotated
 
 import typer
 
-from parr_codegen.calibration.calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, calibrate, header_comment
+from parr_codegen.calibration import bidirectional
+from parr_codegen.calibration.calibrate import FIT_UNITS, STAT_ROWS, CalibrateOptions, header_comment
 from parr_codegen.calibration.fit import FALLBACKS, SELECTIONS, Thresholds
 from parr_codegen.calibration.measurements import read_measurements
 from parr_codegen.calibration.simulate import (
@@ -31,10 +32,17 @@ from parr_codegen.calibration.simulate import (
 from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
 from parr_codegen.cli.options import RobotOpt
 from parr_codegen.errors import InputError
-from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, calibration_to_toml, load_calibration
+from parr_codegen.inputs.calibration import (
+    DEFAULT_CALIBRATION,
+    MODELS,
+    Calibration,
+    calibration_to_toml,
+    load_calibration,
+)
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
 
-MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
+MAX_ORDER_LIMIT = 10
+PROTOCOLS = ("paper", "bidirectional")     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 
 ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
 
@@ -93,6 +101,16 @@ def _stats_text(cal: Calibration) -> str:
         for name, key, digits, unit in STAT_ROWS:
             label = f"{name} ({unit})" if unit else name
             out.append(f"  {label:<16}" + "".join(f"{c[key]:>11.{digits}f}" for c in cands))
+    for a in cal.actuators:
+        f, op = a.fit, a.operator
+        out.append(f"actuator {a.leg}: gain {op.gain:.4f}, {len(op.widths)} plays up to {op.widths[-1]:g} mm "
+                   f"(weights {', '.join(f'{w:.3f}' for w in op.weights)}), h of order {len(a.output_poly) - 1}, "
+                   f"home from {op.home_from}" + ("" if f.get("home_identified", True) else " (not identified)"))
+        out.append(f"  residual Std {f['residual_std_mm']:.4f} mm, max {f['residual_max_mm']:.4f} mm, R^2 "
+                   f"{f['r2']:.6f}, {f['n_points']} rows; leave-one-pass-out RMS {f['cv_rms_pooled_mm']:.4f} mm "
+                   f"(per pass {', '.join(f'{x:.3f}' for x in f['cv_rms_mm'])})")
+        out.append(f"  commanded strokes extending [{a.extending_range_mm[0]:g}, {a.extending_range_mm[1]:g}] mm, "
+                   f"retracting [{a.retracting_range_mm[0]:g}, {a.retracting_range_mm[1]:g}] mm")
     return "\n".join(out) + "\n"
 
 
@@ -108,19 +126,28 @@ def calibrate_command(
     var_max: Annotated[float, typer.Option("--var-max", help="criterion (12): Var <= this (mm^2)")] = 0.04,
     std_max: Annotated[float, typer.Option("--std-max", help="criterion (12): Std <= this (mm)")] = 0.2,
     r2_min: Annotated[float, typer.Option("--r2-min", help="criterion (12): R^2 >= this")] = 0.6,
+    model: Annotated[str, typer.Option("--model", help="paper (per-motion polynomials, as the paper) | actuator "
+                                       "(plus a direction-aware hysteresis model per leg)")] = "paper",
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
+    from parr_codegen.calibration.models import calibrate_model
+    if model not in MODELS:
+        or_exit_2("calibrate", lambda: _bad_option(f"--model must be one of {', '.join(MODELS)}, got {model!r}",
+                                                   "--model"))
     opts = or_exit_2("calibrate", lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
     rob = or_exit_2("calibrate", lambda: load_robot(robot))
     meas = or_exit_2("calibrate", lambda: read_measurements(measurements, rob))
-    result = or_exit_2("calibrate", lambda: calibrate(meas, rob, opts))
+    fitted = or_exit_2("calibrate", lambda: calibrate_model(meas, rob, opts, model))
+    result = fitted.result
     text = calibration_to_toml(result.calibration, header_comment(meas))
     cal = or_exit_2("calibrate", lambda: _reload(text, output.name))
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.report import build_calibration_report
-        files = build_calibration_report(cal, result.fits)
+        files = build_calibration_report(cal, result.fits, fitted.legs)
     sys.stdout.write(_stats_text(cal))
+    for note in fitted.notes:
+        typer.echo(note, err=True)
     for warning in result.warnings:
         typer.echo(warning, err=True)
     outputs: dict[Path, str | bytes] = {output: text}
@@ -147,7 +174,9 @@ def validate_command(
         from parr_codegen.calibration.report import build_validation_report
         files = build_validation_report(cal, results, meas)
     sys.stdout.write(f"{validation} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
+    from parr_codegen.calibration.validate_directions import by_direction, direction_text
     sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
+    sys.stdout.write("\n" + direction_text(by_direction(meas, rob, cal)) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
@@ -157,8 +186,10 @@ def validate_command(
         typer.echo(f"wrote the report in {report}/")
 
 
-def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int) -> None:
+def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, protocol: str) -> None:
     """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM."""
+    if protocol not in PROTOCOLS:
+        _bad_option(f"--protocol must be one of {', '.join(PROTOCOLS)}, got {protocol!r}", "--protocol")
     if seed < 0:
         _bad_option(f"--seed must be >= 0, got {seed}", "--seed")
     if not (math.isfinite(noise_mm) and 0 <= noise_mm <= MAX_NOISE_MM):
@@ -173,22 +204,37 @@ def simulate_command(
     seed: Annotated[int, typer.Option("--seed", help="random seed: same seed, same file")] = 0,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="measurement CSV to write (default: stdout)")] = None,
     robot: RobotOpt = DEFAULT_ROBOT,
-    noise_mm: Annotated[float, typer.Option("--noise-mm", help="std of the actuator-length noise (mm)")] = DEFAULT_NOISE_MM,
-    passes: Annotated[int, typer.Option("--passes", help="recorded runs out from home per motion")] = DEFAULT_PASSES,
+    noise_mm: Annotated[float | None, typer.Option("--noise-mm", help=f"std of the actuator-length noise (mm; default "
+                                                   f"{DEFAULT_NOISE_MM:g} paper, {bidirectional.DEFAULT_NOISE_MM:g} "
+                                                   "bidirectional)")] = None,
+    passes: Annotated[int | None, typer.Option("--passes", help=f"recorded passes per motion (default {DEFAULT_PASSES}"
+                                               f" paper, {bidirectional.DEFAULT_PASSES} bidirectional)")] = None,
     run: Annotated[int, typer.Option("--run", help="independent experiment on the same robot: 0 calibrate, 1 validate")] = 0,
+    protocol: Annotated[str, typer.Option("--protocol", help="paper (out from home only, as the paper) | "
+                                          "bidirectional (out and back, plus MIX loops, with a pass column)")] = "paper",
     compare: Annotated[Path | None, typer.Option("--compare", help="print how far this calibration is from the "
-                                                 "injected error of the simulated robot")] = None,
+                                                 "injected error, and the rod error of its commands along the "
+                                                 "exercise cycles")] = None,
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
-    or_exit_2("simulate", lambda: _check_simulate_options(seed, noise_mm, passes, run))
+    bidir = protocol == "bidirectional"
+    noise = noise_mm if noise_mm is not None else (bidirectional.DEFAULT_NOISE_MM if bidir else DEFAULT_NOISE_MM)
+    npass = passes if passes is not None else (bidirectional.DEFAULT_PASSES if bidir else DEFAULT_PASSES)
+    or_exit_2("simulate", lambda: _check_simulate_options(seed, noise, npass, run, protocol))
     rob = or_exit_2("simulate", lambda: load_robot(robot))
-    sim = make_robot(rob, seed, noise_mm)
+    sim = make_robot(rob, seed, noise)
     if compare is not None:
+        from parr_codegen.calibration.compare import cycle_errors, cycle_text
         cal = or_exit_2("simulate", lambda: load_calibration(compare))
-        sys.stdout.write(recovery_text(sim, recovery(sim, cal)))
+        sys.stdout.write(recovery_text(sim, recovery(sim, cal)) + "\n")
+        sys.stdout.write(cycle_text(sim, or_exit_2("simulate", lambda: cycle_errors(sim, cal))))
         if output is None:
             return
-    text = or_exit_2("simulate", lambda: to_csv(sim, measure(sim, passes, run), passes, run))
+    if bidir:
+        text = or_exit_2("simulate", lambda: bidirectional.to_csv_bidirectional(
+            sim, bidirectional.measure_bidirectional(sim, npass, run), npass, run))
+    else:
+        text = or_exit_2("simulate", lambda: to_csv(sim, measure(sim, npass, run), npass, run))
     if output is None:
         sys.stdout.write(text)
     else:
