@@ -148,7 +148,7 @@ def calibration_context(cal: Calibration) -> dict[str, Any]:
     return {"description": cal.description, "source": {k: v for k, v in cal.source.items() if isinstance(v, str)},
             "polynomials": [_poly_row(p) for p in cal.polynomials], "stats_tables": tables,
             "steps": [{"key": k, "cell": cell(v, 4)} for k, v in sorted(steps.items())],
-            "statistics_doc": cal.source.get("statistics", "")}
+            "statistics_doc": cal.source.get("statistics", ""), "actuators": []}
 
 
 def validated_files(cal: Calibration, data: Measurements) -> list[dict[str, str]]:

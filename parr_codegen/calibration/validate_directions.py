@@ -6,7 +6,8 @@ commanded stroke, each model predicts the reached stroke from the commands:
     uncalibrated  u                 (err = u - y = Table 8's err_no)
     paper         u - dl(theta)     with the row's own motion's polynomial (err = err_yes); MIX rows: u (none)
     actuator      h(P[u])           along the row's pass from its homing
-and err = prediction - y. Rows are grouped by leg and direction of travel into the row (measurements.py).
+and err = prediction - y. Rows are grouped by leg, direction of travel into the row (measurements.py) and kind of
+pose (single-axis rows, where the paper model applies, apart from MIX rows, where it has nothing to apply).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ DIRECTIONS = {1: "extending", -1: "retracting"}
 class DirectionSummary:
     leg: str
     direction: str
+    poses: str                        # "single-axis" (DO/PL/IN/EV rows) or "MIX"
     rows: int
     mean_abs_mm: dict[str, float]     # per model
     max_abs_mm: dict[str, float]
@@ -59,15 +61,17 @@ def model_errors(meas: Measurements, robot: Robot, cal: Calibration) -> dict[str
 def by_direction(meas: Measurements, robot: Robot, cal: Calibration) -> tuple[DirectionSummary, ...]:
     errors = model_errors(meas, robot, cal)
     direction = meas.leg_direction()
+    mix = np.array([m == MIX for m in meas.motion], dtype=bool)
     out = []
     for b, leg in enumerate(BRANCHES):
         for d, name in DIRECTIONS.items():
-            m = direction[:, b] == d
-            if not m.any():
-                continue
-            out.append(DirectionSummary(leg, name, int(m.sum()),
-                                        {k: float(np.mean(np.abs(e[m, b]))) for k, e in errors.items()},
-                                        {k: float(np.max(np.abs(e[m, b]))) for k, e in errors.items()}))
+            for poses, kind in (("single-axis", ~mix), ("MIX", mix)):
+                m = (direction[:, b] == d) & kind
+                if not m.any():
+                    continue
+                out.append(DirectionSummary(leg, name, poses, int(m.sum()),
+                                            {k: float(np.mean(np.abs(e[m, b]))) for k, e in errors.items()},
+                                            {k: float(np.max(np.abs(e[m, b]))) for k, e in errors.items()}))
     return tuple(out)
 
 
@@ -75,8 +79,8 @@ def direction_text(rows: tuple[DirectionSummary, ...]) -> str:
     models = list(rows[0].mean_abs_mm) if rows else []
     lines = ["per leg and direction of travel, the same rows for every model (err = reached stroke the model "
              "predicts from the commands - stroke of the measured pose):",
-             "leg  direction    rows  " + "  ".join(f"{m + ' mean|err|':>22}  {'max':>7}" for m in models) + "   (mm)"]
+             "leg  direction   poses         rows  " + "  ".join(f"{m + ' mean|err|':>22}  {'max':>7}" for m in models) + "   (mm)"]
     for r in rows:
         cells = "  ".join(f"{r.mean_abs_mm[m]:>22.4f}  {r.max_abs_mm[m]:>7.4f}" for m in models)
-        lines.append(f"{r.leg:<4} {r.direction:<11} {r.rows:>5}  {cells}")
+        lines.append(f"{r.leg:<4} {r.direction:<11} {r.poses:<11} {r.rows:>5}  {cells}")
     return "\n".join(lines)

@@ -90,12 +90,13 @@ def test_validate_reports_both_models_per_direction_on_held_out_rows(experiment:
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("per leg and direction of travel"))
-    table = [line.split() for line in lines[start + 2: start + 6]]
-    assert [(r[0], r[1]) for r in table] == [("l1", "extending"), ("l1", "retracting"), ("l2", "extending"),
-                                               ("l2", "retracting")]
+    table = [line.split() for line in lines[start + 2: start + 10]]
+    assert [tuple(r[:3]) for r in table] == [(leg, d, kind) for leg in ("l1", "l2") for d in ("extending", "retracting")
+                                             for kind in ("single-axis", "MIX")]
     for r in table:
-        uncal, paper, actuator = float(r[3]), float(r[5]), float(r[7])
-        assert actuator < 0.05 and actuator * 4 < paper < uncal
+        uncal, paper, actuator = float(r[4]), float(r[6]), float(r[8])
+        assert actuator < 0.05 and actuator * 4 < paper
+        assert paper < uncal if r[2] == "single-axis" else paper == uncal    # no paper correction off the axes
 
 
 def test_diff_reports_the_change_along_the_cycles(experiment: dict[str, Path]) -> None:
