@@ -4,8 +4,8 @@ Why: the paper measures each motion only moving away from neutral, which cannot 
 anything about the way back. Here each DO/PL/IN/EV pass steps out exactly as the paper protocol does (the leading
 actuator 1.875 mm per step, the other to the nominal stroke of the same nominal pose, whole pulses) and then back
 through the same commands to the first step; the move to home is not recorded, and the robot homes again before the
-next pass. MIX passes follow a closed loop through alpha, beta and gamma (MIX_LOOP), once each way round, starting with steps shorter than
-the lost motion (MIX_LEAD_IN) so that the home state shows in the data. Every pass
+next pass. MIX passes follow a closed loop through alpha, beta and gamma (MIX_LOOP), once each way round,
+starting with steps shorter than the lost motion (MIX_LEAD_IN) so that the home state shows in the data. Every pass
 starts right after homing (from below), and the truth is the take-up actuator of truth.py, driven along the whole
 pass's command sequence, so each row's rod stroke depends on where the motor came from.
 """

@@ -79,7 +79,8 @@ def direction_text(rows: tuple[DirectionSummary, ...]) -> str:
     models = list(rows[0].mean_abs_mm) if rows else []
     lines = ["per leg and direction of travel, the same rows for every model (err = reached stroke the model "
              "predicts from the commands - stroke of the measured pose):",
-             "leg  direction   poses         rows  " + "  ".join(f"{m + ' mean|err|':>22}  {'max':>7}" for m in models) + "   (mm)"]
+             "leg  direction   poses         rows  "
+             + "  ".join(f"{m + ' mean|err|':>22}  {'max':>7}" for m in models) + "   (mm)"]
     for r in rows:
         cells = "  ".join(f"{r.mean_abs_mm[m]:>22.4f}  {r.max_abs_mm[m]:>7.4f}" for m in models)
         lines.append(f"{r.leg:<4} {r.direction:<11} {r.poses:<11} {r.rows:>5}  {cells}")

@@ -55,6 +55,14 @@ class _Located:
         return InputError(self.path, message, line=_key_line(self.text, self.head, key), field=f"{self.where}.{key}")
 
 
+def _with_line(exc: InputError, loc: _Located) -> InputError:
+    """The same error as TableReader raised (file, key, message), with the line of the key added."""
+    key = (exc.field or "").removeprefix(loc.where + ".").split("[")[0]
+    prefix = exc.path + (f":{exc.line}" if exc.line is not None else "") + (f": field '{exc.field}'" if exc.field else "")
+    message = str(exc)[len(prefix) + 2:]
+    return InputError(loc.path, message, line=_key_line(loc.text, loc.head, key), field=exc.field)
+
+
 def _range(t: TableReader, loc: _Located, key: str) -> tuple[float, float]:
     lo, hi = t.numbers(key, length=2)
     if not lo <= hi:
@@ -77,9 +85,7 @@ def _one(path: Path, text: str, index: int, item: Any) -> ActuatorHysteresis:
         smoothing = t.number("take_up_smoothing_mm") if t.has("take_up_smoothing_mm") else 0.0
         fit = t.raw("fit") if t.has("fit") else {}
     except InputError as exc:
-        key = (exc.field or "").removeprefix(loc.where + ".").split("[")[0]
-        prefix = exc.path + (f":{exc.line}" if exc.line is not None else "") + (f": field '{exc.field}'" if exc.field else "")
-        raise InputError(path, str(exc)[len(prefix) + 2:], line=_key_line(text, loc.head, key), field=exc.field) from None
+        raise _with_line(exc, loc) from None
     if leg not in LEGS:
         raise loc.error("leg", f"unknown leg {leg!r} (expected l1 or l2)")
     if len(widths) != len(weights):

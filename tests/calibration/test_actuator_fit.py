@@ -10,9 +10,9 @@ from parr_codegen.calibration.actuator_fit import (
     GAIN_MIN,
     Candidate,
     choose_home,
-    identify,
     features,
     fit,
+    identify,
     output_poly,
     predict,
 )

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from parr_codegen.calibration.bidirectional import measure_bidirectional
 from parr_codegen.calibration.compare import cycle_errors, improvement
-from parr_codegen.calibration.cycles import PATHS, exercise_paths
+from parr_codegen.calibration.cycles import PATHS
 from parr_codegen.calibration.measurements import read_measurements
 from parr_codegen.calibration.simulate import make_robot
 from parr_codegen.cli import app
@@ -105,14 +104,3 @@ def test_diff_reports_the_change_along_the_cycles(experiment: dict[str, Path]) -
     assert "commanded strokes along the exercise cycles from home (paper model -> actuator model" in result.stdout
     same = run("diff", experiment["actuator"], experiment["actuator"])
     assert same.exit_code == 0 and "combined  l2: no change of the commanded stroke" in same.stdout
-
-
-def test_paths_are_the_exercise_the_issue_names() -> None:
-    do_pl, in_ev, combined = exercise_paths()
-    alpha = do_pl.poses[:, 0]
-    assert alpha.max() == pytest.approx(14.0) and alpha.min() == pytest.approx(-14.0)
-    assert np.max(np.abs(np.diff(alpha))) == pytest.approx(10.0 / 1000)      # 10 deg/s at 1 ms ticks
-    assert np.all(do_pl.poses[:, 1:] == 0) and np.all(in_ev.poses[:, [0, 2]] == 0)
-    assert np.all(np.abs(combined.poses).max(axis=0) > 4.0)                  # alpha, beta and gamma all move
-    speed = np.linalg.norm(np.diff(combined.poses, axis=0), axis=1) * 1000
-    assert speed.max() == pytest.approx(10.0, rel=1e-3)

@@ -13,7 +13,7 @@ import pytest
 
 from parr_codegen.calibration.diff import BELOW_ZERO, diff_calibrations, format_diff
 from parr_codegen.inputs.calibration import Calibration, ErrorPolynomial
-from parr_codegen.inputs.robot import Actuator, Robot
+from parr_codegen.inputs.robot import Actuator, Robot, load_robot
 
 DO_EDGE = 14.481   # the shipped DO domain's upper edge (Table 8), also the mirrored PL/IN/EV span
 
@@ -160,3 +160,24 @@ def test_report_names_the_piece_power_and_figures(cal: Calibration, robot: Robot
     assert f"0x{cal.content_id():08X} -> 0x{new.content_id():08X}" in text
     assert "IN l1: unchanged" in text
     assert "exceeds the tolerance of 0 um" in text
+
+
+def test_actuator_calibrations_are_compared_along_the_exercise_cycles() -> None:
+    from parr_codegen.calibration.cycles import PATHS
+    from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+    from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
+
+    paper = load_calibration(DEFAULT_CALIBRATION)
+
+    def with_gain(gain: float) -> Calibration:
+        acts = tuple(ActuatorHysteresis(leg, PIOperator(gain, (0.3,), (0.9,)), (1.0, 0.0), (-40.0, 40.0),
+                                        (-40.0, 40.0)) for leg in ("l1", "l2"))
+        return Calibration(paper.polynomials, actuators=acts)
+
+    robot = load_robot()
+    assert diff_calibrations(paper, paper, robot).cycles == ()          # two paper calibrations: as before
+    d = diff_calibrations(with_gain(0.1), with_gain(0.2), robot)
+    assert [c.path for c in d.cycles] == [p for p in PATHS for _ in range(2)]
+    # a larger gain takes up the same slack with a smaller command step: the change is largest at a reversal
+    assert all(c.max_change.mm > 0.1 for c in d.cycles) and d.worst_um() == max(c.max_change.um for c in d.cycles)
+    assert diff_calibrations(with_gain(0.1), with_gain(0.1), robot).worst_um() == 0.0
