@@ -53,3 +53,6 @@ def test_actuator_model_on_a_paper_file_infers_the_passes(tmp_path: Path) -> Non
     for name in ("actuator_l1_error.png", "actuator_l2_loop.png", "actuator_l2_residuals.png"):
         assert (rep / name).is_file()
     assert 'id="actuators"' in (rep / "index.html").read_text()
+    again = tmp_path / "again.toml"
+    assert run("calibrate", csv, "--model", "actuator", "-o", again).exit_code == 0
+    assert again.read_bytes() == out.read_bytes()                   # deterministic, byte for byte
