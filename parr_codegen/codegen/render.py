@@ -17,9 +17,11 @@ import jinja2
 from parr_codegen import __version__, templating
 from parr_codegen.codegen.lowering import domain_q
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
-from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int, fits_int32
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.tomlio import Origin
 
 HEADER = "parr_kinematics.h"
 SOURCE = "parr_kinematics.c"
@@ -138,29 +140,46 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
     af, lf = low.angle_frac, low.length_frac
     lsb = 2.0**-af
     limits = []
+    def macro(name: str, value: int, origin: Origin, key: str, literal: bool = True) -> str | int:
+        """A header constant computed from an input key: one that does not fit int32_t names that key."""
+        try:
+            return c_int(value, name) if literal else fits_int32(value, name)
+        except GenerationError as exc:
+            raise origin.error(key, str(exc)) from exc
+
     for ax in ("alpha", "beta", "gamma"):
         lo, hi = low.limits_q[ax]
-        limits.append({"name": f"PARR_{ax.upper()}_MIN", "value": c_int(lo), "comment": f"{lo * lsb:g} deg"})
-        limits.append({"name": f"PARR_{ax.upper()}_MAX", "value": c_int(hi), "comment": f"{hi * lsb:g} deg"})
+        for end, q, k in (("MIN", lo, 0), ("MAX", hi, 1)):
+            name = f"PARR_{ax.upper()}_{end}"
+            limits.append({"name": name, "value": macro(name, q, robot.origin, f"limits_deg.{ax}[{k}]"),
+                           "comment": f"{q * lsb:g} deg"})
     domains = []
     for motions in AXIS_MOTIONS.values():
         for motion in motions:
             p = cal.get(motion, "l1")
-            d_lo, d_hi = p.domain_deg
             q_lo, q_hi = domain_q(p.domain_deg)   # the same inputs the pieces treat as inside the domain
             note = " (assumed)" if p.domain_assumed else ""
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MIN", "value": c_int(q_lo), "comment": f"{d_lo:g} deg{note}"})
-            domains.append({"name": f"PARR_{motion}_DOMAIN_MAX", "value": c_int(q_hi), "comment": f"{d_hi:g} deg{note}"})
+            for end, q, k in (("MIN", q_lo, 0), ("MAX", q_hi, 1)):
+                name = f"PARR_{motion}_DOMAIN_{end}"
+                domains.append({"name": name, "value": macro(name, q, cal.origin, f"{cal.key(p)}.domain_deg[{k}]"),
+                                "comment": f"{p.domain_deg[k]:g} deg{note}"})
     act = robot.actuator
+    length_format = f"mm * 2^{lf}, the length format"
     funcs = [function_view(f, low) for f in low.functions]
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
-        "angle_frac": af, "length_frac": lf, "l0": c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
+        "angle_frac": af, "length_frac": lf, "l0_mm": f"{low.l0:.6f}",
+        "l0": macro(f"PARR_L0 ({low.l0:g} {length_format})", low.l0_q, robot.origin, "geometry"),
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
         "limits": limits, "domains": domains, "functions": funcs,
-        "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
-        "step_length": c_int(round(act.mm_per_step * 2**lf)), "stroke_length": c_int(round(act.stroke_mm * 2**lf)),
+        "pulses_per_step": macro("PARR_PULSES_PER_STEP", act.pulses_per_step, robot.origin, "actuator.pulses_per_step",
+                                 literal=False),
+        "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
+        "step_length": macro(f"PARR_STEP_LENGTH ({act.mm_per_step:g} {length_format})",
+                             round(act.mm_per_step * 2**lf), robot.origin, "actuator.mm_per_step"),
+        "stroke_length": macro(f"PARR_STROKE_LENGTH ({act.stroke_mm:g} {length_format})",
+                               round(act.stroke_mm * 2**lf), robot.origin, "actuator.stroke_mm"),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
     }
 

@@ -17,7 +17,8 @@ from enum import Enum
 
 import numpy as np
 
-from parr_codegen.fixedpoint.rules import INT32_MIN, mul_floor
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, mul_floor
 
 
 class Kind(Enum):
@@ -65,8 +66,17 @@ class Op:
         return replace(self, name="", comment="", a=a, b=b)
 
 
-def c_int(v: int) -> str:
+def fits_int32(v: int, what: str = "an integer constant") -> int:
+    """Every integer constant of the generated C passes here: it fits int32_t, or generation fails (never a
+    truncated or silently retyped literal). Callers that know the input key re-raise naming it."""
+    if not INT32_MIN <= v <= INT32_MAX:
+        raise GenerationError(f"{what} = {v} does not fit int32_t [{INT32_MIN}, {INT32_MAX}]")
+    return v
+
+
+def c_int(v: int, what: str = "an integer constant") -> str:
     """An int32 literal in C: INT32_C(v), or INT32_MIN, whose negation would overflow as a literal."""
+    v = fits_int32(v, what)
     return f"INT32_C({v})" if v > INT32_MIN else "INT32_MIN"
 
 

@@ -2,20 +2,18 @@
 
 Why a module of its own: the paper-model loader (calibration.py) stays as it was, and the one place that knows the
 actuator keys is this one (read and write), so the firmware generator and `calibrate` cannot disagree on them.
-Every error names the file, the dotted key and, where the table can be found in the text, the line.
+Every error names the file, the line and the key as a TOML user counts it (`actuator[1].gain` is the first table's),
+through the same TableReader and locator as the rest of the calibration file.
 """
 
 from __future__ import annotations
 
-import re
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from parr_codegen.calibration.hysteresis import HOME_SIGN, ActuatorHysteresis, HysteresisError, PIOperator
-from parr_codegen.errors import InputError
-from parr_codegen.inputs.tomlio import TableReader
+from parr_codegen.inputs.tomlio import TableReader, user_key
 
 ACTUATOR_KEYS = {"leg", "gain", "play_widths_mm", "play_weights", "home_from", "output_poly", "extending_range_mm",
                  "retracting_range_mm", "take_up_smoothing_mm", "fit"}
@@ -24,109 +22,68 @@ LEGS = ("l1", "l2")
 H_CHECK_POINTS_PER_MM = 20
 
 
-def _table_lines(text: str) -> list[int]:
-    """1-based line of each `[[actuator]]` header, in file order (for errors that point into the file)."""
-    return [i + 1 for i, line in enumerate(text.splitlines()) if re.match(r"\s*\[\[\s*actuator\s*\]\]", line)]
-
-
-def _key_line(text: str, table_line: int | None, key: str) -> int | None:
-    """The line of `key = ...` inside the table that starts at table_line (None when not found)."""
-    if table_line is None:
-        return None
-    lines = text.splitlines()
-    for i in range(table_line, len(lines)):
-        if re.match(r"\s*\[", lines[i]):
-            break
-        if re.match(rf"\s*{re.escape(key)}\s*=", lines[i]):
-            return i + 1
-    return table_line
-
-
-class _Located:
-    """Raise InputError for one actuator table with the line of the offending key."""
-
-    def __init__(self, path: Path, text: str, index: int):
-        self.path, self.text = path, text
-        heads = _table_lines(text)
-        self.head = heads[index] if index < len(heads) else None
-        self.where = f"actuator[{index}]"
-
-    def error(self, key: str, message: str) -> InputError:
-        return InputError(self.path, message, line=_key_line(self.text, self.head, key), field=f"{self.where}.{key}")
-
-
-def _with_line(exc: InputError, loc: _Located) -> InputError:
-    """The same error as TableReader raised (file, key, message), with the line of the key added."""
-    key = (exc.field or "").removeprefix(loc.where + ".").split("[")[0]
-    prefix = exc.path + (f":{exc.line}" if exc.line is not None else "") + (f": field '{exc.field}'" if exc.field else "")
-    message = str(exc)[len(prefix) + 2:]
-    return InputError(loc.path, message, line=_key_line(loc.text, loc.head, key), field=exc.field)
-
-
-def _range(t: TableReader, loc: _Located, key: str) -> tuple[float, float]:
+def _range(t: TableReader, key: str) -> tuple[float, float]:
     lo, hi = t.numbers(key, length=2)
     if not lo <= hi:
-        raise loc.error(key, f"expected [min, max] with min <= max, got [{lo}, {hi}]")
+        raise t.error(key, f"expected [min, max] with min <= max, got [{lo:g}, {hi:g}]")
     return lo, hi
 
 
-def _one(path: Path, text: str, index: int, item: Any) -> ActuatorHysteresis:
-    loc = _Located(path, text, index)
-    t = TableReader(path, item, loc.where)
-    try:
-        t.reject_unknown(ACTUATOR_KEYS)
-        leg = t.string("leg")
-        gain = t.number("gain", positive=True)
-        widths = t.numbers("play_widths_mm", min_length=0)
-        weights = t.numbers("play_weights", min_length=0)
-        home = t.string("home_from")
-        poly = t.numbers("output_poly", min_length=2)
-        ext, ret = _range(t, loc, "extending_range_mm"), _range(t, loc, "retracting_range_mm")
-        smoothing = t.number("take_up_smoothing_mm") if t.has("take_up_smoothing_mm") else 0.0
-        fit = t.raw("fit") if t.has("fit") else {}
-    except InputError as exc:
-        raise _with_line(exc, loc) from None
+def _one(t: TableReader) -> ActuatorHysteresis:
+    """One [[actuator]] table; every error through t.error (file, line, 1-based key)."""
+    t.reject_unknown(ACTUATOR_KEYS)
+    leg = t.string("leg")
     if leg not in LEGS:
-        raise loc.error("leg", f"unknown leg {leg!r} (expected l1 or l2)")
+        raise t.error("leg", f"unknown leg {leg!r} (expected l1 or l2)")
+    gain = t.number("gain", positive=True)
+    widths = t.numbers("play_widths_mm", min_length=0)
+    weights = t.numbers("play_weights", min_length=0)
     if len(widths) != len(weights):
-        raise loc.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
+        raise t.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
     if any(w <= 0 for w in widths) or any(b <= a for a, b in zip(widths, widths[1:])):
-        raise loc.error("play_widths_mm", f"play widths must be > 0 and strictly increasing, got {list(widths)}")
+        raise t.error("play_widths_mm", f"play widths must be > 0 and strictly increasing, got {list(widths)}")
     if any(w < 0 for w in weights):
-        raise loc.error("play_weights", f"play weights must be >= 0, got {list(weights)}")
+        raise t.error("play_weights", f"play weights must be >= 0, got {list(weights)}")
+    home = t.string("home_from")
     if home not in HOME_SIGN:
-        raise loc.error("home_from", f"expected 'below' or 'above', got {home!r}")
+        raise t.error("home_from", f"expected 'below' or 'above', got {home!r}")
+    poly = t.numbers("output_poly", min_length=2)
+    ext, ret = _range(t, "extending_range_mm"), _range(t, "retracting_range_mm")
+    smoothing = t.number("take_up_smoothing_mm") if t.has("take_up_smoothing_mm") else 0.0
     if smoothing < 0:
-        raise loc.error("take_up_smoothing_mm", f"must be >= 0, got {smoothing}")
+        raise t.error("take_up_smoothing_mm", f"must be >= 0, got {smoothing:g}")
+    fit = t.raw("fit") if t.has("fit") else {}
     if not isinstance(fit, dict):
-        raise loc.error("fit", "expected a table")
+        raise t.error("fit", "expected a table")
     try:
         op = PIOperator(gain, widths, weights, home)  # type: ignore[arg-type]
         act = ActuatorHysteresis(leg, op, poly, ext, ret, smoothing, fit)
     except HysteresisError as exc:
-        raise loc.error("gain", str(exc)) from None
+        raise t.error("gain", str(exc)) from None
     lo, hi = act.stroke_range_mm
     v = np.linspace(lo, hi, max(2, int((hi - lo) * H_CHECK_POINTS_PER_MM) + 1))
     slope = np.polyval(np.polyder(np.asarray(poly, dtype=float)), v)
     if np.any(slope <= 0):
         where = float(v[int(np.argmax(slope <= 0))])
-        raise loc.error("output_poly", f"h must increase over the stroke range [{lo:g}, {hi:g}] mm; its slope is "
-                        f"{float(slope.min()):.4g} at {where:g} mm")
+        raise t.error("output_poly", f"h must increase over the stroke range [{lo:g}, {hi:g}] mm; its slope is "
+                      f"{float(slope.min()):.4g} at {where:g} mm")
     return act
 
 
-def parse_actuators(path: Path, text: str, items: Any) -> tuple[ActuatorHysteresis, ...]:
+def parse_actuators(root: TableReader, key: str = "actuator") -> tuple[ActuatorHysteresis, ...]:
     """The [[actuator]] array of a schema-2 file: exactly one per leg, returned in the order l1, l2."""
+    items = root.raw(key)
     if not isinstance(items, list):
-        raise InputError(path, "expected an array of tables [[actuator]]", field="actuator")
-    acts = [_one(path, text, i, item) for i, item in enumerate(items)]
-    heads = _table_lines(text)
+        raise root.error(key, "expected an array of tables [[actuator]]")
+    tables = [TableReader(root.path, item, root.key(f"{key}[{i}]"), root.origin) for i, item in enumerate(items)]
+    acts = [_one(t) for t in tables]
     for leg in LEGS:
         found = [i for i, a in enumerate(acts) if a.leg == leg]
-        if len(found) != 1:
-            line = heads[found[1]] if len(found) > 1 and len(heads) > found[1] else None
-            what = "missing" if not found else "given more than once"
-            raise InputError(path, f"[[actuator]] for leg {leg} is {what}", line=line, field="actuator")
+        if not found:
+            raise root.error(key, f"[[actuator]] for leg {leg} is missing")
+        if len(found) > 1:
+            raise tables[found[1]].error("leg", f"[[actuator]] for leg {leg} is given more than once (first as "
+                                                f"{user_key(tables[found[0]].where)})")
     return tuple(sorted(acts, key=lambda a: LEGS.index(a.leg)))
 
 

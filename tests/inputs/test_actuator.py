@@ -78,7 +78,7 @@ def test_defects_name_file_key_and_line(tmp_path: Path, key: str, old: str, new:
     with pytest.raises(InputError) as exc:
         load_calibration(path)
     head = line_of(bad, r"\[\[actuator\]\]")
-    assert exc.value.field == f"actuator[0].{key}"
+    assert exc.value.field == f"actuator[1].{key}"      # 1-based, as a TOML user counts
     assert exc.value.line == line_of(bad, rf"{key}\s*=", head)
     assert message in str(exc.value) and str(path) in str(exc.value)
 
