@@ -175,6 +175,15 @@ def validation_context(results: Sequence[BranchValidation]) -> dict[str, Any]:
     return {"tables": tables, "summary": summary}
 
 
+def _directions(rows: Sequence[Any]) -> dict[str, Any]:
+    """The per-direction table: one row per leg, direction and kind of pose, mean and max |err| per model."""
+    models = list(rows[0].mean_abs_mm) if rows else []
+    return {"models": models, "rows": [{"label": f"{r.leg} {r.direction} {r.poses}", "rows": r.rows,
+                                        "cells": [c for m in models for c in (cell(r.mean_abs_mm[m], 4),
+                                                                             cell(r.max_abs_mm[m], 4))]}
+                                       for r in rows]}
+
+
 def render_html(context: dict[str, Any]) -> str:
     return templating.environment(autoescape=True).get_template("report/index.html.j2").render(**context)
 
@@ -205,9 +214,10 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
     return files
 
 
-def build_validation_report(cal: Calibration, results: Sequence[BranchValidation],
-                            data: Measurements) -> dict[str, str | bytes]:
-    """Figs. 14-18 and the Table 8 of every motion and branch of `data`, with the calibration's own tables."""
+def build_validation_report(cal: Calibration, results: Sequence[BranchValidation], data: Measurements,
+                            directions: Sequence[Any] = ()) -> dict[str, str | bytes]:
+    """Figs. 14-18 and the Table 8 of every motion and branch of `data`, with the calibration's own tables; with
+    `directions` (validate_directions.DirectionSummary) also both models per leg and direction of travel."""
     files: dict[str, str | bytes] = {}
     figures = []
     for motion in dict.fromkeys(r.motion for r in results):
@@ -217,7 +227,8 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
     files["validation_mean.png"] = _mean_figure(results)
     figures.append({"file": "validation_mean.png", "caption": "mean |error| before and after calibration"})
     ctx = {"title": "parr-codegen validation report", "calibration": calibration_context(cal),
-           "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data)},
+           "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data),
+                                                                                  "directions": _directions(directions)},
            "validation_figures": figures}
     files["index.html"] = render_html(ctx)
     return files

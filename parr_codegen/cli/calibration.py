@@ -189,15 +189,16 @@ def validate_command(
     meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
     for warning in meas.warnings:
         typer.echo(warning, err=True)
+    from parr_codegen.calibration.validate_directions import by_direction, direction_text
     results = validate(meas, rob, cal)
+    directions = by_direction(meas, rob, cal)
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.report import build_validation_report
-        files = build_validation_report(cal, results, meas)
+        files = build_validation_report(cal, results, meas, directions)
     sys.stdout.write(f"{validation} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
-    from parr_codegen.calibration.validate_directions import by_direction, direction_text
     sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
-    sys.stdout.write("\n" + direction_text(by_direction(meas, rob, cal)) + "\n")
+    sys.stdout.write("\n" + direction_text(directions) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "

@@ -84,9 +84,12 @@ def test_simulate_compare_prints_both_models_along_the_cycles(experiment: dict[s
     assert "actuator model vs paper model (rms ratio)" in result.stdout
 
 
-def test_validate_reports_both_models_per_direction_on_held_out_rows(experiment: dict[str, Path]) -> None:
-    result = run("validate", experiment["check"], "--calibration", experiment["actuator"])
+def test_validate_reports_both_models_per_direction_on_held_out_rows(experiment: dict[str, Path],
+                                                                    tmp_path: Path) -> None:
+    result = run("validate", experiment["check"], "--calibration", experiment["actuator"], "--report", tmp_path)
     assert result.exit_code == 0, result.output
+    html = (tmp_path / "index.html").read_text()
+    assert 'id="validation-directions"' in html and "actuator max |err|" in html
     lines = result.stdout.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("per leg and direction of travel"))
     table = [line.split() for line in lines[start + 2: start + 10]]
