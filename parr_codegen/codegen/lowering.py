@@ -172,6 +172,11 @@ class LoweringContext:
         if s_lo <= 0:
             raise robot.origin.error("geometry", f"a leg length may reach zero inside the MAW "
                                                  f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
+        l_max = 2.0 ** (31 - LENGTH_FRAC_BITS)
+        if math.sqrt(s_hi) >= l_max:
+            raise robot.origin.error("geometry", f"a leg length may reach {math.sqrt(s_hi):.1f} mm inside the MAW; the "
+                                                 f"length format Q{31 - LENGTH_FRAC_BITS}.{LENGTH_FRAC_BITS} holds "
+                                                 f"lengths below {l_max:g} mm")
         return cls(robot, cal, deriv, limits_q, ranges, (math.sqrt(s_lo), math.sqrt(s_hi)))
 
 
@@ -375,11 +380,11 @@ def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
 def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
     # the header constants first: one that cannot be emitted names its input key before any kernel is fitted
     limits_q, domains = angle_limits_q(robot), _domains(cal)
+    ctx = LoweringContext.build(robot, cal, deriv, limits_q)   # refuses legs the length format cannot hold
     l0 = deriv.home_length()
     length_format = f"mm * 2^{LENGTH_FRAC_BITS}, the length format"
     l0_q = _fitting(round(l0 * 2**LENGTH_FRAC_BITS), f"PARR_L0 ({l0:g} {length_format})", robot.origin, "geometry")
     actuator = _actuator(robot)
-    ctx = LoweringContext.build(robot, cal, deriv, limits_q)
     functions = tuple(LOWERINGS[fn.family](ctx, fn) for fn in api.FUNCTIONS)
     inputs = Inputs(robot.source_name, robot.sha256, cal.source_name, cal.sha256, cal.content_id())
     low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, l0_q, functions, ctx.l_range, inputs,

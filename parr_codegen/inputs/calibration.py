@@ -1,5 +1,9 @@
 """Calibration file: one length-error polynomial per motion and branch (eqs. 13-18), each with its domain.
 
+Schema "parr-calibration/1" holds only those (the paper model). Schema "parr-calibration/2" (model = "actuator")
+holds them too, fitted on the rows moving away from neutral so that parr_ik_dopl/inev keep working, plus one
+[[actuator]] table per leg: the direction-aware Prandtl-Ishlinskii model (inputs/actuator.py).
+
 The same format is written by `parr-codegen calibrate` and read by `parr-codegen generate`.
 """
 
@@ -17,9 +21,13 @@ import tomli_w
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis
 from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.errors import InputError
+from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
 from parr_codegen.inputs.tomlio import Origin, TableReader, read_toml_located, sha256_hex, user_key
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
+#: the schema of a calibration that also carries one actuator model per leg ([[actuator]], inputs/actuator.py)
+ACTUATOR_SCHEMA = "parr-calibration/2"
+MODELS = ("paper", "actuator")
 DEFAULT_CALIBRATION = Path(__file__).resolve().parent.parent / "data" / "calibration.toml"
 
 MOTIONS = ("DO", "PL", "IN", "EV")
@@ -84,7 +92,8 @@ class Calibration:
 
     def key(self, p: ErrorPolynomial) -> str:
         """The polynomial's table in the file (0-based internal path; messages show it 1-based)."""
-        return f"polynomial[{self.polynomials.index(p)}]"
+        index = next((i for i, q in enumerate(self.polynomials) if q is p), None)   # a copy-pasted twin is equal
+        return f"polynomial[{self.polynomials.index(p) if index is None else index}]"
 
     def error(self, p: ErrorPolynomial, name: str, message: str) -> InputError:
         """An InputError at key `name` of polynomial p, naming its motion and branch as well."""
@@ -104,17 +113,24 @@ class Calibration:
 
     def content_id(self) -> int:
         """A 32-bit identity of the calibration's content (not its formatting): CRC-32 of a canonical encoding."""
-        blob = bytearray(CALIBRATION_SCHEMA.encode())
+        blob = bytearray((ACTUATOR_SCHEMA if self.actuators else CALIBRATION_SCHEMA).encode())
         for p in sorted(self.polynomials, key=lambda q: (MOTIONS.index(q.motion), q.branch)):
             blob += f"|{p.motion}|{p.branch}|".encode()
             blob += struct.pack(f"<{len(p.coefficients) + 2}d", *p.coefficients, *p.domain_deg)
+        for a in self.actuators:
+            op = a.operator
+            numbers = (op.gain, *op.widths, *op.weights, *a.output_poly, *a.extending_range_mm,
+                       *a.retracting_range_mm, a.take_up_smoothing_mm)
+            blob += f"|{a.leg}|{op.home_from}|{len(op.widths)}|{len(a.output_poly)}|".encode()
+            blob += struct.pack(f"<{len(numbers)}d", *numbers)
         return zlib.crc32(bytes(blob)) & 0xFFFFFFFF
 
 
 def max_abs(p: ErrorPolynomial, lo: float, hi: float) -> tuple[float, float]:
-    """max |p| on [lo, hi] and an angle where it is reached: exact, from the ends and the real critical points."""
+    """max |p| on [lo, hi] and an angle where it is reached: from the ends and the real critical points (exact),
+    plus a 257-point grid in case a double critical point comes out of np.roots with a tiny imaginary part."""
     c = np.asarray(p.coefficients, dtype=float)
-    candidates = [lo, hi]
+    candidates = [lo, hi, *np.linspace(lo, hi, 257)[1:-1].tolist()]
     if c.size > 2:
         with np.errstate(all="ignore"):
             roots = np.roots(np.polyder(c))
@@ -189,10 +205,15 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
     p = Path(path)
     doc, raw, origin = read_toml_located(p)
     root = TableReader(p, doc, origin=origin)
-    root.reject_unknown({"schema", "description", "source", "polynomial"})
     schema = root.string("schema")
-    if schema != CALIBRATION_SCHEMA:
-        raise root.error("schema", f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r})")
+    if schema not in (CALIBRATION_SCHEMA, ACTUATOR_SCHEMA):
+        raise root.error("schema", f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r} or "
+                         f"{ACTUATOR_SCHEMA!r})")
+    actuator_file = schema == ACTUATOR_SCHEMA
+    root.reject_unknown({"schema", "description", "source", "polynomial"} | ({"model", "actuator"} if actuator_file
+                                                                            else set()))
+    if actuator_file and root.string("model") != "actuator":
+        raise root.error("model", f"schema {ACTUATOR_SCHEMA!r} needs model = \"actuator\", got {root.string('model')!r}")
     items = root.raw("polynomial")
     if not isinstance(items, list):
         raise root.error("polynomial", "expected an array of tables [[polynomial]]")
@@ -216,14 +237,19 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
     source = root.raw("source") if root.has("source") else {}
     if not isinstance(source, dict):
         raise root.error("source", "expected a table")
-    cal = Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), origin=origin)
+    actuators = parse_actuators(root, "actuator") if actuator_file else ()
+    cal = Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), actuators,
+                      origin=origin)
     check_calibration(cal, robot if robot is not None else load_robot())
     return cal
 
 
 def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
     """Serialise deterministically (key order fixed, no timestamps): what `calibrate` writes."""
-    doc: dict[str, Any] = {"schema": CALIBRATION_SCHEMA, "description": cal.description, "source": dict(cal.source)}
+    doc: dict[str, Any] = {"schema": ACTUATOR_SCHEMA if cal.actuators else CALIBRATION_SCHEMA}
+    if cal.actuators:
+        doc["model"] = "actuator"
+    doc |= {"description": cal.description, "source": dict(cal.source)}
     polys = []
     for q in cal.polynomials:
         item: dict[str, Any] = {"motion": q.motion, "branch": q.branch}
@@ -240,6 +266,8 @@ def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
             item["fit"] = q.fit
         polys.append(item)
     doc["polynomial"] = polys
+    if cal.actuators:
+        doc["actuator"] = [actuator_to_doc(a) for a in cal.actuators]
     text = tomli_w.dumps(doc)
     prefix = "".join(f"# {line}\n" if line else "#\n" for line in header_comment.splitlines())
     return prefix + text

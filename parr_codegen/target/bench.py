@@ -21,10 +21,9 @@ from parr_codegen.kinematics.reference import mp_function_lengths
 from parr_codegen.target.build import API, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import CortexM3
 from parr_codegen.target.elfinfo import section_sizes
-from parr_codegen.target.vectors import Limits, random_points
+from parr_codegen.target.vectors import N_POINTS, Limits, random_points
 
 VARIANTS = ("fixed", "float32", "float64")
-N_POINTS = 1000
 #: mean executed instructions per call, over calls inside the calibration domain (api.Function.instructions_max)
 TARGETS = {f.name: f.instructions_max for f in api.FUNCTIONS}
 CORE_MHZ = 72
