@@ -38,7 +38,7 @@ prove:
 	$(CLI) generate --out build/prove/generated --evidence build/prove/evidence \
 	    --misra-also firmware_stub/main.c --misra-also firmware_stub/startup.c --misra-also firmware_stub/exercise.c
 
-# ---- the Cortex-M3 target (issue 4): firmware stub and the instruction-count bench ----
+# ---- the Cortex-M3 target: firmware stub and the instruction-count bench ----
 firmware:
 	$(MAKE) -C firmware_stub
 

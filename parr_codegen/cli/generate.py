@@ -6,11 +6,12 @@ from pathlib import Path
 
 import typer
 
-from parr_codegen.cli.checkout import CHECKOUT_OUT, resolve_out
-from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
-from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
+from parr_codegen.cli.checkout import resolve_out
+from parr_codegen.cli.errors import add_command, write_files
+from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
+from parr_codegen.codegen.fixed_backend import ops_summary
+from parr_codegen.codegen.generate import design, generate
 from parr_codegen.fixedpoint.design import Lowered
-from parr_codegen.codegen.render import ops_summary
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
 
@@ -30,44 +31,47 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
 
 
 def generate_command(
-    robot: Path = typer.Option(DEFAULT_ROBOT, "--robot", help="robot description (TOML)"),
-    calibration: Path = typer.Option(DEFAULT_CALIBRATION, "--calibration", help="calibration file (TOML)"),
-    out: Path | None = typer.Option(None, "--out", show_default=False,
-                                    help=f"output folder (default: {CHECKOUT_OUT.as_posix()}/ of the parr-codegen "
-                                         "checkout you are in; required anywhere else)"),
-    numeric: str = typer.Option("fixed", "--numeric", help=f"numeric backend: {' | '.join(NUMERIC_BACKENDS)}"),
+    robot: RobotOpt = DEFAULT_ROBOT,
+    calibration: CalOpt = DEFAULT_CALIBRATION,
+    out: GeneratedOutOpt = None,
+    numeric: NumericOpt = "fixed",
     evidence: Path | None = typer.Option(None, "--evidence", help="then prove the C with Frama-C Eva and check "
                                          "MISRA C (cppcheck); write the drivers, logs and report.md here"),
     misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
-    folder = or_exit_2("generate", lambda: resolve_out(out))
-    rob = or_exit_2("generate", lambda: load_robot(robot))
-    cal = or_exit_2("generate", lambda: load_calibration(calibration, rob))
-    low = or_exit_2("generate", lambda: design(rob, cal))
-    files = or_exit_2("generate", lambda: generate(rob, cal, numeric, lowered=low))
-    write_or_exit_2("generate", {folder / name: text for name, text in sorted(files.items())})
+    folder = resolve_out(out)
+    rob = load_robot(robot)
+    cal = load_calibration(calibration, rob)
+    low = design(rob, cal)
+    files = generate(rob, cal, numeric, lowered=low)
+    write_files({folder / name: text for name, text in sorted(files.items())})
     print(summary(low, folder, sorted(files), numeric))
     if evidence is not None:
-        if numeric != "fixed":
-            typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
-            raise typer.Exit(2)
-        from parr_codegen.evidence.prove import prove
+        prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric)
 
-        try:
-            ev = prove(low, folder, evidence, list(misra_extra))
-        except OverflowError as exc:   # no box partition meets the claims: a claimed range is wrong
-            typer.echo(f"parr-codegen generate: evidence: NOT PROVEN: {exc}", err=True)
-            raise typer.Exit(1) from exc
-        for p in ev.problems():
-            typer.echo(p, err=True)
-        boxes = sum(len(fb.boxes) for fb in ev.parts)
-        print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
-              f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
-              f"{len(ev.misra_failing)} without a deviation record; {ev.seconds:.0f} s; report {ev.report}")
-        if not ev.ok:
-            raise typer.Exit(1)
+
+def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: list[Path], numeric: str) -> None:
+    """The evidence run (docs/evidence.md); anything not proven, or a MISRA finding without a record, is exit 1."""
+    from parr_codegen.evidence.prove import prove   # only this option needs it
+
+    if numeric != "fixed":
+        typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
+        raise typer.Exit(2)
+    try:
+        ev = prove(low, folder, evidence, misra_extra)
+    except OverflowError as exc:   # no box partition meets the claims: a claimed range is wrong
+        typer.echo(f"parr-codegen generate: evidence: NOT PROVEN: {exc}", err=True)
+        raise typer.Exit(1) from exc
+    for p in ev.problems():
+        typer.echo(p, err=True)
+    boxes = sum(len(fb.boxes) for fb in ev.parts)
+    print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
+          f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
+          f"{len(ev.misra_failing)} without a deviation record; {ev.seconds:.0f} s; report {ev.report}")
+    if not ev.ok:
+        raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:
-    app.command("generate")(generate_command)
+    add_command(app, "generate", generate_command)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.codegen.lowering import FunctionIR, Lowered, Piece
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.evidence.intervals import evaluate, excess
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 
@@ -86,7 +86,7 @@ def piece_boxes(fn: FunctionIR, low: Lowered, piece: Piece) -> tuple[list[Box], 
             lo, hi = _split_best(fn, piece, lo, hi, extent)
     lo_all, hi_all = np.concatenate(done_lo), np.concatenate(done_hi)
     order = np.lexsort(lo_all.T[::-1])
-    region = f"{piece.label} ({piece.status})"
+    region = f"{piece.label} ({piece.status.c_name})"
     return [Box(tuple(int(v) for v in lo_all[i]), tuple(int(v) for v in hi_all[i]), region) for i in order], unresolved
 
 

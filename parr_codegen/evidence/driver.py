@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from parr_codegen import __version__, templating
-from parr_codegen.codegen.lowering import Lowered
-from parr_codegen.codegen.render import HEADER
+from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.codegen.backend import HEADER
 from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes
 
 #: a function with more boxes than this is analysed in shares, so the two processes stay busy

@@ -9,8 +9,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from parr_codegen.codegen.lowering import Lowered
-from parr_codegen.codegen.render import HEADER, SOURCE
+from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.codegen.backend import HEADER, SOURCE
 from parr_codegen.evidence import driver, eva, misra
 from parr_codegen.evidence.boxes import FunctionBoxes
 

@@ -1,0 +1,119 @@
+"""The fixed-point backend: integer-only C99, every op of the lowered design one statement with its proof.
+
+Each op is spelled by its kind's row of fixedpoint.ops (the table the bit-exact model evaluates); a function's
+pieces become a binary decision tree on its selector argument.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from typing import Any
+
+from parr_codegen import api
+from parr_codegen.codegen.backend import Backend
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
+from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
+
+
+def op_expression(op: Op) -> str:
+    """The op's C right-hand side, from its kind's row of fixedpoint.ops.RULES."""
+    expr = RULES[op.kind].c_expression
+    if expr is None:
+        raise ValueError(f"{op.name}: a {op.kind.value} op is not a C statement")
+    return expr(op)
+
+
+def op_comment(op: Op, fracs: dict[str, int]) -> str:
+    """Format, proven range and error of the op, its constant (a product's with the constant's own format)."""
+    rule = RULES[op.kind]
+    const = ""
+    if rule.const_frac is not None:
+        fc = rule.const_frac(op, fracs[op.a])
+        const = f"c = {op.const * 2.0 ** -fc:.9g}" + (f" (Q{fc}); " if rule.family == "mul" else "; ")
+    text = f"Q{op.frac}, [{op.lo:.6g}, {op.hi:.6g}], err <= {op.err:.3g}; {const}{op.comment}"
+    return text.replace("*/", "* /")
+
+
+def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
+    fracs = {o.name: o.frac for o in ops}
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs),
+                                   "lo_q": o.range_q[0], "hi_q": o.range_q[1]}
+                                  for o in ops if RULES[o.kind].c_expression is not None]
+    width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
+    for r in rows:
+        r["pad"] = width - len(r["name"]) - len(r["expr"])
+    return rows
+
+
+def ops_summary(ops: tuple[Op, ...]) -> str:
+    counts = Counter(RULES[o.kind].family for o in ops if o.kind is not Kind.INPUT)
+    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
+
+
+def _nm(mm: float) -> int:
+    return math.ceil(mm * 1e6)
+
+
+def _piece_view(piece: Piece) -> dict[str, Any]:
+    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
+                        + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
+    return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
+            "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1],
+            "status": piece.status.c_name}
+
+
+def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
+    if len(pieces) == 1:
+        return {"leaf": True, "piece": _piece_view(pieces[0])}
+    mid = len(pieces) // 2
+    t = pieces[mid - 1].hi_q
+    return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
+            "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
+            "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
+
+
+#: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
+HELPERS = {"parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",), "parr_asr": ()}
+
+
+def helpers_used(low: Lowered) -> list[str]:
+    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function)."""
+    exprs = [op_expression(op) for fn in low.functions for p in fn.pieces for op in p.ops
+             if RULES[op.kind].c_expression is not None]
+    used = {h for h in HELPERS if any(f"{h}(" in e for e in exprs)}
+    return sorted(used | {dep for h in used for dep in HELPERS[h]})
+
+
+def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+    """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range."""
+    checks = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in fn.args]
+    outputs = []
+    for i in range(2):
+        ops = [next(op for op in p.ops if op.name == p.outputs[i]) for p in fn.pieces]
+        lo, hi = min(op.range_q[0] for op in ops), max(op.range_q[1] for op in ops)
+        outputs.append({"index": i, "lo": lo, "hi": hi, "lo_mm": f"{lo * 2.0 ** -low.length_frac:.3f}",
+                        "hi_mm": f"{hi * 2.0 ** -low.length_frac:.3f}"})
+    statuses = sorted({p.status.c_name for p in fn.pieces})
+    return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
+            "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
+            "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
+            "out_of_range": api.Status.OUT_OF_RANGE.c_name}
+
+
+class FixedBackend(Backend):
+    name = "fixed"
+    proven = True
+    source_template = "parr_kinematics.c.j2"
+
+    def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        all_ops = tuple(op for p in fn.pieces for op in p.ops)
+        return {"ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
+                                                       if len(fn.pieces) > 1 else ""),
+                "tree": _tree(fn, fn.pieces, low.angle_frac), "contract": contract_view(fn, low)}
+
+    def view(self, low: Lowered) -> dict[str, Any]:
+        return {"helpers": helpers_used(low)}
+
+
+FIXED = FixedBackend()
