@@ -18,6 +18,8 @@ FRAMA_C = "frama-c"
 #: the machine model and the undefined behaviours Eva must rule out (int 32 bits, long long 64 bits, as on the M3)
 FLAGS = ("-machdep", "x86_32", "-warn-signed-overflow", "-warn-signed-downcast",
          "-warn-left-shift-negative", "-warn-right-shift-negative")
+#: the From plugin checks the contracts' assigns clauses on Eva's results
+VERIFY = ("-from-verify-assigns",)
 #: one job per process; the CI machine has 2 cores
 JOBS = 2
 
@@ -61,7 +63,7 @@ def version() -> str:
 
 def command(files: list[Path], entry: str, boxes: int, csv: Path) -> list[str]:
     return [FRAMA_C, *FLAGS, "-eva", "-main", entry, f"-eva-split-limit={max(boxes, 100)}",
-            "-eva-no-show-progress", *[str(f) for f in files], "-then", "-report", "-report-csv", str(csv)]
+            "-eva-no-show-progress", *VERIFY, *[str(f) for f in files], "-then", "-report", "-report-csv", str(csv)]
 
 
 def csv_unproven(csv: Path, function: str) -> list[Finding]:

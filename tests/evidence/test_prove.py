@@ -108,3 +108,21 @@ def test_eva_catches_a_constant_that_overflows(low, tmp_path):
                       len(job.boxes), tmp_path / "drv.log")
     assert not res.proven
     assert any(ops[k].name in u.text for u in res.unproven + res.alarms)
+
+
+@needs_frama_c
+def test_eva_catches_a_removed_range_check(low, tmp_path):
+    """The C without parr_ik_dopl's MAW check: every int32 reaches the polynomial, and Eva must object."""
+    src = _write(low, tmp_path)
+    text = src.read_text()
+    check = "    if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {\n        return PARR_OUT_OF_RANGE;\n    }\n"
+    start = text.index("parr_status_t parr_ik_dopl(")
+    assert check in text[start:]
+    src.write_text(text[:start] + text[start:].replace(check, "", 1))
+    fn = low.function("parr_ik_dopl")
+    (job,) = driver.jobs(low, [boxes.function_boxes(fn, low)])
+    (tmp_path / "eva_drv.c").write_text(job.driver)
+    res = eva.run_job(job.name, fn.name, [tmp_path / "eva_drv.c", src, f"-cpp-extra-args=-I{tmp_path}"],
+                      len(job.boxes), tmp_path / "drv.log")
+    assert not res.proven
+    assert any("overflow" in a.text for a in res.alarms)
