@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.evidence.intervals import evaluate, excess
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 
 #: a function whose MAW needs more boxes than this is refused (Eva would not finish in CI's budget)
@@ -123,7 +123,14 @@ def _split_best(fn: FunctionIR, piece: Piece, lo: np.ndarray, hi: np.ndarray, ex
     return np.concatenate(new_lo), np.concatenate(new_hi)
 
 
+class StateNotCovered(OverflowError):
+    """A stateful function: the proof needs every reachable state, which one initial state does not give."""
+
+
 def function_boxes(fn: FunctionIR, low: Lowered) -> FunctionBoxes:
+    if fn.api.state is not None:
+        raise StateNotCovered(f"{fn.name} keeps a {fn.api.state.c_type}: the proof must cover every reachable "
+                              "state, from a proven state invariant (a state box) the design does not provide yet")
     boxes = out_of_range_boxes(fn, low)
     unresolved = 0
     for piece in fn.pieces:

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from parr_codegen import __version__, templating
-from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.codegen.backend import HEADER
 from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes
+from parr_codegen.fixedpoint.design import Lowered
 
 #: a function with more boxes than this is analysed in shares, so the two processes stay busy
 SHARE_BOXES = 200

@@ -23,9 +23,9 @@ VERIFY = ("-from-verify-assigns",)
 #: one job per process; the CI machine has 2 cores
 JOBS = 2
 
-_ALARM = re.compile(r"^\[eva:alarm\] (?P<file>[^:]+):(?P<line>\d+): Warning:\s*\n(?P<text>(?:  .*\n?)+)", re.M)
+_ALARM = re.compile(r"^\[eva:alarm\] (?P<file>[^:]+):(?P<line>\d+): Warning:\s*\n(?P<text>(?:  .*\n?)+)", re.MULTILINE)
 _PROPS = re.compile(r"^\s+(?P<kind>[A-Z][a-z]+(?: [a-z]+)?)\s+(?P<valid>\d+) valid\s+(?P<unknown>\d+) unknown\s+"
-                    r"(?P<invalid>\d+) invalid\s+(?P<total>\d+) total", re.M)
+                    r"(?P<invalid>\d+) invalid\s+(?P<total>\d+) total", re.MULTILINE)
 _ALARMS = re.compile(r"(\d+|No) alarms? generated")
 
 
@@ -97,7 +97,7 @@ def parse(name: str, boxes: int, seconds: float, log: str) -> JobResult:
 def run_job(name: str, function: str, files: list[Path], boxes: int, log_path: Path) -> JobResult:
     t0 = time.monotonic()
     csv = log_path.with_suffix(".csv")
-    proc = subprocess.run(command(files, "eva_main", boxes, csv), capture_output=True, text=True,
+    proc = subprocess.run(command(files, "eva_main", boxes, csv), capture_output=True, text=True, check=False,
                           cwd=log_path.parent)
     seconds = time.monotonic() - t0
     log = proc.stdout + proc.stderr

@@ -94,7 +94,7 @@ def command(files: list[Path], include: list[Path]) -> list[str]:
 
 
 def run(files: list[Path], include: list[Path]) -> list[Finding]:
-    proc = subprocess.run(command(files, include), capture_output=True, text=True)
+    proc = subprocess.run(command(files, include), capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise RuntimeError(f"cppcheck failed: {proc.stderr.strip()}")
     out = []

@@ -9,10 +9,10 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.codegen.backend import HEADER, SOURCE
 from parr_codegen.evidence import driver, eva, misra
 from parr_codegen.evidence.boxes import FunctionBoxes
+from parr_codegen.fixedpoint.design import Lowered
 
 
 @dataclass
@@ -73,10 +73,10 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
 
 def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path], generated: Path) -> str:
     lines = ["# Evidence: Frama-C Eva and MISRA C:2012 on the generated C", "",
-             f"Verdict: **{'PASS' if ev.ok else 'FAIL'}** (Eva {'proven' if ev.proven else 'NOT proven'}, "
-             f"MISRA {len(ev.misra_failing)} finding(s) without a deviation record). Wall time {ev.seconds:.0f} s.", "",
-             "## Tools", "", f"- Frama-C {eva.version()} (Eva, From), flags: `{' '.join(eva.FLAGS)} {' '.join(eva.VERIFY)}`, "
-             f"{eva.JOBS} analyses in parallel", f"- {misra.version()}, `--addon={misra.ADDON} --std=c99`", "",
+             (f"Verdict: **{'PASS' if ev.ok else 'FAIL'}** (Eva {'proven' if ev.proven else 'NOT proven'}, "
+             f"MISRA {len(ev.misra_failing)} finding(s) without a deviation record). Wall time {ev.seconds:.0f} s."), "",
+             "## Tools", "", (f"- Frama-C {eva.version()} (Eva, From), flags: `{' '.join(eva.FLAGS)} {' '.join(eva.VERIFY)}`, "
+             f"{eva.JOBS} analyses in parallel"), f"- {misra.version()}, `--addon={misra.ADDON} --std=c99`", "",
              "## Eva: every int32 input of every function", "",
              "| function | boxes (out of range + MAW) | analyses | alarms | properties valid / not valid | seconds |",
              "|---|---|---|---|---|---|"]
@@ -88,10 +88,10 @@ def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path],
         lines.append(f"| `{fb.function}({', '.join(fb.args)})` | {len(fb.boxes)} ({fb.count('out of range')} + "
                      f"{len(fb.boxes) - fb.count('out of range')}) | {len(rs)} | {sum(len(r.alarms) for r in rs)} | "
                      f"{valid} / {bad} | {sum(r.seconds for r in rs):.0f} |")
-    lines += ["", "Properties: the header's ACSL contract of each function (postconditions and assigns clauses per "
+    lines += ["", ("Properties: the header's ACSL contract of each function (postconditions and assigns clauses per "
               "behaviour; `complete`/`disjoint behaviors` are not checked) and the range assertion of every "
               "intermediate in the .c (the generator's claims). Boxes: parr_codegen/evidence/boxes.py, listed in "
-              "the drivers below.", ""]
+              "the drivers below."), ""]
     problems = ev.problems()
     if problems:
         lines += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]

@@ -126,3 +126,12 @@ def test_eva_catches_a_removed_range_check(low, tmp_path):
                       len(job.boxes), tmp_path / "drv.log")
     assert not res.proven
     assert any("overflow" in a.text for a in res.alarms)
+
+
+def test_a_stateful_function_is_refused_not_half_proven(low):
+    from parr_codegen import api
+
+    fn = low.function("parr_ik_dopl")
+    stateful = dataclasses.replace(fn, api=dataclasses.replace(fn.api, state=api.State("parr_track_t", "t", "parr_track_init")))
+    with pytest.raises(boxes.StateNotCovered, match="reachable state"):
+        boxes.function_boxes(stateful, low)
