@@ -9,7 +9,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x317e1752u
+#if PARR_GENERATION_ID != 0xe0f04be2u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -405,3 +405,23 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
     }
 }
 
+/* ---- parr_ik_track ------------------------------------------------------------------------------------ */
+void parr_track_init(parr_track_t *t)
+{
+    t->play[0] = 0; /* unused: a paper-model calibration has no actuator state */
+}
+
+/* Paper model: the paper's correction on single-axis poses, uncalibrated lengths on combined ones. */
+parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
+{
+    parr_status_t st;
+    (void)t;
+    if (beta == 0 && gamma == 0) {
+        return parr_ik_dopl(alpha, len);
+    }
+    if (alpha == 0 && gamma == 0) {
+        return parr_ik_inev(beta, len);
+    }
+    st = parr_ik(alpha, beta, gamma, len);
+    return (st == PARR_OK) ? PARR_OUTSIDE_CALIBRATION : st;
+}

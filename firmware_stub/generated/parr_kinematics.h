@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x317e1752u
+#define PARR_GENERATION_ID 0xe0f04be2u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -77,6 +77,28 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2]);
 
 /* Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0). */
 parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
+
+/* ---- parr_ik_track: the calibrated command of each actuator, with its hysteresis state ----------------
+ * Model: 'paper' (this calibration has no actuator model): the state is unused. beta = gamma = 0 gives
+ * parr_ik_dopl's result, alpha = gamma = 0 parr_ik_inev's; any other pose the uncalibrated parr_ik lengths
+ * with PARR_OUTSIDE_CALIBRATION.
+ * The caller owns the state: parr_track_init() right after homing, then one parr_ik_track() per control tick
+ * with the set-point pose. PARR_OUT_OF_RANGE leaves len and the state untouched. Only states reached from
+ * parr_track_init by parr_ik_track are valid (the proofs assume them; never write the state yourself). */
+#define PARR_TRACK_MODEL_ACTUATOR 0
+#define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
+#define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
+#define PARR_ERROR_BOUND_IK_TRACK_NM 18 /* proven, along any sequence of calls */
+
+typedef struct {
+    int32_t play[1]; /* unused (paper model) */
+} parr_track_t;
+
+/* The state right after homing (the direction homing approached home from is part of the model). */
+void parr_track_init(parr_track_t *t);
+
+/* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0). */
+parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]);
 
 #ifdef __cplusplus
 }

@@ -10,11 +10,12 @@ from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
 from parr_codegen.codegen.generate import DEFAULT_OUT, NUMERIC_BACKENDS, design, generate, regenerate_command
 from parr_codegen.codegen.lowering import Lowered
 from parr_codegen.codegen.render import ops_summary
+from parr_codegen.codegen.track import TrackDesign, lower_track
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
 
 
-def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
+def summary(low: Lowered, out: Path, files: list[str], numeric: str, track: TrackDesign | None = None) -> str:
     lines = [f"wrote {', '.join(str(out / f) for f in files)} (numeric backend: {numeric})",
              f"formats: angle Q{31 - low.angle_frac}.{low.angle_frac} deg, length Q{31 - low.length_frac}."
              f"{low.length_frac} mm; l over the MAW in [{low.length_range[0]:.3f}, {low.length_range[1]:.3f}] mm"]
@@ -24,6 +25,10 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
     for fn in low.functions:
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
         lines.append(f"  {fn.name:<13} proven error <= {fn.bound * 1e6:6.1f} nm, {len(fn.pieces)} piece(s), {ops}")
+    if track is not None:
+        what = (f"{track.model} model, {track.n_plays} plays, state {4 * track.state_words} B" if track.legs
+                else "paper model: single-axis corrections, no state")
+        lines.append(f"  {'parr_ik_track':<13} proven error <= {track.bound * 1e6:6.1f} nm along any sequence, {what}")
     lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
     return "\n".join(lines)
 
@@ -41,7 +46,7 @@ def generate_command(
     command = regenerate_command(robot, calibration, out, numeric)
     files = or_exit_2("generate", lambda: generate(rob, cal, numeric, command=command, lowered=low))
     write_or_exit_2("generate", {out / name: text for name, text in sorted(files.items())})
-    print(summary(low, out, sorted(files), numeric))
+    print(summary(low, out, sorted(files), numeric, lower_track(cal, low)))
 
 
 def register(app: typer.Typer) -> None:

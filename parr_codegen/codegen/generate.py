@@ -11,6 +11,7 @@ from pathlib import Path
 from parr_codegen.codegen import float_backend
 from parr_codegen.codegen.lowering import Lowered, lower
 from parr_codegen.codegen.render import Provenance, context, render
+from parr_codegen.codegen.track import lower_track, track_view
 from parr_codegen.errors import ParrError
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot
@@ -86,6 +87,7 @@ def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed", com
     prov = Provenance(robot.source_name, robot.sha256, calibration.source_name, calibration.sha256,
                       command or default_command(robot, calibration, numeric))
     ctx = context(robot, calibration, low, numeric)
+    ctx["track"] = track_view(lower_track(calibration, low))
     if numeric == "fixed":
         return render(ctx, prov, "parr_kinematics.c.j2")
     ctx.update(float_backend.view(calibration, derive(robot), low, numeric))

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from parr_codegen.codegen.lowering import STATUS_OK, STATUS_OUTSIDE, FunctionIR, Lowered
+from parr_codegen.codegen.track import TrackDesign
 from parr_codegen.fixedpoint.ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, mul_floor
 
@@ -83,4 +84,75 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         out[mask, 0] = env[piece.outputs[0]]
         out[mask, 1] = env[piece.outputs[1]]
         status[mask] = STATUS_CODES[piece.status]
+    return status, out
+
+
+# ---------------------------------------------------------------- parr_ik_track (stateful)
+
+def track_init(track: TrackDesign) -> list[int]:
+    """parr_track_init: the state right after homing (one int32 per play; one unused word for the paper model)."""
+    words = [p.home_q for leg in track.legs for p in leg.plays]
+    return words or [0]
+
+
+def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], state: Sequence[int] | None = None,
+              prior: np.ndarray | None = None, check: bool = True) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """parr_ik_track over one sequence of calls on one state (from parr_track_init unless given).
+
+    Returns (status, len, final state); where the status is PARR_OUT_OF_RANGE, len keeps `prior` and the state
+    is not touched, as in the C. The stateless parts (parr_ik, the h^-1 kernels) run vectorised; the plays in
+    order, with Python integers (>> is a floor, as the C's helper).
+    """
+    alpha, beta, gamma = (np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args)
+    n = alpha.shape[0]
+    z = list(track_init(track) if state is None else state)
+    if track.model == "paper":
+        return (*_track_paper(low, alpha, beta, gamma, prior, check), z)
+    status, out = run(low.function("parr_ik"), low, [alpha, beta, gamma], prior, check)
+    ok = status == PARR_OK
+    status = status.copy()
+    vs, slot0 = [], 0
+    for i, leg in enumerate(track.legs):
+        y = out[ok, i] - np.int64(low.l0_q)
+        yc = np.clip(y, leg.y_lo_q, leg.y_hi_q)
+        outside = yc != y
+        status[np.flatnonzero(ok)[outside]] = PARR_OUTSIDE_CALIBRATION
+        if leg.kernel_output:
+            env = eval_ops(leg.kernel_ops, {leg.kernel_input: yc}, check)
+            vs.append((y + env[leg.kernel_output]).tolist())
+        else:
+            vs.append(y.tolist())
+        if check and vs[-1] and not (leg.v_range[0] * 2.0**low.length_frac <= min(vs[-1])
+                                     and max(vs[-1]) <= leg.v_range[1] * 2.0**low.length_frac):
+            raise RangeProofViolation(f"parr_ik_track {leg.branch}: v outside its proven range")
+    rows = np.flatnonzero(ok)
+    for i, leg in enumerate(track.legs):
+        slots = range(slot0, slot0 + len(leg.plays))
+        for k, row in enumerate(rows):
+            v = vs[i][k]
+            acc = v * leg.gain_q
+            for s, p in zip(slots, leg.plays):
+                z[s] = max(v - p.width_q, min(v + p.width_q, z[s]))
+                acc += z[s] * p.weight_q
+                if check and not p.state_range[0] * 2.0**low.length_frac <= z[s] <= p.state_range[1] * 2.0**low.length_frac:
+                    raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
+            out[row, i] = low.l0_q + v + (acc >> leg.shift)
+        slot0 += len(leg.plays)
+    if check and rows.size and (out[rows].min() < INT32_MIN or out[rows].max() > INT32_MAX):
+        raise RangeProofViolation("parr_ik_track: a command overflows int32")
+    return status, out, z
+
+
+def _track_paper(low: Lowered, alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, prior: np.ndarray | None,
+                 check: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Paper model: parr_ik_dopl if beta = gamma = 0, else parr_ik_inev if alpha = gamma = 0, else parr_ik."""
+    status, out = run(low.function("parr_ik"), low, [alpha, beta, gamma], prior, check)
+    status = np.where(status == PARR_OK, PARR_OUTSIDE_CALIBRATION, status)
+    dopl = (beta == 0) & (gamma == 0)
+    inev = ~dopl & (alpha == 0) & (gamma == 0)
+    for mask, name, x in ((dopl, "parr_ik_dopl", alpha), (inev, "parr_ik_inev", beta)):
+        if mask.any():
+            s, o = run(low.function(name), low, [x[mask]], None if prior is None else
+                       np.array(prior, dtype=np.int64).reshape(-1, 2)[mask], check)
+            status[mask], out[mask] = s, o
     return status, out

@@ -1,0 +1,306 @@
+"""Lowering of parr_ik_track: the calibrated command of each actuator from the pose, with its hysteresis state.
+
+Per call and leg i (every quantity in mm from home, the length format Q20):
+
+    y_i  = l_i - l0                       (the stroke the pose needs; l_i from parr_ik's kernels, by a call)
+    yc_i = clamp(y_i, stroke range)       (outside the identified range the stroke-dependent part is held)
+    v_i  = y_i + c_i(yc_i),  c_i = h_i^-1 - id   (one polynomial kernel, fitted here, with its proven error)
+    z_ij = clamp(z_ij, v_i - r'_j, v_i + r'_j)   (the inverse PI operator's plays: exact integer clamps)
+    u_i  = v_i + floor(((gain' - 1) v_i + sum_j w'_j z_ij) / 2^s)   (one 64-bit dot product, one floor)
+    len[i] = l0 + u_i
+
+Why the bound holds along ANY sequence of calls, not only per call: a play update is a clamp, and
+clamp(z, v - r, v + r) is 1-Lipschitz in (z, v, r) in the max norm. So if every v the C sees is within e_v of
+the exact one, its widths within e_r, and its initial states within e_0, then by induction every state stays
+within max(e_0, e_v + e_r) of the exact model's, at every tick, whatever the history. The output bound is then
+a per-call sum (TrackLeg.bound) that no sequence can grow.
+
+With a paper-model calibration there is no state: single-axis poses get the paper's correction (the results of
+parr_ik_dopl / parr_ik_inev), combined poses the uncalibrated parr_ik with PARR_OUTSIDE_CALIBRATION.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mpmath
+import numpy as np
+
+from parr_codegen.calibration.hysteresis import ActuatorHysteresis
+from parr_codegen.codegen.lowering import LENGTH_FRAC_BITS, Lowered
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.approx import FLOAT64_ALLOWANCE, second_derivative_bound
+from parr_codegen.fixedpoint.ir import Builder, Op
+from parr_codegen.fixedpoint.kernels import KernelInfo, poly_kernel
+from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+from parr_codegen.inputs.calibration import BRANCHES, Calibration
+
+H_INV_TARGET = 2e-6           # mm: approximation target of the h^-1 kernel
+MAX_PLAYS_PER_LEG = 8         # 2 legs x 8 plays x 4 B = 64 B, the state budget
+MAX_SHIFT = 32                # floor(acc / 2^s) with s <= 32 is the high word (or a 64-bit shift) on the M3
+INT64_SAFE = 2**62            # the accumulator's proven magnitude stays below this
+
+
+@dataclass(frozen=True)
+class TrackPlay:
+    """One play of the inverse PI operator of one leg, in the length format."""
+
+    width_q: int                # r'_j rounded
+    weight_q: int               # w'_j in Q(shift)
+    home_q: int                 # state right after homing, rounded
+    width: float                # exact (float64 reference) values
+    weight: float
+    home: float
+    state_range: tuple[float, float]   # proven range of the state's fixed value, mm
+    error: float                # proven |state - exact state| along any sequence, mm
+
+
+@dataclass(frozen=True)
+class TrackLeg:
+    """Everything one leg's part of parr_ik_track needs."""
+
+    branch: str
+    y_lo_q: int                 # identified stroke range, inclusive, length format (rounded inwards)
+    y_hi_q: int
+    y_range: tuple[float, float]        # the same, mm, as identified
+    kernel_ops: tuple[Op, ...]  # IR from the input op `yc` to the output c (empty when h is the identity)
+    kernel_input: str
+    kernel_output: str          # "" when c == 0
+    kernels: tuple[KernelInfo, ...]
+    gain_q: int                 # (gain' - 1) in Q(shift); 0 when it rounds to nothing
+    gain: float                 # gain' (exact)
+    shift: int
+    plays: tuple[TrackPlay, ...]
+    v_range: tuple[float, float]
+    v_error: float
+    u_range: tuple[float, float]
+    bound: float                # proven |len - exact| along any sequence, mm
+
+
+@dataclass(frozen=True)
+class TrackDesign:
+    """parr_ik_track for one calibration: 'actuator' (two legs with state) or 'paper' (stateless dispatch)."""
+
+    model: str
+    legs: tuple[TrackLeg, ...]
+    bound: float                # mm
+
+    @property
+    def n_plays(self) -> int:
+        return sum(len(leg.plays) for leg in self.legs)
+
+    @property
+    def state_words(self) -> int:
+        """int32 words of parr_track_t (C99 has no empty struct: one unused word for a stateless model)."""
+        return max(1, self.n_plays)
+
+    @property
+    def bound_nm(self) -> int:
+        return math.ceil(self.bound * 1e6)
+
+
+# ---------------------------------------------------------------- h^-1 as c(y) = h^-1(y) - y
+
+@dataclass(frozen=True)
+class _HInverse:
+    """c(y) = h^-1(y) - y for an increasing polynomial h, in numpy (Newton) and mpmath (bracketed root)."""
+
+    coeffs: tuple[float, ...]           # h, highest power first
+    v_bracket: tuple[float, float]      # h is increasing here and its image covers every y asked for
+
+    def __call__(self, y: np.ndarray) -> np.ndarray:
+        c = np.asarray(self.coeffs, dtype=float)
+        d = np.polyder(c)
+        y = np.asarray(y, dtype=float)
+        v = y.copy()
+        for _ in range(60):
+            v = v - (np.polyval(c, v) - y) / np.polyval(d, v)
+        if np.any(np.abs(np.polyval(c, v) - y) > 1e-12 * (1 + np.abs(y))):
+            raise GenerationError("h^-1: Newton did not converge (h not increasing on the stroke range?)")
+        return v - y
+
+    def mp(self, y: mpmath.mpf) -> mpmath.mpf:
+        cs = [mpmath.mpf(x) for x in self.coeffs]
+        y = mpmath.mpf(y)
+        lo, hi = mpmath.mpf(self.v_bracket[0]), mpmath.mpf(self.v_bracket[1])
+        for _ in range(200):   # bisection: deterministic, and exact to far below float64 at 40 digits
+            mid = (lo + hi) / 2
+            if mpmath.polyval(cs, mid) < y:
+                lo = mid
+            else:
+                hi = mid
+        return (lo + hi) / 2 - y
+
+
+def _h_derivative_bounds(act: ActuatorHysteresis, v_lo: float, v_hi: float) -> tuple[float, float, float]:
+    """(min h', max h', sup |h''|) on [v_lo, v_hi]: a fine grid widened by a Lipschitz margin of h'."""
+    low_to_high = list(reversed([float(x) for x in act.output_poly]))
+    h2 = second_derivative_bound(low_to_high, max(abs(v_lo), abs(v_hi)))
+    grid = np.linspace(v_lo, v_hi, 20001)
+    d = np.polyval(np.polyder(np.asarray(act.output_poly, dtype=float)), grid)
+    margin = h2 * (grid[1] - grid[0]) / 2
+    return float(d.min()) - margin, float(d.max()) + margin, h2
+
+
+def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: int, e_y: float
+                     ) -> tuple[tuple[Op, ...], str, str, tuple[KernelInfo, ...], float]:
+    """The kernel c(yc) in Q20 on the identified stroke range: its ops, input, output, and sup |c'|."""
+    if tuple(float(x) for x in act.output_poly) == (1.0, 0.0):
+        return (), "", "", (), 0.0
+    lsb = 2.0**-LENGTH_FRAC_BITS
+    y_lo, y_hi = y_lo_q * lsb, y_hi_q * lsb
+    # v = h^-1(y) lies within a few mm of y for any sensible h; bracket generously and check monotonicity there
+    span = y_hi - y_lo
+    v_lo, v_hi = y_lo - span - 10.0, y_hi + span + 10.0
+    h = np.poly1d(np.asarray(act.output_poly, dtype=float))
+    if not (h(v_lo) < y_lo - e_y and h(v_hi) > y_hi + e_y):
+        raise GenerationError(f"{branch}: h does not cover the stroke range [{y_lo:g}, {y_hi:g}] mm")
+    d_min, d_max, h2 = _h_derivative_bounds(act, v_lo, v_hi)
+    if d_min <= 0:
+        raise GenerationError(f"{branch}: the actuator model's stroke term h is not increasing on "
+                              f"[{v_lo:g}, {v_hi:g}] mm (min h' = {d_min:g}); it cannot be inverted")
+    fn = _HInverse(tuple(float(x) for x in act.output_poly), (v_lo, v_hi))
+    b = Builder(prefix=f"{branch}_h")
+    yc = b.input("yc", LENGTH_FRAC_BITS, y_lo, y_hi, comment=f"{branch}: needed stroke held to the identified range, mm")
+    b.widen_error(yc, e_y)
+    lipschitz = max(abs(1 / d_min - 1), abs(1 / d_max - 1))
+    f2 = h2 / d_min**3                                  # |(h^-1)''| = |h''| / h'^3
+    out, info = poly_kernel(b, yc, fn, fn.mp, y_lo, y_hi, f2, LENGTH_FRAC_BITS, H_INV_TARGET,
+                            prefix=f"{branch}_c", label=f"{branch}: c = h^-1(y) - y on {y_lo:g}..{y_hi:g} mm",
+                            lipschitz=lipschitz)
+    return tuple(b.live_ops([out])), yc, out, (info,), lipschitz
+
+
+# ---------------------------------------------------------------- one leg
+
+def _constant_shift(values: list[float]) -> int:
+    """The common Q-format of the dot product's constants: the finest that holds all of them, at most MAX_SHIFT."""
+    biggest = max((abs(v) for v in values), default=0.0)
+    return min(MAX_SHIFT, frac_for_range(biggest)) if biggest > 0 else MAX_SHIFT
+
+
+def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
+    branch = act.leg
+    if act.take_up_smoothing_mm > 0:
+        raise GenerationError(f"{branch}: take_up_smoothing_mm = {act.take_up_smoothing_mm:g} is not supported: "
+                              "parr_ik_track inverts the actuator model exactly (the command steps across the "
+                              "slack at a reversal); set it to 0")
+    lf = LENGTH_FRAC_BITS
+    lsb = 2.0**-lf
+    e_l0 = abs(low.l0_q * lsb - low.l0)
+    e_y = e_l + e_l0                                        # y = l - l0 with l0 rounded
+    y_lo, y_hi = act.stroke_range_mm
+    y_lo_q, y_hi_q = math.ceil(y_lo * 2**lf), math.floor(y_hi * 2**lf)
+    if y_lo_q >= y_hi_q:
+        raise GenerationError(f"{branch}: empty identified stroke range [{y_lo:g}, {y_hi:g}] mm")
+    # every y the C can see: the proven length range over the MAW, minus l0_q
+    y_all = (low.length_range[0] - e_l - low.l0_q * lsb, low.length_range[1] + e_l - low.l0_q * lsb)
+    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y)
+    if c_out:
+        c = next(op for op in ops if op.name == c_out)
+        # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
+        v_range, e_v = (y_all[0] + c.lo, y_all[1] + c.hi), e_y + c.err + c_lipschitz * lsb
+    else:
+        v_range, e_v = y_all, e_y
+    inv = act.operator.inverse()
+    keep = [j for j, w in enumerate(inv.weights) if w != 0.0]     # a zero weight is a play that changes nothing
+    if len(keep) > MAX_PLAYS_PER_LEG:
+        raise GenerationError(f"{branch}: {len(keep)} plays with a non-zero weight; parr_ik_track holds at most "
+                              f"{MAX_PLAYS_PER_LEG} per leg (a {4 * 2 * MAX_PLAYS_PER_LEG}-byte state)")
+    homes = inv.home_states()
+    c0 = inv.gain - 1.0
+    shift = _constant_shift([c0] + [inv.weights[j] for j in keep])
+    gain_q = quantize(c0, shift)
+    # the dot product: |sum| <= sum |C_q| max|x_q|; and the error of u
+    x_max = max(abs(v_range[0]), abs(v_range[1]))
+    acc_max = abs(gain_q) * x_max * 2**lf
+    e_u = lsb + e_v + abs(c0) * e_v + abs(gain_q * 2.0**-shift - c0) * x_max + FLOAT64_ALLOWANCE * x_max
+    prod_lo, prod_hi = _product_range(gain_q * 2.0**-shift, v_range)
+    plays = []
+    for j in keep:
+        r, w, z0 = inv.widths[j], inv.weights[j], homes[j]
+        r_q, w_q, z0_q = quantize(r, lf), quantize(w, shift), quantize(z0, lf)
+        if r_q < 0:
+            raise GenerationError(f"{branch}: inverse play width {r:g} mm is negative")
+        rq = r_q * lsb
+        z_range = (min(v_range[0] - rq, z0_q * lsb), max(v_range[1] + rq, z0_q * lsb))
+        e_z = max(abs(z0_q * lsb - z0), e_v + abs(rq - r)) + FLOAT64_ALLOWANCE * (1 + abs(z0))
+        z_max = max(abs(z_range[0]), abs(z_range[1]))
+        acc_max += abs(w_q) * z_max * 2**lf
+        e_u += abs(w) * e_z + abs(w_q * 2.0**-shift - w) * z_max
+        lo, hi = _product_range(w_q * 2.0**-shift, z_range)
+        prod_lo, prod_hi = prod_lo + lo, prod_hi + hi
+        plays.append(TrackPlay(r_q, w_q, z0_q, r, w, z0, z_range, e_z))
+    if acc_max >= INT64_SAFE:
+        raise GenerationError(f"{branch}: the play dot product may overflow 64 bits")
+    u_range = (v_range[0] + prod_lo - lsb, v_range[1] + prod_hi)
+    l0 = low.l0_q * lsb
+    if max(abs(u_range[0]), abs(u_range[1])) * 2**lf > SAFE_MAX or (l0 + u_range[1]) * 2**lf > INT32_MAX \
+            or (l0 + u_range[0]) * 2**lf < -INT32_MAX:
+        raise GenerationError(f"{branch}: the command range {u_range} mm does not fit the length format")
+    bound = e_u + e_l0
+    return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, inv.gain, shift,
+                    tuple(plays), v_range, e_v, u_range, bound)
+
+
+def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:
+    p = (c * x[0], c * x[1])
+    return min(p), max(p)
+
+
+# ---------------------------------------------------------------- all of it
+
+def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
+    """parr_ik_track's design for this calibration (paper model: no state, the single-axis functions' bounds)."""
+    ik_bound = low.function("parr_ik").bound
+    if not cal.actuators:
+        bound = max(low.function(n).bound for n in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
+        return TrackDesign("paper", (), bound)
+    by_leg = {a.leg: a for a in cal.actuators}
+    if sorted(by_leg) != sorted(BRANCHES) or len(cal.actuators) != len(BRANCHES):
+        raise GenerationError(f"{cal.source_name}: the actuator model needs exactly one actuator per leg "
+                              f"({', '.join(BRANCHES)}), got {[a.leg for a in cal.actuators]}")
+    try:
+        legs = tuple(lower_leg(by_leg[b], low, ik_bound) for b in BRANCHES)
+    except (OverflowError, ValueError, ZeroDivisionError) as exc:
+        raise GenerationError(f"cannot lower the actuator model of {cal.source_name} to fixed point: {exc}") from exc
+    return TrackDesign("actuator", legs, max(leg.bound for leg in legs))
+
+
+# ---------------------------------------------------------------- the templates' view
+
+def _c_int(v: int) -> str:
+    return f"INT32_C({v})" if v >= -(2**31) + 1 else "INT32_MIN"
+
+
+def _mm(q: int) -> str:
+    return f"{q * 2.0**-LENGTH_FRAC_BITS:.6f} mm"
+
+
+def track_view(track: TrackDesign) -> dict:
+    """Plain dicts for templates/_track.{h,c}.j2: every name, constant and comment computed here."""
+    from parr_codegen.codegen.render import ops_summary, ops_view   # render owns the op -> C mapping
+
+    legs, slot = [], 0
+    for i, leg in enumerate(track.legs):
+        plays = []
+        for p in leg.plays:
+            plays.append({"slot": slot, "width": _c_int(p.width_q), "weight": _c_int(p.weight_q),
+                          "home": _c_int(p.home_q),
+                          "comment": f"r' = {p.width:.6g} mm, w' = {p.weight:.9g} (Q{leg.shift}), "
+                                     f"state in [{p.state_range[0]:.4g}, {p.state_range[1]:.4g}] mm, "
+                                     f"|state - exact| <= {p.error * 1e6:.3g} nm along any sequence"})
+            slot += 1
+        kern = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g} mm" for k in leg.kernels)
+        legs.append({
+            "index": i, "branch": leg.branch, "y_lo": _c_int(leg.y_lo_q), "y_hi": _c_int(leg.y_hi_q),
+            "y_lo_mm": _mm(leg.y_lo_q), "y_hi_mm": _mm(leg.y_hi_q),
+            "yc": leg.kernel_input or "yc", "c": leg.kernel_output,
+            "kernel_title": kern or "h is the identity: v = y",
+            "ops": ops_view(leg.kernel_ops), "ops_summary": ops_summary(leg.kernel_ops),
+            "gain": _c_int(leg.gain_q), "gain_mm": f"{leg.gain:.9g}", "shift": leg.shift, "plays": plays,
+            "v_error_nm": f"{leg.v_error * 1e6:.3g}", "bound_nm": math.ceil(leg.bound * 1e6),
+        })
+    return {"model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
+            "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm}

@@ -1,0 +1,246 @@
+"""parr_ik_track: the C against its bit-exact model and against the exact actuator model, along long sequences.
+
+Along every sequence the state the C keeps is compared with the model's after each call (bit for bit), and the
+commands with ActuatorHysteresis.commands (float64, all calls) and an mpmath reference (a shorter sequence)
+within PARR_ERROR_BOUND_IK_TRACK_NM: the bound is claimed along any sequence, so it is checked at every tick.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import mpmath
+import numpy as np
+import pytest
+from conftest import build_host
+from track_helpers import actuator_calibration, build_track_host, pose_sequence
+
+from parr_codegen.codegen.generate import generate
+from parr_codegen.codegen.track import MAX_PLAYS_PER_LEG, lower_track
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.model import (
+    PARR_OK,
+    PARR_OUT_OF_RANGE,
+    PARR_OUTSIDE_CALIBRATION,
+    run,
+    run_track,
+    track_init,
+)
+from parr_codegen.kinematics.reference import home_length, ik_lengths
+from parr_codegen.kinematics.track_reference import mp_track_commands, track_commands
+
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+N_CALLS = 20_000
+
+
+def header_macro(folder, name: str) -> int:
+    m = re.search(rf"#define {name} (?:INT32_C\()?(-?\d+)", (folder / "parr_kinematics.h").read_text())
+    assert m, f"{name} not defined"
+    return int(m.group(1))
+
+
+class Setup:
+    def __init__(self, robot, cal, lowered, folder, tmp):
+        self.robot, self.cal, self.low = robot, cal, lowered
+        self.track = lower_track(cal, lowered)
+        for name, text in generate(robot, cal, lowered=lowered).items():
+            (folder / name).write_text(text)
+        self.folder = folder
+        self.host = build_track_host(folder, tmp, self.track.state_words)
+
+
+@pytest.fixture(scope="module", params=["mild", "backlash"])
+def act(request, robot, cal, lowered, tmp_path_factory):
+    return Setup(robot, actuator_calibration(cal, request.param), lowered,
+                 tmp_path_factory.mktemp(f"gen_{request.param}"), tmp_path_factory.mktemp(f"host_{request.param}"))
+
+
+def to_mm(q, frac=20):
+    return np.asarray(q, dtype=np.float64) * 2.0**-frac
+
+
+def with_junk(args: list[np.ndarray], seed: int) -> list[np.ndarray]:
+    """Every 97th call out of the MAW (int32 extremes and just past a limit): it must change nothing."""
+    rng = np.random.default_rng(seed)
+    out = [a.copy() for a in args]
+    for k in range(0, len(out[0]), 97):
+        out[int(rng.integers(0, 3))][k] = int(rng.choice([INT32_MIN, INT32_MAX, 40 * 2**16, -40 * 2**16]))
+    return out
+
+
+@pytest.fixture(scope="module")
+def long_run(act):
+    args = with_junk(pose_sequence(act.low.limits_q, N_CALLS, seed=11), seed=12)
+    status, out, states = act.host.run(args)
+    return args, status, out, states
+
+
+def test_bit_exact_with_model_along_a_long_sequence(act, long_run):
+    args, status, out, states = long_run
+    prior = np.tile([0x5A5A5A5A, -0x5A5A5A5A], (N_CALLS, 1))
+    m_status, m_out, _ = run_track(act.track, act.low, args, prior=prior)
+    assert np.array_equal(status, m_status)
+    bad = np.flatnonzero(np.any(out != m_out, axis=1))
+    assert bad.size == 0, f"{bad.size} calls differ, first at {bad[0]}: C {out[bad[0]]} model {m_out[bad[0]]}"
+    # the state, call by call: run the model in chunks and compare where the chunk ends
+    z = track_init(act.track)
+    for start in range(0, N_CALLS, 2500):
+        sl = slice(start, start + 2500)
+        _, _, z = run_track(act.track, act.low, [a[sl] for a in args], state=z)
+        assert list(states[sl.stop - 1][: len(z)]) == z, f"state differs after call {sl.stop - 1}"
+    assert np.any(status == PARR_OUT_OF_RANGE) and np.any(status == PARR_OK)
+
+
+def test_out_of_range_leaves_len_and_state_untouched(act, long_run):
+    args, status, out, states = long_run
+    bad = np.flatnonzero(status == PARR_OUT_OF_RANGE)
+    assert bad.size >= N_CALLS // 200   # most junk calls (a +-40 deg may fall inside a wide axis)
+    assert np.all(out[bad] == [0x5A5A5A5A, -0x5A5A5A5A])
+    bad = bad[bad > 0]
+    assert np.array_equal(states[bad], states[bad - 1])
+
+
+def test_within_bound_of_the_exact_model_at_every_tick(act, long_run):
+    args, status, out, _ = long_run
+    ok = status != PARR_OUT_OF_RANGE
+    deg = [a[ok] * 2.0**-16 for a in args]
+    ref = track_commands(act.robot, act.cal, *deg)
+    err_nm = np.abs(to_mm(out[ok]) - ref) * 1e6
+    bound = header_macro(act.folder, "PARR_ERROR_BOUND_IK_TRACK_NM")
+    assert bound == act.track.bound_nm
+    assert err_nm.max() <= bound, f"max |C - exact| = {err_nm.max():.2f} nm > {bound} nm at call {err_nm.argmax()}"
+    # the sequence exercises the hysteresis: the commands differ from the plain strokes by the slack
+    l0 = float(home_length(act.robot)[0])
+    plain = ik_lengths(act.robot, *deg) - l0
+    assert np.abs(ref - l0 - plain).max() > 0.05
+    print(f"parr_ik_track ({act.cal.source_name}): {ok.sum()} calls, max |C - exact| = {err_nm.max():.2f} nm, "
+          f"bound {bound} nm")
+
+
+def test_inside_the_stroke_range_the_reference_is_commands(act):
+    """Where no stroke leaves the identified range, the reference is ActuatorHysteresis.commands itself."""
+    args = pose_sequence(act.low.limits_q, 5000, seed=13, span=0.12)
+    status, out, _ = act.host.run(args)
+    assert np.all(status == PARR_OK)
+    l0 = float(home_length(act.robot)[0])
+    y = ik_lengths(act.robot, *[a * 2.0**-16 for a in args]) - l0
+    for i, a in enumerate(act.cal.actuators):
+        exact = a.commands(y[:, i])
+        assert np.abs(to_mm(out[:, i]) - l0 - exact).max() * 1e6 <= act.track.bound_nm
+        assert np.abs(exact - y[:, i]).max() > 0.02      # the model is not the identity along this path
+
+
+def test_statuses_follow_the_identified_stroke_range(act, long_run):
+    args, status, out, _ = long_run
+    assert np.any(status == PARR_OUTSIDE_CALIBRATION) and np.any(status == PARR_OK)
+    ok = status != PARR_OUT_OF_RANGE
+    _, lengths = run(act.low.function("parr_ik"), act.low, [a[ok] for a in args])
+    y = lengths - act.low.l0_q
+    outside = np.zeros(ok.sum(), dtype=bool)
+    for i, leg in enumerate(act.track.legs):
+        outside |= (y[:, i] < leg.y_lo_q) | (y[:, i] > leg.y_hi_q)
+    assert np.array_equal(status[ok] == PARR_OUTSIDE_CALIBRATION, outside)
+
+
+def test_against_mpmath(act):
+    args = pose_sequence(act.low.limits_q, 300, seed=21, max_step_deg=1.0)
+    status, out, _ = act.host.run(args)
+    poses = [tuple(mpmath.mpf(int(a[k])) / 2**16 for a in args) for k in range(300)]
+    exact = mp_track_commands(act.robot, act.cal, poses)
+    ref64 = track_commands(act.robot, act.cal, *[a * 2.0**-16 for a in args])
+    worst = 0.0
+    for k, (e1, e2) in enumerate(exact):
+        for leg, e in enumerate((e1, e2)):
+            assert abs(float(e) - ref64[k, leg]) < 1e-9         # the float64 reference is good to < 1 pm
+            worst = max(worst, abs(float(mpmath.mpf(int(out[k, leg])) / 2**20 - e)))
+    assert worst * 1e6 <= act.track.bound_nm
+
+
+def test_init_restarts_from_homing(act):
+    args = pose_sequence(act.low.limits_q, 400, seed=31)
+    init = np.zeros(400, dtype=bool)
+    init[200] = True
+    _, out, states = act.host.run(args, init=init)
+    assert list(states[200][: act.track.n_plays]) == track_init(act.track)[: act.track.n_plays]
+    _, again, _ = act.host.run([a[201:] for a in args])
+    assert np.array_equal(out[201:], again)
+
+
+def test_sanitized_build_along_sequences(act, tmp_path):
+    """-fsanitize=undefined,address: long sequences with reversals and junk from the whole MAW and beyond."""
+    san = build_track_host(act.folder, tmp_path, act.track.state_words,
+                           ["-fsanitize=undefined,address", "-fno-sanitize-recover=all", "-g"])
+    args = with_junk(pose_sequence(act.low.limits_q, 20_000, seed=41, span=1.0, max_step_deg=3.0), seed=42)
+    status, _, _ = san.run(args)
+    assert np.any(status == PARR_OUTSIDE_CALIBRATION)
+
+
+def test_state_and_bound_macros(act):
+    assert header_macro(act.folder, "PARR_TRACK_STATE_BYTES") == 4 * act.track.state_words <= 64
+    assert header_macro(act.folder, "PARR_TRACK_PLAYS") == act.track.n_plays
+    assert header_macro(act.folder, "PARR_TRACK_MODEL_ACTUATOR") == 1
+    assert act.track.bound_nm <= 1000
+
+
+# ---------------------------------------------------------------- paper model
+
+def test_paper_model_dispatches_to_the_single_axis_functions(robot, cal, lowered, generated_dir, host, tmp_path):
+    track = lower_track(cal, lowered)
+    assert track.model == "paper" and header_macro(generated_dir, "PARR_TRACK_MODEL_ACTUATOR") == 0
+    th = build_track_host(generated_dir, tmp_path, track.state_words)
+    lq = lowered.limits_q
+    rng = np.random.default_rng(5)
+    a = rng.integers(*lq["alpha"], 3000)
+    b = rng.integers(*lq["beta"], 3000)
+    g = rng.integers(*lq["gamma"], 3000)
+    zero = np.zeros(3000, dtype=np.int64)
+    junk = np.array([INT32_MIN, INT32_MAX, lq["alpha"][1] + 1])
+    cases = [(a, zero, zero), (zero, b, zero), (a, b, g), (zero, zero, zero), (junk, np.zeros(3, np.int64), np.zeros(3, np.int64))]
+    for args in cases:
+        status, out, _ = th.run(list(args))
+        m_status, m_out, _ = run_track(track, lowered, list(args), prior=np.tile([0x5A5A5A5A, -0x5A5A5A5A], (len(args[0]), 1)))
+        assert np.array_equal(status, m_status) and np.array_equal(out, m_out)
+    s, o, _ = th.run([a, zero, zero])
+    assert np.array_equal(np.c_[s], np.c_[host.call("parr_ik_dopl", [a])[0]]) and np.array_equal(o, host.call("parr_ik_dopl", [a])[1])
+    s, o, _ = th.run([zero, b, zero])
+    assert np.array_equal(o, host.call("parr_ik_inev", [b])[1])
+    s, o, _ = th.run([a, b, g])
+    ik_s, ik_o = host.call("parr_ik", [a, b, g])
+    combined = ~(((b == 0) & (g == 0)) | ((a == 0) & (g == 0)))
+    assert np.all(s[combined] == PARR_OUTSIDE_CALIBRATION) and np.array_equal(o, ik_o)
+
+
+# ---------------------------------------------------------------- refusals
+
+def test_take_up_smoothing_is_refused(robot, cal, lowered):
+    acal = actuator_calibration(cal, "mild")
+    smooth = dataclasses.replace(acal, actuators=(dataclasses.replace(acal.actuators[0], take_up_smoothing_mm=0.2),
+                                                  acal.actuators[1]))
+    with pytest.raises(GenerationError, match="take_up_smoothing_mm"):
+        lower_track(smooth, lowered)
+
+
+def test_too_many_plays_are_refused(robot, cal, lowered):
+    from parr_codegen.calibration.hysteresis import PIOperator
+    acal = actuator_calibration(cal, "mild")
+    n = MAX_PLAYS_PER_LEG + 1
+    op = PIOperator(0.9, tuple(0.05 * (k + 1) for k in range(n)), (0.01,) * n)
+    many = dataclasses.replace(acal, actuators=(dataclasses.replace(acal.actuators[0], operator=op), acal.actuators[1]))
+    with pytest.raises(GenerationError, match="at most 8 per leg"):
+        lower_track(many, lowered)
+
+
+def test_every_backend_has_the_entry_point(robot, cal, lowered, tmp_path):
+    """float32/float64 builds carry parr_ik_track too (the same integer hysteresis code around their parr_ik)."""
+    acal = actuator_calibration(cal, "mild")
+    for numeric in ("float32", "float64"):
+        folder = tmp_path / numeric
+        folder.mkdir()
+        for name, text in generate(robot, acal, numeric=numeric, lowered=lowered).items():
+            (folder / name).write_text(text)
+        h = build_track_host(folder, folder, lower_track(acal, lowered).state_words, libs=["-lm"])
+        args = pose_sequence(lowered.limits_q, 500, seed=51)
+        status, out, _ = h.run(args)
+        ref = track_commands(robot, acal, *[x * 2.0**-16 for x in args])
+        assert np.abs(to_mm(out) - ref).max() < 1e-3    # float32's parr_ik is good to ~0.1 um at 400 mm

@@ -1,0 +1,90 @@
+"""Shared by the parr_ik_track tests: actuator calibrations built in Python, pose sequences, a host driver."""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+from parr_codegen.inputs.calibration import Calibration
+
+REPO = Path(__file__).resolve().parent.parent
+HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror", "-pedantic", "-O2"]
+WIDTHS = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0)
+
+#: two realistic actuator models: a mild one (gain 0.97, little slack, bowed h, homing from below) and one with
+#: a strong, gradual take-up (gain 0.4 after a reversal, ~0.5 mm loop, homing from above); the legs differ
+VARIANTS = {
+    "mild": (
+        ("l1", 0.97, (0.01, 0.0, 0.02, 0.01, 0.0, 0.015), "below", (-2e-6, 4e-4, 0.985, 0.01)),
+        ("l2", 0.965, (0.0, 0.012, 0.01, 0.0, 0.02, 0.01), "below", (1e-6, -3e-4, 0.99, -0.02)),
+    ),
+    "backlash": (
+        ("l1", 0.4, (0.1, 0.1, 0.15, 0.1, 0.08, 0.05), "above", (-1e-6, 2e-4, 0.97, 0.0)),
+        ("l2", 0.35, (0.05, 0.15, 0.1, 0.15, 0.1, 0.1), "below", (0.0, 0.0, 1.02, 0.05)),
+    ),
+}
+STROKE_RANGE = ((-20.0, 25.0), (-22.0, 24.0))   # extending, retracting (mm): narrower than the MAW's strokes
+
+
+def actuator_calibration(cal: Calibration, variant: str) -> Calibration:
+    acts = tuple(ActuatorHysteresis(leg, PIOperator(gain, WIDTHS, weights, home), poly, *STROKE_RANGE)
+                 for leg, gain, weights, home, poly in VARIANTS[variant])
+    return dataclasses.replace(cal, actuators=acts, source_name=f"calibration-{variant}.toml",
+                               sha256=f"{variant:0>64}"[:64])
+
+
+def pose_sequence(limits_q: dict[str, tuple[int, int]], n: int, seed: int, span: float = 0.6,
+                  max_step_deg: float = 0.4) -> list[np.ndarray]:
+    """A random walk of (alpha, beta, gamma) in the angle format with frequent reversals on each axis.
+
+    span: the fraction of each axis' MAW the walk roams (so most strokes stay inside the identified range)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k, ax in enumerate(("alpha", "beta", "gamma")):
+        lo, hi = limits_q[ax]
+        lo, hi = int(lo * span), int(hi * span)
+        step_q = max_step_deg * 2**16
+        x, d, path = 0, 1, []
+        for _ in range(n):
+            if rng.random() < 0.04:
+                d = -d                                           # a reversal
+            x = int(np.clip(x + d * rng.uniform(0, step_q) * (rng.random() < 0.9), lo, hi))
+            path.append(x)
+        out.append(np.array(path, dtype=np.int64))
+    return out
+
+
+class TrackHost:
+    """The generated C with tests/c/track_runner.c: calls in order on one state, the state after each call."""
+
+    def __init__(self, exe: Path, state_words: int):
+        self.exe, self.words = exe, state_words
+
+    def run(self, args: list[np.ndarray], init: np.ndarray | None = None, prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(status, len (n, 2), state after each call (n, words)); init[k]: call parr_track_init at k instead."""
+        n = len(args[0])
+        rec = np.zeros((n, 6), dtype="<i4")
+        rec[:, 0] = 1 if init is None else np.where(init, 0, 1)
+        for i, a in enumerate(args):
+            rec[:, 1 + i] = a
+        rec[:, 4], rec[:, 5] = prior
+        proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=300)
+        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 3 + self.words).astype(np.int64)
+        return out[:, 0], out[:, 1:3], out[:, 3:]
+
+
+def build_track_host(src_dir: Path, out_dir: Path, state_words: int, extra_flags: list[str] | None = None,
+                     libs: list[str] | None = None) -> TrackHost:
+    cc = shutil.which("gcc") or shutil.which("cc")
+    assert cc, "a host C compiler (gcc) is needed"
+    exe = out_dir / "track_runner"
+    subprocess.run([cc, *HOST_CFLAGS, *(extra_flags or []), f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
+                    str(REPO / "tests" / "c" / "track_runner.c"), "-o", str(exe), *(libs or [])], check=True, capture_output=True,
+                   text=True)
+    return TrackHost(exe, state_words)
