@@ -9,7 +9,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0xe0f04be2u
+#if PARR_GENERATION_ID != 0xdc2eb536u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -408,7 +408,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
 /* ---- parr_ik_track ------------------------------------------------------------------------------------ */
 void parr_track_init(parr_track_t *t)
 {
-    t->play[0] = 0; /* unused: a paper-model calibration has no actuator state */
+    t->unused = 0; /* a paper-model calibration has no actuator state */
 }
 
 /* Paper model: the paper's correction on single-axis poses, uncalibrated lengths on combined ones. */

@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0xe0f04be2u
+#define PARR_GENERATION_ID 0xdc2eb536u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -91,7 +91,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_ERROR_BOUND_IK_TRACK_NM 18 /* proven, along any sequence of calls */
 
 typedef struct {
-    int32_t play[1]; /* unused (paper model) */
+    int32_t unused; /* the paper model keeps no state */
 } parr_track_t;
 
 /* The state right after homing (the direction homing approached home from is part of the model). */

@@ -36,8 +36,8 @@ from parr_codegen.fixedpoint.kernels import KernelInfo, poly_kernel
 from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 
-H_INV_TARGET = 2e-6           # mm: approximation target of the h^-1 kernel
-MAX_PLAYS_PER_LEG = 8         # 2 legs x 8 plays x 4 B = 64 B, the state budget
+H_INV_TARGET = 2e-5           # mm: approximation target of the h^-1 kernel
+MAX_PLAYS = 14                # in all: 14 plays + 2 previous v = 16 words = 64 B, the state budget
 MAX_SHIFT = 32                # floor(acc / 2^s) with s <= 32 is the high word (or a 64-bit shift) on the M3
 INT64_SAFE = 2**62            # the accumulator's proven magnitude stays below this
 
@@ -71,6 +71,7 @@ class TrackLeg:
     gain_q: int                 # (gain' - 1) in Q(shift); 0 when it rounds to nothing
     gain: float                 # gain' (exact)
     shift: int
+    v_home_q: int               # the previous v right after homing: P[0] rounded (plays start at v_home_q -/+ width_q)
     plays: tuple[TrackPlay, ...]
     v_range: tuple[float, float]
     v_error: float
@@ -92,8 +93,9 @@ class TrackDesign:
 
     @property
     def state_words(self) -> int:
-        """int32 words of parr_track_t (C99 has no empty struct: one unused word for a stateless model)."""
-        return max(1, self.n_plays)
+        """int32 words of parr_track_t: each leg's previous v, then the plays (C99 has no empty struct: one
+        unused word for a stateless model)."""
+        return len(self.legs) + self.n_plays if self.legs else 1
 
     @property
     def bound_nm(self) -> int:
@@ -205,10 +207,11 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         v_range, e_v = y_all, e_y
     inv = act.operator.inverse()
     keep = [j for j, w in enumerate(inv.weights) if w != 0.0]     # a zero weight is a play that changes nothing
-    if len(keep) > MAX_PLAYS_PER_LEG:
-        raise GenerationError(f"{branch}: {len(keep)} plays with a non-zero weight; parr_ik_track holds at most "
-                              f"{MAX_PLAYS_PER_LEG} per leg (a {4 * 2 * MAX_PLAYS_PER_LEG}-byte state)")
-    homes = inv.home_states()
+    # the plays start from v_home_q -/+ width_q exactly, so that every state satisfies
+    # v_prev - width_q <= z <= v_prev + width_q: then a play can only move up when v rises and down when it falls,
+    # and the C updates each play with one comparison in the direction of travel (the same integers as the clamp)
+    v_home_q = quantize(inv.home_input, lf)
+    sign = -1 if inv.home_from == "below" else 1
     c0 = inv.gain - 1.0
     shift = _constant_shift([c0] + [inv.weights[j] for j in keep])
     gain_q = quantize(c0, shift)
@@ -219,10 +222,11 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     prod_lo, prod_hi = _product_range(gain_q * 2.0**-shift, v_range)
     plays = []
     for j in keep:
-        r, w, z0 = inv.widths[j], inv.weights[j], homes[j]
-        r_q, w_q, z0_q = quantize(r, lf), quantize(w, shift), quantize(z0, lf)
+        r, w, z0 = inv.widths[j], inv.weights[j], inv.home_states()[j]
+        r_q, w_q = quantize(r, lf), quantize(w, shift)
         if r_q < 0:
             raise GenerationError(f"{branch}: inverse play width {r:g} mm is negative")
+        z0_q = v_home_q + sign * r_q
         rq = r_q * lsb
         z_range = (min(v_range[0] - rq, z0_q * lsb), max(v_range[1] + rq, z0_q * lsb))
         e_z = max(abs(z0_q * lsb - z0), e_v + abs(rq - r)) + FLOAT64_ALLOWANCE * (1 + abs(z0))
@@ -241,7 +245,7 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         raise GenerationError(f"{branch}: the command range {u_range} mm does not fit the length format")
     bound = e_u + e_l0
     return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, inv.gain, shift,
-                    tuple(plays), v_range, e_v, u_range, bound)
+                    v_home_q, tuple(plays), v_range, e_v, u_range, bound)
 
 
 def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:
@@ -265,6 +269,11 @@ def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
         legs = tuple(lower_leg(by_leg[b], low, ik_bound) for b in BRANCHES)
     except (OverflowError, ValueError, ZeroDivisionError) as exc:
         raise GenerationError(f"cannot lower the actuator model of {cal.source_name} to fixed point: {exc}") from exc
+    n = sum(len(leg.plays) for leg in legs)
+    if n > MAX_PLAYS:
+        raise GenerationError(f"{cal.source_name}: the actuator models have {n} plays with a non-zero weight; "
+                              f"parr_ik_track holds at most {MAX_PLAYS} (a {4 * (MAX_PLAYS + 2)}-byte state, "
+                              "about 9 Cortex-M3 instructions each per call)")
     return TrackDesign("actuator", legs, max(leg.bound for leg in legs))
 
 
@@ -300,6 +309,7 @@ def track_view(track: TrackDesign) -> dict:
             "kernel_title": kern or "h is the identity: v = y",
             "ops": ops_view(leg.kernel_ops), "ops_summary": ops_summary(leg.kernel_ops),
             "gain": _c_int(leg.gain_q), "gain_mm": f"{leg.gain:.9g}", "shift": leg.shift, "plays": plays,
+            "v_home": _c_int(leg.v_home_q), "v_home_mm": _mm(leg.v_home_q),
             "v_error_nm": f"{leg.v_error * 1e6:.3g}", "bound_nm": math.ceil(leg.bound * 1e6),
         })
     return {"model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,

@@ -90,9 +90,11 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
 # ---------------------------------------------------------------- parr_ik_track (stateful)
 
 def track_init(track: TrackDesign) -> list[int]:
-    """parr_track_init: the state right after homing (one int32 per play; one unused word for the paper model)."""
-    words = [p.home_q for leg in track.legs for p in leg.plays]
-    return words or [0]
+    """parr_track_init: the state right after homing, in parr_track_t's order: each leg's previous v, then
+    every play (one unused word for the paper model)."""
+    if not track.legs:
+        return [0]
+    return [leg.v_home_q for leg in track.legs] + [p.home_q for leg in track.legs for p in leg.plays]
 
 
 def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], state: Sequence[int] | None = None,
@@ -111,7 +113,7 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
     status, out = run(low.function("parr_ik"), low, [alpha, beta, gamma], prior, check)
     ok = status == PARR_OK
     status = status.copy()
-    vs, slot0 = [], 0
+    vs = []
     for i, leg in enumerate(track.legs):
         y = out[ok, i] - np.int64(low.l0_q)
         yc = np.clip(y, leg.y_lo_q, leg.y_hi_q)
@@ -126,17 +128,24 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
                                      and max(vs[-1]) <= leg.v_range[1] * 2.0**low.length_frac):
             raise RangeProofViolation(f"parr_ik_track {leg.branch}: v outside its proven range")
     rows = np.flatnonzero(ok)
+    slot0 = len(track.legs)
     for i, leg in enumerate(track.legs):
         slots = range(slot0, slot0 + len(leg.plays))
         for k, row in enumerate(rows):
             v = vs[i][k]
+            rising = v >= z[i]
             acc = v * leg.gain_q
             for s, p in zip(slots, leg.plays):
-                z[s] = max(v - p.width_q, min(v + p.width_q, z[s]))
+                # the C's one-sided update, and the clamp it stands for (equal for every state reached from init)
+                new = max(v - p.width_q, z[s]) if rising else min(v + p.width_q, z[s])
+                if check and new != max(v - p.width_q, min(v + p.width_q, z[s])):
+                    raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update differs from the clamp")
+                z[s] = new
                 acc += z[s] * p.weight_q
                 if check and not p.state_range[0] * 2.0**low.length_frac <= z[s] <= p.state_range[1] * 2.0**low.length_frac:
                     raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
             out[row, i] = low.l0_q + v + (acc >> leg.shift)
+            z[i] = v
         slot0 += len(leg.plays)
     if check and rows.size and (out[rows].min() < INT32_MIN or out[rows].max() > INT32_MAX):
         raise RangeProofViolation("parr_ik_track: a command overflows int32")

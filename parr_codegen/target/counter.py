@@ -38,6 +38,7 @@ STOP_ADDR = 0x0FFF0000      # return address of every call: a page holding `b .`
 STACK_PAINT = 0xA5          # stack watermark pattern
 STACK_REGION = 4096         # painted bytes below the initial SP
 SCRATCH = RAM_BASE + RAM_SIZE - STACK_REGION - 64  # arguments passed by pointer (len[2]), clear of .data/.bss
+STATE = SCRATCH - 128       # a caller-owned state passed by pointer (parr_track_t, <= 128 bytes)
 CALL_TIMEOUT_US = 2_000_000  # a hang fails fast instead of stalling the bench
 _ARG_REGS = (UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3)
 
@@ -108,7 +109,7 @@ class CortexM3:
         for vaddr, data, memsz in segs:
             if memsz == 0:
                 continue  # .bss when flashed: nothing to program
-            if vaddr < SCRATCH + 64 and vaddr + memsz > SCRATCH:
+            if vaddr < SCRATCH + 64 and vaddr + memsz > STATE:
                 raise EmulationError(f"{elf_path.name}: a segment at {vaddr:#x} overlaps the scratch/stack area")
             start, size = _page_span(vaddr, vaddr + memsz)
             if not any(m <= start and start + size <= m + n for m, n in mapped):
@@ -152,14 +153,21 @@ class CortexM3:
         return STACK_REGION - (untouched & ~3)  # whole words: a pushed byte may equal the pattern
 
     def call(self, name: str, *args: int, out_words: tuple[int, int] = (0x5A5A5A5A, 0x5A5A5A5A)) -> CallResult:
-        """Call name(args..., int32_t out[2]) per the AAPCS; out starts as out_words, so untouched is visible."""
+        """Call name(args..., int32_t out[2]) per the AAPCS; out starts as out_words, so untouched is visible.
+
+        A caller-owned state (parr_track_t) lives at STATE: pass STATE as an argument, read it with read_state."""
         address = self.symbols[name][0]
         uc = self.uc
         uc.mem_write(SCRATCH, struct.pack("<2I", *(w & 0xFFFFFFFF for w in out_words)))
         regs = [a & 0xFFFFFFFF for a in args] + [SCRATCH]
         for reg, value in zip(_ARG_REGS, regs):
             uc.reg_write(reg, value)
-        uc.reg_write(UC_ARM_REG_SP, RAM_BASE + RAM_SIZE)
+        sp = RAM_BASE + RAM_SIZE
+        if len(regs) > len(_ARG_REGS):   # AAPCS: the fifth and later arguments on the stack, 8-byte aligned
+            extra = regs[len(_ARG_REGS):]
+            sp -= 8 * ((4 * len(extra) + 7) // 8)
+            uc.mem_write(sp, struct.pack(f"<{len(extra)}I", *extra))
+        uc.reg_write(UC_ARM_REG_SP, sp)
         uc.reg_write(UC_ARM_REG_LR, STOP_ADDR | 1)
         self._tally = _Tally()
         try:
@@ -176,6 +184,12 @@ class CortexM3:
         ret = uc.reg_read(UC_ARM_REG_R0)
         out = struct.unpack("<2i", bytes(uc.mem_read(SCRATCH, 8)))
         return CallResult(ret, (out[0], out[1]), t.instructions, t.cycles)
+
+    def write_state(self, words: list[int]) -> None:
+        self.uc.mem_write(STATE, struct.pack(f"<{len(words)}I", *(w & 0xFFFFFFFF for w in words)))
+
+    def read_state(self, n_words: int) -> list[int]:
+        return list(struct.unpack(f"<{n_words}i", bytes(self.uc.mem_read(STATE, 4 * n_words))))
 
     def run_from_reset(self, vector_table: int, until: str | None = None, timeout_us: int = CALL_TIMEOUT_US) -> None:
         """Start as the core does out of reset (SP and PC from the vector table) and run to a function, or,

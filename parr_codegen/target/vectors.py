@@ -11,7 +11,9 @@ import numpy as np
 
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 
-FUNCTIONS = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
+FUNCTIONS = ("parr_ik", "parr_ik_dopl", "parr_ik_inev", "parr_ik_track", "parr_track_init")
+#: the isokinetic exercise of the issue: +-14 deg at 10 deg/s, here at a 100 Hz control tick
+CYCLE_AMPLITUDE_DEG, CYCLE_SPEED_DEG_S, TICK_HZ = 14.0, 10.0, 100.0
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 SEED = 20200417
 
@@ -50,6 +52,48 @@ def random_points(lim: Limits, n: int, seed: int = SEED) -> dict[str, list[tuple
     return {"parr_ik": [(int(x), int(y), int(z)) for x, y, z in zip(a, b, g)],
             "parr_ik_dopl": [(int(x),) for x in draw(lim.alpha)],
             "parr_ik_inev": [(int(x),) for x in draw(lim.beta)]}
+
+
+def isokinetic_cycle(amplitude_deg: float = CYCLE_AMPLITUDE_DEG, speed_deg_s: float = CYCLE_SPEED_DEG_S,
+                     tick_hz: float = TICK_HZ, frac_bits: int = 16) -> list[int]:
+    """One exercise cycle from home: out to +amplitude, back through home to -amplitude, and home again."""
+    step = speed_deg_s / tick_hz
+    n = int(round(amplitude_deg / step))
+    quarter = [k * step for k in range(n + 1)]
+    degs = quarter + quarter[-2::-1] + [-x for x in quarter[1:]] + [-x for x in quarter[-2::-1]]
+    return [int(round(d * 2**frac_bits)) for d in degs]
+
+
+def track_path(lim: Limits, n_walk: int, seed: int = SEED) -> list[tuple[int, int, int]]:
+    """A control sequence for parr_ik_track from homing: a DO/PL cycle, an IN/EV cycle, then a combined random
+    walk of alpha, beta and gamma with frequent reversals inside the middle half of the MAW."""
+    cyc = isokinetic_cycle(frac_bits=lim.angle_frac_bits)
+    path = [(a, 0, 0) for a in cyc] + [(0, b, 0) for b in cyc]
+    rng = np.random.default_rng(seed)
+    pos, direction = [0, 0, 0], [1, 1, 1]
+    step = 0.3 * 2**lim.angle_frac_bits
+    for _ in range(n_walk):
+        for k, (lo, hi) in enumerate((lim.alpha, lim.beta, lim.gamma)):
+            if rng.random() < 0.05:
+                direction[k] = -direction[k]
+            pos[k] = int(np.clip(pos[k] + direction[k] * rng.uniform(0, step), lo // 2, hi // 2))
+        path.append((pos[0], pos[1], pos[2]))
+    return path
+
+
+def track_cases(lim: Limits, n_walk: int = 600) -> list[Case]:
+    """Golden cases for parr_ik_track on one state: init, the track path with an out-of-MAW call every 50
+    ticks (it must change nothing), a re-init half way."""
+    cases = [Case("parr_track_init", ())]
+    path = track_path(lim, n_walk)
+    junk = [(INT32_MIN, 0, 0), (0, INT32_MAX, 0), (0, 0, lim.gamma[1] + 1), (lim.alpha[0] - 1, 0, 0)]
+    for k, p in enumerate(path):
+        if k == len(path) // 2:
+            cases.append(Case("parr_track_init", ()))
+        if k % 50 == 25:
+            cases.append(Case("parr_ik_track", junk[(k // 50) % len(junk)]))
+        cases.append(Case("parr_ik_track", p))
+    return cases
 
 
 def _edges(lo: int, hi: int) -> list[int]:

@@ -17,7 +17,7 @@ from conftest import build_host
 from track_helpers import actuator_calibration, build_track_host, pose_sequence
 
 from parr_codegen.codegen.generate import generate
-from parr_codegen.codegen.track import MAX_PLAYS_PER_LEG, lower_track
+from parr_codegen.codegen.track import MAX_PLAYS, lower_track
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.model import (
     PARR_OK,
@@ -162,7 +162,7 @@ def test_init_restarts_from_homing(act):
     init = np.zeros(400, dtype=bool)
     init[200] = True
     _, out, states = act.host.run(args, init=init)
-    assert list(states[200][: act.track.n_plays]) == track_init(act.track)[: act.track.n_plays]
+    assert list(states[200]) == track_init(act.track)
     _, again, _ = act.host.run([a[201:] for a in args])
     assert np.array_equal(out[201:], again)
 
@@ -224,10 +224,10 @@ def test_take_up_smoothing_is_refused(robot, cal, lowered):
 def test_too_many_plays_are_refused(robot, cal, lowered):
     from parr_codegen.calibration.hysteresis import PIOperator
     acal = actuator_calibration(cal, "mild")
-    n = MAX_PLAYS_PER_LEG + 1
+    n = MAX_PLAYS + 1
     op = PIOperator(0.9, tuple(0.05 * (k + 1) for k in range(n)), (0.01,) * n)
     many = dataclasses.replace(acal, actuators=(dataclasses.replace(acal.actuators[0], operator=op), acal.actuators[1]))
-    with pytest.raises(GenerationError, match="at most 8 per leg"):
+    with pytest.raises(GenerationError, match=f"at most {MAX_PLAYS}"):
         lower_track(many, lowered)
 
 
