@@ -16,16 +16,21 @@ import mpmath
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
+from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
+from parr_codegen.kinematics.track_reference import track_commands
 from parr_codegen.target.build import API, build_object, header_constants, link_call_image
-from parr_codegen.target.counter import CortexM3
+from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
-from parr_codegen.target.vectors import Limits, random_points
+from parr_codegen.target.vectors import Limits, random_points, track_path
 
 VARIANTS = ("fixed", "float32", "float64")
 N_POINTS = 1000
 STATUS_OK = 0
 #: mean executed instructions per call, over calls inside the calibration domain (issue 4)
 TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+#: parr_ik_track: at most this many instructions in ANY call along the bench's path, and this many state bytes
+TRACK_TARGET, TRACK_STATE_TARGET = 400, 64
+TRACK_WALK = 400   # combined-pose ticks after the DO/PL and IN/EV cycles of the track path
 CORE_MHZ = 72
 
 
@@ -54,6 +59,7 @@ class VariantReport:
     static_stack: int    # worst -fstack-usage of the generated functions
     error_bound_nm: int
     functions: tuple[FunctionStats, ...]
+    track_state_bytes: int = 0   # sizeof(parr_track_t)
 
 
 Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
@@ -70,6 +76,44 @@ def reference_lengths(robot: Robot, cal: Calibration, points: dict[str, list[tup
     ref["parr_ik_inev"] = [mp_calibrated_lengths(robot, cal, "beta", mpmath.mpf(p[0]) / scale)
                            for p in points["parr_ik_inev"]]
     return ref
+
+
+def track_reference(robot: Robot, cal: Calibration, path: list[tuple[int, ...]], angle_frac_bits: int
+                    ) -> list[tuple[float, float]]:
+    """What parr_ik_track must command along the path (float64: the actuator model's commands; for a paper
+    model the single-axis corrections, or the uncalibrated lengths on combined poses)."""
+    deg = [[x * 2.0**-angle_frac_bits for x in axis] for axis in zip(*path)]
+    if cal.actuators:
+        out = track_commands(robot, cal, *deg)
+    else:
+        out = ik_lengths(robot, *deg)
+        for k, (a, b, g) in enumerate(zip(*deg)):
+            if b == 0 and g == 0:
+                out[k] = calibrated_lengths(robot, cal, "alpha", a)
+            elif a == 0 and g == 0:
+                out[k] = calibrated_lengths(robot, cal, "beta", b)
+    return [(float(x), float(y)) for x, y in out]
+
+
+def measure_track(cpu: CortexM3, path: list[tuple[int, ...]], ref: list[tuple[float, float]],
+                  length_frac_bits: int) -> FunctionStats:
+    """parr_ik_track along the path on one state from parr_track_init (the state lives in the emulator's RAM)."""
+    cpu.paint_stack()
+    cpu.call("parr_track_init", STATE)
+    counts, inside, cycles, errors = [], [], [], []
+    mix: Counter[str] = Counter()
+    for p, r in zip(path, ref):
+        res = cpu.call("parr_ik_track", STATE, *p)
+        mix.update(cpu.last_mix())
+        counts.append(res.instructions)
+        cycles.append(res.cycles)
+        if res.ret == STATUS_OK:
+            inside.append(res.instructions)
+        errors.append(max(abs(o * 2.0**-length_frac_bits - x) for o, x in zip(res.out, r)) * 1e6)
+    mean_mix = tuple((cls, n / len(path)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
+    return FunctionStats("parr_ik_track", len(path), len(inside), _mean(inside), max(inside, default=0),
+                         _mean(counts), max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors),
+                         mean_mix)
 
 
 def _error_nm(out: tuple[int, int], ref: tuple[mpmath.mpf, mpmath.mpf], length_frac_bits: int) -> float:
@@ -101,6 +145,7 @@ def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref:
 
 def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],
                   ref: Reference, angle_frac_bits: int) -> VariantReport:
+    """points/ref may carry "parr_ik_track": a path, called in order on one state."""
     """Cross-compile one variant, call each API function on every point, summarise."""
     work.mkdir(parents=True, exist_ok=True)
     report = build_object(gen_dir, work)
@@ -110,9 +155,12 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
     elf = link_call_image([report.obj], work / f"bench_{numeric}.elf")
     cpu = CortexM3(elf)
     stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"]) for fn in API)
+    if "parr_ik_track" in points:
+        stats += (measure_track(cpu, points["parr_ik_track"], ref["parr_ik_track"],  # type: ignore[arg-type]
+                                consts["LENGTH_FRAC_BITS"]),)
     linked = section_sizes(elf)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
-                         report.worst_stack, consts["ERROR_BOUND_NM"], stats)
+                         report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"])
 
 
 def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,
@@ -126,6 +174,8 @@ def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Cal
     points = random_points(Limits.from_constants(consts), n_points)
     progress(f"reference: {3 * n_points} mpmath evaluations")
     ref = reference_lengths(robot, cal, points, consts["ANGLE_FRAC_BITS"])
+    points["parr_ik_track"] = track_path(Limits.from_constants(consts), TRACK_WALK)  # type: ignore[assignment]
+    ref["parr_ik_track"] = track_reference(robot, cal, points["parr_ik_track"], consts["ANGLE_FRAC_BITS"])  # type: ignore[assignment]
     reports = []
     for numeric in VARIANTS:
         progress(f"{numeric}: cross-compiling and counting")

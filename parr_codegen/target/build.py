@@ -20,12 +20,13 @@ FIRMWARE_DIR = REPO_ROOT / "firmware_stub"
 C_DIR = Path(__file__).parent / "c"
 SOURCE = "parr_kinematics.c"
 API = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
+TRACK_API = ("parr_ik_track", "parr_track_init")   # stateful: the bench calls them along a path
 
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped)
 OPTIONAL_CONSTANTS = ("ERROR_BOUND_NM",)
 HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", "ERROR_BOUND_NM", "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
-                    "GAMMA_MIN", "GAMMA_MAX")
+                    "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS")
 _CONST_PREFIX = "parr_const_"
 
 
@@ -76,6 +77,6 @@ def link_call_image(objects: list[Path], elf: Path) -> Path:
     """
     ldflags = ["--specs=nano.specs", "-nostartfiles", "-Wl,--gc-sections", f"-L{FIRMWARE_DIR}",
                "-T", str(C_DIR / "lm3s6965evb.ld"), f"-Wl,--entry={API[0]}",
-               *(f"-Wl,--undefined={f}" for f in API)]
+               *(f"-Wl,--undefined={f}" for f in API + TRACK_API)]
     cross_link(objects, elf, ldflags, ["-lm"])
     return elf

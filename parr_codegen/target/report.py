@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from parr_codegen.target.bench import CORE_MHZ, TARGETS, VariantReport
+from parr_codegen.target.bench import CORE_MHZ, TARGETS, TRACK_STATE_TARGET, TRACK_TARGET, VariantReport
 from parr_codegen.target.timing import CYCLE_ASSUMPTIONS
 
 REPRODUCE = "make bench   # = python -m parr_codegen bench --out BENCHMARKS.md"
@@ -39,11 +39,11 @@ def function_table(reports: list[VariantReport]) -> list[str]:
 
 def size_table(reports: list[VariantReport]) -> list[str]:
     rows = ["| variant | generated .text+.rodata B | generated .data+.bss B | flash incl. libgcc/libm B "
-            "| stack B (-fstack-usage, generated only) | PARR_ERROR_BOUND_NM |", "|" + "---|" * 6]
+            "| stack B (-fstack-usage, generated only) | parr_track_t B | PARR_ERROR_BOUND_NM |", "|" + "---|" * 7]
     for r in reports:
         bound = str(r.error_bound_nm) if r.numeric == "fixed" else "none (unproven baseline)"
         rows.append(f"| {r.numeric} | {r.object_code:,} | {r.object_ram} | {r.linked_code:,} | {r.static_stack} "
-                    f"| {bound} |")
+                    f"| {r.track_state_bytes} | {bound} |")
     return rows
 
 
@@ -60,6 +60,12 @@ def target_lines(reports: list[VariantReport]) -> list[str]:
     fixed = next(r for r in reports if r.numeric == "fixed")
     out = []
     for f in fixed.functions:
+        if f.function == "parr_ik_track":
+            ok = f.max_all <= TRACK_TARGET and fixed.track_state_bytes <= TRACK_STATE_TARGET
+            out.append(f"- `parr_ik_track`: at most {f.max_all:,} instructions in any call of the path "
+                       f"(mean {_f(f.mean_all)}), state {fixed.track_state_bytes} B; target <= {TRACK_TARGET} "
+                       f"instructions and <= {TRACK_STATE_TARGET} B: **{'met' if ok else 'NOT met'}**")
+            continue
         limit = TARGETS[f.function]
         verdict = "met" if f.mean_in_domain <= limit else "NOT met"
         out.append(f"- `{f.function}`: {_f(f.mean_in_domain)} mean instructions in the calibration domain, "
@@ -81,7 +87,10 @@ def render(reports: list[VariantReport], meta: BenchMeta) -> str:
         f"unicorn's Cortex-M3 ({meta.emulator}); executed instructions are counted per call, including "
         "instructions skipped inside IT blocks (the core issues them). A single-axis call is *in the calibration "
         "domain* when it returns `PARR_OK`. Errors are max |C - mpmath reference| over all calls, both legs, at the "
-        "same quantised inputs. The float32/float64 rows are the same kinematics emitted by the same generator "
+        "same quantised inputs. `parr_ik_track` is called along one path on one state from `parr_track_init`: "
+        "an isokinetic DO/PL cycle and an IN/EV cycle (+-14 deg at 10 deg/s, 100 Hz ticks), then a combined "
+        "random walk with reversals; its errors are against the float64 reference of the calibration's model "
+        "(kinematics/track_reference.py). The float32/float64 rows are the same kinematics emitted by the same generator "
         "(`--numeric`), compiled soft-float with newlib's libm.",
         "",
         f"Generator {meta.generator_version}; compiler {meta.compiler}; flags `{meta.cflags}`.",

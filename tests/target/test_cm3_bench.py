@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import pytest
 
+import parr_codegen.cli  # noqa: F401  (registers the commands first: importing target.command alone is a cycle)
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.target.bench import VariantReport
@@ -40,7 +42,7 @@ def test_integer_code_is_cheaper_than_soft_float(reports: list[list[VariantRepor
     for fn in by["fixed"]:
         fixed, f32, f64 = (by[v][fn].mean_all for v in ("fixed", "float32", "float64"))
         assert 0 < fixed < f32 < f64, (fn, fixed, f32, f64)
-        assert by["fixed"][fn].calls == N
+        assert by["fixed"][fn].calls == (N if fn != "parr_ik_track" else len(track_path_points()))
 
 
 def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
@@ -66,6 +68,67 @@ def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]
     """Counts are deterministic for a given compiler: a generator change that costs speed fails here."""
     fixed = next(r for r in reports[0] if r.numeric == "fixed")
     for f in fixed.functions:
+        if f.function == "parr_ik_track":
+            continue   # its own budget: test_track_cost_within_budget
         if f.in_domain:
             assert f.mean_in_domain <= INSTRUCTION_TARGETS[f.function], f
         assert f.mean_all <= INSTRUCTION_TARGETS[f.function], f
+
+
+def track_path_points() -> list[tuple[int, ...]]:
+    from parr_codegen.target.bench import TRACK_WALK
+    from parr_codegen.target.build import header_constants
+    from parr_codegen.target.vectors import Limits, track_path
+    from target.conftest import COMMITTED_GEN
+
+    with tempfile.TemporaryDirectory() as tmp:
+        return track_path(Limits.from_constants(header_constants(COMMITTED_GEN, Path(tmp))), TRACK_WALK)
+
+
+@pytest.fixture(scope="module", params=["mild", "backlash"])
+def actuator_report(request, emulator: None, tmp_path_factory: pytest.TempPathFactory) -> tuple[VariantReport, int]:
+    """The fixed-point build of an actuator-model calibration (built in Python: tests/track_helpers.py)."""
+    from track_helpers import actuator_calibration
+
+    from parr_codegen.codegen.generate import design, generate
+    from parr_codegen.codegen.track import lower_track
+    from parr_codegen.target.bench import bench_variant, reference_lengths, track_reference
+    from parr_codegen.target.build import header_constants
+    from parr_codegen.target.vectors import Limits, random_points, track_path
+
+    robot = load_robot()
+    cal = actuator_calibration(load_calibration(), request.param)
+    work = tmp_path_factory.mktemp(f"bench_{request.param}")
+    src = work / "src"
+    src.mkdir()
+    for name, text in generate(robot, cal).items():
+        (src / name).write_text(text)
+    consts = header_constants(src, work)
+    points = random_points(Limits.from_constants(consts), N)
+    ref = reference_lengths(robot, cal, points, consts["ANGLE_FRAC_BITS"])
+    from parr_codegen.target.bench import TRACK_WALK
+    points["parr_ik_track"] = track_path(Limits.from_constants(consts), TRACK_WALK)
+    ref["parr_ik_track"] = track_reference(robot, cal, points["parr_ik_track"], consts["ANGLE_FRAC_BITS"])
+    bound_nm = lower_track(cal, design(robot, cal)).bound_nm
+    return bench_variant("fixed", src, work, points, ref, consts["ANGLE_FRAC_BITS"]), bound_nm
+
+
+def test_track_cost_within_budget(actuator_report: tuple[VariantReport, int]) -> None:
+    """parr_ik_track with an actuator model: <= 400 instructions in every call of the path, <= 64 B of state."""
+    from parr_codegen.target.bench import TRACK_STATE_TARGET, TRACK_TARGET
+
+    actuator_report = actuator_report[0]
+    track = next(f for f in actuator_report.functions if f.function == "parr_ik_track")
+    ik = next(f for f in actuator_report.functions if f.function == "parr_ik")
+    assert track.max_all <= TRACK_TARGET, track
+    assert 0 < actuator_report.track_state_bytes <= TRACK_STATE_TARGET
+    assert track.mean_all > ik.mean_all          # it runs parr_ik's kernels and then the actuator model
+    print(f"parr_ik_track: mean {track.mean_all:.1f}, max {track.max_all} instructions "
+          f"(parr_ik {ik.mean_all:.1f}), state {actuator_report.track_state_bytes} B")
+
+
+def test_track_errors_within_its_bound_on_target(actuator_report: tuple[VariantReport, int]) -> None:
+    """On the emulated M3 too, along the whole path (cycles with reversals, combined walk)."""
+    report, bound_nm = actuator_report
+    track = next(f for f in report.functions if f.function == "parr_ik_track")
+    assert 0 < track.max_error_nm <= bound_nm, track
