@@ -65,8 +65,8 @@ class TrackHost:
     def __init__(self, exe: Path, state_words: int):
         self.exe, self.words = exe, state_words
 
-    def run(self, args: list[np.ndarray], init: np.ndarray | None = None, prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def run(self, args: list[np.ndarray], init: np.ndarray | None = None,
+            prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(status, len (n, 2), state after each call (n, words)); init[k]: call parr_track_init at k instead."""
         n = len(args[0])
         rec = np.zeros((n, 6), dtype="<i4")
@@ -85,6 +85,6 @@ def build_track_host(src_dir: Path, out_dir: Path, state_words: int, extra_flags
     assert cc, "a host C compiler (gcc) is needed"
     exe = out_dir / "track_runner"
     subprocess.run([cc, *HOST_CFLAGS, *(extra_flags or []), f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
-                    str(REPO / "tests" / "c" / "track_runner.c"), "-o", str(exe), *(libs or [])], check=True, capture_output=True,
-                   text=True)
+                    str(REPO / "tests" / "c" / "track_runner.c"), "-o", str(exe), *(libs or [])],
+                   check=True, capture_output=True, text=True)
     return TrackHost(exe, state_words)

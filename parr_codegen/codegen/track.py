@@ -164,7 +164,8 @@ def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: 
                               f"[{v_lo:g}, {v_hi:g}] mm (min h' = {d_min:g}); it cannot be inverted")
     fn = _HInverse(tuple(float(x) for x in act.output_poly), (v_lo, v_hi))
     b = Builder(prefix=f"{branch}_h")
-    yc = b.input("yc", LENGTH_FRAC_BITS, y_lo, y_hi, comment=f"{branch}: needed stroke held to the identified range, mm")
+    yc = b.input("yc", LENGTH_FRAC_BITS, y_lo, y_hi,
+                 comment=f"{branch}: needed stroke held to the identified range, mm")
     b.widen_error(yc, e_y)
     lipschitz = max(abs(1 / d_min - 1), abs(1 / d_max - 1))
     f2 = h2 / d_min**3                                  # |(h^-1)''| = |h''| / h'^3
@@ -289,7 +290,7 @@ def _mm(q: int) -> str:
 
 def track_view(track: TrackDesign) -> dict:
     """Plain dicts for templates/_track.{h,c}.j2: every name, constant and comment computed here."""
-    from parr_codegen.codegen.render import ops_summary, ops_view   # render owns the op -> C mapping
+    from parr_codegen.codegen.render import ops_summary, ops_view  # render owns the op -> C mapping
 
     legs, slot = [], 0
     for i, leg in enumerate(track.legs):

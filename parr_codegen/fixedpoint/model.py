@@ -106,7 +106,6 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
     order, with Python integers (>> is a floor, as the C's helper).
     """
     alpha, beta, gamma = (np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args)
-    n = alpha.shape[0]
     z = list(track_init(track) if state is None else state)
     if track.model == "paper":
         return (*_track_paper(low, alpha, beta, gamma, prior, check), z)
@@ -139,10 +138,11 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
                 # the C's one-sided update, and the clamp it stands for (equal for every state reached from init)
                 new = max(v - p.width_q, z[s]) if rising else min(v + p.width_q, z[s])
                 if check and new != max(v - p.width_q, min(v + p.width_q, z[s])):
-                    raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update differs from the clamp")
+                    raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update is not the clamp")
                 z[s] = new
                 acc += z[s] * p.weight_q
-                if check and not p.state_range[0] * 2.0**low.length_frac <= z[s] <= p.state_range[1] * 2.0**low.length_frac:
+                lo_q, hi_q = (x * 2.0**low.length_frac for x in p.state_range)
+                if check and not lo_q <= z[s] <= hi_q:
                     raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
             out[row, i] = low.l0_q + v + (acc >> leg.shift)
             z[i] = v

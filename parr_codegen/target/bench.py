@@ -15,8 +15,7 @@ import mpmath
 
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
-from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
-from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
+from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths, mp_calibrated_lengths, mp_ik_lengths
 from parr_codegen.kinematics.track_reference import track_commands
 from parr_codegen.target.build import API, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import STATE, CortexM3

@@ -90,7 +90,8 @@ def render(reports: list[VariantReport], meta: BenchMeta) -> str:
         "same quantised inputs. `parr_ik_track` is called along one path on one state from `parr_track_init`: "
         "an isokinetic DO/PL cycle and an IN/EV cycle (+-14 deg at 10 deg/s, 100 Hz ticks), then a combined "
         "random walk with reversals; its errors are against the float64 reference of the calibration's model "
-        "(kinematics/track_reference.py). The float32/float64 rows are the same kinematics emitted by the same generator "
+        "(kinematics/track_reference.py). The float32/float64 rows are the same kinematics emitted by the same "
+        "generator "
         "(`--numeric`), compiled soft-float with newlib's libm.",
         "",
         f"Generator {meta.generator_version}; compiler {meta.compiler}; flags `{meta.cflags}`.",

@@ -13,7 +13,6 @@ import re
 import mpmath
 import numpy as np
 import pytest
-from conftest import build_host
 from track_helpers import actuator_calibration, build_track_host, pose_sequence
 
 from parr_codegen.codegen.generate import generate
@@ -196,13 +195,16 @@ def test_paper_model_dispatches_to_the_single_axis_functions(robot, cal, lowered
     g = rng.integers(*lq["gamma"], 3000)
     zero = np.zeros(3000, dtype=np.int64)
     junk = np.array([INT32_MIN, INT32_MAX, lq["alpha"][1] + 1])
-    cases = [(a, zero, zero), (zero, b, zero), (a, b, g), (zero, zero, zero), (junk, np.zeros(3, np.int64), np.zeros(3, np.int64))]
+    z3 = np.zeros(3, np.int64)
+    cases = [(a, zero, zero), (zero, b, zero), (a, b, g), (zero, zero, zero), (junk, z3, z3)]
     for args in cases:
         status, out, _ = th.run(list(args))
-        m_status, m_out, _ = run_track(track, lowered, list(args), prior=np.tile([0x5A5A5A5A, -0x5A5A5A5A], (len(args[0]), 1)))
+        prior = np.tile([0x5A5A5A5A, -0x5A5A5A5A], (len(args[0]), 1))
+        m_status, m_out, _ = run_track(track, lowered, list(args), prior=prior)
         assert np.array_equal(status, m_status) and np.array_equal(out, m_out)
     s, o, _ = th.run([a, zero, zero])
-    assert np.array_equal(np.c_[s], np.c_[host.call("parr_ik_dopl", [a])[0]]) and np.array_equal(o, host.call("parr_ik_dopl", [a])[1])
+    dopl_s, dopl_o = host.call("parr_ik_dopl", [a])
+    assert np.array_equal(s, dopl_s) and np.array_equal(o, dopl_o)
     s, o, _ = th.run([zero, b, zero])
     assert np.array_equal(o, host.call("parr_ik_inev", [b])[1])
     s, o, _ = th.run([a, b, g])

@@ -92,7 +92,11 @@ def actuator_report(request, emulator: None, tmp_path_factory: pytest.TempPathFa
 
     from parr_codegen.codegen.generate import design, generate
     from parr_codegen.codegen.track import lower_track
-    from parr_codegen.target.bench import bench_variant, reference_lengths, track_reference
+    from parr_codegen.target.bench import (
+        bench_variant,
+        reference_lengths,
+        track_reference,
+    )
     from parr_codegen.target.build import header_constants
     from parr_codegen.target.vectors import Limits, random_points, track_path
 

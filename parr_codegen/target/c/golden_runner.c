@@ -9,6 +9,9 @@
 #include "parr_kinematics.h"
 #include "golden_vectors.h" /* PARR_GOLDEN_N, parr_golden[][4] = {function, a, b, c} */
 
+/* functions 3 (parr_ik_track) and 4 (parr_track_init) act on this one state, in the order of the cases */
+static parr_track_t track;
+
 #ifdef PARR_HOST
 #include <stdio.h>
 static void emit(const char *text)
@@ -65,8 +68,13 @@ int main(void)
             st = parr_ik(c[1], c[2], c[3], len);
         } else if (c[0] == 1) {
             st = parr_ik_dopl(c[1], len);
-        } else {
+        } else if (c[0] == 2) {
             st = parr_ik_inev(c[1], len);
+        } else if (c[0] == 3) {
+            st = parr_ik_track(&track, c[1], c[2], c[3], len);
+        } else {
+            parr_track_init(&track);
+            st = PARR_OK;
         }
         p = put_hex(p, (uint32_t)st);
         *p++ = ' ';
