@@ -28,14 +28,26 @@ VARIANTS = {
         ("l2", 0.35, (0.05, 0.15, 0.0, 0.2, 0.1, 0.15), "below", (2e-6, -1e-4, 1.02, 0.05)),
     ),
 }
+#: what `calibrate --model actuator` identifies on the simulated take-up actuators (seed 0): a rod that barely moves
+#: right after a reversal (gain 0.064; the inverse's gain' is 15.5 and its weights near -14.5), per leg its own grid
+TAKE_UP = (
+    ("l1", 0.0643, (1 / 3, 2 / 3, 1.0), (0.873, 0.0, 0.0262), "below", (8.3e-07, 6.0e-05, 1.0, 0.218)),
+    ("l2", 0.0706, (0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875, 1.0),
+     (0.0, 0.042, 0.822, 0.0, 0.0, 0.0, 0.0089, 0.0186), "below", (-4.8e-07, 1.06e-04, 1.0, 0.1825)),
+)
 STROKE_RANGE = ((-20.0, 25.0), (-22.0, 24.0))   # extending, retracting (mm): narrower than the MAW's strokes
 
 
 def actuator_calibration(cal: Calibration, variant: str) -> Calibration:
-    acts = tuple(ActuatorHysteresis(leg, PIOperator(gain, WIDTHS, weights, home), poly, *STROKE_RANGE)
-                 for leg, gain, weights, home, poly in VARIANTS[variant])
+    """variant: "mild", "backlash" (VARIANTS) or "take-up" (TAKE_UP)."""
+    if variant == "take-up":
+        acts = tuple(ActuatorHysteresis(leg, PIOperator(gain, widths, weights, home), poly, *STROKE_RANGE)
+                     for leg, gain, widths, weights, home, poly in TAKE_UP)
+    else:
+        acts = tuple(ActuatorHysteresis(leg, PIOperator(gain, WIDTHS, weights, home), poly, *STROKE_RANGE)
+                     for leg, gain, weights, home, poly in VARIANTS[variant])
     return dataclasses.replace(cal, actuators=acts, source_name=f"calibration-{variant}.toml",
-                               sha256=f"{variant:0>64}"[:64])
+                               sha256=f"{variant:0>64}"[-64:])
 
 
 def pose_sequence(limits_q: dict[str, tuple[int, int]], n: int, seed: int, span: float = 0.6,

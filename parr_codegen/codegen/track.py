@@ -163,7 +163,10 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     x_max = max(abs(v_range[0]), abs(v_range[1]))
     acc_max = abs(gain_q) * x_max * 2**lf
     e_u = lsb + e_v + abs(c0) * e_v + abs(gain_q * 2.0**-shift - c0) * x_max + FLOAT64_ALLOWANCE * x_max
-    prod_lo, prod_hi = _product_range(gain_q * 2.0**-shift, v_range)
+    # u - v = (C0 + sum w'_j) v + sum w'_j (z_j - v) with |z_j - v| <= r'_j after the update: the terms cancel
+    # (right after a reversal gain' may be 15 and w' -14), so the range of u follows from this form, not term by term
+    slope_q = gain_q
+    spread = 0.0
     plays = []
     for j in keep:
         r, w, z0 = inv.widths[j], inv.weights[j], inv.home_states()[j]
@@ -177,12 +180,13 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         z_max = max(abs(z_range[0]), abs(z_range[1]))
         acc_max += abs(w_q) * z_max * 2**lf
         e_u += abs(w) * e_z + abs(w_q * 2.0**-shift - w) * z_max
-        lo, hi = _product_range(w_q * 2.0**-shift, z_range)
-        prod_lo, prod_hi = prod_lo + lo, prod_hi + hi
+        slope_q += w_q
+        spread += abs(w_q * 2.0**-shift) * rq
         plays.append(TrackPlay(r_q, w_q, z0_q, r, w, z0, z_range, e_z))
     if acc_max >= INT64_SAFE:
         raise GenerationError(f"{branch}: the play dot product may overflow 64 bits")
-    u_range = (v_range[0] + prod_lo - lsb, v_range[1] + prod_hi)
+    lo, hi = _product_range(slope_q * 2.0**-shift, v_range)
+    u_range = (v_range[0] + lo - spread - lsb, v_range[1] + hi + spread)
     l0 = low.l0_q * lsb
     if max(abs(u_range[0]), abs(u_range[1])) * 2**lf > SAFE_MAX or (l0 + u_range[1]) * 2**lf > INT32_MAX \
             or (l0 + u_range[0]) * 2**lf < -INT32_MAX:

@@ -49,7 +49,7 @@ class Setup:
         self.host = build_track_host(folder, tmp, self.track.state_words)
 
 
-@pytest.fixture(scope="module", params=["mild", "backlash"])
+@pytest.fixture(scope="module", params=["mild", "backlash", "take-up"])
 def act(request, robot, cal, lowered, tmp_path_factory):
     return Setup(robot, actuator_calibration(cal, request.param), lowered,
                  tmp_path_factory.mktemp(f"gen_{request.param}"), tmp_path_factory.mktemp(f"host_{request.param}"))

@@ -45,7 +45,7 @@ def _folder(tmp_path_factory, variant):
     return folder, robot, cal
 
 
-@pytest.mark.parametrize("variant", ["committed", "mild", "backlash"])
+@pytest.mark.parametrize("variant", ["committed", "mild", "backlash", "take-up"])
 def test_track_on_qemu_equals_host_and_model(variant: str, qemu: str, host_gcc: str,
                                              tmp_path_factory: pytest.TempPathFactory) -> None:
     folder, robot, cal = _folder(tmp_path_factory, variant)

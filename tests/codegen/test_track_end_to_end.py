@@ -1,0 +1,121 @@
+"""The acceptance figure on the GENERATED C: simulate a bidirectional experiment, calibrate the actuator model,
+generate the firmware, run parr_ik_track on the host along the exercise cycles, and drive the SIMULATED rods (the
+simulator's take-up truth, not the fitted model) with its commands.
+
+Done when, at every 1 ms tick of the isokinetic DO/PL cycle (+-14 deg at 10 deg/s), the IN/EV cycle and a combined
+alpha/beta/gamma path: |rod - needed| <= 0.25 mm, RMS <= 0.05 mm, and at least 4x better than the paper model's
+firmware (parr_ik_track of the paper-model calibration of the same file).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from track_helpers import build_track_host
+
+pytest.importorskip("parr_codegen.calibration.truth", reason="needs `calibrate --model actuator` (the actuator "
+                    "calibration with its bidirectional simulator)")
+
+from typer.testing import CliRunner  # noqa: E402
+
+from parr_codegen.calibration.bidirectional import truth  # noqa: E402
+from parr_codegen.calibration.cycles import PATHS, exercise_paths, needed_strokes  # noqa: E402
+from parr_codegen.calibration.simulate import make_robot  # noqa: E402
+from parr_codegen.cli import app  # noqa: E402
+from parr_codegen.codegen.generate import design, generate  # noqa: E402
+from parr_codegen.codegen.track import lower_track  # noqa: E402
+from parr_codegen.fixedpoint.model import PARR_OUT_OF_RANGE, run_track  # noqa: E402
+from parr_codegen.inputs.calibration import BRANCHES, load_calibration  # noqa: E402
+from parr_codegen.inputs.robot import load_robot  # noqa: E402
+
+SEED, NOISE_MM = 0, 0.03
+MAX_MM, RMS_MM, BETTER = 0.25, 0.05, 4.0
+
+
+def _cli(*args: str | Path) -> None:
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    assert result.exit_code == 0, result.output
+
+
+@pytest.fixture(scope="module")
+def firmware(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple]:
+    """model -> (calibration, track design, host build) for the actuator and the paper fit of one experiment."""
+    d = tmp_path_factory.mktemp("e2e")
+    _cli("simulate", "--protocol", "bidirectional", "--seed", SEED, "--noise-mm", NOISE_MM, "-o", d / "run.csv")
+    robot = load_robot()
+    out = {}
+    for model in ("actuator", "paper"):
+        _cli("calibrate", d / "run.csv", "--model", model, "-o", d / f"{model}.toml")
+        cal = load_calibration(d / f"{model}.toml")
+        assert cal.model == model
+        gen = d / f"gen_{model}"
+        gen.mkdir()
+        low = design(robot, cal)
+        for name, text in generate(robot, cal, lowered=low).items():
+            (gen / name).write_text(text)
+        track = lower_track(cal, low)
+        out[model] = (cal, track, low, build_track_host(gen, gen, track.state_words))
+    return out
+
+
+def _rod_errors(firmware: dict[str, tuple], model: str) -> dict[tuple[str, str], np.ndarray]:
+    """(path, leg) -> reached - needed (mm) at every tick, the C's commands driving the simulated actuators."""
+    sim = make_robot(load_robot(), SEED, NOISE_MM)
+    units = truth(sim)
+    cal, track, low, host = firmware[model]
+    out = {}
+    for path in exercise_paths():
+        q = np.round(path.poses * 2**low.angle_frac).astype(np.int64)
+        args = [q[:, 0], q[:, 1], q[:, 2]]
+        status, lens, _ = host.run(args)          # one sequence from parr_track_init, as the firmware runs it
+        assert not np.any(status == PARR_OUT_OF_RANGE)
+        m_status, m_lens, _ = run_track(track, low, args)
+        assert np.array_equal(status, m_status) and np.array_equal(lens, m_lens), "C and model differ"
+        stroke = (lens - low.l0_q) * 2.0**-low.length_frac
+        need = needed_strokes(sim.true, path)
+        for i, leg in enumerate(BRANCHES):
+            out[(path.name, leg)] = units[i].reached(stroke[:, i]) - need[:, i]
+    return out
+
+
+@pytest.fixture(scope="module")
+def errors(firmware: dict[str, tuple]) -> dict[str, dict[tuple[str, str], np.ndarray]]:
+    return {model: _rod_errors(firmware, model) for model in ("actuator", "paper")}
+
+
+def test_the_generated_actuator_firmware_brings_the_rods_within_025_mm_every_tick(errors) -> None:
+    lines = []
+    for path in PATHS:
+        for leg in BRANCHES:
+            act, paper = errors["actuator"][(path, leg)], errors["paper"][(path, leg)]
+            rms, rms_p = float(np.sqrt(np.mean(act**2))), float(np.sqrt(np.mean(paper**2)))
+            lines.append(f"{path:<9} {leg}: actuator max {np.abs(act).max():.4f} rms {rms:.4f} mm | paper max "
+                         f"{np.abs(paper).max():.4f} rms {rms_p:.4f} mm | {rms_p / rms:.1f}x, {act.size} ticks")
+            assert np.abs(act).max() <= MAX_MM and rms <= RMS_MM, lines[-1]
+    print("\n".join(lines))
+
+
+def test_the_actuator_firmware_is_at_least_4x_better_than_the_paper_firmware(errors) -> None:
+    for path in PATHS:
+        for leg in BRANCHES:
+            act, paper = errors["actuator"][(path, leg)], errors["paper"][(path, leg)]
+            assert np.sqrt(np.mean(paper**2)) >= BETTER * np.sqrt(np.mean(act**2)), (path, leg)
+            assert np.abs(paper).max() >= BETTER * np.abs(act).max(), (path, leg)
+
+
+def test_the_c_commands_equal_the_float_model_within_the_bound(firmware) -> None:
+    """The firmware commands what ActuatorHysteresis.commands does (the calibration's float reference)."""
+    from parr_codegen.calibration.cycles import commanded_strokes
+
+    cal, track, low, host = firmware["actuator"]
+    robot = load_robot()
+    for path in exercise_paths():
+        q = np.round(path.poses * 2**low.angle_frac).astype(np.int64)
+        _, lens, _ = host.run([q[:, 0], q[:, 1], q[:, 2]])
+        stroke = (lens - low.l0_q) * 2.0**-low.length_frac
+        quantised = type(path)(path.name, q * 2.0**-low.angle_frac, path.single_axis)
+        ref = commanded_strokes(cal, robot, quantised, "actuator")
+        # l0 is rounded in the C's stroke: one LSB more than the bound of whole lengths
+        assert np.abs(stroke - ref).max() * 1e6 <= track.bound_nm + 1, path.name
