@@ -20,10 +20,9 @@ from parr_codegen.kinematics.track_reference import track_commands
 from parr_codegen.target.build import API, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
-from parr_codegen.target.vectors import Limits, random_points, track_path
+from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_path
 
 VARIANTS = ("fixed", "float32", "float64")
-N_POINTS = 1000
 STATUS_OK = 0
 #: mean executed instructions per call, over calls inside the calibration domain (issue 4)
 TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}

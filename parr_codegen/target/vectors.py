@@ -16,6 +16,8 @@ FUNCTIONS = ("parr_ik", "parr_ik_dopl", "parr_ik_inev", "parr_ik_track", "parr_t
 CYCLE_AMPLITUDE_DEG, CYCLE_SPEED_DEG_S, TICK_HZ = 14.0, 10.0, 100.0
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 SEED = 20200417
+#: random MAW points per function in the bench
+N_POINTS = 1000
 
 
 @dataclass(frozen=True)
