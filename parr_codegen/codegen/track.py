@@ -188,9 +188,13 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     lo, hi = _product_range(slope_q * 2.0**-shift, v_range)
     u_range = (v_range[0] + lo - spread - lsb, v_range[1] + hi + spread)
     l0 = low.l0_q * lsb
-    if max(abs(u_range[0]), abs(u_range[1])) * 2**lf > SAFE_MAX or (l0 + u_range[1]) * 2**lf > INT32_MAX \
-            or (l0 + u_range[0]) * 2**lf < -INT32_MAX:
-        raise GenerationError(f"{branch}: the command range {u_range} mm does not fit the length format")
+    r_max = max((p.width_q * lsb for p in plays), default=0.0)
+    # every int32 the C forms: v -/+ r', PARR_L0 + v, u, PARR_L0 + u
+    sums = (x_max + r_max, max(abs(l0 + v_range[0]), abs(l0 + v_range[1])),
+            max(abs(u_range[0]), abs(u_range[1])), max(abs(l0 + u_range[0]), abs(l0 + u_range[1])))
+    if max(sums) * 2**lf > SAFE_MAX:
+        raise GenerationError(f"{branch}: the command range {u_range} mm (or v -/+ r') does not fit the "
+                              "length format")
     bound = e_u + e_l0
     return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, inv.gain, shift,
                     v_home_q, tuple(plays), v_range, e_v, u_range, bound)

@@ -135,6 +135,8 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
                 lo_q, hi_q = (x * 2.0**low.length_frac for x in p.state_range)
                 if check and not lo_q <= z[s] <= hi_q:
                     raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
+            if check and abs(acc) >= 2**62:
+                raise RangeProofViolation(f"parr_ik_track {leg.branch}: the dot product left its proven range")
             out[row, i] = low.l0_q + v + (acc >> leg.shift)
             z[i] = v
         slot0 += len(leg.plays)
