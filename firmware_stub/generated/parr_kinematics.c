@@ -406,6 +406,9 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
 }
 
 /* ---- parr_ik_track ------------------------------------------------------------------------------------ */
+/* PARR_TRACK_STATE_BYTES is sizeof(parr_track_t): a compile-time check (an array of size -1 otherwise) */
+typedef char parr_track_size_check[(sizeof(parr_track_t) == (unsigned)PARR_TRACK_STATE_BYTES) ? 1 : -1];
+
 void parr_track_init(parr_track_t *t)
 {
     t->unused = 0; /* a paper-model calibration has no actuator state */
