@@ -148,7 +148,7 @@ def calibration_context(cal: Calibration) -> dict[str, Any]:
     return {"description": cal.description, "source": {k: v for k, v in cal.source.items() if isinstance(v, str)},
             "polynomials": [_poly_row(p) for p in cal.polynomials], "stats_tables": tables,
             "steps": [{"key": k, "cell": cell(v, 4)} for k, v in sorted(steps.items())],
-            "statistics_doc": cal.source.get("statistics", "")}
+            "statistics_doc": cal.source.get("statistics", ""), "actuators": []}
 
 
 def validated_files(cal: Calibration, data: Measurements) -> list[dict[str, str]]:
@@ -175,12 +175,22 @@ def validation_context(results: Sequence[BranchValidation]) -> dict[str, Any]:
     return {"tables": tables, "summary": summary}
 
 
+def _directions(rows: Sequence[Any]) -> dict[str, Any]:
+    """The per-direction table: one row per leg, direction and kind of pose, mean and max |err| per model."""
+    models = list(rows[0].mean_abs_mm) if rows else []
+    return {"models": models, "rows": [{"label": f"{r.leg} {r.direction} {r.poses}", "rows": r.rows,
+                                        "cells": [c for m in models for c in (cell(r.mean_abs_mm[m], 4),
+                                                                             cell(r.max_abs_mm[m], 4))]}
+                                       for r in rows]}
+
+
 def render_html(context: dict[str, Any]) -> str:
     return templating.environment(autoescape=True).get_template("report/index.html.j2").render(**context)
 
 
-def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dict[str, str | bytes]:
-    """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration."""
+def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = ()) -> dict[str, str | bytes]:
+    """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration;
+    with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table."""
     files: dict[str, str | bytes] = {}
     figures = []
     for name, axis, branches in (("error_alpha.png", "alpha", BRANCHES), ("error_beta_l1.png", "beta", ("l1",)),
@@ -191,15 +201,23 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit]) -> dic
         name = _fit_name(fit.motion, fit.branches)
         files[name] = _fit_figure(fit, cal.get(fit.motion, fit.branches[0]))
         figures.append({"file": name, "caption": f"candidate fits, {fit.label}"})
-    ctx = {"title": "parr-codegen calibration report", "calibration": calibration_context(cal),
+    context = calibration_context(cal)
+    if legs:
+        from parr_codegen.calibration.report_actuator import actuator_figures, actuator_rows
+        extra, more = actuator_figures(cal, legs)
+        files |= extra
+        figures += more
+        context["actuators"] = actuator_rows(cal)
+    ctx = {"title": "parr-codegen calibration report", "calibration": context,
            "calibration_figures": figures, "validation": None, "validation_figures": []}
     files["index.html"] = render_html(ctx)
     return files
 
 
-def build_validation_report(cal: Calibration, results: Sequence[BranchValidation],
-                            data: Measurements) -> dict[str, str | bytes]:
-    """Figs. 14-18 and the Table 8 of every motion and branch of `data`, with the calibration's own tables."""
+def build_validation_report(cal: Calibration, results: Sequence[BranchValidation], data: Measurements,
+                            directions: Sequence[Any] = ()) -> dict[str, str | bytes]:
+    """Figs. 14-18 and the Table 8 of every motion and branch of `data`, with the calibration's own tables; with
+    `directions` (validate_directions.DirectionSummary) also both models per leg and direction of travel."""
     files: dict[str, str | bytes] = {}
     figures = []
     for motion in dict.fromkeys(r.motion for r in results):
@@ -209,7 +227,8 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
     files["validation_mean.png"] = _mean_figure(results)
     figures.append({"file": "validation_mean.png", "caption": "mean |error| before and after calibration"})
     ctx = {"title": "parr-codegen validation report", "calibration": calibration_context(cal),
-           "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data)},
+           "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data),
+                                                                                  "directions": _directions(directions)},
            "validation_figures": figures}
     files["index.html"] = render_html(ctx)
     return files
