@@ -128,10 +128,6 @@ def _constant_shift(values: list[float]) -> int:
 
 def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     branch = act.leg
-    if act.take_up_smoothing_mm > 0:
-        raise GenerationError(f"{branch}: take_up_smoothing_mm = {act.take_up_smoothing_mm:g} is not supported: "
-                              "parr_ik_track inverts the actuator model exactly (the command steps across the "
-                              "slack at a reversal); set it to 0")
     lf = LENGTH_FRAC_BITS
     lsb = 2.0**-lf
     e_l0 = abs(low.l0_q * lsb - low.l0)
@@ -213,6 +209,12 @@ def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
     if not cal.actuators:
         bound = max(low.function(n).bound for n in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
         return TrackDesign("paper", (), bound)
+    for i, a in enumerate(cal.actuators):
+        if a.take_up_smoothing_mm > 0:
+            raise cal.origin.error(f"actuator[{i}].take_up_smoothing_mm",
+                                   f"{a.take_up_smoothing_mm:g} mm of take-up smoothing is not supported by "
+                                   "parr_ik_track, which inverts the actuator model exactly (the command steps across "
+                                   "the slack at a reversal): set it to 0 or leave it out")
     by_leg = {a.leg: a for a in cal.actuators}
     if sorted(by_leg) != sorted(BRANCHES) or len(cal.actuators) != len(BRANCHES):
         raise GenerationError(f"{cal.source_name}: the actuator model needs exactly one actuator per leg "

@@ -17,7 +17,7 @@ from track_helpers import actuator_calibration, build_track_host, pose_sequence
 
 from parr_codegen.codegen.generate import generate
 from parr_codegen.codegen.track import MAX_PLAYS, lower_track
-from parr_codegen.errors import GenerationError
+from parr_codegen.errors import GenerationError, InputError
 from parr_codegen.fixedpoint.model import (
     PARR_OK,
     PARR_OUT_OF_RANGE,
@@ -219,7 +219,7 @@ def test_take_up_smoothing_is_refused(robot, cal, lowered):
     acal = actuator_calibration(cal, "mild")
     smooth = dataclasses.replace(acal, actuators=(dataclasses.replace(acal.actuators[0], take_up_smoothing_mm=0.2),
                                                   acal.actuators[1]))
-    with pytest.raises(GenerationError, match="take_up_smoothing_mm"):
+    with pytest.raises(InputError, match="take_up_smoothing_mm"):
         lower_track(smooth, lowered)
 
 

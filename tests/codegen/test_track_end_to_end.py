@@ -15,20 +15,17 @@ import numpy as np
 import pytest
 from track_helpers import build_track_host
 
-pytest.importorskip("parr_codegen.calibration.truth", reason="needs `calibrate --model actuator` (the actuator "
-                    "calibration with its bidirectional simulator)")
+from typer.testing import CliRunner
 
-from typer.testing import CliRunner  # noqa: E402
-
-from parr_codegen.calibration.bidirectional import truth  # noqa: E402
-from parr_codegen.calibration.cycles import PATHS, exercise_paths, needed_strokes  # noqa: E402
-from parr_codegen.calibration.simulate import make_robot  # noqa: E402
-from parr_codegen.cli import app  # noqa: E402
-from parr_codegen.codegen.generate import design, generate  # noqa: E402
-from parr_codegen.codegen.track import lower_track  # noqa: E402
-from parr_codegen.fixedpoint.model import PARR_OUT_OF_RANGE, run_track  # noqa: E402
-from parr_codegen.inputs.calibration import BRANCHES, load_calibration  # noqa: E402
-from parr_codegen.inputs.robot import load_robot  # noqa: E402
+from parr_codegen.calibration.bidirectional import truth
+from parr_codegen.calibration.cycles import PATHS, commanded_strokes, exercise_paths, needed_strokes
+from parr_codegen.calibration.simulate import make_robot
+from parr_codegen.cli import app
+from parr_codegen.codegen.generate import design, generate
+from parr_codegen.codegen.track import lower_track
+from parr_codegen.fixedpoint.model import PARR_OUT_OF_RANGE, run_track
+from parr_codegen.inputs.calibration import BRANCHES, load_calibration
+from parr_codegen.inputs.robot import load_robot
 
 SEED, NOISE_MM = 0, 0.03
 MAX_MM, RMS_MM, BETTER = 0.25, 0.05, 4.0
@@ -40,14 +37,22 @@ def _cli(*args: str | Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def firmware(tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple]:
-    """model -> (calibration, track design, host build) for the actuator and the paper fit of one experiment."""
+def experiment(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder with run.csv (the simulated bidirectional experiment) and its actuator.toml and paper.toml."""
     d = tmp_path_factory.mktemp("e2e")
     _cli("simulate", "--protocol", "bidirectional", "--seed", SEED, "--noise-mm", NOISE_MM, "-o", d / "run.csv")
+    for model in ("actuator", "paper"):
+        _cli("calibrate", d / "run.csv", "--model", model, "-o", d / f"{model}.toml")
+    return d
+
+
+@pytest.fixture(scope="module")
+def firmware(experiment: Path) -> dict[str, tuple]:
+    """model -> (calibration, track design, host build) for the actuator and the paper fit of one experiment."""
+    d = experiment
     robot = load_robot()
     out = {}
     for model in ("actuator", "paper"):
-        _cli("calibrate", d / "run.csv", "--model", model, "-o", d / f"{model}.toml")
         cal = load_calibration(d / f"{model}.toml")
         assert cal.model == model
         gen = d / f"gen_{model}"
@@ -107,8 +112,6 @@ def test_the_actuator_firmware_is_at_least_4x_better_than_the_paper_firmware(err
 
 def test_the_c_commands_equal_the_float_model_within_the_bound(firmware) -> None:
     """The firmware commands what ActuatorHysteresis.commands does (the calibration's float reference)."""
-    from parr_codegen.calibration.cycles import commanded_strokes
-
     cal, track, low, host = firmware["actuator"]
     robot = load_robot()
     for path in exercise_paths():
@@ -119,3 +122,18 @@ def test_the_c_commands_equal_the_float_model_within_the_bound(firmware) -> None
         ref = commanded_strokes(cal, robot, quantised, "actuator")
         # l0 is rounded in the C's stroke: one LSB more than the bound of whole lengths
         assert np.abs(stroke - ref).max() * 1e6 <= track.bound_nm + 1, path.name
+
+
+def test_generate_refuses_take_up_smoothing_naming_file_line_and_field(experiment: Path, tmp_path: Path) -> None:
+    text = (experiment / "actuator.toml").read_text()
+    lines = text.splitlines()
+    k = [i for i, line in enumerate(lines) if line.startswith("take_up_smoothing_mm =")][1]   # l2's
+    lines[k] = "take_up_smoothing_mm = 0.2"
+    bad = tmp_path / "smooth.toml"
+    bad.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "gen"
+    result = CliRunner().invoke(app, ["generate", "--calibration", str(bad), "--out", str(out)])
+    assert result.exit_code == 2, result.output
+    assert f"smooth.toml:{k + 1}: field 'actuator[2].take_up_smoothing_mm'" in result.output, result.output
+    assert "not supported by parr_ik_track" in result.output
+    assert not out.exists()
