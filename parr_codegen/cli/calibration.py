@@ -36,8 +36,8 @@ from parr_codegen.calibration.simulate import (
     recovery_text,
     to_csv,
 )
-from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
-from parr_codegen.cli.options import RobotOpt
+from parr_codegen.cli.errors import add_command, write_files
+from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt
 from parr_codegen.errors import InputError, ParrError
 from parr_codegen.inputs.calibration import (
     DEFAULT_CALIBRATION,
@@ -51,7 +51,6 @@ from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 PROTOCOLS = ("paper", "bidirectional")
 
-ReportOpt = Annotated[Path | None, typer.Option("--report", help="write PNG plots and index.html to this folder")]
 
 
 def _bad_option(message: str, option: str) -> None:
@@ -153,17 +152,16 @@ def calibrate_command(
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
     if model not in MODELS:
-        or_exit_2("calibrate", lambda: _bad_option(f"--model must be one of {', '.join(MODELS)}, got {model!r}",
-                                                   "--model"))
-    opts = or_exit_2("calibrate", lambda: _options(min_order, max_order, select, fallback, var_max, std_max, r2_min))
-    rob = or_exit_2("calibrate", lambda: load_robot(robot))
-    meas = or_exit_2("calibrate", lambda: read_measurements(measurements, rob))
-    fitted = or_exit_2("calibrate", lambda: _calibrate(meas, rob, opts, model))
+        _bad_option(f"--model must be one of {', '.join(MODELS)}, got {model!r}", "--model")
+    opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
+    rob = load_robot(robot)
+    meas = read_measurements(measurements, rob)
+    fitted = _calibrate(meas, rob, opts, model)
     result = fitted.result
     for message in fitted.notes + result.warnings:   # before anything else can fail: they may explain the failure
         typer.echo(message, err=True)
     text = calibration_to_toml(result.calibration, header_comment(meas))
-    cal = or_exit_2("calibrate", lambda: _reload(text, output, rob))
+    cal = _reload(text, output, rob)
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.report import build_calibration_report
@@ -172,21 +170,21 @@ def calibrate_command(
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}
-    write_or_exit_2("calibrate", outputs)
+    write_files(outputs)
     typer.echo(f"wrote {output}" + (f" and the report in {report}/" if report is not None else ""))
 
 
 def validate_command(
     validation: Annotated[Path, typer.Argument(help="validation CSV (same columns as the measurements)")],
-    calibration: Annotated[Path, typer.Option("--calibration", help="calibration file (TOML)")] = DEFAULT_CALIBRATION,
+    calibration: CalOpt = DEFAULT_CALIBRATION,
     robot: RobotOpt = DEFAULT_ROBOT,
     report: ReportOpt = None,
 ) -> None:
     """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
     from parr_codegen.calibration.validate import rows_text, summary_text, validate
-    rob = or_exit_2("validate", lambda: load_robot(robot))
-    cal = or_exit_2("validate", lambda: load_calibration(calibration, rob))
-    meas = or_exit_2("validate", lambda: read_measurements(validation, rob))
+    rob = load_robot(robot)
+    cal = load_calibration(calibration, rob)
+    meas = read_measurements(validation, rob)
     for warning in meas.warnings:
         typer.echo(warning, err=True)
     from parr_codegen.calibration.validate_directions import by_direction, direction_text
@@ -204,7 +202,7 @@ def validate_command(
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "
                    "was held at the domain edge there", err=True)
     if report is not None:
-        write_or_exit_2("validate", {report / name: content for name, content in sorted(files.items())})
+        write_files({report / name: content for name, content in sorted(files.items())})
         typer.echo(f"wrote the report in {report}/")
 
 
@@ -242,30 +240,30 @@ def simulate_command(
     bidir = protocol == "bidirectional"
     noise = noise_mm if noise_mm is not None else (bidirectional.DEFAULT_NOISE_MM if bidir else DEFAULT_NOISE_MM)
     npass = passes if passes is not None else (bidirectional.DEFAULT_PASSES if bidir else DEFAULT_PASSES)
-    or_exit_2("simulate", lambda: _check_simulate_options(seed, noise, npass, run, protocol))
-    rob = or_exit_2("simulate", lambda: load_robot(robot))
+    _check_simulate_options(seed, noise, npass, run, protocol)
+    rob = load_robot(robot)
     sim = make_robot(rob, seed, noise)
     if compare is not None:
         from parr_codegen.calibration.compare import cycle_errors, cycle_text
-        cal = or_exit_2("simulate", lambda: load_calibration(compare, rob))
+        cal = load_calibration(compare, rob)
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)) + "\n")
-        sys.stdout.write(cycle_text(sim, or_exit_2("simulate", lambda: cycle_errors(sim, cal))))
+        sys.stdout.write(cycle_text(sim, cycle_errors(sim, cal)))
         if output is None:
             return
     if bidir:
-        text = or_exit_2("simulate", lambda: bidirectional.to_csv_bidirectional(
-            sim, bidirectional.measure_bidirectional(sim, npass, run), npass, run))
+        text = bidirectional.to_csv_bidirectional(sim, bidirectional.measure_bidirectional(sim, npass, run), npass,
+                                                  run)
     else:
-        text = or_exit_2("simulate", lambda: to_csv(sim, measure(sim, npass, run), npass, run))
+        text = to_csv(sim, measure(sim, npass, run), npass, run)
     if output is None:
         sys.stdout.write(text)
     else:
-        write_or_exit_2("simulate", {output: text})
+        write_files({output: text})
         typer.echo(f"wrote {output}", err=True)
 
 
 def register(app: typer.Typer) -> None:
     """Add `calibrate`, `validate` and `simulate` to the parr-codegen command line (called from cli.py)."""
-    app.command("calibrate")(calibrate_command)
-    app.command("validate")(validate_command)
-    app.command("simulate")(simulate_command)
+    add_command(app, "calibrate", calibrate_command)
+    add_command(app, "validate", validate_command)
+    add_command(app, "simulate", simulate_command)

@@ -1,65 +1,101 @@
 """The float32/float64 backends: the same API and kinematics in plain floating-point C with <math.h>.
 
 They are the baseline a user would otherwise write (or use on a controller with an FPU): the bench compares
-their instruction counts and accuracy with the fixed-point backend. Expressions come from the same SymPy
-derivation; the printer only formats them.
+their instruction counts and accuracy with the fixed-point backend. Expressions come from the design's exact
+kinematics (the same SymPy derivation); the printer only formats them, every literal in the backend's type.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
 
-from parr_codegen.fixedpoint.design import Lowered
-from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration
-from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested
-
-NUMERIC = {
-    "float64": {"real": "double", "sin": "sin", "cos": "cos", "sqrt": "sqrt", "floor": "floor", "suffix": ""},
-    "float32": {"real": "float", "sin": "sinf", "cos": "cosf", "sqrt": "sqrtf", "floor": "floorf", "suffix": "F"},
-}
+from parr_codegen.api import Family, limit_macro
+from parr_codegen.codegen.backend import Backend
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered
+from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES
+from parr_codegen.kinematics.symbolic import TRIG
 
 
-def _printer(numeric: str) -> C99CodePrinter:
-    return C99CodePrinter({"type_aliases": {real: float32}} if numeric == "float32" else {})
+def _range_check(checks: list[tuple[str, str, str]], indent: str = "    ", width: int = 120) -> str:
+    """`if (a < MIN || a > MAX || ...) {` for every angle argument, wrapped greedily at `width` columns."""
+    terms = [f"{a} < {lo} || {a} > {hi}" for a, lo, hi in checks]
+    lines = [f"{indent}if ({terms[0]}"]
+    for t in terms[1:]:
+        if len(lines[-1]) + len(f" || {t}") + len(") {") > width:
+            lines[-1] += " ||"
+            lines.append(f"{indent}    {t}")
+        else:
+            lines[-1] += f" || {t}"
+    return "\n".join(lines) + ") {"
 
 
-def _lit(x: float, numeric: str) -> str:
-    return f"{x!r}{NUMERIC[numeric]['suffix']}"
+class FloatBackend(Backend):
+    """One floating-point type: its C type, its <math.h> functions, its literal suffix."""
 
+    source_template = "float_kinematics.c.j2"
 
-def _horner_c(coeffs: tuple[float, ...], var: str, numeric: str) -> str:
-    expr = _lit(coeffs[0], numeric)
-    for c in coeffs[1:]:
-        expr = f"({expr}) * {var} + {_lit(c, numeric)}"
-    return expr
+    def __init__(self, name: str, real_type: str, suffix: str, math_suffix: str):
+        self.name = name
+        self.real = real_type
+        self.suffix = suffix                 # of a literal: "F" for float
+        self.math = {f: f + math_suffix for f in ("sin", "cos", "sqrt", "floor")}
+        self._families: dict[Family, Callable[[FunctionIR, Lowered], dict[str, Any]]] = {
+            Family.IK: self._ik_view, Family.SINGLE_AXIS: self._single_axis_view}
 
+    @property
+    def families(self) -> frozenset[Family]:
+        """The API families this backend can print."""
+        return frozenset(self._families)
 
-def view(cal: Calibration, deriv: Derivation, low: Lowered, numeric: str) -> dict[str, Any]:
-    pr = _printer(numeric)
-    single = {}
-    for axis, (pos, neg) in AXIS_MOTIONS.items():
-        l_sq = deriv.single_axis_l_sq(axis)
+    def printer(self) -> C99CodePrinter:
+        return C99CodePrinter({"type_aliases": {real: float32}} if self.real == "float" else {})
+
+    def lit(self, x: float) -> str:
+        return f"{x!r}{self.suffix}"
+
+    def horner(self, coeffs: tuple[float, ...], var: str) -> str:
+        expr = self.lit(coeffs[0])
+        for c in coeffs[1:]:
+            expr = f"({expr}) * {var} + {self.lit(c)}"
+        return expr
+
+    def view(self, low: Lowered) -> dict[str, Any]:
+        return {"real": self.real, **self.math, "suffix": self.suffix,
+                "deg_to_rad": self.lit(math.pi / 180 * 2.0**-low.angle_frac),
+                "lsb_deg": self.lit(2.0**-low.angle_frac),
+                "length_scale": self.lit(2.0**low.length_frac),
+                "half": self.lit(0.5)}
+
+    def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        entry = fn.api
+        v = self._families[entry.family](fn, low)
+        v["range_check"] = _range_check([(a, limit_macro(a, "MIN"), limit_macro(a, "MAX")) for a in entry.angles])
+        v["family"] = entry.family.value
+        return v
+
+    def _ik_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        pr = self.printer()
+        return {"even": pr.doprint(low.exact.even), "odd": pr.doprint(low.exact.odd),
+                "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in fn.args]}
+
+    def _single_axis_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+        pr, axis, exact = self.printer(), fn.api.axis, low.exact
         pieces = []
-        for motion in (pos, neg):
-            lo, hi = cal.get(motion, "l1").domain_deg
+        for motion in AXIS_MOTIONS[axis]:
+            corr = [exact.correction(motion, b) for b in BRANCHES]
             pieces.append({
-                "motion": motion, "lo": _lit(lo, numeric), "hi": _lit(hi, numeric),
-                "dl": [_horner_c(cal.get(motion, b).coefficients, "th", numeric) for b in BRANCHES],
-                "equations": "/".join(sorted({cal.get(motion, b).equation for b in BRANCHES if cal.get(motion, b).equation})),
+                "motion": motion, "lo": self.lit(corr[0].lo_deg), "hi": self.lit(corr[0].hi_deg),
+                "dl": [self.horner(c.coefficients, "th") for c in corr],
+                "equations": "/".join(sorted({c.equation for c in corr if c.equation})),
             })
-        single[axis] = {"s": TRIG[axis][0].name, "c": TRIG[axis][1].name,
-                        "l_sq": [pr.doprint(e) for e in l_sq], "pos": pieces[0], "neg": pieces[1]}
-    return {
-        **NUMERIC[numeric],
-        "deg_to_rad": _lit(math.pi / 180 * 2.0**-low.angle_frac, numeric),
-        "lsb_deg": _lit(2.0**-low.angle_frac, numeric),
-        "length_scale": _lit(2.0**low.length_frac, numeric),
-        "half": _lit(0.5, numeric),
-        "even": pr.doprint(nested(deriv.even)), "odd": pr.doprint(nested(deriv.odd)),
-        "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in ("alpha", "beta", "gamma")],
-        "dopl": single["alpha"], "inev": single["beta"],
-    }
+        return {"arg": axis, "s": TRIG[axis][0].name, "c": TRIG[axis][1].name,
+                "l_sq": [pr.doprint(e) for e in exact.single_axis_l_sq[axis]], "pos": pieces[0], "neg": pieces[1]}
+
+
+FLOAT32 = FloatBackend("float32", "float", "F", "f")
+FLOAT64 = FloatBackend("float64", "double", "", "")

@@ -28,7 +28,6 @@ import mpmath
 import numpy as np
 
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis
-from parr_codegen.codegen.lowering import LENGTH_FRAC_BITS
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import FLOAT64_ALLOWANCE, second_derivative_bound
 from parr_codegen.fixedpoint.design import KernelInfo, Lowered
@@ -40,6 +39,7 @@ from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg, TrackPla
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 
 H_INV_TARGET = 2e-5           # mm: approximation target of the h^-1 kernel
+LENGTH_FRAC_BITS = 20         # the API's length format (lowering.LENGTH_FRAC_BITS; checked in lower_track)
 MAX_PLAYS = 14                # in all: 14 plays + 2 previous v = 16 words = 64 B, the state budget
 MAX_SHIFT = 32                # floor(acc / 2^s) with s <= 32 is the high word (or a 64-bit shift) on the M3
 INT64_SAFE = 2**62            # the accumulator's proven magnitude stays below this
@@ -205,6 +205,8 @@ def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:
 
 def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
     """parr_ik_track's design for this calibration (paper model: no state, the single-axis functions' bounds)."""
+    if low.length_frac != LENGTH_FRAC_BITS:
+        raise GenerationError(f"parr_ik_track is written for Q{LENGTH_FRAC_BITS} lengths, not Q{low.length_frac}")
     ik_bound = low.function("parr_ik").bound
     if not cal.actuators:
         bound = max(low.function(n).bound for n in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
@@ -229,42 +231,3 @@ def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
                               f"parr_ik_track holds at most {MAX_PLAYS} (a {4 * (MAX_PLAYS + 2)}-byte state, "
                               "about 9 Cortex-M3 instructions each per call)")
     return TrackDesign("actuator", legs, max(leg.bound for leg in legs))
-
-
-# ---------------------------------------------------------------- the templates' view
-
-def _c_int(v: int) -> str:
-    return f"INT32_C({v})" if v >= -(2**31) + 1 else "INT32_MIN"
-
-
-def _mm(q: int) -> str:
-    return f"{q * 2.0**-LENGTH_FRAC_BITS:.6f} mm"
-
-
-def track_view(track: TrackDesign) -> dict:
-    """Plain dicts for templates/_track.{h,c}.j2: every name, constant and comment computed here."""
-    from parr_codegen.codegen.render import ops_summary, ops_view  # render owns the op -> C mapping
-
-    legs, slot = [], 0
-    for i, leg in enumerate(track.legs):
-        plays = []
-        for p in leg.plays:
-            plays.append({"slot": slot, "width": _c_int(p.width_q), "weight": _c_int(p.weight_q),
-                          "home": _c_int(p.home_q),
-                          "comment": f"r' = {p.width:.6g} mm, w' = {p.weight:.9g} (Q{leg.shift}), "
-                                     f"state in [{p.state_range[0]:.4g}, {p.state_range[1]:.4g}] mm, "
-                                     f"|state - exact| <= {p.error * 1e6:.3g} nm along any sequence"})
-            slot += 1
-        kern = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g} mm" for k in leg.kernels)
-        legs.append({
-            "index": i, "branch": leg.branch, "y_lo": _c_int(leg.y_lo_q), "y_hi": _c_int(leg.y_hi_q),
-            "y_lo_mm": _mm(leg.y_lo_q), "y_hi_mm": _mm(leg.y_hi_q),
-            "yc": leg.kernel_input or "yc", "c": leg.kernel_output,
-            "kernel_title": kern or "h is the identity: v = y",
-            "ops": ops_view(leg.kernel_ops), "ops_summary": ops_summary(leg.kernel_ops),
-            "gain": _c_int(leg.gain_q), "gain_mm": f"{leg.gain:.9g}", "shift": leg.shift, "plays": plays,
-            "v_home": _c_int(leg.v_home_q), "v_home_mm": _mm(leg.v_home_q),
-            "v_error_nm": f"{leg.v_error * 1e6:.3g}", "bound_nm": math.ceil(leg.bound * 1e6),
-        })
-    return {"model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
-            "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm}

@@ -11,18 +11,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from parr_codegen.fixedpoint.design import (
-    STATUS_OK,
-    STATUS_OUTSIDE,
-    FunctionIR,
-    Lowered,
-)
+from parr_codegen.api import Status
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 from parr_codegen.fixedpoint.track_design import TrackDesign
-
-STATUS_CODES = {STATUS_OK: 0, "PARR_OUT_OF_RANGE": 1, STATUS_OUTSIDE: 2}
-PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = 0, 1, 2
 
 
 class RangeProofViolation(AssertionError):
@@ -55,12 +48,12 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         check: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """Evaluate one API function on arrays of raw int32 arguments.
 
-    Returns (status, len) with len of shape (n, 2); where the status is PARR_OUT_OF_RANGE, len keeps `prior`
+    Returns (status, len) with len of shape (n, 2); where the status is Status.OUT_OF_RANGE, len keeps `prior`
     (the C leaves the caller's array untouched).
     """
     arrs = [np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args]
     n = arrs[0].shape[0]
-    status = np.full(n, PARR_OUT_OF_RANGE, dtype=np.int64)
+    status = np.full(n, Status.OUT_OF_RANGE, dtype=np.int64)
     out = np.zeros((n, 2), dtype=np.int64) if prior is None else np.array(prior, dtype=np.int64).reshape(n, 2)
     ok = np.ones(n, dtype=bool)
     for axis, a in zip(fn.args, arrs):
@@ -74,7 +67,7 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         env = eval_ops(piece.ops, {ax: a[mask] for ax, a in zip(fn.args, arrs)}, check)
         out[mask, 0] = env[piece.outputs[0]]
         out[mask, 1] = env[piece.outputs[1]]
-        status[mask] = STATUS_CODES[piece.status]
+        status[mask] = piece.status
     return status, out
 
 
@@ -92,7 +85,7 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
               prior: np.ndarray | None = None, check: bool = True) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """parr_ik_track over one sequence of calls on one state (from parr_track_init unless given).
 
-    Returns (status, len, final state); where the status is PARR_OUT_OF_RANGE, len keeps `prior` and the state
+    Returns (status, len, final state); where the status is Status.OUT_OF_RANGE, len keeps `prior` and the state
     is not touched, as in the C. The stateless parts (parr_ik, the h^-1 kernels) run vectorised; the plays in
     order, with Python integers (>> is a floor, as the C's helper).
     """
@@ -101,14 +94,14 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
     if track.model == "paper":
         return (*_track_paper(low, alpha, beta, gamma, prior, check), z)
     status, out = run(low.function("parr_ik"), low, [alpha, beta, gamma], prior, check)
-    ok = status == PARR_OK
+    ok = status == Status.OK
     status = status.copy()
     vs = []
     for i, leg in enumerate(track.legs):
         y = out[ok, i] - np.int64(low.l0_q)
         yc = np.clip(y, leg.y_lo_q, leg.y_hi_q)
         outside = yc != y
-        status[np.flatnonzero(ok)[outside]] = PARR_OUTSIDE_CALIBRATION
+        status[np.flatnonzero(ok)[outside]] = Status.OUTSIDE_CALIBRATION
         if leg.kernel_output:
             env = eval_ops(leg.kernel_ops, {leg.kernel_input: yc}, check)
             vs.append((y + env[leg.kernel_output]).tolist())
@@ -149,7 +142,7 @@ def _track_paper(low: Lowered, alpha: np.ndarray, beta: np.ndarray, gamma: np.nd
                  check: bool) -> tuple[np.ndarray, np.ndarray]:
     """Paper model: parr_ik_dopl if beta = gamma = 0, else parr_ik_inev if alpha = gamma = 0, else parr_ik."""
     status, out = run(low.function("parr_ik"), low, [alpha, beta, gamma], prior, check)
-    status = np.where(status == PARR_OK, PARR_OUTSIDE_CALIBRATION, status)
+    status = np.where(status == Status.OK, Status.OUTSIDE_CALIBRATION, status)
     dopl = (beta == 0) & (gamma == 0)
     inev = ~dopl & (alpha == 0) & (gamma == 0)
     for mask, name, x in ((dopl, "parr_ik_dopl", alpha), (inev, "parr_ik_inev", beta)):

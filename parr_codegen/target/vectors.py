@@ -5,16 +5,19 @@ The same list feeds the host build and the emulated Cortex-M3, so their outputs 
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 
+from parr_codegen import api
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 
-FUNCTIONS = ("parr_ik", "parr_ik_dopl", "parr_ik_inev", "parr_ik_track", "parr_track_init")
-#: the isokinetic exercise of the issue: +-14 deg at 10 deg/s, here at a 100 Hz control tick
-CYCLE_AMPLITUDE_DEG, CYCLE_SPEED_DEG_S, TICK_HZ = 14.0, 10.0, 100.0
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+#: the golden runner's numbers of the stateful calls (golden_runner.c: PARR_GOLDEN_TRACK, +1)
+TRACK_IDS = {"parr_ik_track": 100, "parr_track_init": 101}
+#: the isokinetic exercise: +-14 deg at 10 deg/s, here at a 100 Hz control tick
+CYCLE_AMPLITUDE_DEG, CYCLE_SPEED_DEG_S, TICK_HZ = 14.0, 10.0, 100.0
 SEED = 20200417
 #: random MAW points per function in the bench
 N_POINTS = 1000
@@ -34,6 +37,10 @@ class Limits:
         return cls(c["ANGLE_FRAC_BITS"], (c["ALPHA_MIN"], c["ALPHA_MAX"]), (c["BETA_MIN"], c["BETA_MAX"]),
                    (c["GAMMA_MIN"], c["GAMMA_MAX"]))
 
+    def of(self, axis: str) -> tuple[int, int]:
+        """The limits of one axis (alpha, beta, gamma)."""
+        return getattr(self, axis)
+
 
 @dataclass(frozen=True)
 class Case:
@@ -41,19 +48,20 @@ class Case:
     args: tuple[int, ...]
 
     @property
-    def row(self) -> tuple[int, int, int, int]:
-        a = self.args + (0,) * (3 - len(self.args))
-        return (FUNCTIONS.index(self.function), a[0], a[1], a[2])
+    def row(self) -> tuple[int, ...]:
+        """{function number, angles padded to api.MAX_ANGLES}: a record of the runners' dispatch."""
+        fid = TRACK_IDS[self.function] if self.function in TRACK_IDS else api.function_id(self.function)
+        return (fid, *self.args, *(0,) * (api.MAX_ANGLES - len(self.args)))
 
 
 def random_points(lim: Limits, n: int, seed: int = SEED) -> dict[str, list[tuple[int, ...]]]:
     """n uniform integer points of the MAW per function (the bench's and the golden run's random part)."""
     rng = np.random.default_rng(seed)
-    draw = lambda lo_hi: rng.integers(lo_hi[0], lo_hi[1], endpoint=True, size=n)  # noqa: E731
-    a, b, g = draw(lim.alpha), draw(lim.beta), draw(lim.gamma)
-    return {"parr_ik": [(int(x), int(y), int(z)) for x, y, z in zip(a, b, g)],
-            "parr_ik_dopl": [(int(x),) for x in draw(lim.alpha)],
-            "parr_ik_inev": [(int(x),) for x in draw(lim.beta)]}
+    points = {}
+    for fn in api.FUNCTIONS:
+        draws = [rng.integers(lim.of(ax)[0], lim.of(ax)[1], endpoint=True, size=n) for ax in fn.angles]
+        points[fn.name] = [tuple(int(x) for x in p) for p in zip(*draws)]
+    return points
 
 
 def isokinetic_cycle(amplitude_deg: float = CYCLE_AMPLITUDE_DEG, speed_deg_s: float = CYCLE_SPEED_DEG_S,
@@ -115,33 +123,40 @@ def domain_edges(cal: Calibration, axis: str, frac_bits: int) -> list[int]:
 
 
 def golden_cases(lim: Limits, cal: Calibration, n_random: int = 1000) -> list[Case]:
-    """Random points, every MAW corner, per-axis edges (others at 0) and calibration domain edges."""
+    """Random points, then per function: every corner of its MAW box, each angle's edges with the others at 0
+    (and, for a calibrated function, the calibration domain edges), every angle at the int32 extremes at once."""
     cases: list[Case] = []
     for fn, pts in random_points(lim, n_random).items():
         cases += [Case(fn, p) for p in pts]
-    for a in lim.alpha:
-        for b in lim.beta:
-            for g in lim.gamma:
-                cases.append(Case("parr_ik", (a, b, g)))
-    for i, axis in enumerate((lim.alpha, lim.beta, lim.gamma)):
-        for v in _edges(*axis):
-            args = [0, 0, 0]
+    for fn in api.FUNCTIONS:
+        cases += _edge_cases(fn, lim, cal)
+    return cases
+
+
+def _edge_cases(fn: api.Function, lim: Limits, cal: Calibration) -> list[Case]:
+    spans = [lim.of(ax) for ax in fn.angles]
+    n = len(spans)
+    cases = [Case(fn.name, corner) for corner in itertools.product(*spans)] if n > 1 else []
+    for i, axis in enumerate(fn.angles):
+        values = _edges(*spans[i])
+        if fn.calibrated and axis in AXIS_MOTIONS:
+            values += domain_edges(cal, axis, lim.angle_frac_bits)
+        for v in values:
+            args = [0] * n
             args[i] = v
-            cases.append(Case("parr_ik", tuple(args)))
-    cases += [Case("parr_ik", (INT32_MIN, INT32_MIN, INT32_MIN)), Case("parr_ik", (INT32_MAX, INT32_MAX, INT32_MAX))]
-    for fn, name, span in (("parr_ik_dopl", "alpha", lim.alpha), ("parr_ik_inev", "beta", lim.beta)):
-        for v in _edges(*span) + domain_edges(cal, name, lim.angle_frac_bits):
-            cases.append(Case(fn, (v,)))
+            cases.append(Case(fn.name, tuple(args)))
+    if n > 1:
+        cases += [Case(fn.name, (INT32_MIN,) * n), Case(fn.name, (INT32_MAX,) * n)]
     return cases
 
 
 def render_header(cases: list[Case]) -> str:
-    """golden_vectors.h for golden_runner.c."""
+    """golden_vectors.h for golden_runner.c: one {function number, angles} row per case."""
     rows = ",\n".join(f"    {{{r[0]}, {', '.join(_c_int(x) for x in r[1:])}}}" for r in (c.row for c in cases))
     return ("/* Generated by parr_codegen.target.vectors for one test run; not a source file. */\n"
             "#include <stdint.h>\n"
             f"#define PARR_GOLDEN_N {len(cases)}\n"
-            f"static const int32_t parr_golden[{len(cases)}][4] = {{\n{rows}\n}};\n")
+            f"static const int32_t parr_golden[{len(cases)}][{1 + api.MAX_ANGLES}] = {{\n{rows}\n}};\n")
 
 
 def _c_int(v: int) -> str:

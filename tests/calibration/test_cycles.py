@@ -13,7 +13,7 @@ from parr_codegen.inputs.robot import load_robot
 ROBOT = load_robot()
 
 
-def test_paths_are_the_exercise_the_issue_names() -> None:
+def test_paths_are_the_isokinetic_exercise_cycles() -> None:
     do_pl, in_ev, combined = exercise_paths()
     alpha = do_pl.poses[:, 0]
     assert alpha.max() == pytest.approx(14.0) and alpha.min() == pytest.approx(-14.0)

@@ -18,17 +18,12 @@ from track_helpers import actuator_calibration, build_track_host, pose_sequence
 from parr_codegen.codegen.generate import generate
 from parr_codegen.codegen.track import MAX_PLAYS, lower_track
 from parr_codegen.errors import GenerationError, InputError
-from parr_codegen.fixedpoint.model import (
-    PARR_OK,
-    PARR_OUT_OF_RANGE,
-    PARR_OUTSIDE_CALIBRATION,
-    run,
-    run_track,
-    track_init,
-)
+from parr_codegen.api import Status
+from parr_codegen.fixedpoint.model import run, run_track, track_init
 from parr_codegen.kinematics.reference import home_length, ik_lengths
 from parr_codegen.kinematics.track_reference import mp_track_commands, track_commands
 
+PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = Status.OK, Status.OUT_OF_RANGE, Status.OUTSIDE_CALIBRATION
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 N_CALLS = 20_000
 
@@ -41,9 +36,10 @@ def header_macro(folder, name: str) -> int:
 
 class Setup:
     def __init__(self, robot, cal, lowered, folder, tmp):
-        self.robot, self.cal, self.low = robot, cal, lowered
+        self.robot, self.cal = robot, cal
         self.track = lower_track(cal, lowered)
-        for name, text in generate(robot, cal, lowered=lowered).items():
+        self.low = dataclasses.replace(lowered, track=self.track)   # the bundled design with this calibration's track
+        for name, text in generate(robot, cal, lowered=self.low).items():
             (folder / name).write_text(text)
         self.folder = folder
         self.host = build_track_host(folder, tmp, self.track.state_words)
@@ -239,7 +235,8 @@ def test_every_backend_has_the_entry_point(robot, cal, lowered, tmp_path):
     for numeric in ("float32", "float64"):
         folder = tmp_path / numeric
         folder.mkdir()
-        for name, text in generate(robot, acal, numeric=numeric, lowered=lowered).items():
+        low = dataclasses.replace(lowered, track=lower_track(acal, lowered))
+        for name, text in generate(robot, acal, numeric=numeric, lowered=low).items():
             (folder / name).write_text(text)
         h = build_track_host(folder, folder, lower_track(acal, lowered).state_words, libs=["-lm"])
         args = pose_sequence(lowered.limits_q, 500, seed=51)

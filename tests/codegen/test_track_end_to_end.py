@@ -23,7 +23,8 @@ from parr_codegen.calibration.simulate import make_robot
 from parr_codegen.cli import app
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.codegen.track import lower_track
-from parr_codegen.fixedpoint.model import PARR_OUT_OF_RANGE, run_track
+from parr_codegen.api import Status
+from parr_codegen.fixedpoint.model import run_track
 from parr_codegen.inputs.calibration import BRANCHES, load_calibration
 from parr_codegen.inputs.robot import load_robot
 
@@ -75,7 +76,7 @@ def _rod_errors(firmware: dict[str, tuple], model: str) -> dict[tuple[str, str],
         q = np.round(path.poses * 2**low.angle_frac).astype(np.int64)
         args = [q[:, 0], q[:, 1], q[:, 2]]
         status, lens, _ = host.run(args)          # one sequence from parr_track_init, as the firmware runs it
-        assert not np.any(status == PARR_OUT_OF_RANGE)
+        assert not np.any(status == Status.OUT_OF_RANGE)
         m_status, m_lens, _ = run_track(track, low, args)
         assert np.array_equal(status, m_status) and np.array_equal(lens, m_lens), "C and model differ"
         stroke = (lens - low.l0_q) * 2.0**-low.length_frac

@@ -9,13 +9,15 @@ from track_helpers import actuator_calibration
 
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.codegen.track import lower_track
-from parr_codegen.fixedpoint.model import PARR_OUT_OF_RANGE, run_track
+from parr_codegen.api import Status
+from parr_codegen.fixedpoint.model import run_track
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.target import golden
 from parr_codegen.target.build import header_constants
 from parr_codegen.target.vectors import Limits, render_header, track_cases
 
+PARR_OUT_OF_RANGE = Status.OUT_OF_RANGE
 UNTOUCHED = 0x5A5A5A5A
 
 

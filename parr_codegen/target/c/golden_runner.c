@@ -6,11 +6,24 @@
  */
 #include <stdint.h>
 
-#include "parr_kinematics.h"
-#include "golden_vectors.h" /* PARR_GOLDEN_N, parr_golden[][4] = {function, a, b, c} */
+#include "parr_api_dispatch.h" /* parr_api_call(): the API functions by number, generated from the API */
+#include "golden_vectors.h"    /* PARR_GOLDEN_N, parr_golden[][1 + PARR_API_MAX_ANGLES] = {function, angles} */
 
-/* functions 3 (parr_ik_track) and 4 (parr_track_init) act on this one state, in the order of the cases */
+/* parr_ik_track and parr_track_init on one state, in the order of the cases (numbers PARR_GOLDEN_TRACK, +1) */
+#define PARR_GOLDEN_TRACK 100
 static parr_track_t track;
+
+static int32_t call(const int32_t *c, int32_t len[2])
+{
+    if (c[0] == PARR_GOLDEN_TRACK) {
+        return (int32_t)parr_ik_track(&track, c[1], c[2], c[3], len);
+    }
+    if (c[0] == PARR_GOLDEN_TRACK + 1) {
+        parr_track_init(&track);
+        return 0;
+    }
+    return parr_api_call(c[0], &c[1], len);
+}
 
 #ifdef PARR_HOST
 #include <stdio.h>
@@ -60,22 +73,11 @@ int main(void)
     static char buf[LINES_PER_WRITE * 27 + 1];
     char *p = buf;
     uint32_t i;
+    parr_api_init();
     for (i = 0u; i < (uint32_t)PARR_GOLDEN_N; ++i) {
         const int32_t *c = parr_golden[i];
         int32_t len[2] = {0x5A5A5A5A, 0x5A5A5A5A};
-        parr_status_t st;
-        if (c[0] == 0) {
-            st = parr_ik(c[1], c[2], c[3], len);
-        } else if (c[0] == 1) {
-            st = parr_ik_dopl(c[1], len);
-        } else if (c[0] == 2) {
-            st = parr_ik_inev(c[1], len);
-        } else if (c[0] == 3) {
-            st = parr_ik_track(&track, c[1], c[2], c[3], len);
-        } else {
-            parr_track_init(&track);
-            st = PARR_OK;
-        }
+        const int32_t st = call(c, len);
         p = put_hex(p, (uint32_t)st);
         *p++ = ' ';
         p = put_hex(p, (uint32_t)len[0]);
