@@ -125,6 +125,16 @@ FUNCTIONS: tuple[Function, ...] = (
         calibrated=True, instructions_max=100),
 )
 
+#: the stateful entry points: declared by every header like FUNCTIONS, but lowered by codegen/track.py and called
+#: along sequences on one state (tests, bench, golden runs), not through the per-point dispatch of FUNCTIONS
+STATEFUL: tuple[Function, ...] = (
+    Function(
+        "parr_ik_track", ("alpha", "beta", "gamma"), Family.IK,
+        "Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0).",
+        "parr_ik, then per leg h^-1 (a polynomial kernel) and the inverse Prandtl-Ishlinskii operator on *t.",
+        calibrated=True, instructions_max=400, state=State("parr_track_t", "t", "parr_track_init")),
+)
+
 #: the most angle arguments a function takes (the test runners' record width)
 MAX_ANGLES = max(len(f.angles) for f in FUNCTIONS)
 

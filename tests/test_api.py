@@ -43,10 +43,10 @@ def test_statuses_are_numbered_in_declaration_order():
 def test_header_declares_exactly_the_api(robot, cal, lowered, numeric):
     header = generate(robot, cal, numeric, lowered=lowered)["parr_kinematics.h"]
     protos = re.findall(r"^parr_status_t (parr_\w+\(.*\));$", header, flags=re.M)
-    assert protos == [f.signature for f in api.FUNCTIONS]
+    assert protos == [f.signature for f in (*api.FUNCTIONS, *api.STATEFUL)]
     enum = re.search(r"typedef enum \{(.*?)\} parr_status_t;", header, flags=re.S).group(1)
     assert re.findall(r"^    (PARR_\w+)", enum, flags=re.M) == [s.c_name for s in Status]
-    for fn in api.FUNCTIONS:
+    for fn in (*api.FUNCTIONS, *api.STATEFUL):
         assert (f"#define {fn.bound_macro} " in header) == (numeric == "fixed"), fn.bound_macro
         for axis in fn.angles:
             assert f"#define {api.limit_macro(axis, 'MIN')} " in header

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from parr_codegen import api
 from parr_codegen.codegen.fixed_backend import ops_summary, ops_view
 from parr_codegen.fixedpoint.ops import c_int
 from parr_codegen.fixedpoint.track_design import TrackDesign
@@ -39,5 +40,7 @@ def track_view(track: TrackDesign) -> dict:
             "v_home": c_int(leg.v_home_q), "v_home_mm": _mm(leg.v_home_q),
             "v_error_nm": f"{leg.v_error * 1e6:.3g}", "bound_nm": math.ceil(leg.bound * 1e6),
         })
-    return {"model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
+    entry = api.STATEFUL[0]
+    return {"signature": entry.signature, "bound_macro": entry.bound_macro, "init": entry.state.init,
+            "c_type": entry.state.c_type, "model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
             "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm}
