@@ -9,7 +9,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x7495dbc7u
+#if PARR_GENERATION_ID != 0x583ead7du
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -689,3 +689,26 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
     }
 }
 
+/* ---- parr_ik_track ------------------------------------------------------------------------------------ */
+/* PARR_TRACK_STATE_BYTES is sizeof(parr_track_t): a compile-time check (an array of size -1 otherwise) */
+typedef char parr_track_size_check[(sizeof(parr_track_t) == (unsigned)PARR_TRACK_STATE_BYTES) ? 1 : -1];
+
+void parr_track_init(parr_track_t *t)
+{
+    t->unused = 0; /* a paper-model calibration has no actuator state */
+}
+
+/* Paper model: the paper's correction on single-axis poses, uncalibrated lengths on combined ones. */
+parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
+{
+    parr_status_t st;
+    (void)t;
+    if (beta == 0 && gamma == 0) {
+        return parr_ik_dopl(alpha, len);
+    }
+    if (alpha == 0 && gamma == 0) {
+        return parr_ik_inev(beta, len);
+    }
+    st = parr_ik(alpha, beta, gamma, len);
+    return (st == PARR_OK) ? PARR_OUTSIDE_CALIBRATION : st;
+}

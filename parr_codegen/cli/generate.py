@@ -26,6 +26,11 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
     for fn in low.functions:
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
         lines.append(f"  {fn.name:<13} proven error <= {fn.bound * 1e6:6.1f} nm, {len(fn.pieces)} piece(s), {ops}")
+    track = low.track
+    if track is not None:
+        what = (f"{track.model} model, {track.n_plays} plays, state {4 * track.state_words} B" if track.legs
+                else "paper model: single-axis corrections, no state")
+        lines.append(f"  {'parr_ik_track':<13} proven error <= {track.bound * 1e6:6.1f} nm along any sequence, {what}")
     lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
     return "\n".join(lines)
 

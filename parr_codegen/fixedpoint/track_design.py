@@ -1,0 +1,71 @@
+"""The design of parr_ik_track: plain, frozen dataclasses that codegen.track produces and the templates (through
+track_view) and the bit-exact model (fixedpoint.model) read, so neither needs the lowering that builds them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from parr_codegen.fixedpoint.design import KernelInfo
+from parr_codegen.fixedpoint.ops import Op
+
+
+@dataclass(frozen=True)
+class TrackPlay:
+    """One play of the inverse PI operator of one leg, in the length format."""
+
+    width_q: int                # r'_j rounded
+    weight_q: int               # w'_j in Q(shift)
+    home_q: int                 # state right after homing, rounded
+    width: float                # exact (float64 reference) values
+    weight: float
+    home: float
+    state_range: tuple[float, float]   # proven range of the state's fixed value, mm
+    error: float                # proven |state - exact state| along any sequence, mm
+
+
+@dataclass(frozen=True)
+class TrackLeg:
+    """Everything one leg's part of parr_ik_track needs."""
+
+    branch: str
+    y_lo_q: int                 # identified stroke range, inclusive, length format (rounded inwards)
+    y_hi_q: int
+    y_range: tuple[float, float]        # the same, mm, as identified
+    kernel_ops: tuple[Op, ...]  # IR from the input op `yc` to the output c (empty when h is the identity)
+    kernel_input: str
+    kernel_output: str          # "" when c == 0
+    kernels: tuple[KernelInfo, ...]
+    gain_q: int                 # (gain' - 1) in Q(shift); 0 when it rounds to nothing
+    gain: float                 # gain' (exact)
+    shift: int
+    v_home_q: int               # the previous v right after homing: P[0] rounded (plays start at v_home_q -/+ width_q)
+    plays: tuple[TrackPlay, ...]
+    v_range: tuple[float, float]
+    v_error: float
+    u_range: tuple[float, float]
+    bound: float                # proven |len - exact| along any sequence, mm
+
+
+@dataclass(frozen=True)
+class TrackDesign:
+    """parr_ik_track for one calibration: 'actuator' (two legs with state) or 'paper' (stateless dispatch)."""
+
+    model: str
+    legs: tuple[TrackLeg, ...]
+    bound: float                # mm
+
+    @property
+    def n_plays(self) -> int:
+        return sum(len(leg.plays) for leg in self.legs)
+
+    @property
+    def state_words(self) -> int:
+        """int32 words of parr_track_t: each leg's previous v, then the plays (C99 has no empty struct: one
+        unused word for a stateless model)."""
+        return len(self.legs) + self.n_plays if self.legs else 1
+
+    @property
+    def bound_nm(self) -> int:
+        return math.ceil(self.bound * 1e6)
