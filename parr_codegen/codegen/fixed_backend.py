@@ -74,14 +74,20 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
 
 
 #: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
-HELPERS = {"parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",), "parr_asr": ()}
+HELPERS = {"parr_s32": (), "parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",),
+           "parr_asr": ()}
 
 
-def helpers_used(low: Lowered) -> list[str]:
-    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function)."""
-    exprs = [op_expression(op) for fn in low.functions for p in fn.pieces for op in p.ops
-             if RULES[op.kind].c_expression is not None]
-    used = {h for h in HELPERS if any(f"{h}(" in e for e in exprs)}
+def helpers_used(low: Lowered, *, functions: bool = True) -> list[str]:
+    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function).
+
+    functions=False counts parr_ik_track's own code only (a float backend emits just that part in integers)."""
+    ops = [op for fn in low.functions for p in fn.pieces for op in p.ops] if functions else []
+    track_uses_s32 = low.track is not None and low.track.model == "actuator"   # parr_floor64 calls parr_s32
+    if low.track is not None:
+        ops += [op for leg in low.track.legs for op in leg.kernel_ops]
+    exprs = [op_expression(op) for op in ops if RULES[op.kind].c_expression is not None]
+    used = {h for h in HELPERS if any(f"{h}(" in e for e in exprs)} | ({"parr_s32"} if track_uses_s32 else set())
     return sorted(used | {dep for h in used for dep in HELPERS[h]})
 
 

@@ -16,6 +16,7 @@ from sympy.printing.c import C99CodePrinter
 
 from parr_codegen.api import Family, limit_macro
 from parr_codegen.codegen.backend import Backend
+from parr_codegen.codegen.fixed_backend import helpers_used
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES
 from parr_codegen.kinematics.symbolic import TRIG
@@ -69,7 +70,8 @@ class FloatBackend(Backend):
                 "deg_to_rad": self.lit(math.pi / 180 * 2.0**-low.angle_frac),
                 "lsb_deg": self.lit(2.0**-low.angle_frac),
                 "length_scale": self.lit(2.0**low.length_frac),
-                "half": self.lit(0.5)}
+                "half": self.lit(0.5),
+                "helpers": helpers_used(low, functions=False)}
 
     def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
         entry = fn.api
