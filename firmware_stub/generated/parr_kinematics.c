@@ -9,7 +9,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x583ead7du
+#if PARR_GENERATION_ID != 0xe09e5449u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -695,6 +695,7 @@ typedef char parr_track_size_check[(sizeof(parr_track_t) == (unsigned)PARR_TRACK
 
 void parr_track_init(parr_track_t *t)
 {
+    (void)sizeof(parr_track_size_check); /* the compile-time check above */
     t->unused = 0; /* a paper-model calibration has no actuator state */
 }
 
@@ -703,10 +704,10 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
 {
     parr_status_t st;
     (void)t;
-    if (beta == 0 && gamma == 0) {
+    if ((beta == 0) && (gamma == 0)) {
         return parr_ik_dopl(alpha, len);
     }
-    if (alpha == 0 && gamma == 0) {
+    if ((alpha == 0) && (gamma == 0)) {
         return parr_ik_inev(beta, len);
     }
     st = parr_ik(alpha, beta, gamma, len);

@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x583ead7du
+#define PARR_GENERATION_ID 0xe09e5449u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -83,6 +83,7 @@ typedef enum {
   @ behavior in_maw:
   @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
   @   assigns len[0 .. 1];
+  @   ensures \initialized(len + (0 .. 1));
   @   ensures \result == PARR_OK;
   @   ensures 308662736 <= len[0] <= 586767141;
   @   ensures 308662736 <= len[1] <= 586767141;
@@ -104,6 +105,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
   @ behavior in_maw:
   @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX;
   @   assigns len[0 .. 1];
+  @   ensures \initialized(len + (0 .. 1));
   @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION;
   @   ensures 337902093 <= len[0] <= 485355203;
   @   ensures 337902093 <= len[1] <= 485355203;
@@ -125,6 +127,7 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2]);
   @ behavior in_maw:
   @   assumes PARR_BETA_MIN <= beta <= PARR_BETA_MAX;
   @   assigns len[0 .. 1];
+  @   ensures \initialized(len + (0 .. 1));
   @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION;
   @   ensures 377590338 <= len[0] <= 475066006;
   @   ensures 378964447 <= len[1] <= 476494667;
@@ -152,7 +155,27 @@ typedef struct {
 /* The state right after homing (the direction homing approached home from is part of the model). */
 void parr_track_init(parr_track_t *t);
 
-/* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0). */
+/* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0).
+ * Contract (ACSL, checked by Frama-C Eva from every state of the invariant box, make prove): an angle outside
+ * the MAW leaves len and *t untouched; inside it, len[0] in [294.364, 559.585] mm, len[1] in [294.364, 559.585] mm.
+ */
+/*@ requires \valid(t);
+  @ requires \valid(len + (0 .. 1));
+  @ assigns len[0 .. 1], *t;
+  @ behavior out_of_range:
+  @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha || beta < PARR_BETA_MIN || PARR_BETA_MAX < beta || gamma < PARR_GAMMA_MIN || PARR_GAMMA_MAX < gamma;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]);
+  @ behavior in_maw:
+  @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
+  @   assigns len[0 .. 1], *t;
+  @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION;
+  @   ensures 308662736 <= len[0] <= 586767141;
+  @   ensures 308662736 <= len[1] <= 586767141;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
 parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]);
 
 #ifdef __cplusplus

@@ -104,7 +104,7 @@ def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
             "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
             "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
-            "out_of_range": api.Status.OUT_OF_RANGE.c_name}
+            "out_of_range": api.Status.OUT_OF_RANGE.c_name, "args": ", ".join(fn.args)}
 
 
 class FixedBackend(Backend):

@@ -76,7 +76,7 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": c_int(act.step_q), "stroke_length": c_int(act.stroke_q),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
-        "track": track_view(low.track) if low.track is not None else None,
+        "track": track_view(low.track, low) if low.track is not None else None,
         **backend.view(low),
     }
 

@@ -136,8 +136,10 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     y_lo_q, y_hi_q = math.ceil(y_lo * 2**lf), math.floor(y_hi * 2**lf)
     if y_lo_q >= y_hi_q:
         raise GenerationError(f"{branch}: empty identified stroke range [{y_lo:g}, {y_hi:g}] mm")
-    # every y the C can see: the proven length range over the MAW, minus l0_q
-    y_all = (low.length_range[0] - e_l - low.l0_q * lsb, low.length_range[1] + e_l - low.l0_q * lsb)
+    # every y the C can see: the range of this leg's l that parr_ik's contract states (its claimed int32 range,
+    # what Frama-C Eva proves for parr_ik and then assumes in parr_ik_track), minus l0_q
+    l_lo_q, l_hi_q = ik_output_range_q(low, BRANCHES.index(branch))
+    y_all = ((l_lo_q - low.l0_q) * lsb, (l_hi_q - low.l0_q) * lsb)
     ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y)
     if c_out:
         c = next(op for op in ops if op.name == c_out)
@@ -149,7 +151,9 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     keep = [j for j, w in enumerate(inv.weights) if w != 0.0]     # a zero weight is a play that changes nothing
     # the plays start from v_home_q -/+ width_q exactly, so that every state satisfies
     # v_prev - width_q <= z <= v_prev + width_q: then a play can only move up when v rises and down when it falls,
-    # and the C updates each play with one comparison in the direction of travel (the same integers as the clamp)
+    # and the C updates each play with one comparison in the direction of travel (the same integers as the clamp).
+    # The C keeps d = z - v_prev, so that invariant is the box -width_q <= d <= width_q, one per play (what
+    # Frama-C Eva checks is preserved by a call from any state in it, and parr_track_init starts in it)
     v_home_q = quantize(inv.home_input, lf)
     sign = -1 if inv.home_from == "below" else 1
     c0 = inv.gain - 1.0
@@ -164,6 +168,7 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     slope_q = gain_q
     spread = 0.0
     plays = []
+    d_max = 0                                   # sum |w_q| r_q: the plays' part of the dot product as the C forms it
     for j in keep:
         r, w, z0 = inv.widths[j], inv.weights[j], inv.home_states()[j]
         r_q, w_q = quantize(r, lf), quantize(w, shift)
@@ -172,14 +177,16 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         z0_q = v_home_q + sign * r_q
         rq = r_q * lsb
         z_range = (min(v_range[0] - rq, z0_q * lsb), max(v_range[1] + rq, z0_q * lsb))
+        d_max += abs(w_q) * r_q
         e_z = max(abs(z0_q * lsb - z0), e_v + abs(rq - r)) + FLOAT64_ALLOWANCE * (1 + abs(z0))
         z_max = max(abs(z_range[0]), abs(z_range[1]))
         acc_max += abs(w_q) * z_max * 2**lf
         e_u += abs(w) * e_z + abs(w_q * 2.0**-shift - w) * z_max
         slope_q += w_q
         spread += abs(w_q * 2.0**-shift) * rq
-        plays.append(TrackPlay(r_q, w_q, z0_q, r, w, z0, z_range, e_z))
-    if acc_max >= INT64_SAFE:
+        plays.append(TrackPlay(r_q, w_q, sign * r_q, r, w, z0, (-rq, rq), z_range, e_z))
+    # the C forms slope_q v + sum w_q d (the same value as gain_q v + sum w_q z); both forms' bounds must hold
+    if acc_max >= INT64_SAFE or abs(slope_q) * x_max * 2**lf + d_max >= INT64_SAFE:
         raise GenerationError(f"{branch}: the play dot product may overflow 64 bits")
     lo, hi = _product_range(slope_q * 2.0**-shift, v_range)
     u_range = (v_range[0] + lo - spread - lsb, v_range[1] + hi + spread)
@@ -192,8 +199,16 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         raise GenerationError(f"{branch}: the command range {u_range} mm (or v -/+ r') does not fit the "
                               "length format")
     bound = e_u + e_l0
-    return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, inv.gain, shift,
+    return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, slope_q, inv.gain, shift,
                     v_home_q, tuple(plays), v_range, e_v, u_range, bound)
+
+
+def ik_output_range_q(low: Lowered, index: int) -> tuple[int, int]:
+    """The int32 range of parr_ik's len[index] over the MAW: the claimed range of its output op in every piece
+    (the header's contract states it, Eva proves it)."""
+    fn = low.function("parr_ik")
+    ops = [next(op for op in p.ops if op.name == p.outputs[index]) for p in fn.pieces]
+    return min(op.range_q[0] for op in ops), max(op.range_q[1] for op in ops)
 
 
 def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:

@@ -7,6 +7,7 @@ import math
 from parr_codegen import api
 from parr_codegen.codegen.fixed_backend import ops_summary, ops_view
 from parr_codegen.fixedpoint.ops import c_int
+from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.track_design import TrackDesign
 
 LENGTH_FRAC_BITS = 20
@@ -16,7 +17,35 @@ def _mm(q: int) -> str:
     return f"{q * 2.0**-LENGTH_FRAC_BITS:.6f} mm"
 
 
-def track_view(track: TrackDesign) -> dict:
+def output_range_q(track: TrackDesign, low: Lowered, index: int) -> tuple[int, int]:
+    """The int32 range of len[index] parr_ik_track writes inside the MAW: PARR_L0 + the proven range of u
+    (actuator model), or the union of the three functions' ranges it dispatches to (paper model)."""
+    if track.legs:
+        u_lo, u_hi = track.legs[index].u_range
+        return (low.l0_q + math.floor(u_lo * 2**LENGTH_FRAC_BITS), low.l0_q + math.ceil(u_hi * 2**LENGTH_FRAC_BITS))
+    ranges = []
+    for name in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"):
+        for p in low.function(name).pieces:
+            ranges.append(next(op for op in p.ops if op.name == p.outputs[index]).range_q)
+    return min(r[0] for r in ranges), max(r[1] for r in ranges)
+
+
+def contract_view(track: TrackDesign, low: Lowered) -> dict:
+    """The header's ACSL contract of parr_ik_track: parr_ik's MAW test, the statuses, each length's int32 range."""
+    fn = low.function("parr_ik")
+    checks = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in fn.args]
+    outputs = []
+    for i in range(2):
+        lo, hi = output_range_q(track, low, i)
+        outputs.append({"index": i, "lo": lo, "hi": hi, "lo_mm": f"{lo * 2.0 ** -LENGTH_FRAC_BITS:.3f}",
+                        "hi_mm": f"{hi * 2.0 ** -LENGTH_FRAC_BITS:.3f}"})
+    statuses = (api.Status.OK, api.Status.OUTSIDE_CALIBRATION)
+    return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
+            "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
+            "statuses": " || ".join(f"\\result == {st.c_name}" for st in statuses), "outputs": outputs}
+
+
+def track_view(track: TrackDesign, low: Lowered) -> dict:
     """Plain dicts for templates/_track.{h,c}.j2: every name, constant and comment computed here."""
 
     legs, slot = [], 0
@@ -26,7 +55,7 @@ def track_view(track: TrackDesign) -> dict:
             plays.append({"slot": slot, "width": c_int(p.width_q), "weight": c_int(p.weight_q),
                           "home": c_int(p.home_q),
                           "comment": f"r' = {p.width:.6g} mm, w' = {p.weight:.9g} (Q{leg.shift}), "
-                                     f"state in [{p.state_range[0]:.4g}, {p.state_range[1]:.4g}] mm, "
+                                     f"z = v_prev + d in [{p.state_range[0]:.4g}, {p.state_range[1]:.4g}] mm, "
                                      f"|state - exact| <= {p.error * 1e6:.3g} nm along any sequence"})
             slot += 1
         kern = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g} mm" for k in leg.kernels)
@@ -36,11 +65,12 @@ def track_view(track: TrackDesign) -> dict:
             "yc": leg.kernel_input or "yc", "c": leg.kernel_output,
             "kernel_title": kern or "h is the identity: v = y",
             "ops": ops_view(leg.kernel_ops), "ops_summary": ops_summary(leg.kernel_ops),
-            "gain": c_int(leg.gain_q), "gain_mm": f"{leg.gain:.9g}", "shift": leg.shift, "plays": plays,
+            "gain": c_int(leg.gain_q), "slope": f"INT64_C({leg.slope_q})", "gain_mm": f"{leg.gain:.9g}", "shift": leg.shift, "plays": plays,
             "v_home": c_int(leg.v_home_q), "v_home_mm": _mm(leg.v_home_q),
             "v_error_nm": f"{leg.v_error * 1e6:.3g}", "bound_nm": math.ceil(leg.bound * 1e6),
         })
     entry = api.STATEFUL[0]
     return {"signature": entry.signature, "bound_macro": entry.bound_macro, "init": entry.state.init,
             "c_type": entry.state.c_type, "model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
-            "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm}
+            "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm,
+            "contract": contract_view(track, low)}

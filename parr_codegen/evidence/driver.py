@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 from parr_codegen import __version__, templating
 from parr_codegen.codegen.backend import HEADER
+from parr_codegen import api
+from parr_codegen.evidence import track
 from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes
 from parr_codegen.fixedpoint.design import Lowered
 
@@ -19,10 +21,16 @@ class Job:
     function: str
     boxes: tuple[Box, ...]
     driver: str          # C text
+    use_spec: tuple[str, ...] = ()   # callees Eva takes by their (separately proven) contracts
 
 
 def partition(low: Lowered) -> list[FunctionBoxes]:
-    return [function_boxes(fn, low) for fn in low.functions]
+    """The stateless functions' partitions, then parr_ik_track's input boxes (its state: track.state_box)."""
+    parts = [function_boxes(fn, low) for fn in low.functions]
+    if low.track is not None:
+        entry = api.STATEFUL[0]
+        parts.append(FunctionBoxes(entry.name, entry.angles, track.input_boxes(low), 0))
+    return parts
 
 
 def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job]:
@@ -31,6 +39,9 @@ def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job
     tmpl = env.get_template("evidence/eva_driver.c.j2")
     out = []
     for fb in parts:
+        if low.track is not None and fb.function == api.STATEFUL[0].name:
+            out += track_jobs(low, fb)
+            continue
         n_shares = 1 if len(fb.boxes) <= SHARE_BOXES else max(workers, -(-len(fb.boxes) // (4 * SHARE_BOXES)))
         for s in range(n_shares):
             share = fb.boxes[s::n_shares]
@@ -39,4 +50,26 @@ def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job
             text = tmpl.render(function=fb.function, version=__version__, boxes=share, chunk_note=note,
                                args=fb.args, header=HEADER, entry="eva_main", prior=(low.l0_q, -low.l0_q))
             out.append(Job(name, fb.function, share, text))
+    return out
+
+
+def track_jobs(low: Lowered, fb: FunctionBoxes) -> list[Job]:
+    """parr_ik_track: one call from any state of the invariant box, every int32 input (evidence/track.py).
+
+    Two analyses: the MAW with the callees' proven contracts, and the out-of-range boxes. The paper model passes
+    len itself to its callees: there they run with their bodies (each returns at its range check, so the From
+    plugin sees nothing written, the contract's `assigns \\nothing`); the actuator model passes a local array,
+    so its callee's contract serves there too.
+    """
+    entry = api.STATEFUL[0]
+    tmpl = templating.environment().get_template("evidence/eva_track.c.j2")
+    groups = ([b for b in fb.boxes if b.region.startswith("out of range")], track.CALLEES if low.track.legs else ()), \
+        ([b for b in fb.boxes if not b.region.startswith("out of range")], track.CALLEES)
+    out = []
+    for n, (share, use_spec) in enumerate(groups, start=1):
+        text = tmpl.render(function=fb.function, version=__version__, boxes=share, args=fb.args, header=HEADER,
+                           entry="eva_main", prior=(low.l0_q, -low.l0_q), state=track.state_box(low.track),
+                           init=entry.state.init, callees=use_spec, share=f"share {n} of {len(groups)}",
+                           total=len(fb.boxes))
+        out.append(Job(f"{fb.function}_{n}of{len(groups)}", fb.function, tuple(share), text, use_spec))
     return out

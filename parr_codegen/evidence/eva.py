@@ -61,9 +61,12 @@ def version() -> str:
     return out.stdout.strip()
 
 
-def command(files: list[Path], entry: str, boxes: int, csv: Path) -> list[str]:
+def command(files: list[Path], entry: str, boxes: int, csv: Path, use_spec: tuple[str, ...] = ()) -> list[str]:
+    """use_spec: functions Eva takes by their contract instead of their body (each proven by its own job)."""
+    spec = [f"-eva-use-spec={','.join(use_spec)}"] if use_spec else []
     return [FRAMA_C, *FLAGS, "-eva", "-main", entry, f"-eva-split-limit={max(boxes, 100)}",
-            "-eva-no-show-progress", *VERIFY, *[str(f) for f in files], "-then", "-report", "-report-csv", str(csv)]
+            "-eva-no-show-progress", *spec, *VERIFY, *[str(f) for f in files], "-then", "-report", "-report-csv",
+            str(csv)]
 
 
 def csv_unproven(csv: Path, function: str) -> list[Finding]:
@@ -94,10 +97,11 @@ def parse(name: str, boxes: int, seconds: float, log: str) -> JobResult:
     return res
 
 
-def run_job(name: str, function: str, files: list[Path], boxes: int, log_path: Path) -> JobResult:
+def run_job(name: str, function: str, files: list[Path], boxes: int, log_path: Path,
+            use_spec: tuple[str, ...] = ()) -> JobResult:
     t0 = time.monotonic()
     csv = log_path.with_suffix(".csv")
-    proc = subprocess.run(command(files, "eva_main", boxes, csv), capture_output=True, text=True, check=False,
+    proc = subprocess.run(command(files, "eva_main", boxes, csv, use_spec), capture_output=True, text=True, check=False,
                           cwd=log_path.parent)
     seconds = time.monotonic() - t0
     log = proc.stdout + proc.stderr
@@ -109,6 +113,6 @@ def run_job(name: str, function: str, files: list[Path], boxes: int, log_path: P
     return res
 
 
-def run_all(jobs: list[tuple[str, str, list[Path], int, Path]], workers: int = JOBS) -> list[JobResult]:
+def run_all(jobs: list[tuple], workers: int = JOBS) -> list[JobResult]:
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(lambda j: run_job(*j), jobs))

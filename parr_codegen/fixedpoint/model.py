@@ -75,7 +75,7 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
 
 def track_init(track: TrackDesign) -> list[int]:
     """parr_track_init: the state right after homing, in parr_track_t's order: each leg's previous v, then
-    every play (one unused word for the paper model)."""
+    every play as d = z - v_prev (one unused word for the paper model)."""
     if not track.legs:
         return [0]
     return [leg.v_home_q for leg in track.legs] + [p.home_q for leg in track.legs for p in leg.plays]
@@ -116,16 +116,17 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
         slots = range(slot0, slot0 + len(leg.plays))
         for k, row in enumerate(rows):
             v = vs[i][k]
-            rising = v >= z[i]
-            acc = v * leg.gain_q
+            dv = v - z[i]                 # the C keeps each play as d = z - v_prev
+            acc = v * leg.slope_q
             for s, p in zip(slots, leg.plays):
                 # the C's one-sided update, and the clamp it stands for (equal for every state reached from init)
-                new = max(v - p.width_q, z[s]) if rising else min(v + p.width_q, z[s])
-                if check and new != max(v - p.width_q, min(v + p.width_q, z[s])):
+                e = z[s] - dv
+                new = max(e, -p.width_q) if dv >= 0 else min(e, p.width_q)
+                if check and new != max(-p.width_q, min(p.width_q, e)):
                     raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update is not the clamp")
                 z[s] = new
                 acc += z[s] * p.weight_q
-                lo_q, hi_q = (x * 2.0**low.length_frac for x in p.state_range)
+                lo_q, hi_q = (x * 2.0**low.length_frac for x in p.d_range)
                 if check and not lo_q <= z[s] <= hi_q:
                     raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
             if check and abs(acc) >= 2**62:

@@ -17,11 +17,12 @@ class TrackPlay:
 
     width_q: int                # r'_j rounded
     weight_q: int               # w'_j in Q(shift)
-    home_q: int                 # state right after homing, rounded
+    home_q: int                 # state word right after homing: d = z - v_home_q = -/+ width_q
     width: float                # exact (float64 reference) values
     weight: float
     home: float
-    state_range: tuple[float, float]   # proven range of the state's fixed value, mm
+    d_range: tuple[float, float]       # the state word d = z - v_prev: [-r', r'] (the invariant), mm
+    state_range: tuple[float, float]   # proven range of the play's value z = v_prev + d, mm
     error: float                # proven |state - exact state| along any sequence, mm
 
 
@@ -38,9 +39,10 @@ class TrackLeg:
     kernel_output: str          # "" when c == 0
     kernels: tuple[KernelInfo, ...]
     gain_q: int                 # (gain' - 1) in Q(shift); 0 when it rounds to nothing
+    slope_q: int                # gain_q + sum w_q: the factor of v when the plays are kept as d = z - v_prev
     gain: float                 # gain' (exact)
     shift: int
-    v_home_q: int               # the previous v right after homing: P[0] rounded (plays start at v_home_q -/+ width_q)
+    v_home_q: int               # the previous v right after homing: P[0] rounded (plays start at z = v_home_q -/+ width_q)
     plays: tuple[TrackPlay, ...]
     v_range: tuple[float, float]
     v_error: float
