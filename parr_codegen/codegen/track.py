@@ -34,7 +34,7 @@ from parr_codegen.fixedpoint.design import KernelInfo, Lowered
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.kernels import poly_kernel
 from parr_codegen.fixedpoint.ops import Op
-from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range, quantize
 from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg, TrackPlay
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 

@@ -6,8 +6,8 @@ import math
 
 from parr_codegen import api
 from parr_codegen.codegen.fixed_backend import ops_summary, ops_view
-from parr_codegen.fixedpoint.ops import c_int
 from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.ops import c_int
 from parr_codegen.fixedpoint.track_design import TrackDesign
 
 LENGTH_FRAC_BITS = 20

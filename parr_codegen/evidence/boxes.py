@@ -130,7 +130,7 @@ class StateNotCovered(OverflowError):
 def function_boxes(fn: FunctionIR, low: Lowered) -> FunctionBoxes:
     if fn.api.state is not None:
         raise StateNotCovered(f"{fn.name} keeps a {fn.api.state.c_type}: the proof must cover every reachable "
-                              "state, from a proven state invariant (a state box) the design does not provide yet")
+                              "state; only parr_ik_track's invariant box is known (evidence/track.py), not this one's")
     boxes = out_of_range_boxes(fn, low)
     unresolved = 0
     for piece in fn.pieces:

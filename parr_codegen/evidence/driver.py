@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from parr_codegen import __version__, templating
+from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.backend import HEADER
-from parr_codegen import api
 from parr_codegen.evidence import track
 from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes
 from parr_codegen.fixedpoint.design import Lowered
