@@ -9,15 +9,13 @@
 #error "exercise_stroke_to_pulses() needs PARR_STEP_LENGTH * PARR_PULSES_PER_STEP < 2^31 (length format <= Q23)"
 #endif
 
-#define ANGLE_ONE ((int64_t)1 << PARR_ANGLE_FRAC_BITS)
-#define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * ANGLE_ONE) / 1000))
+#define ANGLE_ONE_U ((uint64_t)1u << PARR_ANGLE_FRAC_BITS)
+#define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * (int64_t)ANGLE_ONE_U) / 1000))
 #define EXERCISE_LOW MDEG_TO_ANGLE(EXERCISE_LOW_MDEG)
 #define EXERCISE_HIGH MDEG_TO_ANGLE(EXERCISE_HIGH_MDEG)
-/* angle per tick = EXERCISE_SPEED_MDEG_S * 2^F / (1000 * EXERCISE_TICK_HZ) = STEP_WHOLE + STEP_REM / STEP_DEN */
-#define EXERCISE_STEP_NUM ((int64_t)EXERCISE_SPEED_MDEG_S * ANGLE_ONE)
-#define EXERCISE_STEP_DEN ((int64_t)1000 * EXERCISE_TICK_HZ)
-#define EXERCISE_STEP_WHOLE ((int32_t)(EXERCISE_STEP_NUM / EXERCISE_STEP_DEN))
-#define EXERCISE_STEP_REM ((uint32_t)(EXERCISE_STEP_NUM % EXERCISE_STEP_DEN))
+/* angle per tick = EXERCISE_SPEED_MDEG_S * 2^F / (1000 * EXERCISE_TICK_HZ) = whole + rem / den (speed > 0) */
+#define EXERCISE_STEP_NUM ((uint64_t)EXERCISE_SPEED_MDEG_S * ANGLE_ONE_U)
+#define EXERCISE_STEP_DEN ((uint64_t)1000u * (uint64_t)EXERCISE_TICK_HZ)
 
 int32_t exercise_stroke_to_pulses(int32_t stroke)
 {
@@ -27,32 +25,38 @@ int32_t exercise_stroke_to_pulses(int32_t stroke)
     const int32_t whole = stroke / PARR_STEP_LENGTH;
     const int32_t part = stroke % PARR_STEP_LENGTH;
     const int32_t half = PARR_STEP_LENGTH / 2;
-    const int32_t frac = (part * PARR_PULSES_PER_STEP + (part >= 0 ? half : -half)) / PARR_STEP_LENGTH;
-    return whole * PARR_PULSES_PER_STEP + frac;
+    const int32_t frac = ((part * PARR_PULSES_PER_STEP) + ((part >= 0) ? half : -half)) / PARR_STEP_LENGTH;
+    return (whole * PARR_PULSES_PER_STEP) + frac;
 }
 
 static int32_t clamp_pulses(int32_t p)
 {
+    int32_t out = p;
     if (p < 0) {
-        return 0;
+        out = 0;
+    } else if (p > ACTUATOR_MAX_PULSES) {
+        out = ACTUATOR_MAX_PULSES;
+    } else {
+        /* inside the stroke: as it is */
     }
-    return p > ACTUATOR_MAX_PULSES ? ACTUATOR_MAX_PULSES : p;
+    return out;
 }
 
 static void command(exercise_t *ex)
 {
     int32_t len[2];
-    int i;
+    uint32_t i;
     ex->status = parr_ik_dopl(ex->alpha, len);
     if (ex->status == PARR_OUT_OF_RANGE) {
         ex->fault = 1; /* len untouched: freeze the set-points where they are */
-        return;
-    }
-    if (ex->status == PARR_OUTSIDE_CALIBRATION) {
-        ++ex->outside_calibration_ticks;
-    }
-    for (i = 0; i < 2; ++i) {
-        ex->pulses[i] = clamp_pulses(ACTUATOR_HOME_PULSES + exercise_stroke_to_pulses(len[i] - PARR_L0));
+    } else {
+        if (ex->status == PARR_OUTSIDE_CALIBRATION) {
+            ++ex->outside_calibration_ticks;
+        }
+        for (i = 0u; i < 2u; ++i) {
+            ex->len[i] = len[i];
+            ex->pulses[i] = clamp_pulses(ACTUATOR_HOME_PULSES + exercise_stroke_to_pulses(len[i] - PARR_L0));
+        }
     }
 }
 
@@ -60,9 +64,11 @@ void exercise_init(exercise_t *ex)
 {
     /* start where the platform stands, at home (alpha = 0), and move towards the high end: starting at an end
      * would command a jump of the whole way there in one tick */
-    ex->alpha = EXERCISE_LOW > 0 ? EXERCISE_LOW : (EXERCISE_HIGH < 0 ? EXERCISE_HIGH : 0);
+    ex->alpha = (EXERCISE_LOW > 0) ? EXERCISE_LOW : ((EXERCISE_HIGH < 0) ? EXERCISE_HIGH : 0);
     ex->direction = 1;
     ex->remainder = 0u;
+    ex->len[0] = PARR_L0;
+    ex->len[1] = PARR_L0;
     ex->pulses[0] = ACTUATOR_HOME_PULSES;
     ex->pulses[1] = ACTUATOR_HOME_PULSES;
     ex->outside_calibration_ticks = 0u;
@@ -73,27 +79,31 @@ void exercise_init(exercise_t *ex)
 
 void exercise_tick(exercise_t *ex)
 {
-    int32_t step = EXERCISE_STEP_WHOLE;
+    static const uint64_t k_step_whole = EXERCISE_STEP_NUM / EXERCISE_STEP_DEN;
+    static const uint64_t k_step_rem = EXERCISE_STEP_NUM % EXERCISE_STEP_DEN;
+    static const uint64_t k_step_den = EXERCISE_STEP_DEN;
+    int32_t step = (int32_t)k_step_whole;
     int32_t next;
-    if (ex->fault) {
-        return;
+    if (ex->fault == 0) {
+        ex->remainder += (uint32_t)k_step_rem;
+        if (ex->remainder >= (uint32_t)k_step_den) {
+            ex->remainder -= (uint32_t)k_step_den;
+            ++step;
+        }
+        next = ex->alpha + (ex->direction * step);
+        if (next >= EXERCISE_HIGH) { /* reflect at the ends so the speed stays constant through the reversal */
+            next = EXERCISE_HIGH - (next - EXERCISE_HIGH);
+            ex->direction = -1;
+        } else if (next <= EXERCISE_LOW) {
+            next = EXERCISE_LOW + (EXERCISE_LOW - next);
+            ex->direction = 1;
+        } else {
+            /* between the ends: keep going */
+        }
+        if ((next >= 0) != (ex->alpha >= 0)) {
+            ++ex->neutral_crossings;
+        }
+        ex->alpha = next;
+        command(ex);
     }
-    ex->remainder += EXERCISE_STEP_REM;
-    if (ex->remainder >= (uint32_t)EXERCISE_STEP_DEN) {
-        ex->remainder -= (uint32_t)EXERCISE_STEP_DEN;
-        ++step;
-    }
-    next = ex->alpha + ex->direction * step;
-    if (next >= EXERCISE_HIGH) { /* reflect at the ends so the speed stays constant through the reversal */
-        next = EXERCISE_HIGH - (next - EXERCISE_HIGH);
-        ex->direction = -1;
-    } else if (next <= EXERCISE_LOW) {
-        next = EXERCISE_LOW + (EXERCISE_LOW - next);
-        ex->direction = 1;
-    }
-    if ((next >= 0) != (ex->alpha >= 0)) {
-        ++ex->neutral_crossings;
-    }
-    ex->alpha = next;
-    command(ex);
 }

@@ -20,7 +20,7 @@
 #ifndef EXERCISE_SPEED_MDEG_S
 #define EXERCISE_SPEED_MDEG_S 10000  /* 10 deg/s */
 #endif
-#define EXERCISE_TICK_HZ 1000        /* control loop rate, SysTick */
+#define EXERCISE_TICK_HZ 1000u       /* control loop rate, SysTick */
 
 /* Where the actuator stands at the home pose, in pulses from its retracted end. FIRMWARE ASSUMPTION: mid-stroke;
  * set it from your mechanism's homing. */
@@ -34,6 +34,7 @@ typedef struct {
     int32_t alpha;          /* current angle, degrees * 2^PARR_ANGLE_FRAC_BITS */
     int32_t direction;      /* +1 towards EXERCISE_HIGH, -1 towards EXERCISE_LOW */
     uint32_t remainder;     /* fractional angle accumulated between ticks (Bresenham), 0 .. EXERCISE_STEP_DEN-1 */
+    int32_t len[2];         /* last commanded whole leg lengths l1, l2 (parr_ik_dopl's len, length format) */
     int32_t pulses[2];      /* last set-points of actuators 1 and 2, pulses from the retracted end */
     parr_status_t status;   /* status of the last parr_ik_dopl() call */
     uint32_t outside_calibration_ticks; /* ticks whose correction was held at a domain edge */

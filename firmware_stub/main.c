@@ -1,14 +1,20 @@
 /*
- * Firmware stub for the PARR controller (STM32F103ZET6, Cortex-M3, no FPU): a 1 kHz SysTick control loop
- * running the isokinetic DO/PL exercise of exercise.c through the generated parr_ik_dopl().
+ * Firmware stub for the PARR controller (STM32F1, Cortex-M3, no FPU): a 1 kHz SysTick control loop running the
+ * isokinetic DO/PL exercise of exercise.c through the generated parr_ik_dopl().
  *
- * No vendor HAL: the three SysTick registers are defined here (ARMv7-M ARM, B3.3). The core clock after reset
- * is the STM32's 8 MHz HSI; a board that switches to the 72 MHz PLL builds with -DCORE_CLOCK_HZ=72000000.
+ * No vendor HAL: the three SysTick registers are defined here (ARMv7-M ARM, B3.3), and nothing else of the chip
+ * is touched. The core clock after reset is the STM32's 8 MHz HSI; a board that switches to the PLL builds with
+ * DEFS=CORE_CLOCK_HZ=72000000u (QEMU's STM32VLDISCOVERY model runs its core at 24 MHz: `make qemu`).
  * The pulse set-points land in g_exercise.pulses[]; a real board hands them to its motor-driver timers there.
+ * Built with -DSTUB_SELFTEST_TICKS=N, it runs N ticks and reports over semihosting (selftest.h).
  */
 #include <stdint.h>
 
 #include "exercise.h"
+#include "vectors.h"
+#ifdef STUB_SELFTEST_TICKS
+#include "selftest.h"
+#endif
 
 #ifndef CORE_CLOCK_HZ
 #define CORE_CLOCK_HZ 8000000u
@@ -21,12 +27,14 @@
 #define SYST_CSR_TICKINT (1u << 1)
 #define SYST_CSR_CLKSOURCE_CPU (1u << 2)
 
-#if (CORE_CLOCK_HZ / EXERCISE_TICK_HZ - 1u) > 0xFFFFFFu
+#if ((CORE_CLOCK_HZ) % EXERCISE_TICK_HZ) != 0u
+#error "CORE_CLOCK_HZ is not a whole number of control ticks: the loop would not run at EXERCISE_TICK_HZ"
+#endif
+#if ((CORE_CLOCK_HZ) / EXERCISE_TICK_HZ - 1u) > 0xFFFFFFu
 #error "SysTick reload does not fit in 24 bits"
 #endif
 
-void SysTick_Handler(void);
-
+extern exercise_t g_exercise;
 static volatile uint32_t g_ticks;
 exercise_t g_exercise; /* global so a debugger can watch the set-points */
 
@@ -37,7 +45,7 @@ void SysTick_Handler(void)
 
 static void systick_start(void)
 {
-    SYST_RVR = CORE_CLOCK_HZ / EXERCISE_TICK_HZ - 1u;
+    SYST_RVR = (uint32_t)(CORE_CLOCK_HZ) / EXERCISE_TICK_HZ - 1u;
     SYST_CVR = 0u;
     SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_TICKINT | SYST_CSR_CLKSOURCE_CPU;
 }
@@ -47,11 +55,17 @@ int main(void)
     uint32_t done = 0u;
     exercise_init(&g_exercise);
     systick_start();
+#ifdef STUB_SELFTEST_TICKS
+    done = selftest_begin(&g_ticks, (uint32_t)(CORE_CLOCK_HZ), EXERCISE_TICK_HZ);
+#endif
     for (;;) {
         while (g_ticks == done) {
             __asm__ volatile("wfi");
         }
         ++done;
         exercise_tick(&g_exercise);
+#ifdef STUB_SELFTEST_TICKS
+        selftest_after_tick(&g_exercise, done, g_ticks);
+#endif
     }
 }

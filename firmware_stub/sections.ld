@@ -38,5 +38,10 @@ SECTIONS
         _ebss = .;
     } > RAM
 
+    /* The main stack grows down from the top of RAM. At least _stack_reserve bytes (default 1 KiB; the stub needs
+     * about 100, -fstack-usage lists each function) must stay free above .bss, or the link fails here rather than
+     * the board at run time. Another reserve: -Wl,--defsym=_stack_reserve=N. */
     _estack = ORIGIN(RAM) + LENGTH(RAM);
+    _stack_reserve = DEFINED(_stack_reserve) ? _stack_reserve : 0x400;
+    ASSERT(_ebss + _stack_reserve <= _estack, "RAM overflow: .data + .bss + _stack_reserve do not fit in RAM")
 }

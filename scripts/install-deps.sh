@@ -2,7 +2,7 @@
 # Installs the system packages the tests and the firmware build need: the ARM bare-metal toolchain with newlib,
 # and QEMU's ARM system emulator. Idempotent; needs root (or sudo) and Debian's apt.
 set -euo pipefail
-pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc make)  # gcc, make: host builds, firmware
+pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc make clang)  # gcc, make: host builds, firmware; clang: the second compiler
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -22,6 +22,7 @@ INSTALL_HINT = {
     "arm-none-eabi-size": "binutils-arm-none-eabi",
     "qemu-system-arm": "qemu-system-arm",
     "gcc": "gcc",
+    "clang": "clang",
 }
 
 

@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import importlib
 import os
+import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from parr_codegen.target.toolchain import find_tool, install_hint
+from parr_codegen.target.build import FIRMWARE_DIR, header_constants
+from parr_codegen.target.toolchain import WARNINGS, find_tool, install_hint
+
+from .exercise_host import HostExercise
 
 REPO = Path(__file__).resolve().parents[2]
 COMMITTED_GEN = REPO / "firmware_stub" / "generated"
@@ -101,3 +105,14 @@ def fresh_gen(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Path]
         return cache[numeric]
 
     return get
+
+
+@pytest.fixture(scope="session")
+def exercise_lib(host_gcc: str, arm_gcc: str, committed_gen: Path,
+                 tmp_path_factory: pytest.TempPathFactory) -> HostExercise:
+    work = tmp_path_factory.mktemp("exercise")
+    lib = work / "libexercise.so"
+    subprocess.run([host_gcc, "-O2", "-std=c99", *WARNINGS, "-shared", "-fPIC", f"-I{committed_gen}",
+                    f"-I{FIRMWARE_DIR}", str(FIRMWARE_DIR / "exercise.c"), str(committed_gen / "parr_kinematics.c"),
+                    "-o", str(lib)], check=True, capture_output=True, text=True)
+    return HostExercise.load(lib, header_constants(committed_gen, work))

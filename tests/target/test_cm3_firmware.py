@@ -4,28 +4,27 @@ from __future__ import annotations
 
 import ctypes
 import struct
-import subprocess
 from fractions import Fraction
 from pathlib import Path
 
 import pytest
 
-from parr_codegen.target.build import FIRMWARE_DIR, header_constants
-from parr_codegen.target.toolchain import WARNINGS
+from parr_codegen.target.build import FIRMWARE_DIR
+from parr_codegen.target.stub import BOARDS, DEFAULT_BOARD, make_stub
 
-FLASH, FLASH_SIZE = 0x08000000, 512 * 1024
-RAM_TOP = 0x20000000 + 64 * 1024
+from .exercise_host import Exercise, HostExercise
+
+BOARD = BOARDS[DEFAULT_BOARD]
+FLASH, FLASH_SIZE, RAM_TOP = BOARD.flash_base, BOARD.flash_size, BOARD.ram_top
 # exercise.h defaults
 LOW_MDEG, HIGH_MDEG, SPEED_MDEG_S, TICK_HZ = -10000, 12000, 10000, 1000
 
 
 @pytest.fixture(scope="module")
 def firmware(arm_gcc: str, committed_gen: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
-    build = tmp_path_factory.mktemp("fw")
-    proc = subprocess.run(["make", "-C", str(FIRMWARE_DIR), f"GEN={committed_gen}", f"BUILD={build}"],
-                          capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return build, proc.stdout + proc.stderr
+    """`make` in firmware_stub/ with the defaults: the STM32F103ZET6, -O2, 8 MHz."""
+    stub = make_stub(tmp_path_factory.mktemp("fw"), committed_gen)
+    return stub.build, stub.output
 
 
 def test_make_firmware_builds_elf_and_bin_and_prints_size(firmware: tuple[Path, str]) -> None:
@@ -49,37 +48,18 @@ def test_vector_table_boots(firmware: tuple[Path, str]) -> None:
     assert all(FLASH <= w & ~1 < FLASH + FLASH_SIZE for w in words[1:] if w)
 
 
-class Exercise(ctypes.Structure):
-    _fields_ = [("alpha", ctypes.c_int32), ("direction", ctypes.c_int32), ("remainder", ctypes.c_uint32),
-                ("pulses", ctypes.c_int32 * 2), ("status", ctypes.c_int),
-                ("outside_calibration_ticks", ctypes.c_uint32),
-                ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32)]
-
-
-@pytest.fixture(scope="module")
-def exercise_lib(host_gcc: str, arm_gcc: str, committed_gen: Path,
-                 tmp_path_factory: pytest.TempPathFactory) -> tuple[ctypes.CDLL, dict[str, int]]:
-    work = tmp_path_factory.mktemp("exercise")
-    lib = work / "libexercise.so"
-    subprocess.run([host_gcc, "-O2", "-std=c99", *WARNINGS, "-shared", "-fPIC", f"-I{committed_gen}",
-                    f"-I{FIRMWARE_DIR}", str(FIRMWARE_DIR / "exercise.c"), str(committed_gen / "parr_kinematics.c"),
-                    "-o", str(lib)], check=True, capture_output=True, text=True)
-    return ctypes.CDLL(str(lib)), header_constants(committed_gen, work)
-
-
 def _round_half_away(x: Fraction) -> int:
     n = int(abs(x) + Fraction(1, 2))
     return n if x >= 0 else -n
 
 
-def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CDLL, dict[str, int]]) -> None:
-    lib, c = exercise_lib
+def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: HostExercise) -> None:
+    lib, c = exercise_lib.lib, exercise_lib.consts
     one = 1 << c["ANGLE_FRAC_BITS"]
     low, high = LOW_MDEG * one // 1000, HIGH_MDEG * one // 1000  # exact: the defaults are whole degrees
     num, den = SPEED_MDEG_S * one, 1000 * TICK_HZ
     max_pulses = c["STROKE_LENGTH"] // c["STEP_LENGTH"] * c["PULSES_PER_STEP"]
-    ex = Exercise()
-    lib.exercise_init(ctypes.byref(ex))
+    ex = exercise_lib.start()
     out = (ctypes.c_int32 * 2)()
 
     def check_setpoints(k: int) -> None:
@@ -89,6 +69,7 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CD
             stroke = Fraction(out[i] - c["L0"])
             want = max_pulses // 2 + _round_half_away(stroke * c["PULSES_PER_STEP"] / c["STEP_LENGTH"])
             assert ex.pulses[i] == min(max(want, 0), max_pulses), (k, i)
+            assert ex.len[i] == out[i], (k, i)  # the lengths commanded are kept for a debugger and the self-test
 
     # it starts at home: the first set-points are home plus the calibration's correction at 0 (a few pulses),
     # not a jump to an end of the exercise
@@ -99,7 +80,7 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CD
     ticks_up = high * den // num             # home to the top: 1.2 s at 10 deg/s
     ticks_span = (high - low) * den // num   # top to bottom: 2.2 s
     for k in range(1, ticks_up + 2 * ticks_span + 300):
-        lib.exercise_tick(ctypes.byref(ex))
+        exercise_lib.tick(ex)
         assert not ex.fault and ex.status == 0, (k, ex.status)  # the defaults stay inside the calibration domain
         alphas.append(ex.alpha)
         directions.append(ex.direction)
@@ -152,11 +133,11 @@ def test_reset_handler_copies_data_and_zeroes_bss(emulator: None, tmp_path: Path
 
 
 SYST_CSR, SYST_RVR = 0xE000E010, 0xE000E014
-EXERCISE_FMT = "<iiI2iiIIi"  # exercise_t: alpha, direction, remainder, pulses[2], status, 2 counters, fault
+EXERCISE_FMT = "<iiI2i2iiIIi"  # exercise_t: alpha, direction, remainder, len[2], pulses[2], status, 2 counters, fault
 
 
 def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
-        firmware: tuple[Path, str], exercise_lib: tuple[ctypes.CDLL, dict[str, int]]) -> None:
+        firmware: tuple[Path, str], exercise_lib: HostExercise) -> None:
     """The built image itself: from reset it programs SysTick for 1 kHz and, one tick per WFI (the SysTick
     interrupt stood in for by the emulator), computes the same set-points as the exercise on the host."""
     from capstone import CS_ARCH_ARM, CS_MODE_MCLASS, CS_MODE_THUMB, Cs
@@ -195,11 +176,9 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     assert rvr == 8_000_000 // TICK_HZ - 1 and csr == 0b111  # 8 MHz HSI / 1 kHz; enable, interrupt, core clock
     on_target = struct.unpack(EXERCISE_FMT, bytes(cpu.uc.mem_read(ex_at, ex_size)))
 
-    lib, _ = exercise_lib
-    ex = Exercise()
-    lib.exercise_init(ctypes.byref(ex))
+    ex = exercise_lib.start()
     for _ in range(n_ticks):
-        lib.exercise_tick(ctypes.byref(ex))
-    on_host = (ex.alpha, ex.direction, ex.remainder, ex.pulses[0], ex.pulses[1], ex.status,
+        exercise_lib.tick(ex)
+    on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.pulses[0], ex.pulses[1], ex.status,
                ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault)
     assert on_target == on_host
