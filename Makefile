@@ -3,7 +3,7 @@ PYTHON ?= python3
 CLI    := $(PYTHON) -m parr_codegen
 GEN    := firmware_stub/generated
 
-.PHONY: help deps install generate test check-generated regenerate firmware bench clean
+.PHONY: help deps install generate test check-generated regenerate firmware firmware-qemu bench clean
 
 help:
 	@echo "make install          pip-install parr-codegen (editable) with its test extras"
@@ -12,7 +12,8 @@ help:
 	@echo "make test             install what the tests need, then run every test"
 	@echo "make check-generated  fail if the committed generated firmware is stale"
 	@echo "make regenerate       recalibration recipe: calibrate -> validate -> generate -> check"
-	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size"
+	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size (BOARD=, DEFS=)"
+	@echo "make firmware-qemu    boot the stub's self-test on QEMU's STM32 board (stm32vldiscovery) and report"
 	@echo "make bench            instruction counts in an emulated Cortex-M3 -> BENCHMARKS.md"
 	@echo "make clean            remove build/ and the pytest cache"
 
@@ -34,6 +35,9 @@ check-generated:
 # ---- the Cortex-M3 target (issue 4): firmware stub and the instruction-count bench ----
 firmware:
 	$(MAKE) -C firmware_stub
+
+firmware-qemu:
+	$(MAKE) -C firmware_stub qemu
 
 bench:
 	$(CLI) bench --out BENCHMARKS.md
