@@ -10,7 +10,7 @@ The per-piece figure alone would miss what the firmware does outside the domains
 nearer edge), so a second figure per axis and branch covers the whole MAW range of the axis with the calibration's
 own evaluation (Calibration.correction: piece rule theta >= 0 -> DO/IN, theta < 0 -> PL/EV, hold outside the
 domain). That figure is what --tolerance-um gates: it is the largest change of any commanded length. Beside it
-stands the set-point step at neutral, dl(0+) - dl(0-), before and after (SPEC.md, hazard 2), since a
+stands the set-point step at neutral, dl(0+) - dl(0-), before and after (docs/mathematics.md, hazard 2), since a
 recalibration can make crossing neutral better or worse.
 
 Maxima are searched on a dense grid (<= GRID_STEP_DEG) plus the exact candidates of a piecewise polynomial: every
@@ -36,6 +36,7 @@ from parr_codegen.inputs.calibration import (
     MOTIONS,
     Calibration,
     ErrorPolynomial,
+    check_calibration,
 )
 from parr_codegen.inputs.robot import Robot
 
@@ -98,7 +99,7 @@ class AxisDiff:
     branch: str
     range_deg: tuple[float, float]
     max_change: MaxChange
-    step_mm: tuple[float, float]    # set-point step dl(0+) - dl(0-) at neutral (SPEC.md, hazard 2): old, new
+    step_mm: tuple[float, float]    # set-point step dl(0+) - dl(0-) at neutral (docs/mathematics.md, hazard 2): old, new
 
 
 @dataclass(frozen=True)
@@ -234,7 +235,10 @@ def diff_piece(old: Calibration, new: Calibration, motion: str, branch: str, pul
 
 
 def diff_calibrations(old: Calibration, new: Calibration, robot: Robot) -> CalibrationDiff:
-    """The full semantic diff; pure (no I/O), so the CLI and the tests share it."""
+    """The full semantic diff; pure (no I/O), so the CLI and the tests share it. Both calibrations must pass the
+    loader's rules for this robot (check_calibration), as for any other command."""
+    check_calibration(old, robot)
+    check_calibration(new, robot)
     ppm = robot.actuator.pulses_per_mm
     pieces = tuple(diff_piece(old, new, m, b, ppm) for m in MOTIONS for b in BRANCHES)
     axes = tuple(axis_max_change(old, new, robot, axis, b) for axis in AXIS_MOTIONS for b in BRANCHES)
