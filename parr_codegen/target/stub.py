@@ -65,7 +65,7 @@ class StubBuild:
 def make_command(build: Path, gen: Path, *, board: str | None = None, defs: Sequence[str] = (),
                  opt: str | None = None, selftest_ticks: int | None = None, target: str = "all") -> list[str]:
     """`make -C firmware_stub` with the Makefile's own variables (only those given are set)."""
-    cmd = ["make", "-C", str(FIRMWARE_DIR), f"GEN={gen}", f"BUILD={build}"]
+    cmd = [require_tool("make"), "-C", str(FIRMWARE_DIR), f"GEN={gen}", f"BUILD={build}"]
     if board is not None:
         cmd.append(f"BOARD={board}")
     if defs:

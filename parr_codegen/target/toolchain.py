@@ -23,6 +23,7 @@ INSTALL_HINT = {
     "qemu-system-arm": "qemu-system-arm",
     "gcc": "gcc",
     "clang": "clang",
+    "make": "make",
 }
 
 
