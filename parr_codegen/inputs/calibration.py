@@ -84,7 +84,8 @@ class Calibration:
 
     def key(self, p: ErrorPolynomial) -> str:
         """The polynomial's table in the file (0-based internal path; messages show it 1-based)."""
-        return f"polynomial[{self.polynomials.index(p)}]"
+        index = next((i for i, q in enumerate(self.polynomials) if q is p), None)   # a copy-pasted twin is equal
+        return f"polynomial[{self.polynomials.index(p) if index is None else index}]"
 
     def error(self, p: ErrorPolynomial, name: str, message: str) -> InputError:
         """An InputError at key `name` of polynomial p, naming its motion and branch as well."""
@@ -112,9 +113,10 @@ class Calibration:
 
 
 def max_abs(p: ErrorPolynomial, lo: float, hi: float) -> tuple[float, float]:
-    """max |p| on [lo, hi] and an angle where it is reached: exact, from the ends and the real critical points."""
+    """max |p| on [lo, hi] and an angle where it is reached: from the ends and the real critical points (exact),
+    plus a 257-point grid in case a double critical point comes out of np.roots with a tiny imaginary part."""
     c = np.asarray(p.coefficients, dtype=float)
-    candidates = [lo, hi]
+    candidates = [lo, hi, *np.linspace(lo, hi, 257)[1:-1].tolist()]
     if c.size > 2:
         with np.errstate(all="ignore"):
             roots = np.roots(np.polyder(c))
