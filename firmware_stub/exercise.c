@@ -9,8 +9,8 @@
 #error "exercise_stroke_to_pulses() needs PARR_STEP_LENGTH * PARR_PULSES_PER_STEP < 2^31 (length format <= Q23)"
 #endif
 
-#define ANGLE_ONE_U ((uint64_t)1u << PARR_ANGLE_FRAC_BITS)
-#define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * (int64_t)ANGLE_ONE_U) / 1000))
+#define ANGLE_ONE_U ((uint64_t)PARR_ANGLE_ONE)
+#define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * (int64_t)PARR_ANGLE_ONE) / 1000))
 #define EXERCISE_LOW MDEG_TO_ANGLE(EXERCISE_LOW_MDEG)
 #define EXERCISE_HIGH MDEG_TO_ANGLE(EXERCISE_HIGH_MDEG)
 /* angle per tick = EXERCISE_SPEED_MDEG_S * 2^F / (1000 * EXERCISE_TICK_HZ) = whole + rem / den (speed > 0) */
@@ -46,9 +46,9 @@ static void command(exercise_t *ex)
 {
     int32_t len[2];
     uint32_t i;
-    ex->status = parr_ik_dopl(ex->alpha, len);
+    ex->status = parr_ik_track(&ex->track, ex->alpha, 0, 0, len);
     if (ex->status == PARR_OUT_OF_RANGE) {
-        ex->fault = 1; /* len untouched: freeze the set-points where they are */
+        ex->fault = 1; /* len and the state untouched: freeze the set-points where they are */
     } else {
         if (ex->status == PARR_OUTSIDE_CALIBRATION) {
             ++ex->outside_calibration_ticks;
@@ -74,6 +74,7 @@ void exercise_init(exercise_t *ex)
     ex->outside_calibration_ticks = 0u;
     ex->neutral_crossings = 0u;
     ex->fault = 0;
+    parr_track_init(&ex->track); /* the platform stands at home: the state right after homing */
     command(ex);
 }
 

@@ -1,7 +1,9 @@
 /*
  * The isokinetic DO/PL exercise, free of hardware so the host can test it: the platform's alpha moves at a
  * constant angular speed between two angles, reversing at each end, and each 1 ms tick turns the calibrated
- * actuator lengths of parr_ik_dopl() into pulse set-points.
+ * actuator lengths of parr_ik_track() (the pose alpha, beta = gamma = 0) into pulse set-points. parr_ik_track
+ * is the generated entry point for every calibration: with an actuator model it accounts for the direction each
+ * leg has travelled (its state lives in the exercise), with the paper's model it gives parr_ik_dopl().
  */
 #ifndef EXERCISE_H
 #define EXERCISE_H
@@ -34,14 +36,16 @@ typedef struct {
     int32_t alpha;          /* current angle, degrees * 2^PARR_ANGLE_FRAC_BITS */
     int32_t direction;      /* +1 towards EXERCISE_HIGH, -1 towards EXERCISE_LOW */
     uint32_t remainder;     /* fractional angle accumulated between ticks (Bresenham), 0 .. EXERCISE_STEP_DEN-1 */
-    int32_t len[2];         /* last commanded whole leg lengths l1, l2 (parr_ik_dopl's len, length format) */
+    int32_t len[2];         /* last commanded whole leg lengths l1, l2 (parr_ik_track's len, length format) */
     int32_t pulses[2];      /* last set-points of actuators 1 and 2, pulses from the retracted end */
-    parr_status_t status;   /* status of the last parr_ik_dopl() call */
+    parr_status_t status;   /* status of the last parr_ik_track() call */
     uint32_t outside_calibration_ticks; /* ticks whose correction was held at a domain edge */
     uint32_t neutral_crossings;         /* alpha crossed 0: the paper's DO/PL pieces step there (docs/mathematics.md) */
     int32_t fault;          /* 1 after PARR_OUT_OF_RANGE: set-points are frozen */
+    parr_track_t track;     /* parr_ik_track's state: initialised once, at home, then only parr_ik_track writes it */
 } exercise_t;
 
+/* Start at home (call it once, right after homing: it initialises the tracking state there). */
 void exercise_init(exercise_t *ex);
 void exercise_tick(exercise_t *ex);
 int32_t exercise_stroke_to_pulses(int32_t stroke);

@@ -1,6 +1,6 @@
 /*
  * Firmware stub for the PARR controller (STM32F1, Cortex-M3, no FPU): a 1 kHz SysTick control loop running the
- * isokinetic DO/PL exercise of exercise.c through the generated parr_ik_dopl().
+ * isokinetic DO/PL exercise of exercise.c through the generated parr_ik_track().
  *
  * No vendor HAL: the three SysTick registers are defined here (ARMv7-M ARM, B3.3), and nothing else of the chip
  * is touched. The core clock after reset is the STM32's 8 MHz HSI; a board that switches to the PLL builds with
@@ -45,7 +45,7 @@ void SysTick_Handler(void)
 
 static void systick_start(void)
 {
-    SYST_RVR = (uint32_t)(CORE_CLOCK_HZ) / EXERCISE_TICK_HZ - 1u;
+    SYST_RVR = ((uint32_t)(CORE_CLOCK_HZ) / EXERCISE_TICK_HZ) - 1u;
     SYST_CVR = 0u;
     SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_TICKINT | SYST_CSR_CLKSOURCE_CPU;
 }

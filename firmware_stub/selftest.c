@@ -15,7 +15,7 @@
 #define ADP_STOPPED_APPLICATION_EXIT 0x20026u
 
 #define EXIT_DONE 0u          /* the run completed */
-#define EXIT_EXERCISE_FAULT 1u /* parr_ik_dopl returned PARR_OUT_OF_RANGE: set-points frozen */
+#define EXIT_EXERCISE_FAULT 1u /* parr_ik_track returned PARR_OUT_OF_RANGE: set-points frozen */
 #define EXIT_EXCEPTION 3u     /* a fault exception (HardFault, ...) fired */
 
 /* SysTick and the System Control Block (ARMv7-M ARM, B3.2 and B3.3). */
@@ -25,6 +25,7 @@
 #define SCB_CFSR (*(volatile const uint32_t *)0xE000ED28u)
 #define SCB_HFSR (*(volatile const uint32_t *)0xE000ED2Cu)
 
+#define SELFTEST_PROBE_TICKS 8u /* SysTick periods the rate probe measures */
 #define LINE_CHARS 160u
 static const char k_digits[] = "0123456789abcdef";
 #define SPIN_INSTRUCTIONS 4u /* instructions per iteration of spin_until_change's loop */

@@ -14,10 +14,8 @@
 
 #include "exercise.h"
 
-/* Ticks of the rate probe: SysTick periods measured by busy-waiting, before the exercise starts. */
-#define SELFTEST_PROBE_TICKS 8u
-
-/* Report the SysTick set-up and measure its period; returns the value of ticks once the probe is over. */
+/* Report the SysTick set-up and measure its period over a few ticks by busy-waiting, before the exercise
+ * starts; returns the value of ticks once the probe is over. */
 uint32_t selftest_begin(const volatile uint32_t *ticks, uint32_t core_clock_hz, uint32_t tick_hz);
 
 /* After each control tick: report a crossing of neutral; after STUB_SELFTEST_TICKS ticks, report and exit. */

@@ -26,6 +26,11 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
     for fn in low.functions:
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
         lines.append(f"  {fn.name:<13} proven error <= {fn.bound * 1e6:6.1f} nm, {len(fn.pieces)} piece(s), {ops}")
+    track = low.track
+    if track is not None:
+        what = (f"{track.model} model, {track.n_plays} plays, state {4 * track.state_words} B" if track.legs
+                else "paper model: single-axis corrections, no state")
+        lines.append(f"  {'parr_ik_track':<13} proven error <= {track.bound * 1e6:6.1f} nm along any sequence, {what}")
     lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
     return "\n".join(lines)
 
@@ -35,6 +40,9 @@ def generate_command(
     calibration: CalOpt = DEFAULT_CALIBRATION,
     out: GeneratedOutOpt = None,
     numeric: NumericOpt = "fixed",
+    evidence: Path | None = typer.Option(None, "--evidence", help="then prove the C with Frama-C Eva and check "
+                                         "MISRA C (cppcheck); write the drivers, logs and report.md here"),
+    misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
     folder = resolve_out(out)
@@ -44,6 +52,30 @@ def generate_command(
     files = generate(rob, cal, numeric, lowered=low)
     write_files({folder / name: text for name, text in sorted(files.items())})
     print(summary(low, folder, sorted(files), numeric))
+    if evidence is not None:
+        prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric)
+
+
+def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: list[Path], numeric: str) -> None:
+    """The evidence run (docs/evidence.md); anything not proven, or a MISRA finding without a record, is exit 1."""
+    from parr_codegen.evidence.prove import prove   # only this option needs it
+
+    if numeric != "fixed":
+        typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
+        raise typer.Exit(2)
+    try:
+        ev = prove(low, folder, evidence, misra_extra)
+    except OverflowError as exc:   # no box partition meets the claims: a claimed range is wrong
+        typer.echo(f"parr-codegen generate: evidence: NOT PROVEN: {exc}", err=True)
+        raise typer.Exit(1) from exc
+    for p in ev.problems():
+        typer.echo(p, err=True)
+    boxes = sum(len(fb.boxes) for fb in ev.parts)
+    print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
+          f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
+          f"{len(ev.misra_failing)} without a deviation record; {ev.seconds:.0f} s; report {ev.report}")
+    if not ev.ok:
+        raise typer.Exit(1)
 
 
 def register(app: typer.Typer) -> None:

@@ -10,11 +10,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import sympy as sp
 
 from parr_codegen.api import Function, Status
 from parr_codegen.fixedpoint.ops import Op
+
+if TYPE_CHECKING:
+    from parr_codegen.fixedpoint.track_design import TrackDesign
 
 
 @dataclass(frozen=True)
@@ -137,6 +141,8 @@ class Lowered:
     domains: tuple[Domain, ...]            # every motion's, in AXIS_MOTIONS order
     actuator: Actuator
     exact: ExactKinematics
+    #: parr_ik_track's design (fixedpoint.track_design.TrackDesign), set by the lowering
+    track: TrackDesign | None = None
 
     @property
     def bound_mm(self) -> float:

@@ -11,6 +11,8 @@ differ in any field that changes their value or their proof are never shared, wh
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import Enum
@@ -55,6 +57,11 @@ class Op:
         return max(abs(self.lo), abs(self.hi))
 
     @property
+    def range_q(self) -> tuple[int, int]:
+        """The claimed range as the int32 values it allows (exact: scaling by 2**frac is exact in floats)."""
+        return math.ceil(self.lo * 2.0**self.frac), math.floor(self.hi * 2.0**self.frac)
+
+    @property
     def operands(self) -> tuple[str, ...]:
         """The ops this one reads (an input reads a function argument, not an op)."""
         return () if self.kind is Kind.INPUT else tuple(x for x in (self.a, self.b) if x)
@@ -82,11 +89,10 @@ def c_int(v: int, what: str = "an integer constant") -> str:
 
 def _c_product(a: str, b: str, shift: int) -> str:
     """floor(a*b / 2**shift) by the runtime helper for the shift: SMULL's high word, and a shift of it or below it."""
-    if shift == 32:
-        return f"parr_mulhi({a}, {b})"
-    if shift > 32:
-        return f"parr_mulhi_asr({a}, {b}, {shift - 32}u)"
-    return f"parr_mullo({a}, {b}, {shift}u)"
+    if shift < 32:
+        return f"parr_mullo({a}, {b}, {shift}u)"
+    high = f"parr_sqhi({a})" if a == b else f"parr_mulhi({a}, {b})"   # a square: Eva sees it is >= 0
+    return high if shift == 32 else f"parr_asr({high}, {shift - 32}u)"
 
 
 Value = np.ndarray

@@ -12,7 +12,7 @@ import pytest
 from parr_codegen.target.build import FIRMWARE_DIR
 from parr_codegen.target.stub import BOARDS, DEFAULT_BOARD, make_stub
 
-from .exercise_host import Exercise, HostExercise
+from .exercise_host import PREFIX_FORMAT, HostExercise
 
 BOARD = BOARDS[DEFAULT_BOARD]
 FLASH, FLASH_SIZE, RAM_TOP = BOARD.flash_base, BOARD.flash_size, BOARD.ram_top
@@ -60,11 +60,18 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: HostExercise) -
     num, den = SPEED_MDEG_S * one, 1000 * TICK_HZ
     max_pulses = c["STROKE_LENGTH"] // c["STEP_LENGTH"] * c["PULSES_PER_STEP"]
     ex = exercise_lib.start()
-    out = (ctypes.c_int32 * 2)()
+    out, dopl = (ctypes.c_int32 * 2)(), (ctypes.c_int32 * 2)()
+    track = dict(exercise_lib.struct._fields_)["track"]()  # a second tracking state, stepped in lockstep
+    lib.parr_track_init(ctypes.byref(track))
+    paper_model = c["TRACK_MODEL_ACTUATOR"] == 0
 
     def check_setpoints(k: int) -> None:
-        # the set-points are the strokes of parr_ik_dopl at this angle, 100 pulses per 1.875 mm, from mid-stroke
-        assert lib.parr_ik_dopl(ex.alpha, out) == 0
+        # the set-points are the strokes parr_ik_track commands at this angle (beta = gamma = 0), 100 pulses per
+        # 1.875 mm, from mid-stroke; with the paper's model those are parr_ik_dopl's lengths
+        assert lib.parr_ik_track(ctypes.byref(track), ex.alpha, 0, 0, out) == 0
+        assert bytes(track) == bytes(ex.track), k
+        if paper_model:
+            assert lib.parr_ik_dopl(ex.alpha, dopl) == 0 and list(dopl) == list(out), k
         for i in range(2):
             stroke = Fraction(out[i] - c["L0"])
             want = max_pulses // 2 + _round_half_away(stroke * c["PULSES_PER_STEP"] / c["STEP_LENGTH"])
@@ -133,7 +140,6 @@ def test_reset_handler_copies_data_and_zeroes_bss(emulator: None, tmp_path: Path
 
 
 SYST_CSR, SYST_RVR = 0xE000E010, 0xE000E014
-EXERCISE_FMT = "<iiI2i2iiIIi"  # exercise_t: alpha, direction, remainder, len[2], pulses[2], status, 2 counters, fault
 
 
 def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
@@ -152,7 +158,7 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     main_at, main_size = function_symbols(elf)["main"]
     ticks_at, _ = object_symbols(elf)["g_ticks"]
     ex_at, ex_size = object_symbols(elf)["g_exercise"]
-    assert ex_size == struct.calcsize(EXERCISE_FMT) == ctypes.sizeof(Exercise)
+    assert ex_size == ctypes.sizeof(exercise_lib.struct)
     cpu = CortexM3(elf, as_flashed=True)
     cpu.uc.mem_map(0xE000E000, 0x1000)  # the System Control Space, as plain memory: we read what was written
     code = bytes(cpu.uc.mem_read(main_at, main_size))
@@ -174,7 +180,8 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     assert seen[0] == n_ticks
     csr, rvr = (struct.unpack("<I", bytes(cpu.uc.mem_read(a, 4)))[0] for a in (SYST_CSR, SYST_RVR))
     assert rvr == 8_000_000 // TICK_HZ - 1 and csr == 0b111  # 8 MHz HSI / 1 kHz; enable, interrupt, core clock
-    on_target = struct.unpack(EXERCISE_FMT, bytes(cpu.uc.mem_read(ex_at, ex_size)))
+    target_bytes = bytes(cpu.uc.mem_read(ex_at, ex_size))
+    on_target = struct.unpack_from(PREFIX_FORMAT, target_bytes)
 
     ex = exercise_lib.start()
     for _ in range(n_ticks):
@@ -182,3 +189,4 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.pulses[0], ex.pulses[1], ex.status,
                ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault)
     assert on_target == on_host
+    assert target_bytes == bytes(ex)  # the tracking state too

@@ -7,6 +7,7 @@ same bytes, in a fraction of a second.
 
 from __future__ import annotations
 
+import ctypes
 import re
 import subprocess
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ from parr_codegen.target.stub import (
 )
 from parr_codegen.target.toolchain import cross_compile, cross_link
 
-from .exercise_host import Exercise, HostExercise
+from .exercise_host import HostExercise
 
 TICK_HZ = 1000
 N_TICKS = 5000  # 5 emulated seconds: home -> +12 deg -> -10 deg -> back over neutral (exercise.h defaults)
@@ -97,7 +98,7 @@ def test_loop_serves_every_tick_in_time(booted: Booted) -> None:
     assert done["backlog_max"] == 0  # each step finished before the next tick came
 
 
-def _fields(ex: Exercise) -> dict[str, int]:
+def _fields(ex: ctypes.Structure) -> dict[str, int]:
     return {"alpha": ex.alpha, "l1": ex.len[0], "l2": ex.len[1], "p1": ex.pulses[0], "p2": ex.pulses[1]}
 
 
@@ -134,7 +135,7 @@ def test_run_is_deterministic(booted: Booted, tmp_path: Path) -> None:
 
 
 def test_exercise_fault_exits_1(qemu: str, committed_gen: Path, tmp_path: Path) -> None:
-    """An exercise end beyond the MAW: parr_ik_dopl refuses it, the set-points freeze, the self-test says so."""
+    """An exercise end beyond the MAW: parr_ik_track refuses it, the set-points freeze, the self-test says so."""
     booted = _boot(tmp_path, committed_gen, (*QEMU_DEFS, "EXERCISE_HIGH_MDEG=40000"))
     assert booted.run.returncode == EXIT_EXERCISE_FAULT, booted.run.stdout
     state = booted.run.one("STATE")
