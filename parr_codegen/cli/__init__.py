@@ -20,7 +20,7 @@ _register_generate(app)
 from parr_codegen.cli.workflow import register as _register_workflow  # noqa: E402  (check, diff)
 
 _register_workflow(app)
-from parr_codegen.target.command import register as _register_bench  # noqa: E402  (bench)
+from parr_codegen.cli.bench import register as _register_bench  # noqa: E402  (bench)
 
 _register_bench(app)
 from parr_codegen.cli.calibration import register as _register_calibration  # noqa: E402  (calibrate, validate, simulate)

@@ -187,7 +187,10 @@ def validate_command(
     meas = read_measurements(validation, rob)
     for warning in meas.warnings:
         typer.echo(warning, err=True)
-    from parr_codegen.calibration.validate_directions import by_direction, direction_text
+    from parr_codegen.calibration.validate_directions import (
+        by_direction,
+        direction_text,
+    )
     results = validate(meas, rob, cal)
     directions = by_direction(meas, rob, cal)
     files: dict[str, str | bytes] = {}

@@ -58,7 +58,7 @@ def generate_command(
 
 def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: list[Path], numeric: str) -> None:
     """The evidence run (docs/evidence.md); anything not proven, or a MISRA finding without a record, is exit 1."""
-    from parr_codegen.evidence.prove import prove   # only this option needs it
+    from parr_codegen.evidence.prove import prove  # only this option needs it
 
     if numeric != "fixed":
         typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)

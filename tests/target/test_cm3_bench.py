@@ -17,8 +17,8 @@ N = 30  # points per function: enough to exercise every path of the harness, qui
 
 @pytest.fixture(scope="module")
 def reports(emulator: None, tmp_path_factory: pytest.TempPathFactory) -> list[list[VariantReport]]:
+    from parr_codegen.cli.bench import _generate_into
     from parr_codegen.target.bench import run_bench
-    from parr_codegen.target.command import _generate_into
 
     robot, cal = load_robot(), load_calibration()
     runs = [run_bench(_generate_into(robot, cal), robot, cal, tmp_path_factory.mktemp(f"bench{i}"), N)

@@ -19,7 +19,11 @@ import typer
 from parr_codegen.cli.errors import add_command, write_files
 from parr_codegen.cli.options import CalOpt, RobotOpt
 from parr_codegen.files import write_all_atomic
-from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
+from parr_codegen.inputs.calibration import (
+    DEFAULT_CALIBRATION,
+    Calibration,
+    load_calibration,
+)
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 from parr_codegen.target.extra import require_target_extra
 from parr_codegen.target.toolchain import CM3_CFLAGS, require_tool
@@ -30,7 +34,9 @@ if TYPE_CHECKING:
 
 
 def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None]:
-    from parr_codegen.codegen.generate import generate  # imported late: `bench --help` never needs it
+    from parr_codegen.codegen.generate import (
+        generate,  # imported late: `bench --help` never needs it
+    )
 
     def write(numeric: str, folder: Path) -> None:
         files = generate(robot, cal, numeric=numeric)
