@@ -9,16 +9,13 @@
 #error "exercise_stroke_to_pulses() needs PARR_STEP_LENGTH * PARR_PULSES_PER_STEP < 2^31 (length format <= Q23)"
 #endif
 
-#define ANGLE_ONE ((int64_t)PARR_ANGLE_ONE)
-#define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * ANGLE_ONE) / 1000))
+#define ANGLE_ONE_U ((uint64_t)PARR_ANGLE_ONE)
+#define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * (int64_t)PARR_ANGLE_ONE) / 1000))
 #define EXERCISE_LOW MDEG_TO_ANGLE(EXERCISE_LOW_MDEG)
 #define EXERCISE_HIGH MDEG_TO_ANGLE(EXERCISE_HIGH_MDEG)
-/* angle per tick = EXERCISE_SPEED_MDEG_S * 2^F / (1000 * EXERCISE_TICK_HZ) = STEP_WHOLE + STEP_REM / STEP_DEN */
-#define EXERCISE_STEP_NUM ((int64_t)EXERCISE_SPEED_MDEG_S * ANGLE_ONE)
-#define EXERCISE_STEP_DEN ((int64_t)1000 * EXERCISE_TICK_HZ)
-#define EXERCISE_STEP_DEN_U (1000u * (uint32_t)EXERCISE_TICK_HZ)
-#define EXERCISE_STEP_WHOLE ((int32_t)(EXERCISE_STEP_NUM / EXERCISE_STEP_DEN))
-#define EXERCISE_STEP_REM (EXERCISE_STEP_NUM % EXERCISE_STEP_DEN)
+/* angle per tick = EXERCISE_SPEED_MDEG_S * 2^F / (1000 * EXERCISE_TICK_HZ) = whole + rem / den (speed > 0) */
+#define EXERCISE_STEP_NUM ((uint64_t)EXERCISE_SPEED_MDEG_S * ANGLE_ONE_U)
+#define EXERCISE_STEP_DEN ((uint64_t)1000u * (uint64_t)EXERCISE_TICK_HZ)
 
 int32_t exercise_stroke_to_pulses(int32_t stroke)
 {
@@ -34,29 +31,30 @@ int32_t exercise_stroke_to_pulses(int32_t stroke)
 
 static int32_t clamp_pulses(int32_t p)
 {
-    int32_t r = p;
+    int32_t out = p;
     if (p < 0) {
-        r = 0;
+        out = 0;
     } else if (p > ACTUATOR_MAX_PULSES) {
-        r = ACTUATOR_MAX_PULSES;
+        out = ACTUATOR_MAX_PULSES;
     } else {
-        /* inside the stroke: unchanged */
+        /* inside the stroke: as it is */
     }
-    return r;
+    return out;
 }
 
 static void command(exercise_t *ex)
 {
     int32_t len[2];
-    int i;
-    ex->status = parr_ik_dopl(ex->alpha, len);
+    uint32_t i;
+    ex->status = parr_ik_track(&ex->track, ex->alpha, 0, 0, len);
     if (ex->status == PARR_OUT_OF_RANGE) {
-        ex->fault = 1; /* len untouched: freeze the set-points where they are */
+        ex->fault = 1; /* len and the state untouched: freeze the set-points where they are */
     } else {
         if (ex->status == PARR_OUTSIDE_CALIBRATION) {
             ++ex->outside_calibration_ticks;
         }
-        for (i = 0; i < 2; ++i) {
+        for (i = 0u; i < 2u; ++i) {
+            ex->len[i] = len[i];
             ex->pulses[i] = clamp_pulses(ACTUATOR_HOME_PULSES + exercise_stroke_to_pulses(len[i] - PARR_L0));
         }
     }
@@ -69,23 +67,28 @@ void exercise_init(exercise_t *ex)
     ex->alpha = (EXERCISE_LOW > 0) ? EXERCISE_LOW : ((EXERCISE_HIGH < 0) ? EXERCISE_HIGH : 0);
     ex->direction = 1;
     ex->remainder = 0u;
+    ex->len[0] = PARR_L0;
+    ex->len[1] = PARR_L0;
     ex->pulses[0] = ACTUATOR_HOME_PULSES;
     ex->pulses[1] = ACTUATOR_HOME_PULSES;
     ex->outside_calibration_ticks = 0u;
     ex->neutral_crossings = 0u;
     ex->fault = 0;
+    parr_track_init(&ex->track); /* the platform stands at home: the state right after homing */
     command(ex);
 }
 
 void exercise_tick(exercise_t *ex)
 {
-    int32_t step = EXERCISE_STEP_WHOLE;
+    static const uint64_t k_step_whole = EXERCISE_STEP_NUM / EXERCISE_STEP_DEN;
+    static const uint64_t k_step_rem = EXERCISE_STEP_NUM % EXERCISE_STEP_DEN;
+    static const uint64_t k_step_den = EXERCISE_STEP_DEN;
+    int32_t step = (int32_t)k_step_whole;
     int32_t next;
-    const int64_t rem = EXERCISE_STEP_REM; /* < EXERCISE_STEP_DEN */
     if (ex->fault == 0) {
-        ex->remainder += (uint32_t)rem;
-        if (ex->remainder >= EXERCISE_STEP_DEN_U) {
-            ex->remainder -= EXERCISE_STEP_DEN_U;
+        ex->remainder += (uint32_t)k_step_rem;
+        if (ex->remainder >= (uint32_t)k_step_den) {
+            ex->remainder -= (uint32_t)k_step_den;
             ++step;
         }
         next = ex->alpha + (ex->direction * step);
