@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from parr_codegen.codegen.backend import HEADER, SOURCE
-from parr_codegen.evidence import driver, eva, misra
+from parr_codegen.evidence import driver, eva, misra, track
 from parr_codegen.evidence.boxes import FunctionBoxes
 from parr_codegen.fixedpoint.design import Lowered
 
@@ -24,6 +24,7 @@ class Evidence:
     misra_deviated: dict[str, int]
     seconds: float
     report: Path
+    state_box: tuple = ()        # parr_ik_track's invariant box (evidence.track.StateWord), if it has one
 
     @property
     def proven(self) -> bool:
@@ -65,7 +66,8 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
     devs = misra.deviations()
     findings = misra.run([source, *extra_misra], [generated.resolve()])
     failing, deviated = misra.verdict(findings, devs)
-    ev = Evidence(parts, results, findings, failing, deviated, time.monotonic() - t0, out / "report.md")
+    box = track.state_box(low.track) if low.track is not None else ()
+    ev = Evidence(parts, results, findings, failing, deviated, time.monotonic() - t0, out / "report.md", box)
     analysed = [header, source, *[out / f"eva_{j.name}.c" for j in jobs], *extra_misra]
     ev.report.write_text(report_text(ev, devs, analysed, generated))
     return ev
@@ -92,6 +94,11 @@ def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path],
               "behaviour; `complete`/`disjoint behaviors` are not checked) and the range assertion of every "
               "intermediate in the .c (the generator's claims). Boxes: parr_codegen/evidence/boxes.py, listed in "
               "the drivers below."), ""]
+    if ev.state_box:
+        lines += [("`parr_ik_track`: one call from ANY state of its invariant box, asserted to hold "
+                   "parr_track_init's state and to hold the state after the call again (so every reachable state; "
+                   "callees by their proven contracts in the MAW): "
+                   + "; ".join(f"`{w.field}` in [{w.lo}, {w.hi}]" for w in ev.state_box) + "."), ""]
     problems = ev.problems()
     if problems:
         lines += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
