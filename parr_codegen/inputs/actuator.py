@@ -88,7 +88,7 @@ def parse_actuators(root: TableReader, key: str = "actuator") -> tuple[ActuatorH
 
 
 def actuator_to_doc(act: ActuatorHysteresis) -> dict[str, Any]:
-    """One [[actuator]] table, keys in the contract's order (tomli_w keeps insertion order)."""
+    """One [[actuator]] table, keys in the contract's order (the writer keeps insertion order)."""
     doc: dict[str, Any] = {
         "leg": act.leg,
         "gain": float(act.operator.gain),

@@ -16,13 +16,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomli_w
 
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis
 from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
-from parr_codegen.inputs.tomlio import Origin, TableReader, read_toml_located, sha256_hex, user_key
+from parr_codegen.inputs.tomlio import Origin, TableReader, dumps_toml, read_toml_located, sha256_hex, user_key
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
 #: the schema of a calibration that also carries one actuator model per leg ([[actuator]], inputs/actuator.py)
@@ -268,6 +267,6 @@ def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
     doc["polynomial"] = polys
     if cal.actuators:
         doc["actuator"] = [actuator_to_doc(a) for a in cal.actuators]
-    text = tomli_w.dumps(doc)
+    text = dumps_toml(doc)
     prefix = "".join(f"# {line}\n" if line else "#\n" for line in header_comment.splitlines())
     return prefix + text

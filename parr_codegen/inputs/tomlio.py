@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import bisect
 import hashlib
+import json
 import math
 import re
 import tomllib
@@ -327,3 +328,77 @@ class Origin:
 
     def error(self, key: str, message: str) -> InputError:
         return InputError(self.path, message, line=self.line(key), field=user_key(key))
+
+
+# ---------------------------------------------------------------- writing
+
+def dumps_toml(doc: dict[str, Any]) -> str:
+    """Serialise a document of tables, arrays and scalars as compact, deterministic TOML.
+
+    Why not tomli_w: its layout changed between versions (an array one element per line, inline tables by a
+    length heuristic), so the same calibration gave other bytes on another machine, and a candidate table
+    took 15 lines. Here arrays of scalars are one line, and an array of tables below the top level that holds
+    only scalars and arrays (a fit's candidates) is one inline table per line; key order is the document's.
+    """
+    out: list[str] = []
+    _emit_table(doc, [], out)
+    return "\n".join(out).lstrip("\n") + "\n"
+
+
+def _is_leaf_table(value: Any) -> bool:
+    return isinstance(value, dict) and not any(isinstance(v, dict) or _is_table_array(v) for v in value.values())
+
+
+def _is_table_array(value: Any) -> bool:
+    return isinstance(value, (list, tuple)) and bool(value) and all(isinstance(v, dict) for v in value)
+
+
+def _emit_table(table: dict[str, Any], path: list[str], out: list[str]) -> None:
+    """Key/values first, then sub-tables, then arrays of tables (TOML needs the values before any header)."""
+    subtables = []
+    for k, v in table.items():
+        if isinstance(v, dict) or (_is_table_array(v) and not (path and all(_is_leaf_table(t) for t in v))):
+            subtables.append((k, v))
+        elif _is_table_array(v):
+            rows = "".join(f"    {_inline(t)},\n" for t in v)
+            out.append(f"{_key(k)} = [\n{rows}]")
+        else:
+            out.append(f"{_key(k)} = {_value(v)}")
+    for k, v in subtables:
+        name = ".".join(_key(p) for p in [*path, k])
+        if isinstance(v, dict):
+            out.append(f"\n[{name}]")
+            _emit_table(v, [*path, k], out)
+        else:
+            for t in v:
+                out.append(f"\n[[{name}]]")
+                _emit_table(t, [*path, k], out)
+
+
+def _key(k: str) -> str:
+    return k if _BARE_KEY.fullmatch(k) else _string(k)
+
+
+def _inline(t: dict[str, Any]) -> str:
+    return "{ " + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in t.items()) + " }" if t else "{}"
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ("nan" if math.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(v, str):
+        return _string(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return _inline(v)
+    raise TypeError(f"cannot write {type(v).__name__} as TOML")
+
+
+def _string(s: str) -> str:
+    """A TOML basic string: JSON's escapes (\\", \\\\, \\n, \\uXXXX) are all valid TOML escapes."""
+    return json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")   # DEL: not allowed raw

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -56,3 +57,10 @@ def test_actuator_model_on_a_paper_file_infers_the_passes(tmp_path: Path) -> Non
     again = tmp_path / "again.toml"
     assert run("calibrate", csv, "--model", "actuator", "-o", again).exit_code == 0
     assert again.read_bytes() == out.read_bytes()                   # deterministic, byte for byte
+    text = out.read_text()
+    doc = tomllib.loads(text)
+    fits = [p["fit"] for p in doc["polynomial"]] + [a["fit"] for a in doc["actuator"]]
+    rows = sum(len(f["candidates"]) for f in fits)
+    assert rows > 40 and all("cv_rms_mm" in a["fit"] and "r2" in a["fit"] for a in doc["actuator"])
+    assert sum(line.startswith("    { ") for line in text.splitlines()) == rows      # one line per candidate
+    assert "coefficients = [" in text and "coefficients = [\n" not in text          # arrays on one line

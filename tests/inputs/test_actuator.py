@@ -58,14 +58,14 @@ def line_of(text: str, pattern: str, after: int = 0) -> int:
 
 
 @pytest.mark.parametrize("key, old, new, message", [
-    ("play_weights", "play_weights = [\n    0.5,\n    0.4,\n]", "play_weights = [0.5]", "1 weights for 2 play widths"),
-    ("play_widths_mm", "play_widths_mm = [\n    0.2,\n    0.4,\n]", "play_widths_mm = [0.4, 0.2]", "strictly increasing"),
-    ("play_weights", "play_weights = [\n    0.5,\n    0.4,\n]", "play_weights = [0.5, -0.4]", "must be >= 0"),
+    ("play_weights", "play_weights = [0.5, 0.4]", "play_weights = [0.5]", "1 weights for 2 play widths"),
+    ("play_widths_mm", "play_widths_mm = [0.2, 0.4]", "play_widths_mm = [0.4, 0.2]", "strictly increasing"),
+    ("play_weights", "play_weights = [0.5, 0.4]", "play_weights = [0.5, -0.4]", "must be >= 0"),
     ("gain", "gain = 0.08", "gain = 0.0", "must be > 0"),
     ("home_from", 'home_from = "below"', 'home_from = "left"', "expected 'below' or 'above'"),
-    ("output_poly", "output_poly = [\n    1e-06,\n    6e-05,\n    1.0,\n    0.2,\n]", "output_poly = [-0.01, 0.0, 1.0, 0.2]",
+    ("output_poly", "output_poly = [1e-06, 6e-05, 1.0, 0.2]", "output_poly = [-0.01, 0.0, 1.0, 0.2]",
      "h must increase"),
-    ("extending_range_mm", "extending_range_mm = [\n    -30.0,\n    31.0,\n]", "extending_range_mm = [31.0, -30.0]",
+    ("extending_range_mm", "extending_range_mm = [-30.0, 31.0]", "extending_range_mm = [31.0, -30.0]",
      "min <= max"),
     ("leg", 'leg = "l1"', 'leg = "l3"', "unknown leg"),
     ("bogus", 'leg = "l1"', 'leg = "l1"\nbogus = 1', "unknown key"),

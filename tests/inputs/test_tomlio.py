@@ -10,7 +10,7 @@ import pytest
 
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, calibration_to_toml, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT
-from parr_codegen.inputs.tomlio import Origin, key_lines, user_key
+from parr_codegen.inputs.tomlio import Origin, dumps_toml, key_lines, user_key
 
 #: a document that tries the locator: keys inside strings and comments, multi-line values, nested arrays of
 #: tables, dotted, quoted and inline-table keys, CRLF-free but tab-indented
@@ -60,7 +60,7 @@ def _paths(value: Any, prefix: str = "") -> list[str]:
 def _documents() -> dict[str, str]:
     written = calibration_to_toml(load_calibration(), "a header\nof two lines")
     return {"robot": DEFAULT_ROBOT.read_text(), "calibration": DEFAULT_CALIBRATION.read_text(),
-            "written by calibrate": written, "tricky": TRICKY}
+            "written by calibrate": written, "tricky": TRICKY, "compact": dumps_toml(WRITTEN)}
 
 
 def test_every_key_tomllib_sees_is_located_on_a_line_that_spells_it() -> None:
@@ -102,3 +102,34 @@ def test_origin_falls_back_to_the_enclosing_table() -> None:
 @pytest.mark.parametrize("text", ['a = "unterminated', "a = [1, 2", 'a = """x'])
 def test_invalid_text_gives_no_lines_and_never_hangs(text: str) -> None:
     assert key_lines(text) == {}
+
+
+#: the shapes a calibration file has: scalars of every type, a table, arrays of tables with sub-tables, a table
+#: of candidate rows (only scalars and arrays), strings that need escapes, keys that need quotes
+WRITTEN: dict[str, Any] = {
+    "schema": "s/2", "n": 3, "ok": True, "x": -0.000532988398265, "big": 1e30, "inf": float("-inf"),
+    "text": 'a "quoted" \\ back\nslash\ttab \x7f é', "empty": [], "source": {"orders": [2, 3], "with space": 1},
+    "polynomial": [
+        {"motion": "DO", "coefficients": [-0.5, 0.07, 0.13], "fit": {
+            "selected_order": 2, "ssr": {"below": 0.39, "above": 1.29},
+            "candidates": [{"order": 2, "coefficients": [1.0, 2.0]}, {"order": 3, "coefficients": [1.0, 2.0, 3.0]}]}},
+        {"motion": "PL", "coefficients": [0.1], "fit": {"selected_order": 1, "candidates": []}},
+    ],
+    "actuator": [{"leg": "l1"}, {"leg": "l2"}],     # top-level arrays of tables stay [[...]] tables
+}
+
+
+def test_written_toml_reads_back_identically() -> None:
+    text = dumps_toml(WRITTEN)
+    assert tomllib.loads(text) == WRITTEN
+    assert dumps_toml(tomllib.loads(text)) == text
+
+
+def test_written_toml_is_compact() -> None:
+    """An array of scalars is one line; a table of candidates is one inline table per line."""
+    lines = dumps_toml(WRITTEN).splitlines()
+    assert "coefficients = [-0.5, 0.07, 0.13]" in lines and "orders = [2, 3]" in lines and "empty = []" in lines
+    assert "    { order = 3, coefficients = [1.0, 2.0, 3.0] }," in lines
+    assert lines.count("[[polynomial]]") == 2 and lines.count("[[actuator]]") == 2 and "[polynomial.fit.ssr]" in lines
+    assert not any("candidates]]" in line for line in lines)
+
