@@ -13,7 +13,11 @@ def _main() -> None:
     """Keep typer in multi-command mode even while one command is registered."""
 
 
-# --- command registration: each command module adds its commands here (one line each) ---
+# --- command registration: each command module adds its commands here (one line each), in pipeline order, which
+# is the order `--help` lists them: measure/fit/check the fit, then generate and check the C, then the bench ---
+from parr_codegen.cli.calibration import register as _register_calibration  # noqa: E402  (simulate, calibrate, validate)
+
+_register_calibration(app)
 from parr_codegen.cli.generate import register as _register_generate  # noqa: E402  (generate)
 
 _register_generate(app)
@@ -23,6 +27,3 @@ _register_workflow(app)
 from parr_codegen.target.command import register as _register_bench  # noqa: E402  (bench)
 
 _register_bench(app)
-from parr_codegen.cli.calibration import register as _register_calibration  # noqa: E402  (calibrate, validate, simulate)
-
-_register_calibration(app)

@@ -263,7 +263,8 @@ def simulate_command(
 
 
 def register(app: typer.Typer) -> None:
-    """Add `calibrate`, `validate` and `simulate` to the parr-codegen command line (called from cli.py)."""
+    """Add `simulate`, `calibrate` and `validate` to the command line (called from cli/__init__.py), in the order
+    a recalibration runs them."""
+    add_command(app, "simulate", simulate_command)
     add_command(app, "calibrate", calibrate_command)
     add_command(app, "validate", validate_command)
-    add_command(app, "simulate", simulate_command)

@@ -21,6 +21,13 @@ def test_every_command_is_registered_with_the_error_mapping():
         assert hasattr(cmd.callback, "__wrapped__"), f"{name} was registered without add_command"
 
 
+def test_help_lists_the_commands_in_pipeline_order():
+    help_text = CliRunner().invoke(app, ["--help"]).stdout
+    order = ["simulate", "calibrate", "validate", "generate", "check", "diff", "bench"]
+    positions = [help_text.index(f" {name} ") for name in order]
+    assert positions == sorted(positions), help_text
+
+
 def _app_with(fn) -> typer.Typer:
     demo = typer.Typer()
     add_command(demo, "demo", fn)
