@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -95,9 +96,13 @@ class Measurements:
         return tuple(m for m in MOTIONS if m in self.motion)
 
 
-def _decode(path: Path) -> tuple[str, bytes]:
+#: what `-` as the measurement file reads (`simulate | calibrate -`): its name in messages and in the provenance
+STDIN = Path("<stdin>")
+
+
+def _decode(path: Path, stdin: bool = False) -> tuple[str, bytes]:
     try:
-        raw = path.read_bytes()
+        raw = sys.stdin.buffer.read() if stdin else path.read_bytes()
     except OSError as exc:
         raise InputError(path, f"cannot read file ({exc.strerror})") from exc
     try:
@@ -179,9 +184,11 @@ def _check_angles(path: Path, line: int, motion: str, angles: dict[str, float], 
 
 
 def read_measurements(path: str | Path, robot: Robot) -> Measurements:
-    """Parse and validate a measurement file row by row; see the module docstring for the format."""
-    p = Path(path)
-    text, raw = _decode(p)
+    """Parse and validate a measurement file row by row; see the module docstring for the format. `-` reads
+    standard input."""
+    stdin = str(path) == "-"
+    p = STDIN if stdin else Path(path)
+    text, raw = _decode(p, stdin)
     records = _records(p, text)
     if not records:
         raise InputError(p, "empty file: expected a header row naming the columns", line=1, field="motion")

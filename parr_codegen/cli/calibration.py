@@ -136,7 +136,7 @@ def _stats_text(cal: Calibration) -> str:
 
 
 def calibrate_command(
-    measurements: Annotated[Path, typer.Argument(help="measurement CSV (motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm)")],
+    measurements: Annotated[Path, typer.Argument(help="measurement CSV (motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm); - reads standard input")],
     robot: RobotOpt = DEFAULT_ROBOT,
     output: Annotated[Path, typer.Option("-o", "--output", help="calibration file to write (TOML)")] = Path("calibration.toml"),
     report: ReportOpt = None,
@@ -175,7 +175,7 @@ def calibrate_command(
 
 
 def validate_command(
-    validation: Annotated[Path, typer.Argument(help="validation CSV (same columns as the measurements)")],
+    validation: Annotated[Path, typer.Argument(help="validation CSV (same columns as the measurements); - reads standard input")],
     calibration: CalOpt = DEFAULT_CALIBRATION,
     robot: RobotOpt = DEFAULT_ROBOT,
     report: ReportOpt = None,
@@ -194,7 +194,7 @@ def validate_command(
     if report is not None:
         from parr_codegen.calibration.report import build_validation_report
         files = build_validation_report(cal, results, meas, directions)
-    sys.stdout.write(f"{validation} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
+    sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
     sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
     sys.stdout.write("\n" + direction_text(directions) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)

@@ -184,6 +184,22 @@ def test_pulse_columns_give_the_same_calibration(sim_csv: Path, tmp_path: Path) 
         assert a.coefficients == pytest.approx(b.coefficients, rel=1e-9, abs=1e-12)
 
 
+def test_dash_reads_the_measurements_from_stdin(sim_csv: Path, tmp_path: Path) -> None:
+    """`simulate | calibrate -` gives the file's calibration; messages and provenance name <stdin>."""
+    text = sim_csv.read_text(encoding="utf-8")
+    piped = CliRunner().invoke(app, ["calibrate", "-", "-o", str(tmp_path / "piped.toml")], input=text)
+    assert piped.exit_code == 0, piped.output
+    assert run("calibrate", sim_csv, "-o", tmp_path / "file.toml").exit_code == 0
+    a, b = load_calibration(tmp_path / "piped.toml"), load_calibration(tmp_path / "file.toml")
+    assert a.polynomials == b.polynomials and a.sha256 != b.sha256
+    assert a.source["measurements"] == "<stdin>" and a.source["measurements_sha256"] == b.source["measurements_sha256"]
+    validated = CliRunner().invoke(app, ["validate", "-", "--calibration", str(tmp_path / "file.toml")], input=text)
+    assert validated.exit_code == 0 and validated.stdout.startswith("<stdin> (sha256")
+    bad = CliRunner().invoke(app, ["calibrate", "-", "-o", str(tmp_path / "bad.toml")], input=HEADER + "\nDO,x,0,1,1\n")
+    assert bad.exit_code == 2 and "<stdin>:2: field 'alpha_deg'" in bad.stderr
+    assert not (tmp_path / "bad.toml").exists()
+
+
 def test_generate_accepts_a_simulated_calibration(sim_csv: Path, tmp_path: Path) -> None:
     generate = pytest.importorskip("parr_codegen.codegen.generate", reason="the generator is not installed")
     from parr_codegen.inputs.robot import load_robot
