@@ -195,6 +195,9 @@ def validate_command(
         from parr_codegen.calibration.report import build_validation_report
         files = build_validation_report(cal, results, meas, directions)
     sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
+    if cal.actuators:   # the table below is the polynomials': say so, the actuator model's figures follow it
+        sys.stdout.write("the paper model (this calibration's polynomials) on the single-axis rows; both models "
+                         "per direction of travel after it\n")
     sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
     sys.stdout.write("\n" + direction_text(directions) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)

@@ -57,6 +57,10 @@ def test_actuator_model_on_a_paper_file_infers_the_passes(tmp_path: Path) -> Non
     again = tmp_path / "again.toml"
     assert run("calibrate", csv, "--model", "actuator", "-o", again).exit_code == 0
     assert again.read_bytes() == out.read_bytes()                   # deterministic, byte for byte
+    validated, paper = run("validate", csv, "--calibration", out), run("validate", csv)
+    assert validated.exit_code == 0 and paper.exit_code == 0
+    assert "the paper model (this calibration's polynomials) on the single-axis rows" in validated.stdout
+    assert "paper model (this" not in paper.stdout                   # a paper calibration has only that model
     text = out.read_text()
     doc = tomllib.loads(text)
     fits = [p["fit"] for p in doc["polynomial"]] + [a["fit"] for a in doc["actuator"]]
