@@ -301,7 +301,9 @@ def recovery(sim: SimulatedRobot, cal: Calibration, points: int = 401) -> tuple[
 
 
 def recovery_text(sim: SimulatedRobot, rows: tuple[Recovery, ...]) -> str:
-    lines = [f"recovery of the injected length error (seed {sim.seed}, noise {sim.noise_mm:g} mm), over each domain:",
+    # no noise figure: the comparison is with the robot's truth, which the noise of a run does not change (and the
+    # protocol's default noise printed here read as the noise of the run the calibration came from)
+    lines = [f"recovery of the injected length error (seed {sim.seed}), over each domain:",
              "motion branch  domain (deg)          max |fit - injected| (mm)  rms (mm)"]
     for r in rows:
         dom = f"[{r.domain_deg[0]:.3f}, {r.domain_deg[1]:.3f}]"

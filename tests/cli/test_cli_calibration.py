@@ -55,6 +55,9 @@ def test_simulate_calibrate_validate(sim_csv: Path, tmp_path: Path) -> None:
     assert (vrep / "index.html").is_file() and (vrep / "validation_mean.png").is_file()
     result = run("simulate", "--seed", "0", "--compare", cal_path)
     assert result.exit_code == 0 and "max |fit - injected|" in result.stdout
+    # the comparison is with the robot's truth: neither the protocol nor the noise of a run changes it
+    for other in (("--protocol", "bidirectional"), ("--noise-mm", "0.05")):
+        assert run("simulate", "--seed", "0", "--compare", cal_path, *other).stdout == result.stdout
 
 
 def test_calibrate_is_byte_identical_across_runs_and_folders(sim_csv: Path, tmp_path: Path) -> None:
