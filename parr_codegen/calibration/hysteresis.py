@@ -59,11 +59,6 @@ def play(width: float, u: Sequence[float] | np.ndarray, state: float) -> np.ndar
     return out
 
 
-def play_step(width: float, u: float, state: float) -> float:
-    """One sample of F_r: the new state (which is also the output)."""
-    return max(u - width, min(u + width, state))
-
-
 @dataclass(frozen=True)
 class PIOperator:
     """gain * u + sum_j weights[j] * F_{widths[j]}[u], with every play's state at home = home_sign * width."""

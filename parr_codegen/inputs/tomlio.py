@@ -15,12 +15,6 @@ from typing import Any
 from parr_codegen.errors import InputError
 
 
-def read_toml(path: str | Path) -> tuple[dict[str, Any], bytes]:
-    """Parse a TOML file; return (document, raw bytes). Raw bytes feed the provenance hash."""
-    doc, raw, _ = read_toml_located(path)
-    return doc, raw
-
-
 def read_toml_located(path: str | Path) -> tuple[dict[str, Any], bytes, "Origin"]:
     """Parse a TOML file; return (document, raw bytes, Origin with the line of every key)."""
     p = Path(path)
