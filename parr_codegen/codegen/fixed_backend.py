@@ -10,6 +10,7 @@ import math
 from collections import Counter
 from typing import Any
 
+from parr_codegen import api
 from parr_codegen.codegen.backend import Backend
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
@@ -36,7 +37,8 @@ def op_comment(op: Op, fracs: dict[str, int]) -> str:
 
 def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
     fracs = {o.name: o.frac for o in ops}
-    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs),
+                                   "lo_q": o.range_q[0], "hi_q": o.range_q[1]}
                                   for o in ops if RULES[o.kind].c_expression is not None]
     width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
     for r in rows:
@@ -71,6 +73,34 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
 
 
+#: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
+HELPERS = {"parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",), "parr_asr": ()}
+
+
+def helpers_used(low: Lowered) -> list[str]:
+    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function)."""
+    exprs = [op_expression(op) for fn in low.functions for p in fn.pieces for op in p.ops
+             if RULES[op.kind].c_expression is not None]
+    used = {h for h in HELPERS if any(f"{h}(" in e for e in exprs)}
+    return sorted(used | {dep for h in used for dep in HELPERS[h]})
+
+
+def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+    """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range."""
+    checks = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in fn.args]
+    outputs = []
+    for i in range(2):
+        ops = [next(op for op in p.ops if op.name == p.outputs[i]) for p in fn.pieces]
+        lo, hi = min(op.range_q[0] for op in ops), max(op.range_q[1] for op in ops)
+        outputs.append({"index": i, "lo": lo, "hi": hi, "lo_mm": f"{lo * 2.0 ** -low.length_frac:.3f}",
+                        "hi_mm": f"{hi * 2.0 ** -low.length_frac:.3f}"})
+    statuses = sorted({p.status.c_name for p in fn.pieces})
+    return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
+            "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
+            "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
+            "out_of_range": api.Status.OUT_OF_RANGE.c_name}
+
+
 class FixedBackend(Backend):
     name = "fixed"
     proven = True
@@ -80,7 +110,10 @@ class FixedBackend(Backend):
         all_ops = tuple(op for p in fn.pieces for op in p.ops)
         return {"ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
                                                        if len(fn.pieces) > 1 else ""),
-                "tree": _tree(fn, fn.pieces, low.angle_frac)}
+                "tree": _tree(fn, fn.pieces, low.angle_frac), "contract": contract_view(fn, low)}
+
+    def view(self, low: Lowered) -> dict[str, Any]:
+        return {"helpers": helpers_used(low)}
 
 
 FIXED = FixedBackend()

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mpmath
 import numpy as np
@@ -19,6 +19,7 @@ import sympy as sp
 
 from parr_codegen import api
 from parr_codegen.api import Family, Function, Status
+from parr_codegen.codegen.track import lower_track
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
 from parr_codegen.fixedpoint.design import (
@@ -391,7 +392,7 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
                   domains, actuator, _exact(cal, deriv))
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
-    return low
+    return replace(low, track=lower_track(cal, low))
 
 
 # ---------------------------------------------------------------- what the header and the float baselines need
