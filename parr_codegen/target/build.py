@@ -33,7 +33,7 @@ _BOUNDS = tuple(m.removeprefix("PARR_") for m in (api.BOUND_MACRO, *(f.bound_mac
 OPTIONAL_CONSTANTS = _BOUNDS
 HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *_BOUNDS, "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
-                    "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS")
+                    "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS", "TRACK_MODEL_ACTUATOR")
 _CONST_PREFIX = "parr_const_"
 
 

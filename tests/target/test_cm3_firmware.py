@@ -4,28 +4,27 @@ from __future__ import annotations
 
 import ctypes
 import struct
-import subprocess
 from fractions import Fraction
 from pathlib import Path
 
 import pytest
 
-from parr_codegen.target.build import FIRMWARE_DIR, header_constants
-from parr_codegen.target.toolchain import WARNINGS
+from parr_codegen.target.build import FIRMWARE_DIR
+from parr_codegen.target.stub import BOARDS, DEFAULT_BOARD, make_stub
 
-FLASH, FLASH_SIZE = 0x08000000, 512 * 1024
-RAM_TOP = 0x20000000 + 64 * 1024
+from .exercise_host import PREFIX_FORMAT, HostExercise
+
+BOARD = BOARDS[DEFAULT_BOARD]
+FLASH, FLASH_SIZE, RAM_TOP = BOARD.flash_base, BOARD.flash_size, BOARD.ram_top
 # exercise.h defaults
 LOW_MDEG, HIGH_MDEG, SPEED_MDEG_S, TICK_HZ = -10000, 12000, 10000, 1000
 
 
 @pytest.fixture(scope="module")
 def firmware(arm_gcc: str, committed_gen: Path, tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
-    build = tmp_path_factory.mktemp("fw")
-    proc = subprocess.run(["make", "-C", str(FIRMWARE_DIR), f"GEN={committed_gen}", f"BUILD={build}"],
-                          capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return build, proc.stdout + proc.stderr
+    """`make` in firmware_stub/ with the defaults: the STM32F103ZET6, -O2, 8 MHz."""
+    stub = make_stub(tmp_path_factory.mktemp("fw"), committed_gen)
+    return stub.build, stub.output
 
 
 def test_make_firmware_builds_elf_and_bin_and_prints_size(firmware: tuple[Path, str]) -> None:
@@ -49,46 +48,35 @@ def test_vector_table_boots(firmware: tuple[Path, str]) -> None:
     assert all(FLASH <= w & ~1 < FLASH + FLASH_SIZE for w in words[1:] if w)
 
 
-class Exercise(ctypes.Structure):
-    _fields_ = [("alpha", ctypes.c_int32), ("direction", ctypes.c_int32), ("remainder", ctypes.c_uint32),
-                ("pulses", ctypes.c_int32 * 2), ("status", ctypes.c_int),
-                ("outside_calibration_ticks", ctypes.c_uint32),
-                ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32)]
-
-
-@pytest.fixture(scope="module")
-def exercise_lib(host_gcc: str, arm_gcc: str, committed_gen: Path,
-                 tmp_path_factory: pytest.TempPathFactory) -> tuple[ctypes.CDLL, dict[str, int]]:
-    work = tmp_path_factory.mktemp("exercise")
-    lib = work / "libexercise.so"
-    subprocess.run([host_gcc, "-O2", "-std=c99", *WARNINGS, "-shared", "-fPIC", f"-I{committed_gen}",
-                    f"-I{FIRMWARE_DIR}", str(FIRMWARE_DIR / "exercise.c"), str(committed_gen / "parr_kinematics.c"),
-                    "-o", str(lib)], check=True, capture_output=True, text=True)
-    return ctypes.CDLL(str(lib)), header_constants(committed_gen, work)
-
-
 def _round_half_away(x: Fraction) -> int:
     n = int(abs(x) + Fraction(1, 2))
     return n if x >= 0 else -n
 
 
-def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CDLL, dict[str, int]]) -> None:
-    lib, c = exercise_lib
+def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: HostExercise) -> None:
+    lib, c = exercise_lib.lib, exercise_lib.consts
     one = 1 << c["ANGLE_FRAC_BITS"]
     low, high = LOW_MDEG * one // 1000, HIGH_MDEG * one // 1000  # exact: the defaults are whole degrees
     num, den = SPEED_MDEG_S * one, 1000 * TICK_HZ
     max_pulses = c["STROKE_LENGTH"] // c["STEP_LENGTH"] * c["PULSES_PER_STEP"]
-    ex = Exercise()
-    lib.exercise_init(ctypes.byref(ex))
-    out = (ctypes.c_int32 * 2)()
+    ex = exercise_lib.start()
+    out, dopl = (ctypes.c_int32 * 2)(), (ctypes.c_int32 * 2)()
+    track = dict(exercise_lib.struct._fields_)["track"]()  # a second tracking state, stepped in lockstep
+    lib.parr_track_init(ctypes.byref(track))
+    paper_model = c["TRACK_MODEL_ACTUATOR"] == 0
 
     def check_setpoints(k: int) -> None:
-        # the set-points are the strokes of parr_ik_dopl at this angle, 100 pulses per 1.875 mm, from mid-stroke
-        assert lib.parr_ik_dopl(ex.alpha, out) == 0
+        # the set-points are the strokes parr_ik_track commands at this angle (beta = gamma = 0), 100 pulses per
+        # 1.875 mm, from mid-stroke; with the paper's model those are parr_ik_dopl's lengths
+        assert lib.parr_ik_track(ctypes.byref(track), ex.alpha, 0, 0, out) == 0
+        assert bytes(track) == bytes(ex.track), k
+        if paper_model:
+            assert lib.parr_ik_dopl(ex.alpha, dopl) == 0 and list(dopl) == list(out), k
         for i in range(2):
             stroke = Fraction(out[i] - c["L0"])
             want = max_pulses // 2 + _round_half_away(stroke * c["PULSES_PER_STEP"] / c["STEP_LENGTH"])
             assert ex.pulses[i] == min(max(want, 0), max_pulses), (k, i)
+            assert ex.len[i] == out[i], (k, i)  # the lengths commanded are kept for a debugger and the self-test
 
     # it starts at home: the first set-points are home plus the calibration's correction at 0 (a few pulses),
     # not a jump to an end of the exercise
@@ -99,7 +87,7 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: tuple[ctypes.CD
     ticks_up = high * den // num             # home to the top: 1.2 s at 10 deg/s
     ticks_span = (high - low) * den // num   # top to bottom: 2.2 s
     for k in range(1, ticks_up + 2 * ticks_span + 300):
-        lib.exercise_tick(ctypes.byref(ex))
+        exercise_lib.tick(ex)
         assert not ex.fault and ex.status == 0, (k, ex.status)  # the defaults stay inside the calibration domain
         alphas.append(ex.alpha)
         directions.append(ex.direction)
@@ -152,11 +140,10 @@ def test_reset_handler_copies_data_and_zeroes_bss(emulator: None, tmp_path: Path
 
 
 SYST_CSR, SYST_RVR = 0xE000E010, 0xE000E014
-EXERCISE_FMT = "<iiI2iiIIi"  # exercise_t: alpha, direction, remainder, pulses[2], status, 2 counters, fault
 
 
 def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
-        firmware: tuple[Path, str], exercise_lib: tuple[ctypes.CDLL, dict[str, int]]) -> None:
+        firmware: tuple[Path, str], exercise_lib: HostExercise) -> None:
     """The built image itself: from reset it programs SysTick for 1 kHz and, one tick per WFI (the SysTick
     interrupt stood in for by the emulator), computes the same set-points as the exercise on the host."""
     from capstone import CS_ARCH_ARM, CS_MODE_MCLASS, CS_MODE_THUMB, Cs
@@ -171,7 +158,7 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     main_at, main_size = function_symbols(elf)["main"]
     ticks_at, _ = object_symbols(elf)["g_ticks"]
     ex_at, ex_size = object_symbols(elf)["g_exercise"]
-    assert ex_size == struct.calcsize(EXERCISE_FMT) == ctypes.sizeof(Exercise)
+    assert ex_size == ctypes.sizeof(exercise_lib.struct)
     cpu = CortexM3(elf, as_flashed=True)
     cpu.uc.mem_map(0xE000E000, 0x1000)  # the System Control Space, as plain memory: we read what was written
     code = bytes(cpu.uc.mem_read(main_at, main_size))
@@ -193,13 +180,13 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     assert seen[0] == n_ticks
     csr, rvr = (struct.unpack("<I", bytes(cpu.uc.mem_read(a, 4)))[0] for a in (SYST_CSR, SYST_RVR))
     assert rvr == 8_000_000 // TICK_HZ - 1 and csr == 0b111  # 8 MHz HSI / 1 kHz; enable, interrupt, core clock
-    on_target = struct.unpack(EXERCISE_FMT, bytes(cpu.uc.mem_read(ex_at, ex_size)))
+    target_bytes = bytes(cpu.uc.mem_read(ex_at, ex_size))
+    on_target = struct.unpack_from(PREFIX_FORMAT, target_bytes)
 
-    lib, _ = exercise_lib
-    ex = Exercise()
-    lib.exercise_init(ctypes.byref(ex))
+    ex = exercise_lib.start()
     for _ in range(n_ticks):
-        lib.exercise_tick(ctypes.byref(ex))
-    on_host = (ex.alpha, ex.direction, ex.remainder, ex.pulses[0], ex.pulses[1], ex.status,
+        exercise_lib.tick(ex)
+    on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.pulses[0], ex.pulses[1], ex.status,
                ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault)
     assert on_target == on_host
+    assert target_bytes == bytes(ex)  # the tracking state too
