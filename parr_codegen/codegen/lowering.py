@@ -17,7 +17,18 @@ import sympy as sp
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
 from parr_codegen.fixedpoint.ir import Builder, Op
-from parr_codegen.fixedpoint.kernels import KernelInfo, normalize, poly_kernel, renormalize, sin_cos_deg
+from parr_codegen.fixedpoint.budget import allocate, sensitivities
+from parr_codegen.fixedpoint.kernels import (
+    KernelInfo,
+    normalize,
+    poly_kernel,
+    raw_range,
+    renormalize,
+    sin_cos_deg,
+    table_kernel,
+)
+from parr_codegen.fixedpoint.passes import Passes
+from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
 from parr_codegen.inputs.robot import AXES, Robot
@@ -25,8 +36,12 @@ from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
 LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
-TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless)
-SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik (degree 10: the budget that keeps parr_ik near 200 instructions)
+TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless), every kernel, without the budget pass
+TRIG_BUDGET = 25e-6           # mm: the sin/cos approximations' share of parr_ik's bound (budget pass)
+SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik as one polynomial (degree 10), without the segments pass
+SQRT_TABLE_TARGET = 4e-6      # mm: each segment of the sqrt table (segments pass)
+SQRT_TABLE_DEGREE = 3         # cubic segments: 32 of them cover the PARR's l^2 interval at SQRT_TABLE_TARGET
+SQRT_TABLE = "parr_sqrt_table"
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
 T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
@@ -48,6 +63,7 @@ class Piece:
     label: str
     bound: float                      # mm, max over both outputs
     kernels: tuple[KernelInfo, ...]
+    tables: tuple[SegmentTable, ...] = ()   # the flash tables its LOAD ops read
 
 
 @dataclass(frozen=True)
@@ -182,17 +198,26 @@ def _short(expr: sp.Expr, limit: int = 70) -> str:
 
 # ---------------------------------------------------------------- parr_ik (eqs. 4/5)
 
-def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int, int]]
+def trig_targets(robot: Robot, deriv: Derivation, passes: Passes) -> dict[sp.Symbol, float]:
+    """Each sin/cos kernel's approximation target: its share of TRIG_BUDGET by sensitivity, or TRIG_TARGET."""
+    terms = [s for ax in AXES for s in TRIG[ax]]
+    if not passes.budget:
+        return {t: TRIG_TARGET for t in terms}
+    return allocate(sensitivities(deriv.l_sq, terms, TRIG, robot.limits_deg), TRIG_BUDGET)
+
+
+def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int, int]], passes: Passes = Passes()
                   ) -> tuple[FunctionIR, tuple[float, float]]:
     """parr_ik, and the proven range of l over the MAW (the single-axis bounds use it)."""
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
     kernels: list[KernelInfo] = []
+    targets = trig_targets(robot, deriv, passes)
     for ax in AXES:
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
                        comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
-        s, c, infos = sin_cos_deg(b, name, ax, TRIG_TARGET)
+        s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]])
         env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
         kernels += infos
     ranges = l_sq_range(robot, deriv)
@@ -215,10 +240,19 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     t2 = b.add(e_name, o_name, name="t_l2", negate_b=True, true_range=t_ranges[1],
                comment=f"t_l2 = (l2^2 - s_c)/s_h = E - O, {norm}")
     outs = []
+    tables: tuple[SegmentTable, ...] = ()
+    if passes.segments:
+        table = sqrt_table(b, (t1, t2), s_c, s_h)
+        tables = (table,)
     for i, t in enumerate((t1, t2)):
         t_lo, t_hi = t_ranges[i]
         label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
         s_min = s_c + s_h * (t_lo - b[t].err)
+        if passes.segments:
+            out, info = table_kernel(b, t, table, f"l{i + 1}", s_h / (2 * math.sqrt(s_min)))
+            outs.append(out)
+            kernels.append(info)
+            continue
         out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x),
                                 lambda x: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * x), t_lo, t_hi,
                                 s_h * s_h / (4 * s_min**1.5),
@@ -229,9 +263,26 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     ops = tuple(b.live_ops(outs))
     bound = max(b[o].err for o in outs)
     lo_q, hi_q = limits_q["alpha"]
-    piece = Piece(lo_q, hi_q, STATUS_OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels))
+    piece = Piece(lo_q, hi_q, STATUS_OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels),
+                  tables)
     l_range = (math.sqrt(s_lo), math.sqrt(s_hi))
     return FunctionIR("parr_ik", AXES, (piece,), bound), l_range
+
+
+def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> SegmentTable:
+    """l = sqrt(s_c + s_h t) as cubic segments over the integers the t ops may hold (both legs share it)."""
+    lo_q, hi_q = raw_range(b, list(ts))
+    frac = b[ts[0]].frac
+    s_min = s_c + s_h * lo_q * 2.0**-frac
+    if s_min <= 0:
+        raise GenerationError(f"the proven l^2 interval reaches {s_min:.3g} mm^2: no square root table")
+
+    def f2(a: float, _b: float) -> float:   # |l''(t)| = s_h^2 / (4 l^3), largest at the segment's low end
+        return s_h * s_h / (4 * (s_c + s_h * a) ** 1.5)
+
+    return fit_table(SQRT_TABLE, "l = sqrt(s_c + s_h t)", lambda t: np.sqrt(s_c + s_h * t),
+                     lambda t: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q, frac,
+                     LENGTH_FRAC_BITS, SQRT_TABLE_DEGREE, SQRT_TABLE_TARGET)
 
 
 # ---------------------------------------------------------------- single-axis functions (eqs. 19-22)
@@ -362,18 +413,18 @@ def lower_single_axis(robot: Robot, cal: Calibration, deriv: Derivation, axis: s
 
 # ---------------------------------------------------------------- all of it
 
-def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+def lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes = Passes()) -> Lowered:
     """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError."""
     try:
-        return _lower(robot, cal, deriv)
+        return _lower(robot, cal, deriv, passes)
     except (OverflowError, ValueError, ZeroDivisionError) as exc:
         raise GenerationError(f"cannot lower {robot.source_name} with {cal.source_name} to fixed point: {exc}. "
                               "Check the geometry (leg lengths, MAW) and the calibration domains.") from exc
 
 
-def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) -> Lowered:
     limits_q = angle_limits_q(robot)
-    full, l_range = lower_full_ik(robot, deriv, limits_q)
+    full, l_range = lower_full_ik(robot, deriv, limits_q, passes)
     dopl = lower_single_axis(robot, cal, deriv, "alpha", limits_q, l_range)
     inev = lower_single_axis(robot, cal, deriv, "beta", limits_q, l_range)
     l0 = deriv.home_length()

@@ -16,7 +16,8 @@ import jinja2
 
 from parr_codegen import __version__, templating
 from parr_codegen.codegen.lowering import FunctionIR, Lowered, Piece, domain_q
-from parr_codegen.fixedpoint.ir import ADD, ADDC, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.fixedpoint.ir import ADD, ADDC, LOAD, MUL, MULC, OFFSET, SCALE, SEG_INDEX, SEG_LOCAL, SUB, Op
+from parr_codegen.fixedpoint.segments import SegmentTable
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, Calibration
 from parr_codegen.inputs.robot import Robot
 
@@ -82,6 +83,10 @@ def op_expression(op: Op) -> str:
         return f"{op.a} - {op.b}"
     if op.kind == ADDC:
         return f"{op.a} + {_c_int(op.const)}"
+    if op.kind in (SEG_INDEX, SEG_LOCAL):
+        return f"parr_{op.kind}({op.a}, UINT32_C({op.const & 0xFFFFFFFF}), {op.shift}u)"
+    if op.kind == LOAD:
+        return f"{op.table}[{op.a}][{op.const}]"
     raise ValueError(op.kind)
 
 
@@ -107,9 +112,10 @@ def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
 
 
 def ops_summary(ops: tuple[Op, ...]) -> str:
-    counts = Counter("mul" if o.kind in (MUL, MULC) else "add" if o.kind in (ADD, SUB, ADDC, OFFSET) else o.kind
+    counts = Counter("mul" if o.kind in (MUL, MULC) else "add" if o.kind in (ADD, SUB, ADDC, OFFSET)
+                     else "table" if o.kind in (SEG_INDEX, SEG_LOCAL, LOAD) else o.kind
                      for o in ops if o.kind != "input")
-    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
+    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale", "table") if counts[k])
 
 
 # ---------------------------------------------------------------- functions
@@ -147,6 +153,29 @@ def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     }
 
 
+def tables_view(low: Lowered) -> list[dict[str, Any]]:
+    """Every table the functions read, once (a kernel shared by several functions shares its table)."""
+    seen: dict[str, SegmentTable] = {}
+    for fn in low.functions:
+        for piece in fn.pieces:
+            for t in piece.tables:
+                if seen.setdefault(t.name, t) != t:
+                    raise ValueError(f"two different tables named {t.name}")
+    out = []
+    for t in seen.values():
+        rows = []
+        for j, row in enumerate(t.rows):
+            lo, hi = t.segment_inputs(j)
+            rows.append({"ints": ", ".join(_c_int(c) for c in row),
+                         "comment": f"raw input {lo}..{hi}, approx. error <= {t.errors[j]:.2g}"})
+        fracs = ", ".join(f"Q{f}" for f in t.coefficient_fracs())
+        out.append({"name": t.name, "n": t.n_segments, "m": t.degree + 1, "rows": rows, "bytes": t.nbytes,
+                    "doc": f"{t.label}: {t.n_segments} segments of degree {t.degree}, each 2^{t.shift} input "
+                           f"values (Q{t.in_frac}) from {t.base_q}; coefficients c0..c{t.degree} in {fracs}; "
+                           f"{t.nbytes} B of flash; approx. error <= {t.bound:.2g} (largest segment)"})
+    return out
+
+
 def generation_id(texts_key: str) -> str:
     return "0x" + hashlib.sha256(texts_key.encode()).hexdigest()[:8] + "u"
 
@@ -175,7 +204,7 @@ def context(robot: Robot, cal: Calibration, low: Lowered, numeric: str) -> dict[
         "version": __version__, "numeric": numeric, "calibration_id": f"0x{cal.content_id():08X}u",
         "angle_frac": af, "length_frac": lf, "l0": _c_int(low.l0_q), "l0_mm": f"{low.l0:.6f}",
         "proven": numeric == "fixed", "bound_nm": low.bound_nm, "bound_detail": bound_detail,
-        "limits": limits, "domains": domains, "functions": funcs,
+        "limits": limits, "domains": domains, "functions": funcs, "tables": tables_view(low),
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": _c_int(round(act.mm_per_step * 2**lf)), "stroke_length": _c_int(round(act.stroke_mm * 2**lf)),
         "header": HEADER, "guard": "PARR_KINEMATICS_H",

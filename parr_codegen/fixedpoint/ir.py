@@ -10,9 +10,10 @@ The builder derives all three when it adds an op, so formats and bounds are neve
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
-from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, SAFE_MAX, frac_for_range, quantize
 
 # op kinds
 INPUT = "input"     # a function argument (already range-checked)
@@ -23,6 +24,9 @@ MULC = "mulc"       # floor(a * const / 2**shift)
 ADD = "add"         # a + b (same format)
 SUB = "sub"         # a - b (same format)
 ADDC = "addc"       # a + const (same format)
+SEG_INDEX = "seg_index"   # segment of a table: (uint32)(a - const) >> shift, an integer in [0, n)
+SEG_LOCAL = "seg_local"   # the segment's local variable in Q31: the low `shift` bits of a - const, centred
+LOAD = "load"             # table[a][const]: a coefficient of the segment a selects (flash)
 
 
 @dataclass(frozen=True)
@@ -38,6 +42,7 @@ class Op:
     const: int = 0
     shift: int = 0
     comment: str = ""
+    table: str = ""     # LOAD: the table read
 
     @property
     def max_abs(self) -> float:
@@ -69,7 +74,7 @@ class Builder:
         if key in self._memo:
             return self._memo[key]
         op: Op = make(self._fresh(name))
-        if op.max_abs * 2.0**op.frac > INT32_MAX:
+        if op.hi * 2.0**op.frac > INT32_MAX or op.lo * 2.0**op.frac < INT32_MIN:
             raise OverflowError(f"{op.name}: range [{op.lo}, {op.hi}] overflows Q{op.frac}")
         self.ops.append(op)
         self._by_name[op.name] = op
@@ -110,6 +115,33 @@ class Builder:
         n = self._emit((OFFSET, a, q), lambda n: Op(n, OFFSET, x.frac, x.lo - c, x.hi - c, x.err, a=a, const=q,
                                                     comment=comment), name)
         return n, c
+
+    # ---------------------------------------------------------------- segment tables
+    def segment(self, a: str, base_q: int, shift: int, n: int, prefix: str) -> tuple[str, str]:
+        """(index, v) of a's value in a table of n segments of 2^shift raw values from base_q.
+
+        v is exact: the low bits of a - base_q, centred and moved to the top of an int32 (Q31, [-1, 1)).
+        The caller proves base_q <= a <= base_q + n 2^shift - 1 (the index stays inside the table).
+        """
+        x = self[a]
+        # the integers a may hold: ceil(lo 2^f) .. floor(hi 2^f)
+        if not (1 <= shift <= 31 and math.ceil(x.lo * 2.0**x.frac) >= base_q
+                and math.floor(x.hi * 2.0**x.frac) <= base_q + (n << shift) - 1):
+            raise ValueError(f"{a}: range [{x.lo}, {x.hi}] is not inside the table's segments")
+        idx = self._emit((SEG_INDEX, a, base_q, shift),
+                         lambda nm: Op(nm, SEG_INDEX, 0, 0.0, float(n - 1), 0.0, a=a, const=base_q, shift=shift,
+                                       comment=f"segment of {a}: ({a} - {base_q}) >> {shift}"), f"{prefix}_i")
+        v = self._emit((SEG_LOCAL, a, base_q, shift),
+                       lambda nm: Op(nm, SEG_LOCAL, 31, -1.0, 1.0 - 2.0 ** (1 - shift), 0.0, a=a, const=base_q,
+                                     shift=shift, comment=f"local variable in the segment of {a}, [-1, 1) (exact)"),
+                       f"{prefix}_v")
+        return idx, v
+
+    def load(self, table: str, idx: str, k: int, frac: int, lo: float, hi: float, name: str | None = None,
+             comment: str = "") -> str:
+        """Column k of the row idx selects: a value in [lo, hi] (the column's extremes), exact by definition."""
+        return self._emit((LOAD, table, idx, k), lambda nm: Op(nm, LOAD, frac, lo, hi, 0.0, a=idx, const=k,
+                                                              table=table, comment=comment), name)
 
     # ---------------------------------------------------------------- products
     def mul(self, a: str, b: str, frac: int | None = None, name: str | None = None, comment: str = "",

@@ -24,6 +24,7 @@ from parr_codegen.fixedpoint.approx import (
 )
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range
+from parr_codegen.fixedpoint.segments import SegmentTable
 
 MAX_DEGREE = 16
 
@@ -114,8 +115,13 @@ def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = Fa
                    exact_view=exact_view), m
 
 
-def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, str, list[KernelInfo]]:
-    """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X."""
+def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
+                cos_target: float | None = None) -> tuple[str, str, list[KernelInfo]]:
+    """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X.
+
+    target bounds the sin approximation, cos_target (default: the same) the cos one.
+    """
+    cos_target = target if cos_target is None else cos_target
     x, m = normalize(b, angle, f"{axis}_x", f"x = {axis} / {{unit}} deg (exact)")
     X = b[x].max_abs                      # |x| <= X <= 1, x = angle / 2^m
     u = b.mul(x, x, name=f"{axis}_u", comment="u = x^2")
@@ -132,7 +138,7 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, 
 
     _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target / X, 0.0)
     _, pc = choose_degree(lambda uu: np.cos(k * np.sqrt(np.abs(uu))), lambda uu: mpmath.cos(k_mp * mpmath.sqrt(uu)),
-                          0.0, U, target, 0.0)
+                          0.0, U, cos_target, 0.0)
     ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u")
     s = b.mul(x, ps_name, name=f"s_{axis}", comment=f"sin({axis}) = x * P(u)")
     c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u")
@@ -150,8 +156,8 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float) -> tuple[str, 
         def pn(t: np.ndarray, m: list[float] = mono) -> np.ndarray:
             return poly_value(m, t)
 
-        bound = approximation_error(fn, pn, -X, X, k * k,
-                                    second_derivative_bound(mono, X), resolution=target / 64)
+        bound = approximation_error(fn, pn, -X, X, k * k, second_derivative_bound(mono, X),
+                                    resolution=(target if kind == "sin" else cos_target) / 64)
         b.widen_error(out, bound.total)
         infos.append(KernelInfo(out, f"{kind}({axis} deg)", len(mono) - 1, bound.total, ""))
     return s, c, infos
@@ -200,4 +206,38 @@ def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, pre
     return out, KernelInfo(out, label, 0, 0.0, "mm")
 
 
-__all__ = ["KernelInfo", "horner", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]
+def raw_range(b: Builder, names: list[str]) -> tuple[int, int]:
+    """The integers the ops may hold (the union of their proven ranges): a table's input interval."""
+    f = b[names[0]].frac
+    if any(b[n].frac != f for n in names):
+        raise ValueError("a table's inputs must share one format")
+    return (min(math.ceil(b[n].lo * 2.0**f) for n in names), max(math.floor(b[n].hi * 2.0**f) for n in names))
+
+
+def table_kernel(b: Builder, x: str, table: SegmentTable, prefix: str, lipschitz: float,
+                 unit: str = "mm") -> tuple[str, KernelInfo]:
+    """f(x) by the table's segment polynomial: index and local variable from x's bits, Horner on the row.
+
+    Coefficient k is in Q(out_frac + k), so each product v * h is the SMULL high word (shift 32) and lands in
+    the next coefficient's format. Rounding is carried by the IR; the approximation error is the table's
+    largest segment bound, and x's own error enters as lipschitz * err(x) (lipschitz >= sup |f'|).
+    """
+    e_x = b[x].err
+    idx, v = b.segment(x, table.base_q, table.shift, table.n_segments, prefix)
+    cols = list(zip(*table.rows))
+
+    def load(k: int) -> str:
+        scale = 2.0 ** -(table.out_frac + k)
+        return b.load(table.name, idx, k, table.out_frac + k, min(cols[k]) * scale, max(cols[k]) * scale,
+                      name=f"{prefix}_c{k}", comment=f"c{k} of the segment (Q{table.out_frac + k})")
+
+    acc = load(table.degree)
+    for k in range(table.degree - 1, -1, -1):
+        p = b.mul(v, acc, frac=table.out_frac + k, name=f"{prefix}_p{k}", comment=f"v * h{k + 1}")
+        acc = b.add(p, load(k), name=f"{prefix}_h{k}", comment=f"h{k} = c{k} + v * h{k + 1}")
+    b.widen_error(acc, table.bound + lipschitz * e_x)
+    info = KernelInfo(acc, f"{table.label}: {table.n_segments} segments", table.degree, table.bound, unit)
+    return acc, info
+
+
+__all__ = ["KernelInfo", "horner", "table_kernel", "raw_range", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]

@@ -11,19 +11,25 @@ from collections.abc import Sequence
 import numpy as np
 
 from parr_codegen.codegen.lowering import STATUS_OK, STATUS_OUTSIDE, FunctionIR, Lowered
-from parr_codegen.fixedpoint.ir import ADD, ADDC, INPUT, MUL, MULC, OFFSET, SCALE, SUB, Op
+from parr_codegen.fixedpoint.ir import ADD, ADDC, INPUT, LOAD, MUL, MULC, OFFSET, SCALE, SEG_INDEX, SEG_LOCAL, SUB, Op
+from parr_codegen.fixedpoint.segments import SegmentTable
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, mul_floor
 
 STATUS_CODES = {STATUS_OK: 0, "PARR_OUT_OF_RANGE": 1, STATUS_OUTSIDE: 2}
 PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = 0, 1, 2
 
 
+_U32 = np.int64(0xFFFFFFFF)
+
+
 class RangeProofViolation(AssertionError):
     """A computed value left its proven range: the lowering's analysis is wrong."""
 
 
-def eval_ops(ops: Sequence[Op], inputs: dict[str, np.ndarray], check: bool = True) -> dict[str, np.ndarray]:
+def eval_ops(ops: Sequence[Op], inputs: dict[str, np.ndarray], check: bool = True,
+             tables: Sequence[SegmentTable] = ()) -> dict[str, np.ndarray]:
     env: dict[str, np.ndarray] = {}
+    rows = {t.name: np.asarray(t.rows, dtype=np.int64) for t in tables}
     for op in ops:
         if op.kind == INPUT:
             v = np.asarray(inputs[op.name], dtype=np.int64)
@@ -41,6 +47,13 @@ def eval_ops(ops: Sequence[Op], inputs: dict[str, np.ndarray], check: bool = Tru
             v = env[op.a] - env[op.b]
         elif op.kind == ADDC:
             v = env[op.a] + np.int64(op.const)
+        elif op.kind == SEG_INDEX:      # (uint32)(a - base) >> shift
+            v = ((env[op.a] - np.int64(op.const)) & _U32) >> np.int64(op.shift)
+        elif op.kind == SEG_LOCAL:      # (int32)(((uint32)(a - base) << (32 - shift)) ^ 2^31)
+            u = (((env[op.a] - np.int64(op.const)) & _U32) << np.int64(32 - op.shift)) & _U32
+            v = (u ^ np.int64(2**31)) - np.int64(2**32) * ((u ^ np.int64(2**31)) >= 2**31)
+        elif op.kind == LOAD:
+            v = rows[op.table][env[op.a], op.const]
         else:
             raise ValueError(f"unknown op kind {op.kind}")
         if check and v.size:
@@ -79,7 +92,7 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         mask = ok & (sel >= piece.lo_q) & (sel <= piece.hi_q)
         if not mask.any():
             continue
-        env = eval_ops(piece.ops, {ax: a[mask] for ax, a in zip(fn.args, arrs)}, check)
+        env = eval_ops(piece.ops, {ax: a[mask] for ax, a in zip(fn.args, arrs)}, check, piece.tables)
         out[mask, 0] = env[piece.outputs[0]]
         out[mask, 1] = env[piece.outputs[1]]
         status[mask] = STATUS_CODES[piece.status]
