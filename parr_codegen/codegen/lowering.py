@@ -37,7 +37,7 @@ from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
 LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
 TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless), every kernel, without the budget pass
-TRIG_BUDGET = 25e-6           # mm: the sin/cos approximations' share of parr_ik's bound (budget pass)
+TRIG_BUDGET = 90e-6           # mm: the sin/cos approximations' share of parr_ik's bound (budget pass)
 SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik as one polynomial (degree 10), without the segments pass
 SQRT_TABLE_TARGET = 4e-6      # mm: each segment of the sqrt table (segments pass)
 SQRT_TABLE_DEGREE = 3         # cubic segments: 32 of them cover the PARR's l^2 interval at SQRT_TABLE_TARGET
@@ -149,8 +149,15 @@ def _interval_of(b: Builder, names: list[str]) -> tuple[float, float]:
     return sum(b[n].lo for n in names), sum(b[n].hi for n in names)
 
 
-def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None) -> str:
-    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only)."""
+def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None,
+               renorm: bool = True) -> str:
+    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only).
+
+    renorm: shift each factor of a product to the full int32 range first (finest rounding, one shift each);
+    without it (the shifts pass) only the sin/cos symbols are renormalised (once each, shared by every
+    product), and a product or sum enters the next SMULL in the format it has: no instruction is spent on
+    renormalising intermediates.
+    """
     if expr.is_Symbol:
         name = env[expr]
         if frac is None or b[name].frac == frac:
@@ -159,7 +166,8 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
     if expr.is_Mul:
         coeff, factors = expr.as_coeff_mul()
         # operands at full int32 range: the product's floor then costs the fewest bits (an exact shift)
-        names = [renormalize(b, lower_expr(b, f, env)) for f in factors]
+        names = [lower_expr(b, f, env, renorm=renorm) for f in factors]
+        names = [renormalize(b, n) if renorm or f.is_Symbol else n for n, f in zip(names, factors)]
         p = names[0]
         for k, n in enumerate(names[1:]):
             last = k == len(names) - 2 and coeff == 1
@@ -167,18 +175,18 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
         if coeff != 1:
             return b.mulc(p, float(coeff), frac=frac, comment=_short(expr))
         if len(names) == 1 and frac is not None:
-            return lower_expr(b, factors[0], env, frac)
+            return lower_expr(b, factors[0], env, frac, renorm)
         return p
     if expr.is_Add:
         const, terms = expr.as_coeff_add()
-        names = [lower_expr(b, t, env) for t in terms]
+        names = [lower_expr(b, t, env, renorm=renorm) for t in terms]
         lo, hi = _interval_of(b, names)
         f = min(min(b[n].frac for n in names), frac_for_range(max(abs(lo), abs(hi)) + abs(float(const)) + 1e-9))
         if frac is not None:
             if frac > f:
                 raise GenerationError(f"cannot hold {_short(expr)} in Q{frac}")
             f = frac
-        names = [n if b[n].frac == f else lower_expr(b, t, env, f) for n, t in zip(names, terms)]
+        names = [n if b[n].frac == f else lower_expr(b, t, env, f, renorm) for n, t in zip(names, terms)]
         s = names[0]
         for k, n in enumerate(names[1:]):
             s = b.add(s, n, comment=_short(sp.Add(*terms[: k + 2])))
@@ -186,7 +194,7 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
             s = b.addc(s, float(const), comment=_short(expr))
         return s
     if expr.is_Pow and expr.exp.is_Integer and expr.exp > 1:
-        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac)
+        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac, renorm)
     raise GenerationError(f"cannot lower {expr!r}")
 
 
@@ -217,7 +225,7 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
                        comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
-        s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]])
+        s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]], passes.shifts)
         env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
         kernels += infos
     ranges = l_sq_range(robot, deriv)
@@ -229,10 +237,11 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
     o_n = nested(deriv.odd / sp.Rational(s_h))
-    e_name, o_name = lower_expr(b, e_n, env), lower_expr(b, o_n, env)
+    renorm = not passes.shifts
+    e_name, o_name = lower_expr(b, e_n, env, renorm=renorm), lower_expr(b, o_n, env, renorm=renorm)
     f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
-    e_name = b.rename(lower_expr(b, e_n, env, f), "e_even")
-    o_name = b.rename(lower_expr(b, o_n, env, f), "o_odd")
+    e_name = b.rename(lower_expr(b, e_n, env, f, renorm), "e_even")
+    o_name = b.rename(lower_expr(b, o_n, env, f, renorm), "o_odd")
     t_ranges = [((lo - s_c) / s_h, (hi - s_c) / s_h) for lo, hi in ranges]
     norm = f"s_c = {s_c:.1f} mm^2, s_h = {s_h:.1f} mm^2"
     t1 = b.add(e_name, o_name, name="t_l1", true_range=t_ranges[0],

@@ -41,11 +41,20 @@ class KernelInfo:
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
-           comment: str) -> tuple[str, list[float]]:
-    """Lower p(v) = sum coeffs[j] v^j; returns (output op, the coefficients as rounded)."""
+           comment: str, shift_free: bool = False) -> tuple[str, list[float]]:
+    """Lower p(v) = sum coeffs[j] v^j; returns (output op, the coefficients as rounded).
+
+    shift_free: the formats are chosen as a chain, h_j in Q(f_0 + j (32 - frac(v))), so every product is the
+    SMULL high word with no shift before or after it (see shift_free_formats); otherwise each step takes the
+    finest format its range allows and renormalises.
+    """
     n = len(coeffs) - 1
     if n < 1:
         raise ValueError("a kernel polynomial needs degree >= 1")
+    if shift_free:
+        fracs = shift_free_formats(coeffs, b[v].max_abs, b[v].frac, out_frac)
+        if fracs is not None:
+            return _horner_chain(b, v, coeffs, fracs, prefix, comment)
     rounded = [0.0] * (n + 1)
     fmt = out_frac if n == 1 else None
     acc = b.mulc(v, coeffs[n], frac=fmt, exact_const=True, reserve=abs(coeffs[n - 1]),
@@ -60,6 +69,46 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
                      name=f"{prefix}_h{j}" if coeffs[j] == 0 else f"{prefix}_p{j}")
         if fmt is None:
             prod = renormalize(b, prod, abs(coeffs[j]), name=f"{prefix}_q{j}")
+        acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
+    return acc, rounded
+
+
+def shift_free_formats(coeffs: list[float], v_max: float, v_frac: int, out_frac: int | None) -> list[int] | None:
+    """Formats f_j of the Horner values h_j = c_j + v h_(j+1) with f_(j+1) = f_j + 32 - v_frac (no shifts).
+
+    f_0 is the finest that keeps every h_j inside its format (|h_j| <= |c_j| + v_max |h_(j+1)|, with a margin
+    for rounding); None when the chain cannot hold out_frac or gives a coefficient no bits.
+    """
+    n = len(coeffs) - 1
+    step = 32 - v_frac
+    mags = [0.0] * (n + 1)
+    mags[n] = abs(coeffs[n])
+    for j in range(n - 1, -1, -1):
+        mags[j] = abs(coeffs[j]) + v_max * mags[j + 1]
+    f0 = min(frac_for_range(m * (1 + 1e-6) + 2.0**-40) - j * step for j, m in enumerate(mags))
+    if out_frac is not None:
+        if out_frac > f0:
+            return None
+        f0 = out_frac
+    fracs = [f0 + j * step for j in range(n + 1)]
+    if any(abs(c) * 2.0**f < 2**20 for c, f in zip(coeffs, fracs) if c != 0) or fracs[-1] > 62:
+        return None   # a coefficient with fewer than 20 significant bits: the chain wastes too much
+    return fracs
+
+
+def _horner_chain(b: Builder, v: str, coeffs: list[float], fracs: list[int], prefix: str,
+                  comment: str) -> tuple[str, list[float]]:
+    n = len(coeffs) - 1
+    rounded = [0.0] * (n + 1)
+    acc = b.mulc(v, coeffs[n], frac=fracs[n - 1], exact_const=True,
+                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else f"{prefix}_p{n - 1}",
+                 comment=f"{comment}; Horner: c{n} * v")
+    op = b[acc]
+    rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
+    acc = _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment)
+    for j in range(n - 2, -1, -1):
+        prod = b.mul(v, acc, frac=fracs[j], comment=f"v * h{j + 1}",
+                     name=f"{prefix}_h{j}" if coeffs[j] == 0 else f"{prefix}_p{j}")
         acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
     return acc, rounded
 
@@ -116,7 +165,7 @@ def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = Fa
 
 
 def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
-                cos_target: float | None = None) -> tuple[str, str, list[KernelInfo]]:
+                cos_target: float | None = None, shift_free: bool = False) -> tuple[str, str, list[KernelInfo]]:
     """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X.
 
     target bounds the sin approximation, cos_target (default: the same) the cos one.
@@ -139,9 +188,9 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
     _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target / X, 0.0)
     _, pc = choose_degree(lambda uu: np.cos(k * np.sqrt(np.abs(uu))), lambda uu: mpmath.cos(k_mp * mpmath.sqrt(uu)),
                           0.0, U, cos_target, 0.0)
-    ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u")
+    ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u", shift_free)
     s = b.mul(x, ps_name, name=f"s_{axis}", comment=f"sin({axis}) = x * P(u)")
-    c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u")
+    c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u", shift_free)
     infos = []
     for kind, out, q in (("sin", s, ps_q), ("cos", c, pc_q)):
         mono = [0.0] * (2 * len(q) + 1)

@@ -42,10 +42,13 @@ class ObjectReport:
         return max(s.bytes for s in self.stack)
 
 
-def build_object(gen_dir: Path, work: Path) -> ObjectReport:
-    """Compile the generated C for the Cortex-M3 (full warning set, -fstack-usage) and inspect the object."""
+def build_object(gen_dir: Path, work: Path, debug: bool = False) -> ObjectReport:
+    """Compile the generated C for the Cortex-M3 (full warning set, -fstack-usage) and inspect the object.
+
+    debug: also emit DWARF (-g does not change the code; the bench's per-part profile reads the line table).
+    """
     obj = work / "parr_kinematics.o"
-    output = cross_compile(gen_dir / SOURCE, obj, [gen_dir], ["-fstack-usage"])
+    output = cross_compile(gen_dir / SOURCE, obj, [gen_dir], ["-fstack-usage", *(["-g", "-gdwarf-4"] if debug else [])])
     return ObjectReport(obj, section_sizes(obj), tuple(stack_usage(obj.with_suffix(".su"))),
                         tuple(forbidden_symbols(obj)), output)
 

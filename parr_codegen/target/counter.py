@@ -53,6 +53,7 @@ class _Block:
     end: int
     taken_extra: int  # cycles added when the block's last instruction changed the flow
     mix: tuple[tuple[str, int], ...]  # instruction classes in the block (for the bench's profile)
+    addresses: tuple[int, ...] = ()   # of its instructions (the per-part profile maps them to source lines)
 
 
 @dataclass
@@ -122,7 +123,8 @@ class CortexM3:
             raise EmulationError(f"cannot decode the block at {address:#x} (+{size})")
         costs = [insn_cost(i) for i in insns]
         mix = tuple(sorted(Counter(insn_class(i) for i in insns).items()))
-        return _Block(len(insns), sum(c.cycles for c in costs), address + size, costs[-1].taken_extra, mix)
+        return _Block(len(insns), sum(c.cycles for c in costs), address + size, costs[-1].taken_extra, mix,
+                      tuple(i.address for i in insns))
 
     def _on_block(self, uc: Uc, address: int, size: int, _data: object) -> None:
         t = self._tally
@@ -197,6 +199,14 @@ class CortexM3:
             for cls, n in self._cache[key].mix:
                 mix[cls] += n * times
         return mix
+
+    def last_addresses(self) -> Counter[int]:
+        """Executed instructions of the last call by address (IT-skipped ones included, as in the count)."""
+        out: Counter[int] = Counter()
+        for key, times in self._tally.blocks.items():
+            for a in self._cache[key].addresses:
+                out[a] += times
+        return out
 
     @property
     def last_code_hooks(self) -> int:
