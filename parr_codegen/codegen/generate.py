@@ -12,6 +12,7 @@ from parr_codegen.codegen import float_backend
 from parr_codegen.codegen.lowering import Lowered, lower
 from parr_codegen.codegen.render import Provenance, context, render
 from parr_codegen.errors import ParrError
+from parr_codegen.fixedpoint.passes import Passes
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot
 from parr_codegen.inputs.tomlio import sha256_hex
@@ -72,9 +73,9 @@ def _default_sha(path: Path) -> str:
     return sha256_hex(path.read_bytes())
 
 
-def design(robot: Robot, cal: Calibration) -> Lowered:
+def design(robot: Robot, cal: Calibration, passes: Passes = Passes()) -> Lowered:
     """The lowered fixed-point design (also what the bit-exact model and the summary use)."""
-    return lower(robot, cal, derive(robot))
+    return lower(robot, cal, derive(robot), passes)
 
 
 def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed", command: str | None = None,

@@ -38,6 +38,9 @@ class KernelInfo:
     degree: int
     approx_error: float
     unit: str                        # of approx_error: "mm", or "" for a dimensionless sin/cos
+    poly: tuple[float, ...] = ()     # sin/cos: the rounded polynomial in t (monomial, low to high) ...
+    domain: tuple[float, float] = (0.0, 0.0)   # ... on |t| <= X ...
+    scale: float = 0.0               # ... approximating sin(scale t) or cos(scale t) (for independent checks)
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
@@ -208,7 +211,7 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
         bound = approximation_error(fn, pn, -X, X, k * k, second_derivative_bound(mono, X),
                                     resolution=(target if kind == "sin" else cos_target) / 64)
         b.widen_error(out, bound.total)
-        infos.append(KernelInfo(out, f"{kind}({axis} deg)", len(mono) - 1, bound.total, ""))
+        infos.append(KernelInfo(out, f"{kind}({axis} deg)", len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k))
     return s, c, infos
 
 

@@ -12,8 +12,6 @@ from dataclasses import dataclass, fields, replace
 DESCRIPTIONS = {
     "segments": "square roots by a table of cubic segments on the proven l^2 interval (not one long polynomial)",
     "budget": "each sin/cos at the lowest degree its sensitivity-weighted share of the error budget allows",
-    "minimax": "minimax (Remez) sin/cos coefficients, chosen with their rounding and re-checked",
-    "fusion": "a cos(x) + b sin(x) = rho cos(x - psi) where SymPy finds the pattern",
     "shifts": "formats chosen so products are the SMULL high word with no renormalising shift",
 }
 
@@ -22,8 +20,6 @@ DESCRIPTIONS = {
 class Passes:
     segments: bool = True
     budget: bool = True
-    minimax: bool = True
-    fusion: bool = True
     shifts: bool = True
 
     @classmethod

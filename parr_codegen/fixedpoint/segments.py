@@ -15,7 +15,7 @@ h^2/8 remainder, approx.approximation_error). The kernel's bound is the largest 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mpmath
 import numpy as np
@@ -41,6 +41,7 @@ class SegmentTable:
     rows: tuple[tuple[int, ...], ...]      # per segment: integer coefficients c_0..c_d
     errors: tuple[float, ...]              # per segment: bound on |f - p_j| over the segment's inputs
     last_q: int                            # the largest raw x the table serves
+    params: tuple[tuple[str, float], ...] = ()   # of the function approximated (for independent checks)
 
     @property
     def degree(self) -> int:
@@ -103,7 +104,7 @@ def _fit_rounded(g_mp: Callable[[mpmath.mpf], mpmath.mpf], g: Callable[[np.ndarr
 def fit_table(name: str, label: str, f: Callable[[np.ndarray], np.ndarray],
               f_mp: Callable[[mpmath.mpf], mpmath.mpf], f2_bound: Callable[[float, float], float],
               lo_q: int, hi_q: int, in_frac: int, out_frac: int, degree: int, target: float,
-              max_bytes: int = MAX_TABLE_BYTES) -> SegmentTable:
+              max_bytes: int = MAX_TABLE_BYTES, params: tuple[tuple[str, float], ...] = ()) -> SegmentTable:
     """The fewest equal segments (a power of two wide) whose rounded polynomials all meet `target`.
 
     f, f_mp: the function of the real input x = x_q / 2^in_frac (numpy and mpmath); f2_bound(a, b) >= sup |f''|
@@ -120,7 +121,7 @@ def fit_table(name: str, label: str, f: Callable[[np.ndarray], np.ndarray],
             break
         table = _try(name, label, f, f_mp, f2_bound, lo_q, hi_q, in_frac, out_frac, shift, n, fracs, target)
         if table is not None:
-            return table
+            return replace(table, params=params)
         shift -= 1
     raise GenerationError(f"{label}: no table of degree {degree} within {max_bytes} B meets {target:g}")
 

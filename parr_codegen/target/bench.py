@@ -16,9 +16,10 @@ import mpmath
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import mp_calibrated_lengths, mp_ik_lengths
-from parr_codegen.target.build import API, build_object, header_constants, link_call_image
+from parr_codegen.target.build import API, SOURCE, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import CortexM3
 from parr_codegen.target.elfinfo import section_sizes
+from parr_codegen.target.profile import LineMap, profile
 from parr_codegen.target.vectors import Limits, random_points
 
 VARIANTS = ("fixed", "float32", "float64")
@@ -43,6 +44,7 @@ class FunctionStats:
     stack_bytes: int
     max_error_nm: float
     mix: tuple[tuple[str, float], ...]  # mean executed instructions per call by class, largest first
+    parts: tuple[tuple[str, float], ...] = ()  # fixed parr_ik: mean executed instructions per call by part
 
 
 @dataclass(frozen=True)
@@ -82,34 +84,42 @@ def _mean(xs: list[int]) -> float:
 
 
 def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref: list[tuple[mpmath.mpf, mpmath.mpf]],
-                     length_frac_bits: int) -> FunctionStats:
+                     length_frac_bits: int, lines: tuple[LineMap, str] | None = None) -> FunctionStats:
+    """lines: (line map, source text) of a -g build, for the per-part profile."""
     cpu.paint_stack()
     counts, inside, cycles, errors = [], [], [], []
     mix: Counter[str] = Counter()
+    addresses: Counter[int] = Counter()
     for p, r in zip(points, ref):
         res = cpu.call(fn, *p)
         mix.update(cpu.last_mix())
+        if lines is not None:
+            addresses.update(cpu.last_addresses())
         counts.append(res.instructions)
         cycles.append(res.cycles)
         if res.ret == STATUS_OK:
             inside.append(res.instructions)
         errors.append(_error_nm(res.out, r, length_frac_bits))
     mean_mix = tuple((cls, n / len(points)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
+    parts = tuple(profile(addresses, lines[0], lines[1], len(points)).items()) if lines is not None else ()
     return FunctionStats(fn, len(points), len(inside), _mean(inside), max(inside, default=0), _mean(counts),
-                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors), mean_mix)
+                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors), mean_mix,
+                         parts)
 
 
 def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],
                   ref: Reference, angle_frac_bits: int) -> VariantReport:
     """Cross-compile one variant, call each API function on every point, summarise."""
     work.mkdir(parents=True, exist_ok=True)
-    report = build_object(gen_dir, work)
+    report = build_object(gen_dir, work, debug=numeric == "fixed")
     consts = header_constants(gen_dir, work)
     if consts["ANGLE_FRAC_BITS"] != angle_frac_bits:
         raise ValueError(f"{numeric}: PARR_ANGLE_FRAC_BITS differs from the fixed variant's; points not comparable")
     elf = link_call_image([report.obj], work / f"bench_{numeric}.elf")
     cpu = CortexM3(elf)
-    stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"]) for fn in API)
+    lines = (LineMap(elf, SOURCE), (gen_dir / SOURCE).read_text()) if numeric == "fixed" else None
+    stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"],
+                                   lines if fn == "parr_ik" else None) for fn in API)
     linked = section_sizes(elf)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
                          report.worst_stack, consts["ERROR_BOUND_NM"], stats)
@@ -131,3 +141,31 @@ def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Cal
         progress(f"{numeric}: cross-compiling and counting")
         reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref, consts["ANGLE_FRAC_BITS"]))
     return reports
+
+
+@dataclass(frozen=True)
+class PassReport:
+    """parr_ik with one lowering pass switched off (or all: name "none"), against the full lowering."""
+
+    name: str
+    instructions: float     # mean per call
+    bound_nm: int           # PARR_ERROR_BOUND_IK_NM
+    code_bytes: int
+
+
+#: calls per variant of the pass table (parr_ik runs the same straight-line code for every pose)
+PASS_POINTS = 100
+
+
+def run_passes(generate_without: Callable[[tuple[str, ...], Path], int], names: tuple[str, ...], work: Path,
+               points: list[tuple[int, ...]]) -> list[PassReport]:
+    """parr_ik's count with each pass off, then with all off; generate_without(off, folder) -> its IK bound."""
+    out = []
+    for name, off in [("all on", ()), *((n, (n,)) for n in names), ("all off", names)]:
+        folder = work / f"pass_{name.replace(' ', '_')}"
+        bound = generate_without(off, folder / "src")
+        report = build_object(folder / "src", folder)
+        cpu = CortexM3(link_call_image([report.obj], folder / "ik.elf"))
+        counts = [cpu.call("parr_ik", *p).instructions for p in points[:PASS_POINTS]]
+        out.append(PassReport(name, _mean(counts), bound, report.sizes.code))
+    return out

@@ -22,8 +22,8 @@ SOURCE = "parr_kinematics.c"
 API = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
 
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped)
-OPTIONAL_CONSTANTS = ("ERROR_BOUND_NM",)
-HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", "ERROR_BOUND_NM", "PULSES_PER_STEP",
+OPTIONAL_CONSTANTS = ("ERROR_BOUND_NM", "ERROR_BOUND_IK_NM", "ERROR_BOUND_IK_DOPL_NM", "ERROR_BOUND_IK_INEV_NM")
+HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *OPTIONAL_CONSTANTS, "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
                     "GAMMA_MIN", "GAMMA_MAX")
 _CONST_PREFIX = "parr_const_"

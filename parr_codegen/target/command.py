@@ -15,7 +15,8 @@ from parr_codegen.cli.errors import or_exit_2, write_or_exit_2
 from parr_codegen.files import write_all_atomic
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
-from parr_codegen.target.bench import N_POINTS, run_bench
+from parr_codegen.fixedpoint.passes import DESCRIPTIONS
+from parr_codegen.target.bench import N_POINTS, run_bench, run_passes
 from parr_codegen.target.report import BenchMeta, render
 from parr_codegen.target.toolchain import CM3_CFLAGS, require_tool
 from parr_codegen.target.vectors import SEED
@@ -31,6 +32,29 @@ def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None
         write_all_atomic({folder / name: text for name, text in files.items()})
 
     return write
+
+
+def _generate_without(robot: Robot, cal: Calibration) -> Callable[[tuple[str, ...], Path], int]:
+    import math
+
+    from parr_codegen.codegen.generate import design, generate
+    from parr_codegen.fixedpoint.passes import Passes
+
+    def write(off: tuple[str, ...], folder: Path) -> int:
+        low = design(robot, cal, Passes.without(*off))
+        files = generate(robot, cal, lowered=low)
+        write_all_atomic({folder / name: text for name, text in files.items()})
+        return math.ceil(low.function("parr_ik").bound * 1e6)
+
+    return write
+
+
+def _ik_points(work: Path) -> list[tuple[int, ...]]:
+    from parr_codegen.target.build import header_constants
+    from parr_codegen.target.vectors import Limits, random_points
+
+    consts = header_constants(work / "fixed" / "src", work)
+    return random_points(Limits.from_constants(consts), 100)["parr_ik"]
 
 
 def _meta(n_points: int, header: Path) -> BenchMeta:
@@ -55,7 +79,11 @@ def bench(robot: Annotated[Path, typer.Option(help="robot file (TOML)")] = DEFAU
         work = Path(tmp)
         reports = or_exit_2("bench", lambda: run_bench(_generate_into(rob, cal), rob, cal, work, points,
                                                        progress=lambda msg: typer.echo(f"bench: {msg}", err=True)))
-        text = or_exit_2("bench", lambda: render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h")))
+        typer.echo("bench: parr_ik with each lowering pass switched off", err=True)
+        passes = or_exit_2("bench", lambda: run_passes(_generate_without(rob, cal), tuple(DESCRIPTIONS),
+                                                       work / "passes", _ik_points(work)))
+        text = or_exit_2("bench", lambda: render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"),
+                                                 passes))
     write_or_exit_2("bench", {out: text})
     typer.echo(text)
     typer.echo(f"wrote {out}", err=True)

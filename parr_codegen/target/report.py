@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from parr_codegen.target.bench import CORE_MHZ, TARGETS, VariantReport
+from parr_codegen.fixedpoint.passes import DESCRIPTIONS
+from parr_codegen.target.bench import CORE_MHZ, PASS_POINTS, TARGETS, PassReport, VariantReport
 from parr_codegen.target.timing import CYCLE_ASSUMPTIONS
 
 REPRODUCE = "make bench   # = python -m parr_codegen bench --out BENCHMARKS.md"
@@ -56,6 +57,31 @@ def mix_lines(reports: list[VariantReport], top: int = 8) -> list[str]:
     return out
 
 
+def profile_lines(reports: list[VariantReport]) -> list[str]:
+    fixed = next(r for r in reports if r.numeric == "fixed")
+    f = next(x for x in fixed.functions if x.function == "parr_ik")
+    rows = ["| part of `parr_ik` | mean instructions per call |", "|---|---|"]
+    rows += [f"| {part} | {n:.1f} |" for part, n in f.parts]
+    rows.append(f"| total | {sum(n for _, n in f.parts):.1f} |")
+    return rows
+
+
+def pass_lines(passes: list[PassReport]) -> list[str]:
+    full = passes[0]
+    rows = ["| lowering | what the pass does | `parr_ik` instructions | saved by the pass | "
+            "PARR_ERROR_BOUND_IK_NM | generated .text+.rodata B |", "|---|---|---|---|---|---|"]
+    for p in passes:
+        if p.name == "all on":
+            what, saved = "every pass on (what `generate` emits)", ""
+        elif p.name == "all off":
+            what, saved = "every pass off (the plain lowering)", f"{p.instructions - full.instructions:.1f} (all)"
+        else:
+            what, saved = DESCRIPTIONS[p.name], f"{p.instructions - full.instructions:.1f}"
+        label = p.name if p.name in ("all on", "all off") else f"without `{p.name}`"
+        rows.append(f"| {label} | {what} | {p.instructions:.1f} | {saved} | {p.bound_nm} | {p.code_bytes:,} |")
+    return rows
+
+
 def target_lines(reports: list[VariantReport]) -> list[str]:
     fixed = next(r for r in reports if r.numeric == "fixed")
     out = []
@@ -67,7 +93,7 @@ def target_lines(reports: list[VariantReport]) -> list[str]:
     return out
 
 
-def render(reports: list[VariantReport], meta: BenchMeta) -> str:
+def render(reports: list[VariantReport], meta: BenchMeta, passes: list[PassReport] | None = None) -> str:
     lines = [
         "# Benchmarks: the generated kinematics on an emulated Cortex-M3",
         "",
@@ -109,5 +135,24 @@ def render(reports: list[VariantReport], meta: BenchMeta) -> str:
         "",
         *mix_lines(reports),
         "",
+        "## Where `parr_ik`'s instructions go",
+        "",
+        "Executed instructions per call attributed to the lines of the generated C through the DWARF line table "
+        "of a `-g` build (the same code; an inlined helper counts for the line that calls it): the sin/cos "
+        "kernels, l^2 = E +- O, the two square roots, the MAW range checks, and entry/exit (prologue, stores, "
+        "return).",
+        "",
+        *profile_lines(reports),
+        "",
     ]
+    if passes:
+        lines += [
+            "## What each lowering pass buys",
+            "",
+            f"`parr_ik` regenerated with one pass switched off (`Passes.without`), counted over the first "
+            f"{PASS_POINTS} points; \"saved\" is the count without the pass minus the count with all passes.",
+            "",
+            *pass_lines(passes),
+            "",
+        ]
     return "\n".join(lines)

@@ -1,5 +1,5 @@
 """The emulated on-target golden run: the committed generated C on a QEMU Cortex-M3 equals the host build bit
-for bit, and stays within PARR_ERROR_BOUND_NM of the mpmath reference, on every golden vector."""
+for bit, and stays within its own bound macro (PARR_ERROR_BOUND_IK_NM, ...) of the mpmath reference, on every golden vector."""
 
 from __future__ import annotations
 
@@ -100,7 +100,6 @@ def test_target_statuses_and_untouched_outputs(run: Run) -> None:
 
 def test_target_within_error_bound_of_reference(run: Run) -> None:
     robot, cal = load_robot(), load_calibration()
-    bound = run.consts["ERROR_BOUND_NM"]
     scale = mpmath.mpf(2) ** run.consts["LENGTH_FRAC_BITS"]
     worst: dict[str, float] = {}
     for case, out in zip(run.cases, run.target):
@@ -109,8 +108,11 @@ def test_target_within_error_bound_of_reference(run: Run) -> None:
         ref = _reference(case, robot, cal, run.consts["ANGLE_FRAC_BITS"])
         err = max(abs(mpmath.mpf(v) / scale - r) for v, r in zip((out.len0, out.len1), ref)) * 10**6
         worst[case.function] = max(worst.get(case.function, 0.0), float(err))
-        assert err <= bound, f"{case.function}{case.args}: {float(err):.1f} nm > PARR_ERROR_BOUND_NM {bound}"
-    print("max |error| on target, nm:", {k: round(v, 1) for k, v in worst.items()}, "bound", bound)
+        macro = f"ERROR_BOUND_{case.function[5:].upper()}_NM"   # each function's own proven bound
+        bound = run.consts[macro]
+        assert 0 < bound <= run.consts["ERROR_BOUND_NM"]
+        assert err <= bound, f"{case.function}{case.args}: {float(err):.1f} nm > PARR_{macro} {bound}"
+    print("max |error| on target, nm:", {k: round(v, 1) for k, v in worst.items()})
 
 
 def test_hang_or_fault_fails_within_the_timeout(qemu: str, tmp_path: Path) -> None:

@@ -1,0 +1,105 @@
+"""Each kernel's approximation error, verified rigorously by interval arithmetic (mpmath.iv).
+
+Independent of approx.approximation_error (sampling plus the h^2/8 remainder): here the input interval is
+partitioned, and on each part X (midpoint m, h = X - m) the error e = f - p of the rounded polynomial is enclosed
+by its Taylor form e(m) + e1(m) h + e2(m) h^2/2 + e3(X) h^3/6 (ek: k-th derivative; the remainder in Lagrange
+form), every term evaluated in interval arithmetic. The enclosure's largest magnitude must not exceed the
+bound the generator claims and carries into PARR_ERROR_BOUND_*.
+"""
+
+from __future__ import annotations
+
+import mpmath
+import pytest
+from mpmath import iv
+
+from parr_codegen.codegen.generate import design
+from parr_codegen.inputs.calibration import load_calibration
+from parr_codegen.inputs.robot import load_robot
+
+iv.dps = 30
+PARTS = 200
+
+
+@pytest.fixture(scope="module")
+def lowered():
+    return design(load_robot(), load_calibration())
+
+
+def _poly(coeffs, x):
+    acc = iv.mpf(coeffs[-1])
+    for c in reversed(coeffs[:-1]):
+        acc = acc * x + iv.mpf(c)
+    return acc
+
+
+def _derivative(coeffs):
+    return [k * c for k, c in enumerate(coeffs)][1:] or [0.0]
+
+
+def enclose_error(fs, coeffs, lo, hi, parts=PARTS) -> float:
+    """Rigorous sup |f - p| on [lo, hi]; fs = (f, f', f'', f''') as interval functions."""
+    ps = [list(coeffs)]
+    for _ in range(3):
+        ps.append(_derivative(ps[-1]))
+    worst = mpmath.mpf(0)
+    a = mpmath.mpf(lo)
+    w = (mpmath.mpf(hi) - a) / parts
+    for j in range(parts):
+        x = iv.mpf([a + j * w, a + (j + 1) * w])
+        m = iv.mpf(a + (j + mpmath.mpf(1) / 2) * w)
+        h = x - m
+        e = [fs[k](m) - _poly(ps[k], m) for k in range(3)] + [fs[3](x) - _poly(ps[3], x)]
+        enc = e[0] + e[1] * h + e[2] * h**2 / 2 + e[3] * h**3 / 6
+        worst = max(worst, abs(enc.a), abs(enc.b))
+    return float(worst)
+
+
+def test_enclosure_is_sound_and_tight():
+    """On a case with a known error: p = 0 approximating sin on [0, 1], sup |e| = sin(1)."""
+    fs = (iv.sin, iv.cos, lambda t: -iv.sin(t), lambda t: -iv.cos(t))
+    got = enclose_error(fs, [0.0], 0.0, 1.0, parts=50)
+    assert float(mpmath.sin(1)) <= got <= float(mpmath.sin(1)) * (1 + 1e-4)
+
+
+def test_sin_cos_kernels(lowered):
+    kernels = [k for k in lowered.function("parr_ik").pieces[0].kernels if k.poly]
+    assert len(kernels) == 6
+    for k in kernels:
+        s = iv.mpf(k.scale)
+
+        def sin(t, s=s):
+            return iv.sin(s * t)
+
+        def cos(t, s=s):
+            return iv.cos(s * t)
+
+        if k.function.startswith("sin"):
+            fs = (sin, lambda t, s=s: s * cos(t), lambda t, s=s: -s**2 * sin(t), lambda t, s=s: -s**3 * cos(t))
+        else:
+            fs = (cos, lambda t, s=s: -s * sin(t), lambda t, s=s: -s**2 * cos(t), lambda t, s=s: s**3 * sin(t))
+        rigorous = enclose_error(fs, list(k.poly), *k.domain)
+        assert rigorous <= k.approx_error, f"{k.function}: {rigorous:.3g} > claimed {k.approx_error:.3g}"
+        # and the claim is not far above the truth (its slack is the remainder allowance, ~ target / 64)
+        assert k.approx_error <= 1.25 * rigorous + 2e-9, f"{k.function}: claimed {k.approx_error:.3g} vs {rigorous:.3g}"
+
+
+def test_sqrt_table_every_segment(lowered):
+    """The square-root table: each segment against its own claimed bound, on its exact local-variable range."""
+    piece = lowered.function("parr_ik").pieces[0]
+    (table,) = piece.tables
+    params = dict(table.params)
+    s_c, s_h = iv.mpf(params["s_c"]), iv.mpf(params["s_h"])
+    for j in range(table.n_segments):
+        lo_q, hi_q = table.segment_inputs(j)
+        half = 2 ** (table.shift - 1)
+        mid = iv.mpf(lo_q + half) * iv.mpf(2) ** -table.in_frac
+        h = iv.mpf(half) * iv.mpf(2) ** -table.in_frac
+        A, B = s_c + s_h * mid, s_h * h    # f(v) = sqrt(A + B v)
+        fs = (lambda v, A=A, B=B: iv.sqrt(A + B * v),
+              lambda v, A=A, B=B: B / 2 / iv.sqrt(A + B * v),
+              lambda v, A=A, B=B: -B**2 / 4 / (A + B * v) / iv.sqrt(A + B * v),
+              lambda v, A=A, B=B: 3 * B**3 / 8 / (A + B * v) ** 2 / iv.sqrt(A + B * v))
+        rigorous = enclose_error(fs, table.coefficients(j), table.v_of(lo_q), table.v_of(hi_q), parts=64)
+        assert rigorous <= table.errors[j], f"segment {j}: {rigorous:.3g} > claimed {table.errors[j]:.3g}"
+        assert table.errors[j] <= rigorous + 1e-7, f"segment {j}: claimed {table.errors[j]:.3g} vs {rigorous:.3g}"
