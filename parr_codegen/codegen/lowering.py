@@ -18,6 +18,7 @@ from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
 from parr_codegen.fixedpoint.ir import Builder, Op
 from parr_codegen.fixedpoint.budget import allocate, sensitivities
+from parr_codegen.fixedpoint.fusion import find_phase, rotate
 from parr_codegen.fixedpoint.kernels import (
     KernelInfo,
     normalize,
@@ -206,12 +207,29 @@ def _short(expr: sp.Expr, limit: int = 70) -> str:
 
 # ---------------------------------------------------------------- parr_ik (eqs. 4/5)
 
-def trig_targets(robot: Robot, deriv: Derivation, passes: Passes) -> dict[sp.Symbol, float]:
-    """Each sin/cos kernel's approximation target: its share of TRIG_BUDGET by sensitivity, or TRIG_TARGET."""
+def trig_targets(robot: Robot, deriv: Derivation, passes: Passes,
+                 phases: dict[str, float] | None = None) -> dict[sp.Symbol, float]:
+    """Each sin/cos kernel's approximation target: its share of TRIG_BUDGET by sensitivity, or TRIG_TARGET.
+
+    phases: axes whose kernels compute sin/cos of (angle - phase); their sensitivities are those of the
+    rotated l^2 over the shifted limits.
+    """
     terms = [s for ax in AXES for s in TRIG[ax]]
     if not passes.budget:
         return {t: TRIG_TARGET for t in terms}
-    return allocate(sensitivities(deriv.l_sq, terms, TRIG, robot.limits_deg), TRIG_BUDGET)
+    l_sq, limits = list(deriv.l_sq), dict(robot.limits_deg)
+    for ax, psi in (phases or {}).items():
+        l_sq, _ = rotate(l_sq, *TRIG[ax], psi)
+        limits[ax] = (limits[ax][0] - psi, limits[ax][1] - psi)
+    return allocate(sensitivities(l_sq, terms, TRIG, limits), TRIG_BUDGET)
+
+
+def fusion_phases(deriv: Derivation, passes: Passes) -> dict[str, float]:
+    """The axes where every (cos, sin) pair of E and O shares one phase (amplitude-phase fusion)."""
+    if not passes.fusion:
+        return {}
+    found = {ax: find_phase([deriv.even, deriv.odd], *TRIG[ax]) for ax in AXES}
+    return {ax: ph.psi_deg for ax, ph in found.items() if ph is not None and ph.psi_deg != 0}
 
 
 def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int, int]], passes: Passes = Passes()
@@ -220,14 +238,20 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
     kernels: list[KernelInfo] = []
-    targets = trig_targets(robot, deriv, passes)
+    phases = fusion_phases(deriv, passes)
+    targets = trig_targets(robot, deriv, passes, phases)
+    even, odd, dropped = deriv.even, deriv.odd, 0.0
     for ax in AXES:
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
                        comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
-        s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]], passes.shifts)
+        s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]], passes.shifts,
+                                  phases.get(ax, 0.0))
         env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
         kernels += infos
+        if infos[0].phase:   # the symbols of this axis now stand for sin/cos(angle - phase), exactly
+            (even, odd), d = rotate([even, odd], *TRIG[ax], infos[0].phase)
+            dropped += d
     ranges = l_sq_range(robot, deriv)
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
     if s_lo <= 0:
@@ -235,13 +259,16 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
                               f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
-    e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
-    o_n = nested(deriv.odd / sp.Rational(s_h))
+    e_n = nested((even - sp.Rational(s_c)) / sp.Rational(s_h))
+    o_n = nested(odd / sp.Rational(s_h))
     renorm = not passes.shifts
     e_name, o_name = lower_expr(b, e_n, env, renorm=renorm), lower_expr(b, o_n, env, renorm=renorm)
     f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
     e_name = b.rename(lower_expr(b, e_n, env, f, renorm), "e_even")
     o_name = b.rename(lower_expr(b, o_n, env, f, renorm), "o_odd")
+    if dropped:   # the rounding residuals of the fused phases, each monomial at most 1 (fusion.rotate)
+        b.widen_error(e_name, dropped / s_h)
+        b.widen_error(o_name, dropped / s_h)
     t_ranges = [((lo - s_c) / s_h, (hi - s_c) / s_h) for lo, hi in ranges]
     norm = f"s_c = {s_c:.1f} mm^2, s_h = {s_h:.1f} mm^2"
     t1 = b.add(e_name, o_name, name="t_l1", true_range=t_ranges[0],

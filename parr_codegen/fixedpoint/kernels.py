@@ -41,6 +41,7 @@ class KernelInfo:
     poly: tuple[float, ...] = ()     # sin/cos: the rounded polynomial in t (monomial, low to high) ...
     domain: tuple[float, float] = (0.0, 0.0)   # ... on |t| <= X ...
     scale: float = 0.0               # ... approximating sin(scale t) or cos(scale t) (for independent checks)
+    phase: float = 0.0               # sin/cos: of (angle - phase), degrees, exactly (amplitude-phase fusion)
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
@@ -168,14 +169,22 @@ def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = Fa
 
 
 def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
-                cos_target: float | None = None, shift_free: bool = False) -> tuple[str, str, list[KernelInfo]]:
+                cos_target: float | None = None, shift_free: bool = False,
+                phase_deg: float = 0.0) -> tuple[str, str, list[KernelInfo]]:
     """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X.
 
-    target bounds the sin approximation, cos_target (default: the same) the cos one.
+    target bounds the sin approximation, cos_target (default: the same) the cos one. phase_deg: compute
+    sin and cos of (angle - phase) instead, the phase rounded to the normalised variable's LSB (the exact
+    phase used is in the KernelInfo); skipped (phase 0) when the shifted variable would not fit.
     """
     cos_target = target if cos_target is None else cos_target
     x, m = normalize(b, angle, f"{axis}_x", f"x = {axis} / {{unit}} deg (exact)")
-    X = b[x].max_abs                      # |x| <= X <= 1, x = angle / 2^m
+    phase = 0.0
+    if phase_deg and b[x].max_abs + abs(phase_deg) * 2.0**-m < 1 - 2.0**-20:
+        x, c = b.offset(x, phase_deg * 2.0**-m, name=f"{axis}_xp",
+                        comment=f"x - {phase_deg:.6f} deg / {2**m}: the fused phase (exact)")
+        phase = c * 2.0**m
+    X = b[x].max_abs                      # |x| <= X <= 1, x = (angle - phase) / 2^m
     u = b.mul(x, x, name=f"{axis}_u", comment="u = x^2")
     U = X * X
     k = math.pi / 180 * 2.0**m            # sin(angle) = sin(k x)
@@ -211,7 +220,8 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
         bound = approximation_error(fn, pn, -X, X, k * k, second_derivative_bound(mono, X),
                                     resolution=(target if kind == "sin" else cos_target) / 64)
         b.widen_error(out, bound.total)
-        infos.append(KernelInfo(out, f"{kind}({axis} deg)", len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k))
+        what = f"{kind}({axis} - {phase:.6g} deg)" if phase else f"{kind}({axis} deg)"
+        infos.append(KernelInfo(out, what, len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k, phase))
     return s, c, infos
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, fields, replace
 DESCRIPTIONS = {
     "segments": "square roots by a table of cubic segments on the proven l^2 interval (not one long polynomial)",
     "budget": "each sin/cos at the lowest degree its sensitivity-weighted share of the error budget allows",
+    "fusion": "a cos(x) + b sin(x) = rho cos(x - psi) where SymPy finds one phase for every pair",
     "shifts": "formats chosen so products are the SMULL high word with no renormalising shift",
 }
 
@@ -20,6 +21,7 @@ DESCRIPTIONS = {
 class Passes:
     segments: bool = True
     budget: bool = True
+    fusion: bool = True
     shifts: bool = True
 
     @classmethod
