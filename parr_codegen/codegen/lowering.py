@@ -168,7 +168,10 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
         coeff, factors = expr.as_coeff_mul()
         # operands at full int32 range: the product's floor then costs the fewest bits (an exact shift)
         names = [lower_expr(b, f, env, renorm=renorm) for f in factors]
-        names = [renormalize(b, n) if renorm or f.is_Symbol else n for n, f in zip(names, factors)]
+        # without renorm, a sin/cos symbol is still renormalised (once, shared) when it meets another factor
+        # in a product; times a constant it enters as it is (the constant takes the format that keeps shift 32)
+        names = [renormalize(b, n) if renorm or (f.is_Symbol and len(factors) > 1) else n
+                 for n, f in zip(names, factors)]
         p = names[0]
         for k, n in enumerate(names[1:]):
             last = k == len(names) - 2 and coeff == 1
@@ -277,14 +280,14 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
                comment=f"t_l2 = (l2^2 - s_c)/s_h = E - O, {norm}")
     outs = []
     tables: tuple[SegmentTable, ...] = ()
-    if passes.segments:
-        table = sqrt_table(b, (t1, t2), s_c, s_h)
+    table = sqrt_table(b, (t1, t2), s_c, s_h) if passes.segments else None
+    if table is not None:
         tables = (table,)
     for i, t in enumerate((t1, t2)):
         t_lo, t_hi = t_ranges[i]
         label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
         s_min = s_c + s_h * (t_lo - b[t].err)
-        if passes.segments:
+        if table is not None:
             out, info = table_kernel(b, t, table, f"l{i + 1}", s_h / (2 * math.sqrt(s_min)))
             outs.append(out)
             kernels.append(info)
@@ -305,8 +308,9 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     return FunctionIR("parr_ik", AXES, (piece,), bound), l_range
 
 
-def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> SegmentTable:
-    """l = sqrt(s_c + s_h t) as cubic segments over the integers the t ops may hold (both legs share it)."""
+def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> SegmentTable | None:
+    """l = sqrt(s_c + s_h t) as cubic segments over the integers the t ops may hold (both legs share it);
+    None when no table within segments.MAX_TABLE_BYTES meets even 4 SQRT_TABLE_TARGET (one polynomial then)."""
     lo_q, hi_q = raw_range(b, list(ts))
     frac = b[ts[0]].frac
     s_min = s_c + s_h * lo_q * 2.0**-frac
@@ -316,9 +320,15 @@ def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> Segme
     def f2(a: float, _b: float) -> float:   # |l''(t)| = s_h^2 / (4 l^3), largest at the segment's low end
         return s_h * s_h / (4 * (s_c + s_h * a) ** 1.5)
 
-    return fit_table(SQRT_TABLE, "l = sqrt(s_c + s_h t)", lambda t: np.sqrt(s_c + s_h * t),
-                     lambda t: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q, frac,
-                     LENGTH_FRAC_BITS, SQRT_TABLE_DEGREE, SQRT_TABLE_TARGET, params=(("s_c", s_c), ("s_h", s_h)))
+    for relax in (1, 2, 4):   # a wider l^2 interval (another robot) may need a coarser share of the bound
+        try:
+            return fit_table(SQRT_TABLE, "l = sqrt(s_c + s_h t)", lambda t: np.sqrt(s_c + s_h * t),
+                             lambda t: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q, frac,
+                             LENGTH_FRAC_BITS, SQRT_TABLE_DEGREE, relax * SQRT_TABLE_TARGET,
+                             params=(("s_c", s_c), ("s_h", s_h)))
+        except GenerationError:
+            continue
+    return None
 
 
 # ---------------------------------------------------------------- single-axis functions (eqs. 19-22)

@@ -83,8 +83,10 @@ def op_expression(op: Op) -> str:
         return f"{op.a} - {op.b}"
     if op.kind == ADDC:
         return f"{op.a} + {_c_int(op.const)}"
-    if op.kind in (SEG_INDEX, SEG_LOCAL):
-        return f"parr_{op.kind}({op.a}, UINT32_C({op.const & 0xFFFFFFFF}), {op.shift}u)"
+    if op.kind == SEG_INDEX:
+        return f"parr_seg_index({op.a}, UINT32_C({op.const & 0xFFFFFFFF}), {op.shift}u)"
+    if op.kind == SEG_LOCAL:
+        return f"parr_seg_local({op.a}, {op.shift}u)"
     if op.kind == LOAD:
         return f"{op.table}[{op.a}][{op.const}]"
     raise ValueError(op.kind)

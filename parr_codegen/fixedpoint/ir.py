@@ -25,7 +25,7 @@ ADD = "add"         # a + b (same format)
 SUB = "sub"         # a - b (same format)
 ADDC = "addc"       # a + const (same format)
 SEG_INDEX = "seg_index"   # segment of a table: (uint32)(a - const) >> shift, an integer in [0, n)
-SEG_LOCAL = "seg_local"   # the segment's local variable in Q31: the low `shift` bits of a - const, centred
+SEG_LOCAL = "seg_local"   # the segment's local variable in Q31: a << (32 - shift) (segment centres aligned)
 LOAD = "load"             # table[a][const]: a coefficient of the segment a selects (flash)
 
 
@@ -120,18 +120,21 @@ class Builder:
     def segment(self, a: str, base_q: int, shift: int, n: int, prefix: str) -> tuple[str, str]:
         """(index, v) of a's value in a table of n segments of 2^shift raw values from base_q.
 
-        v is exact: the low bits of a - base_q, centred and moved to the top of an int32 (Q31, [-1, 1)).
-        The caller proves base_q <= a <= base_q + n 2^shift - 1 (the index stays inside the table).
+        v is exact: (a - its segment's centre) / 2^(shift-1) = a << (32 - shift) as an int32 (Q31, [-1, 1)),
+        because base_q + 2^(shift-1) is a multiple of 2^shift. The caller proves
+        base_q <= a <= base_q + n 2^shift - 1 (the index stays inside the table).
         """
         x = self[a]
         # the integers a may hold: ceil(lo 2^f) .. floor(hi 2^f)
+        if (base_q + (1 << (shift - 1))) % (1 << shift):
+            raise ValueError(f"segment centres from {base_q} are not multiples of 2^{shift}")
         if not (1 <= shift <= 31 and math.ceil(x.lo * 2.0**x.frac) >= base_q
                 and math.floor(x.hi * 2.0**x.frac) <= base_q + (n << shift) - 1):
             raise ValueError(f"{a}: range [{x.lo}, {x.hi}] is not inside the table's segments")
         idx = self._emit((SEG_INDEX, a, base_q, shift),
                          lambda nm: Op(nm, SEG_INDEX, 0, 0.0, float(n - 1), 0.0, a=a, const=base_q, shift=shift,
                                        comment=f"segment of {a}: ({a} - {base_q}) >> {shift}"), f"{prefix}_i")
-        v = self._emit((SEG_LOCAL, a, base_q, shift),
+        v = self._emit((SEG_LOCAL, a, shift),
                        lambda nm: Op(nm, SEG_LOCAL, 31, -1.0, 1.0 - 2.0 ** (1 - shift), 0.0, a=a, const=base_q,
                                      shift=shift, comment=f"local variable in the segment of {a}, [-1, 1) (exact)"),
                        f"{prefix}_v")

@@ -49,9 +49,9 @@ def eval_ops(ops: Sequence[Op], inputs: dict[str, np.ndarray], check: bool = Tru
             v = env[op.a] + np.int64(op.const)
         elif op.kind == SEG_INDEX:      # (uint32)(a - base) >> shift
             v = ((env[op.a] - np.int64(op.const)) & _U32) >> np.int64(op.shift)
-        elif op.kind == SEG_LOCAL:      # (int32)(((uint32)(a - base) << (32 - shift)) ^ 2^31)
-            u = (((env[op.a] - np.int64(op.const)) & _U32) << np.int64(32 - op.shift)) & _U32
-            v = (u ^ np.int64(2**31)) - np.int64(2**32) * ((u ^ np.int64(2**31)) >= 2**31)
+        elif op.kind == SEG_LOCAL:      # (int32)((uint32)a << (32 - shift))
+            u = ((env[op.a] & _U32) << np.int64(32 - op.shift)) & _U32
+            v = u - np.int64(2**32) * (u >= 2**31)
         elif op.kind == LOAD:
             v = rows[op.table][env[op.a], op.const]
         else:

@@ -1,8 +1,9 @@
 """Segment tables: a kernel as short polynomials on equal segments of its proven input interval.
 
-The raw int32 input x (Q`in_frac`) is split by its bits: with u = (uint32)(x - base), the segment is
-u >> shift and the local variable v = (u mod 2^shift) / 2^(shift-1) - 1 in [-1, 1), an exact Q31 value
-(the low bits shifted to the top, the top bit flipped). Segment j holds coefficients c_0..c_d of
+The raw int32 input x (Q`in_frac`) is split by its bits. Segment j is centred on c_j = base + j 2^shift +
+2^(shift-1), and base is chosen so that every centre is a multiple of 2^shift: the segment is then
+(uint32)(x - base) >> shift, and the local variable v = (x - c_j) / 2^(shift-1) in [-1, 1) is simply the
+int32 x << (32 - shift) (modulo 2^32, c_j << (32 - shift) vanishes), an exact Q31 value in one shift. Segment j holds coefficients c_0..c_d of
 p_j(v) = sum c_k v^k, coefficient k in Q(out_frac + k): each Horner product v * h is then the high word of
 SMULL with no further shift. The table lives in flash (`static const`), one row per segment.
 
@@ -72,9 +73,13 @@ class SegmentTable:
         return [c * 2.0 ** -(self.out_frac + k) for k, c in enumerate(self.rows[j])]
 
     def v_of(self, x_q: int) -> float:
-        """The local variable v of raw input x, exactly as the C computes it."""
+        """The local variable v of raw input x: (x - centre of its segment) / 2^(shift-1)."""
         d = (x_q - self.base_q) & ((1 << self.shift) - 1)
         return d / 2.0 ** (self.shift - 1) - 1.0
+
+    def centred(self) -> bool:
+        """Every segment centre is a multiple of 2^shift (what lets v be x << (32 - shift))."""
+        return (self.base_q + (1 << (self.shift - 1))) % (1 << self.shift) == 0
 
 
 def segment_local_range(table: SegmentTable, j: int) -> tuple[float, float]:
@@ -112,14 +117,15 @@ def fit_table(name: str, label: str, f: Callable[[np.ndarray], np.ndarray],
     """
     if hi_q < lo_q:
         raise ValueError("empty input interval")
-    span = hi_q - lo_q
-    shift = max(1, span.bit_length())
+    shift = max(1, (hi_q - lo_q).bit_length())
     fracs = tuple(out_frac + k for k in range(degree + 1))
     while shift >= 1:
-        n = (span >> shift) + 1
+        half = 1 << (shift - 1)
+        base = ((lo_q + half) >> shift << shift) - half    # the last start <= lo_q whose centre is aligned
+        n = ((hi_q - base) >> shift) + 1
         if 4 * n * (degree + 1) > max_bytes:
             break
-        table = _try(name, label, f, f_mp, f2_bound, lo_q, hi_q, in_frac, out_frac, shift, n, fracs, target)
+        table = _try(name, label, f, f_mp, f2_bound, base, hi_q, in_frac, out_frac, shift, n, fracs, target)
         if table is not None:
             return replace(table, params=params)
         shift -= 1
@@ -161,9 +167,8 @@ def _try(name, label, f, f_mp, f2_bound, lo_q, hi_q, in_frac, out_frac, shift, n
 def evaluate(table: SegmentTable, x_q: np.ndarray) -> np.ndarray:
     """Bit-exact integer evaluation (floor products), as the C does it: the model and the tests use this."""
     x = np.asarray(x_q, dtype=np.int64)
-    u = (x - table.base_q) & 0xFFFFFFFF
-    idx = u >> table.shift
-    v = ((u << (32 - table.shift)) & 0xFFFFFFFF) ^ 0x80000000
+    idx = ((x - table.base_q) & 0xFFFFFFFF) >> table.shift
+    v = ((x & 0xFFFFFFFF) << (32 - table.shift)) & 0xFFFFFFFF
     v = v - (1 << 32) * (v >= (1 << 31))
     rows = np.asarray(table.rows, dtype=np.int64)[idx]
     acc = rows[:, table.degree]
