@@ -18,6 +18,7 @@ from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
 from parr_codegen.fixedpoint.ir import Builder, Op
 from parr_codegen.fixedpoint.budget import allocate, sensitivities
+from parr_codegen.fixedpoint.factor import cheapest_nesting
 from parr_codegen.fixedpoint.fusion import find_phase, rotate
 from parr_codegen.fixedpoint.kernels import (
     KernelInfo,
@@ -33,7 +34,7 @@ from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial
 from parr_codegen.inputs.robot import AXES, Robot
-from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
+from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, Derivation, nested, theta
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
 LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
@@ -262,8 +263,12 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
                               f"(l^2 >= {s_lo:.1f} mm^2 is all the analysis can prove)")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
-    e_n = nested((even - sp.Rational(s_c)) / sp.Rational(s_h))
-    o_n = nested(odd / sp.Rational(s_h))
+    if passes.factor:   # the cheapest nesting of E and O (an exhaustive search), else multivariate Horner
+        e_n = cheapest_nesting((even - sp.Rational(s_c)) / sp.Rational(s_h), HORNER_ORDER)
+        o_n = cheapest_nesting(odd / sp.Rational(s_h), HORNER_ORDER)
+    else:
+        e_n = nested((even - sp.Rational(s_c)) / sp.Rational(s_h))
+        o_n = nested(odd / sp.Rational(s_h))
     renorm = not passes.shifts
     e_name, o_name = lower_expr(b, e_n, env, renorm=renorm), lower_expr(b, o_n, env, renorm=renorm)
     f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
