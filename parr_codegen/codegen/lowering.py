@@ -6,6 +6,7 @@ that both the C templates and the bit-exact Python model (fixedpoint.model) cons
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,6 +45,7 @@ SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik as one polynomial (de
 SQRT_TABLE_TARGET = 4e-6      # mm: each segment of the sqrt table (segments pass)
 SQRT_TABLE_DEGREE = 3         # cubic segments: 32 of them cover the PARR's l^2 interval at SQRT_TABLE_TARGET
 SQRT_TABLE = "parr_sqrt_table"
+SHIFT_ALLOWANCE = 3e-6        # mm: what dropping one symbol's renormalising shift may add to parr_ik's bound
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
 T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
@@ -152,13 +154,14 @@ def _interval_of(b: Builder, names: list[str]) -> tuple[float, float]:
 
 
 def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None,
-               renorm: bool = True) -> str:
+               renorm: bool = True, plain: frozenset[sp.Symbol] = frozenset()) -> str:
     """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only).
 
     renorm: shift each factor of a product to the full int32 range first (finest rounding, one shift each);
     without it (the shifts pass) only the sin/cos symbols are renormalised (once each, shared by every
     product), and a product or sum enters the next SMULL in the format it has: no instruction is spent on
-    renormalising intermediates.
+    renormalising intermediates. plain: symbols never renormalised (the shifts pass drops a symbol's
+    shift where it costs almost nothing in the bound).
     """
     if expr.is_Symbol:
         name = env[expr]
@@ -168,10 +171,10 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
     if expr.is_Mul:
         coeff, factors = expr.as_coeff_mul()
         # operands at full int32 range: the product's floor then costs the fewest bits (an exact shift)
-        names = [lower_expr(b, f, env, renorm=renorm) for f in factors]
+        names = [lower_expr(b, f, env, renorm=renorm, plain=plain) for f in factors]
         # without renorm, a sin/cos symbol is still renormalised (once, shared) when it meets another factor
         # in a product; times a constant it enters as it is (the constant takes the format that keeps shift 32)
-        names = [renormalize(b, n) if renorm or (f.is_Symbol and len(factors) > 1) else n
+        names = [renormalize(b, n) if renorm or (f.is_Symbol and len(factors) > 1 and f not in plain) else n
                  for n, f in zip(names, factors)]
         p = names[0]
         for k, n in enumerate(names[1:]):
@@ -180,18 +183,18 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
         if coeff != 1:
             return b.mulc(p, float(coeff), frac=frac, comment=_short(expr))
         if len(names) == 1 and frac is not None:
-            return lower_expr(b, factors[0], env, frac, renorm)
+            return lower_expr(b, factors[0], env, frac, renorm, plain)
         return p
     if expr.is_Add:
         const, terms = expr.as_coeff_add()
-        names = [lower_expr(b, t, env, renorm=renorm) for t in terms]
+        names = [lower_expr(b, t, env, renorm=renorm, plain=plain) for t in terms]
         lo, hi = _interval_of(b, names)
         f = min(min(b[n].frac for n in names), frac_for_range(max(abs(lo), abs(hi)) + abs(float(const)) + 1e-9))
         if frac is not None:
             if frac > f:
                 raise GenerationError(f"cannot hold {_short(expr)} in Q{frac}")
             f = frac
-        names = [n if b[n].frac == f else lower_expr(b, t, env, f, renorm) for n, t in zip(names, terms)]
+        names = [n if b[n].frac == f else lower_expr(b, t, env, f, renorm, plain) for n, t in zip(names, terms)]
         s = names[0]
         for k, n in enumerate(names[1:]):
             s = b.add(s, n, comment=_short(sp.Add(*terms[: k + 2])))
@@ -199,7 +202,7 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
             s = b.addc(s, float(const), comment=_short(expr))
         return s
     if expr.is_Pow and expr.exp.is_Integer and expr.exp > 1:
-        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac, renorm)
+        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac, renorm, plain)
     raise GenerationError(f"cannot lower {expr!r}")
 
 
@@ -270,10 +273,18 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         e_n = nested((even - sp.Rational(s_c)) / sp.Rational(s_h))
         o_n = nested(odd / sp.Rational(s_h))
     renorm = not passes.shifts
-    e_name, o_name = lower_expr(b, e_n, env, renorm=renorm), lower_expr(b, o_n, env, renorm=renorm)
-    f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
-    e_name = b.rename(lower_expr(b, e_n, env, f, renorm), "e_even")
-    o_name = b.rename(lower_expr(b, o_n, env, f, renorm), "o_odd")
+    plain: frozenset[sp.Symbol] = frozenset()
+    b_try, e_name, o_name = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain)
+    if passes.shifts:   # drop a sin/cos symbol's renormalising shift where it costs < SHIFT_ALLOWANCE
+        lipschitz = s_h / (2 * math.sqrt(s_lo))
+        base_err = max(b_try[e_name].err, b_try[o_name].err)
+        for sym in [x for ax in AXES for x in TRIG[ax]]:
+            cand = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain | {sym})
+            if _shifts(cand[0]) < _shifts(b_try) and \
+                    (max(cand[0][cand[1]].err, cand[0][cand[2]].err) - base_err) * lipschitz <= SHIFT_ALLOWANCE:
+                plain, (b_try, e_name, o_name) = plain | {sym}, cand
+                base_err = max(b_try[e_name].err, b_try[o_name].err)
+    b = b_try
     if dropped:   # the rounding residuals of the fused phases, each monomial at most 1 (fusion.rotate)
         b.widen_error(e_name, dropped / s_h)
         b.widen_error(o_name, dropped / s_h)
@@ -311,6 +322,22 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
                   tables)
     l_range = (math.sqrt(s_lo), math.sqrt(s_hi))
     return FunctionIR("parr_ik", AXES, (piece,), bound), l_range
+
+
+def _lower_even_odd(b: Builder, e_n: sp.Expr, o_n: sp.Expr, env: dict[sp.Symbol, str], renorm: bool,
+                    plain: frozenset[sp.Symbol]) -> tuple[Builder, str, str]:
+    """E and O lowered into b in one common format (the finest both fit)."""
+    e_name = lower_expr(b, e_n, env, renorm=renorm, plain=plain)
+    o_name = lower_expr(b, o_n, env, renorm=renorm, plain=plain)
+    f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
+    e_name = b.rename(lower_expr(b, e_n, env, f, renorm, plain), "e_even")
+    o_name = b.rename(lower_expr(b, o_n, env, f, renorm, plain), "o_odd")
+    return b, e_name, o_name
+
+
+def _shifts(b: Builder) -> int:
+    """Renormalising shifts among the ops E and O depend on."""
+    return sum(1 for op in b.live_ops(["e_even", "o_odd"]) if op.kind == "scale" and "renormalise" in op.comment)
 
 
 def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> SegmentTable | None:

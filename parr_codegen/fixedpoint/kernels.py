@@ -45,12 +45,15 @@ class KernelInfo:
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
-           comment: str, shift_free: bool = False) -> tuple[str, list[float]]:
+           comment: str, shift_free: bool = False, immediate_tol: float = 0.0) -> tuple[str, list[float]]:
     """Lower p(v) = sum coeffs[j] v^j; returns (output op, the coefficients as rounded).
 
     shift_free: the formats are chosen as a chain, h_j in Q(f_0 + j (32 - frac(v))), so every product is the
     SMULL high word with no shift before or after it (see shift_free_formats); otherwise each step takes the
-    finest format its range allows and renormalises.
+    finest format its range allows and renormalises. immediate_tol (shift-free only): a coefficient whose
+    integer is within this much of one the Cortex-M3 encodes in the ADD itself (a Thumb-2 modified
+    immediate: 8 significant bits) takes that one, which saves a literal load; the caller bounds the
+    approximation error with the coefficients as rounded, so this moves the bound, never its soundness.
     """
     n = len(coeffs) - 1
     if n < 1:
@@ -58,7 +61,7 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
     if shift_free:
         fracs = shift_free_formats(coeffs, b[v].max_abs, b[v].frac, out_frac)
         if fracs is not None:
-            return _horner_chain(b, v, coeffs, fracs, prefix, comment)
+            return _horner_chain(b, v, coeffs, fracs, prefix, comment, immediate_tol)
     rounded = [0.0] * (n + 1)
     fmt = out_frac if n == 1 else None
     acc = b.mulc(v, coeffs[n], frac=fmt, exact_const=True, reserve=abs(coeffs[n - 1]),
@@ -100,9 +103,27 @@ def shift_free_formats(coeffs: list[float], v_max: float, v_frac: int, out_frac:
     return fracs
 
 
+def thumb2_immediate(q: int) -> int:
+    """The nearest integer to q that ADD or SUB encodes as a Thumb-2 modified immediate (8 significant bits)."""
+    mag = abs(q)
+    p = max(0, mag.bit_length() - 8)
+    near = ((mag + (1 << p >> 1)) >> p) << p if p else mag
+    if near.bit_length() - max(0, near.bit_length() - 8) > 8 or near >= 2**31:
+        near = mag
+    return near if q >= 0 else -near
+
+
 def _horner_chain(b: Builder, v: str, coeffs: list[float], fracs: list[int], prefix: str,
-                  comment: str) -> tuple[str, list[float]]:
+                  comment: str, immediate_tol: float = 0.0) -> tuple[str, list[float]]:
     n = len(coeffs) - 1
+    if immediate_tol > 0:
+        v_max = b[v].max_abs
+        coeffs = list(coeffs)
+        for j in range(n):   # the added coefficients (c_n is the constant of a product, never an immediate)
+            q = int(round(coeffs[j] * 2.0 ** fracs[j]))
+            near = thumb2_immediate(q)
+            if near != q and abs(near - q) * 2.0 ** -fracs[j] * v_max**j <= immediate_tol / n:
+                coeffs[j] = near * 2.0 ** -fracs[j]
     rounded = [0.0] * (n + 1)
     acc = b.mulc(v, coeffs[n], frac=fracs[n - 1], exact_const=True,
                  name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else f"{prefix}_p{n - 1}",
@@ -200,9 +221,10 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
     _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target / X, 0.0)
     _, pc = choose_degree(lambda uu: np.cos(k * np.sqrt(np.abs(uu))), lambda uu: mpmath.cos(k_mp * mpmath.sqrt(uu)),
                           0.0, U, cos_target, 0.0)
-    ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u", shift_free)
+    ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u", shift_free,
+                           target / (4 * X))
     s = b.mul(x, ps_name, name=f"s_{axis}", comment=f"sin({axis}) = x * P(u)")
-    c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u", shift_free)
+    c, pc_q = horner(b, u, pc, None, f"c_{axis}", f"cos({axis}) polynomial in u", shift_free, cos_target / 4)
     infos = []
     for kind, out, q in (("sin", s, ps_q), ("cos", c, pc_q)):
         mono = [0.0] * (2 * len(q) + 1)
