@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import mpmath
 import numpy as np
@@ -22,26 +21,12 @@ from parr_codegen.fixedpoint.approx import (
     poly_value,
     second_derivative_bound,
 )
+from parr_codegen.fixedpoint.design import KernelInfo
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range
 from parr_codegen.fixedpoint.segments import SegmentTable
 
 MAX_DEGREE = 16
-
-
-@dataclass(frozen=True)
-class KernelInfo:
-    """What the summary and the C comments say about one kernel."""
-
-    output: str                      # the op holding the result
-    function: str
-    degree: int
-    approx_error: float
-    unit: str                        # of approx_error: "mm", or "" for a dimensionless sin/cos
-    poly: tuple[float, ...] = ()     # sin/cos: the rounded polynomial in t (monomial, low to high) ...
-    domain: tuple[float, float] = (0.0, 0.0)   # ... on |t| <= X ...
-    scale: float = 0.0               # ... approximating sin(scale t) or cos(scale t) (for independent checks)
-    phase: float = 0.0               # sin/cos: of (angle - phase), degrees, exactly (amplitude-phase fusion)
 
 
 def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix: str,
@@ -312,7 +297,7 @@ def table_kernel(b: Builder, x: str, table: SegmentTable, prefix: str, lipschitz
 
     def load(k: int) -> str:
         scale = 2.0 ** -(table.out_frac + k)
-        return b.load(table.name, idx, k, table.out_frac + k, min(cols[k]) * scale, max(cols[k]) * scale,
+        return b.load(table.name, table.rows, idx, k, table.out_frac + k, min(cols[k]) * scale, max(cols[k]) * scale,
                       name=f"{prefix}_c{k}", comment=f"c{k} of the segment (Q{table.out_frac + k})")
 
     acc = load(table.degree)
@@ -324,4 +309,4 @@ def table_kernel(b: Builder, x: str, table: SegmentTable, prefix: str, lipschitz
     return acc, info
 
 
-__all__ = ["KernelInfo", "horner", "table_kernel", "raw_range", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]
+__all__ = ["horner", "table_kernel", "raw_range", "sin_cos_deg", "poly_kernel", "normalize", "renormalize"]
