@@ -4,12 +4,12 @@
  * Inputs:
  *   robot        robot.toml  sha256 4e46bc215d111ea0bc792b39106573cdec3cb41e72010db5191df5d1129162d4
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
- * Proven error bound over the MAW: 18 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 37 nm (PARR_ERROR_BOUND_NM).
  */
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0xa69643f9u
+#if PARR_GENERATION_ID != 0x0659e213u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -45,10 +45,60 @@ static inline int32_t parr_mullo(int32_t a, int32_t b, unsigned s)
 {
     return parr_s32((uint32_t)((uint64_t)((int64_t)a * b) >> s));
 }
+/* ---- Segment tables (parr_codegen/fixedpoint/segments.py): a kernel as short polynomials on equal segments.
+ * (uint32)(x - base) >> s selects the segment; the segment centres are multiples of 2^s, so the local
+ * variable (x - centre) / 2^(s-1), in [-1, 1) as Q31, is x << (32 - s) modulo 2^32 (exact). Both are
+ * computed in uint32 (no signed overflow, no shift of a negative value). */
+static inline int32_t parr_seg_index(int32_t x, uint32_t base, unsigned s)
+{
+    return (int32_t)(((uint32_t)x - base) >> s);
+}
+
+static inline int32_t parr_seg_local(int32_t x, unsigned s)
+{
+    return parr_s32((uint32_t)x << (32u - s));
+}
+
+/* l = sqrt(s_c + s_h t): 33 segments of degree 3, each 2^22 input values (Q26) from -69206016; coefficients c0..c3 in Q20, Q21, Q22, Q23; 528 B of flash; approx. error <= 2.2e-06 (largest segment) */
+static const int32_t parr_sqrt_table[33][4] = {
+    { INT32_C(308645697), INT32_C(10650005), INT32_C(-183811), INT32_C(6343) }, /* raw input -69206016..-65011713, approx. error <= 2.2e-06 */
+    { INT32_C(319118038), INT32_C(10300509), INT32_C(-166294), INT32_C(5368) }, /* raw input -65011712..-60817409, approx. error <= 2e-06 */
+    { INT32_C(329257465), INT32_C(9983306), INT32_C(-151394), INT32_C(4591) }, /* raw input -60817408..-56623105, approx. error <= 1.9e-06 */
+    { INT32_C(339093843), INT32_C(9693712), INT32_C(-138593), INT32_C(3962) }, /* raw input -56623104..-52428801, approx. error <= 1.7e-06 */
+    { INT32_C(348652823), INT32_C(9427941), INT32_C(-127500), INT32_C(3448) }, /* raw input -52428800..-48234497, approx. error <= 1.1e-06 */
+    { INT32_C(357956628), INT32_C(9182895), INT32_C(-117812), INT32_C(3023) }, /* raw input -48234496..-44040193, approx. error <= 1.3e-06 */
+    { INT32_C(367024663), INT32_C(8956014), INT32_C(-109291), INT32_C(2667) }, /* raw input -44040192..-39845889, approx. error <= 1e-06 */
+    { INT32_C(375873995), INT32_C(8745160), INT32_C(-101751), INT32_C(2368) }, /* raw input -39845888..-35651585, approx. error <= 1.1e-06 */
+    { INT32_C(384519721), INT32_C(8548529), INT32_C(-95039), INT32_C(2113) }, /* raw input -35651584..-31457281, approx. error <= 8.4e-07 */
+    { INT32_C(392975282), INT32_C(8364593), INT32_C(-89034), INT32_C(1895) }, /* raw input -31457280..-27262977, approx. error <= 5.5e-07 */
+    { INT32_C(401252699), INT32_C(8192040), INT32_C(-83636), INT32_C(1708) }, /* raw input -27262976..-23068673, approx. error <= 5.4e-07 */
+    { INT32_C(409362779), INT32_C(8029744), INT32_C(-78762), INT32_C(1545) }, /* raw input -23068672..-18874369, approx. error <= 5e-07 */
+    { INT32_C(417315278), INT32_C(7876726), INT32_C(-74344), INT32_C(1403) }, /* raw input -18874368..-14680065, approx. error <= 4.4e-07 */
+    { INT32_C(425119039), INT32_C(7732136), INT32_C(-70324), INT32_C(1279) }, /* raw input -14680064..-10485761, approx. error <= 5.1e-07 */
+    { INT32_C(432782109), INT32_C(7595227), INT32_C(-66654), INT32_C(1170) }, /* raw input -10485760..-6291457, approx. error <= 4.2e-07 */
+    { INT32_C(440311833), INT32_C(7465341), INT32_C(-63292), INT32_C(1073) }, /* raw input -6291456..-2097153, approx. error <= 5.4e-07 */
+    { INT32_C(447714939), INT32_C(7341900), INT32_C(-60204), INT32_C(987) }, /* raw input -2097152..2097151, approx. error <= 3.3e-07 */
+    { INT32_C(454997607), INT32_C(7224386), INT32_C(-57358), INT32_C(911) }, /* raw input 2097152..6291455, approx. error <= 6.9e-07 */
+    { INT32_C(462165532), INT32_C(7112339), INT32_C(-54731), INT32_C(842) }, /* raw input 6291456..10485759, approx. error <= 5.6e-07 */
+    { INT32_C(469223971), INT32_C(7005350), INT32_C(-52297), INT32_C(781) }, /* raw input 10485760..14680063, approx. error <= 5.8e-07 */
+    { INT32_C(476177794), INT32_C(6903048), INT32_C(-50039), INT32_C(725) }, /* raw input 14680064..18874367, approx. error <= 3.7e-07 */
+    { INT32_C(483031519), INT32_C(6805101), INT32_C(-47939), INT32_C(675) }, /* raw input 18874368..23068671, approx. error <= 4.6e-07 */
+    { INT32_C(489789347), INT32_C(6711208), INT32_C(-45982), INT32_C(630) }, /* raw input 23068672..27262975, approx. error <= 1.1e-07 */
+    { INT32_C(496455195), INT32_C(6621097), INT32_C(-44154), INT32_C(589) }, /* raw input 27262976..31457279, approx. error <= 2.6e-07 */
+    { INT32_C(503032720), INT32_C(6534522), INT32_C(-42445), INT32_C(551) }, /* raw input 31457280..35651583, approx. error <= 4.7e-07 */
+    { INT32_C(509525341), INT32_C(6451256), INT32_C(-40843), INT32_C(517) }, /* raw input 35651584..39845887, approx. error <= 5.7e-07 */
+    { INT32_C(515936265), INT32_C(6371093), INT32_C(-39339), INT32_C(486) }, /* raw input 39845888..44040191, approx. error <= 4.3e-07 */
+    { INT32_C(522268500), INT32_C(6293847), INT32_C(-37925), INT32_C(457) }, /* raw input 44040192..48234495, approx. error <= 2.7e-07 */
+    { INT32_C(528524874), INT32_C(6219344), INT32_C(-36594), INT32_C(431) }, /* raw input 48234496..52428799, approx. error <= 2.5e-07 */
+    { INT32_C(534708050), INT32_C(6147426), INT32_C(-35339), INT32_C(406) }, /* raw input 52428800..56623103, approx. error <= 1.6e-07 */
+    { INT32_C(540820539), INT32_C(6077946), INT32_C(-34154), INT32_C(384) }, /* raw input 56623104..60817407, approx. error <= 5.6e-07 */
+    { INT32_C(546864710), INT32_C(6010770), INT32_C(-33034), INT32_C(363) }, /* raw input 60817408..65011711, approx. error <= 4.3e-07 */
+    { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102167, approx. error <= 3.9e-07 */
+};
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
  * sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a polynomial on the proven l^2 interval of the MAW.
- * ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
+ * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 37 nm */
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
     if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
@@ -60,142 +110,97 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     if (gamma < PARR_GAMMA_MIN || gamma > PARR_GAMMA_MAX) {
         return PARR_OUT_OF_RANGE;
     }
-    /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1.1e-05 mm; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1.1e-05 mm */
-    /* ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
+    /* eqs. 4-5 over the MAW — sin(alpha - 2.34261 deg): degree 7, approx. error 5.4e-09; cos(alpha - 2.34261 deg): degree 6, approx. error 4.6e-08; sin(beta deg): degree 5, approx. error 9.4e-09; cos(beta deg): degree 6, approx. error 1.5e-09; sin(gamma deg): degree 5, approx. error 2.4e-07; cos(gamma deg): degree 6, approx. error 1.2e-08; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm */
+    /* ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 37 nm */
     const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
-    const int32_t alpha_u = parr_mulhi(alpha_x, alpha_x);                 /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-232644494)); /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(1991350347);        /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
-    const int32_t alpha_sp_p1 = parr_mulhi_asr(alpha_u, alpha_sp_h2, 2u); /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
-    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-1995309244);       /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_mulhi_asr(alpha_u, alpha_sp_h1, 1u); /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381126);        /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);             /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
-    const int32_t c_alpha_p3 = parr_mulhi(alpha_u, INT32_C(129932935));   /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
-    const int32_t c_alpha_h3 = c_alpha_p3 + INT32_C(-1482894892);         /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
-    const int32_t c_alpha_p2 = parr_mulhi_asr(alpha_u, c_alpha_h3, 3u);   /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(1114390641);          /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
-    const int32_t c_alpha_p1 = parr_mulhi_asr(alpha_u, c_alpha_h2, 1u);   /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339721570);         /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
-    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
-    const int32_t c_alpha_q0 = c_alpha_p0 * INT32_C(2);                   /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
-    const int32_t c_alpha_h0 = c_alpha_q0 + INT32_C(1073741824);          /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
+    const int32_t alpha_u = parr_mulhi(alpha_xp, alpha_xp);               /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
+    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-29027284));  /* Q34, [-0.000231138, 3.93393e-13], err <= 5.86e-11; c = -0.000422402576 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248910120);         /* Q34, [0.0142573, 0.0144885], err <= 5.86e-11; c = 0.0144884759; h2 = c2 + v * h3 */
+    const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46324e-10, 0.00792806], err <= 2.78e-10; v * h2 */
+    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997654283);        /* Q32, [-0.232284, -0.224356], err <= 2.78e-10; c = -0.232284489; h1 = c1 + v * h2 */
+    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127106, 2.16332e-10], err <= 1.3e-09; v * h1 */
+    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381124);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.11701072; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 8.2e-09; sin(alpha) = x * P(u) */
+    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90459239));   /* Q33, [-0.00144061, 2.4519e-12], err <= 1.19e-10; c = -0.00263271036 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
+    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005357);           /* Q33, [0.0634033, 0.064844], err <= 1.19e-10; c = 0.0648439579; h2 = c2 + v * h3 */
+    const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.91e-10; v * h2 */
+    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716371);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.62385405; h1 = c1 + v * h2 */
+    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
+    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.85e-08; c = 0.999999959; h0 = c0 + v * h1 */
     const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
     const int32_t beta_u = parr_mulhi(beta_x, beta_x);                    /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t beta_sp_p2 = parr_mulhi(beta_u, INT32_C(-58925288));    /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
-    const int32_t beta_sp_h2 = beta_sp_p2 + INT32_C(1991642607);          /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
-    const int32_t beta_sp_p1 = parr_mulhi_asr(beta_u, beta_sp_h2, 4u);    /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
-    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-1995311132);         /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_mulhi_asr(beta_u, beta_sp_h1, 3u);    /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381129);          /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
-    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-46104545));     /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(1114374008);            /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
-    const int32_t c_beta_p1 = parr_mulhi_asr(beta_u, c_beta_h2, 3u);      /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
-    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-1339721527);           /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t c_beta_p0 = parr_mulhi_asr(beta_u, c_beta_h1, 1u);      /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15478105));     /* Q33, [-1.16835e-10, 0.000212918], err <= 1.17e-10; c = 0.000450472144 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
+    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249410275);          /* Q33, [-0.0290352, -0.0288223], err <= 1.17e-10; c = -0.0290351774; h1 = c1 + v * h2 */
+    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137237, 2.70411e-11], err <= 5.48e-10; v * h1 */
+    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381106);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.55850535; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 1.07e-08; sin(beta) = x * P(u) */
+    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881534));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318385e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
+    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648375);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.004054069; h2 = c2 + v * h3 */
+    const int32_t c_beta_p1 = parr_mulhi(beta_u, c_beta_h2);              /* Q32, [-2.36606e-10, 0.00191618], err <= 2.64e-10; v * h2 */
+    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-669860764);            /* Q32, [-0.155964, -0.154048], err <= 2.64e-10; c = -0.155964113; h1 = c1 + v * h2 */
+    const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
+    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 2.68e-09; c = 1; h0 = c0 + v * h1 */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t gamma_sp_p2 = parr_mulhi(gamma_u, INT32_C(-234086031)); /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
-    const int32_t gamma_sp_h2 = gamma_sp_p2 + INT32_C(1991532975);        /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
-    const int32_t gamma_sp_p1 = parr_mulhi_asr(gamma_u, gamma_sp_h2, 2u); /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
-    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-1995310654);       /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_mulhi_asr(gamma_u, gamma_sp_h1, 1u); /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199381129);        /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-182793959));  /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(1114263766);          /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
-    const int32_t c_gamma_p1 = parr_mulhi_asr(gamma_u, c_gamma_h2, 1u);   /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);         /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(245468970));  /* Q32, [-2.46138e-10, 0.00452087], err <= 2.46e-10; c = 0.0142881746 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
+    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997552278);        /* Q32, [-0.232261, -0.22774], err <= 2.46e-10; c = -0.232260739; h1 = c1 + v * h2 */
+    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734888, 2.1631e-10], err <= 1.23e-09; v * h1 */
+    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199380675);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.1170103; h0 = c0 + v * h1 */
+    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 2.46e-07; sin(gamma) = x * P(u) */
+    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91396980));   /* Q33, [-0.000841641, 2.47732e-12], err <= 1.19e-10; c = -0.00266000221 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131883);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586875; h2 = c2 + v * h3 */
+    const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.64e-10; v * h2 */
+    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
     const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_q0 = c_gamma_p0 * INT32_C(2);                   /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
-    const int32_t c_gamma_h0 = c_gamma_q0 + INT32_C(1073741819);          /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
-    const int32_t t2 = s_alpha * INT32_C(4);                              /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
-    const int32_t t3 = parr_mulhi(t2, INT32_C(2005018556));               /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
-    const int32_t t4 = parr_mulhi(c_alpha_h0, INT32_C(-164046973));       /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
-    const int32_t t5 = t4 + t3;                                           /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
-    const int32_t t6 = t5 * INT32_C(2);                                   /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
-    const int32_t t7 = parr_mulhi(c_beta_h0, t6);                         /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
-    const int32_t t8 = c_gamma_h0 * INT32_C(2);                           /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
-    const int32_t t9 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t12 = parr_mulhi(c_alpha_h0, INT32_C(-790155096));      /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
-    const int32_t t13 = parr_mulhi(t2, INT32_C(-16162263));               /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
-    const int32_t t14 = t9 + t12;                                         /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
-    const int32_t t15 = t14 + t13;                                        /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
-    const int32_t t16 = t15 * INT32_C(2);                                 /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
-    const int32_t t18 = s_beta * INT32_C(4);                              /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
-    const int32_t t19 = s_gamma * INT32_C(4);                             /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
-    const int32_t t20 = parr_mulhi(t2, INT32_C(-1580310192));             /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
-    const int32_t t22 = parr_mulhi(c_alpha_h0, INT32_C(129298107));       /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
-    const int32_t t23 = t20 + t22;                                        /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
-    const int32_t t24 = t23 * INT32_C(2);                                 /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
-    const int32_t t25 = parr_mulhi(t18, t19);                             /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
-    const int32_t t27 = parr_mulhi_asr(t8, t16, 1u);                      /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
-    const int32_t t28 = parr_mulhi_asr(t25, t24, 3u);                     /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
-    const int32_t t29 = t7 + t27;                                         /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t30 = t29 + t28;                                        /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t e_even = t30 + INT32_C(258563945);                      /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t35 = parr_mulhi(c_alpha_h0, INT32_C(1728464273));      /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
-    const int32_t t36 = parr_mulhi(c_beta_h0, INT32_C(-861987378));       /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
-    const int32_t t37 = parr_mulhi(t2, INT32_C(35354951));                /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
-    const int32_t t38 = t36 + t37;                                        /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t39 = t38 + t35;                                        /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t40 = t39 * INT32_C(8);                                 /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
-    const int32_t t42 = parr_mulhi(t2, INT32_C(-1728464273));             /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
-    const int32_t t44 = parr_mulhi(c_alpha_h0, INT32_C(141419804));       /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
-    const int32_t t45 = t42 + t44;                                        /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
-    const int32_t t46 = t45 * INT32_C(2);                                 /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
-    const int32_t t47 = parr_mulhi(t8, t18);                              /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
-    const int32_t t53 = parr_mulhi(t18, INT32_C(-546823243));             /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
-    const int32_t t54 = parr_mulhi_asr(t19, t40, 3u);                     /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
-    const int32_t t55 = parr_mulhi_asr(t47, t46, 2u);                     /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
-    const int32_t t56 = t53 + t54;                                        /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
-    const int32_t o_odd = t56 + t55;                                      /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t l1_w = t_l1 * INT32_C(4);                               /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
-    const int32_t l1_p9 = parr_mulhi(l1_w, INT32_C(-813380119));          /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
-    const int32_t l1_h9 = l1_p9 + INT32_C(895706681);                     /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t l1_p8 = parr_mulhi(l1_w, l1_h9);                        /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l1_h8 = l1_p8 + INT32_C(-443684353);                    /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t l1_p7 = parr_mulhi(l1_w, l1_h8);                        /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l1_h7 = l1_p7 + INT32_C(530746594);                     /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t l1_p6 = parr_mulhi(l1_w, l1_h7);                        /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l1_h6 = l1_p6 + INT32_C(-797847536);                    /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t l1_p5 = parr_mulhi(l1_w, l1_h6);                        /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l1_h5 = l1_p5 + INT32_C(1011160779);                    /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t l1_p4 = parr_mulhi_asr(l1_w, l1_h5, 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l1_h4 = l1_p4 + INT32_C(-678694272);                    /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t l1_p3 = parr_mulhi(l1_w, l1_h4);                        /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l1_h3 = l1_p3 + INT32_C(1034812882);                    /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t l1_p2 = parr_mulhi_asr(l1_w, l1_h3, 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l1_h2 = l1_p2 + INT32_C(-986293235);                    /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t l1_p1 = parr_mulhi_asr(l1_w, l1_h2, 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l1_h1 = l1_p1 + INT32_C(939763650);                     /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t l1_p0 = parr_mulhi_asr(l1_w, l1_h1, 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l1_h0 = l1_p0 + INT32_C(447714939);                     /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
-    const int32_t l2_w = t_l2 * INT32_C(4);                               /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
-    const int32_t l2_p9 = parr_mulhi(l2_w, INT32_C(-813380119));          /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
-    const int32_t l2_h9 = l2_p9 + INT32_C(895706681);                     /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t l2_p8 = parr_mulhi(l2_w, l2_h9);                        /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l2_h8 = l2_p8 + INT32_C(-443684353);                    /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t l2_p7 = parr_mulhi(l2_w, l2_h8);                        /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l2_h7 = l2_p7 + INT32_C(530746594);                     /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t l2_p6 = parr_mulhi(l2_w, l2_h7);                        /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l2_h6 = l2_p6 + INT32_C(-797847536);                    /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t l2_p5 = parr_mulhi(l2_w, l2_h6);                        /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l2_h5 = l2_p5 + INT32_C(1011160779);                    /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t l2_p4 = parr_mulhi_asr(l2_w, l2_h5, 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l2_h4 = l2_p4 + INT32_C(-678694272);                    /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t l2_p3 = parr_mulhi(l2_w, l2_h4);                        /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l2_h3 = l2_p3 + INT32_C(1034812882);                    /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t l2_p2 = parr_mulhi_asr(l2_w, l2_h3, 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l2_h2 = l2_p2 + INT32_C(-986293235);                    /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t l2_p1 = parr_mulhi_asr(l2_w, l2_h2, 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l2_h1 = l2_p1 + INT32_C(939763650);                     /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t l2_p0 = parr_mulhi_asr(l2_w, l2_h1, 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l2_h0 = l2_p0 + INT32_C(447714939);                     /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
+    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.48e-08; c = 1; h0 = c0 + v * h1 */
+    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.9e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
+    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 2.18e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.21e-08; -0.1841*c_alpha - 0.439*c_beta */
+    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 1.09e-07; s_beta*s_gamma */
+    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 2.38e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
+    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 6.23e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
+    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 3e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
+    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 8.2e-09; renormalise (exact) */
+    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.14e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
+    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.51e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
+    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.39e-08; 0.4028*c_alpha - 0.2007*c_beta */
+    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 8.33e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
+    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 2.41e-08; c_gamma*s_alpha */
+    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.35e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
+    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.46e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
+    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 3.35e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
+    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 1.17e-07; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
+    const int32_t t24 = parr_mulhi_asr(c_gamma_h0, t3, 1u);               /* Q26, [-0.623151, -0.423722], err <= 3.62e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
+    const int32_t t25 = parr_mulhi_asr(t10, t9, 1u);                      /* Q26, [-0.808819, 0.472509], err <= 4.77e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
+    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487867], err <= 8.39e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 8.58e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 2.03e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 2.03e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t l1_i = parr_seg_index(t_l1, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l1: (t_l1 - -69206016) >> 22 */
+    const int32_t l1_v = parr_seg_local(t_l1, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^21, [-1, 1) (exact) */
+    const int32_t l1_c3 = parr_sqrt_table[l1_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
+    const int32_t l1_p2 = parr_mulhi(l1_v, l1_c3);                        /* Q22, [-0.000756383, 0.000756144], err <= 2.38e-07; v * h3 */
+    const int32_t l1_c2 = parr_sqrt_table[l1_i][2];                       /* Q22, [-0.043824, -0.0076232], err <= 0; c2 of the segment (Q22) */
+    const int32_t l1_h2 = l1_p2 + l1_c2;                                  /* Q22, [-0.0445803, -0.00686705], err <= 2.38e-07; h2 = c2 + v * h3 */
+    const int32_t l1_p1 = parr_mulhi(l1_v, l1_h2);                        /* Q21, [-0.0445808, 0.0445803], err <= 7.15e-07; v * h2 */
+    const int32_t l1_c1 = parr_sqrt_table[l1_i][1];                       /* Q21, [2.83517, 5.07832], err <= 0; c1 of the segment (Q21) */
+    const int32_t l1_h1 = l1_p1 + l1_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
+    const int32_t l1_p0 = parr_mulhi(l1_v, l1_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
+    const int32_t l1_c0 = parr_sqrt_table[l1_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
+    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 3.68e-05; h0 = c0 + v * h1 */
+    const int32_t l2_i = parr_seg_index(t_l2, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l2: (t_l2 - -69206016) >> 22 */
+    const int32_t l2_v = parr_seg_local(t_l2, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^21, [-1, 1) (exact) */
+    const int32_t l2_c3 = parr_sqrt_table[l2_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
+    const int32_t l2_p2 = parr_mulhi(l2_v, l2_c3);                        /* Q22, [-0.000756383, 0.000756144], err <= 2.38e-07; v * h3 */
+    const int32_t l2_c2 = parr_sqrt_table[l2_i][2];                       /* Q22, [-0.043824, -0.0076232], err <= 0; c2 of the segment (Q22) */
+    const int32_t l2_h2 = l2_p2 + l2_c2;                                  /* Q22, [-0.0445803, -0.00686705], err <= 2.38e-07; h2 = c2 + v * h3 */
+    const int32_t l2_p1 = parr_mulhi(l2_v, l2_h2);                        /* Q21, [-0.0445808, 0.0445803], err <= 7.15e-07; v * h2 */
+    const int32_t l2_c1 = parr_sqrt_table[l2_i][1];                       /* Q21, [2.83517, 5.07832], err <= 0; c1 of the segment (Q21) */
+    const int32_t l2_h1 = l2_p1 + l2_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
+    const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
+    const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
+    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 3.68e-05; h0 = c0 + v * h1 */
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mpmath
@@ -25,8 +25,10 @@ from parr_codegen.target.vectors import Limits, random_points
 VARIANTS = ("fixed", "float32", "float64")
 N_POINTS = 1000
 STATUS_OK = 0
-#: mean executed instructions per call, over calls inside the calibration domain (issue 4)
-TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+#: mean executed instructions per call, over calls inside the calibration domain
+TARGETS = {"parr_ik": 140, "parr_ik_dopl": 38, "parr_ik_inev": 46}
+#: limits of the fixed-point build: proven PARR_ERROR_BOUND_IK_NM, flash of every function, static RAM, stack
+BOUND_TARGET_NM, FLASH_TARGET, RAM_TARGET, STACK_TARGET = 50, 2304, 0, 64
 CORE_MHZ = 72
 
 
@@ -56,6 +58,7 @@ class VariantReport:
     static_stack: int    # worst -fstack-usage of the generated functions
     error_bound_nm: int
     functions: tuple[FunctionStats, ...]
+    function_bounds_nm: dict[str, int] = field(default_factory=dict)   # PARR_ERROR_BOUND_IK_NM, ... (-1: none)
 
 
 Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
@@ -122,7 +125,8 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
                                    lines if fn == "parr_ik" else None) for fn in API)
     linked = section_sizes(elf)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
-                         report.worst_stack, consts["ERROR_BOUND_NM"], stats)
+                         report.worst_stack, consts["ERROR_BOUND_NM"], stats,
+                         {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API})
 
 
 def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,

@@ -5,7 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from parr_codegen.fixedpoint.passes import DESCRIPTIONS
-from parr_codegen.target.bench import CORE_MHZ, PASS_POINTS, TARGETS, PassReport, VariantReport
+from parr_codegen.target.bench import (
+    BOUND_TARGET_NM,
+    CORE_MHZ,
+    FLASH_TARGET,
+    PASS_POINTS,
+    RAM_TARGET,
+    STACK_TARGET,
+    TARGETS,
+    PassReport,
+    VariantReport,
+)
 from parr_codegen.target.timing import CYCLE_ASSUMPTIONS
 
 REPRODUCE = "make bench   # = python -m parr_codegen bench --out BENCHMARKS.md"
@@ -90,6 +100,13 @@ def target_lines(reports: list[VariantReport]) -> list[str]:
         verdict = "met" if f.mean_in_domain <= limit else "NOT met"
         out.append(f"- `{f.function}`: {_f(f.mean_in_domain)} mean instructions in the calibration domain, "
                    f"target <= {limit}: **{verdict}**")
+    ik_bound = fixed.function_bounds_nm.get("parr_ik", fixed.error_bound_nm)
+    stack = max(f.stack_bytes for f in fixed.functions)
+    for what, value, limit in (("`PARR_ERROR_BOUND_IK_NM`", ik_bound, BOUND_TARGET_NM),
+                               ("flash of all functions (B)", fixed.linked_code, FLASH_TARGET),
+                               ("static RAM (B)", fixed.object_ram, RAM_TARGET),
+                               ("stack, measured (B)", stack, STACK_TARGET)):
+        out.append(f"- {what}: {value:,}, limit <= {limit:,}: **{'met' if value <= limit else 'NOT met'}**")
     return out
 
 
@@ -124,7 +141,7 @@ def render(reports: list[VariantReport], meta: BenchMeta, passes: list[PassRepor
         "",
         *size_table(reports),
         "",
-        "## Targets for the fixed-point code (issue 4)",
+        "## Targets for the fixed-point code",
         "",
         *target_lines(reports),
         "",

@@ -15,6 +15,7 @@ N = 30  # points per function: enough to exercise every path of the harness, qui
 
 @pytest.fixture(scope="module")
 def reports(emulator: None, tmp_path_factory: pytest.TempPathFactory) -> list[list[VariantReport]]:
+    import parr_codegen.cli  # noqa: F401  (the CLI package first: target.command imports cli.errors)
     from parr_codegen.target.bench import run_bench
     from parr_codegen.target.command import _generate_into
 
@@ -32,7 +33,18 @@ def test_bench_is_deterministic(reports: list[list[VariantReport]]) -> None:
 def test_fixed_point_errors_within_its_bound(reports: list[list[VariantReport]]) -> None:
     fixed = next(r for r in reports[0] if r.numeric == "fixed")
     for f in fixed.functions:
-        assert 0 <= f.max_error_nm <= fixed.error_bound_nm, f
+        assert 0 <= f.max_error_nm <= fixed.function_bounds_nm[f.function] <= fixed.error_bound_nm, f
+
+
+def test_profile_accounts_for_every_instruction(reports: list[list[VariantReport]]) -> None:
+    """The per-part profile of parr_ik sums to its count, and each part is really there."""
+    fixed = next(r for r in reports[0] if r.numeric == "fixed")
+    ik = next(f for f in fixed.functions if f.function == "parr_ik")
+    parts = dict(ik.parts)
+    assert set(parts) == {"trig", "l^2", "square roots", "range checks", "entry/exit"}
+    assert abs(sum(parts.values()) - ik.mean_all) < 1e-9
+    assert all(n > 0 for n in parts.values()), parts
+    assert not any(f.parts for f in fixed.functions if f.function != "parr_ik")
 
 
 def test_integer_code_is_cheaper_than_soft_float(reports: list[list[VariantReport]]) -> None:
@@ -58,8 +70,8 @@ def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
             assert f"| {variant} | `{fn}` |" in text
 
 
-#: issue 4's budget for the fixed-point code: mean executed instructions per call inside the calibration domain
-INSTRUCTION_TARGETS = {"parr_ik": 200, "parr_ik_dopl": 100, "parr_ik_inev": 100}
+#: the budget for the fixed-point code: mean executed instructions per call inside the calibration domain
+INSTRUCTION_TARGETS = {"parr_ik": 140, "parr_ik_dopl": 38, "parr_ik_inev": 46}
 
 
 def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]]) -> None:
@@ -69,3 +81,19 @@ def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]
         if f.in_domain:
             assert f.mean_in_domain <= INSTRUCTION_TARGETS[f.function], f
         assert f.mean_all <= INSTRUCTION_TARGETS[f.function], f
+
+
+def test_every_pass_is_measured(emulator: None, tmp_path: Path) -> None:
+    """The pass table: one row per pass off, and switching them all off costs instructions."""
+    import parr_codegen.cli  # noqa: F401
+    from parr_codegen.fixedpoint.passes import DESCRIPTIONS
+    from parr_codegen.target.bench import run_passes
+    from parr_codegen.target.command import _generate_without
+
+    robot, cal = load_robot(), load_calibration()
+    points = [(0, 0, 0), (-2_000_000, 1_000_000, 2_000_000)]
+    rows = run_passes(_generate_without(robot, cal), tuple(DESCRIPTIONS), tmp_path, points)
+    assert [r.name for r in rows] == ["all on", *DESCRIPTIONS, "all off"]
+    on, off = rows[0], rows[-1]
+    assert off.instructions > on.instructions and 0 < on.bound_nm <= 50
+    assert all(r.instructions >= on.instructions for r in rows[1:]), rows
