@@ -60,7 +60,7 @@ SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik as one polynomial (de
 SQRT_TABLE_TARGET = 4e-6      # mm: each segment of the sqrt table (segments pass)
 SQRT_TABLE_DEGREE = 3         # cubic segments: 32 of them cover the PARR's l^2 interval at SQRT_TABLE_TARGET
 SQRT_TABLE = "parr_sqrt_table"
-SHIFT_ALLOWANCE = 3e-6        # mm: what dropping one symbol's renormalising shift may add to parr_ik's bound
+SHIFT_BUDGET = 10e-6          # mm: what dropping symbols' renormalising shifts may add to parr_ik's bound, in all
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
 T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
@@ -215,7 +215,7 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
                        comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
         s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]], passes.shifts,
-                                  phases.get(ax, 0.0))
+                                  phases.get(ax, 0.0), passes.minimax)
         env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
         kernels += infos
         if infos[0].phase:   # the symbols of this axis now stand for sin/cos(angle - phase), exactly
@@ -237,15 +237,19 @@ def lower_full_ik(robot: Robot, deriv: Derivation, limits_q: dict[str, tuple[int
     renorm = not passes.shifts
     plain: frozenset[sp.Symbol] = frozenset()
     b_try, e_name, o_name = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain)
-    if passes.shifts:   # drop a sin/cos symbol's renormalising shift where it costs < SHIFT_ALLOWANCE
+    if passes.shifts:   # drop sin/cos symbols' renormalising shifts, cheapest first, within SHIFT_BUDGET
         lipschitz = s_h / (2 * math.sqrt(s_lo))
-        base_err = max(b_try[e_name].err, b_try[o_name].err)
-        for sym in [x for ax in AXES for x in TRIG[ax]]:
-            cand = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain | {sym})
-            if _shifts(cand[0]) < _shifts(b_try) and \
-                    (max(cand[0][cand[1]].err, cand[0][cand[2]].err) - base_err) * lipschitz <= SHIFT_ALLOWANCE:
-                plain, (b_try, e_name, o_name) = plain | {sym}, cand
-                base_err = max(b_try[e_name].err, b_try[o_name].err)
+        start_err = max(b_try[e_name].err, b_try[o_name].err)
+        while True:
+            best = None
+            for sym in [x for ax in AXES for x in TRIG[ax] if x not in plain]:
+                cand = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain | {sym})
+                cost = (max(cand[0][cand[1]].err, cand[0][cand[2]].err) - start_err) * lipschitz
+                if _shifts(cand[0]) < _shifts(b_try) and cost <= SHIFT_BUDGET and (best is None or cost < best[0]):
+                    best = (cost, sym, cand)
+            if best is None:
+                break
+            plain, (b_try, e_name, o_name) = plain | {best[1]}, best[2]
     b = b_try
     if dropped:   # the rounding residuals of the fused phases, each monomial at most 1 (fusion.rotate)
         b.widen_error(e_name, dropped / s_h)

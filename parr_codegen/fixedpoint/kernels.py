@@ -23,6 +23,7 @@ from parr_codegen.fixedpoint.approx import (
 )
 from parr_codegen.fixedpoint.design import KernelInfo
 from parr_codegen.fixedpoint.ir import Builder
+from parr_codegen.fixedpoint.minimax import remez
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range
 from parr_codegen.fixedpoint.segments import SegmentTable
 
@@ -143,16 +144,20 @@ def _add_coeff(b: Builder, acc: str, c: float, rounded: list[float], j: int, nam
 
 
 def choose_degree(f: Callable[[np.ndarray], np.ndarray], f_mp: Callable[[mpmath.mpf], mpmath.mpf], lo: float,
-                  hi: float, target: float, center: float, min_degree: int = 1) -> tuple[int, list[float]]:
-    """Lowest degree whose (sampled) interpolation error is below half the target.
+                  hi: float, target: float, center: float, min_degree: int = 1,
+                  weight: Callable[[np.ndarray], np.ndarray] | None = None) -> tuple[int, list[float]]:
+    """Lowest degree whose (sampled) weighted error is below half the target (the rest is for rounding).
 
     f (numpy) samples the error; f_mp (mpmath) is what the coefficients are fitted to, deterministically.
+    weight: fit the minimax polynomial of max |weight (f - p)| (Remez, fixedpoint.minimax) instead of the
+    Chebyshev interpolant (center must be 0 then).
     """
     x = np.linspace(lo, hi, 4001)
     fx = f(x)
+    w = np.ones_like(x) if weight is None else weight(x)
     for deg in range(min_degree, MAX_DEGREE + 1):
-        coeffs = fit_monomial(f_mp, lo, hi, deg, center)
-        if float(np.max(np.abs(poly_value(coeffs, x - center) - fx))) <= target / 2:
+        coeffs = fit_monomial(f_mp, lo, hi, deg, center) if weight is None else remez(f_mp, lo, hi, deg, weight)
+        if float(np.max(w * np.abs(poly_value(coeffs, x - center) - fx))) <= target / 2:
             return deg, coeffs
     raise GenerationError(f"no polynomial of degree <= {MAX_DEGREE} meets {target:g} on [{lo:g}, {hi:g}]")
 
@@ -176,7 +181,7 @@ def normalize(b: Builder, a: str, name: str, comment: str, exact_view: bool = Fa
 
 def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
                 cos_target: float | None = None, shift_free: bool = False,
-                phase_deg: float = 0.0) -> tuple[str, str, list[KernelInfo]]:
+                phase_deg: float = 0.0, minimax: bool = False) -> tuple[str, str, list[KernelInfo]]:
     """sin and cos of an angle given in degrees, as x*P(x^2) and Q(x^2) on the proven |x| <= X.
 
     target bounds the sin approximation, cos_target (default: the same) the cos one. phase_deg: compute
@@ -203,9 +208,13 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
     def sin_over_x_mp(uu: mpmath.mpf) -> mpmath.mpf:
         return mpmath.sin(k_mp * mpmath.sqrt(uu)) / mpmath.sqrt(uu) if uu > 0 else k_mp
 
-    _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target / X, 0.0)
+    if minimax:   # the weight's floor keeps the exchange regular at u = 0, where sin's error vanishes anyway
+        _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target, 0.0,
+                              weight=lambda uu: np.sqrt(np.abs(uu)) + 1e-3 * X)
+    else:
+        _, ps = choose_degree(sin_over_x, sin_over_x_mp, 0.0, U, target / X, 0.0)
     _, pc = choose_degree(lambda uu: np.cos(k * np.sqrt(np.abs(uu))), lambda uu: mpmath.cos(k_mp * mpmath.sqrt(uu)),
-                          0.0, U, cos_target, 0.0)
+                          0.0, U, cos_target, 0.0, weight=(lambda uu: np.ones_like(uu)) if minimax else None)
     ps_name, ps_q = horner(b, u, ps, None, f"{axis}_sp", f"sin({axis})/{axis} polynomial in u", shift_free,
                            target / (4 * X))
     s = b.mul(x, ps_name, name=f"s_{axis}", comment=f"sin({axis}) = x * P(u)")
