@@ -4,12 +4,12 @@
  * Inputs:
  *   robot        robot.toml  sha256 4e46bc215d111ea0bc792b39106573cdec3cb41e72010db5191df5d1129162d4
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
- * Proven error bound over the MAW: 37 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 31 nm (PARR_ERROR_BOUND_NM).
  */
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x0659e213u
+#if PARR_GENERATION_ID != 0xbaafb5b7u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -93,12 +93,12 @@ static const int32_t parr_sqrt_table[33][4] = {
     { INT32_C(534708050), INT32_C(6147426), INT32_C(-35339), INT32_C(406) }, /* raw input 52428800..56623103, approx. error <= 1.6e-07 */
     { INT32_C(540820539), INT32_C(6077946), INT32_C(-34154), INT32_C(384) }, /* raw input 56623104..60817407, approx. error <= 5.6e-07 */
     { INT32_C(546864710), INT32_C(6010770), INT32_C(-33034), INT32_C(363) }, /* raw input 60817408..65011711, approx. error <= 4.3e-07 */
-    { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102167, approx. error <= 3.9e-07 */
+    { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102164, approx. error <= 3.9e-07 */
 };
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
- * sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a polynomial on the proven l^2 interval of the MAW.
- * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 37 nm */
+ * sin/cos by polynomials in a normalised angle (of angle - phase where every (cos, sin) pair of E and O shares one: sin(alpha - 2.34261 deg), cos(alpha - 2.34261 deg)); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of 33 segments of degree 3 (528 B of flash) on the proven l^2 interval of the MAW.
+ * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
     if (alpha < PARR_ALPHA_MIN || alpha > PARR_ALPHA_MAX) {
@@ -110,73 +110,73 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     if (gamma < PARR_GAMMA_MIN || gamma > PARR_GAMMA_MAX) {
         return PARR_OUT_OF_RANGE;
     }
-    /* eqs. 4-5 over the MAW — sin(alpha - 2.34261 deg): degree 7, approx. error 5.4e-09; cos(alpha - 2.34261 deg): degree 6, approx. error 4.6e-08; sin(beta deg): degree 5, approx. error 9.4e-09; cos(beta deg): degree 6, approx. error 1.5e-09; sin(gamma deg): degree 5, approx. error 2.4e-07; cos(gamma deg): degree 6, approx. error 1.2e-08; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm */
-    /* ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 37 nm */
+    /* eqs. 4-5 over the MAW — sin(alpha - 2.34261 deg): degree 7, approx. error 3.9e-09; cos(alpha - 2.34261 deg): degree 6, approx. error 4.6e-08; sin(beta deg): degree 5, approx. error 5.6e-09; cos(beta deg): degree 6, approx. error 1.5e-09; sin(gamma deg): degree 5, approx. error 1.3e-07; cos(gamma deg): degree 6, approx. error 1.2e-08; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm */
+    /* ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
     const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
     const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
     const int32_t alpha_u = parr_mulhi(alpha_xp, alpha_xp);               /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-29027284));  /* Q34, [-0.000231138, 3.93393e-13], err <= 5.86e-11; c = -0.000422402576 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248910120);         /* Q34, [0.0142573, 0.0144885], err <= 5.86e-11; c = 0.0144884759; h2 = c2 + v * h3 */
-    const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46324e-10, 0.00792806], err <= 2.78e-10; v * h2 */
-    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997654283);        /* Q32, [-0.232284, -0.224356], err <= 2.78e-10; c = -0.232284489; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127106, 2.16332e-10], err <= 1.3e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381124);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 8.2e-09; sin(alpha) = x * P(u) */
-    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90459239));   /* Q33, [-0.00144061, 2.4519e-12], err <= 1.19e-10; c = -0.00263271036 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005357);           /* Q33, [0.0634033, 0.064844], err <= 1.19e-10; c = 0.0648439579; h2 = c2 + v * h3 */
+    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.86e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.86e-11; c = 0.0144875187; h2 = c2 + v * h3 */
+    const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46323e-10, 0.00792754], err <= 2.78e-10; v * h2 */
+    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997653158);        /* Q32, [-0.232284, -0.224357], err <= 2.78e-10; c = -0.232284227; h1 = c1 + v * h2 */
+    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.3e-09; v * h1 */
+    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.1170107; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 6.75e-09; sin(alpha) = x * P(u) */
+    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.19e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
+    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.19e-10; c = 0.064843983; h2 = c2 + v * h3 */
     const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.91e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716371);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.62385405; h1 = c1 + v * h2 */
+    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.623854055; h1 = c1 + v * h2 */
     const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
-    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.85e-08; c = 0.999999959; h0 = c0 + v * h1 */
+    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.83e-08; c = 0.999999959; h0 = c0 + v * h1 */
     const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
     const int32_t beta_u = parr_mulhi(beta_x, beta_x);                    /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15478105));     /* Q33, [-1.16835e-10, 0.000212918], err <= 1.17e-10; c = 0.000450472144 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
-    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249410275);          /* Q33, [-0.0290352, -0.0288223], err <= 1.17e-10; c = -0.0290351774; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137237, 2.70411e-11], err <= 5.48e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381106);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.55850535; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 1.07e-08; sin(beta) = x * P(u) */
-    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881534));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318385e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648375);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.004054069; h2 = c2 + v * h3 */
+    const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15464545));     /* Q33, [-1.16834e-10, 0.000212732], err <= 1.17e-10; c = 0.000450077496 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
+    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249408272);          /* Q33, [-0.0290349, -0.0288222], err <= 1.17e-10; c = -0.0290349443; h1 = c1 + v * h2 */
+    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.48e-10; v * h1 */
+    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.558505322; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 6.88e-09; sin(beta) = x * P(u) */
+    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881536));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318676e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
+    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648376);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.00405406905; h2 = c2 + v * h3 */
     const int32_t c_beta_p1 = parr_mulhi(beta_u, c_beta_h2);              /* Q32, [-2.36606e-10, 0.00191618], err <= 2.64e-10; v * h2 */
     const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-669860764);            /* Q32, [-0.155964, -0.154048], err <= 2.64e-10; c = -0.155964113; h1 = c1 + v * h2 */
     const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
     const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 2.68e-09; c = 1; h0 = c0 + v * h1 */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(245468970));  /* Q32, [-2.46138e-10, 0.00452087], err <= 2.46e-10; c = 0.0142881746 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
-    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997552278);        /* Q32, [-0.232261, -0.22774], err <= 2.46e-10; c = -0.232260739; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734888, 2.1631e-10], err <= 1.23e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199380675);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.1170103; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 2.46e-07; sin(gamma) = x * P(u) */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91396980));   /* Q33, [-0.000841641, 2.47732e-12], err <= 1.19e-10; c = -0.00266000221 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131883);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586875; h2 = c2 + v * h3 */
+    const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(244892976));  /* Q32, [-2.46106e-10, 0.00451026], err <= 2.46e-10; c = 0.0142546473 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
+    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997495321);        /* Q32, [-0.232247, -0.227737], err <= 2.46e-10; c = -0.232247478; h1 = c1 + v * h2 */
+    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.23e-09; v * h1 */
+    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.11700925; h0 = c0 + v * h1 */
+    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 1.29e-07; sin(gamma) = x * P(u) */
+    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.19e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586923; h2 = c2 + v * h3 */
     const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.64e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
     const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
     const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.48e-08; c = 1; h0 = c0 + v * h1 */
-    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.9e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
+    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.86e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
     const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 2.18e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.21e-08; -0.1841*c_alpha - 0.439*c_beta */
-    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 1.09e-07; s_beta*s_gamma */
-    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 2.38e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
+    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.2e-08; -0.1841*c_alpha - 0.439*c_beta */
+    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 6.11e-08; s_beta*s_gamma */
+    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.5e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
     const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 6.23e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
-    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 3e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
-    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 8.2e-09; renormalise (exact) */
+    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 2.12e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
+    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 6.75e-09; renormalise (exact) */
     const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.14e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
     const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.51e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
     const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.39e-08; 0.4028*c_alpha - 0.2007*c_beta */
-    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 8.33e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
-    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 2.41e-08; c_gamma*s_alpha */
-    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.35e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
-    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.46e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
-    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 3.35e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
-    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 1.17e-07; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
-    const int32_t t24 = parr_mulhi_asr(c_gamma_h0, t3, 1u);               /* Q26, [-0.623151, -0.423722], err <= 3.62e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
-    const int32_t t25 = parr_mulhi_asr(t10, t9, 1u);                      /* Q26, [-0.808819, 0.472509], err <= 4.77e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
-    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487867], err <= 8.39e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 8.58e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 2.03e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 2.03e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.78e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
+    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 2.27e-08; c_gamma*s_alpha */
+    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.29e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
+    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.4e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
+    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.86e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
+    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.67e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
+    const int32_t t24 = parr_mulhi_asr(c_gamma_h0, t3, 1u);               /* Q26, [-0.623151, -0.423722], err <= 3.61e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
+    const int32_t t25 = parr_mulhi_asr(t10, t9, 1u);                      /* Q26, [-0.808819, 0.472509], err <= 3.9e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
+    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 7.52e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.71e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.64e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.64e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
     const int32_t l1_i = parr_seg_index(t_l1, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l1: (t_l1 - -69206016) >> 22 */
     const int32_t l1_v = parr_seg_local(t_l1, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l1_c3 = parr_sqrt_table[l1_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -188,7 +188,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t l1_h1 = l1_p1 + l1_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l1_p0 = parr_mulhi(l1_v, l1_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l1_c0 = parr_sqrt_table[l1_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 3.68e-05; h0 = c0 + v * h1 */
+    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 3.05e-05; h0 = c0 + v * h1 */
     const int32_t l2_i = parr_seg_index(t_l2, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l2: (t_l2 - -69206016) >> 22 */
     const int32_t l2_v = parr_seg_local(t_l2, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l2_c3 = parr_sqrt_table[l2_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -200,7 +200,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t l2_h1 = l2_p1 + l2_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 3.68e-05; h0 = c0 + v * h1 */
+    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 3.05e-05; h0 = c0 + v * h1 */
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;

@@ -4,7 +4,7 @@
  * Inputs:
  *   robot        robot.toml  sha256 4e46bc215d111ea0bc792b39106573cdec3cb41e72010db5191df5d1129162d4
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
- * Proven error bound over the MAW: 37 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 31 nm (PARR_ERROR_BOUND_NM).
  */
 
 #ifndef PARR_KINEMATICS_H
@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x0659e213u
+#define PARR_GENERATION_ID 0xbaafb5b7u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -30,9 +30,9 @@ extern "C" {
 /* Home length l0 = l1 = l2 at alpha = beta = gamma = 0 (eq. 6): 406.358524 mm */
 #define PARR_L0 INT32_C(426097796)
 
-/* Proven worst-case |C result - exact| over the whole MAW, nanometres (parr_ik 37 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm) */
-#define PARR_ERROR_BOUND_NM 37
-#define PARR_ERROR_BOUND_IK_NM 37
+/* Proven worst-case |C result - exact| over the whole MAW, nanometres (parr_ik 31 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm) */
+#define PARR_ERROR_BOUND_NM 31
+#define PARR_ERROR_BOUND_IK_NM 31
 #define PARR_ERROR_BOUND_IK_DOPL_NM 3
 #define PARR_ERROR_BOUND_IK_INEV_NM 2
 

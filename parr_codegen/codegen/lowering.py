@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mpmath
 import numpy as np
@@ -434,6 +434,8 @@ def lower_piece(cal: Calibration, deriv: Derivation, axis: str, span: _Span, axi
                  f"{poly.domain_deg[0]:g}..{poly.domain_deg[1]:g} deg), eq. {poly.equation or '?'}")
         out, info = poly_kernel(b, v, fn, fn.mp, w_lo, w_hi, (axis_geo.f2 + dl_f2) * unit * unit, LENGTH_FRAC_BITS,
                                 PIECE_TARGET, prefix=f"{tag}_{branch}", label=label)
+        if info.poly:   # what the independent interval check needs: the angle of t, and what l is
+            info = replace(info, theta=(c, unit * info.scale), source=(axis, span.motion, branch, span.hold))
         outs.append(out)
         kernels.append(info)
     status = STATUS_OK if span.hold is None else STATUS_OUTSIDE

@@ -40,8 +40,8 @@ DOCS = {
                     "dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).",
 }
 METHODS = {
-    "parr_ik": "sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); "
-               "sqrt by a polynomial on the proven l^2 interval of the MAW.",
+    "parr_ik": "sin/cos by polynomials in a normalised angle{phase}; l^2 = E +- O (eq. 4 squared, legs share E and O); "
+               "sqrt by {sqrt} on the proven l^2 interval of the MAW.",
     "parr_ik_dopl": "geometry and calibration folded into one polynomial per piece, fitted at generation time.",
     "parr_ik_inev": "geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.",
 }
@@ -121,10 +121,22 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
 
 
+def _method(fn: FunctionIR) -> str:
+    """How the function computes, as lowered (which kernels the passes chose)."""
+    piece = fn.pieces[0]
+    tables = [t for p in fn.pieces for t in p.tables]
+    phased = [k.function for k in piece.kernels if k.phase]
+    return METHODS[fn.name].format(
+        phase=f" (of angle - phase where every (cos, sin) pair of E and O shares one: {', '.join(phased)})"
+        if phased else "",
+        sqrt=f"a table of {tables[0].n_segments} segments of degree {tables[0].degree} ({tables[0].nbytes} B of flash)"
+        if tables else "one polynomial")
+
+
 def function_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     all_ops = tuple(op for p in fn.pieces for op in p.ops)
     return {
-        "name": fn.name, "signature": SIGNATURES[fn.name], "doc": DOCS[fn.name], "method": METHODS[fn.name],
+        "name": fn.name, "signature": SIGNATURES[fn.name], "doc": DOCS[fn.name], "method": _method(fn),
         "bound_nm": _nm(fn.bound), "bound_macro": f"PARR_ERROR_BOUND_{fn.name[5:].upper()}_NM",
         "ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
                                                if len(fn.pieces) > 1 else ""),

@@ -29,6 +29,8 @@ class KernelInfo:
     domain: tuple[float, float] = (0.0, 0.0)   # ... on |t| <= X ...
     scale: float = 0.0               # ... approximating sin(scale t) or cos(scale t) (for independent checks)
     phase: float = 0.0               # sin/cos: of (angle - phase), degrees, exactly (amplitude-phase fusion)
+    theta: tuple[float, float] = (0.0, 0.0)   # single-axis piece: its angle theta = theta[0] + theta[1] t (deg)
+    source: tuple = ()   # ... (axis, motion, branch, held angle or None)
 
 
 @dataclass(frozen=True)

@@ -272,7 +272,7 @@ def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray],
     bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
                                 second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
     b.widen_error(out, bound.total + lipschitz * e_v)
-    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm")
+    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm", tuple(q), (lo, hi), unit)
 
 
 def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, prefix: str,

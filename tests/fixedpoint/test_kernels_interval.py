@@ -55,6 +55,23 @@ def enclose_error(fs, coeffs, lo, hi, parts=PARTS) -> float:
     return float(worst)
 
 
+def enclose_adaptive(fs, coeffs, lo, hi, claim: float, parts: int = 16, depth: int = 5) -> float:
+    """As enclose_error, but a part whose enclosure exceeds `claim` is split in 4 (up to `depth` times): the
+    result is still a rigorous bound (the max over the final parts), with work only where it is needed."""
+    worst = 0.0
+    a, w = mpmath.mpf(lo), (mpmath.mpf(hi) - mpmath.mpf(lo)) / parts
+    stack = [(a + j * w, a + (j + 1) * w, depth) for j in range(parts)]
+    while stack:
+        x0, x1, d = stack.pop()
+        e = enclose_error(fs, coeffs, x0, x1, parts=1)
+        if e > claim and d > 0:
+            q = (x1 - x0) / 4
+            stack += [(x0 + i * q, x0 + (i + 1) * q, d - 1) for i in range(4)]
+        else:
+            worst = max(worst, e)
+    return worst
+
+
 def test_enclosure_is_sound_and_tight():
     """On a case with a known error: p = 0 approximating sin on [0, 1], sup |e| = sin(1)."""
     fs = (iv.sin, iv.cos, lambda t: -iv.sin(t), lambda t: -iv.cos(t))
@@ -103,3 +120,37 @@ def test_sqrt_table_every_segment(lowered):
         rigorous = enclose_error(fs, table.coefficients(j), table.v_of(lo_q), table.v_of(hi_q), parts=64)
         assert rigorous <= table.errors[j], f"segment {j}: {rigorous:.3g} > claimed {table.errors[j]:.3g}"
         assert table.errors[j] <= rigorous + 1e-7, f"segment {j}: claimed {table.errors[j]:.3g} vs {rigorous:.3g}"
+
+
+def test_single_axis_piece_kernels(lowered):
+    """Each piece of parr_ik_dopl/_inev: l_i(theta) = sqrt(l_i^2(theta)) + dl_i(theta, or held), from the robot
+    and the calibration afresh (SymPy, differentiated three times, evaluated in interval arithmetic)."""
+    import sympy as sp
+
+    from parr_codegen.kinematics.symbolic import TRIG, derive
+
+    robot, cal = load_robot(), load_calibration()
+    deriv = derive(robot)
+    t = sp.Symbol("t", real=True)
+    ivmod = {"sin": iv.sin, "cos": iv.cos, "sqrt": iv.sqrt, "pi": iv.pi}
+    checked = 0
+    for fn in ("parr_ik_dopl", "parr_ik_inev"):
+        for piece in lowered.function(fn).pieces:
+            for k in piece.kernels:
+                axis, motion, branch, hold = k.source
+                c0, scale = (sp.Rational(repr(x)) for x in k.theta)
+                theta = c0 + scale * t
+                s_sym, c_sym = TRIG[axis]
+                rad = sp.pi * theta / 180
+                l_sq = deriv.single_axis_l_sq(axis)[0 if branch == "l1" else 1]
+                coeffs = [sp.Rational(repr(x)) for x in cal.get(motion, branch).coefficients]
+                at = sp.Rational(repr(hold)) if hold is not None else theta
+                dl = sum(cf * at ** (len(coeffs) - 1 - j) for j, cf in enumerate(coeffs))
+                f = sp.sqrt(l_sq.subs({s_sym: sp.sin(rad), c_sym: sp.cos(rad)})) + dl
+                fs = [sp.lambdify(t, sp.diff(f, t, n), modules=[ivmod]) for n in range(4)]
+                rigorous = enclose_adaptive(fs, list(k.poly), *k.domain, claim=k.approx_error)
+                assert rigorous <= k.approx_error, f"{fn} {k.function}: {rigorous:.3g} > {k.approx_error:.3g}"
+                # the claim's slack: the sampled bound's remainder allowance (target / 64 = 4.7e-8 mm)
+                assert k.approx_error <= 1.25 * rigorous + 5e-8, f"{fn} {k.function}: {k.approx_error:.3g}"
+                checked += 1
+    assert checked >= 8
