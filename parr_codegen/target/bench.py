@@ -20,10 +20,9 @@ from parr_codegen.target.build import API, SOURCE, build_object, header_constant
 from parr_codegen.target.counter import CortexM3
 from parr_codegen.target.elfinfo import section_sizes
 from parr_codegen.target.profile import LineMap, profile
-from parr_codegen.target.vectors import Limits, random_points
+from parr_codegen.target.vectors import N_POINTS, Limits, random_points
 
 VARIANTS = ("fixed", "float32", "float64")
-N_POINTS = 1000
 STATUS_OK = 0
 #: mean executed instructions per call, over calls inside the calibration domain
 TARGETS = {"parr_ik": 140, "parr_ik_dopl": 38, "parr_ik_inev": 46}
