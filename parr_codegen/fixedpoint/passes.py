@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields, replace
 DESCRIPTIONS = {
     "segments": "square roots by a table of cubic segments on the proven l^2 interval (not one long polynomial)",
     "budget": "each sin/cos at the lowest degree its sensitivity-weighted share of the error budget allows",
-    "minimax": "sin/cos fitted by Remez (sin weighted by |x|), not Chebyshev; the rounded coefficients re-bounded",
+    "minimax": "sin/cos fitted by Remez (sin weighted by the angle), not Chebyshev; the rounded coefficients re-bounded",
     "fusion": "a cos(x) + b sin(x) = rho cos(x - psi) where SymPy finds one phase for every pair",
     "factor": "E and O nested with the fewest operations (an exhaustive search over factorings, not one Horner order)",
     "shifts": "formats chosen so products are the SMULL high word with no renormalising shift",
