@@ -97,7 +97,7 @@ static const int32_t parr_sqrt_table[33][4] = {
 };
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
- * sin/cos by polynomials in a normalised angle (of angle - phase where every (cos, sin) pair of E and O shares one: sin(alpha - 2.34261 deg), cos(alpha - 2.34261 deg)); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of 33 segments of degree 3 (528 B of flash) on the proven l^2 interval of the MAW.
+ * sin/cos by polynomials in a normalised angle (less a phase that every (cos, sin) pair of l^2 shares, where there is one); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of cubic segments (or one polynomial) on the proven l^2 interval of the MAW.
  * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
 parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {

@@ -41,7 +41,7 @@ def experiment(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return files
 
 
-def test_the_experiment_is_the_one_the_issue_asks_for(experiment: dict[str, Path]) -> None:
+def test_the_experiment_is_the_bidirectional_protocol(experiment: dict[str, Path]) -> None:
     meas = read_measurements(experiment["run"], ROBOT)
     assert 290 <= len(meas) <= 330 and meas.pass_column
     assert set(meas.motion) == {"DO", "PL", "IN", "EV", "MIX"}
