@@ -10,6 +10,7 @@ import math
 from collections import Counter
 from typing import Any
 
+from parr_codegen import api
 from parr_codegen.codegen.backend import Backend
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
 from parr_codegen.errors import GenerationError
@@ -38,7 +39,8 @@ def op_comment(op: Op, fracs: dict[str, int]) -> str:
 
 def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
     fracs = {o.name: o.frac for o in ops}
-    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs)}
+    rows: list[dict[str, Any]] = [{"name": o.name, "expr": op_expression(o), "comment": op_comment(o, fracs),
+                                   "lo_q": o.range_q[0], "hi_q": o.range_q[1]}
                                   for o in ops if RULES[o.kind].c_expression is not None]
     width = max((len(r["name"]) + len(r["expr"]) for r in rows), default=0)
     for r in rows:
@@ -96,19 +98,57 @@ def tables_view(low: Lowered) -> list[dict[str, Any]]:
     return out
 
 
+#: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
+HELPERS = {"parr_s32": (), "parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",),
+           "parr_asr": ()}
+
+
+def helpers_used(low: Lowered, *, functions: bool = True) -> list[str]:
+    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function).
+
+    functions=False counts parr_ik_track's own code only (a float backend emits just that part in integers)."""
+    ops = [op for fn in low.functions for p in fn.pieces for op in p.ops] if functions else []
+    track_uses_s32 = low.track is not None and low.track.model == "actuator"   # parr_floor64 calls parr_s32
+    if low.track is not None:
+        ops += [op for leg in low.track.legs for op in leg.kernel_ops]
+    exprs = [op_expression(op) for op in ops if RULES[op.kind].c_expression is not None]
+    used = {h for h in HELPERS if any(f"{h}(" in e for e in exprs)} | ({"parr_s32"} if track_uses_s32 else set())
+    return sorted(used | {dep for h in used for dep in HELPERS[h]})
+
+
+def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
+    """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range."""
+    checks = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in fn.args]
+    outputs = []
+    for i in range(2):
+        ops = [next(op for op in p.ops if op.name == p.outputs[i]) for p in fn.pieces]
+        lo, hi = min(op.range_q[0] for op in ops), max(op.range_q[1] for op in ops)
+        outputs.append({"index": i, "lo": lo, "hi": hi, "lo_mm": f"{lo * 2.0 ** -low.length_frac:.3f}",
+                        "hi_mm": f"{hi * 2.0 ** -low.length_frac:.3f}"})
+    statuses = sorted({p.status.c_name for p in fn.pieces})
+    return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
+            "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
+            "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
+            "out_of_range": api.Status.OUT_OF_RANGE.c_name}
+
+
 class FixedBackend(Backend):
     name = "fixed"
     proven = True
     source_template = "parr_kinematics.c.j2"
 
-    def view(self, low: Lowered) -> dict[str, Any]:
-        return {"tables": tables_view(low)}
-
     def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
         all_ops = tuple(op for p in fn.pieces for op in p.ops)
         return {"ops_summary": ops_summary(all_ops) + (f" in all {len(fn.pieces)} pieces (one runs per call)"
                                                        if len(fn.pieces) > 1 else ""),
-                "tree": _tree(fn, fn.pieces, low.angle_frac)}
+                "tree": _tree(fn, fn.pieces, low.angle_frac), "contract": contract_view(fn, low)}
+
+    def view(self, low: Lowered) -> dict[str, Any]:
+        tables = tables_view(low)
+        helpers = helpers_used(low)
+        if tables and "parr_s32" not in helpers:   # parr_seg_local (templates/_tables.c.j2) calls it
+            helpers = sorted({*helpers, "parr_s32"})
+        return {"helpers": helpers, "tables": tables}
 
 
 FIXED = FixedBackend()

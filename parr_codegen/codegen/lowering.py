@@ -20,6 +20,7 @@ import sympy as sp
 
 from parr_codegen import api
 from parr_codegen.api import Family, Function, Status
+from parr_codegen.codegen.track import lower_track
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.approx import second_derivative_bound
 from parr_codegen.fixedpoint.design import (
@@ -535,7 +536,7 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) ->
                   domains, actuator, _exact(cal, deriv))
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
-    return low
+    return replace(low, track=lower_track(cal, low))
 
 
 # ---------------------------------------------------------------- what the header and the float baselines need

@@ -10,12 +10,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import sympy as sp
 
 from parr_codegen.api import Function, Status
 from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.segments import SegmentTable
+
+if TYPE_CHECKING:
+    from parr_codegen.fixedpoint.track_design import TrackDesign
 
 
 @dataclass(frozen=True)
@@ -145,6 +149,8 @@ class Lowered:
     domains: tuple[Domain, ...]            # every motion's, in AXIS_MOTIONS order
     actuator: Actuator
     exact: ExactKinematics
+    #: parr_ik_track's design (fixedpoint.track_design.TrackDesign), set by the lowering
+    track: TrackDesign | None = None
 
     @property
     def bound_mm(self) -> float:

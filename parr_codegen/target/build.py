@@ -25,6 +25,7 @@ C_DIR = Path(__file__).parent / "c"
 SOURCE = "parr_kinematics.c"
 #: the functions of the generated API, in API order
 API = tuple(f.name for f in api.FUNCTIONS)
+TRACK_API = ("parr_ik_track", "parr_track_init")   # stateful: the bench calls them along a path
 
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped); a float baseline
 #: defines no proven bound, so the bounds are optional (read as -1)
@@ -32,7 +33,7 @@ _BOUNDS = tuple(m.removeprefix("PARR_") for m in (api.BOUND_MACRO, *(f.bound_mac
 OPTIONAL_CONSTANTS = _BOUNDS
 HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *_BOUNDS, "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
-                    "GAMMA_MIN", "GAMMA_MAX")
+                    "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS")
 _CONST_PREFIX = "parr_const_"
 
 
@@ -95,6 +96,6 @@ def link_call_image(objects: list[Path], elf: Path) -> Path:
     require_firmware_dir()
     ldflags = ["--specs=nano.specs", "-nostartfiles", "-Wl,--gc-sections", f"-L{FIRMWARE_DIR}",
                "-T", str(C_DIR / "lm3s6965evb.ld"), f"-Wl,--entry={API[0]}",
-               *(f"-Wl,--undefined={f}" for f in API)]
+               *(f"-Wl,--undefined={f}" for f in API + TRACK_API)]
     cross_link(objects, elf, ldflags, ["-lm"])
     return elf

@@ -9,6 +9,22 @@
 #include "parr_api_dispatch.h" /* parr_api_call(): the API functions by number, generated from the API */
 #include "golden_vectors.h"    /* PARR_GOLDEN_N, parr_golden[][1 + PARR_API_MAX_ANGLES] = {function, angles} */
 
+/* parr_ik_track and parr_track_init on one state, in the order of the cases (numbers PARR_GOLDEN_TRACK, +1) */
+#define PARR_GOLDEN_TRACK 100
+static parr_track_t track;
+
+static int32_t call(const int32_t *c, int32_t len[2])
+{
+    if (c[0] == PARR_GOLDEN_TRACK) {
+        return (int32_t)parr_ik_track(&track, c[1], c[2], c[3], len);
+    }
+    if (c[0] == PARR_GOLDEN_TRACK + 1) {
+        parr_track_init(&track);
+        return 0;
+    }
+    return parr_api_call(c[0], &c[1], len);
+}
+
 #ifdef PARR_HOST
 #include <stdio.h>
 static void emit(const char *text)
@@ -61,7 +77,7 @@ int main(void)
     for (i = 0u; i < (uint32_t)PARR_GOLDEN_N; ++i) {
         const int32_t *c = parr_golden[i];
         int32_t len[2] = {0x5A5A5A5A, 0x5A5A5A5A};
-        const int32_t st = parr_api_call(c[0], &c[1], len);
+        const int32_t st = call(c, len);
         p = put_hex(p, (uint32_t)st);
         *p++ = ' ';
         p = put_hex(p, (uint32_t)len[0]);

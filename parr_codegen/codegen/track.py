@@ -1,0 +1,233 @@
+"""Lowering of parr_ik_track: the calibrated command of each actuator from the pose, with its hysteresis state.
+
+Per call and leg i (every quantity in mm from home, the length format Q20):
+
+    y_i  = l_i - l0                       (the stroke the pose needs; l_i from parr_ik's kernels, by a call)
+    yc_i = clamp(y_i, stroke range)       (outside the identified range the stroke-dependent part is held)
+    v_i  = y_i + c_i(yc_i),  c_i = h_i^-1 - id   (one polynomial kernel, fitted here, with its proven error)
+    z_ij = clamp(z_ij, v_i - r'_j, v_i + r'_j)   (the inverse PI operator's plays: exact integer clamps)
+    u_i  = v_i + floor(((gain' - 1) v_i + sum_j w'_j z_ij) / 2^s)   (one 64-bit dot product, one floor)
+    len[i] = l0 + u_i
+
+Why the bound holds along ANY sequence of calls, not only per call: a play update is a clamp, and
+clamp(z, v - r, v + r) is 1-Lipschitz in (z, v, r) in the max norm. So if every v the C sees is within e_v of
+the exact one, its widths within e_r, and its initial states within e_0, then by induction every state stays
+within max(e_0, e_v + e_r) of the exact model's, at every tick, whatever the history. The output bound is then
+a per-call sum (TrackLeg.bound) that no sequence can grow.
+
+With a paper-model calibration there is no state: single-axis poses get the paper's correction (the results of
+parr_ik_dopl / parr_ik_inev), combined poses the uncalibrated parr_ik with PARR_OUTSIDE_CALIBRATION.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mpmath
+import numpy as np
+
+from parr_codegen.calibration.hysteresis import ActuatorHysteresis
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.approx import FLOAT64_ALLOWANCE, second_derivative_bound
+from parr_codegen.fixedpoint.design import KernelInfo, Lowered
+from parr_codegen.fixedpoint.ir import Builder
+from parr_codegen.fixedpoint.kernels import poly_kernel
+from parr_codegen.fixedpoint.ops import Op
+from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg, TrackPlay
+from parr_codegen.inputs.calibration import BRANCHES, Calibration
+
+H_INV_TARGET = 2e-5           # mm: approximation target of the h^-1 kernel
+LENGTH_FRAC_BITS = 20         # the API's length format (lowering.LENGTH_FRAC_BITS; checked in lower_track)
+MAX_PLAYS = 14                # in all: 14 plays + 2 previous v = 16 words = 64 B, the state budget
+MAX_SHIFT = 32                # floor(acc / 2^s) with s <= 32 is the high word (or a 64-bit shift) on the M3
+INT64_SAFE = 2**62            # the accumulator's proven magnitude stays below this
+
+
+# ---------------------------------------------------------------- h^-1 as c(y) = h^-1(y) - y
+
+@dataclass(frozen=True)
+class _HInverse:
+    """c(y) = h^-1(y) - y for an increasing polynomial h, in numpy (Newton) and mpmath (bracketed root)."""
+
+    coeffs: tuple[float, ...]           # h, highest power first
+    v_bracket: tuple[float, float]      # h is increasing here and its image covers every y asked for
+
+    def __call__(self, y: np.ndarray) -> np.ndarray:
+        c = np.asarray(self.coeffs, dtype=float)
+        d = np.polyder(c)
+        y = np.asarray(y, dtype=float)
+        v = y.copy()
+        for _ in range(60):
+            v = v - (np.polyval(c, v) - y) / np.polyval(d, v)
+        if np.any(np.abs(np.polyval(c, v) - y) > 1e-12 * (1 + np.abs(y))):
+            raise GenerationError("h^-1: Newton did not converge (h not increasing on the stroke range?)")
+        return v - y
+
+    def mp(self, y: mpmath.mpf) -> mpmath.mpf:
+        cs = [mpmath.mpf(x) for x in self.coeffs]
+        y = mpmath.mpf(y)
+        lo, hi = mpmath.mpf(self.v_bracket[0]), mpmath.mpf(self.v_bracket[1])
+        for _ in range(200):   # bisection: deterministic, and exact to far below float64 at 40 digits
+            mid = (lo + hi) / 2
+            if mpmath.polyval(cs, mid) < y:
+                lo = mid
+            else:
+                hi = mid
+        return (lo + hi) / 2 - y
+
+
+def _h_derivative_bounds(act: ActuatorHysteresis, v_lo: float, v_hi: float) -> tuple[float, float, float]:
+    """(min h', max h', sup |h''|) on [v_lo, v_hi]: a fine grid widened by a Lipschitz margin of h'."""
+    low_to_high = list(reversed([float(x) for x in act.output_poly]))
+    h2 = second_derivative_bound(low_to_high, max(abs(v_lo), abs(v_hi)))
+    grid = np.linspace(v_lo, v_hi, 20001)
+    d = np.polyval(np.polyder(np.asarray(act.output_poly, dtype=float)), grid)
+    margin = h2 * (grid[1] - grid[0]) / 2
+    return float(d.min()) - margin, float(d.max()) + margin, h2
+
+
+def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: int, e_y: float
+                     ) -> tuple[tuple[Op, ...], str, str, tuple[KernelInfo, ...], float]:
+    """The kernel c(yc) in Q20 on the identified stroke range: its ops, input, output, and sup |c'|."""
+    if tuple(float(x) for x in act.output_poly) == (1.0, 0.0):
+        return (), "", "", (), 0.0
+    lsb = 2.0**-LENGTH_FRAC_BITS
+    y_lo, y_hi = y_lo_q * lsb, y_hi_q * lsb
+    # v = h^-1(y) lies within a few mm of y for any sensible h; bracket generously and check monotonicity there
+    span = y_hi - y_lo
+    v_lo, v_hi = y_lo - span - 10.0, y_hi + span + 10.0
+    h = np.poly1d(np.asarray(act.output_poly, dtype=float))
+    if not (h(v_lo) < y_lo - e_y and h(v_hi) > y_hi + e_y):
+        raise GenerationError(f"{branch}: h does not cover the stroke range [{y_lo:g}, {y_hi:g}] mm")
+    d_min, d_max, h2 = _h_derivative_bounds(act, v_lo, v_hi)
+    if d_min <= 0:
+        raise GenerationError(f"{branch}: the actuator model's stroke term h is not increasing on "
+                              f"[{v_lo:g}, {v_hi:g}] mm (min h' = {d_min:g}); it cannot be inverted")
+    fn = _HInverse(tuple(float(x) for x in act.output_poly), (v_lo, v_hi))
+    b = Builder(prefix=f"{branch}_h")
+    yc = b.input("yc", LENGTH_FRAC_BITS, y_lo, y_hi,
+                 comment=f"{branch}: needed stroke held to the identified range, mm")
+    b.widen_error(yc, e_y)
+    lipschitz = max(abs(1 / d_min - 1), abs(1 / d_max - 1))
+    f2 = h2 / d_min**3                                  # |(h^-1)''| = |h''| / h'^3
+    out, info = poly_kernel(b, yc, fn, fn.mp, y_lo, y_hi, f2, LENGTH_FRAC_BITS, H_INV_TARGET,
+                            prefix=f"{branch}_c", label=f"{branch}: c = h^-1(y) - y on {y_lo:g}..{y_hi:g} mm",
+                            lipschitz=lipschitz)
+    return tuple(b.live_ops([out])), yc, out, (info,), lipschitz
+
+
+# ---------------------------------------------------------------- one leg
+
+def _constant_shift(values: list[float]) -> int:
+    """The common Q-format of the dot product's constants: the finest that holds all of them, at most MAX_SHIFT."""
+    biggest = max((abs(v) for v in values), default=0.0)
+    return min(MAX_SHIFT, frac_for_range(biggest)) if biggest > 0 else MAX_SHIFT
+
+
+def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
+    branch = act.leg
+    lf = LENGTH_FRAC_BITS
+    lsb = 2.0**-lf
+    e_l0 = abs(low.l0_q * lsb - low.l0)
+    e_y = e_l + e_l0                                        # y = l - l0 with l0 rounded
+    y_lo, y_hi = act.stroke_range_mm
+    y_lo_q, y_hi_q = math.ceil(y_lo * 2**lf), math.floor(y_hi * 2**lf)
+    if y_lo_q >= y_hi_q:
+        raise GenerationError(f"{branch}: empty identified stroke range [{y_lo:g}, {y_hi:g}] mm")
+    # every y the C can see: the proven length range over the MAW, minus l0_q
+    y_all = (low.length_range[0] - e_l - low.l0_q * lsb, low.length_range[1] + e_l - low.l0_q * lsb)
+    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y)
+    if c_out:
+        c = next(op for op in ops if op.name == c_out)
+        # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
+        v_range, e_v = (y_all[0] + c.lo, y_all[1] + c.hi), e_y + c.err + c_lipschitz * lsb
+    else:
+        v_range, e_v = y_all, e_y
+    inv = act.operator.inverse()
+    keep = [j for j, w in enumerate(inv.weights) if w != 0.0]     # a zero weight is a play that changes nothing
+    # the plays start from v_home_q -/+ width_q exactly, so that every state satisfies
+    # v_prev - width_q <= z <= v_prev + width_q: then a play can only move up when v rises and down when it falls,
+    # and the C updates each play with one comparison in the direction of travel (the same integers as the clamp)
+    v_home_q = quantize(inv.home_input, lf)
+    sign = -1 if inv.home_from == "below" else 1
+    c0 = inv.gain - 1.0
+    shift = _constant_shift([c0] + [inv.weights[j] for j in keep])
+    gain_q = quantize(c0, shift)
+    # the dot product: |sum| <= sum |C_q| max|x_q|; and the error of u
+    x_max = max(abs(v_range[0]), abs(v_range[1]))
+    acc_max = abs(gain_q) * x_max * 2**lf
+    e_u = lsb + e_v + abs(c0) * e_v + abs(gain_q * 2.0**-shift - c0) * x_max + FLOAT64_ALLOWANCE * x_max
+    # u - v = (C0 + sum w'_j) v + sum w'_j (z_j - v) with |z_j - v| <= r'_j after the update: the terms cancel
+    # (right after a reversal gain' may be 15 and w' -14), so the range of u follows from this form, not term by term
+    slope_q = gain_q
+    spread = 0.0
+    plays = []
+    for j in keep:
+        r, w, z0 = inv.widths[j], inv.weights[j], inv.home_states()[j]
+        r_q, w_q = quantize(r, lf), quantize(w, shift)
+        if r_q < 0:
+            raise GenerationError(f"{branch}: inverse play width {r:g} mm is negative")
+        z0_q = v_home_q + sign * r_q
+        rq = r_q * lsb
+        z_range = (min(v_range[0] - rq, z0_q * lsb), max(v_range[1] + rq, z0_q * lsb))
+        e_z = max(abs(z0_q * lsb - z0), e_v + abs(rq - r)) + FLOAT64_ALLOWANCE * (1 + abs(z0))
+        z_max = max(abs(z_range[0]), abs(z_range[1]))
+        acc_max += abs(w_q) * z_max * 2**lf
+        e_u += abs(w) * e_z + abs(w_q * 2.0**-shift - w) * z_max
+        slope_q += w_q
+        spread += abs(w_q * 2.0**-shift) * rq
+        plays.append(TrackPlay(r_q, w_q, z0_q, r, w, z0, z_range, e_z))
+    if acc_max >= INT64_SAFE:
+        raise GenerationError(f"{branch}: the play dot product may overflow 64 bits")
+    lo, hi = _product_range(slope_q * 2.0**-shift, v_range)
+    u_range = (v_range[0] + lo - spread - lsb, v_range[1] + hi + spread)
+    l0 = low.l0_q * lsb
+    r_max = max((p.width_q * lsb for p in plays), default=0.0)
+    # every int32 the C forms: v -/+ r', PARR_L0 + v, u, PARR_L0 + u
+    sums = (x_max + r_max, max(abs(l0 + v_range[0]), abs(l0 + v_range[1])),
+            max(abs(u_range[0]), abs(u_range[1])), max(abs(l0 + u_range[0]), abs(l0 + u_range[1])))
+    if max(sums) * 2**lf > SAFE_MAX:
+        raise GenerationError(f"{branch}: the command range {u_range} mm (or v -/+ r') does not fit the "
+                              "length format")
+    bound = e_u + e_l0
+    return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, inv.gain, shift,
+                    v_home_q, tuple(plays), v_range, e_v, u_range, bound)
+
+
+def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:
+    p = (c * x[0], c * x[1])
+    return min(p), max(p)
+
+
+# ---------------------------------------------------------------- all of it
+
+def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
+    """parr_ik_track's design for this calibration (paper model: no state, the single-axis functions' bounds)."""
+    if low.length_frac != LENGTH_FRAC_BITS:
+        raise GenerationError(f"parr_ik_track is written for Q{LENGTH_FRAC_BITS} lengths, not Q{low.length_frac}")
+    ik_bound = low.function("parr_ik").bound
+    if not cal.actuators:
+        bound = max(low.function(n).bound for n in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
+        return TrackDesign("paper", (), bound)
+    for i, a in enumerate(cal.actuators):
+        if a.take_up_smoothing_mm > 0:
+            raise cal.origin.error(f"actuator[{i}].take_up_smoothing_mm",
+                                   f"{a.take_up_smoothing_mm:g} mm of take-up smoothing is not supported by "
+                                   "parr_ik_track, which inverts the actuator model exactly (the command steps across "
+                                   "the slack at a reversal): set it to 0 or leave it out")
+    by_leg = {a.leg: a for a in cal.actuators}
+    if sorted(by_leg) != sorted(BRANCHES) or len(cal.actuators) != len(BRANCHES):
+        raise GenerationError(f"{cal.source_name}: the actuator model needs exactly one actuator per leg "
+                              f"({', '.join(BRANCHES)}), got {[a.leg for a in cal.actuators]}")
+    try:
+        legs = tuple(lower_leg(by_leg[b], low, ik_bound) for b in BRANCHES)
+    except (OverflowError, ValueError, ZeroDivisionError) as exc:
+        raise GenerationError(f"cannot lower the actuator model of {cal.source_name} to fixed point: {exc}") from exc
+    n = sum(len(leg.plays) for leg in legs)
+    if n > MAX_PLAYS:
+        raise GenerationError(f"{cal.source_name}: the actuator models have {n} plays with a non-zero weight; "
+                              f"parr_ik_track holds at most {MAX_PLAYS} (a {4 * (MAX_PLAYS + 2)}-byte state, "
+                              "about 9 Cortex-M3 instructions each per call)")
+    return TrackDesign("actuator", legs, max(leg.bound for leg in legs))
