@@ -9,11 +9,7 @@
 
 #include "parr_kinematics.h"
 
-<<<<<<< HEAD
-#if PARR_GENERATION_ID != 0xbaafb5b7u
-=======
-#if PARR_GENERATION_ID != 0x583ead7du
->>>>>>> main
+#if PARR_GENERATION_ID != 0x5ccb42c9u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -129,12 +125,11 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     if ((gamma < PARR_GAMMA_MIN) || (gamma > PARR_GAMMA_MAX)) {
         return PARR_OUT_OF_RANGE;
     }
-<<<<<<< HEAD
     /* eqs. 4-5 over the MAW — sin(alpha - 2.34261 deg): degree 7, approx. error 3.9e-09; cos(alpha - 2.34261 deg): degree 6, approx. error 4.6e-08; sin(beta deg): degree 5, approx. error 5.6e-09; cos(beta deg): degree 6, approx. error 1.5e-09; sin(gamma deg): degree 5, approx. error 1.3e-07; cos(gamma deg): degree 6, approx. error 1.2e-08; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm; l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm */
     /* ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
     const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
     const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
-    const int32_t alpha_u = parr_mulhi(alpha_xp, alpha_xp);               /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
+    const int32_t alpha_u = parr_sqhi(alpha_xp);                          /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
     const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.86e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
     const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.86e-11; c = 0.0144875187; h2 = c2 + v * h3 */
     const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46323e-10, 0.00792754], err <= 2.78e-10; v * h2 */
@@ -149,7 +144,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
     const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.83e-08; c = 0.999999959; h0 = c0 + v * h1 */
     const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
-    const int32_t beta_u = parr_mulhi(beta_x, beta_x);                    /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
+    const int32_t beta_u = parr_sqhi(beta_x);                             /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
     const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15464545));     /* Q33, [-1.16834e-10, 0.000212732], err <= 1.17e-10; c = 0.000450077496 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
     const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249408272);          /* Q33, [-0.0290349, -0.0288222], err <= 1.17e-10; c = -0.0290349443; h1 = c1 + v * h2 */
     const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.48e-10; v * h1 */
@@ -162,7 +157,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
     const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 2.68e-09; c = 1; h0 = c0 + v * h1 */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
-    const int32_t gamma_u = parr_mulhi(gamma_x, gamma_x);                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
+    const int32_t gamma_u = parr_sqhi(gamma_x);                           /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
     const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(244892976));  /* Q32, [-2.46106e-10, 0.00451026], err <= 2.46e-10; c = 0.0142546473 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
     const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997495321);        /* Q32, [-0.232247, -0.227737], err <= 2.46e-10; c = -0.232247478; h1 = c1 + v * h2 */
     const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.23e-09; v * h1 */
@@ -191,8 +186,8 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.4e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
     const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.86e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
     const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.67e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
-    const int32_t t24 = parr_mulhi_asr(c_gamma_h0, t3, 1u);               /* Q26, [-0.623151, -0.423722], err <= 3.61e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
-    const int32_t t25 = parr_mulhi_asr(t10, t9, 1u);                      /* Q26, [-0.808819, 0.472509], err <= 3.9e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
+    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.61e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
+    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.9e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
     const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 7.52e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
     const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.71e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
     const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.64e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
@@ -221,279 +216,96 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
     const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
     const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 3.05e-05; h0 = c0 + v * h1 */
-=======
-    /* eqs. 4-5 over the MAW — sin(alpha deg): degree 7, approx. error 2.7e-09; cos(alpha deg): degree 8, approx. error 3.3e-10; sin(beta deg): degree 7, approx. error 3.3e-10; cos(beta deg): degree 6, approx. error 4.3e-10; sin(gamma deg): degree 7, approx. error 7e-10; cos(gamma deg): degree 6, approx. error 4.9e-09; l1 = sqrt(s_c + s_h t_l1): degree 10, approx. error 1.1e-05 mm; l2 = sqrt(s_c + s_h t_l2): degree 10, approx. error 1.1e-05 mm */
-    /* ops: 65 mul, 53 add, 16 scale; proven error <= 18 nm */
-    const int32_t alpha_x = alpha * INT32_C(512);                               /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
-    const int32_t alpha_u = parr_sqhi(alpha_x);                                 /* Q30, [-9.31323e-10, 0.494385], err <= 9.31e-10; u = x^2 */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-232644494));       /* Q37, [-0.000209213, 3.94115e-13], err <= 7.67e-12; c = -0.000423177869 (Q39); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(1991350347);              /* Q37, [0.0142798, 0.014489], err <= 7.67e-12; c = 0.0144889807; h2 = c2 + v * h3 */
-    const int32_t alpha_sp_p1 = parr_asr(parr_mulhi(alpha_u, alpha_sp_h2), 2u); /* Q33, [-1.29909e-10, 0.00716313], err <= 1.34e-10; v * h2 */
-    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-1995309244);             /* Q33, [-0.232285, -0.225121], err <= 1.34e-10; c = -0.232284568; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_asr(parr_mulhi(alpha_u, alpha_sp_h1), 1u); /* Q30, [-0.114838, 2.16332e-10], err <= 1.21e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381126);              /* Q30, [1.00217, 1.11701], err <= 1.21e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_x, alpha_sp_h0);                   /* Q29, [-0.785398, 0.523599], err <= 5.42e-09; sin(alpha) = x * P(u) */
-    const int32_t c_alpha_p3 = parr_mulhi(alpha_u, INT32_C(129932935));         /* Q39, [-1.87402e-12, 2.92115e-05], err <= 1.87e-12; c = 5.9086658e-05 (Q41); cos(alpha) polynomial in u; Horner: c4 * v */
-    const int32_t c_alpha_h3 = c_alpha_p3 + INT32_C(-1482894892);               /* Q39, [-0.00269737, -0.00266816], err <= 1.87e-12; c = -0.0026973701; h3 = c3 + v * h4 */
-    const int32_t c_alpha_p2 = parr_asr(parr_mulhi(alpha_u, c_alpha_h3), 3u);   /* Q34, [-0.00133354, 2.51212e-12], err <= 6.16e-11; v * h3 */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(1114390641);                /* Q34, [0.0635325, 0.0648661], err <= 6.16e-11; c = 0.0648660726; h2 = c2 + v * h3 */
-    const int32_t c_alpha_p1 = parr_asr(parr_mulhi(alpha_u, c_alpha_h2), 1u);   /* Q31, [-5.26073e-10, 0.0320688], err <= 5.57e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339721570);               /* Q31, [-0.623856, -0.591788], err <= 5.57e-10; c = -0.623856471; h1 = c1 + v * h2 */
-    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);                 /* Q29, [-0.308425, 5.81012e-10], err <= 2.72e-09; v * h1 */
-    const int32_t c_alpha_q0 = c_alpha_p0 * INT32_C(2);                         /* Q30, [-0.308425, 5.81012e-10], err <= 2.72e-09; renormalise (exact) */
-    const int32_t c_alpha_h0 = c_alpha_q0 + INT32_C(1073741824);                /* Q30, [0.691575, 1], err <= 3.05e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t beta_x = beta * INT32_C(1024);                                /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
-    const int32_t beta_u = parr_sqhi(beta_x);                                   /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t beta_sp_p2 = parr_mulhi(beta_u, INT32_C(-58925288));          /* Q42, [-1.58317e-06, 3.11948e-15], err <= 2.3e-13; c = -3.34951483e-06 (Q44); sin(beta)/beta polynomial in u; Horner: c3 * v */
-    const int32_t beta_sp_h2 = beta_sp_p2 + INT32_C(1991642607);                /* Q42, [0.000451264, 0.000452847], err <= 2.3e-13; c = 0.0004528471; h2 = c2 + v * h3 */
-    const int32_t beta_sp_p1 = parr_asr(parr_mulhi(beta_u, beta_sp_h2), 4u);    /* Q36, [-1.49737e-11, 0.000214041], err <= 1.51e-11; v * h2 */
-    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-1995311132);               /* Q36, [-0.0290356, -0.0288216], err <= 1.51e-11; c = -0.0290355984; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_asr(parr_mulhi(beta_u, beta_sp_h1), 3u);    /* Q31, [-0.0137239, 2.70415e-11], err <= 5e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381129);                /* Q31, [0.544782, 0.558505], err <= 5e-10; c = 0.558505361; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                      /* Q30, [-0.383972, 0.383972], err <= 1.6e-09; sin(beta) = x * P(u) */
-    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-46104545));           /* Q38, [-1.98193e-05, 3.90521e-14], err <= 3.68e-12; c = -4.19318394e-05 (Q40); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(1114374008);                  /* Q38, [0.00403425, 0.00405407], err <= 3.68e-12; c = 0.00405406902; h2 = c2 + v * h3 */
-    const int32_t c_beta_p1 = parr_asr(parr_mulhi(beta_u, c_beta_h2), 3u);      /* Q33, [-1.20191e-10, 0.00191618], err <= 1.22e-10; v * h2 */
-    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-1339721527);                 /* Q33, [-0.155964, -0.154048], err <= 1.22e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t c_beta_p0 = parr_asr(parr_mulhi(beta_u, c_beta_h1), 1u);      /* Q30, [-0.0737174, 1.45253e-10], err <= 1.13e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);                  /* Q30, [0.926283, 1], err <= 1.56e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t gamma_x = gamma * INT32_C(512);                               /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
-    const int32_t gamma_u = parr_sqhi(gamma_x);                                 /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t gamma_sp_p2 = parr_mulhi(gamma_u, INT32_C(-234086031));       /* Q37, [-0.000134726, 3.96557e-13], err <= 7.67e-12; c = -0.00042580001 (Q39); sin(gamma)/gamma polynomial in u; Horner: c3 * v */
-    const int32_t gamma_sp_h2 = gamma_sp_p2 + INT32_C(1991532975);              /* Q37, [0.0143556, 0.0144903], err <= 7.67e-12; c = 0.0144903095; h2 = c2 + v * h3 */
-    const int32_t gamma_sp_p1 = parr_asr(parr_mulhi(gamma_u, gamma_sp_h2), 2u); /* Q33, [-1.2991e-10, 0.00458482], err <= 1.32e-10; v * h2 */
-    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-1995310654);             /* Q33, [-0.232285, -0.2277], err <= 1.32e-10; c = -0.232284732; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_asr(parr_mulhi(gamma_u, gamma_sp_h1), 1u); /* Q30, [-0.0734963, 2.16332e-10], err <= 1.19e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199381129);              /* Q30, [1.04351, 1.11701], err <= 1.19e-09; c = 1.11701072; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);                   /* Q29, [-0.628319, 0.628319], err <= 3.24e-09; sin(gamma) = x * P(u) */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-182793959));        /* Q34, [-0.000841641, 2.47732e-12], err <= 6.07e-11; c = -0.0026600022 (Q36); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(1114263766);                /* Q34, [0.064017, 0.0648587], err <= 6.07e-11; c = 0.0648586875; h2 = c2 + v * h3 */
-    const int32_t c_gamma_p1 = parr_asr(parr_mulhi(gamma_u, c_gamma_h2), 1u);   /* Q31, [-5.26066e-10, 0.0205217], err <= 5.45e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720567);               /* Q31, [-0.623856, -0.603334], err <= 5.45e-10; c = -0.623856004; h1 = c1 + v * h2 */
-    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);                 /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_q0 = c_gamma_p0 * INT32_C(2);                         /* Q30, [-0.197392, 5.81011e-10], err <= 2.62e-09; renormalise (exact) */
-    const int32_t c_gamma_h0 = c_gamma_q0 + INT32_C(1073741819);                /* Q30, [0.802608, 1], err <= 7.52e-09; c = 0.999999995; h0 = c0 + v * h1 */
-    const int32_t t2 = s_alpha * INT32_C(4);                                    /* Q31, [-0.785398, 0.523599], err <= 5.42e-09; renormalise (exact) */
-    const int32_t t3 = parr_mulhi(t2, INT32_C(2005018556));                     /* Q30, [-0.733294, 0.488863], err <= 6.07e-09; c = 0.933659522 (Q31); 0.9337*s_alpha */
-    const int32_t t4 = parr_mulhi(c_alpha_h0, INT32_C(-164046973));             /* Q30, [-0.0381952, -0.0264148], err <= 1.1e-09; c = -0.0381951623 (Q32); -0.0382*c_alpha */
-    const int32_t t5 = t4 + t3;                                                 /* Q30, [-0.77149, 0.462448], err <= 7.17e-09; -0.0382*c_alpha + 0.9337*s_alpha */
-    const int32_t t6 = t5 * INT32_C(2);                                         /* Q31, [-0.77149, 0.462448], err <= 7.17e-09; renormalise (exact) */
-    const int32_t t7 = parr_mulhi(c_beta_h0, t6);                               /* Q29, [-0.77149, 0.462448], err <= 1.02e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) */
-    const int32_t t8 = c_gamma_h0 * INT32_C(2);                                 /* Q31, [0.802608, 1], err <= 7.52e-09; renormalise (exact) */
-    const int32_t t9 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));             /* Q30, [-0.439025, -0.406661], err <= 1.69e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t12 = parr_mulhi(c_alpha_h0, INT32_C(-790155096));            /* Q30, [-0.183972, -0.127231], err <= 1.5e-09; c = -0.18397232 (Q32); -0.184*c_alpha */
-    const int32_t t13 = parr_mulhi(t2, INT32_C(-16162263));                     /* Q30, [-0.00394068, 0.00591102], err <= 1.09e-09; c = -0.00752614019 (Q31); -0.007526*s_alpha */
-    const int32_t t14 = t9 + t12;                                               /* Q30, [-0.622997, -0.533892], err <= 3.19e-09; -0.184*c_alpha - 0.439*c_beta */
-    const int32_t t15 = t14 + t13;                                              /* Q30, [-0.626938, -0.527981], err <= 4.28e-09; -0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha */
-    const int32_t t16 = t15 * INT32_C(2);                                       /* Q31, [-0.626938, -0.527981], err <= 4.28e-09; renormalise (exact) */
-    const int32_t t18 = s_beta * INT32_C(4);                                    /* Q32, [-0.383972, 0.383972], err <= 1.6e-09; renormalise (exact) */
-    const int32_t t19 = s_gamma * INT32_C(4);                                   /* Q31, [-0.628319, 0.628319], err <= 3.24e-09; renormalise (exact) */
-    const int32_t t20 = parr_mulhi(t2, INT32_C(-1580310192));                   /* Q32, [-0.0963277, 0.144492], err <= 1.24e-09; c = -0.18397232 (Q33); -0.184*s_alpha */
-    const int32_t t22 = parr_mulhi(c_alpha_h0, INT32_C(129298107));             /* Q32, [0.00520489, 0.00752614], err <= 2.78e-10; c = 0.00752614037 (Q34); 0.007526*c_alpha */
-    const int32_t t23 = t20 + t22;                                              /* Q32, [-0.0911228, 0.152018], err <= 1.52e-09; 0.007526*c_alpha - 0.184*s_alpha */
-    const int32_t t24 = t23 * INT32_C(2);                                       /* Q33, [-0.0911228, 0.152018], err <= 1.52e-09; renormalise (exact) */
-    const int32_t t25 = parr_mulhi(t18, t19);                                   /* Q31, [-0.241257, 0.241257], err <= 2.71e-09; s_beta*s_gamma */
-    const int32_t t27 = parr_asr(parr_mulhi(t8, t16), 1u);                      /* Q29, [-0.626938, -0.423762], err <= 1.09e-08; c_gamma*(-0.184*c_alpha - 0.439*c_beta - 0.007526*s_alpha) */
-    const int32_t t28 = parr_asr(parr_mulhi(t25, t24), 3u);                     /* Q29, [-0.0366753, 0.0366753], err <= 2.64e-09; s_beta*s_gamma*(0.007526*c_alpha - 0.184*s_alpha) */
-    const int32_t t29 = t7 + t27;                                               /* Q29, [-1.39843, 0.0386866], err <= 2.11e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t30 = t29 + t28;                                              /* Q29, [-1.4351, 0.0753619], err <= 2.37e-08; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t e_even = t30 + INT32_C(258563945);                            /* Q29, [-0.95349, 0.556975], err <= 2.4e-08; c = 0.481612878; c_beta*(-0.0382*c_alpha + 0.9337*s_alpha) + c_gamma*(-0.184*c_alpha... */
-    const int32_t t35 = parr_mulhi(c_alpha_h0, INT32_C(1728464273));            /* Q30, [0.278317, 0.402439], err <= 2.25e-09; c = 0.402439449 (Q32); 0.4024*c_alpha */
-    const int32_t t36 = parr_mulhi(c_beta_h0, INT32_C(-861987378));             /* Q30, [-0.200697, -0.185902], err <= 1.36e-09; c = -0.200697076 (Q32); -0.2007*c_beta */
-    const int32_t t37 = parr_mulhi(t2, INT32_C(35354951));                      /* Q30, [-0.0129304, 0.00862023], err <= 1.03e-09; c = 0.016463432 (Q31); 0.01646*s_alpha */
-    const int32_t t38 = t36 + t37;                                              /* Q30, [-0.213627, -0.177282], err <= 2.39e-09; -0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t39 = t38 + t35;                                              /* Q30, [0.0646896, 0.225157], err <= 4.64e-09; 0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha */
-    const int32_t t40 = t39 * INT32_C(8);                                       /* Q33, [0.0646896, 0.225157], err <= 4.64e-09; renormalise (exact) */
-    const int32_t t42 = parr_mulhi(t2, INT32_C(-1728464273));                   /* Q31, [-0.210717, 0.316075], err <= 2.72e-09; c = -0.402439449 (Q32); -0.4024*s_alpha */
-    const int32_t t44 = parr_mulhi(c_alpha_h0, INT32_C(141419804));             /* Q31, [0.0113857, 0.0164634], err <= 5.3e-10; c = 0.016463432 (Q33); 0.01646*c_alpha */
-    const int32_t t45 = t42 + t44;                                              /* Q31, [-0.199331, 0.332539], err <= 3.25e-09; 0.01646*c_alpha - 0.4024*s_alpha */
-    const int32_t t46 = t45 * INT32_C(2);                                       /* Q32, [-0.199331, 0.332539], err <= 3.25e-09; renormalise (exact) */
-    const int32_t t47 = parr_mulhi(t8, t18);                                    /* Q31, [-0.383972, 0.383972], err <= 4.96e-09; c_gamma*s_beta */
-    const int32_t t53 = parr_mulhi(t18, INT32_C(-546823243));                   /* Q29, [-0.39109, 0.39109], err <= 3.78e-09; c = -1.01853766 (Q29); -1.019*s_beta */
-    const int32_t t54 = parr_asr(parr_mulhi(t19, t40), 3u);                     /* Q29, [-0.141471, 0.141471], err <= 5.51e-09; s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s_alpha) */
-    const int32_t t55 = parr_asr(parr_mulhi(t47, t46), 2u);                     /* Q29, [-0.127686, 0.127686], err <= 4.76e-09; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) */
-    const int32_t t56 = t53 + t54;                                              /* Q29, [-0.532561, 0.532561], err <= 9.28e-09; -1.019*s_beta + s_gamma*(0.4024*c_alpha - 0.2007*c_beta + 0.01646*s... */
-    const int32_t o_odd = t56 + t55;                                            /* Q29, [-0.660247, 0.660247], err <= 1.4e-08; c_gamma*s_beta*(0.01646*c_alpha - 0.4024*s_alpha) - 1.019*s_beta + ... */
-    const int32_t t_l1 = e_even + o_odd;                                        /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                                        /* Q29, [-0.9999, 0.9999], err <= 3.81e-08; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t l1_w = t_l1 * INT32_C(4);                                     /* Q31, [-0.9999, 0.9999], err <= 0; t_l1 / 1, full range (exact) */
-    const int32_t l1_p9 = parr_mulhi(l1_w, INT32_C(-813380119));                /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l1 = sqrt(s_c + s_h t_l1); Horner: c10 * v */
-    const int32_t l1_h9 = l1_p9 + INT32_C(895706681);                           /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t l1_p8 = parr_mulhi(l1_w, l1_h9);                              /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l1_h8 = l1_p8 + INT32_C(-443684353);                          /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t l1_p7 = parr_mulhi(l1_w, l1_h8);                              /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l1_h7 = l1_p7 + INT32_C(530746594);                           /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t l1_p6 = parr_mulhi(l1_w, l1_h7);                              /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l1_h6 = l1_p6 + INT32_C(-797847536);                          /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t l1_p5 = parr_mulhi(l1_w, l1_h6);                              /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l1_h5 = l1_p5 + INT32_C(1011160779);                          /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t l1_p4 = parr_asr(parr_mulhi(l1_w, l1_h5), 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l1_h4 = l1_p4 + INT32_C(-678694272);                          /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t l1_p3 = parr_mulhi(l1_w, l1_h4);                              /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l1_h3 = l1_p3 + INT32_C(1034812882);                          /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t l1_p2 = parr_asr(parr_mulhi(l1_w, l1_h3), 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l1_h2 = l1_p2 + INT32_C(-986293235);                          /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t l1_p1 = parr_asr(parr_mulhi(l1_w, l1_h2), 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l1_h1 = l1_p1 + INT32_C(939763650);                           /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t l1_p0 = parr_asr(parr_mulhi(l1_w, l1_h1), 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l1_h0 = l1_p0 + INT32_C(447714939);                           /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
-    const int32_t l2_w = t_l2 * INT32_C(4);                                     /* Q31, [-0.9999, 0.9999], err <= 0; t_l2 / 1, full range (exact) */
-    const int32_t l2_p9 = parr_mulhi(l2_w, INT32_C(-813380119));                /* Q35, [-0.0118351, 0.0118351], err <= 2.91e-11; c = -0.0118362385 (Q36); l2 = sqrt(s_c + s_h t_l2); Horner: c10 * v */
-    const int32_t l2_h9 = l2_p9 + INT32_C(895706681);                           /* Q35, [0.0142334, 0.0379036], err <= 2.91e-11; c = 0.0260684954; h9 = c9 + v * h10 */
-    const int32_t l2_p8 = parr_mulhi(l2_w, l2_h9);                              /* Q34, [-0.0378998, 0.0378998], err <= 8.73e-11; v * h9 */
-    const int32_t l2_h8 = l2_p8 + INT32_C(-443684353);                          /* Q34, [-0.0637256, 0.0120739], err <= 8.73e-11; c = -0.0258258284; h8 = c8 + v * h9 */
-    const int32_t l2_p7 = parr_mulhi(l2_w, l2_h8);                              /* Q33, [-0.0637192, 0.0637192], err <= 2.04e-10; v * h8 */
-    const int32_t l2_h7 = l2_p7 + INT32_C(530746594);                           /* Q33, [-0.00193219, 0.125506], err <= 2.04e-10; c = 0.0617870355; h7 = c7 + v * h8 */
-    const int32_t l2_p6 = parr_mulhi(l2_w, l2_h7);                              /* Q32, [-0.125494, 0.125494], err <= 4.37e-10; v * h7 */
-    const int32_t l2_h6 = l2_p6 + INT32_C(-797847536);                          /* Q32, [-0.311257, -0.0602696], err <= 4.37e-10; c = -0.185763355; h6 = c6 + v * h7 */
-    const int32_t l2_p5 = parr_mulhi(l2_w, l2_h6);                              /* Q31, [-0.311226, 0.311226], err <= 9.02e-10; v * h6 */
-    const int32_t l2_h5 = l2_p5 + INT32_C(1011160779);                          /* Q31, [0.159632, 0.782084], err <= 9.02e-10; c = 0.47085843; h5 = c5 + v * h6 */
-    const int32_t l2_p4 = parr_asr(parr_mulhi(l2_w, l2_h5), 1u);                /* Q29, [-0.782006, 0.782006], err <= 2.76e-09; v * h5 */
-    const int32_t l2_h4 = l2_p4 + INT32_C(-678694272);                          /* Q29, [-2.04617, -0.48216], err <= 2.76e-09; c = -1.26416659; h4 = c4 + v * h5 */
-    const int32_t l2_p3 = parr_mulhi(l2_w, l2_h4);                              /* Q28, [-2.04597, 2.04597], err <= 6.49e-09; v * h4 */
-    const int32_t l2_h3 = l2_p3 + INT32_C(1034812882);                          /* Q28, [1.80901, 5.90095], err <= 6.49e-09; c = 3.85497839; h3 = c3 + v * h4 */
-    const int32_t l2_p2 = parr_asr(parr_mulhi(l2_w, l2_h3), 1u);                /* Q26, [-5.90036, 5.90036], err <= 2.14e-08; v * h3 */
-    const int32_t l2_h2 = l2_p2 + INT32_C(-986293235);                          /* Q26, [-20.5973, -8.79656], err <= 2.14e-08; c = -14.6969145; h2 = c2 + v * h3 */
-    const int32_t l2_p1 = parr_asr(parr_mulhi(l2_w, l2_h2), 2u);                /* Q23, [-20.5952, 20.5952], err <= 1.41e-07; v * h2 */
-    const int32_t l2_h1 = l2_p1 + INT32_C(939763650);                           /* Q23, [91.4333, 132.624], err <= 1.41e-07; c = 112.028557; h1 = c1 + v * h2 */
-    const int32_t l2_p0 = parr_asr(parr_mulhi(l2_w, l2_h1), 2u);                /* Q20, [-132.611, 132.611], err <= 1.09e-06; v * h1 */
-    const int32_t l2_h0 = l2_p0 + INT32_C(447714939);                           /* Q20, [294.364, 559.585], err <= 1.79e-05; c = 426.974238; h0 = c0 + v * h1 */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert -1509949440 <= alpha_x <= 1006632960;
-    //@ assert -1 <= alpha_u <= 530841600;
-    //@ assert -28753974 <= alpha_sp_p2 <= 0;
-    //@ assert 1962596373 <= alpha_sp_h2 <= 1991350347;
-    //@ assert -1 <= alpha_sp_p1 <= 61530829;
-    //@ assert -1995309245 <= alpha_sp_h1 <= -1933778415;
-    //@ assert -123306312 <= alpha_sp_p0 <= 0;
-    //@ assert 1076074814 <= alpha_sp_h0 <= 1199381126;
-    //@ assert -421657428 <= s_alpha <= 281104951;
-    //@ assert -1 <= c_alpha_p3 <= 16059215;
-    //@ assert -1482894893 <= c_alpha_h3 <= -1466835677;
-    //@ assert -22910021 <= c_alpha_p2 <= 0;
-    //@ assert 1091480620 <= c_alpha_h2 <= 1114390641;
-    //@ assert -1 <= c_alpha_p1 <= 68867219;
-    //@ assert -1339721571 <= c_alpha_h1 <= -1270854351;
-    //@ assert -165584484 <= c_alpha_p0 <= 0;
-    //@ assert -331168969 <= c_alpha_q0 <= 0;
-    //@ assert 742572855 <= c_alpha_h0 <= 1073741824;
+    //@ assert -1588554455 <= alpha_xp <= 928027945;
+    //@ assert -1 <= alpha_u <= 587549353;
+    //@ assert -3961522 <= alpha_sp_p2 <= 0;
+    //@ assert 244932154 <= alpha_sp_h2 <= 248893676;
+    //@ assert -1 <= alpha_sp_p1 <= 34048528;
+    //@ assert -997653159 <= alpha_sp_h1 <= -963604630;
+    //@ assert -136478448 <= alpha_sp_p0 <= 0;
+    //@ assert 1062902657 <= alpha_sp_h0 <= 1199381105;
+    //@ assert -443608081 <= s_alpha <= 259154285;
+    //@ assert -12374923 <= c_alpha_p2 <= 0;
+    //@ assert 544630650 <= c_alpha_h2 <= 557005573;
+    //@ assert -1 <= c_alpha_p1 <= 76198080;
+    //@ assert -1339716383 <= c_alpha_h1 <= -1263518302;
+    //@ assert -183272524 <= c_alpha_p0 <= 0;
+    //@ assert 353598366 <= c_alpha_h0 <= 536870890;
     //@ assert -1476395008 <= beta_x <= 1476395008;
     //@ assert -1 <= beta_u <= 507510784;
-    //@ assert -6962852 <= beta_sp_p2 <= 0;
-    //@ assert 1984679755 <= beta_sp_h2 <= 1991642607;
-    //@ assert -1 <= beta_sp_p1 <= 14708786;
-    //@ assert -1995311133 <= beta_sp_h1 <= -1980602346;
-    //@ assert -29471759 <= beta_sp_p0 <= 0;
-    //@ assert 1169909370 <= beta_sp_h0 <= 1199381129;
-    //@ assert -412287264 <= s_beta <= 412287263;
-    //@ assert -5447901 <= c_beta_p2 <= 0;
-    //@ assert 1108926107 <= c_beta_h2 <= 1114374008;
-    //@ assert -1 <= c_beta_p1 <= 16459869;
-    //@ assert -1339721528 <= c_beta_h1 <= -1323261658;
+    //@ assert -1 <= beta_sp_p1 <= 1827353;
+    //@ assert -249408273 <= beta_sp_h1 <= -247580919;
+    //@ assert -29471095 <= beta_sp_p0 <= 0;
+    //@ assert 1169909951 <= beta_sp_h0 <= 1199381046;
+    //@ assert -412287235 <= s_beta <= 412287234;
+    //@ assert -340495 <= c_beta_p2 <= 0;
+    //@ assert 69307881 <= c_beta_h2 <= 69648376;
+    //@ assert -1 <= c_beta_p1 <= 8229935;
+    //@ assert -669860765 <= c_beta_h1 <= -661630829;
     //@ assert -79153470 <= c_beta_p0 <= 0;
     //@ assert 994588354 <= c_beta_h0 <= 1073741824;
     //@ assert -1207959552 <= gamma_x <= 1207959552;
     //@ assert -1 <= gamma_u <= 339738624;
-    //@ assert -18516571 <= gamma_sp_p2 <= 0;
-    //@ assert 1973016404 <= gamma_sp_h2 <= 1991532975;
-    //@ assert -1 <= gamma_sp_p1 <= 39383342;
-    //@ assert -1995310655 <= gamma_sp_h1 <= -1955927312;
-    //@ assert -78916096 <= gamma_sp_p0 <= 0;
-    //@ assert 1120465033 <= gamma_sp_h0 <= 1199381129;
-    //@ assert -337325943 <= s_gamma <= 337325942;
-    //@ assert -14459288 <= c_gamma_p2 <= 0;
-    //@ assert 1099804478 <= c_gamma_h2 <= 1114263766;
-    //@ assert -1 <= c_gamma_p1 <= 44070002;
-    //@ assert -1339720568 <= c_gamma_h1 <= -1295650565;
+    //@ assert -1 <= gamma_sp_p1 <= 19371417;
+    //@ assert -997495322 <= gamma_sp_h1 <= -978123904;
+    //@ assert -78903439 <= gamma_sp_p0 <= 0;
+    //@ assert 1120476110 <= gamma_sp_h0 <= 1199379549;
+    //@ assert -337325499 <= s_gamma <= 337325498;
+    //@ assert -7229673 <= c_gamma_p2 <= 0;
+    //@ assert 549902252 <= c_gamma_h2 <= 557131925;
+    //@ assert -1 <= c_gamma_p1 <= 44070005;
+    //@ assert -1339720569 <= c_gamma_h1 <= -1295650563;
     //@ assert -105973991 <= c_gamma_p0 <= 0;
-    //@ assert -211947982 <= c_gamma_q0 <= 0;
-    //@ assert 861793837 <= c_gamma_h0 <= 1073741819;
-    //@ assert -1686629712 <= t2 <= 1124419805;
-    //@ assert -787368946 <= t3 <= 524912629;
-    //@ assert -41011744 <= t4 <= -28362691;
-    //@ assert -828380690 <= t5 <= 496549938;
-    //@ assert -1656761381 <= t6 <= 993099876;
-    //@ assert -414190346 <= t7 <= 248274969;
-    //@ assert 1723587673 <= t8 <= 2147483639;
-    //@ assert -471399348 <= t9 <= -436649007;
-    //@ assert -197538775 <= t12 <= -136612851;
-    //@ assert -4231271 <= t13 <= 6346905;
-    //@ assert -668938123 <= t14 <= -573261857;
-    //@ assert -673169394 <= t15 <= -566914952;
-    //@ assert -1346338789 <= t16 <= -1133829903;
-    //@ assert -1649149056 <= t18 <= 1649149052;
-    //@ assert -1349303774 <= t19 <= 1349303770;
-    //@ assert -413724240 <= t20 <= 620586361;
-    //@ assert 22354830 <= t22 <= 32324526;
-    //@ assert -391369411 <= t23 <= 652910887;
-    //@ assert -782738823 <= t24 <= 1305821775;
-    //@ assert -518095457 <= t25 <= 518095457;
-    //@ assert -336584696 <= t27 <= -227505253;
-    //@ assert -19689916 <= t28 <= 19689915;
-    //@ assert -750775043 <= t29 <= 20769716;
-    //@ assert -770464959 <= t30 <= 40459631;
-    //@ assert -511901014 <= e_even <= 299023576;
-    //@ assert 298840610 <= t35 <= 432116068;
-    //@ assert -215496845 <= t36 <= -199610975;
-    //@ assert -13883857 <= t37 <= 9255904;
-    //@ assert -229380703 <= t38 <= -190355070;
-    //@ assert 69459907 <= t39 <= 241760998;
-    //@ assert 555679251 <= t40 <= 1934087988;
-    //@ assert -452510888 <= t42 <= 678766332;
-    //@ assert 24450595 <= t44 <= 35354951;
-    //@ assert -428060293 <= t45 <= 714121283;
-    //@ assert -856120587 <= t46 <= 1428242567;
-    //@ assert -824574525 <= t47 <= 824574522;
-    //@ assert -209965053 <= t53 <= 209965052;
-    //@ assert -75951458 <= t54 <= 75951457;
-    //@ assert -68550723 <= t55 <= 68550721;
-    //@ assert -285916512 <= t56 <= 285916510;
-    //@ assert -354467235 <= o_odd <= 354467232;
-    //@ assert -536817250 <= t_l1 <= 536817250;
-    //@ assert -536817250 <= t_l2 <= 536817250;
-    //@ assert -2147269002 <= l1_w <= 2147269002;
-    //@ assert -406649411 <= l1_p9 <= 406649410;
-    //@ assert 489057270 <= l1_h9 <= 1302356091;
-    //@ assert -651112960 <= l1_p8 <= 651112959;
-    //@ assert -1094797313 <= l1_h8 <= 207428606;
-    //@ assert -547343943 <= l1_p7 <= 547343942;
-    //@ assert -16597349 <= l1_h7 <= 1078090536;
-    //@ assert -538991390 <= l1_p6 <= 538991389;
-    //@ assert -1336838926 <= l1_h6 <= -258856147;
-    //@ assert -668352654 <= l1_p5 <= 668352653;
-    //@ assert 342808125 <= l1_h5 <= 1679513432;
-    //@ assert -419836391 <= l1_p4 <= 419836390;
-    //@ assert -1098530663 <= l1_h4 <= -258857882;
-    //@ assert -549210432 <= l1_p3 <= 549210431;
-    //@ assert 485602450 <= l1_h3 <= 1584023313;
-    //@ assert -395966247 <= l1_p2 <= 395966246;
-    //@ assert -1382259482 <= l1_h2 <= -590326989;
-    //@ assert -172765166 <= l1_p1 <= 172765165;
-    //@ assert 766998484 <= l1_h1 <= 1112528815;
-    //@ assert -139052203 <= l1_p0 <= 139052202;
-    //@ assert 308662736 <= l1_h0 <= 586767141;
-    //@ assert -2147269002 <= l2_w <= 2147269002;
-    //@ assert -406649411 <= l2_p9 <= 406649410;
-    //@ assert 489057270 <= l2_h9 <= 1302356091;
-    //@ assert -651112960 <= l2_p8 <= 651112959;
-    //@ assert -1094797313 <= l2_h8 <= 207428606;
-    //@ assert -547343943 <= l2_p7 <= 547343942;
-    //@ assert -16597349 <= l2_h7 <= 1078090536;
-    //@ assert -538991390 <= l2_p6 <= 538991389;
-    //@ assert -1336838926 <= l2_h6 <= -258856147;
-    //@ assert -668352654 <= l2_p5 <= 668352653;
-    //@ assert 342808125 <= l2_h5 <= 1679513432;
-    //@ assert -419836391 <= l2_p4 <= 419836390;
-    //@ assert -1098530663 <= l2_h4 <= -258857882;
-    //@ assert -549210432 <= l2_p3 <= 549210431;
-    //@ assert 485602450 <= l2_h3 <= 1584023313;
-    //@ assert -395966247 <= l2_p2 <= 395966246;
-    //@ assert -1382259482 <= l2_h2 <= -590326989;
-    //@ assert -172765166 <= l2_p1 <= 172765165;
-    //@ assert 766998484 <= l2_h1 <= 1112528815;
-    //@ assert -139052203 <= l2_p0 <= 139052202;
-    //@ assert 308662736 <= l2_h0 <= 586767141;
->>>>>>> main
+    //@ assert 430896921 <= c_gamma_h0 <= 536870912;
+    //@ assert -197703993 <= t1 <= -130213447;
+    //@ assert -471399348 <= t2 <= -436649007;
+    //@ assert -669103341 <= t3 <= -566862453;
+    //@ assert -32380922 <= t6 <= 32380921;
+    //@ assert -11924352 <= t7 <= 11924352;
+    //@ assert 232345899 <= t8 <= 250836951;
+    //@ assert 220421546 <= t9 <= 262761303;
+    //@ assert -1774432325 <= t10 <= 1036617143;
+    //@ assert 142420956 <= t14 <= 216238742;
+    //@ assert -107748423 <= t16 <= -99805488;
+    //@ assert 34672533 <= t17 <= 116433254;
+    //@ assert -9144635 <= t18 <= 9144634;
+    //@ assert -221804041 <= t19 <= 129577143;
+    //@ assert -52190572 <= t20 <= 89337358;
+    //@ assert -325602193 <= t21 <= -184074263;
+    //@ assert -31255565 <= t22 <= 31255564;
+    //@ assert -40400201 <= o_odd <= 40400199;
+    //@ assert -41818959 <= t24 <= -28435524;
+    //@ assert -54278895 <= t25 <= 31709539;
+    //@ assert -96097855 <= t26 <= 3274016;
+    //@ assert -63777362 <= e_even <= 35594509;
+    //@ assert -67102164 <= t_l1 <= 67102164;
+    //@ assert -67102164 <= t_l2 <= 67102164;
+    //@ assert 0 <= l1_i <= 32;
+    //@ assert -2147483648 <= l1_v <= 2147482624;
+    //@ assert 344 <= l1_c3 <= 6343;
+    //@ assert -3172 <= l1_p2 <= 3171;
+    //@ assert -183811 <= l1_c2 <= -31974;
+    //@ assert -186983 <= l1_h2 <= -28803;
+    //@ assert -93492 <= l1_p1 <= 93491;
+    //@ assert 5945774 <= l1_c1 <= 10650005;
+    //@ assert 5852282 <= l1_h1 <= 10743496;
+    //@ assert -5371749 <= l1_p0 <= 5371745;
+    //@ assert 308645697 <= l1_c0 <= 552842806;
+    //@ assert 303273948 <= l1_h0 <= 558214551;
+    //@ assert 0 <= l2_i <= 32;
+    //@ assert -2147483648 <= l2_v <= 2147482624;
+    //@ assert 344 <= l2_c3 <= 6343;
+    //@ assert -3172 <= l2_p2 <= 3171;
+    //@ assert -183811 <= l2_c2 <= -31974;
+    //@ assert -186983 <= l2_h2 <= -28803;
+    //@ assert -93492 <= l2_p1 <= 93491;
+    //@ assert 5945774 <= l2_c1 <= 10650005;
+    //@ assert 5852282 <= l2_h1 <= 10743496;
+    //@ assert -5371749 <= l2_p0 <= 5371745;
+    //@ assert 308645697 <= l2_c0 <= 552842806;
+    //@ assert 303273948 <= l2_h0 <= 558214551;
     len[0] = l1_h0;
     len[1] = l2_h0;
     return PARR_OK;

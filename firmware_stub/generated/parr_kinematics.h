@@ -18,11 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-<<<<<<< HEAD
-#define PARR_GENERATION_ID 0xbaafb5b7u
-=======
-#define PARR_GENERATION_ID 0x583ead7du
->>>>>>> main
+#define PARR_GENERATION_ID 0x5ccb42c9u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -76,7 +72,7 @@ typedef enum {
  * stroke * PARR_PULSES_PER_STEP / PARR_STEP_LENGTH (mind the int32 range of the product). */
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
  * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves len untouched; inside it,
- * l1 in [294.364, 559.585] mm, l2 in [294.364, 559.585] mm. */
+ * l1 in [289.225, 532.355] mm, l2 in [289.225, 532.355] mm. */
 /*@ requires \valid(len + (0 .. 1));
   @ assigns len[0 .. 1];
   @ behavior out_of_range:
@@ -88,8 +84,8 @@ typedef enum {
   @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
   @   assigns len[0 .. 1];
   @   ensures \result == PARR_OK;
-  @   ensures 308662736 <= len[0] <= 586767141;
-  @   ensures 308662736 <= len[1] <= 586767141;
+  @   ensures 303273948 <= len[0] <= 558214551;
+  @   ensures 303273948 <= len[1] <= 558214551;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/
@@ -147,7 +143,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_TRACK_MODEL_ACTUATOR 0
 #define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
 #define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
-#define PARR_ERROR_BOUND_IK_TRACK_NM 18 /* proven, along any sequence of calls */
+#define PARR_ERROR_BOUND_IK_TRACK_NM 31 /* proven, along any sequence of calls */
 
 typedef struct {
     int32_t unused; /* the paper model keeps no state */
