@@ -52,6 +52,17 @@ def evaluate(ops: Sequence[Op], boxes: dict[str, tuple[np.ndarray, np.ndarray]]
             else:
                 plo, phi = _mul(alo, ahi, *env[op.b])
             lo, hi = plo >> op.shift, phi >> op.shift
+        elif op.kind == Kind.SEG_INDEX:   # monotone: the generator proves a >= base (a non-negative offset)
+            lo, hi = (env[op.a][0] - op.const) >> op.shift, (env[op.a][1] - op.const) >> op.shift
+        elif op.kind == Kind.SEG_LOCAL:   # the low bits of a, at the top: any value of the Q31 segment range
+            n = env[op.a][0].shape
+            lo = np.full(n, -(2**31), dtype=np.int64)
+            hi = np.full(n, 2**31 - 2 ** (32 - op.shift), dtype=np.int64)
+        elif op.kind == Kind.LOAD:        # the column's extremes over the rows the index may select
+            col = np.asarray(op.rows, dtype=np.int64)[:, op.const]
+            ilo, ihi = (np.clip(x, 0, len(col) - 1) for x in env[op.a])
+            lo = np.array([col[a:b + 1].min() if a <= b else col.min() for a, b in zip(ilo, ihi)], dtype=np.int64)
+            hi = np.array([col[a:b + 1].max() if a <= b else col.max() for a, b in zip(ilo, ihi)], dtype=np.int64)
         else:
             raise ValueError(f"unknown op kind {op.kind}")
         env[op.name] = (lo, hi)

@@ -23,7 +23,7 @@ _SQRT = re.compile(r"^l[12]_")
 
 def part_of_line(text: str) -> str:
     """The part a line of the generated C belongs to."""
-    if "PARR_OUT_OF_RANGE" in text or re.search(r"\bif \(\w+ < PARR_\w+_MIN", text):
+    if "PARR_OUT_OF_RANGE" in text or re.search(r"\bif \(+\w+ < PARR_\w+_MIN", text):
         return "range checks"
     m = _OP.match(text)
     if not m:
