@@ -16,6 +16,7 @@ from parr_codegen.codegen.lowering import lower
 from parr_codegen.codegen.render import render
 from parr_codegen.errors import ParrError
 from parr_codegen.fixedpoint.design import Inputs, Lowered
+from parr_codegen.fixedpoint.passes import Passes
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot
 from parr_codegen.inputs.tomlio import sha256_hex
@@ -66,9 +67,9 @@ def _is_bundled(sha256: str, name: str, bundled: Path) -> bool:
     return name == bundled.name and sha256 == sha256_hex(bundled.read_bytes())
 
 
-def design(robot: Robot, cal: Calibration) -> Lowered:
+def design(robot: Robot, cal: Calibration, passes: Passes = Passes()) -> Lowered:
     """The lowered fixed-point design (also what the bit-exact model and the summary use)."""
-    return lower(robot, cal, derive(robot))
+    return lower(robot, cal, derive(robot), passes)
 
 
 def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed",

@@ -9,9 +9,10 @@ cannot disagree.
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import mpmath
 import numpy as np
@@ -33,19 +34,36 @@ from parr_codegen.fixedpoint.design import (
     Lowered,
     Piece,
 )
+from parr_codegen.fixedpoint.budget import allocate, sensitivities
+from parr_codegen.fixedpoint.factor import cheapest_nesting
+from parr_codegen.fixedpoint.fusion import find_phase, rotate
 from parr_codegen.fixedpoint.ir import Builder
-from parr_codegen.fixedpoint.kernels import normalize, poly_kernel, renormalize, sin_cos_deg
-from parr_codegen.fixedpoint.ops import fits_int32
+from parr_codegen.fixedpoint.kernels import (
+    normalize,
+    poly_kernel,
+    raw_range,
+    renormalize,
+    sin_cos_deg,
+    table_kernel,
+)
+from parr_codegen.fixedpoint.ops import Kind, fits_int32
+from parr_codegen.fixedpoint.passes import Passes
+from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial, check_calibration
 from parr_codegen.inputs.robot import AXES, Robot
 from parr_codegen.inputs.tomlio import Origin
-from parr_codegen.kinematics.symbolic import TRIG, Derivation, nested, theta
+from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, Derivation, nested, theta
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
 LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
-TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless)
-SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik (degree 10: the budget that keeps parr_ik near 200 instructions)
+TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless), every kernel, without the budget pass
+TRIG_BUDGET = 90e-6           # mm: the sin/cos approximations' share of parr_ik's bound (budget pass)
+SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik as one polynomial (degree 10), without the segments pass
+SQRT_TABLE_TARGET = 4e-6      # mm: each segment of the sqrt table (segments pass)
+SQRT_TABLE_DEGREE = 3         # cubic segments: 32 of them cover the PARR's l^2 interval at SQRT_TABLE_TARGET
+SQRT_TABLE = "parr_sqrt_table"
+SHIFT_BUDGET = 10e-6          # mm: what dropping symbols' renormalising shifts may add to parr_ik's bound, in all
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
 GRID_STEP_DEG = 0.5           # workspace grid of the l^2 range analysis
 T_MARGIN = 1e-4               # |t| <= 1 - T_MARGIN, so t fits Q31 with no wasted bit
@@ -105,8 +123,16 @@ def _interval_of(b: Builder, names: list[str]) -> tuple[float, float]:
     return sum(b[n].lo for n in names), sum(b[n].hi for n in names)
 
 
-def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None) -> str:
-    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only)."""
+def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int | None = None,
+               renorm: bool = True, plain: frozenset[sp.Symbol] = frozenset()) -> str:
+    """Lower a polynomial expression in the trig symbols; frac forces the result's format (coarser only).
+
+    renorm: shift each factor of a product to the full int32 range first (finest rounding, one shift each);
+    without it (the shifts pass) only the sin/cos symbols are renormalised (once each, shared by every
+    product), and a product or sum enters the next SMULL in the format it has: no instruction is spent on
+    renormalising intermediates. plain: symbols never renormalised (the shifts pass drops a symbol's
+    shift where it costs almost nothing in the bound).
+    """
     if expr.is_Symbol:
         name = env[expr]
         if frac is None or b[name].frac == frac:
@@ -115,7 +141,11 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
     if expr.is_Mul:
         coeff, factors = expr.as_coeff_mul()
         # operands at full int32 range: the product's floor then costs the fewest bits (an exact shift)
-        names = [renormalize(b, lower_expr(b, f, env)) for f in factors]
+        names = [lower_expr(b, f, env, renorm=renorm, plain=plain) for f in factors]
+        # without renorm, a sin/cos symbol is still renormalised (once, shared) when it meets another factor
+        # in a product; times a constant it enters as it is (the constant takes the format that keeps shift 32)
+        names = [renormalize(b, n) if renorm or (f.is_Symbol and len(factors) > 1 and f not in plain) else n
+                 for n, f in zip(names, factors)]
         p = names[0]
         for k, n in enumerate(names[1:]):
             last = k == len(names) - 2 and coeff == 1
@@ -123,18 +153,18 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
         if coeff != 1:
             return b.mulc(p, float(coeff), frac=frac, comment=_short(expr))
         if len(names) == 1 and frac is not None:
-            return lower_expr(b, factors[0], env, frac)
+            return lower_expr(b, factors[0], env, frac, renorm, plain)
         return p
     if expr.is_Add:
         const, terms = expr.as_coeff_add()
-        names = [lower_expr(b, t, env) for t in terms]
+        names = [lower_expr(b, t, env, renorm=renorm, plain=plain) for t in terms]
         lo, hi = _interval_of(b, names)
         f = min(min(b[n].frac for n in names), frac_for_range(max(abs(lo), abs(hi)) + abs(float(const)) + 1e-9))
         if frac is not None:
             if frac > f:
                 raise GenerationError(f"cannot hold {_short(expr)} in Q{frac}")
             f = frac
-        names = [n if b[n].frac == f else lower_expr(b, t, env, f) for n, t in zip(names, terms)]
+        names = [n if b[n].frac == f else lower_expr(b, t, env, f, renorm, plain) for n, t in zip(names, terms)]
         s = names[0]
         for k, n in enumerate(names[1:]):
             s = b.add(s, n, comment=_short(sp.Add(*terms[: k + 2])))
@@ -142,7 +172,7 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
             s = b.addc(s, float(const), comment=_short(expr))
         return s
     if expr.is_Pow and expr.exp.is_Integer and expr.exp > 1:
-        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac)
+        return lower_expr(b, sp.Mul(expr.base, expr.base ** (expr.exp - 1), evaluate=False), env, frac, renorm, plain)
     raise GenerationError(f"cannot lower {expr!r}")
 
 
@@ -164,10 +194,11 @@ class LoweringContext:
     limits_q: dict[str, tuple[int, int]]
     l_sq_ranges: tuple[tuple[float, float], ...]   # proven range of l_i^2 over the MAW, mm^2, per leg
     l_range: tuple[float, float]                   # proven range of l over the MAW, mm
+    passes: Passes = field(default_factory=Passes)  # the optional lowering passes that are on
 
     @classmethod
     def build(cls, robot: Robot, cal: Calibration, deriv: Derivation,
-              limits_q: dict[str, tuple[int, int]]) -> LoweringContext:
+              limits_q: dict[str, tuple[int, int]], passes: Passes = Passes()) -> LoweringContext:
         ranges = l_sq_range(robot, deriv)
         s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
         if s_lo <= 0:
@@ -178,34 +209,93 @@ class LoweringContext:
             raise robot.origin.error("geometry", f"a leg length may reach {math.sqrt(s_hi):.1f} mm inside the MAW; the "
                                                  f"length format Q{31 - LENGTH_FRAC_BITS}.{LENGTH_FRAC_BITS} holds "
                                                  f"lengths below {l_max:g} mm")
-        return cls(robot, cal, deriv, limits_q, ranges, (math.sqrt(s_lo), math.sqrt(s_hi)))
+        return cls(robot, cal, deriv, limits_q, ranges, (math.sqrt(s_lo), math.sqrt(s_hi)), passes)
 
 
 # ---------------------------------------------------------------- parr_ik (eqs. 4/5)
 
+def trig_targets(robot: Robot, deriv: Derivation, passes: Passes,
+                 phases: dict[str, float] | None = None) -> dict[sp.Symbol, float]:
+    """Each sin/cos kernel's approximation target: its share of TRIG_BUDGET by sensitivity, or TRIG_TARGET.
+
+    phases: axes whose kernels compute sin/cos of (angle - phase); their sensitivities are those of the
+    rotated l^2 over the shifted limits.
+    """
+    terms = [s for ax in AXES for s in TRIG[ax]]
+    if not passes.budget:
+        return {t: TRIG_TARGET for t in terms}
+    l_sq, limits = list(deriv.l_sq), dict(robot.limits_deg)
+    for ax, psi in (phases or {}).items():
+        l_sq, _ = rotate(l_sq, *TRIG[ax], psi)
+        limits[ax] = (limits[ax][0] - psi, limits[ax][1] - psi)
+    return allocate(sensitivities(l_sq, terms, TRIG, limits), TRIG_BUDGET)
+
+
+
+def fusion_phases(deriv: Derivation, passes: Passes) -> dict[str, float]:
+    """The axes where every (cos, sin) pair of E and O shares one phase (amplitude-phase fusion)."""
+    if not passes.fusion:
+        return {}
+    found = {ax: find_phase([deriv.even, deriv.odd], *TRIG[ax]) for ax in AXES}
+    return {ax: ph.psi_deg for ax, ph in found.items() if ph is not None and ph.psi_deg != 0}
+
+
+
 def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
-    """Eqs. 4-5 for any pose of the MAW: sin/cos kernels, l^2 = E +- O, a sqrt kernel per leg."""
-    deriv, limits_q = ctx.deriv, ctx.limits_q
+    """Eqs. 4-5 for any pose of the MAW: sin/cos kernels, l^2 = E +- O, a sqrt kernel (or table) per leg."""
+    robot, deriv, limits_q, passes = ctx.robot, ctx.deriv, ctx.limits_q, ctx.passes
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
     kernels: list[KernelInfo] = []
+    phases = fusion_phases(deriv, passes)
+    targets = trig_targets(robot, deriv, passes, phases)
+    even, odd, dropped = deriv.even, deriv.odd, 0.0
     for ax in api_fn.angles:
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
                        comment=f"{ax}, degrees (Q{ANGLE_FRAC_BITS})")
-        s, c, infos = sin_cos_deg(b, name, ax, TRIG_TARGET)
+        s, c, infos = sin_cos_deg(b, name, ax, targets[TRIG[ax][0]], targets[TRIG[ax][1]], passes.shifts,
+                                  phases.get(ax, 0.0), passes.minimax)
         env[TRIG[ax][0]], env[TRIG[ax][1]] = s, c
         kernels += infos
+        if infos[0].phase:   # the symbols of this axis now stand for sin/cos(angle - phase), exactly
+            (even, odd), d = rotate([even, odd], *TRIG[ax], infos[0].phase)
+            dropped += d
     ranges = ctx.l_sq_ranges
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
+    l_max = 2.0 ** (31 - LENGTH_FRAC_BITS)
+    if math.sqrt(s_hi) >= l_max:
+        raise robot.origin.error("geometry", f"a leg length may reach {math.sqrt(s_hi):.1f} mm inside the MAW; the "
+                                             f"length format Q{31 - LENGTH_FRAC_BITS}.{LENGTH_FRAC_BITS} holds lengths "
+                                             f"below {l_max:g} mm")
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
-    e_n = nested((deriv.even - sp.Rational(s_c)) / sp.Rational(s_h))
-    o_n = nested(deriv.odd / sp.Rational(s_h))
-    e_name, o_name = lower_expr(b, e_n, env), lower_expr(b, o_n, env)
-    f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
-    e_name = b.rename(lower_expr(b, e_n, env, f), "e_even")
-    o_name = b.rename(lower_expr(b, o_n, env, f), "o_odd")
+    if passes.factor:   # the cheapest nesting of E and O (an exhaustive search), else multivariate Horner
+        e_n = cheapest_nesting((even - sp.Rational(s_c)) / sp.Rational(s_h), HORNER_ORDER)
+        o_n = cheapest_nesting(odd / sp.Rational(s_h), HORNER_ORDER)
+    else:
+        e_n = nested((even - sp.Rational(s_c)) / sp.Rational(s_h))
+        o_n = nested(odd / sp.Rational(s_h))
+    renorm = not passes.shifts
+    plain: frozenset[sp.Symbol] = frozenset()
+    b_try, e_name, o_name = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain)
+    if passes.shifts:   # drop sin/cos symbols' renormalising shifts, cheapest first, within SHIFT_BUDGET
+        lipschitz = s_h / (2 * math.sqrt(s_lo))
+        start_err = max(b_try[e_name].err, b_try[o_name].err)
+        while True:
+            best = None
+            for sym in [x for ax in AXES for x in TRIG[ax] if x not in plain]:
+                cand = _lower_even_odd(copy.deepcopy(b), e_n, o_n, env, renorm, plain | {sym})
+                cost = (max(cand[0][cand[1]].err, cand[0][cand[2]].err) - start_err) * lipschitz
+                if _shifts(cand[0]) < _shifts(b_try) and cost <= SHIFT_BUDGET and (best is None or cost < best[0]):
+                    best = (cost, sym, cand)
+            if best is None:
+                break
+            plain, (b_try, e_name, o_name) = plain | {best[1]}, best[2]
+    b = b_try
+    if dropped:   # the rounding residuals of the fused phases, each monomial at most 1 (fusion.rotate)
+        b.widen_error(e_name, dropped / s_h)
+        b.widen_error(o_name, dropped / s_h)
     t_ranges = [((lo - s_c) / s_h, (hi - s_c) / s_h) for lo, hi in ranges]
     norm = f"s_c = {s_c:.1f} mm^2, s_h = {s_h:.1f} mm^2"
     t1 = b.add(e_name, o_name, name="t_l1", true_range=t_ranges[0],
@@ -213,10 +303,19 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     t2 = b.add(e_name, o_name, name="t_l2", negate_b=True, true_range=t_ranges[1],
                comment=f"t_l2 = (l2^2 - s_c)/s_h = E - O, {norm}")
     outs = []
+    tables: tuple[SegmentTable, ...] = ()
+    table = sqrt_table(b, (t1, t2), s_c, s_h) if passes.segments else None
+    if table is not None:
+        tables = (table,)
     for i, t in enumerate((t1, t2)):
         t_lo, t_hi = t_ranges[i]
         label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
         s_min = s_c + s_h * (t_lo - b[t].err)
+        if table is not None:
+            out, info = table_kernel(b, t, table, f"l{i + 1}", s_h / (2 * math.sqrt(s_min)))
+            outs.append(out)
+            kernels.append(info)
+            continue
         out, info = poly_kernel(b, t, lambda x: np.sqrt(s_c + s_h * x),
                                 lambda x: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * x), t_lo, t_hi,
                                 s_h * s_h / (4 * s_min**1.5),
@@ -227,8 +326,51 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     ops = tuple(b.live_ops(outs))
     bound = max(b[o].err for o in outs)
     lo_q, hi_q = limits_q[api_fn.angles[0]]
-    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels))
+    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels),
+                  tables)
     return FunctionIR(api_fn, (piece,), bound)
+
+
+
+def _lower_even_odd(b: Builder, e_n: sp.Expr, o_n: sp.Expr, env: dict[sp.Symbol, str], renorm: bool,
+                    plain: frozenset[sp.Symbol]) -> tuple[Builder, str, str]:
+    """E and O lowered into b in one common format (the finest both fit)."""
+    e_name = lower_expr(b, e_n, env, renorm=renorm, plain=plain)
+    o_name = lower_expr(b, o_n, env, renorm=renorm, plain=plain)
+    f = min(b[e_name].frac, b[o_name].frac, frac_for_range(1.0 + 1e-6))
+    e_name = b.rename(lower_expr(b, e_n, env, f, renorm, plain), "e_even")
+    o_name = b.rename(lower_expr(b, o_n, env, f, renorm, plain), "o_odd")
+    return b, e_name, o_name
+
+
+
+def _shifts(b: Builder) -> int:
+    """Renormalising shifts among the ops E and O depend on."""
+    return sum(1 for op in b.live_ops(["e_even", "o_odd"]) if op.kind is Kind.SCALE and "renormalise" in op.comment)
+
+
+
+def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> SegmentTable | None:
+    """l = sqrt(s_c + s_h t) as cubic segments over the integers the t ops may hold (both legs share it);
+    None when no table within segments.MAX_TABLE_BYTES meets even 4 SQRT_TABLE_TARGET (one polynomial then)."""
+    lo_q, hi_q = raw_range(b, list(ts))
+    frac = b[ts[0]].frac
+    s_min = s_c + s_h * lo_q * 2.0**-frac
+    if s_min <= 0:
+        raise GenerationError(f"the proven l^2 interval reaches {s_min:.3g} mm^2: no square root table")
+
+    def f2(a: float, _b: float) -> float:   # |l''(t)| = s_h^2 / (4 l^3), largest at the segment's low end
+        return s_h * s_h / (4 * (s_c + s_h * a) ** 1.5)
+
+    for relax in (1, 2, 4):   # a wider l^2 interval (another robot) may need a coarser share of the bound
+        try:
+            return fit_table(SQRT_TABLE, "l = sqrt(s_c + s_h t)", lambda t: np.sqrt(s_c + s_h * t),
+                             lambda t: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q, frac,
+                             LENGTH_FRAC_BITS, SQRT_TABLE_DEGREE, relax * SQRT_TABLE_TARGET,
+                             params=(("s_c", s_c), ("s_h", s_h)))
+        except GenerationError:
+            continue
+    return None
 
 
 # ---------------------------------------------------------------- single-axis functions (eqs. 19-22)
@@ -336,6 +478,8 @@ def lower_piece(cal: Calibration, deriv: Derivation, axis: str, span: _Span, axi
                  f"{poly.domain_deg[0]:g}..{poly.domain_deg[1]:g} deg), eq. {poly.equation or '?'}")
         out, info = poly_kernel(b, v, fn, fn.mp, w_lo, w_hi, (axis_geo.f2 + dl_f2) * unit * unit, LENGTH_FRAC_BITS,
                                 PIECE_TARGET, prefix=f"{tag}_{branch}", label=label)
+        if info.poly:   # what the independent interval check needs: the angle of t, and what l is
+            info = replace(info, theta=(c, unit * info.scale), source=(axis, span.motion, branch, span.hold))
         outs.append(out)
         kernels.append(info)
     status = Status.OK if span.hold is None else Status.OUTSIDE_CALIBRATION
@@ -365,23 +509,23 @@ LOWERINGS: dict[Family, Callable[[LoweringContext, Function], FunctionIR]] = {
 
 # ---------------------------------------------------------------- all of it
 
-def lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+def lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes = Passes()) -> Lowered:
     """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError.
 
     The calibration is checked against this robot first (the loader's rules, check_calibration): a calibration
     loaded for another robot, or built in memory, gets the same checks as a file given to any command."""
     check_calibration(cal, robot)
     try:
-        return _lower(robot, cal, deriv)
+        return _lower(robot, cal, deriv, passes)
     except (OverflowError, ValueError, ZeroDivisionError) as exc:
         raise GenerationError(f"cannot lower {robot.source_name} with {cal.source_name} to fixed point: {exc}. "
                               "Check the geometry (leg lengths, MAW) and the calibration domains.") from exc
 
 
-def _lower(robot: Robot, cal: Calibration, deriv: Derivation) -> Lowered:
+def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) -> Lowered:
     # the header constants first: one that cannot be emitted names its input key before any kernel is fitted
     limits_q, domains = angle_limits_q(robot), _domains(cal)
-    ctx = LoweringContext.build(robot, cal, deriv, limits_q)   # refuses legs the length format cannot hold
+    ctx = LoweringContext.build(robot, cal, deriv, limits_q, passes)   # refuses legs the length format cannot hold
     l0 = deriv.home_length()
     length_format = f"mm * 2^{LENGTH_FRAC_BITS}, the length format"
     l0_q = _fitting(round(l0 * 2**LENGTH_FRAC_BITS), f"PARR_L0 ({l0:g} {length_format})", robot.origin, "geometry")

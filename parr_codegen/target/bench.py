@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import mpmath
@@ -20,15 +20,18 @@ from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import mp_function_lengths
 from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
 from parr_codegen.kinematics.track_reference import track_commands
-from parr_codegen.target.build import API, build_object, header_constants, link_call_image
+from parr_codegen.target.build import API, SOURCE, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
+from parr_codegen.target.profile import LineMap, profile
 from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_path
 
 VARIANTS = ("fixed", "float32", "float64")
 STATUS_OK = 0
 #: mean executed instructions per call, over calls inside the calibration domain (api.Function.instructions_max)
 TARGETS = {f.name: f.instructions_max for f in api.FUNCTIONS}
+#: limits of the fixed-point build: proven PARR_ERROR_BOUND_IK_NM, flash of every function, static RAM, stack
+BOUND_TARGET_NM, FLASH_TARGET, RAM_TARGET, STACK_TARGET = 50, 2304, 0, 64
 #: parr_ik_track: at most this many instructions in ANY call along the bench's path, and this many state bytes
 TRACK_TARGET, TRACK_STATE_TARGET = 400, 64
 TRACK_WALK = 400   # combined-pose ticks after the DO/PL and IN/EV cycles of the track path
@@ -49,6 +52,7 @@ class FunctionStats:
     stack_bytes: int
     max_error_nm: float
     mix: tuple[tuple[str, float], ...]  # mean executed instructions per call by class, largest first
+    parts: tuple[tuple[str, float], ...] = ()  # fixed parr_ik: mean executed instructions per call by part
 
 
 @dataclass(frozen=True)
@@ -61,6 +65,7 @@ class VariantReport:
     error_bound_nm: int
     functions: tuple[FunctionStats, ...]
     track_state_bytes: int = 0   # sizeof(parr_track_t)
+    function_bounds_nm: dict[str, int] = field(default_factory=dict)   # PARR_ERROR_BOUND_IK_NM, ... (-1: none)
 
 
 Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
@@ -122,21 +127,27 @@ def _mean(xs: list[int]) -> float:
 
 
 def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref: list[tuple[mpmath.mpf, mpmath.mpf]],
-                     length_frac_bits: int) -> FunctionStats:
+                     length_frac_bits: int, lines: tuple[LineMap, str] | None = None) -> FunctionStats:
+    """lines: (line map, source text) of a -g build, for the per-part profile."""
     cpu.paint_stack()
     counts, inside, cycles, errors = [], [], [], []
     mix: Counter[str] = Counter()
+    addresses: Counter[int] = Counter()
     for p, r in zip(points, ref):
         res = cpu.call(fn, *p)
         mix.update(cpu.last_mix())
+        if lines is not None:
+            addresses.update(cpu.last_addresses())
         counts.append(res.instructions)
         cycles.append(res.cycles)
         if res.ret == Status.OK:
             inside.append(res.instructions)
         errors.append(_error_nm(res.out, r, length_frac_bits))
     mean_mix = tuple((cls, n / len(points)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
+    parts = tuple(profile(addresses, lines[0], lines[1], len(points)).items()) if lines is not None else ()
     return FunctionStats(fn, len(points), len(inside), _mean(inside), max(inside, default=0), _mean(counts),
-                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors), mean_mix)
+                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors), mean_mix,
+                         parts)
 
 
 def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],
@@ -144,19 +155,22 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
     """points/ref may carry "parr_ik_track": a path, called in order on one state."""
     """Cross-compile one variant, call each API function on every point, summarise."""
     work.mkdir(parents=True, exist_ok=True)
-    report = build_object(gen_dir, work)
+    report = build_object(gen_dir, work, debug=numeric == "fixed")
     consts = header_constants(gen_dir, work)
     if consts["ANGLE_FRAC_BITS"] != angle_frac_bits:
         raise ValueError(f"{numeric}: PARR_ANGLE_FRAC_BITS differs from the fixed variant's; points not comparable")
     elf = link_call_image([report.obj], work / f"bench_{numeric}.elf")
     cpu = CortexM3(elf)
-    stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"]) for fn in API)
+    lines = (LineMap(elf, SOURCE), (gen_dir / SOURCE).read_text()) if numeric == "fixed" else None
+    stats = tuple(measure_function(cpu, fn, points[fn], ref[fn], consts["LENGTH_FRAC_BITS"],
+                                   lines if fn == "parr_ik" else None) for fn in API)
     if "parr_ik_track" in points:
         stats += (measure_track(cpu, points["parr_ik_track"], ref["parr_ik_track"],  # type: ignore[arg-type]
                                 consts["LENGTH_FRAC_BITS"]),)
     linked = section_sizes(elf)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
-                         report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"])
+                         report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"],
+                         {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API})
 
 
 def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,
@@ -177,3 +191,31 @@ def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Cal
         progress(f"{numeric}: cross-compiling and counting")
         reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref, consts["ANGLE_FRAC_BITS"]))
     return reports
+
+
+@dataclass(frozen=True)
+class PassReport:
+    """parr_ik with one lowering pass switched off (or all: name "none"), against the full lowering."""
+
+    name: str
+    instructions: float     # mean per call
+    bound_nm: int           # PARR_ERROR_BOUND_IK_NM
+    code_bytes: int
+
+
+#: calls per variant of the pass table (parr_ik runs the same straight-line code for every pose)
+PASS_POINTS = 100
+
+
+def run_passes(generate_without: Callable[[tuple[str, ...], Path], int], names: tuple[str, ...], work: Path,
+               points: list[tuple[int, ...]]) -> list[PassReport]:
+    """parr_ik's count with each pass off, then with all off; generate_without(off, folder) -> its IK bound."""
+    out = []
+    for name, off in [("all on", ()), *((n, (n,)) for n in names), ("all off", names)]:
+        folder = work / f"pass_{name.replace(' ', '_')}"
+        bound = generate_without(off, folder / "src")
+        report = build_object(folder / "src", folder)
+        cpu = CortexM3(link_call_image([report.obj], folder / "ik.elf"))
+        counts = [cpu.call("parr_ik", *p).instructions for p in points[:PASS_POINTS]]
+        out.append(PassReport(name, _mean(counts), bound, report.sizes.code))
+    return out
