@@ -108,21 +108,22 @@ FUNCTIONS: tuple[Function, ...] = (
     Function(
         "parr_ik", ("alpha", "beta", "gamma"), Family.IK,
         "Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.",
-        "sin/cos by polynomials in a normalised angle; l^2 = E +- O (eq. 4 squared, legs share E and O); "
-        "sqrt by a polynomial on the proven l^2 interval of the MAW.",
-        calibrated=False, instructions_max=200),
+        "sin/cos by polynomials in a normalised angle (less a phase that every (cos, sin) pair of l^2 shares, "
+        "where there is one); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of cubic "
+        "segments (or one polynomial) on the proven l^2 interval of the MAW.",
+        calibrated=False, instructions_max=140),
     Function(
         "parr_ik_dopl", ("alpha",), Family.SINGLE_AXIS,
         "Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), "
         "dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).",
         "geometry and calibration folded into one polynomial per piece, fitted at generation time.",
-        calibrated=True, instructions_max=100),
+        calibrated=True, instructions_max=38),
     Function(
         "parr_ik_inev", ("beta",), Family.SINGLE_AXIS,
         "Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), "
         "dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).",
         "geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.",
-        calibrated=True, instructions_max=100),
+        calibrated=True, instructions_max=46),
 )
 
 #: the stateful entry points: declared by every header like FUNCTIONS, but lowered by codegen/track.py and called

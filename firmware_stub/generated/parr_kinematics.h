@@ -4,7 +4,7 @@
  * Inputs:
  *   robot        robot.toml  sha256 4e46bc215d111ea0bc792b39106573cdec3cb41e72010db5191df5d1129162d4
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
- * Proven error bound over the MAW: 18 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 31 nm (PARR_ERROR_BOUND_NM).
  */
 
 #ifndef PARR_KINEMATICS_H
@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0xe09e5449u
+#define PARR_GENERATION_ID 0x7c017468u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -31,9 +31,9 @@ extern "C" {
 /* Home length l0 = l1 = l2 at alpha = beta = gamma = 0 (eq. 6): 406.358524 mm */
 #define PARR_L0 INT32_C(426097796)
 
-/* Proven worst-case |C result - exact| over the whole MAW, nanometres (parr_ik 18 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm) */
-#define PARR_ERROR_BOUND_NM 18
-#define PARR_ERROR_BOUND_IK_NM 18
+/* Proven worst-case |C result - exact| over the whole MAW, nanometres (parr_ik 31 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm) */
+#define PARR_ERROR_BOUND_NM 31
+#define PARR_ERROR_BOUND_IK_NM 31
 #define PARR_ERROR_BOUND_IK_DOPL_NM 3
 #define PARR_ERROR_BOUND_IK_INEV_NM 2
 
@@ -72,7 +72,7 @@ typedef enum {
  * stroke * PARR_PULSES_PER_STEP / PARR_STEP_LENGTH (mind the int32 range of the product). */
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
  * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves len untouched; inside it,
- * l1 in [294.364, 559.585] mm, l2 in [294.364, 559.585] mm. */
+ * l1 in [289.225, 532.355] mm, l2 in [289.225, 532.355] mm. */
 /*@ requires \valid(len + (0 .. 1));
   @ assigns len[0 .. 1];
   @ behavior out_of_range:
@@ -85,8 +85,8 @@ typedef enum {
   @   assigns len[0 .. 1];
   @   ensures \initialized(len + (0 .. 1));
   @   ensures \result == PARR_OK;
-  @   ensures 308662736 <= len[0] <= 586767141;
-  @   ensures 308662736 <= len[1] <= 586767141;
+  @   ensures 303273948 <= len[0] <= 558214551;
+  @   ensures 303273948 <= len[1] <= 558214551;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/
@@ -146,7 +146,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_TRACK_MODEL_ACTUATOR 0
 #define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
 #define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
-#define PARR_ERROR_BOUND_IK_TRACK_NM 18 /* proven, along any sequence of calls */
+#define PARR_ERROR_BOUND_IK_TRACK_NM 31 /* proven, along any sequence of calls */
 
 typedef struct {
     int32_t unused; /* the paper model keeps no state */
@@ -157,7 +157,7 @@ void parr_track_init(parr_track_t *t);
 
 /* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0).
  * Contract (ACSL, checked by Frama-C Eva from every state of the invariant box, make prove): an angle outside
- * the MAW leaves len and *t untouched; inside it, len[0] in [294.364, 559.585] mm, len[1] in [294.364, 559.585] mm.
+ * the MAW leaves len and *t untouched; inside it, len[0] in [289.225, 532.355] mm, len[1] in [289.225, 532.355] mm.
  */
 /*@ requires \valid(t);
   @ requires \valid(len + (0 .. 1));
@@ -171,8 +171,8 @@ void parr_track_init(parr_track_t *t);
   @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
   @   assigns len[0 .. 1], *t;
   @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION;
-  @   ensures 308662736 <= len[0] <= 586767141;
-  @   ensures 308662736 <= len[1] <= 586767141;
+  @   ensures 303273948 <= len[0] <= 558214551;
+  @   ensures 303273948 <= len[1] <= 558214551;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/

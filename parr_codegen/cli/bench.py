@@ -45,6 +45,30 @@ def _generate_into(robot: Robot, cal: Calibration) -> Callable[[str, Path], None
     return write
 
 
+def _generate_without(robot: Robot, cal: Calibration) -> Callable[[tuple[str, ...], Path], int]:
+    """Writes parr_ik's sources with some lowering passes switched off; returns PARR_ERROR_BOUND_IK_NM."""
+    import math
+
+    from parr_codegen.codegen.generate import design, generate
+    from parr_codegen.fixedpoint.passes import Passes
+
+    def write(off: tuple[str, ...], folder: Path) -> int:
+        low = design(robot, cal, Passes.without(*off))
+        files = generate(robot, cal, lowered=low)
+        write_all_atomic({folder / name: text for name, text in files.items()})
+        return math.ceil(low.function("parr_ik").bound * 1e6)
+
+    return write
+
+
+def _ik_points(work: Path) -> list[tuple[int, ...]]:
+    from parr_codegen.target.build import header_constants
+    from parr_codegen.target.vectors import Limits, random_points
+
+    consts = header_constants(work / "fixed" / "src", work)
+    return random_points(Limits.from_constants(consts), 100)["parr_ik"]
+
+
 def _meta(n_points: int, header: Path) -> BenchMeta:
     import unicorn
 
@@ -67,7 +91,8 @@ def bench(robot: RobotOpt = DEFAULT_ROBOT,
     Needs the optional extra [target] (pip install 'parr-codegen[target]') and arm-none-eabi-gcc.
     """
     require_target_extra("bench")
-    from parr_codegen.target.bench import run_bench
+    from parr_codegen.fixedpoint.passes import DESCRIPTIONS
+    from parr_codegen.target.bench import run_bench, run_passes
     from parr_codegen.target.report import render
 
     rob = load_robot(robot)
@@ -76,7 +101,9 @@ def bench(robot: RobotOpt = DEFAULT_ROBOT,
         work = Path(tmp)
         reports = run_bench(_generate_into(rob, cal), rob, cal, work, points,
                             progress=lambda msg: typer.echo(f"bench: {msg}", err=True))
-        text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"))
+        typer.echo("bench: parr_ik with each lowering pass switched off", err=True)
+        passes = run_passes(_generate_without(rob, cal), tuple(DESCRIPTIONS), work / "passes", _ik_points(work))
+        text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"), passes)
     write_files({out: text})
     typer.echo(text)
     typer.echo(f"wrote {out}", err=True)

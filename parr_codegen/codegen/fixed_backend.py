@@ -13,7 +13,9 @@ from typing import Any
 from parr_codegen import api
 from parr_codegen.codegen.backend import Backend
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
+from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op, c_int
+from parr_codegen.fixedpoint.segments import SegmentTable
 
 
 def op_expression(op: Op) -> str:
@@ -48,7 +50,7 @@ def ops_view(ops: tuple[Op, ...]) -> list[dict[str, Any]]:
 
 def ops_summary(ops: tuple[Op, ...]) -> str:
     counts = Counter(RULES[o.kind].family for o in ops if o.kind is not Kind.INPUT)
-    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale") if counts[k])
+    return ", ".join(f"{counts[k]} {k}" for k in ("mul", "add", "scale", "table") if counts[k])
 
 
 def _nm(mm: float) -> int:
@@ -71,6 +73,29 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
     return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
             "threshold_comment": f"{t * 2.0 ** -angle_frac:.6f} deg",
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
+
+
+def tables_view(low: Lowered) -> list[dict[str, Any]]:
+    """Every table the functions read, once (a kernel shared by several functions shares its table)."""
+    seen: dict[str, SegmentTable] = {}
+    for fn in low.functions:
+        for piece in fn.pieces:
+            for t in piece.tables:
+                if seen.setdefault(t.name, t) != t:
+                    raise GenerationError(f"two different tables named {t.name}")
+    out = []
+    for t in seen.values():
+        rows = []
+        for j, row in enumerate(t.rows):
+            lo, hi = t.segment_inputs(j)
+            rows.append({"ints": ", ".join(c_int(c, f"{t.name}[{j}]") for c in row),
+                         "comment": f"raw input {lo}..{hi}, approx. error <= {t.errors[j]:.2g}"})
+        fracs = ", ".join(f"Q{f}" for f in t.coefficient_fracs())
+        out.append({"name": t.name, "n": t.n_segments, "m": t.degree + 1, "rows": rows, "bytes": t.nbytes,
+                    "doc": f"{t.label}: {t.n_segments} segments of degree {t.degree}, each 2^{t.shift} input "
+                           f"values (Q{t.in_frac}) from {t.base_q}; coefficients c0..c{t.degree} in {fracs}; "
+                           f"{t.nbytes} B of flash; approx. error <= {t.bound:.2g} (largest segment)"})
+    return out
 
 
 #: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
@@ -119,7 +144,11 @@ class FixedBackend(Backend):
                 "tree": _tree(fn, fn.pieces, low.angle_frac), "contract": contract_view(fn, low)}
 
     def view(self, low: Lowered) -> dict[str, Any]:
-        return {"helpers": helpers_used(low)}
+        tables = tables_view(low)
+        helpers = helpers_used(low)
+        if tables and "parr_s32" not in helpers:   # parr_seg_local (templates/_tables.c.j2) calls it
+            helpers = sorted({*helpers, "parr_s32"})
+        return {"helpers": helpers, "tables": tables}
 
 
 FIXED = FixedBackend()

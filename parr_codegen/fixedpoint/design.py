@@ -16,6 +16,7 @@ import sympy as sp
 
 from parr_codegen.api import Function, Status
 from parr_codegen.fixedpoint.ops import Op
+from parr_codegen.fixedpoint.segments import SegmentTable
 
 if TYPE_CHECKING:
     from parr_codegen.fixedpoint.track_design import TrackDesign
@@ -30,6 +31,12 @@ class KernelInfo:
     degree: int
     approx_error: float
     unit: str                        # of approx_error: "mm", or "" for a dimensionless sin/cos
+    poly: tuple[float, ...] = ()     # sin/cos: the rounded polynomial in t (monomial, low to high) ...
+    domain: tuple[float, float] = (0.0, 0.0)   # ... on |t| <= X ...
+    scale: float = 0.0               # ... approximating sin(scale t) or cos(scale t) (for independent checks)
+    phase: float = 0.0               # sin/cos: of (angle - phase), degrees, exactly (amplitude-phase fusion)
+    theta: tuple[float, float] = (0.0, 0.0)   # single-axis piece: its angle theta = theta[0] + theta[1] t (deg)
+    source: tuple = ()   # ... (axis, motion, branch, held angle or None)
 
 
 @dataclass(frozen=True)
@@ -44,6 +51,7 @@ class Piece:
     label: str
     bound: float                      # mm, max over both outputs
     kernels: tuple[KernelInfo, ...]
+    tables: tuple[SegmentTable, ...] = ()   # the flash tables its LOAD ops read
 
 
 @dataclass(frozen=True)

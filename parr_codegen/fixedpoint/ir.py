@@ -10,10 +10,11 @@ The builder derives all three when it adds an op, so formats and bounds are neve
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 from parr_codegen.fixedpoint.ops import Kind, Op
-from parr_codegen.fixedpoint.rules import INT32_MAX, SAFE_MAX, frac_for_range, quantize
+from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, SAFE_MAX, frac_for_range, quantize
 
 
 @dataclass
@@ -50,7 +51,7 @@ class Builder:
         if key in self._memo:
             return self._memo[key]
         op = replace(op, name=self._fresh(name))
-        if op.max_abs * 2.0**op.frac > INT32_MAX:
+        if op.hi * 2.0**op.frac > INT32_MAX or op.lo * 2.0**op.frac < INT32_MIN:
             raise OverflowError(f"{op.name}: range [{op.lo}, {op.hi}] overflows Q{op.frac}")
         self.ops.append(op)
         self._by_name[op.name] = op
@@ -93,6 +94,32 @@ class Builder:
         c = q * 2.0**-x.frac
         n = self._emit(Op("", Kind.OFFSET, x.frac, x.lo - c, x.hi - c, x.err, a=a, const=q, comment=comment), name)
         return n, c
+
+    # ---------------------------------------------------------------- segment tables
+    def segment(self, a: str, base_q: int, shift: int, n: int, prefix: str) -> tuple[str, str]:
+        """(index, v) of a's value in a table of n segments of 2^shift raw values from base_q.
+
+        v is exact: (a - its segment's centre) / 2^(shift-1) = a << (32 - shift) as an int32 (Q31, [-1, 1)),
+        because base_q + 2^(shift-1) is a multiple of 2^shift. The caller's range proves
+        base_q <= a <= base_q + n 2^shift - 1 (the index stays inside the table); checked here.
+        """
+        x = self[a]
+        if not 1 <= shift <= 31 or (base_q + (1 << (shift - 1))) % (1 << shift):
+            raise ValueError(f"segment centres from {base_q} are not multiples of 2^{shift}")
+        # the integers a may hold: ceil(lo 2^f) .. floor(hi 2^f)
+        if not (math.ceil(x.lo * 2.0**x.frac) >= base_q and math.floor(x.hi * 2.0**x.frac) <= base_q + (n << shift) - 1):
+            raise ValueError(f"{a}: range [{x.lo}, {x.hi}] is not inside the table's segments")
+        idx = self._emit(Op("", Kind.SEG_INDEX, 0, 0.0, float(n - 1), 0.0, a=a, const=base_q, shift=shift,
+                            comment=f"segment of {a}: ({a} - {base_q}) >> {shift}"), f"{prefix}_i")
+        v = self._emit(Op("", Kind.SEG_LOCAL, 31, -1.0, 1.0 - 2.0 ** (1 - shift), 0.0, a=a, shift=shift,
+                          comment=f"({a} - centre of its segment) / 2^{shift - 1}, [-1, 1) (exact)"), f"{prefix}_v")
+        return idx, v
+
+    def load(self, table: str, rows: tuple[tuple[int, ...], ...], idx: str, k: int, frac: int, lo: float, hi: float,
+             name: str | None = None, comment: str = "") -> str:
+        """Column k of the row idx selects: a value in [lo, hi] (the column's extremes), exact by definition."""
+        return self._emit(Op("", Kind.LOAD, frac, lo, hi, 0.0, a=idx, const=k, table=table, rows=rows,
+                             comment=comment), name)
 
     # ---------------------------------------------------------------- products
     def mul(self, a: str, b: str, frac: int | None = None, name: str | None = None, comment: str = "",

@@ -34,6 +34,9 @@ class Kind(Enum):
     ADD = "add"         # a + b (same format)
     SUB = "sub"         # a - b (same format)
     ADDC = "addc"       # a + const (same format)
+    SEG_INDEX = "seg_index"   # a table's segment: (uint32)(a - const) >> shift, an integer in [0, n)
+    SEG_LOCAL = "seg_local"   # the local variable in its segment, Q31: (int32)((uint32)a << (32 - shift))
+    LOAD = "load"             # table[a][const]: a coefficient of the row a selects (flash)
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,8 @@ class Op:
     const: int = 0
     shift: int = 0
     comment: str = ""
+    table: str = ""                          # LOAD: the name of the table read ...
+    rows: tuple[tuple[int, ...], ...] = ()   # ... and its integers (the model reads them; part of the key)
 
     @property
     def max_abs(self) -> float:
@@ -96,6 +101,12 @@ def _c_product(a: str, b: str, shift: int) -> str:
 
 
 Value = np.ndarray
+_U32 = np.int64(0xFFFFFFFF)
+
+
+def _seg_local(op: Op, a: Value) -> Value:
+    u = ((a & _U32) << np.int64(32 - op.shift)) & _U32
+    return u - np.int64(2**32) * (u >= 2**31)
 
 
 @dataclass(frozen=True)
@@ -125,6 +136,12 @@ RULES: dict[Kind, KindRule] = {
     Kind.SUB: KindRule(lambda op: f"{op.a} - {op.b}", lambda op, a, b: a - b, "add"),
     Kind.ADDC: KindRule(lambda op: f"{op.a} + {c_int(op.const)}", lambda op, a, b: a + np.int64(op.const), "add",
                         const_frac=lambda op, a_frac: op.frac),
+    Kind.SEG_INDEX: KindRule(lambda op: f"parr_seg_index({op.a}, UINT32_C({op.const & 0xFFFFFFFF}), {op.shift}u)",
+                             lambda op, a, b: ((a - np.int64(op.const)) & _U32) >> np.int64(op.shift), "table"),
+    Kind.SEG_LOCAL: KindRule(lambda op: f"parr_seg_local({op.a}, {op.shift}u)",
+                             lambda op, a, b: _seg_local(op, a), "table"),
+    Kind.LOAD: KindRule(lambda op: f"{op.table}[{op.a}][{op.const}]",
+                        lambda op, a, b: np.asarray(op.rows, dtype=np.int64)[a, op.const], "table"),
 }
 
 assert set(RULES) == set(Kind), "every op kind needs its row"

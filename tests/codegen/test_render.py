@@ -76,7 +76,9 @@ def test_every_integer_constant_of_the_generated_c_fits_int32(robot, cal, lowere
     """Scan the emitted text itself: every INT32_C(...) and every integer macro lies in int32_t."""
     for numeric in ("fixed", "float32", "float64"):
         for name, text in generate(robot, cal, numeric=numeric).items():
-            wrapped = [int(v) for v in re.findall(r"INT32_C\((-?\d+)\)", text)]
+            wrapped = [int(v) for v in re.findall(r"(?<!U)INT32_C\((-?\d+)\)", text)]
+            unsigned = [int(v) for v in re.findall(r"UINT32_C\((\d+)\)", text)]   # segment table bases
+            assert all(0 <= v < 2**32 for v in unsigned), (numeric, name)
             macros = [int(v) for v in re.findall(r"^#define PARR_\w+ (-?\d+)\b", text, flags=re.M)]
             if name.endswith(".h") or numeric == "fixed":    # the float .c computes in floating point
                 assert wrapped, (numeric, name)
