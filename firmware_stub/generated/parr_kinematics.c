@@ -66,6 +66,7 @@ static inline int32_t parr_asr(int32_t x, uint32_t k)
  * computed in uint32 (no signed overflow, no shift of a negative value). */
 static inline int32_t parr_seg_index(int32_t x, uint32_t base, unsigned s)
 {
+    //@ split x < 0;
     return parr_s32(((uint32_t)x - base) >> s);   /* < 2^31 for s >= 1: parr_s32 keeps it */
 }
 
