@@ -152,7 +152,7 @@ def test_every_pass_is_measured(emulator: None, tmp_path: Path) -> None:
     import parr_codegen.cli  # noqa: F401
     from parr_codegen.fixedpoint.passes import DESCRIPTIONS
     from parr_codegen.target.bench import run_passes
-    from parr_codegen.target.command import _generate_without
+    from parr_codegen.cli.bench import _generate_without
 
     robot, cal = load_robot(), load_calibration()
     points = [(0, 0, 0), (-2_000_000, 1_000_000, 2_000_000)]
