@@ -175,7 +175,11 @@ def test_state_and_bound_macros(act):
     assert header_macro(act.folder, "PARR_TRACK_STATE_BYTES") == 4 * act.track.state_words <= 64
     assert header_macro(act.folder, "PARR_TRACK_PLAYS") == act.track.n_plays
     assert header_macro(act.folder, "PARR_TRACK_MODEL_ACTUATOR") == 1
-    assert act.track.bound_nm <= 1000
+    # The proven bound is the worst case along any history: the inverse PI amplifies parr_ik's error by
+    # |gain'| + sum |w'| (about 33 for the take-up case). It must stay far below what the actuator can resolve:
+    # a tenth of one motor pulse (robot.toml: 1.875 mm per 100 pulses, so 1.875 um).
+    pulse_nm = act.robot.actuator.mm_per_step / act.robot.actuator.pulses_per_step * 1e6
+    assert act.track.bound_nm <= pulse_nm / 10
 
 
 # ---------------------------------------------------------------- paper model
