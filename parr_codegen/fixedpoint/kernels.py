@@ -48,14 +48,8 @@ def horner(b: Builder, v: str, coeffs: list[float], out_frac: int | None, prefix
         fracs = shift_free_formats(coeffs, b[v].max_abs, b[v].frac, out_frac)
         if fracs is not None:
             return _horner_chain(b, v, coeffs, fracs, prefix, comment, immediate_tol)
-    rounded = [0.0] * (n + 1)
-    fmt = out_frac if n == 1 else None
-    acc = b.mulc(v, coeffs[n], frac=fmt, exact_const=True, reserve=abs(coeffs[n - 1]),
-                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else f"{prefix}_p{n - 1}",
-                 comment=f"{comment}; Horner: c{n} * v")
-    op = b[acc]
-    rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
-    acc = _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment)
+    acc, rounded = _horner_head(b, v, coeffs, out_frac if n == 1 else None, prefix, comment,
+                                reserve=abs(coeffs[n - 1]))
     for j in range(n - 2, -1, -1):
         fmt = out_frac if j == 0 else None
         prod = b.mul(v, acc, frac=fmt, reserve=abs(coeffs[j]), comment=f"v * h{j + 1}",
@@ -110,18 +104,25 @@ def _horner_chain(b: Builder, v: str, coeffs: list[float], fracs: list[int], pre
             near = thumb2_immediate(q)
             if near != q and abs(near - q) * 2.0 ** -fracs[j] * v_max**j <= immediate_tol / n:
                 coeffs[j] = near * 2.0 ** -fracs[j]
-    rounded = [0.0] * (n + 1)
-    acc = b.mulc(v, coeffs[n], frac=fracs[n - 1], exact_const=True,
-                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else f"{prefix}_p{n - 1}",
-                 comment=f"{comment}; Horner: c{n} * v")
-    op = b[acc]
-    rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
-    acc = _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment)
+    acc, rounded = _horner_head(b, v, coeffs, fracs[n - 1], prefix, comment)
     for j in range(n - 2, -1, -1):
         prod = b.mul(v, acc, frac=fracs[j], comment=f"v * h{j + 1}",
                      name=f"{prefix}_h{j}" if coeffs[j] == 0 else f"{prefix}_p{j}")
         acc = _add_coeff(b, prod, coeffs[j], rounded, j, f"{prefix}_h{j}", comment)
     return acc, rounded
+
+
+def _horner_head(b: Builder, v: str, coeffs: list[float], frac: int | None, prefix: str, comment: str,
+                 reserve: float = 0.0) -> tuple[str, list[float]]:
+    """h_(n-1) = c_(n-1) + c_n v, the start of both Horner forms; records c_n as the product rounded it."""
+    n = len(coeffs) - 1
+    rounded = [0.0] * (n + 1)
+    acc = b.mulc(v, coeffs[n], frac=frac, exact_const=True, reserve=reserve,
+                 name=f"{prefix}_h{n - 1}" if coeffs[n - 1] == 0 else f"{prefix}_p{n - 1}",
+                 comment=f"{comment}; Horner: c{n} * v")
+    op = b[acc]
+    rounded[n] = op.const * 2.0 ** -(op.frac + op.shift - b[v].frac)
+    return _add_coeff(b, acc, coeffs[n - 1], rounded, n - 1, f"{prefix}_h{n - 1}", comment), rounded
 
 
 def renormalize(b: Builder, prod: str, reserve: float = 0.0, name: str | None = None) -> str:
