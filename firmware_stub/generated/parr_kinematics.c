@@ -13,6 +13,15 @@
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
+/* The API functions are also called by parr_ik_track. Seeing those calls, GCC would split each function
+ * (-fpartial-inlining: an inlinable range check plus a .part body) and every direct call would pay the extra
+ * call; out of line, each function is one body, as `parr-codegen bench` counts it, and takes less flash. */
+#if defined(__GNUC__)
+#define PARR_OUT_OF_LINE __attribute__((noinline))
+#else
+#define PARR_OUT_OF_LINE
+#endif
+
 /* ---- The fixed-point rule (parr_codegen/fixedpoint/rules.py): products are floor(a*b / 2^s). ----------
  * Fully defined C99 for every argument: no shift of a negative value (6.5.7p5), no conversion of an
  * out-of-range value to a signed type (6.3.1.3p3); unsigned arithmetic is modulo 2^n (6.2.5p9). The generator
@@ -115,7 +124,7 @@ static const int32_t parr_sqrt_table[33][4] = {
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
  * sin/cos by polynomials in a normalised angle (less a phase that every (cos, sin) pair of l^2 shares, where there is one); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of cubic segments (or one polynomial) on the proven l^2 interval of the MAW.
  * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
-parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
+PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
     if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
         return PARR_OUT_OF_RANGE;
@@ -315,7 +324,7 @@ parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]
 /* Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).
  * geometry and calibration folded into one polynomial per piece, fitted at generation time.
  * ops: 19 mul, 23 add, 6 scale in all 4 pieces (one runs per call); proven error <= 3 nm */
-parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
+PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 {
     if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
         return PARR_OUT_OF_RANGE;
@@ -454,7 +463,7 @@ parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
 /* Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).
  * geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.
  * ops: 34 mul, 38 add, 6 scale in all 4 pieces (one runs per call); proven error <= 2 nm */
-parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
+PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
 {
     if ((beta < PARR_BETA_MIN) || (beta > PARR_BETA_MAX)) {
         return PARR_OUT_OF_RANGE;

@@ -72,11 +72,6 @@ def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
             assert f"| {variant} | `{fn.name}` |" in text
 
 
-#: Counts measured today that exceed the target in api.FUNCTIONS (BENCHMARKS.md reports them as NOT met). Once
-#: parr_ik_track calls parr_ik and parr_ik_inev in the same translation unit, GCC -O2 splits each into an inlinable
-#: range-check head and a .part.0 body (ipa-split), which costs about 3 instructions per call. These guards keep the
-#: counts from regressing; they are not the targets. Remove an entry when its function meets its target again.
-KNOWN_OVER_TARGET = {"parr_ik": 142.0, "parr_ik_inev": 46.6}
 
 
 def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]]) -> None:
@@ -85,13 +80,10 @@ def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]
     for f in fixed.functions:
         if f.function == "parr_ik_track":
             continue   # its own budget: test_track_cost_within_budget
-        limit = max(api.function(f.function).instructions_max, KNOWN_OVER_TARGET.get(f.function, 0.0))
+        limit = api.function(f.function).instructions_max
         if f.in_domain:
             assert f.mean_in_domain <= limit, f
         assert f.mean_all <= limit, f
-    for name, guard in KNOWN_OVER_TARGET.items():   # a stale guard (the target is met again) fails too
-        f = next(f for f in fixed.functions if f.function == name)
-        assert f.mean_in_domain > api.function(name).instructions_max, f"{name} meets its target: drop its guard"
     assert [f.function for f in fixed.functions if f.function != "parr_ik_track"] == [f.name for f in api.FUNCTIONS]
 
 
