@@ -108,7 +108,7 @@ def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path],
                            for c in ("Mandatory", "Required", "Advisory", "cppcheck")) or "none"),
               "", "| deviated rule | findings | files | scope | reason |", "|---|---|---|---|---|"]
     for d in devs:
-        lines.append(f"| {d.rule} (Advisory) | {ev.misra_deviated.get(d.rule, 0)} | {', '.join(d.files)} | "
+        lines.append(f"| {d.rule} ({d.category}) | {ev.misra_deviated.get(d.rule, 0)} | {', '.join(d.files)} | "
                      f"{d.scope} | {d.reason} |")
     lines += ["", "## Analysed files (sha256)", ""]
     for p in analysed:

@@ -61,6 +61,17 @@ def test_misra_verdict_needs_a_record_for_every_advisory_finding():
     assert misra.category("9.1") == "Mandatory" and misra.category("10.1") == "Required"
 
 
+def test_report_names_each_deviated_rule_by_its_category(tmp_path):
+    from parr_codegen.evidence.prove import Evidence, report_text
+
+    devs = misra.deviations()
+    ev = Evidence([], [], [], [], {d.rule: 1 for d in devs}, 0.0, tmp_path / "report.md")
+    text = report_text(ev, devs, [], tmp_path)
+    assert "| 10.1 (Required) |" in text          # the one required rule deviated (parr_asr)
+    for d in devs:
+        assert f"| {d.rule} ({misra.category(d.rule)}) |" in text
+
+
 @pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck not installed (scripts/install-deps.sh)")
 def test_generated_c_has_no_misra_finding_without_record(low, tmp_path):
     src = _write(low, tmp_path)
