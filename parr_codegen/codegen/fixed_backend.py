@@ -98,22 +98,29 @@ def tables_view(low: Lowered) -> list[dict[str, Any]]:
     return out
 
 
-#: the runtime helpers of templates/_runtime.c.j2, each with the helpers it calls
+#: the static helpers of the generated C, each with the helpers it calls: the rounding rule's helpers
+#: (templates/_runtime.c.j2, emitted when used), the segment-table helpers (templates/_tables.c.j2, with the tables)
+#: and parr_floor64 (templates/_track.c.j2, with the actuator model's track)
 HELPERS = {"parr_s32": (), "parr_mulhi": ("parr_s32",), "parr_sqhi": ("parr_s32",), "parr_mullo": ("parr_s32",),
-           "parr_asr": ()}
+           "parr_asr": (), "parr_seg_index": ("parr_s32",), "parr_seg_local": ("parr_s32",),
+           "parr_floor64": ("parr_s32",)}
+
+#: the helpers that the track template's own C calls (not an op's expression), by calibration model
+TRACK_TEMPLATE_CALLS = {"actuator": ("parr_floor64",), "paper": ()}
 
 
 def helpers_used(low: Lowered, *, functions: bool = True) -> list[str]:
-    """The helpers the emitted statements call (and theirs): only those are emitted (clang: no unused function).
+    """The helpers the emitted C calls (and theirs): only those are emitted (clang: no unused function).
 
     functions=False counts parr_ik_track's own code only (a float backend emits just that part in integers)."""
     ops = [op for fn in low.functions for p in fn.pieces for op in p.ops] if functions else []
-    track_uses_s32 = low.track is not None and low.track.model == "actuator"   # parr_floor64 calls parr_s32
+    calls: set[str] = set()
     if low.track is not None:
         ops += [op for leg in low.track.legs for op in leg.kernel_ops]
+        calls.update(TRACK_TEMPLATE_CALLS[low.track.model])
     exprs = [op_expression(op) for op in ops if RULES[op.kind].c_expression is not None]
-    used = {h for h in HELPERS if any(f"{h}(" in e for e in exprs)} | ({"parr_s32"} if track_uses_s32 else set())
-    return sorted(used | {dep for h in used for dep in HELPERS[h]})
+    calls.update(h for h in HELPERS if any(f"{h}(" in e for e in exprs))
+    return sorted(calls | {dep for h in calls for dep in HELPERS[h]})
 
 
 def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
@@ -145,10 +152,7 @@ class FixedBackend(Backend):
 
     def view(self, low: Lowered) -> dict[str, Any]:
         tables = tables_view(low)
-        helpers = helpers_used(low)
-        if tables and "parr_s32" not in helpers:   # parr_seg_local (templates/_tables.c.j2) calls it
-            helpers = sorted({*helpers, "parr_s32"})
-        return {"helpers": helpers, "tables": tables}
+        return {"helpers": helpers_used(low), "tables": tables}
 
 
 FIXED = FixedBackend()
