@@ -28,6 +28,12 @@ def test_help_lists_the_commands_in_pipeline_order():
     assert positions == sorted(positions), help_text
 
 
+def test_help_is_plain_text_so_brackets_survive():
+    """Rich markup would eat "[target]" as a style tag and print "pip install 'parr-codegen'"."""
+    help_text = CliRunner().invoke(app, ["bench", "--help"]).stdout
+    assert "'parr-codegen[target]'" in " ".join(help_text.split()), help_text
+
+
 def _app_with(fn) -> typer.Typer:
     demo = typer.Typer()
     add_command(demo, "demo", fn)
