@@ -72,6 +72,14 @@ def enclose_adaptive(fs, coeffs, lo, hi, claim: float, parts: int = 16, depth: i
     return worst
 
 
+def assert_carried(piece, kernel, rigorous: float) -> None:
+    """The kernel's output op carries at least the rigorous approximation error in its own error bound, so the
+    error propagation (and with it PARR_ERROR_BOUND_*) starts from it: a generator that checked a kernel but left
+    its error out of the bound fails here (the measured errors cannot tell: they sit below the bound's slack)."""
+    op = next(op for op in piece.ops if op.name == kernel.output)
+    assert op.err >= rigorous, f"{kernel.function}: {kernel.output} carries {op.err:.3g} < {rigorous:.3g}"
+
+
 def test_enclosure_is_sound_and_tight():
     """On a case with a known error: p = 0 approximating sin on [0, 1], sup |e| = sin(1)."""
     fs = (iv.sin, iv.cos, lambda t: -iv.sin(t), lambda t: -iv.cos(t))
@@ -97,6 +105,7 @@ def test_sin_cos_kernels(lowered):
             fs = (cos, lambda t, s=s: -s * sin(t), lambda t, s=s: -s**2 * cos(t), lambda t, s=s: s**3 * sin(t))
         rigorous = enclose_error(fs, list(k.poly), *k.domain)
         assert rigorous <= k.approx_error, f"{k.function}: {rigorous:.3g} > claimed {k.approx_error:.3g}"
+        assert_carried(lowered.function("parr_ik").pieces[0], k, rigorous)
         # and the claim is not far above the truth (its slack is the remainder allowance, ~ target / 64)
         assert k.approx_error <= 1.25 * rigorous + 2e-9, f"{k.function}: claimed {k.approx_error:.3g} vs {rigorous:.3g}"
 
@@ -107,6 +116,7 @@ def test_sqrt_table_every_segment(lowered):
     (table,) = piece.tables
     params = dict(table.params)
     s_c, s_h = iv.mpf(params["s_c"]), iv.mpf(params["s_h"])
+    worst = 0.0
     for j in range(table.n_segments):
         lo_q, hi_q = table.segment_inputs(j)
         half = 2 ** (table.shift - 1)
@@ -120,6 +130,11 @@ def test_sqrt_table_every_segment(lowered):
         rigorous = enclose_error(fs, table.coefficients(j), table.v_of(lo_q), table.v_of(hi_q), parts=64)
         assert rigorous <= table.errors[j], f"segment {j}: {rigorous:.3g} > claimed {table.errors[j]:.3g}"
         assert table.errors[j] <= rigorous + 1e-7, f"segment {j}: claimed {table.errors[j]:.3g} vs {rigorous:.3g}"
+        worst = max(worst, rigorous)
+    roots = [k for k in piece.kernels if not k.poly]   # the two legs' square roots read this table
+    assert len(roots) == 2
+    for k in roots:
+        assert_carried(piece, k, worst)
 
 
 def test_single_axis_piece_kernels(lowered):
@@ -150,6 +165,7 @@ def test_single_axis_piece_kernels(lowered):
                 fs = [sp.lambdify(t, sp.diff(f, t, n), modules=[ivmod]) for n in range(4)]
                 rigorous = enclose_adaptive(fs, list(k.poly), *k.domain, claim=k.approx_error)
                 assert rigorous <= k.approx_error, f"{fn} {k.function}: {rigorous:.3g} > {k.approx_error:.3g}"
+                assert_carried(piece, k, rigorous)
                 # the claim's slack: the sampled bound's remainder allowance (target / 64 = 4.7e-8 mm)
                 assert k.approx_error <= 1.25 * rigorous + 5e-8, f"{fn} {k.function}: {k.approx_error:.3g}"
                 checked += 1
