@@ -58,10 +58,12 @@ from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, Derivation, nes
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
 LENGTH_FRAC_BITS = 20         # length result  = mm * 2^20 (resolution 0.95 nm; l <= 2048 mm)
 TRIG_TARGET = 1.5e-8          # |sin, cos approximation error| (dimensionless), every kernel, without the budget pass
-TRIG_BUDGET = 90e-6           # mm: the sin/cos approximations' share of parr_ik's bound (budget pass)
+TRIG_BUDGET = 90e-6           # mm: sum of (max |dl_i/d term| x target) the budget pass allocates to the sin/cos
+                              # kernels: a design knob, not a share of the proven bound (the degrees land below
+                              # their targets, the maxima do not coincide; the bound is what the IR derives)
 SQRT_TARGET = 2e-5            # mm: sqrt kernel of parr_ik as one polynomial (degree 10), without the segments pass
 SQRT_TABLE_TARGET = 4e-6      # mm: each segment of the sqrt table (segments pass)
-SQRT_TABLE_DEGREE = 3         # cubic segments: 32 of them cover the PARR's l^2 interval at SQRT_TABLE_TARGET
+SQRT_TABLE_DEGREE = 3         # cubic segments (fit_table picks how many: 33 for the PARR's l^2 interval)
 SQRT_TABLE = "parr_sqrt_table"
 SHIFT_BUDGET = 10e-6          # mm: what dropping symbols' renormalising shifts may add to parr_ik's bound, in all
 PIECE_TARGET = 3e-6           # mm: single-axis polynomials (geometry + calibration folded)
@@ -262,12 +264,7 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
             (even, odd), d = rotate([even, odd], *TRIG[ax], infos[0].phase)
             dropped += d
     ranges = ctx.l_sq_ranges
-    s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)
-    l_max = 2.0 ** (31 - LENGTH_FRAC_BITS)
-    if math.sqrt(s_hi) >= l_max:
-        raise robot.origin.error("geometry", f"a leg length may reach {math.sqrt(s_hi):.1f} mm inside the MAW; the "
-                                             f"length format Q{31 - LENGTH_FRAC_BITS}.{LENGTH_FRAC_BITS} holds lengths "
-                                             f"below {l_max:g} mm")
+    s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)   # LoweringContext.build checked l < 2^11 mm
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
     # normalised l^2: t_i = (l_i^2 - s_c) / s_h in [-1, 1]; E and O carry the scaling in their constants
     if passes.factor:   # the cheapest nesting of E and O (an exhaustive search), else multivariate Horner

@@ -201,6 +201,7 @@ class PassReport:
     instructions: float     # mean per call
     bound_nm: int           # PARR_ERROR_BOUND_IK_NM
     code_bytes: int
+    calls: int              # how many points the mean is over
 
 
 #: calls per variant of the pass table (parr_ik runs the same straight-line code for every pose)
@@ -217,5 +218,5 @@ def run_passes(generate_without: Callable[[tuple[str, ...], Path], int], names: 
         report = build_object(folder / "src", folder)
         cpu = CortexM3(link_call_image([report.obj], folder / "ik.elf"))
         counts = [cpu.call("parr_ik", *p).instructions for p in points[:PASS_POINTS]]
-        out.append(PassReport(name, _mean(counts), bound, report.sizes.code))
+        out.append(PassReport(name, _mean(counts), bound, report.sizes.code, len(counts)))
     return out

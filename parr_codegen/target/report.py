@@ -9,7 +9,6 @@ from parr_codegen.target.bench import (
     BOUND_TARGET_NM,
     CORE_MHZ,
     FLASH_TARGET,
-    PASS_POINTS,
     RAM_TARGET,
     STACK_TARGET,
     TARGETS,
@@ -179,7 +178,7 @@ def render(reports: list[VariantReport], meta: BenchMeta, passes: list[PassRepor
             "## What each lowering pass buys",
             "",
             f"`parr_ik` regenerated with one pass switched off (`Passes.without`), counted over the first "
-            f"{PASS_POINTS} points; \"saved\" is the count without the pass minus the count with all passes.",
+            f"{passes[0].calls} points; \"saved\" is the count without the pass minus the count with all passes.",
             "",
             *pass_lines(passes),
             "",

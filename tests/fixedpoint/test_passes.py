@@ -19,7 +19,8 @@ def test_unknown_pass_is_refused():
 
 
 @pytest.mark.parametrize("off", [(), *((n,) for n in DESCRIPTIONS), tuple(DESCRIPTIONS)])
-def test_every_combination_stays_within_its_bound(off):
+def test_all_on_each_pass_off_and_all_off_stay_within_the_bound(off):
+    """The eight configurations the bench measures; lengths against the float64 reference (its own error is ~1e-13 mm)."""
     robot = load_robot()
     low = design(robot, load_calibration(), Passes.without(*off))
     fn = low.function("parr_ik")
