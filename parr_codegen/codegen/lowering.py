@@ -10,6 +10,7 @@ cannot disagree.
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -178,8 +179,12 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
     raise GenerationError(f"cannot lower {expr!r}")
 
 
+@functools.lru_cache(maxsize=None)
 def _short(expr: sp.Expr, limit: int = 70) -> str:
-    """The expression an op computes, for its C comment: 4 significant digits, at most `limit` characters."""
+    """The expression an op computes, for its C comment: 4 significant digits, at most `limit` characters.
+
+    Cached: the lowering meets the same subexpressions many times (E and O are lowered twice, and the factor
+    search tries many nestings), and sp.N of a large expression is the slowest step of `generate`."""
     text = str(sp.N(expr, 4)).replace("**", "^")
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
