@@ -24,7 +24,7 @@ from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
 
-#: text every generated file carries near its top ("DO NOT EDIT — regenerate with: <command>")
+#: text every generated file carries near its top ("DO NOT EDIT - regenerate with: <command>")
 BANNER_MARKER = "DO NOT EDIT"
 #: how many leading lines of a file are searched for the banner marker
 BANNER_LINES = 12

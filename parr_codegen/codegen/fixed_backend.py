@@ -58,9 +58,9 @@ def _nm(mm: float) -> int:
 
 
 def _piece_view(piece: Piece) -> dict[str, Any]:
-    kernels = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}"
-                        + (f" {k.unit}" if k.unit else "") for k in piece.kernels)
-    return {"title": f"{piece.label} — {kernels}", "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
+    kernels = [f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}" + (f" {k.unit}" if k.unit else "")
+               for k in piece.kernels]
+    return {"title": piece.label, "kernels": kernels, "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
             "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1],
             "status": piece.status.c_name}
 
@@ -85,16 +85,16 @@ def tables_view(low: Lowered) -> list[dict[str, Any]]:
                     raise GenerationError(f"two different tables named {t.name}")
     out = []
     for t in seen.values():
-        rows = []
+        rows, unit = [], f" {t.unit}" if t.unit else ""
         for j, row in enumerate(t.rows):
             lo, hi = t.segment_inputs(j)
             rows.append({"ints": ", ".join(c_int(c, f"{t.name}[{j}]") for c in row),
-                         "comment": f"raw input {lo}..{hi}, approx. error <= {t.errors[j]:.2g}"})
+                         "comment": f"raw input {lo}..{hi}, approx. error <= {t.errors[j]:.2g}{unit}"})
         fracs = ", ".join(f"Q{f}" for f in t.coefficient_fracs())
         out.append({"name": t.name, "n": t.n_segments, "m": t.degree + 1, "rows": rows, "bytes": t.nbytes,
                     "doc": f"{t.label}: {t.n_segments} segments of degree {t.degree}, each 2^{t.shift} input "
                            f"values (Q{t.in_frac}) from {t.base_q}; coefficients c0..c{t.degree} in {fracs}; "
-                           f"{t.nbytes} B of flash; approx. error <= {t.bound:.2g} (largest segment)"})
+                           f"{t.nbytes} B of flash; approx. error <= {t.bound:.2g}{unit} (largest segment)"})
     return out
 
 

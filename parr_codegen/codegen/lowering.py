@@ -369,7 +369,7 @@ def sqrt_table(b: Builder, ts: tuple[str, ...], s_c: float, s_h: float) -> Segme
             return fit_table(SQRT_TABLE, "l = sqrt(s_c + s_h t)", lambda t: np.sqrt(s_c + s_h * t),
                              lambda t: mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q, frac,
                              LENGTH_FRAC_BITS, SQRT_TABLE_DEGREE, relax * SQRT_TABLE_TARGET,
-                             params=(("s_c", s_c), ("s_h", s_h)))
+                             params=(("s_c", s_c), ("s_h", s_h)), unit="mm")
         except GenerationError:
             continue
     return None

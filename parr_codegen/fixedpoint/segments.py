@@ -44,6 +44,7 @@ class SegmentTable:
     last_q: int                            # the largest raw x the table serves
     params: tuple[tuple[str, float], ...] = ()   # of the function approximated (for independent checks)
     remainders: tuple[float, ...] = ()     # per segment: the part of errors[j] above its sampled max
+    unit: str = ""                         # of f and of the errors ("mm"; "" for a dimensionless f)
 
     @property
     def degree(self) -> int:
@@ -110,7 +111,8 @@ def _fit_rounded(g_mp: Callable[[mpmath.mpf], mpmath.mpf], g: Callable[[np.ndarr
 def fit_table(name: str, label: str, f: Callable[[np.ndarray], np.ndarray],
               f_mp: Callable[[mpmath.mpf], mpmath.mpf], f2_bound: Callable[[float, float], float],
               lo_q: int, hi_q: int, in_frac: int, out_frac: int, degree: int, target: float,
-              max_bytes: int = MAX_TABLE_BYTES, params: tuple[tuple[str, float], ...] = ()) -> SegmentTable:
+              max_bytes: int = MAX_TABLE_BYTES, params: tuple[tuple[str, float], ...] = (),
+              unit: str = "") -> SegmentTable:
     """The fewest equal segments (a power of two wide) whose rounded polynomials all meet `target`.
 
     f, f_mp: the function of the real input x = x_q / 2^in_frac (numpy and mpmath); f2_bound(a, b) >= sup |f''|
@@ -128,7 +130,7 @@ def fit_table(name: str, label: str, f: Callable[[np.ndarray], np.ndarray],
             break
         table = _try(name, label, f, f_mp, f2_bound, base, hi_q, in_frac, out_frac, shift, n, fracs, target)
         if table is not None:
-            return replace(table, params=params)
+            return replace(table, params=params, unit=unit)
         shift -= 1
     raise GenerationError(f"{label}: no table of degree {degree} within {max_bytes} B meets {target:g}")
 

@@ -22,6 +22,21 @@ def test_banner_says_where_the_files_come_from(generated_dir, robot, cal):
         assert not re.search(r"\d{4}-\d\d-\d\d|/work/|/home/|/tmp/", head)   # no dates, no paths
 
 
+@pytest.mark.parametrize("model", ["paper", "actuator"])
+@pytest.mark.parametrize("numeric", ["fixed", "float64"])
+def test_generated_files_are_ascii_with_wrapped_prose(robot, cal, numeric, model):
+    """Plain ASCII (any embedded toolchain, any editor's encoding); prose comments wrapped. Only statements and
+    table rows, whose aligned comment columns hold a format, range and error each, and ACSL clauses run long."""
+    from track_helpers import actuator_calibration
+
+    calibration = actuator_calibration(cal, "mild") if model == "actuator" else cal
+    for name, text in generate(robot, calibration, numeric=numeric).items():
+        assert text.isascii(), f"{name}: {[c for c in text if not c.isascii()][:5]}"
+        for n, line in enumerate(text.splitlines(), 1):
+            code = line.lstrip().startswith(("const ", "@", "//@", "{ INT32_C(", "{ /*")) or "; /*" in line
+            assert code or len(line) <= 130, f"{name}:{n}: {len(line)} characters"
+
+
 def test_generate_is_deterministic(robot, cal, lowered):
     assert generate(robot, cal, lowered=lowered) == generate(robot, cal)
 
