@@ -137,6 +137,16 @@ def _separator_hint(cells: list[str]) -> str:
     return ""
 
 
+def _decimal_comma_hint(cells: list[str], expected: int) -> str:
+    """A hint when a row has extra cells because a number was written with a decimal comma ("14,481")."""
+    if len(cells) > expected:
+        for a, b in zip(cells, cells[1:]):
+            if a.strip().lstrip("+-").isdigit() and b.strip().isdigit():
+                return (f" (a decimal comma? '{a},{b}' reads as two cells: write numbers with '.' as the decimal "
+                        "point)")
+    return ""
+
+
 def _check_header(path: Path, line: int, header: list[str]) -> tuple[str, str]:
     """Validate the column names; return the pair of stroke columns in use."""
     for name in header:
@@ -207,8 +217,8 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     for line, cells in records[1:]:
         if len(cells) != len(header):
             column = header[len(cells)] if len(cells) < len(header) else "<extra>"
-            raise InputError(p, f"expected {len(header)} cells, got {len(cells)}{_separator_hint(cells)}", line=line,
-                             field=column)
+            hint = _separator_hint(cells) or _decimal_comma_hint(cells, len(header))
+            raise InputError(p, f"expected {len(header)} cells, got {len(cells)}{hint}", line=line, field=column)
         row = dict(zip(header, cells))
         motion = row["motion"]
         if motion not in ROW_MOTIONS:

@@ -40,6 +40,8 @@ DEFAULT_PASSES = 3
 #: the largest --noise-mm accepted: five times criterion (12)'s Std <= 0.2 mm, room to stress the selection; beyond
 #: it a step of 1.875 mm drowns in the noise and the run is no calibration experiment any more
 MAX_NOISE_MM = 1.0
+#: the most --passes accepted: a run takes about 50 ms per pass (100 passes: 5 s); the paper recorded 3
+MAX_PASSES = 100
 #: Newton steps allowed to settle the platform, and the step size (deg) that counts as converged
 SETTLE_ITERATIONS = 30
 SETTLE_TOLERANCE_DEG = 1e-12

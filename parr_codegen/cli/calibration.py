@@ -30,6 +30,7 @@ from parr_codegen.calibration.simulate import (
     DEFAULT_NOISE_MM,
     DEFAULT_PASSES,
     MAX_NOISE_MM,
+    MAX_PASSES,
     make_robot,
     measure,
     recovery,
@@ -37,7 +38,7 @@ from parr_codegen.calibration.simulate import (
     to_csv,
 )
 from parr_codegen.cli.errors import add_command, write_files
-from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt
+from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt, bad_option, one_of
 from parr_codegen.errors import InputError, ParrError
 from parr_codegen.inputs.calibration import (
     DEFAULT_CALIBRATION,
@@ -51,10 +52,6 @@ from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 PROTOCOLS = ("paper", "bidirectional")
 
-
-
-def _bad_option(message: str, option: str) -> None:
-    raise InputError("<command line>", message, field=option)
 
 
 def _reload(text: str, output: Path, robot: Robot) -> Calibration:
@@ -83,16 +80,14 @@ def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: 
 def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
              r2_min: float) -> CalibrateOptions:
     if not 1 <= min_order <= max_order <= MAX_ORDER_LIMIT:
-        raise InputError("<command line>", f"need 1 <= --min-order <= --max-order <= {MAX_ORDER_LIMIT}, "
-                         f"got {min_order} and {max_order}", field="--max-order")
-    if select not in SELECTIONS:
-        raise InputError("<command line>", f"--select must be one of {', '.join(SELECTIONS)}", field="--select")
-    if fallback not in FALLBACKS:
-        raise InputError("<command line>", f"--fallback must be one of {', '.join(FALLBACKS)}", field="--fallback")
+        raise bad_option("--max-order", f"need 1 <= --min-order <= --max-order <= {MAX_ORDER_LIMIT}, "
+                                        f"got {min_order} and {max_order}")
+    one_of("--select", select, SELECTIONS)
+    one_of("--fallback", fallback, FALLBACKS)
     if fallback != "none" and select != "criterion":
-        _bad_option(f"--fallback {fallback} applies only to --select criterion (it chooses when no order meets "
-                    f"criterion (12)); --select {select} always chooses an order: drop --fallback or use "
-                    "--select criterion", "--fallback")
+        raise bad_option("--fallback", f"{fallback} applies only to --select criterion (it chooses when no order "
+                                       f"meets criterion (12)); --select {select} always chooses an order: drop "
+                                       "--fallback or use --select criterion")
     return CalibrateOptions(tuple(range(min_order, max_order + 1)), select, fallback,
                             _thresholds(var_max, std_max, r2_min))
 
@@ -101,12 +96,12 @@ def _thresholds(var_max: float, std_max: float, r2_min: float) -> Thresholds:
     """Criterion (12)'s thresholds: finite, Var and Std bounds positive, R^2 bound a fraction in [0, 1]."""
     for option, value in (("--var-max", var_max), ("--std-max", std_max), ("--r2-min", r2_min)):
         if not math.isfinite(value):
-            _bad_option(f"{option} must be a finite number, got {value:g}", option)
+            raise bad_option(option, f"must be a finite number, got {value:g}")
     for option, value, unit in (("--var-max", var_max, "mm^2"), ("--std-max", std_max, "mm")):
         if value <= 0:
-            _bad_option(f"{option} must be > 0 {unit}, got {value:g}", option)
+            raise bad_option(option, f"must be > 0 {unit}, got {value:g}")
     if not 0 <= r2_min <= 1:
-        _bad_option(f"--r2-min must lie in [0, 1] (R^2 <= 1 always), got {r2_min:g}", "--r2-min")
+        raise bad_option("--r2-min", f"must lie in [0, 1] (R^2 <= 1 always), got {r2_min:g}")
     return Thresholds(var_max, std_max, r2_min)
 
 
@@ -152,7 +147,7 @@ def calibrate_command(
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
     if model not in MODELS:
-        _bad_option(f"--model must be one of {', '.join(MODELS)}, got {model!r}", "--model")
+        raise bad_option("--model", f"must be one of {', '.join(MODELS)}, got {model!r}")
     opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
     rob = load_robot(robot)
     meas = read_measurements(measurements, rob)
@@ -214,16 +209,15 @@ def validate_command(
 
 def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, protocol: str) -> None:
     """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM."""
-    if protocol not in PROTOCOLS:
-        _bad_option(f"--protocol must be one of {', '.join(PROTOCOLS)}, got {protocol!r}", "--protocol")
+    one_of("--protocol", protocol, PROTOCOLS)
     if seed < 0:
-        _bad_option(f"--seed must be >= 0, got {seed}", "--seed")
+        raise bad_option("--seed", f"must be >= 0, got {seed}")
     if not (math.isfinite(noise_mm) and 0 <= noise_mm <= MAX_NOISE_MM):
-        _bad_option(f"--noise-mm must be a number in [0, {MAX_NOISE_MM:g}] mm, got {noise_mm:g}", "--noise-mm")
-    if passes < 1:
-        _bad_option(f"--passes must be >= 1, got {passes}", "--passes")
+        raise bad_option("--noise-mm", f"must be a number in [0, {MAX_NOISE_MM:g}] mm, got {noise_mm:g}")
+    if not 1 <= passes <= MAX_PASSES:
+        raise bad_option("--passes", f"must lie in [1, {MAX_PASSES}], got {passes}")
     if run < 0:
-        _bad_option(f"--run must be >= 0, got {run}", "--run")
+        raise bad_option("--run", f"must be >= 0, got {run}")
 
 
 def simulate_command(

@@ -45,6 +45,6 @@ def resolve_out(out: Path | None) -> Path:
         return out
     root = find_checkout()
     if root is None:
-        raise InputError("--out", f"required outside a {PROJECT_NAME} checkout (the default "
-                                  f"{CHECKOUT_OUT.as_posix()}/ exists only in one); give the output folder")
+        raise InputError("<command line>", f"required outside a {PROJECT_NAME} checkout (the default "
+                         f"{CHECKOUT_OUT.as_posix()}/ exists only in one); give the output folder", field="--out")
     return Path(os.path.relpath(root / CHECKOUT_OUT))

@@ -8,9 +8,15 @@ import typer
 
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command, write_files
-from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
+from parr_codegen.cli.options import (
+    CalOpt,
+    GeneratedOutOpt,
+    NumericOpt,
+    RobotOpt,
+    one_of,
+)
 from parr_codegen.codegen.fixed_backend import ops_summary
-from parr_codegen.codegen.generate import design, generate
+from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
@@ -45,6 +51,7 @@ def generate_command(
     misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
+    one_of("--numeric", numeric, NUMERIC_BACKENDS)
     folder = resolve_out(out)
     rob = load_robot(robot)
     cal = load_calibration(calibration, rob)

@@ -15,10 +15,16 @@ import typer
 from parr_codegen.calibration.diff import diff_calibrations, format_diff
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command
-from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
+from parr_codegen.cli.options import (
+    CalOpt,
+    GeneratedOutOpt,
+    NumericOpt,
+    RobotOpt,
+    bad_option,
+    one_of,
+)
 from parr_codegen.codegen.check import check, format_report
-from parr_codegen.codegen.generate import regenerate_command
-from parr_codegen.errors import InputError
+from parr_codegen.codegen.generate import NUMERIC_BACKENDS, regenerate_command
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
 
@@ -37,6 +43,7 @@ def check_command(
     Regenerates in memory from --robot and --calibration and compares byte for byte.
     Exit 0: identical; 1: stale, missing or extra generated files; 2: bad input.
     """
+    one_of("--numeric", numeric, NUMERIC_BACKENDS)
     folder = resolve_out(out)
     rob = load_robot(robot)
     cal = load_calibration(calibration, rob)
@@ -49,7 +56,7 @@ def check_command(
 
 def _check_tolerance(tolerance_um: float) -> float:
     if not tolerance_um >= 0.0:   # also rejects NaN
-        raise InputError("--tolerance-um", f"must be a number >= 0, got {tolerance_um}")
+        raise bad_option("--tolerance-um", f"must be a number >= 0, got {tolerance_um}")
     return tolerance_um
 
 

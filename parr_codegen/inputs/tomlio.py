@@ -117,7 +117,8 @@ class TableReader:
 
     def _finite(self, value: Any, name: str, positive: bool) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.error(name, f"expected a number, got {value!r}")
+            what = f"the string {value!r} (drop the quotes)" if isinstance(value, str) else repr(value)
+            raise self.error(name, f"expected a number, got {what}")
         x = float(value)
         if not math.isfinite(x):
             raise self.error(name, f"expected a finite number, got {value!r}")

@@ -155,6 +155,15 @@ def test_bad_line_number_points_at_the_bad_row(sim_csv: Path, tmp_path: Path) ->
     assert result.exit_code == 2 and f"{bad}:{line}: field 'l1_stroke_mm': expected a number, got 'oops'" in result.stderr
 
 
+
+def test_a_decimal_comma_gets_a_hint(sim_csv: Path, tmp_path: Path) -> None:
+    """'14,481' in a comma-separated file splits into two cells: the message says why the row is too long."""
+    bad = _with(sim_csv, tmp_path, lambda ls: _set(ls, _first(ls, "PL"), 3, "14,481"))
+    line = _first(bad.read_text().splitlines(), "PL") + 1
+    result = run("calibrate", bad, "-o", tmp_path / "c.toml")
+    assert result.exit_code == 2 and f"{bad}:{line}: field '<extra>': expected" in result.stderr
+    assert "a decimal comma? '14,481' reads as two cells" in result.stderr and not (tmp_path / "c.toml").exists()
+
 def test_validate_and_bad_options_exit_2(sim_csv: Path, tmp_path: Path) -> None:
     bad = _with(sim_csv, tmp_path, lambda ls: _set(ls, _first(ls, "DO"), 1, "-1"))
     result = run("validate", bad, "--report", tmp_path / "vrep")
@@ -306,7 +315,8 @@ def test_a_gap_at_neutral_is_not_extrapolated_but_warned_about(sim_csv: Path, tm
 # ------------------------------------------------------------------------------- option checks
 
 SIMULATE_BAD = [("--seed", "-1"), ("--noise-mm", "nan"), ("--noise-mm", "inf"), ("--noise-mm", "100"),
-                ("--noise-mm", "-0.1"), ("--passes", "0"), ("--run", "-1")]
+                ("--noise-mm", "-0.1"), ("--passes", "0"), ("--passes", "101"), ("--run", "-1"),
+                ("--protocol", "both")]
 
 
 @pytest.mark.parametrize("option, value", SIMULATE_BAD, ids=[f"{o}={v}" for o, v in SIMULATE_BAD])
@@ -328,7 +338,7 @@ def test_calibrate_rejects_bad_thresholds(sim_csv: Path, tmp_path: Path, option:
     out = tmp_path / "c.toml"
     result = run("calibrate", sim_csv, "-o", out, option, value)
     assert result.exit_code == 2, result.output
-    assert f"<command line>: field '{option}': {option} must" in result.stderr and words in result.stderr
+    assert f"<command line>: field '{option}': must" in result.stderr and words in result.stderr
     assert not out.exists()
 
 
@@ -337,7 +347,7 @@ def test_a_fallback_needs_the_criterion(sim_csv: Path, tmp_path: Path, rule: str
     out = tmp_path / "c.toml"
     result = run("calibrate", sim_csv, "-o", out, "--select", rule, "--fallback", "bic")
     assert result.exit_code == 2 and not out.exists()
-    assert ("field '--fallback': --fallback bic applies only to --select criterion" in result.stderr
+    assert ("field '--fallback': bic applies only to --select criterion" in result.stderr
             and f"--select {rule} always chooses" in result.stderr)
     assert run("calibrate", sim_csv, "-o", out, "--select", rule, "--fallback", "none").exit_code == 0
 

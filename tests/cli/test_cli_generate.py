@@ -129,3 +129,12 @@ def test_no_out_outside_a_checkout_exits_2_and_creates_nothing(tmp_path):
         assert r.returncode == 2, r.stdout + r.stderr
         assert "--out" in r.stderr and "required outside a parr-codegen checkout" in r.stderr
         assert list(tmp_path.iterdir()) == []
+
+
+def test_an_unknown_numeric_backend_exits_2_and_creates_nothing(tmp_path):
+    for command in ("generate", "check"):
+        r = cli(command, "--numeric", "fixed16", "--out", "g", cwd=tmp_path)
+        assert r.returncode == 2, r.stdout + r.stderr
+        assert ("<command line>: field '--numeric': must be one of fixed, float32, float64, got 'fixed16'"
+                in r.stderr), r.stderr
+        assert list(tmp_path.iterdir()) == []

@@ -88,6 +88,8 @@ def _line_of(path, text: str) -> int:
      "polynomial[3].coefficients", "expected an array of numbers"),
     ("coefficients = [-0.0035, 0.0106, -1.1415]", 'coefficients = [-0.0035, true, -1.1415]', "true",
      "polynomial[3].coefficients[2]", "expected a number, got True"),
+    ("coefficients = [-0.0035, 0.0106, -1.1415]", 'coefficients = [-0.0035, "0.0106", -1.1415]', '"0.0106"',
+     "polynomial[3].coefficients[2]", "expected a number, got the string '0.0106' (drop the quotes)"),
 ])
 def test_semantic_errors_name_file_line_and_user_key(tmp_path, old, new, at, field, words):
     path = _variant(tmp_path, old, new)
