@@ -4,12 +4,12 @@
  * Inputs:
  *   robot        robot.toml  sha256 4e46bc215d111ea0bc792b39106573cdec3cb41e72010db5191df5d1129162d4
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
- * Proven error bound over the MAW: 31 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 29 nm (PARR_ERROR_BOUND_NM).
  */
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x9059d61eu
+#if PARR_GENERATION_ID != 0x9f7bf001u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -89,36 +89,36 @@ static inline int32_t parr_seg_local(int32_t x, unsigned s)
 static const int32_t parr_sqrt_table[33][4] = {
     { INT32_C(308645697), INT32_C(10650005), INT32_C(-183811), INT32_C(6343) }, /* raw input -69206016..-65011713, approx. error <= 2.2e-06 mm */
     { INT32_C(319118038), INT32_C(10300509), INT32_C(-166294), INT32_C(5368) }, /* raw input -65011712..-60817409, approx. error <= 2e-06 mm */
-    { INT32_C(329257465), INT32_C(9983306), INT32_C(-151394), INT32_C(4591) }, /* raw input -60817408..-56623105, approx. error <= 1.9e-06 mm */
+    { INT32_C(329257465), INT32_C(9983306), INT32_C(-151394), INT32_C(4591) }, /* raw input -60817408..-56623105, approx. error <= 1.8e-06 mm */
     { INT32_C(339093843), INT32_C(9693712), INT32_C(-138593), INT32_C(3962) }, /* raw input -56623104..-52428801, approx. error <= 1.7e-06 mm */
-    { INT32_C(348652823), INT32_C(9427941), INT32_C(-127500), INT32_C(3448) }, /* raw input -52428800..-48234497, approx. error <= 1.1e-06 mm */
-    { INT32_C(357956628), INT32_C(9182895), INT32_C(-117812), INT32_C(3023) }, /* raw input -48234496..-44040193, approx. error <= 1.3e-06 mm */
-    { INT32_C(367024663), INT32_C(8956014), INT32_C(-109291), INT32_C(2667) }, /* raw input -44040192..-39845889, approx. error <= 1e-06 mm */
+    { INT32_C(348652823), INT32_C(9427941), INT32_C(-127500), INT32_C(3448) }, /* raw input -52428800..-48234497, approx. error <= 1e-06 mm */
+    { INT32_C(357956628), INT32_C(9182895), INT32_C(-117812), INT32_C(3023) }, /* raw input -48234496..-44040193, approx. error <= 1.2e-06 mm */
+    { INT32_C(367024663), INT32_C(8956014), INT32_C(-109291), INT32_C(2667) }, /* raw input -44040192..-39845889, approx. error <= 9.6e-07 mm */
     { INT32_C(375873995), INT32_C(8745160), INT32_C(-101751), INT32_C(2368) }, /* raw input -39845888..-35651585, approx. error <= 1.1e-06 mm */
-    { INT32_C(384519721), INT32_C(8548529), INT32_C(-95039), INT32_C(2113) }, /* raw input -35651584..-31457281, approx. error <= 8.4e-07 mm */
-    { INT32_C(392975282), INT32_C(8364593), INT32_C(-89034), INT32_C(1895) }, /* raw input -31457280..-27262977, approx. error <= 5.5e-07 mm */
-    { INT32_C(401252699), INT32_C(8192040), INT32_C(-83636), INT32_C(1708) }, /* raw input -27262976..-23068673, approx. error <= 5.4e-07 mm */
-    { INT32_C(409362779), INT32_C(8029744), INT32_C(-78762), INT32_C(1545) }, /* raw input -23068672..-18874369, approx. error <= 5e-07 mm */
-    { INT32_C(417315278), INT32_C(7876726), INT32_C(-74344), INT32_C(1403) }, /* raw input -18874368..-14680065, approx. error <= 4.4e-07 mm */
-    { INT32_C(425119039), INT32_C(7732136), INT32_C(-70324), INT32_C(1279) }, /* raw input -14680064..-10485761, approx. error <= 5.1e-07 mm */
-    { INT32_C(432782109), INT32_C(7595227), INT32_C(-66654), INT32_C(1170) }, /* raw input -10485760..-6291457, approx. error <= 4.2e-07 mm */
-    { INT32_C(440311833), INT32_C(7465341), INT32_C(-63292), INT32_C(1073) }, /* raw input -6291456..-2097153, approx. error <= 5.4e-07 mm */
-    { INT32_C(447714939), INT32_C(7341900), INT32_C(-60204), INT32_C(987) }, /* raw input -2097152..2097151, approx. error <= 3.3e-07 mm */
-    { INT32_C(454997607), INT32_C(7224386), INT32_C(-57358), INT32_C(911) }, /* raw input 2097152..6291455, approx. error <= 6.9e-07 mm */
-    { INT32_C(462165532), INT32_C(7112339), INT32_C(-54731), INT32_C(842) }, /* raw input 6291456..10485759, approx. error <= 5.6e-07 mm */
-    { INT32_C(469223971), INT32_C(7005350), INT32_C(-52297), INT32_C(781) }, /* raw input 10485760..14680063, approx. error <= 5.8e-07 mm */
-    { INT32_C(476177794), INT32_C(6903048), INT32_C(-50039), INT32_C(725) }, /* raw input 14680064..18874367, approx. error <= 3.7e-07 mm */
-    { INT32_C(483031519), INT32_C(6805101), INT32_C(-47939), INT32_C(675) }, /* raw input 18874368..23068671, approx. error <= 4.6e-07 mm */
-    { INT32_C(489789347), INT32_C(6711208), INT32_C(-45982), INT32_C(630) }, /* raw input 23068672..27262975, approx. error <= 1.1e-07 mm */
-    { INT32_C(496455195), INT32_C(6621097), INT32_C(-44154), INT32_C(589) }, /* raw input 27262976..31457279, approx. error <= 2.6e-07 mm */
-    { INT32_C(503032720), INT32_C(6534522), INT32_C(-42445), INT32_C(551) }, /* raw input 31457280..35651583, approx. error <= 4.7e-07 mm */
-    { INT32_C(509525341), INT32_C(6451256), INT32_C(-40843), INT32_C(517) }, /* raw input 35651584..39845887, approx. error <= 5.7e-07 mm */
-    { INT32_C(515936265), INT32_C(6371093), INT32_C(-39339), INT32_C(486) }, /* raw input 39845888..44040191, approx. error <= 4.3e-07 mm */
-    { INT32_C(522268500), INT32_C(6293847), INT32_C(-37925), INT32_C(457) }, /* raw input 44040192..48234495, approx. error <= 2.7e-07 mm */
-    { INT32_C(528524874), INT32_C(6219344), INT32_C(-36594), INT32_C(431) }, /* raw input 48234496..52428799, approx. error <= 2.5e-07 mm */
-    { INT32_C(534708050), INT32_C(6147426), INT32_C(-35339), INT32_C(406) }, /* raw input 52428800..56623103, approx. error <= 1.6e-07 mm */
+    { INT32_C(384519721), INT32_C(8548529), INT32_C(-95039), INT32_C(2113) }, /* raw input -35651584..-31457281, approx. error <= 8.1e-07 mm */
+    { INT32_C(392975282), INT32_C(8364593), INT32_C(-89034), INT32_C(1895) }, /* raw input -31457280..-27262977, approx. error <= 5.1e-07 mm */
+    { INT32_C(401252699), INT32_C(8192040), INT32_C(-83636), INT32_C(1708) }, /* raw input -27262976..-23068673, approx. error <= 5.1e-07 mm */
+    { INT32_C(409362779), INT32_C(8029744), INT32_C(-78762), INT32_C(1545) }, /* raw input -23068672..-18874369, approx. error <= 4.7e-07 mm */
+    { INT32_C(417315278), INT32_C(7876726), INT32_C(-74344), INT32_C(1403) }, /* raw input -18874368..-14680065, approx. error <= 4.2e-07 mm */
+    { INT32_C(425119039), INT32_C(7732136), INT32_C(-70324), INT32_C(1279) }, /* raw input -14680064..-10485761, approx. error <= 4.9e-07 mm */
+    { INT32_C(432782109), INT32_C(7595227), INT32_C(-66654), INT32_C(1170) }, /* raw input -10485760..-6291457, approx. error <= 4e-07 mm */
+    { INT32_C(440311833), INT32_C(7465341), INT32_C(-63292), INT32_C(1073) }, /* raw input -6291456..-2097153, approx. error <= 5.2e-07 mm */
+    { INT32_C(447714939), INT32_C(7341900), INT32_C(-60204), INT32_C(987) }, /* raw input -2097152..2097151, approx. error <= 3.1e-07 mm */
+    { INT32_C(454997607), INT32_C(7224386), INT32_C(-57358), INT32_C(911) }, /* raw input 2097152..6291455, approx. error <= 6.8e-07 mm */
+    { INT32_C(462165532), INT32_C(7112339), INT32_C(-54731), INT32_C(842) }, /* raw input 6291456..10485759, approx. error <= 5.4e-07 mm */
+    { INT32_C(469223971), INT32_C(7005350), INT32_C(-52297), INT32_C(781) }, /* raw input 10485760..14680063, approx. error <= 5.7e-07 mm */
+    { INT32_C(476177794), INT32_C(6903048), INT32_C(-50039), INT32_C(725) }, /* raw input 14680064..18874367, approx. error <= 3.5e-07 mm */
+    { INT32_C(483031519), INT32_C(6805101), INT32_C(-47939), INT32_C(675) }, /* raw input 18874368..23068671, approx. error <= 4.4e-07 mm */
+    { INT32_C(489789347), INT32_C(6711208), INT32_C(-45982), INT32_C(630) }, /* raw input 23068672..27262975, approx. error <= 9.3e-08 mm */
+    { INT32_C(496455195), INT32_C(6621097), INT32_C(-44154), INT32_C(589) }, /* raw input 27262976..31457279, approx. error <= 2.4e-07 mm */
+    { INT32_C(503032720), INT32_C(6534522), INT32_C(-42445), INT32_C(551) }, /* raw input 31457280..35651583, approx. error <= 4.6e-07 mm */
+    { INT32_C(509525341), INT32_C(6451256), INT32_C(-40843), INT32_C(517) }, /* raw input 35651584..39845887, approx. error <= 5.6e-07 mm */
+    { INT32_C(515936265), INT32_C(6371093), INT32_C(-39339), INT32_C(486) }, /* raw input 39845888..44040191, approx. error <= 4.2e-07 mm */
+    { INT32_C(522268500), INT32_C(6293847), INT32_C(-37925), INT32_C(457) }, /* raw input 44040192..48234495, approx. error <= 2.5e-07 mm */
+    { INT32_C(528524874), INT32_C(6219344), INT32_C(-36594), INT32_C(431) }, /* raw input 48234496..52428799, approx. error <= 2.3e-07 mm */
+    { INT32_C(534708050), INT32_C(6147426), INT32_C(-35339), INT32_C(406) }, /* raw input 52428800..56623103, approx. error <= 1.4e-07 mm */
     { INT32_C(540820539), INT32_C(6077946), INT32_C(-34154), INT32_C(384) }, /* raw input 56623104..60817407, approx. error <= 5.6e-07 mm */
-    { INT32_C(546864710), INT32_C(6010770), INT32_C(-33034), INT32_C(363) }, /* raw input 60817408..65011711, approx. error <= 4.3e-07 mm */
+    { INT32_C(546864710), INT32_C(6010770), INT32_C(-33034), INT32_C(363) }, /* raw input 60817408..65011711, approx. error <= 4.2e-07 mm */
     { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102164, approx. error <= 3.9e-07 mm */
 };
 
@@ -126,7 +126,7 @@ static const int32_t parr_sqrt_table[33][4] = {
  * sin/cos by polynomials in a normalised angle (less a phase that every (cos, sin) pair of l^2 shares, where there
  * is one); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of cubic segments (or one polynomial)
  * on the proven l^2 interval of the MAW.
- * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
+ * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 29 nm */
 PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
     if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
@@ -139,15 +139,15 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
         return PARR_OUT_OF_RANGE;
     }
     /* eqs. 4-5 over the MAW
-     *   kernel: sin(alpha - 2.34261 deg): degree 7, approx. error 3.9e-09
-     *   kernel: cos(alpha - 2.34261 deg): degree 6, approx. error 4.6e-08
-     *   kernel: sin(beta deg): degree 5, approx. error 5.6e-09
-     *   kernel: cos(beta deg): degree 6, approx. error 1.5e-09
-     *   kernel: sin(gamma deg): degree 5, approx. error 1.3e-07
-     *   kernel: cos(gamma deg): degree 6, approx. error 1.2e-08
+     *   kernel: sin(alpha - 2.34261 deg): degree 7, approx. error 2.2e-09
+     *   kernel: cos(alpha - 2.34261 deg): degree 6, approx. error 4.2e-08
+     *   kernel: sin(beta deg): degree 5, approx. error 4e-09
+     *   kernel: cos(beta deg): degree 6, approx. error 1.8e-10
+     *   kernel: sin(gamma deg): degree 5, approx. error 1.2e-07
+     *   kernel: cos(gamma deg): degree 6, approx. error 9.5e-09
      *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
      *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
-     * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 31 nm */
+     * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 29 nm */
     const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
     const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
     const int32_t alpha_u = parr_sqhi(alpha_xp);                          /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
@@ -157,62 +157,62 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997653158);        /* Q32, [-0.232284, -0.224357], err <= 2.78e-10; c = -0.232284227; h1 = c1 + v * h2 */
     const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.3e-09; v * h1 */
     const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.1170107; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 6.75e-09; sin(alpha) = x * P(u) */
+    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 5.06e-09; sin(alpha) = x * P(u) */
     const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.19e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
     const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.19e-10; c = 0.064843983; h2 = c2 + v * h3 */
     const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.91e-10; v * h2 */
     const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.623854055; h1 = c1 + v * h2 */
     const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
-    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.83e-08; c = 0.999999959; h0 = c0 + v * h1 */
+    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.52e-08; c = 0.999999959; h0 = c0 + v * h1 */
     const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
     const int32_t beta_u = parr_sqhi(beta_x);                             /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
     const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15464545));     /* Q33, [-1.16834e-10, 0.000212732], err <= 1.17e-10; c = 0.000450077496 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
     const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249408272);          /* Q33, [-0.0290349, -0.0288222], err <= 1.17e-10; c = -0.0290349443; h1 = c1 + v * h2 */
     const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.48e-10; v * h1 */
     const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.558505322; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 6.88e-09; sin(beta) = x * P(u) */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 5.27e-09; sin(beta) = x * P(u) */
     const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881536));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318676e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
     const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648376);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.00405406905; h2 = c2 + v * h3 */
     const int32_t c_beta_p1 = parr_mulhi(beta_u, c_beta_h2);              /* Q32, [-2.36606e-10, 0.00191618], err <= 2.64e-10; v * h2 */
     const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-669860764);            /* Q32, [-0.155964, -0.154048], err <= 2.64e-10; c = -0.155964113; h1 = c1 + v * h2 */
     const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 2.68e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.38e-09; c = 1; h0 = c0 + v * h1 */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_sqhi(gamma_x);                           /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
     const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(244892976));  /* Q32, [-2.46106e-10, 0.00451026], err <= 2.46e-10; c = 0.0142546473 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
     const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997495321);        /* Q32, [-0.232247, -0.227737], err <= 2.46e-10; c = -0.232247478; h1 = c1 + v * h2 */
     const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.23e-09; v * h1 */
     const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.11700925; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 1.29e-07; sin(gamma) = x * P(u) */
+    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 1.23e-07; sin(gamma) = x * P(u) */
     const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.19e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
     const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586923; h2 = c2 + v * h3 */
     const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.64e-10; v * h2 */
     const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
     const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.48e-08; c = 1; h0 = c0 + v * h1 */
-    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.86e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
-    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 2.18e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.2e-08; -0.1841*c_alpha - 0.439*c_beta */
-    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 6.11e-08; s_beta*s_gamma */
-    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.5e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
-    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 6.23e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
-    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 2.12e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
-    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 6.75e-09; renormalise (exact) */
-    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.14e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
-    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.51e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
-    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.39e-08; 0.4028*c_alpha - 0.2007*c_beta */
-    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.78e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
-    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 2.27e-08; c_gamma*s_alpha */
-    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.29e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
-    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.4e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
-    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.86e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
-    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.67e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
-    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.61e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
-    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.9e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
-    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 7.52e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.71e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.64e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.64e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.21e-08; c = 1; h0 = c0 + v * h1 */
+    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.28e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
+    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.61e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.09e-08; -0.1841*c_alpha - 0.439*c_beta */
+    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 5.8e-08; s_beta*s_gamma */
+    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.44e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
+    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 5.02e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
+    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 1.94e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
+    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 5.06e-09; renormalise (exact) */
+    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.01e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
+    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.25e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
+    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.23e-08; 0.4028*c_alpha - 0.2007*c_beta */
+    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.56e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
+    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 1.88e-08; c_gamma*s_alpha */
+    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.13e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
+    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.24e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
+    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.61e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
+    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.2e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
+    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.33e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
+    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.59e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
+    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 6.92e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.11e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
     const int32_t l1_i = parr_seg_index(t_l1, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l1: (t_l1 - -69206016) >> 22 */
     const int32_t l1_v = parr_seg_local(t_l1, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l1_c3 = parr_sqrt_table[l1_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -224,7 +224,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     const int32_t l1_h1 = l1_p1 + l1_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l1_p0 = parr_mulhi(l1_v, l1_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l1_c0 = parr_sqrt_table[l1_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 3.05e-05; h0 = c0 + v * h1 */
+    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
     const int32_t l2_i = parr_seg_index(t_l2, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l2: (t_l2 - -69206016) >> 22 */
     const int32_t l2_v = parr_seg_local(t_l2, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l2_c3 = parr_sqrt_table[l2_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -236,7 +236,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     const int32_t l2_h1 = l2_p1 + l2_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 3.05e-05; h0 = c0 + v * h1 */
+    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert -1509949440 <= alpha_x <= 1006632960;
     //@ assert -1588554455 <= alpha_xp <= 928027945;
@@ -344,7 +344,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
     if (alpha <= INT32_C(-1)) { /* -0.000015 deg */
         if (alpha <= INT32_C(-949027)) { /* -14.481003 deg */
             /* PL outside its domain
-             *   kernel: l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14: degree 6, approx. error 8.1e-07 mm
+             *   kernel: l1 = l2 in PL (held at -14.481 deg, domain -14.481..0 deg), eq. 14: degree 6, approx. error 7.7e-07 mm
              * ops: 6 mul, 7 add, 1 scale; proven error <= 2 nm */
             const int32_t pl_d = alpha - INT32_C(-1949074);                    /* Q16, [-15.2595, 15.2595], err <= 0; alpha - -29.740509 deg (exact) */
             const int32_t pl_v = pl_d * INT32_C(2048);                         /* Q31, [-0.953718, 0.953719], err <= 0; (alpha - -29.740509) / 16 deg (exact) */
@@ -359,7 +359,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             const int32_t pl_l1_p1 = parr_asr(parr_mulhi(pl_v, pl_l1_h2), 2u); /* Q26, [-2.84759, 2.8476], err <= 1.71e-08; v * h2 */
             const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(1766681386);           /* Q26, [23.478, 29.1732], err <= 1.71e-08; c = 26.3256041; h1 = c1 + v * h2 */
             const int32_t pl_l1_p0 = parr_asr(parr_mulhi(pl_v, pl_l1_h1), 5u); /* Q20, [-27.823, 27.823], err <= 9.7e-07; v * h1 */
-            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(367076635);            /* Q20, [322.249, 377.895], err <= 1.78e-06; c = 350.071559; h0 = c0 + v * h1 */
+            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(367076635);            /* Q20, [322.249, 377.895], err <= 1.74e-06; c = 350.071559; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -1000046 <= pl_d <= 1000047;
             //@ assert -2048094208 <= pl_v <= 2048096256;
@@ -380,7 +380,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             return PARR_OUTSIDE_CALIBRATION;
         } else {
             /* PL inside its domain
-             *   kernel: l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14: degree 4, approx. error 5.4e-07 mm
+             *   kernel: l1 = l2 in PL (inside domain -14.481..0 deg), eq. 14: degree 4, approx. error 5e-07 mm
              * ops: 4 mul, 5 add, 1 scale; proven error <= 2 nm */
             const int32_t pl_d = alpha - INT32_C(-474514);                     /* Q16, [-7.24048, 7.24049], err <= 0; alpha - -7.240509 deg (exact) */
             const int32_t pl_v = pl_d * INT32_C(4096);                         /* Q31, [-0.90506, 0.905062], err <= 0; (alpha - -7.240509) / 8 deg (exact) */
@@ -391,7 +391,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             const int32_t pl_l1_p1 = parr_asr(parr_mulhi(pl_v, pl_l1_h2), 5u); /* Q27, [-0.14981, 0.14981], err <= 7.58e-09; v * h2 */
             const int32_t pl_l1_h1 = pl_l1_p1 + INT32_C(2099649722);           /* Q27, [15.4938, 15.7934], err <= 7.58e-09; c = 15.6436095; h1 = c1 + v * h2 */
             const int32_t pl_l1_p0 = parr_asr(parr_mulhi(pl_v, pl_l1_h1), 6u); /* Q20, [-14.294, 14.294], err <= 9.61e-07; v * h1 */
-            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(410194838);            /* Q20, [376.898, 405.486], err <= 1.5e-06; c = 391.192282; h0 = c0 + v * h1 */
+            const int32_t pl_l1_h0 = pl_l1_p0 + INT32_C(410194838);            /* Q20, [376.898, 405.486], err <= 1.46e-06; c = 391.192282; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -474512 <= pl_d <= 474513;
             //@ assert -1943601152 <= pl_v <= 1943605248;
@@ -410,7 +410,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
     } else {
         if (alpha <= INT32_C(949026)) { /* 14.480988 deg */
             /* DO inside its domain
-             *   kernel: l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 5.3e-07 mm
+             *   kernel: l1 = l2 in DO (inside domain 0..14.481 deg), eq. 13: degree 5, approx. error 4.9e-07 mm
              * ops: 5 mul, 6 add, 3 scale; proven error <= 2 nm */
             const int32_t do_d = alpha - INT32_C(474513);                      /* Q16, [-7.24049, 7.24049], err <= 0; alpha - 7.240494 deg (exact) */
             const int32_t do_v = do_d * INT32_C(4096);                         /* Q31, [-0.905062, 0.905062], err <= 0; (alpha - 7.240494) / 8 deg (exact) */
@@ -425,7 +425,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             const int32_t do_l1_p1 = parr_mulhi(do_v, do_l1_h2);               /* Q26, [-8.22406, 8.22406], err <= 4.61e-08; v * h2 */
             const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1084483038);           /* Q26, [7.93599, 24.3841], err <= 4.61e-08; c = 16.1600566; h1 = c1 + v * h2 */
             const int32_t do_l1_p0 = parr_asr(parr_mulhi(do_v, do_l1_h1), 5u); /* Q20, [-22.0691, 22.0691], err <= 9.95e-07; v * h1 */
-            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(441608661);            /* Q20, [399.082, 443.22], err <= 1.53e-06; c = 421.150838; h0 = c0 + v * h1 */
+            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(441608661);            /* Q20, [399.082, 443.22], err <= 1.49e-06; c = 421.150838; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -474513 <= do_d <= 474513;
             //@ assert -1943605248 <= do_v <= 1943605248;
@@ -446,7 +446,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             return PARR_OK;
         } else {
             /* DO outside its domain
-             *   kernel: l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13: degree 4, approx. error 1.5e-06 mm
+             *   kernel: l1 = l2 in DO (held at 14.481 deg, domain 0..14.481 deg), eq. 13: degree 4, approx. error 1.4e-06 mm
              * ops: 4 mul, 5 add, 1 scale; proven error <= 3 nm */
             const int32_t do_d = alpha - INT32_C(1457553);                     /* Q16, [-7.75949, 7.75951], err <= 0; alpha - 22.240494 deg (exact) */
             const int32_t do_v = do_d * INT32_C(4096);                         /* Q31, [-0.969936, 0.969938], err <= 0; (alpha - 22.240494) / 8 deg (exact) */
@@ -457,7 +457,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_dopl(int32_t alpha, int32_t len[2])
             const int32_t do_l1_p1 = parr_asr(parr_mulhi(do_v, do_l1_h2), 4u); /* Q27, [-0.393411, 0.393411], err <= 7.7e-09; v * h2 */
             const int32_t do_l1_h1 = do_l1_p1 + INT32_C(1885674448);           /* Q27, [13.656, 14.4428], err <= 7.7e-09; c = 14.0493695; h1 = c1 + v * h2 */
             const int32_t do_l1_p0 = parr_asr(parr_mulhi(do_v, do_l1_h1), 6u); /* Q20, [-14.0086, 14.0086], err <= 9.61e-07; v * h1 */
-            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(470666116);            /* Q20, [434.854, 462.871], err <= 2.43e-06; c = 448.862186; h0 = c0 + v * h1 */
+            const int32_t do_l1_h0 = do_l1_p0 + INT32_C(470666116);            /* Q20, [434.854, 462.871], err <= 2.41e-06; c = 448.862186; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -508526 <= do_d <= 508527;
             //@ assert -2082922496 <= do_v <= 2082926592;
@@ -488,8 +488,8 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
     if (beta <= INT32_C(-1)) { /* -0.000015 deg */
         if (beta <= INT32_C(-949027)) { /* -14.481003 deg */
             /* EV outside its domain
-             *   kernel: l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16: degree 4, approx. error 5.3e-07 mm
-             *   kernel: l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18: degree 4, approx. error 6.8e-07 mm
+             *   kernel: l1 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 16: degree 4, approx. error 4.9e-07 mm
+             *   kernel: l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18: degree 4, approx. error 6.5e-07 mm
              * ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
             const int32_t ev_d = beta - INT32_C(-1195410);                     /* Q16, [-3.75949, 3.75951], err <= 0; beta - -18.240509 deg (exact) */
             const int32_t ev_v = ev_d * INT32_C(8192);                         /* Q31, [-0.939873, 0.939877], err <= 0; (beta - -18.240509) / 4 deg (exact) */
@@ -500,7 +500,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t ev_l1_p1 = parr_asr(parr_mulhi(ev_v, ev_l1_h2), 7u); /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
             const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1110702598);          /* Q27, [-8.31874, -8.23202], err <= 7.48e-09; c = -8.27537923; h1 = c1 + v * h2 */
             const int32_t ev_l1_p0 = parr_asr(parr_mulhi(ev_v, ev_l1_h1), 6u); /* Q20, [-7.81859, 7.81856], err <= 9.61e-07; v * h1 */
-            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(466867653);            /* Q20, [437.421, 453.058], err <= 1.49e-06; c = 445.23969; h0 = c0 + v * h1 */
+            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(466867653);            /* Q20, [437.421, 453.058], err <= 1.45e-06; c = 445.23969; h0 = c0 + v * h1 */
             const int32_t ev_l2_p3 = parr_mulhi(ev_v, INT32_C(11516392));      /* Q37, [-3.93773e-05, 3.93774e-05], err <= 7.28e-12; c = 4.189639e-05 (Q38); l2 in EV (held at -14.481 deg, domain -14.481..0 deg), eq. 18; Horner: c4 * v */
             const int32_t ev_l2_h3 = ev_l2_p3 + INT32_C(-1263627833);          /* Q37, [-0.00923348, -0.00915473], err <= 7.28e-12; c = -0.00919410255; h3 = c3 + v * h4 */
             const int32_t ev_l2_p2 = parr_asr(parr_mulhi(ev_v, ev_l2_h3), 3u); /* Q33, [-0.00867833, 0.0086783], err <= 1.23e-10; v * h3 */
@@ -508,7 +508,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t ev_l2_p1 = parr_asr(parr_mulhi(ev_v, ev_l2_h2), 4u); /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
             const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1940229706);           /* Q28, [7.05934, 7.3965], err <= 3.84e-09; c = 7.2279189; h1 = c1 + v * h2 */
             const int32_t ev_l2_p0 = parr_asr(parr_mulhi(ev_v, ev_l2_h1), 7u); /* Q20, [-6.95177, 6.9518], err <= 9.57e-07; v * h1 */
-            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(386253906);            /* Q20, [361.409, 375.312], err <= 1.64e-06; c = 368.36043; h0 = c0 + v * h1 */
+            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(386253906);            /* Q20, [361.409, 375.312], err <= 1.61e-06; c = 368.36043; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -246382 <= ev_d <= 246383;
             //@ assert -2018361344 <= ev_v <= 2018369536;
@@ -533,8 +533,8 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             return PARR_OUTSIDE_CALIBRATION;
         } else {
             /* EV inside its domain
-             *   kernel: l1 in EV (inside domain -14.481..0 deg), eq. 16: degree 4, approx. error 3.4e-07 mm
-             *   kernel: l2 in EV (inside domain -14.481..0 deg), eq. 18: degree 5, approx. error 3.4e-07 mm
+             *   kernel: l1 in EV (inside domain -14.481..0 deg), eq. 16: degree 4, approx. error 3e-07 mm
+             *   kernel: l2 in EV (inside domain -14.481..0 deg), eq. 18: degree 5, approx. error 3e-07 mm
              * ops: 9 mul, 10 add, 1 scale; proven error <= 2 nm */
             const int32_t ev_d = beta - INT32_C(-474514);                      /* Q16, [-7.24048, 7.24049], err <= 0; beta - -7.240509 deg (exact) */
             const int32_t ev_v = ev_d * INT32_C(4096);                         /* Q31, [-0.90506, 0.905062], err <= 0; (beta - -7.240509) / 8 deg (exact) */
@@ -545,7 +545,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t ev_l1_p1 = parr_asr(parr_mulhi(ev_v, ev_l1_h2), 4u); /* Q26, [-0.700452, 0.70045], err <= 1.53e-08; v * h2 */
             const int32_t ev_l1_h1 = ev_l1_p1 + INT32_C(-1147331699);          /* Q26, [-17.797, -16.3961], err <= 1.53e-08; c = -17.0965746; h1 = c1 + v * h2 */
             const int32_t ev_l1_p0 = parr_asr(parr_mulhi(ev_v, ev_l1_h1), 5u); /* Q20, [-16.1074, 16.1074], err <= 9.68e-07; v * h1 */
-            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(443117210);            /* Q20, [406.482, 438.697], err <= 1.31e-06; c = 422.589502; h0 = c0 + v * h1 */
+            const int32_t ev_l1_h0 = ev_l1_p0 + INT32_C(443117210);            /* Q20, [406.482, 438.697], err <= 1.27e-06; c = 422.589502; h0 = c0 + v * h1 */
             const int32_t ev_l2_p4 = parr_mulhi(ev_v, INT32_C(135710230));     /* Q40, [-5.58547e-05, 5.58549e-05], err <= 9.09e-13; c = 6.17138676e-05 (Q41); l2 in EV (inside domain -14.481..0 deg), eq. 18; Horner: c5 * v */
             const int32_t ev_l2_h4 = ev_l2_p4 + INT32_C(1521493081);           /* Q40, [0.00132794, 0.00143964], err <= 9.09e-13; c = 0.0013837899; h4 = c4 + v * h5 */
             const int32_t ev_l2_p3 = parr_asr(parr_mulhi(ev_v, ev_l2_h4), 5u); /* Q34, [-0.00130296, 0.00130297], err <= 5.9e-11; v * h4 */
@@ -555,7 +555,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t ev_l2_p1 = parr_asr(parr_mulhi(ev_v, ev_l2_h2), 4u); /* Q26, [-0.710776, 0.710777], err <= 1.54e-08; v * h2 */
             const int32_t ev_l2_h1 = ev_l2_p1 + INT32_C(1147438842);           /* Q26, [16.3874, 17.8089], err <= 1.54e-08; c = 17.0981711; h1 = c1 + v * h2 */
             const int32_t ev_l2_p0 = parr_asr(parr_mulhi(ev_v, ev_l2_h1), 5u); /* Q20, [-16.1182, 16.1182], err <= 9.68e-07; v * h1 */
-            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(409079528);            /* Q20, [374.01, 406.247], err <= 1.31e-06; c = 390.128639; h0 = c0 + v * h1 */
+            const int32_t ev_l2_h0 = ev_l2_p0 + INT32_C(409079528);            /* Q20, [374.01, 406.247], err <= 1.27e-06; c = 390.128639; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -474512 <= ev_d <= 474513;
             //@ assert -1943601152 <= ev_v <= 1943605248;
@@ -584,8 +584,8 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
     } else {
         if (beta <= INT32_C(949026)) { /* 14.480988 deg */
             /* IN inside its domain
-             *   kernel: l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 6.1e-07 mm
-             *   kernel: l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 5.1e-07 mm
+             *   kernel: l1 in IN (inside domain 0..14.481 deg), eq. 15: degree 5, approx. error 5.7e-07 mm
+             *   kernel: l2 in IN (inside domain 0..14.481 deg), eq. 17: degree 4, approx. error 4.7e-07 mm
              * ops: 9 mul, 10 add, 3 scale; proven error <= 2 nm */
             const int32_t in_d = beta - INT32_C(474513);                       /* Q16, [-7.24049, 7.24049], err <= 0; beta - 7.240494 deg (exact) */
             const int32_t in_v = in_d * INT32_C(4096);                         /* Q31, [-0.905062, 0.905062], err <= 0; (beta - 7.240494) / 8 deg (exact) */
@@ -599,7 +599,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t in_l1_p1 = parr_asr(parr_mulhi(in_v, in_l1_h2), 3u); /* Q26, [-1.08086, 1.08086], err <= 1.74e-08; v * h2 */
             const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1112081603);          /* Q26, [-17.6522, -15.4904], err <= 1.74e-08; c = -16.5713072; h1 = c1 + v * h2 */
             const int32_t in_l1_p0 = parr_asr(parr_mulhi(in_v, in_l1_h1), 5u); /* Q20, [-15.9763, 15.9763], err <= 9.69e-07; v * h1 */
-            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(408898422);            /* Q20, [373.98, 405.932], err <= 1.58e-06; c = 389.955923; h0 = c0 + v * h1 */
+            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(408898422);            /* Q20, [373.98, 405.932], err <= 1.54e-06; c = 389.955923; h0 = c0 + v * h1 */
             const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(3446548));       /* Q30, [-0.00145256, 0.00145256], err <= 9.31e-10; c = 0.00160492398 (Q31); l2 in IN (inside domain 0..14.481 deg), eq. 17; Horner: c4 * v */
             const int32_t in_l2_h3 = in_l2_p3 + INT32_C(1423793493);           /* Q30, [1.32456, 1.32746], err <= 9.31e-10; c = 1.32601102; h3 = c3 + v * h4 */
             const int32_t in_l2_p2 = parr_mulhi(in_v, in_l2_h3);               /* Q29, [-1.20144, 1.20144], err <= 2.71e-09; v * h3 */
@@ -608,7 +608,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t in_l2_p1 = parr_asr(parr_mulhi(in_v, in_l2_h2), 3u); /* Q26, [-1.109, 1.109], err <= 1.73e-08; v * h2 */
             const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1113795738);           /* Q26, [15.4878, 17.7059], err <= 1.73e-08; c = 16.5968498; h1 = c1 + v * h2 */
             const int32_t in_l2_p0 = parr_asr(parr_mulhi(in_v, in_l2_h1), 5u); /* Q20, [-16.0249, 16.0249], err <= 9.69e-07; v * h1 */
-            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(443305124);            /* Q20, [406.744, 438.794], err <= 1.48e-06; c = 422.768711; h0 = c0 + v * h1 */
+            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(443305124);            /* Q20, [406.744, 438.794], err <= 1.44e-06; c = 422.768711; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -474513 <= in_d <= 474513;
             //@ assert -1943605248 <= in_v <= 1943605248;
@@ -637,8 +637,8 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             return PARR_OK;
         } else {
             /* IN outside its domain
-             *   kernel: l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15: degree 4, approx. error 5.6e-07 mm
-             *   kernel: l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17: degree 4, approx. error 1.3e-07 mm
+             *   kernel: l1 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 15: degree 4, approx. error 5.2e-07 mm
+             *   kernel: l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17: degree 4, approx. error 8.7e-08 mm
              * ops: 8 mul, 9 add, 1 scale; proven error <= 2 nm */
             const int32_t in_d = beta - INT32_C(1195409);                      /* Q16, [-3.75949, 3.75951], err <= 0; beta - 18.240494 deg (exact) */
             const int32_t in_v = in_d * INT32_C(8192);                         /* Q31, [-0.939873, 0.939877], err <= 0; (beta - 18.240494) / 4 deg (exact) */
@@ -649,7 +649,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t in_l1_p1 = parr_asr(parr_mulhi(in_v, in_l1_h2), 4u); /* Q28, [-0.168581, 0.168582], err <= 3.84e-09; v * h2 */
             const int32_t in_l1_h1 = in_l1_p1 + INT32_C(-1940230056);          /* Q28, [-7.3965, -7.05934], err <= 3.84e-09; c = -7.2279202; h1 = c1 + v * h2 */
             const int32_t in_l1_p0 = parr_asr(parr_mulhi(in_v, in_l1_h1), 7u); /* Q20, [-6.9518, 6.95177], err <= 9.57e-07; v * h1 */
-            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(384879828);            /* Q20, [360.098, 374.002], err <= 1.52e-06; c = 367.050007; h0 = c0 + v * h1 */
+            const int32_t in_l1_h0 = in_l1_p0 + INT32_C(384879828);            /* Q20, [360.098, 374.002], err <= 1.48e-06; c = 367.050007; h0 = c0 + v * h1 */
             const int32_t in_l2_p3 = parr_mulhi(in_v, INT32_C(51917106));      /* Q38, [-8.87585e-05, 8.87588e-05], err <= 3.64e-12; c = 9.44366657e-05 (Q39); l2 in IN (held at 14.481 deg, domain 0..14.481 deg), eq. 17; Horner: c4 * v */
             const int32_t in_l2_h3 = in_l2_p3 + INT32_C(-1640938818);          /* Q38, [-0.00605846, -0.00588094], err <= 3.64e-12; c = -0.00596970064; h3 = c3 + v * h4 */
             const int32_t in_l2_p2 = parr_asr(parr_mulhi(in_v, in_l2_h3), 2u); /* Q35, [-0.0056942, 0.00569418], err <= 3.25e-11; v * h3 */
@@ -657,7 +657,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
             const int32_t in_l2_p1 = parr_asr(parr_mulhi(in_v, in_l2_h2), 7u); /* Q27, [-0.0433634, 0.0433632], err <= 7.48e-09; v * h2 */
             const int32_t in_l2_h1 = in_l2_p1 + INT32_C(1110702639);           /* Q27, [8.23202, 8.31874], err <= 7.48e-09; c = 8.27537953; h1 = c1 + v * h2 */
             const int32_t in_l2_p0 = parr_asr(parr_mulhi(in_v, in_l2_h1), 6u); /* Q20, [-7.81856, 7.81859], err <= 9.61e-07; v * h1 */
-            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(468296280);            /* Q20, [438.784, 454.421], err <= 1.09e-06; c = 446.602135; h0 = c0 + v * h1 */
+            const int32_t in_l2_h0 = in_l2_p0 + INT32_C(468296280);            /* Q20, [438.784, 454.421], err <= 1.05e-06; c = 446.602135; h0 = c0 + v * h1 */
             /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
             //@ assert -246382 <= in_d <= 246383;
             //@ assert -2018361344 <= in_v <= 2018369536;

@@ -4,7 +4,7 @@
  * Inputs:
  *   robot        robot.toml  sha256 4e46bc215d111ea0bc792b39106573cdec3cb41e72010db5191df5d1129162d4
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
- * Proven error bound over the MAW: 31 nm (PARR_ERROR_BOUND_NM).
+ * Proven error bound over the MAW: 29 nm (PARR_ERROR_BOUND_NM).
  */
 
 #ifndef PARR_KINEMATICS_H
@@ -18,7 +18,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x9059d61eu
+#define PARR_GENERATION_ID 0x9f7bf001u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -33,9 +33,9 @@ extern "C" {
 
 /* Proven worst-case |C result - exact model| over the whole MAW, nanometres: the exact model is the robot file's
  * kinematics with the calibration's corrections in exact arithmetic, so the bound is the C's own error, not the
- * robot's accuracy (the calibration report measures that). parr_ik 31 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm */
-#define PARR_ERROR_BOUND_NM 31
-#define PARR_ERROR_BOUND_IK_NM 31
+ * robot's accuracy (the calibration report measures that). parr_ik 29 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm */
+#define PARR_ERROR_BOUND_NM 29
+#define PARR_ERROR_BOUND_IK_NM 29
 #define PARR_ERROR_BOUND_IK_DOPL_NM 3
 #define PARR_ERROR_BOUND_IK_INEV_NM 2
 
@@ -153,7 +153,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_TRACK_MODEL_ACTUATOR 0
 #define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
 #define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
-#define PARR_ERROR_BOUND_IK_TRACK_NM 31 /* proven, along any sequence of calls */
+#define PARR_ERROR_BOUND_IK_TRACK_NM 29 /* proven, along any sequence of calls */
 
 typedef struct {
     int32_t unused; /* the paper model keeps no state */

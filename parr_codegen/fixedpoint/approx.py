@@ -17,6 +17,8 @@ import numpy as np
 
 #: allowance for float64 evaluation of f and p on the grid, relative to max|f| (each ~1e-16; generous)
 FLOAT64_ALLOWANCE = 1e-13
+#: approximation_error's grid keeps its h^2/8 term within this fraction of the sampled error (the bound's slack)
+REMAINDER_FRACTION = 1 / 64
 FIT_DIGITS = 40
 
 
@@ -91,9 +93,19 @@ class ErrorBound:
 def approximation_error(f: Callable[[np.ndarray], np.ndarray], p: Callable[[np.ndarray], np.ndarray],
                         lo: float, hi: float, f2_bound: float, p2_bound: float, resolution: float,
                         max_points: int = 4_000_000) -> ErrorBound:
-    """Sound bound on sup |f - p| over [lo, hi]; the grid is made fine enough that the remainder <= resolution."""
+    """Sound bound on sup |f - p| over [lo, hi]: the max on a grid plus h^2/8 sup |f'' - p''| (and FLOAT64_ALLOWANCE).
+
+    The grid is made fine enough that the h^2/8 term is at most `resolution` and at most REMAINDER_FRACTION of the
+    max a first 1025-point sampling finds (unless max_points caps it): the bound then exceeds the true sup by at
+    most that fraction, however far below its target a fit lands.
+    """
     m2 = f2_bound + p2_bound
     width = hi - lo
+    if m2 > 0:
+        x0 = np.linspace(lo, hi, 1025)
+        first = float(np.max(np.abs(f(x0) - p(x0))))
+        if first > 0:
+            resolution = min(resolution, REMAINDER_FRACTION * first)
     n = 2 if m2 == 0 else math.ceil(width / math.sqrt(8 * resolution / m2)) + 1
     n = min(max(n, 1025), max_points)
     x = np.linspace(lo, hi, n)

@@ -37,7 +37,6 @@ class KernelInfo:
     phase: float = 0.0               # sin/cos: of (angle - phase), degrees, exactly (amplitude-phase fusion)
     theta: tuple[float, float] = (0.0, 0.0)   # single-axis piece: its angle theta = theta[0] + theta[1] t (deg)
     source: tuple = ()   # ... (axis, motion, branch, held angle or None)
-    approx_remainder: float = 0.0    # the part of approx_error above the sampled max (h^2/8 and float64 allowances)
 
 
 @dataclass(frozen=True)

@@ -238,8 +238,7 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
                                     resolution=(target if kind == "sin" else cos_target) / 64)
         b.widen_error(out, bound.total)
         what = f"{kind}({axis} - {phase:.6g} deg)" if phase else f"{kind}({axis} deg)"
-        infos.append(KernelInfo(out, what, len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k, phase,
-                                approx_remainder=bound.remainder))
+        infos.append(KernelInfo(out, what, len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k, phase))
     return s, c, infos
 
 
@@ -274,8 +273,7 @@ def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray],
     bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
                                 second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
     b.widen_error(out, bound.total + lipschitz * e_v)
-    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm", tuple(q), (lo, hi), unit,
-                           approx_remainder=bound.remainder)
+    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm", tuple(q), (lo, hi), unit)
 
 
 def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, prefix: str,

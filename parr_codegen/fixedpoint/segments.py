@@ -43,7 +43,6 @@ class SegmentTable:
     errors: tuple[float, ...]              # per segment: bound on |f - p_j| over the segment's inputs
     last_q: int                            # the largest raw x the table serves
     params: tuple[tuple[str, float], ...] = ()   # of the function approximated (for independent checks)
-    remainders: tuple[float, ...] = ()     # per segment: the part of errors[j] above its sampled max
     unit: str = ""                         # of f and of the errors ("mm"; "" for a dimensionless f)
 
     @property
@@ -136,7 +135,7 @@ def fit_table(name: str, label: str, f: Callable[[np.ndarray], np.ndarray],
 
 
 def _try(name, label, f, f_mp, f2_bound, lo_q, hi_q, in_frac, out_frac, shift, n, fracs, target):
-    rows, errors, remainders = [], [], []
+    rows, errors = [], []
     half_q = 2 ** (shift - 1)
     unit = 2.0**-in_frac
     for j in range(n):
@@ -159,14 +158,12 @@ def _try(name, label, f, f_mp, f2_bound, lo_q, hi_q, in_frac, out_frac, shift, n
         v_hi = (min(seg_lo + 2 * half_q - 1, hi_q) - mid_q) / half_q
         f2 = f2_bound(mid + half * v_lo, mid + half * v_hi) * half * half
         bound = approximation_error(g, lambda v, c=coeffs: poly_value(c, v), v_lo, max(v_hi, v_lo + 1e-12), f2,
-                                    second_derivative_bound(coeffs, 1.0), resolution=target / 64)
-        if bound.total > target:
+                                    second_derivative_bound(coeffs, 1.0), resolution=target / 64).total
+        if bound > target:
             return None
         rows.append(row)
-        errors.append(bound.total)
-        remainders.append(bound.remainder)
-    return SegmentTable(name, label, in_frac, lo_q, shift, out_frac, tuple(rows), tuple(errors), hi_q,
-                        remainders=tuple(remainders))
+        errors.append(bound)
+    return SegmentTable(name, label, in_frac, lo_q, shift, out_frac, tuple(rows), tuple(errors), hi_q)
 
 
 def evaluate(table: SegmentTable, x_q: np.ndarray) -> np.ndarray:
