@@ -139,11 +139,9 @@ def _separator_hint(cells: list[str]) -> str:
 
 def _decimal_comma_hint(cells: list[str], expected: int) -> str:
     """A hint when a row has extra cells because a number was written with a decimal comma ("14,481")."""
-    if len(cells) > expected:
-        for a, b in zip(cells, cells[1:]):
-            if a.strip().lstrip("+-").isdigit() and b.strip().isdigit():
-                return (f" (a decimal comma? '{a},{b}' reads as two cells: write numbers with '.' as the decimal "
-                        "point)")
+    if len(cells) > expected and any(a.strip().lstrip("+-").isdigit() and b.strip().isdigit()
+                                     for a, b in zip(cells, cells[1:])):
+        return " (a decimal comma? a number written 14,481 reads as two cells: use '.' as the decimal point)"
     return ""
 
 

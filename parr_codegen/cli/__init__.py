@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,   # help is plain text: [target] stays
-
+# plain help text (rich_markup_mode=None): rich markup would swallow "[target]" in bench's help
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="parr-codegen: kinematic calibration of the 2-UPS/RRR ankle robot -> verified fixed-point C.")
 
 

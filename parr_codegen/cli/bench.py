@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from parr_codegen.cli.errors import add_command, write_files
-from parr_codegen.cli.options import CalOpt, RobotOpt
+from parr_codegen.cli.options import CalOpt, RobotOpt, bad_option
 from parr_codegen.files import write_all_atomic
 from parr_codegen.inputs.calibration import (
     DEFAULT_CALIBRATION,
@@ -83,13 +83,15 @@ def _meta(n_points: int, header: Path) -> BenchMeta:
 
 def bench(robot: RobotOpt = DEFAULT_ROBOT,
           calibration: CalOpt = DEFAULT_CALIBRATION,
-          points: Annotated[int, typer.Option(min=1, help="random MAW points per function (fixed seed)")] = N_POINTS,
+          points: Annotated[int, typer.Option(help="random MAW points per function (fixed seed), >= 1")] = N_POINTS,
           out: Annotated[Path, typer.Option(help="where the Markdown table goes")] = Path("BENCHMARKS.md"),
           ) -> None:
     """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT.
 
     Needs the optional extra [target] (pip install 'parr-codegen[target]') and arm-none-eabi-gcc.
     """
+    if points < 1:
+        raise bad_option("--points", f"must be >= 1, got {points}")
     require_target_extra("bench")
     from parr_codegen.fixedpoint.passes import DESCRIPTIONS
     from parr_codegen.target.bench import run_bench, run_passes

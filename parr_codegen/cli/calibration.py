@@ -80,8 +80,8 @@ def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: 
 def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
              r2_min: float) -> CalibrateOptions:
     if not 1 <= min_order <= max_order <= MAX_ORDER_LIMIT:
-        raise bad_option("--max-order", f"need 1 <= --min-order <= --max-order <= {MAX_ORDER_LIMIT}, "
-                                        f"got {min_order} and {max_order}")
+        raise bad_option("--min-order" if min_order < 1 else "--max-order",
+                         f"need 1 <= --min-order <= --max-order <= {MAX_ORDER_LIMIT}, got {min_order} and {max_order}")
     one_of("--select", select, SELECTIONS)
     one_of("--fallback", fallback, FALLBACKS)
     if fallback != "none" and select != "criterion":

@@ -117,7 +117,9 @@ class TableReader:
 
     def _finite(self, value: Any, name: str, positive: bool) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            what = f"the string {value!r} (drop the quotes)" if isinstance(value, str) else repr(value)
+            what = repr(value)
+            if isinstance(value, str):
+                what = f"the string {value!r}" + (" (drop the quotes)" if _parses_as_float(value) else "")
             raise self.error(name, f"expected a number, got {what}")
         x = float(value)
         if not math.isfinite(x):
@@ -397,3 +399,12 @@ def _value(v: Any) -> str:
 def _string(s: str) -> str:
     """A TOML basic string: JSON's escapes (\\", \\\\, \\n, \\uXXXX) are all valid TOML escapes."""
     return json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")   # DEL: not allowed raw
+
+
+def _parses_as_float(text: str) -> bool:
+    """Whether a string would be a number without its quotes (the hint for '"14.481"')."""
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True

@@ -162,7 +162,7 @@ def test_a_decimal_comma_gets_a_hint(sim_csv: Path, tmp_path: Path) -> None:
     line = _first(bad.read_text().splitlines(), "PL") + 1
     result = run("calibrate", bad, "-o", tmp_path / "c.toml")
     assert result.exit_code == 2 and f"{bad}:{line}: field '<extra>': expected" in result.stderr
-    assert "a decimal comma? '14,481' reads as two cells" in result.stderr and not (tmp_path / "c.toml").exists()
+    assert "a decimal comma? a number written 14,481 reads as two cells" in result.stderr and not (tmp_path / "c.toml").exists()
 
 def test_validate_and_bad_options_exit_2(sim_csv: Path, tmp_path: Path) -> None:
     bad = _with(sim_csv, tmp_path, lambda ls: _set(ls, _first(ls, "DO"), 1, "-1"))
@@ -392,3 +392,12 @@ def test_simulate_steps_inside_a_small_maw_even_without_noise(tmp_path: Path) ->
     assert result.exit_code == 0, result.output
     rows = [ln.split(",") for ln in (tmp_path / "s.csv").read_text().splitlines()[5:]]
     assert rows and all(abs(float(r[1])) <= 12.0 and abs(float(r[2])) <= 12.0 for r in rows)
+
+
+@pytest.mark.parametrize("orders, field", [(("--min-order", "0"), "--min-order"), (("--max-order", "11"), "--max-order"),
+                                           (("--min-order", "5", "--max-order", "4"), "--max-order")])
+def test_a_bad_order_range_names_the_option_at_fault(sim_csv: Path, tmp_path: Path, orders, field) -> None:
+    out = tmp_path / "c.toml"
+    result = run("calibrate", sim_csv, "-o", out, *orders)
+    assert result.exit_code == 2 and f"<command line>: field '{field}': need 1 <= --min-order" in result.stderr
+    assert not out.exists()

@@ -34,6 +34,12 @@ def test_help_is_plain_text_so_brackets_survive():
     assert "'parr-codegen[target]'" in " ".join(help_text.split()), help_text
 
 
+def test_bench_refuses_a_point_count_below_one_in_the_common_format(tmp_path):
+    result = CliRunner().invoke(app, ["bench", "--points", "0", "--out", str(tmp_path / "b.md")])
+    assert result.exit_code == 2 and "<command line>: field '--points': must be >= 1, got 0" in result.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
 def _app_with(fn) -> typer.Typer:
     demo = typer.Typer()
     add_command(demo, "demo", fn)

@@ -174,3 +174,11 @@ def test_max_abs_is_the_true_maximum(cal):
         brute = float(np.max(np.abs(p(t))))
         worst, at = max_abs(p, lo, hi)
         assert brute <= worst <= brute * (1 + 1e-9) + 1e-12 and abs(p(at)) == pytest.approx(worst)
+
+
+@pytest.mark.parametrize("cell, hint", [('"0.0106"', True), ('"abc"', False)])
+def test_a_string_for_a_number_gets_the_quotes_hint_only_when_it_is_a_number(tmp_path, cell, hint):
+    path = _variant(tmp_path, "coefficients = [-0.0035, 0.0106, -1.1415]", f"coefficients = [-0.0035, {cell}, -1.1415]")
+    with pytest.raises(InputError, match=f"expected a number, got the string '{cell[1:-1]}'") as exc:
+        load_calibration(path)
+    assert ("drop the quotes" in str(exc.value)) == hint
