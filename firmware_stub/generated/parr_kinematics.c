@@ -15,7 +15,8 @@
 
 /* The API functions are also called by parr_ik_track. Seeing those calls, GCC would split each function
  * (-fpartial-inlining: an inlinable range check plus a .part body) and every direct call would pay the extra
- * call; out of line, each function is one body, as `parr-codegen bench` counts it, and takes less flash. */
+ * call; out of line, each function is one body, as `parr-codegen bench` counts it, and takes less flash.
+ * A language extension (MISRA C:2012 rule 1.2, advisory): deviation record in parr_codegen/data/misra_deviations.toml. */
 #if defined(__GNUC__)
 #define PARR_OUT_OF_LINE __attribute__((noinline))
 #else
