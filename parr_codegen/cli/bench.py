@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from parr_codegen.cli.errors import add_command, write_files
-from parr_codegen.cli.options import CalOpt, RobotOpt, bad_option
+from parr_codegen.cli.errors import add_command, bad_option, write_files
+from parr_codegen.cli.options import CalOpt, RobotOpt
 from parr_codegen.files import write_all_atomic
 from parr_codegen.inputs.calibration import (
     DEFAULT_CALIBRATION,

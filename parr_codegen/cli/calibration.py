@@ -37,8 +37,8 @@ from parr_codegen.calibration.simulate import (
     recovery_text,
     to_csv,
 )
-from parr_codegen.cli.errors import add_command, write_files
-from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt, bad_option, one_of
+from parr_codegen.cli.errors import add_command, bad_option, one_of, write_files
+from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt
 from parr_codegen.errors import InputError, ParrError
 from parr_codegen.inputs.calibration import (
     DEFAULT_CALIBRATION,
@@ -146,8 +146,7 @@ def calibrate_command(
                                        "(plus a direction-aware hysteresis model per leg)")] = "paper",
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
-    if model not in MODELS:
-        raise bad_option("--model", f"must be one of {', '.join(MODELS)}, got {model!r}")
+    one_of("--model", model, MODELS)
     opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
     rob = load_robot(robot)
     meas = read_measurements(measurements, rob)

@@ -13,7 +13,7 @@ import os
 import tomllib
 from pathlib import Path
 
-from parr_codegen.errors import InputError
+from parr_codegen.cli.errors import bad_option
 
 #: where the generated firmware lives in a checkout, relative to its root
 CHECKOUT_OUT = Path("firmware_stub") / "generated"
@@ -45,6 +45,6 @@ def resolve_out(out: Path | None) -> Path:
         return out
     root = find_checkout()
     if root is None:
-        raise InputError("<command line>", f"required outside a {PROJECT_NAME} checkout (the default "
-                         f"{CHECKOUT_OUT.as_posix()}/ exists only in one); give the output folder", field="--out")
+        raise bad_option("--out", f"required outside a {PROJECT_NAME} checkout (the default "
+                                  f"{CHECKOUT_OUT.as_posix()}/ exists only in one); give the output folder")
     return Path(os.path.relpath(root / CHECKOUT_OUT))

@@ -15,7 +15,7 @@ from typing import ParamSpec, TypeVar
 
 import typer
 
-from parr_codegen.errors import ParrError
+from parr_codegen.errors import InputError, ParrError
 from parr_codegen.files import write_all_atomic
 
 EXIT_BAD_INPUT = 2
@@ -53,3 +53,16 @@ def write_files(files: dict[Path, str | bytes]) -> None:
     except OSError as exc:
         where = exc.filename or ", ".join(str(p) for p in files)
         raise WriteError(f"{where}: cannot write ({exc.strerror})") from exc
+
+
+def bad_option(option: str, message: str) -> InputError:
+    """The error of a bad option value, one format for every command: `<command line>: field '--x': message`
+    (the message says what is wrong without repeating the option's name)."""
+    return InputError("<command line>", message, field=option)
+
+
+def one_of(option: str, value: str, choices: tuple[str, ...] | list[str]) -> str:
+    """value when it is one of choices, else bad_option naming them."""
+    if value not in choices:
+        raise bad_option(option, f"must be one of {', '.join(choices)}, got {value!r}")
+    return value

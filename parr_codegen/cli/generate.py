@@ -7,14 +7,8 @@ from pathlib import Path
 import typer
 
 from parr_codegen.cli.checkout import resolve_out
-from parr_codegen.cli.errors import add_command, write_files
-from parr_codegen.cli.options import (
-    CalOpt,
-    GeneratedOutOpt,
-    NumericOpt,
-    RobotOpt,
-    one_of,
-)
+from parr_codegen.cli.errors import add_command, one_of, write_files
+from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.fixed_backend import ops_summary
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
 from parr_codegen.fixedpoint.design import Lowered

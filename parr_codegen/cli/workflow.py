@@ -14,15 +14,8 @@ import typer
 
 from parr_codegen.calibration.diff import diff_calibrations, format_diff
 from parr_codegen.cli.checkout import resolve_out
-from parr_codegen.cli.errors import add_command
-from parr_codegen.cli.options import (
-    CalOpt,
-    GeneratedOutOpt,
-    NumericOpt,
-    RobotOpt,
-    bad_option,
-    one_of,
-)
+from parr_codegen.cli.errors import add_command, bad_option, one_of
+from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.check import check, format_report
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, regenerate_command
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration

@@ -179,7 +179,7 @@ def lower_expr(b: Builder, expr: sp.Expr, env: dict[sp.Symbol, str], frac: int |
     raise GenerationError(f"cannot lower {expr!r}")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.lru_cache(maxsize=8192)   # bounded: a long process (the tests) designs many robots
 def _short(expr: sp.Expr, limit: int = 70) -> str:
     """The expression an op computes, for its C comment: 4 significant digits, at most `limit` characters.
 
