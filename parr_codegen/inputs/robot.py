@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -14,11 +15,26 @@ AXES = ("alpha", "beta", "gamma")
 Vec3 = tuple[float, float, float]
 
 
+#: the largest correction a plausible calibration makes, mm, when the robot file does not say (the paper's stay below
+#: about 2 mm inside their domains; a unit slip in a calibration gives hundreds)
+DEFAULT_MAX_CORRECTION_MM = 5.0
+#: the range of a Prandtl-Ishlinskii operator's overall slope (gain + sum of weights) a plausible model has, when
+#: the robot file does not say (the simulated actuators: about 0.96)
+DEFAULT_OPERATOR_SLOPE = (0.5, 2.0)
+
+
 @dataclass(frozen=True)
 class Actuator:
+    """The linear actuators: stroke, pulse scale, physical reach, and what a plausible calibration of them is."""
+
     stroke_mm: float
     pulses_per_step: int
     mm_per_step: float
+    #: whole leg length at full retraction and full extension, mm (both legs); None when the file does not say
+    #: (only `generate` and `check` need it: they refuse such a file, naming the key)
+    leg_length_mm: tuple[float, float] | None = None
+    max_correction_mm: float = DEFAULT_MAX_CORRECTION_MM
+    operator_slope: tuple[float, float] = DEFAULT_OPERATOR_SLOPE
 
     @property
     def pulses_per_mm(self) -> float:
@@ -43,6 +59,15 @@ class Robot:
     def limit(self, axis: str) -> tuple[float, float]:
         return self.limits_deg[axis]
 
+    def leg_window(self) -> tuple[float, float]:
+        """actuator.leg_length_mm; a file without it is an error naming the key (what generate and check need)."""
+        window = self.actuator.leg_length_mm
+        if window is None:
+            raise self.origin.error("actuator", "missing key leg_length_mm: the whole leg length [min, max] in mm at "
+                                                "full retraction and full extension (the generated C refuses commands "
+                                                "outside it with PARR_OUT_OF_REACH)")
+        return window
+
 
 def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
     """Load and validate a robot file; any defect raises InputError naming the file and key."""
@@ -64,13 +89,48 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
                                   f"MAW), got [{lo}, {hi}]")
         limits[axis] = (lo, hi)
     act = root.sub("actuator")
-    act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step"})
-    actuator = Actuator(act.number("stroke_mm", positive=True), act.integer("pulses_per_step", minimum=1),
-                        act.number("mm_per_step", positive=True))
+    act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step", "leg_length_mm", "max_correction_mm",
+                        "operator_slope"})
+
     def vec(key: str) -> Vec3:
         x, y, z = geo.numbers(key, length=3)
         return (x, y, z)
 
-    return Robot(name=root.string("name"), r_M=vec("r_M"), B=(vec("B1"), vec("B2")), A=(vec("A1"), vec("A2")),
-                 limits_deg=limits, actuator=actuator, source_name=Path(path).name, sha256=sha256_hex(raw),
-                 origin=origin)
+    r_M, B, A = vec("r_M"), (vec("B1"), vec("B2")), (vec("A1"), vec("A2"))
+    actuator = _actuator(act, _home_lengths(r_M, B, A))
+    return Robot(name=root.string("name"), r_M=r_M, B=B, A=A, limits_deg=limits, actuator=actuator,
+                 source_name=Path(path).name, sha256=sha256_hex(raw), origin=origin)
+
+
+def _home_lengths(r_M: Vec3, B: tuple[Vec3, Vec3], A: tuple[Vec3, Vec3]) -> tuple[float, float]:
+    """l_i at alpha = beta = gamma = 0 (eq. 6): R_OM is the identity there."""
+    return tuple(math.dist([r + b for r, b in zip(r_M, Bi)], Ai) for Bi, Ai in zip(B, A))  # type: ignore[return-value]
+
+
+def _actuator(act: TableReader, home: tuple[float, float]) -> Actuator:
+    """[actuator]: the stroke and pulse scale, the leg-length window (it must hold the home pose and fit the
+    stroke) and the plausibility limits of a calibration."""
+    stroke = act.number("stroke_mm", positive=True)
+    window = None
+    if act.has("leg_length_mm"):
+        lo, hi = act.numbers("leg_length_mm", length=2)
+        if not 0.0 < lo < hi:
+            raise act.error("leg_length_mm", f"must be [min, max] with 0 < min < max, mm, got [{lo:g}, {hi:g}]")
+        if hi - lo > stroke * (1 + 1e-12):
+            raise act.error("leg_length_mm", f"spans {hi - lo:g} mm, more than the {stroke:g} mm stroke "
+                                             "(actuator.stroke_mm): a leg cannot travel further than its actuator")
+        for i, l0 in enumerate(home):
+            if not lo <= l0 <= hi:
+                raise act.error("leg_length_mm", f"[{lo:g}, {hi:g}] mm does not hold l{i + 1} = {l0:.3f} mm at the "
+                                                 "home pose (eq. 6): the robot could not be homed")
+        window = (lo, hi)
+    max_corr = act.number("max_correction_mm", positive=True) if act.has("max_correction_mm") \
+        else DEFAULT_MAX_CORRECTION_MM
+    slope = DEFAULT_OPERATOR_SLOPE
+    if act.has("operator_slope"):
+        s_lo, s_hi = act.numbers("operator_slope", length=2)
+        if not 0.0 < s_lo <= 1.0 <= s_hi:
+            raise act.error("operator_slope", f"must be [min, max] with 0 < min <= 1 <= max, got [{s_lo:g}, {s_hi:g}]")
+        slope = (s_lo, s_hi)
+    return Actuator(stroke, act.integer("pulses_per_step", minimum=1), act.number("mm_per_step", positive=True),
+                    window, max_corr, slope)
