@@ -28,6 +28,7 @@ class Status(IntEnum):
     OK = 0
     OUT_OF_RANGE = 1
     OUTSIDE_CALIBRATION = 2
+    OUT_OF_REACH = 3
 
     @property
     def c_name(self) -> str:
@@ -40,11 +41,20 @@ class Status(IntEnum):
 
 
 STATUS_DOCS = {
-    Status.OK: ("len written, inside the calibration domain (or uncalibrated parr_ik)",),
-    Status.OUT_OF_RANGE: ("an angle outside the MAW: len left untouched",),
-    Status.OUTSIDE_CALIBRATION: ("inside the MAW, outside the polynomial's domain: len written with the",
-                                 "correction held at the nearer domain edge (never extrapolated)"),
+    Status.OK: ("len written, inside the calibration domain (or uncalibrated parr_ik); every len[i] lies in",
+                "[PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX]"),
+    Status.OUT_OF_RANGE: ("an angle outside the MAW: len (and parr_ik_track's state) left untouched",),
+    Status.OUTSIDE_CALIBRATION: ("inside the MAW, outside the polynomial's domain (parr_ik_track: a combined",
+                                 "pose of the paper model, or a stroke outside the identified range): len",
+                                 "written with the correction held at the nearer edge (never extrapolated);",
+                                 "every len[i] lies in [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX]"),
+    Status.OUT_OF_REACH: ("inside the MAW, but a leg length the function would write leaves the",
+                          "actuators' reach [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX]: len (and",
+                          "parr_ik_track's state) left untouched; hold the last command"),
 }
+
+#: the statuses under which a function has written len (each len[i] then lies within the actuators' reach)
+WRITTEN = (Status.OK, Status.OUTSIDE_CALIBRATION)
 
 
 class Family(Enum):
@@ -160,6 +170,10 @@ def of_family(family: Family) -> tuple[Function, ...]:
 def single_axis_function(axis: str) -> Function:
     """The calibrated single-axis function of an axis (alpha -> parr_ik_dopl)."""
     return next(f for f in of_family(Family.SINGLE_AXIS) if f.axis == axis)
+
+
+#: the actuators' reach (robot file actuator.leg_length_mm) in the length format, inclusive
+REACH_MACROS = ("PARR_LEG_LENGTH_MIN", "PARR_LEG_LENGTH_MAX")
 
 
 def limit_macro(axis: str, end: str) -> str:

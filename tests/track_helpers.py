@@ -9,8 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
+from parr_codegen.api import Status
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
-from parr_codegen.inputs.calibration import Calibration
+from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.inputs.calibration import BRANCHES, Calibration
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.kinematics.reference import home_length, ik_lengths
+from parr_codegen.kinematics.track_reference import held_h_inverse
 
 REPO = Path(__file__).resolve().parent.parent
 HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror", "-pedantic", "-O2"]
@@ -100,3 +105,38 @@ def build_track_host(src_dir: Path, out_dir: Path, state_words: int, extra_flags
                     str(REPO / "tests" / "c" / "track_runner.c"), "-o", str(exe), *(libs or [])],
                    check=True, capture_output=True, text=True)
     return TrackHost(exe, state_words)
+
+
+def reach_reference(robot: Robot, cal: Calibration, low: Lowered, args_q: list[np.ndarray], c_status: np.ndarray,
+                    bound_mm: float) -> tuple[np.ndarray, np.ndarray]:
+    """The exact actuator model's commands (float64, mm, (n, 2)) along a sequence of calls, with the reach rule:
+    a call whose command leaves actuator.leg_length_mm is refused and leaves the state as it was.
+
+    Where the exact command lies within the bound of the window's edge either status is right, and the reference
+    follows the C's (c_status), so that both go on from the same state; anywhere else it decides alone. Calls
+    the C refused as PARR_OUT_OF_RANGE change nothing. Returns (commands, refused)."""
+    n = len(args_q[0])
+    lengths = np.atleast_2d(ik_lengths(robot, *[a * 2.0**-16 for a in args_q]))
+    l0 = float(home_length(robot)[0])
+    legs = []
+    for i, branch in enumerate(BRANCHES):
+        act = next(a for a in cal.actuators if a.leg == branch)
+        inv = act.operator.inverse()
+        legs.append((np.asarray(inv.widths), np.asarray(inv.weights), inv.gain,
+                     held_h_inverse(act, lengths[:, i] - l0)))
+    z = [np.asarray(next(a for a in cal.actuators if a.leg == b).operator.inverse().home_states(), dtype=float)
+         for b in BRANCHES]
+    lsb = 2.0**-low.length_frac
+    lo, hi, margin = low.reach_q[0] * lsb, low.reach_q[1] * lsb, bound_mm + lsb
+    cmd, refused = np.full((n, 2), np.nan), np.zeros(n, dtype=bool)
+    for k in range(n):
+        if c_status[k] == Status.OUT_OF_RANGE:
+            continue
+        new = [np.clip(z[i], v[k] - r, v[k] + r) for i, (r, _, _, v) in enumerate(legs)]
+        cmd[k] = [l0 + g * v[k] + float(w @ zn) for (_, w, g, v), zn in zip(legs, new)]
+        surely_in = bool(np.all((cmd[k] >= lo + margin) & (cmd[k] <= hi - margin)))
+        surely_out = bool(np.any((cmd[k] < lo - margin) | (cmd[k] > hi + margin)))
+        refused[k] = surely_out or (not surely_in and c_status[k] == Status.OUT_OF_REACH)
+        if not refused[k]:
+            z = new
+    return cmd, refused

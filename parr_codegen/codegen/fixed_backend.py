@@ -57,12 +57,22 @@ def _nm(mm: float) -> int:
     return math.ceil(mm * 1e6)
 
 
+def reach_test(piece: Piece) -> str:
+    """The C condition that refuses a length outside the actuators' reach ("" when none can leave it)."""
+    lo, hi = api.REACH_MACROS
+    terms = [t for c in piece.reach for t, side in ((f"({c.output} < {lo})", c.below), (f"({c.output} > {hi})", c.above))
+             if side]
+    return " || ".join(terms)
+
+
 def _piece_view(piece: Piece) -> dict[str, Any]:
     kernels = [f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}" + (f" {k.unit}" if k.unit else "")
                for k in piece.kernels]
+    inside = [o for o in dict.fromkeys(piece.outputs) if o not in {c.output for c in piece.reach}]
     return {"title": piece.label, "kernels": kernels, "ops": ops_view(piece.ops), "ops_summary": ops_summary(piece.ops),
             "bound_nm": _nm(piece.bound), "out0": piece.outputs[0], "out1": piece.outputs[1],
-            "status": piece.status.c_name}
+            "status": piece.status.c_name, "reach": reach_test(piece), "reach_status": api.Status.OUT_OF_REACH.c_name,
+            "reach_proven": ", ".join(inside)}
 
 
 def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
@@ -123,19 +133,36 @@ def helpers_used(low: Lowered, *, functions: bool = True) -> list[str]:
     return sorted(calls | {dep for h in calls for dep in HELPERS[h]})
 
 
+def written_range_q(fn: FunctionIR, low: Lowered, index: int) -> tuple[int, int]:
+    """The int32 range of len[index] whenever the function writes it: each piece's proven range of that output,
+    cut to the actuators' reach where the piece tests it (a piece without a test is proven inside)."""
+    lo, hi = None, None
+    for p in fn.pieces:
+        op = next(o for o in p.ops if o.name == p.outputs[index])
+        a, b = op.range_q
+        if any(c.output == op.name for c in p.reach):
+            a, b = max(a, low.reach_q[0]), min(b, low.reach_q[1])
+        lo, hi = (a, b) if lo is None else (min(lo, a), max(hi, b))
+    return lo, hi
+
+
 def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
-    """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range."""
+    """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range
+    when written (inside the actuators' reach), and that a refused command leaves len untouched."""
     checks = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in fn.args]
     outputs = []
     for i in range(2):
-        ops = [next(op for op in p.ops if op.name == p.outputs[i]) for p in fn.pieces]
-        lo, hi = min(op.range_q[0] for op in ops), max(op.range_q[1] for op in ops)
+        lo, hi = written_range_q(fn, low, i)
         outputs.append({"index": i, "lo": lo, "hi": hi, "lo_mm": f"{lo * 2.0 ** -low.length_frac:.3f}",
                         "hi_mm": f"{hi * 2.0 ** -low.length_frac:.3f}"})
-    statuses = sorted({p.status.c_name for p in fn.pieces})
+    statuses = sorted({p.status.c_name for p in fn.pieces} |
+                      ({api.Status.OUT_OF_REACH.c_name} if any(p.reach for p in fn.pieces) else set()))
     return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
             "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
             "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
+            "written": "(" + " || ".join(f"\\result == {st.c_name}" for st in api.WRITTEN) + ")",
+            "reach": api.Status.OUT_OF_REACH.c_name if any(p.reach for p in fn.pieces) else "",
+            "proven_inside": all(low.reach_q[0] <= o["lo"] and o["hi"] <= low.reach_q[1] for o in outputs),
             "out_of_range": api.Status.OUT_OF_RANGE.c_name, "args": ", ".join(fn.args)}
 
 

@@ -34,6 +34,7 @@ from parr_codegen.fixedpoint.design import (
     KernelInfo,
     Lowered,
     Piece,
+    ReachCheck,
 )
 from parr_codegen.fixedpoint.budget import allocate, sensitivities
 from parr_codegen.fixedpoint.factor import cheapest_nesting
@@ -532,13 +533,45 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) ->
     length_format = f"mm * 2^{LENGTH_FRAC_BITS}, the length format"
     l0_q = _fitting(round(l0 * 2**LENGTH_FRAC_BITS), f"PARR_L0 ({l0:g} {length_format})", robot.origin, "geometry")
     actuator = _actuator(robot)
-    functions = tuple(LOWERINGS[fn.family](ctx, fn) for fn in api.FUNCTIONS)
+    reach_mm, reach_q = _reach(robot, l0_q)
+    unchecked = tuple(LOWERINGS[fn.family](ctx, fn) for fn in api.FUNCTIONS)
+    functions = tuple(with_reach(f, reach_q) for f in unchecked)
     inputs = Inputs(robot.source_name, robot.sha256, cal.source_name, cal.sha256, cal.content_id())
     low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, l0_q, functions, ctx.l_range, inputs,
-                  domains, actuator, _exact(cal, deriv))
+                  domains, actuator, _exact(cal, deriv), reach_mm, reach_q)
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
+    low = replace(low, geometry=next(f for f in unchecked if f.name == "parr_ik"))
     return replace(low, track=lower_track(cal, low))
+
+
+# ---------------------------------------------------------------- the actuators' reach
+
+def _reach(robot: Robot, l0_q: int) -> tuple[tuple[float, float], tuple[int, int]]:
+    """actuator.leg_length_mm in mm and in the length format, rounded inwards; it must hold the home pose."""
+    lo, hi = robot.leg_window()   # a robot file without the key: an error naming it
+    scale = 2**LENGTH_FRAC_BITS
+    q = (_fitting(math.ceil(lo * scale), "PARR_LEG_LENGTH_MIN", robot.origin, "actuator.leg_length_mm[0]"),
+         _fitting(math.floor(hi * scale), "PARR_LEG_LENGTH_MAX", robot.origin, "actuator.leg_length_mm[1]"))
+    if not q[0] <= l0_q <= q[1]:
+        raise robot.origin.error("actuator.leg_length_mm", f"[{lo:g}, {hi:g}] mm does not hold the home length")
+    return (lo, hi), q
+
+
+def reach_checks(piece: Piece, reach_q: tuple[int, int]) -> tuple[ReachCheck, ...]:
+    """The reach tests a piece needs: each distinct output, on each side its proven int32 range crosses."""
+    out = []
+    for name in dict.fromkeys(piece.outputs):   # l1 = l2 on a symmetric piece: one test
+        op = next(o for o in piece.ops if o.name == name)
+        lo_q, hi_q = op.range_q
+        if lo_q < reach_q[0] or hi_q > reach_q[1]:
+            out.append(ReachCheck(name, lo_q < reach_q[0], hi_q > reach_q[1]))
+    return tuple(out)
+
+
+def with_reach(fn: FunctionIR, reach_q: tuple[int, int]) -> FunctionIR:
+    """The function with each piece's reach tests: a length it would write outside the window is refused."""
+    return replace(fn, pieces=tuple(replace(p, reach=reach_checks(p, reach_q)) for p in fn.pieces))
 
 
 # ---------------------------------------------------------------- what the header and the float baselines need

@@ -16,7 +16,7 @@ import jinja2
 
 from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.backend import HEADER, Backend
-from parr_codegen.codegen.track_view import track_view
+from parr_codegen.codegen.track_view import GEOMETRY, track_view
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import c_int
 
@@ -34,6 +34,14 @@ def function_view(fn: FunctionIR, low: Lowered, backend: Backend) -> dict[str, A
         "checks": [{"arg": a, "min": api.limit_macro(a, "MIN"), "max": api.limit_macro(a, "MAX")} for a in fn.args],
         "backend": backend.function_view(fn, low),
     }
+
+
+def geometry_view(low: Lowered, backend: Backend) -> dict[str, Any] | None:
+    """parr_ik without its reach test (parr_ik_track's actuator model calls it), as function_view shows parr_ik."""
+    if not low.uses_geometry:
+        return None
+    view = function_view(low.geometry, low, backend)
+    return view | {"name": GEOMETRY, "signature": view["signature"].replace(low.geometry.name + "(", GEOMETRY + "(", 1)}
 
 
 def statuses_view() -> list[dict[str, Any]]:
@@ -75,8 +83,11 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "bound_macro": api.BOUND_MACRO,
         "pulses_per_step": act.pulses_per_step, "mm_per_step": f"{act.mm_per_step:g}", "stroke_mm": f"{act.stroke_mm:g}",
         "step_length": c_int(act.step_q), "stroke_length": c_int(act.stroke_q),
+        "reach_lo": c_int(low.reach_q[0]), "reach_hi": c_int(low.reach_q[1]),
+        "reach_lo_mm": f"{low.reach_mm[0]:g}", "reach_hi_mm": f"{low.reach_mm[1]:g}",
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
         "track": track_view(low.track, low) if low.track is not None else None,
+        "geometry": geometry_view(low, backend), "geometry_name": GEOMETRY,
         **backend.view(low),
     }
 

@@ -60,7 +60,8 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
     for j in jobs:
         path = out / f"eva_{j.name}.c"
         path.write_text(j.driver)
-        specs.append((j.name, j.function, [path.resolve(), source, f"-cpp-extra-args=-I{generated.resolve()}"],
+        files = [path.resolve()] if j.includes_source else [path.resolve(), source]
+        specs.append((j.name, j.function, [*files, f"-cpp-extra-args=-I{generated.resolve()}"],
                       len(j.boxes), (out / f"{j.name}.log").resolve(), j.use_spec))
     results = eva.run_all(specs, workers)
     devs = misra.deviations()

@@ -40,6 +40,15 @@ class KernelInfo:
 
 
 @dataclass(frozen=True)
+class ReachCheck:
+    """The test of one output against the actuators' reach: only the sides its proven range can cross."""
+
+    output: str                      # the op holding the length the piece would write
+    below: bool                      # its proven range reaches below the window: tested
+    above: bool                      # ... above it: tested
+
+
+@dataclass(frozen=True)
 class Piece:
     """One branch of a function: inputs lo_q <= x <= hi_q (raw int32) evaluate `ops` into `outputs`."""
 
@@ -52,6 +61,8 @@ class Piece:
     bound: float                      # mm, max over both outputs
     kernels: tuple[KernelInfo, ...]
     tables: tuple[SegmentTable, ...] = ()   # the flash tables its LOAD ops read
+    #: the reach tests before len is written (empty: both outputs proven inside the window, nothing to test)
+    reach: tuple[ReachCheck, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -149,8 +160,20 @@ class Lowered:
     domains: tuple[Domain, ...]            # every motion's, in AXIS_MOTIONS order
     actuator: Actuator
     exact: ExactKinematics
+    #: the actuators' reach (robot file actuator.leg_length_mm): (min, max) in mm and in the length format,
+    #: rounded inwards (every written length lies in it)
+    reach_mm: tuple[float, float] = (0.0, 0.0)
+    reach_q: tuple[int, int] = (0, 0)
+    #: parr_ik without its reach test: what parr_ik_track's actuator model calls (it tests its own command instead);
+    #: emitted only with an actuator model (`uses_geometry`)
+    geometry: FunctionIR | None = None
     #: parr_ik_track's design (fixedpoint.track_design.TrackDesign), set by the lowering
     track: TrackDesign | None = None
+
+    @property
+    def uses_geometry(self) -> bool:
+        """parr_ik_track calls parr_ik's lengths without the reach test: an actuator model."""
+        return self.geometry is not None and self.track is not None and bool(self.track.legs)
 
     @property
     def bound_mm(self) -> float:

@@ -15,7 +15,7 @@ from parr_codegen.api import Status
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
-from parr_codegen.fixedpoint.track_design import TrackDesign
+from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg
 
 
 class RangeProofViolation(AssertionError):
@@ -65,10 +65,24 @@ def run(fn: FunctionIR, low: Lowered, args: Sequence[np.ndarray], prior: np.ndar
         if not mask.any():
             continue
         env = eval_ops(piece.ops, {ax: a[mask] for ax, a in zip(fn.args, arrs)}, check)
-        out[mask, 0] = env[piece.outputs[0]]
-        out[mask, 1] = env[piece.outputs[1]]
-        status[mask] = piece.status
+        refused = np.zeros(int(mask.sum()), dtype=bool)
+        for c in piece.reach:   # the C's reach tests, on the sides it makes them
+            x = env[c.output]
+            refused |= (c.below & (x < low.reach_q[0])) | (c.above & (x > low.reach_q[1]))
+        written = np.flatnonzero(mask)[~refused]
+        out[written, 0] = env[piece.outputs[0]][~refused]
+        out[written, 1] = env[piece.outputs[1]][~refused]
+        status[written] = piece.status
+        status[np.flatnonzero(mask)[refused]] = Status.OUT_OF_REACH
+        if check and written.size and fn is not low.geometry:   # the API functions write inside the reach only
+            check_reach(fn.name, out[written], low)
     return status, out
+
+
+def check_reach(name: str, written: np.ndarray, low: Lowered) -> None:
+    """Every length written lies in the actuators' reach (tested by the C, or proven where it does not test)."""
+    if int(written.min()) < low.reach_q[0] or int(written.max()) > low.reach_q[1]:
+        raise RangeProofViolation(f"{name}: a written length leaves the reach {low.reach_q}")
 
 
 # ---------------------------------------------------------------- parr_ik_track (stateful)
@@ -85,20 +99,24 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
               prior: np.ndarray | None = None, check: bool = True) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """parr_ik_track over one sequence of calls on one state (from parr_track_init unless given).
 
-    Returns (status, len, final state); where the status is Status.OUT_OF_RANGE, len keeps `prior` and the state
-    is not touched, as in the C. The stateless parts (parr_ik, the h^-1 kernels) run vectorised; the plays in
-    order, with Python integers (>> is a floor, as the C's helper).
+    Returns (status, len, final state); where the status is Status.OUT_OF_RANGE or Status.OUT_OF_REACH, len keeps
+    `prior` and the state is not touched, as in the C. The stateless parts (parr_ik's lengths, the h^-1 kernels)
+    run vectorised; the plays in order, with Python integers (>> is a floor, as the C's helper).
     """
     alpha, beta, gamma = (np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args)
     z = list(track_init(track) if state is None else state)
     if track.model == "paper":
         return (*_track_paper(low, alpha, beta, gamma, prior, check), z)
-    status, out = run(low.function("parr_ik"), low, [alpha, beta, gamma], prior, check)
+    if low.geometry is None:
+        raise ValueError("the actuator model's parr_ik_track needs the design's parr_ik lengths without the reach test")
+    status, lengths = run(low.geometry, low, [alpha, beta, gamma], None, check)
+    out = np.zeros((alpha.shape[0], 2), dtype=np.int64) if prior is None else \
+        np.array(prior, dtype=np.int64).reshape(-1, 2)
     ok = status == Status.OK
     status = status.copy()
     vs = []
     for i, leg in enumerate(track.legs):
-        y = out[ok, i] - np.int64(low.l0_q)
+        y = lengths[ok, i] - np.int64(low.l0_q)
         yc = np.clip(y, leg.y_lo_q, leg.y_hi_q)
         outside = yc != y
         status[np.flatnonzero(ok)[outside]] = Status.OUTSIDE_CALIBRATION
@@ -110,33 +128,44 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
         if check and vs[-1] and not (leg.v_range[0] * 2.0**low.length_frac <= min(vs[-1])
                                      and max(vs[-1]) <= leg.v_range[1] * 2.0**low.length_frac):
             raise RangeProofViolation(f"parr_ik_track {leg.branch}: v outside its proven range")
-    rows = np.flatnonzero(ok)
-    slot0 = len(track.legs)
-    for i, leg in enumerate(track.legs):
-        slots = range(slot0, slot0 + len(leg.plays))
-        for k, row in enumerate(rows):
-            v = vs[i][k]
-            dv = v - z[i]                 # the C keeps each play as d = z - v_prev
-            acc = v * leg.slope_q
-            for s, p in zip(slots, leg.plays):
-                # the C's one-sided update, and the clamp it stands for (equal for every state reached from init)
-                e = z[s] - dv
-                new = max(e, -p.width_q) if dv >= 0 else min(e, p.width_q)
-                if check and new != max(-p.width_q, min(p.width_q, e)):
-                    raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update is not the clamp")
-                z[s] = new
-                acc += z[s] * p.weight_q
-                lo_q, hi_q = (x * 2.0**low.length_frac for x in p.d_range)
-                if check and not lo_q <= z[s] <= hi_q:
-                    raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
-            if check and abs(acc) >= 2**62:
-                raise RangeProofViolation(f"parr_ik_track {leg.branch}: the dot product left its proven range")
-            out[row, i] = low.l0_q + v + (acc >> leg.shift)
-            z[i] = v
-        slot0 += len(leg.plays)
-    if check and rows.size and (out[rows].min() < INT32_MIN or out[rows].max() > INT32_MAX):
-        raise RangeProofViolation("parr_ik_track: a command overflows int32")
+    for k, row in enumerate(np.flatnonzero(ok)):
+        n = list(z)                      # the state after this call: kept only with a command within reach
+        cmd = [_track_leg(leg, low, i, vs[i][k], n, _first_slot(track, i), check) for i, leg in enumerate(track.legs)]
+        if any(not low.reach_q[0] <= c <= low.reach_q[1] for c in cmd):
+            status[row] = Status.OUT_OF_REACH
+            continue
+        z = n
+        out[row] = cmd
     return status, out, z
+
+
+def _first_slot(track: TrackDesign, index: int) -> int:
+    """The state word of leg `index`'s first play: after every leg's previous v and the plays of the legs before."""
+    return len(track.legs) + sum(len(leg.plays) for leg in track.legs[:index])
+
+
+def _track_leg(leg: TrackLeg, low: Lowered, i: int, v: int, z: list[int], slot0: int, check: bool) -> int:
+    """One leg of one call: its plays updated in z (the C's one-sided updates), the command it would write."""
+    dv = v - z[i]                         # the C keeps each play as d = z - v_prev
+    acc = v * leg.slope_q
+    for s, p in zip(range(slot0, slot0 + len(leg.plays)), leg.plays):
+        # the C's one-sided update, and the clamp it stands for (equal for every state reached from init)
+        e = z[s] - dv
+        new = max(e, -p.width_q) if dv >= 0 else min(e, p.width_q)
+        if check and new != max(-p.width_q, min(p.width_q, e)):
+            raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update is not the clamp")
+        z[s] = new
+        acc += z[s] * p.weight_q
+        lo_q, hi_q = (x * 2.0**low.length_frac for x in p.d_range)
+        if check and not lo_q <= z[s] <= hi_q:
+            raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
+    if check and abs(acc) >= 2**62:
+        raise RangeProofViolation(f"parr_ik_track {leg.branch}: the dot product left its proven range")
+    z[i] = v
+    cmd = low.l0_q + v + (acc >> leg.shift)
+    if check and not INT32_MIN <= cmd <= INT32_MAX:
+        raise RangeProofViolation("parr_ik_track: a command overflows int32")
+    return cmd
 
 
 def _track_paper(low: Lowered, alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray, prior: np.ndarray | None,

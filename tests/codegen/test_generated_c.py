@@ -20,12 +20,14 @@ from parr_codegen.api import Family, Status
 from parr_codegen.fixedpoint.model import run
 from parr_codegen.inputs.calibration import AXIS_MOTIONS
 from parr_codegen.kinematics.reference import function_lengths, ik_lengths, mp_function_lengths, mp_ik_lengths
+from reach_helpers import assert_reach_exact
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 SEED = 20201
 IK = api.of_family(Family.IK)[0]                  # parr_ik: any pose, uncalibrated
 SINGLE_AXIS = api.of_family(Family.SINGLE_AXIS)  # the calibrated one-angle functions
 DOPL = api.single_axis_function("alpha")         # DO/PL, the motion of Table 8
+PRIOR = (0x5A5A5A5A, -0x5A5A5A5A)                  # len before a call: outside the reach, so a write shows
 
 
 def header_macro(generated_dir, name: str) -> int:
@@ -86,10 +88,12 @@ def test_parr_ik_bit_exact_with_model(ik_run, lowered):
 
 def test_parr_ik_error_within_proven_bound(ik_run, lowered, robot, generated_dir):
     args, status, out = ik_run
-    assert np.all(status == Status.OK)
     f = lowered.angle_frac
     ref = ik_lengths(robot, *(a * 2.0**-f for a in args))
-    err_nm = np.abs(to_mm(out, lowered.length_frac) - ref).max() * 1e6
+    prior = np.tile(PRIOR, (len(status), 1))
+    assert_reach_exact(status, out, prior, ref, lowered, lowered.function(IK.name).bound, IK.name)
+    ok = status == Status.OK
+    err_nm = np.abs(to_mm(out[ok], lowered.length_frac) - ref[ok]).max() * 1e6
     bound = header_macro(generated_dir, IK.bound_macro)
     assert bound <= header_macro(generated_dir, api.BOUND_MACRO) <= 1000
     assert err_nm <= bound, f"measured {err_nm:.2f} nm > proven {bound} nm"
@@ -109,8 +113,31 @@ def test_parr_ik_against_mpmath(host, lowered, robot):
         ref64 = ik_lengths(robot, *(a[i] * 2.0**-f for a in args))
         for leg in range(2):
             assert abs(float(exact[leg]) - ref64[leg]) < 1e-10
-            worst = max(worst, abs(float(mpmath.mpf(int(out[i, leg])) / 2**lowered.length_frac - exact[leg])))
+            if status[i] == Status.OK:
+                worst = max(worst, abs(float(mpmath.mpf(int(out[i, leg])) / 2**lowered.length_frac - exact[leg])))
     assert worst * 1e6 <= lowered.function(IK.name).bound * 1e6
+
+
+def test_parr_ik_reach_on_200k_random_poses(host, lowered, robot):
+    """PARR_OUT_OF_REACH exactly where the exact lengths leave actuator.leg_length_mm (up to the bound), len
+    untouched there; the float64 reference decides (its error, ~1e-13 mm, is checked against mpmath above), and
+    every pose it puts within 10 bounds of the window's edge is decided again by mpmath at 40 digits."""
+    lq, f = lowered.limits_q, lowered.angle_frac
+    rng = np.random.default_rng(SEED + 11)
+    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 200_000) for ax in IK.angles]
+    prior = np.tile(PRIOR, (len(args[0]), 1))
+    status, out = host.call(IK.name, args, PRIOR)
+    ref = ik_lengths(robot, *(a * 2.0**-f for a in args))
+    bound = lowered.function(IK.name).bound
+    inside, outside = assert_reach_exact(status, out, prior, ref, lowered, bound, IK.name)
+    edge = np.flatnonzero(np.any(np.abs(ref[:, :, None] - np.array(lowered.reach_mm)) < 10 * bound, axis=(1, 2)))
+    for i in edge:
+        exact = mp_ik_lengths(robot, *(mpmath.mpf(int(a[i])) / 2**f for a in args))
+        row = np.array([[float(x) for x in exact]])
+        assert_reach_exact(status[i:i + 1], out[i:i + 1], prior[i:i + 1], row, lowered, bound, f"{IK.name} at row {i}",
+                           expect_both=False)
+    print(f"{IK.name}: 200000 random MAW poses, {inside} surely inside the reach, {outside} surely beyond it "
+          f"({outside / 2000:.1f}%), {edge.size} near its edge checked with mpmath")
 
 
 # ---------------------------------------------------------------- single-axis functions

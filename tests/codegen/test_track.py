@@ -13,7 +13,7 @@ import re
 import mpmath
 import numpy as np
 import pytest
-from track_helpers import actuator_calibration, build_track_host, pose_sequence
+from track_helpers import actuator_calibration, build_track_host, pose_sequence, reach_reference
 
 from parr_codegen.codegen.generate import generate
 from parr_codegen.codegen.track import MAX_PLAYS, lower_track
@@ -24,6 +24,7 @@ from parr_codegen.kinematics.reference import home_length, ik_lengths
 from parr_codegen.kinematics.track_reference import mp_track_commands, track_commands
 
 PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = Status.OK, Status.OUT_OF_RANGE, Status.OUTSIDE_CALIBRATION
+PARR_OUT_OF_REACH = Status.OUT_OF_REACH
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 N_CALLS = 20_000
 
@@ -98,9 +99,11 @@ def test_out_of_range_leaves_len_and_state_untouched(act, long_run):
 
 def test_within_bound_of_the_exact_model_at_every_tick(act, long_run):
     args, status, out, _ = long_run
-    ok = status != PARR_OUT_OF_RANGE
+    ref_all, refused = reach_reference(act.robot, act.cal, act.low, args, status, act.track.bound)
+    assert np.array_equal(refused, status == PARR_OUT_OF_REACH)
+    ok = (status != PARR_OUT_OF_RANGE) & ~refused
     deg = [a[ok] * 2.0**-16 for a in args]
-    ref = track_commands(act.robot, act.cal, *deg)
+    ref = ref_all[ok]
     err_nm = np.abs(to_mm(out[ok]) - ref) * 1e6
     bound = header_macro(act.folder, "PARR_ERROR_BOUND_IK_TRACK_NM")
     assert bound == act.track.bound_nm
@@ -111,6 +114,25 @@ def test_within_bound_of_the_exact_model_at_every_tick(act, long_run):
     assert np.abs(ref - l0 - plain).max() > 0.05
     print(f"parr_ik_track ({act.cal.source_name}): {ok.sum()} calls, max |C - exact| = {err_nm.max():.2f} nm, "
           f"bound {bound} nm")
+
+
+def test_reach_on_200k_random_poses(act):
+    """PARR_OUT_OF_REACH exactly where the exact command leaves actuator.leg_length_mm (up to the bound), along
+    200 000 random MAW poses on one state; a refused call leaves len and the state as they were."""
+    rng = np.random.default_rng(61)
+    lq = act.low.limits_q
+    args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 200_000) for ax in ("alpha", "beta", "gamma")]
+    status, out, states = act.host.run(args)
+    _, refused = reach_reference(act.robot, act.cal, act.low, args, status, act.track.bound)
+    assert np.array_equal(refused, status == PARR_OUT_OF_REACH)
+    assert 0.1 < refused.mean() < 0.5   # about a fifth of the MAW box is beyond the reach
+    assert np.all(out[refused] == [0x5A5A5A5A, -0x5A5A5A5A])
+    k = np.flatnonzero(refused)
+    k = k[k > 0]
+    assert np.array_equal(states[k], states[k - 1])   # the state as the call before left it
+    written = ~refused
+    assert np.all((out[written] >= act.low.reach_q[0]) & (out[written] <= act.low.reach_q[1]))
+    print(f"parr_ik_track ({act.cal.source_name}): {refused.sum()} of 200000 random MAW poses refused")
 
 
 def test_inside_the_stroke_range_the_reference_is_commands(act):
@@ -129,8 +151,8 @@ def test_inside_the_stroke_range_the_reference_is_commands(act):
 def test_statuses_follow_the_identified_stroke_range(act, long_run):
     args, status, out, _ = long_run
     assert np.any(status == PARR_OUTSIDE_CALIBRATION) and np.any(status == PARR_OK)
-    ok = status != PARR_OUT_OF_RANGE
-    _, lengths = run(act.low.function("parr_ik"), act.low, [a[ok] for a in args])
+    ok = (status != PARR_OUT_OF_RANGE) & (status != PARR_OUT_OF_REACH)
+    _, lengths = run(act.low.geometry, act.low, [a[ok] for a in args])   # the lengths parr_ik_track starts from
     y = lengths - act.low.l0_q
     outside = np.zeros(ok.sum(), dtype=bool)
     for i, leg in enumerate(act.track.legs):
@@ -139,8 +161,9 @@ def test_statuses_follow_the_identified_stroke_range(act, long_run):
 
 
 def test_against_mpmath(act):
-    args = pose_sequence(act.low.limits_q, 300, seed=21, max_step_deg=1.0)
+    args = pose_sequence(act.low.limits_q, 300, seed=21, span=0.4, max_step_deg=1.0)
     status, out, _ = act.host.run(args)
+    assert not np.any(status == PARR_OUT_OF_REACH)   # the mpmath reference has no reach rule: stay inside it
     poses = [tuple(mpmath.mpf(int(a[k])) / 2**16 for a in args) for k in range(300)]
     exact = mp_track_commands(act.robot, act.cal, poses)
     ref64 = track_commands(act.robot, act.cal, *[a * 2.0**-16 for a in args])
@@ -210,7 +233,9 @@ def test_paper_model_dispatches_to_the_single_axis_functions(robot, cal, lowered
     s, o, _ = th.run([a, b, g])
     ik_s, ik_o = host.call("parr_ik", [a, b, g])
     combined = ~(((b == 0) & (g == 0)) | ((a == 0) & (g == 0)))
-    assert np.all(s[combined] == PARR_OUTSIDE_CALIBRATION) and np.array_equal(o, ik_o)
+    # parr_ik's status, PARR_OK said as PARR_OUTSIDE_CALIBRATION (uncalibrated); its refusals pass through
+    assert np.array_equal(s[combined], np.where(ik_s == PARR_OK, PARR_OUTSIDE_CALIBRATION, ik_s)[combined])
+    assert np.any(s == PARR_OUT_OF_REACH) and np.array_equal(o, ik_o)
 
 
 # ---------------------------------------------------------------- refusals
@@ -245,5 +270,6 @@ def test_every_backend_has_the_entry_point(robot, cal, lowered, tmp_path):
         h = build_track_host(folder, folder, lower_track(acal, lowered).state_words, libs=["-lm"])
         args = pose_sequence(lowered.limits_q, 500, seed=51)
         status, out, _ = h.run(args)
-        ref = track_commands(robot, acal, *[x * 2.0**-16 for x in args])
-        assert np.abs(to_mm(out) - ref).max() < 1e-3    # float32's parr_ik is good to ~0.1 um at 400 mm
+        ref, refused = reach_reference(robot, acal, low, args, status, 1e-3)
+        assert np.array_equal(refused, status == PARR_OUT_OF_REACH)
+        assert np.abs(to_mm(out[~refused]) - ref[~refused]).max() < 1e-3    # float32's parr_ik: ~0.1 um at 400 mm

@@ -8,6 +8,7 @@ from parr_codegen import api
 from parr_codegen.api import Family, Status
 from parr_codegen.fixedpoint.model import run
 from parr_codegen.kinematics.reference import function_lengths, ik_lengths
+from reach_helpers import assert_reach_exact
 
 IK = api.of_family(Family.IK)[0]
 
@@ -16,10 +17,18 @@ def test_full_ik_model_within_bound(lowered, robot):
     rng = np.random.default_rng(11)
     lq = lowered.limits_q
     args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 200_000) for ax in IK.angles]
-    status, out = run(lowered.function(IK.name), lowered, args, check=True)   # raises on a broken range proof
-    assert np.all(status == Status.OK)
+    prior = np.tile([0, -1], (len(args[0]), 1))
+    status, out = run(lowered.function(IK.name), lowered, args, prior=prior, check=True)   # raises on a broken proof
     ref = ik_lengths(robot, *(a * 2.0**-lowered.angle_frac for a in args))
-    assert np.abs(out * 2.0**-lowered.length_frac - ref).max() <= lowered.function(IK.name).bound
+    bound = lowered.function(IK.name).bound
+    inside, outside = assert_reach_exact(status, out, prior, ref, lowered, bound, IK.name)
+    assert 0.1 < outside / len(status) < 0.4   # about a fifth of the MAW box needs a leg beyond the reach
+    written = status == Status.OK
+    assert np.abs(out[written] * 2.0**-lowered.length_frac - ref[written]).max() <= bound
+    # without its reach test (what parr_ik_track's actuator model calls) every pose of the MAW is written
+    g_status, g_out = run(lowered.geometry, lowered, args, check=True)
+    assert np.all(g_status == Status.OK) and np.array_equal(g_out[written], out[written])
+    assert np.abs(g_out * 2.0**-lowered.length_frac - ref).max() <= bound
 
 
 def test_single_axis_model_within_bound(lowered, robot, cal):

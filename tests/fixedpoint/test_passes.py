@@ -27,6 +27,6 @@ def test_all_on_each_pass_off_and_all_off_stay_within_the_bound(off):
     assert (len(fn.pieces[0].tables) == 1) == ("segments" not in off)
     rng = np.random.default_rng(3)
     args = [rng.integers(low.limits_q[ax][0], low.limits_q[ax][1] + 1, 5000) for ax in ("alpha", "beta", "gamma")]
-    _, out = run(fn, low, args)       # the model also checks every proven range
+    _, out = run(low.geometry, low, args)   # parr_ik without its reach test: every pose written; the model checks every proven range
     ref = ik_lengths(robot, *(a * 2.0**-low.angle_frac for a in args))
     assert np.abs(out * 2.0**-low.length_frac - ref).max() <= fn.bound <= 50e-6
