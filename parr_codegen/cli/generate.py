@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import typer
+
+from parr_codegen import api
 
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command, one_of, write_files
@@ -13,26 +16,44 @@ from parr_codegen.codegen.fixed_backend import ops_summary
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
-from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
+from parr_codegen.kinematics.workspace import analyse
 
 
-def summary(low: Lowered, out: Path, files: list[str], numeric: str) -> str:
+def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robot | None = None) -> str:
+    """What was written, the formats, the reachable workspace (with `robot`) and each function's proven bound, the
+    calibrated entry point parr_ik_track first; the last line is PARR_ERROR_BOUND_NM, named for what it bounds."""
     lines = [f"wrote {', '.join(str(out / f) for f in files)} (numeric backend: {numeric})",
              f"formats: angle Q{31 - low.angle_frac}.{low.angle_frac} deg, length Q{31 - low.length_frac}."
              f"{low.length_frac} mm; l over the MAW in [{low.length_range[0]:.3f}, {low.length_range[1]:.3f}] mm"]
+    if robot is not None:
+        lines += workspace_lines(robot)
     if numeric != "fixed":
         lines.append(f"the {numeric} backend computes in floating point with <math.h>: no proven error bound")
         return "\n".join(lines)
-    for fn in low.functions:
-        ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
-        lines.append(f"  {fn.name:<13} proven error <= {fn.bound * 1e6:6.1f} nm, {len(fn.pieces)} piece(s), {ops}")
+    lines.append("proven error bounds, |len - exact model| (each function's own macro applies to it):")
     track = low.track
     if track is not None:
         what = (f"{track.model} model, {track.n_plays} plays, state {4 * track.state_words} B" if track.legs
                 else "paper model: single-axis corrections, no state")
-        lines.append(f"  {'parr_ik_track':<13} proven error <= {track.bound * 1e6:6.1f} nm along any sequence, {what}")
-    lines.append(f"PARR_ERROR_BOUND_NM = {low.bound_nm}")
+        entry = api.STATEFUL[0]
+        lines.append(f"  {entry.name} (the calibrated entry point): <= {track.bound * 1e6:.1f} nm along any sequence "
+                     f"({entry.bound_macro} = {track.bound_nm}), {what}")
+    for fn in low.functions:
+        ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
+        lines.append(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = "
+                     f"{math.ceil(fn.bound * 1e6)}), {len(fn.pieces)} piece(s), {ops}")
+    names = ", ".join(fn.name for fn in low.functions)
+    lines.append(f"{api.BOUND_MACRO} = {low.bound_nm}: the maximum over the stateless functions ({names})"
+                 + (f", not {api.STATEFUL[0].name}'s bound" if track is not None else ""))
     return "\n".join(lines)
+
+
+def workspace_lines(robot: Robot) -> list[str]:
+    """The reachable workspace (kinematics/workspace.py), or why it is unknown."""
+    if robot.actuator.leg_length_mm is None:
+        return ["reachable workspace: unknown, the robot file has no actuator.leg_length_mm"]
+    return analyse(robot).lines()
 
 
 def generate_command(
@@ -52,7 +73,7 @@ def generate_command(
     low = design(rob, cal)
     files = generate(rob, cal, numeric, lowered=low)
     write_files({folder / name: text for name, text in sorted(files.items())})
-    print(summary(low, folder, sorted(files), numeric))
+    print(summary(low, folder, sorted(files), numeric, rob))
     if evidence is not None:
         prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric)
 

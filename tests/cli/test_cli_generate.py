@@ -138,3 +138,41 @@ def test_an_unknown_numeric_backend_exits_2_and_creates_nothing(tmp_path):
         assert ("<command line>: field '--numeric': must be one of fixed, float32, float64, got 'fixed16'"
                 in r.stderr), r.stderr
         assert list(tmp_path.iterdir()) == []
+
+
+def test_summary_names_each_bound_with_the_calibrated_entry_point_first(robot, lowered):
+    """parr_ik_track's bound comes first, each function's on its own line with its name, bound and macro; the
+    last line says PARR_ERROR_BOUND_NM is the stateless functions' maximum, not the entry point's bound."""
+    from parr_codegen import api
+    from parr_codegen.cli.generate import summary
+
+    lines = summary(lowered, Path("g"), ["parr_kinematics.c"], "fixed", robot).splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("proven error bounds"))
+    bounds = lines[first + 1:-1]
+    track = lowered.track
+    assert bounds[0] == (f"  parr_ik_track (the calibrated entry point): <= {track.bound * 1e6:.1f} nm along any "
+                         f"sequence (PARR_ERROR_BOUND_IK_TRACK_NM = {track.bound_nm}), " + bounds[0].split("), ", 1)[1])
+    assert [line.split()[0].rstrip(":") for line in bounds] == ["parr_ik_track", *(f.name for f in lowered.functions)]
+    for line, fn in zip(bounds[1:], lowered.functions):
+        assert line.startswith(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = ")
+    assert lines[-1] == (f"PARR_ERROR_BOUND_NM = {lowered.bound_nm}: the maximum over the stateless functions "
+                         "(parr_ik, parr_ik_dopl, parr_ik_inev), not parr_ik_track's bound")
+
+
+def test_summary_tells_the_reachable_workspace(robot, lowered):
+    from dataclasses import replace
+
+    from parr_codegen.cli.generate import summary
+    from parr_codegen.kinematics.workspace import analyse
+
+    text = summary(lowered, Path("g"), ["parr_kinematics.c"], "fixed", robot)
+    ws = analyse(robot)
+    assert "reachable workspace: both legs' uncalibrated lengths inside actuator.leg_length_mm [320.2, 470.2] mm" in text
+    assert f"  {100 * ws.fraction.fraction:.2f}% of the MAW box is reachable" in text and "  method: midpoint" in text
+    for axis in ("alpha (DO/PL)", "beta (IN/EV)", "gamma (AD/AB)"):
+        assert f"  {axis}, the others 0: the whole MAW" in text
+    assert "stroke -76.658..+54.374 mm from home" in text
+    assert text.index("reachable workspace") < text.index("proven error bounds")
+    bare = replace(robot, actuator=replace(robot.actuator, leg_length_mm=None))
+    assert ("reachable workspace: unknown, the robot file has no actuator.leg_length_mm"
+            in summary(lowered, Path("g"), ["x.c"], "float64", bare))
