@@ -25,6 +25,7 @@ from parr_codegen.calibration.calibrate import FIT_UNITS, STAT_ROWS, MotionFit
 from parr_codegen.calibration.measurements import Measurements
 from parr_codegen.calibration.validate import BranchValidation, overall
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration, ErrorPolynomial
+from parr_codegen.inputs.robot import Robot
 
 AXIS_LABEL = {"alpha": "alpha (deg): DO > 0, PL < 0", "beta": "beta (deg): IN > 0, EV < 0"}
 
@@ -188,9 +189,11 @@ def render_html(context: dict[str, Any]) -> str:
     return templating.environment(autoescape=True).get_template("report/index.html.j2").render(**context)
 
 
-def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = ()) -> dict[str, str | bytes]:
+def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = (),
+                             robot: Robot | None = None) -> dict[str, str | bytes]:
     """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration;
-    with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table."""
+    with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table; with
+    `robot` (the calibrate command's --robot) also its reachable workspace (report_workspace.py)."""
     files: dict[str, str | bytes] = {}
     figures = []
     for name, axis, branches in (("error_alpha.png", "alpha", BRANCHES), ("error_beta_l1.png", "beta", ("l1",)),
@@ -208,8 +211,13 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
         files |= extra
         figures += more
         context["actuators"] = actuator_rows(cal)
+    reach = None
+    if robot is not None:
+        from parr_codegen.calibration.report_workspace import section
+        pngs, reach = section(robot)
+        files |= pngs
     ctx = {"title": "parr-codegen calibration report", "calibration": context,
-           "calibration_figures": figures, "validation": None, "validation_figures": []}
+           "calibration_figures": figures, "validation": None, "validation_figures": [], "workspace": reach}
     files["index.html"] = render_html(ctx)
     return files
 
@@ -229,6 +237,6 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
     ctx = {"title": "parr-codegen validation report", "calibration": calibration_context(cal),
            "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data),
                                                                                   "directions": _directions(directions)},
-           "validation_figures": figures}
+           "validation_figures": figures, "workspace": None}
     files["index.html"] = render_html(ctx)
     return files

@@ -159,7 +159,7 @@ def calibrate_command(
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.report import build_calibration_report
-        files = build_calibration_report(cal, result.fits, fitted.legs)
+        files = build_calibration_report(cal, result.fits, fitted.legs, rob)
     sys.stdout.write(_stats_text(cal))
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:

@@ -30,6 +30,8 @@ SCAN_STEP_DEG = 0.01
 BISECT_TOL_DEG = 1e-9
 #: the displayed resolution of an interval end, degrees (ends are rounded toward home: what is shown is reachable)
 SHOW_STEP_DEG = 0.01
+#: slice_grid()'s points in alpha and beta (the MAW's edges included)
+SLICE_POINTS = (301, 177)
 MOTIONS = {"alpha": "DO/PL", "beta": "IN/EV", "gamma": "AD/AB"}
 #: gamma planes per block of fraction()'s evaluation (bounds the memory: 300 x 176 x 32 doubles)
 _GAMMA_BLOCK = 32
@@ -224,14 +226,16 @@ def axis_reach(robot: Robot, axis: str) -> AxisReach:
                      (float(stroke.min()), float(stroke.max())))
 
 
-def slice_grid(robot: Robot, gamma_deg: float, points: tuple[int, int] = (301, 177)
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(alpha, beta, reachable) on a points[0] x points[1] grid of the MAW's (alpha, beta) box at gamma_deg;
-    reachable is indexed [beta, alpha] (image order)."""
+def slice_grid(robot: Robot, gamma_deg: float, points: tuple[int, int] = SLICE_POINTS
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(alpha, beta, l, reachable) on a points[0] x points[1] grid of the MAW's (alpha, beta) box at gamma_deg:
+    l (mm) has shape (beta, alpha, leg), reachable (beta, alpha) (image order)."""
+    lo, hi = robot.leg_window()
     alpha = np.linspace(*robot.limit("alpha"), points[0])
     beta = np.linspace(*robot.limit("beta"), points[1])
     A, B = np.meshgrid(alpha, beta)
-    return alpha, beta, reachable(robot, A, B, gamma_deg)
+    l = ik_lengths(robot, A, B, gamma_deg)
+    return alpha, beta, l, np.all((l >= lo) & (l <= hi), axis=-1)
 
 
 def slices(robot: Robot) -> tuple[float, ...]:

@@ -15,6 +15,7 @@ from parr_codegen.calibration.simulate import DEFAULT_PASSES, make_robot, measur
 from parr_codegen.calibration.validate import validate
 from parr_codegen.inputs.calibration import calibration_to_toml, load_calibration
 from parr_codegen.inputs.robot import load_robot
+from parr_codegen.kinematics.workspace import analyse
 
 ROBOT = load_robot()
 CAL_PNGS = {"error_alpha.png", "error_beta_l1.png", "error_beta_l2.png", "fit_DO.png", "fit_PL.png", "fit_IN_l1.png",
@@ -153,6 +154,44 @@ def test_validation_report_names_the_validated_file_and_the_calibration(calibrat
     assert "check.csv" in rows[0] and data.sha256 in rows[0] and f"{len(data)} rows" in rows[0]
     assert cal_path.name in rows[1] and cal.sha256 in rows[1] and "fitted from sim.csv" in rows[1]
     assert 'id="validated-files"' not in build_calibration_report(cal, calibrated[2].fits)["index.html"]
+
+
+def test_calibration_report_shows_the_reachable_workspace(calibrated, tmp_path: Path) -> None:
+    """With the robot: its reachable share, each axis's interval (exact ends in data-value) and the (alpha, beta)
+    picture at three gamma slices; the same inputs give the same bytes."""
+    _, cal, result, _ = calibrated
+    files = build_calibration_report(cal, result.fits, robot=ROBOT)
+    assert set(files) == CAL_PNGS | {"index.html", "workspace_alpha_beta.png"}
+    assert files["workspace_alpha_beta.png"][:8] == b"\x89PNG\r\n\x1a\n"
+    html = files["index.html"]
+    assert 'src="workspace_alpha_beta.png"' in html and "gamma = -36, 0, 36 deg" in html
+    ws = analyse(ROBOT)
+    cells = cells_of(html)
+    share = [c for c in cells if any(t.get("id") == "workspace-fraction" for t in c["tables"])]
+    assert float(share[0]["value"]) == 100 * ws.fraction.fraction and share[0]["text"] == "79.30"
+    assert [float(c["value"]) for c in share[2:]] == [100 * ws.fraction.coarse, 100 * ws.fraction.lower,
+                                                       100 * ws.fraction.upper]
+    for reach in ws.axes:
+        row = [c for c in cells if c["row"].get("data-axis") == reach.axis]
+        assert [float(c["value"]) for c in row] == [*reach.maw, *reach.ends, *reach.legs_mm, *reach.stroke_mm]
+    assert html.count("the whole MAW interval") == 3
+    assert "midpoint rule on 300 x 176 x 288 cells" in html
+    again = build_calibration_report(cal, result.fits, robot=ROBOT)
+    assert again["workspace_alpha_beta.png"] == files["workspace_alpha_beta.png"] and again["index.html"] == html
+
+
+def test_a_robot_without_leg_length_gets_a_sentence_not_a_failure(calibrated) -> None:
+    from dataclasses import replace
+
+    from parr_codegen.calibration.report_workspace import section
+
+    _, cal, result, _ = calibrated
+    bare = replace(ROBOT, actuator=replace(ROBOT.actuator, leg_length_mm=None))
+    pngs, context = section(bare)
+    assert pngs == {} and "has no actuator.leg_length_mm" in context["missing"]
+    html = build_calibration_report(cal, result.fits, robot=bare)["index.html"]
+    assert 'id="workspace-missing"' in html and "the reachable workspace is unknown" in html
+    assert "workspace_alpha_beta.png" not in html
 
 
 def test_report_is_deterministic(calibrated) -> None:

@@ -47,6 +47,7 @@ def test_simulate_calibrate_validate(sim_csv: Path, tmp_path: Path) -> None:
     assert cal.source["measurements_sha256"] == hashlib.sha256(sim_csv.read_bytes()).hexdigest()
     assert all(p.fit["selection"] == "criterion" for p in cal.polynomials)
     assert (rep / "index.html").is_file() and (rep / "fit_DO.png").is_file()
+    assert (rep / "workspace_alpha_beta.png").is_file() and 'id="workspace"' in (rep / "index.html").read_text()
     result = run("validate", sim_csv, "--calibration", cal_path, "--report", vrep)
     assert result.exit_code == 0, result.output
     assert result.stdout.startswith(f"{sim_csv} (sha256 {hashlib.sha256(sim_csv.read_bytes()).hexdigest()}) "

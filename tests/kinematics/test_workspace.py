@@ -131,8 +131,11 @@ def test_text_says_whole_or_cut() -> None:
 
 def test_slices_and_grid() -> None:
     assert workspace.slices(ROBOT) == (-36.0, 0.0, 36.0)
-    alpha, beta, ok = workspace.slice_grid(ROBOT, 0.0, (31, 23))
-    assert ok.shape == (23, 31) and ok[11, 18] == bool(workspace.reachable(ROBOT, alpha[18], beta[11], 0.0))
+    alpha, beta, l, ok = workspace.slice_grid(ROBOT, 30.0, (31, 23))
+    assert ok.shape == (23, 31) and l.shape == (23, 31, 2) and 0 < ok.sum() < ok.size
+    for i, j in ((11, 18), (0, 0), (22, 30), (5, 25)):
+        assert ok[i, j] == bool(workspace.reachable(ROBOT, alpha[j], beta[i], 30.0))
+        assert np.array_equal(l[i, j], ik_lengths(ROBOT, alpha[j], beta[i], 30.0))
     assert ok[np.argmin(abs(beta)), np.argmin(abs(alpha))]     # home
 
 
