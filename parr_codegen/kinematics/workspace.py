@@ -118,11 +118,15 @@ class Workspace:
                 *(f"  {a.text()}" for a in self.axes)]
 
 
-def margin(robot: Robot, alpha_deg, beta_deg=0.0, gamma_deg=0.0) -> np.ndarray:
-    """How far both legs are inside the window, mm: min over legs of min(l - min, max - l); < 0 is out of reach."""
+def leg_margins(robot: Robot, l: np.ndarray) -> np.ndarray:
+    """How far each length is inside the window, mm: min(l - min, max - l); < 0 is out of reach."""
     lo, hi = robot.leg_window()
-    l = ik_lengths(robot, alpha_deg, beta_deg, gamma_deg)
-    return np.minimum(l - lo, hi - l).min(axis=-1)
+    return np.minimum(l - lo, hi - l)
+
+
+def margin(robot: Robot, alpha_deg, beta_deg=0.0, gamma_deg=0.0) -> np.ndarray:
+    """How far both legs are inside the window at a pose, mm: the smaller leg margin."""
+    return leg_margins(robot, ik_lengths(robot, alpha_deg, beta_deg, gamma_deg)).min(axis=-1)
 
 
 def reachable(robot: Robot, alpha_deg, beta_deg=0.0, gamma_deg=0.0) -> np.ndarray:
@@ -146,7 +150,6 @@ def _counts(robot: Robot, step: float) -> tuple[int, int, int, tuple[int, int, i
     Eq. 4 separated over the grid: R B = Rz(gamma) (Ry(beta) Rx(alpha) B), so with d = r_M - A,
     l^2 = |d|^2 + |B|^2 + 2 (Rz(gamma)^T d) . (Ry(beta) Rx(alpha) B): one product of an (alpha, beta) table and
     a gamma table per leg (tests/kinematics/test_workspace.py checks it against ik_lengths)."""
-    lo, hi = robot.leg_window()
     a, b, g = _cells(robot, step)
     steps = tuple(float((robot.limit(x)[1] - robot.limit(x)[0]) / n.size) for x, n in zip(AXES, (a, b, g)))
     half_sum = math.radians(sum(steps) / 2)
@@ -160,7 +163,7 @@ def _counts(robot: Robot, step: float) -> tuple[int, int, int, tuple[int, int, i
             w = R_ab @ B                                             # (na, nb, 3)
             e = Rz[g0:g0 + _GAMMA_BLOCK].transpose(0, 2, 1) @ d      # (block, 3)
             l = np.sqrt(d @ d + B @ B + 2 * (w @ e.T))               # (na, nb, block)
-            m = np.minimum(l - lo, hi - l)
+            m = leg_margins(robot, l)
             slack = float(np.linalg.norm(B)) * half_sum
             leg_ok, leg_in, leg_out = m >= 0, m > slack, m < -slack
             ok = leg_ok if ok is None else ok & leg_ok
@@ -180,19 +183,23 @@ def fraction(robot: Robot, step_deg: float = GRID_STEP_DEG) -> Fraction:
     return Fraction(n_in / n, coarse_in / math.prod(coarse_cells), sure_in / n, 1 - sure_out / n, cells, steps)
 
 
+def _axis_lengths(robot: Robot, axis: str, theta) -> np.ndarray:
+    """ik_lengths with `axis` at theta and the other angles 0."""
+    theta = np.asarray(theta, float)
+    angles = [np.zeros_like(theta)] * 3
+    angles[AXES.index(axis)] = theta
+    return ik_lengths(robot, *angles)
+
+
 def _axis_margin(robot: Robot, axis: str, theta) -> np.ndarray:
-    angles = [np.zeros_like(np.asarray(theta, float))] * 3
-    angles[AXES.index(axis)] = np.asarray(theta, float)
-    return margin(robot, *angles)
+    return leg_margins(robot, _axis_lengths(robot, axis, theta)).min(axis=-1)
 
 
 def _why(robot: Robot, axis: str, theta: float) -> str:
     """Which leg leaves the window just past theta, and through which end."""
     lo, hi = robot.leg_window()
-    angles = [0.0, 0.0, 0.0]
-    angles[AXES.index(axis)] = theta
-    l = ik_lengths(robot, *angles)
-    leg = int(np.argmin(np.minimum(l - lo, hi - l)))
+    l = _axis_lengths(robot, axis, theta)
+    leg = int(np.argmin(leg_margins(robot, l)))
     return f"l{leg + 1} at the window's {'min' if l[leg] - lo < hi - l[leg] else 'max'}"
 
 
@@ -217,10 +224,7 @@ def axis_reach(robot: Robot, axis: str) -> AxisReach:
     lo, hi = robot.limit(axis)
     (a, why_a), (b, why_b) = _end(robot, axis, lo), _end(robot, axis, hi)
     n = max(2, math.ceil((b - a) / SCAN_STEP_DEG) + 1)
-    theta = np.linspace(a, b, n)
-    angles = [np.zeros_like(theta)] * 3
-    angles[AXES.index(axis)] = theta
-    l = ik_lengths(robot, *angles)
+    l = _axis_lengths(robot, axis, np.linspace(a, b, n))
     stroke = l - home_length(robot)
     return AxisReach(axis, (lo, hi), (a, b), (why_a, why_b), (float(l.min()), float(l.max())),
                      (float(stroke.min()), float(stroke.max())))
@@ -230,12 +234,11 @@ def slice_grid(robot: Robot, gamma_deg: float, points: tuple[int, int] = SLICE_P
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(alpha, beta, l, reachable) on a points[0] x points[1] grid of the MAW's (alpha, beta) box at gamma_deg:
     l (mm) has shape (beta, alpha, leg), reachable (beta, alpha) (image order)."""
-    lo, hi = robot.leg_window()
     alpha = np.linspace(*robot.limit("alpha"), points[0])
     beta = np.linspace(*robot.limit("beta"), points[1])
     A, B = np.meshgrid(alpha, beta)
     l = ik_lengths(robot, A, B, gamma_deg)
-    return alpha, beta, l, np.all((l >= lo) & (l <= hi), axis=-1)
+    return alpha, beta, l, leg_margins(robot, l).min(axis=-1) >= 0
 
 
 def slices(robot: Robot) -> tuple[float, ...]:
