@@ -13,6 +13,7 @@
 #define MDEG_TO_ANGLE(mdeg) ((int32_t)(((int64_t)(mdeg) * (int64_t)PARR_ANGLE_ONE) / 1000))
 #define EXERCISE_LOW MDEG_TO_ANGLE(EXERCISE_LOW_MDEG)
 #define EXERCISE_HIGH MDEG_TO_ANGLE(EXERCISE_HIGH_MDEG)
+#define EXERCISE_GAMMA MDEG_TO_ANGLE(EXERCISE_GAMMA_MDEG)
 /* angle per tick = EXERCISE_SPEED_MDEG_S * 2^F / (1000 * EXERCISE_TICK_HZ) = whole + rem / den (speed > 0) */
 #define EXERCISE_STEP_NUM ((uint64_t)EXERCISE_SPEED_MDEG_S * ANGLE_ONE_U)
 #define EXERCISE_STEP_DEN ((uint64_t)1000u * (uint64_t)EXERCISE_TICK_HZ)
@@ -46,9 +47,11 @@ static void command(exercise_t *ex)
 {
     int32_t len[2];
     uint32_t i;
-    ex->status = parr_ik_track(&ex->track, ex->alpha, 0, 0, len);
+    ex->status = parr_ik_track(&ex->track, ex->alpha, 0, EXERCISE_GAMMA, len);
     if (ex->status == PARR_OUT_OF_RANGE) {
         ex->fault = 1; /* len and the state untouched: freeze the set-points where they are */
+    } else if (ex->status == PARR_OUT_OF_REACH) {
+        ex->stopped = 1; /* len and the state untouched: stop, holding the last command that was sent */
     } else {
         if (ex->status == PARR_OUTSIDE_CALIBRATION) {
             ++ex->outside_calibration_ticks;
@@ -74,6 +77,7 @@ void exercise_init(exercise_t *ex)
     ex->outside_calibration_ticks = 0u;
     ex->neutral_crossings = 0u;
     ex->fault = 0;
+    ex->stopped = 0;
     parr_track_init(&ex->track); /* the platform stands at home: the state right after homing */
     command(ex);
 }
@@ -85,7 +89,7 @@ void exercise_tick(exercise_t *ex)
     static const uint64_t k_step_den = EXERCISE_STEP_DEN;
     int32_t step = (int32_t)k_step_whole;
     int32_t next;
-    if (ex->fault == 0) {
+    if ((ex->fault == 0) && (ex->stopped == 0)) {
         ex->remainder += (uint32_t)k_step_rem;
         if (ex->remainder >= (uint32_t)k_step_den) {
             ex->remainder -= (uint32_t)k_step_den;

@@ -1,9 +1,14 @@
 /*
  * The isokinetic DO/PL exercise, free of hardware so the host can test it: the platform's alpha moves at a
  * constant angular speed between two angles, reversing at each end, and each 1 ms tick turns the calibrated
- * actuator lengths of parr_ik_track() (the pose alpha, beta = gamma = 0) into pulse set-points. parr_ik_track
- * is the generated entry point for every calibration: with an actuator model it accounts for the direction each
- * leg has travelled (its state lives in the exercise), with the paper's model it gives parr_ik_dopl().
+ * actuator lengths of parr_ik_track() (the pose alpha, beta = 0, gamma = EXERCISE_GAMMA_MDEG, 0 by default) into
+ * pulse set-points. parr_ik_track is the generated entry point for every calibration: with an actuator model it
+ * accounts for the direction each leg has travelled (its state lives in the exercise), with the paper's model it
+ * gives parr_ik_dopl() at gamma = 0.
+ *
+ * When a pose needs a leg beyond the actuators' reach (PARR_OUT_OF_REACH) the exercise stops and holds the last
+ * command: the set-points, the lengths and the tracking state stay as the last accepted tick left them. That is
+ * not a fault (the command was refused before it was sent); PARR_OUT_OF_RANGE, an angle outside the MAW, is.
  */
 #ifndef EXERCISE_H
 #define EXERCISE_H
@@ -18,6 +23,9 @@
 #endif
 #ifndef EXERCISE_HIGH_MDEG
 #define EXERCISE_HIGH_MDEG 12000     /* dorsiflexion end, +12 deg (inside the DO calibration domain) */
+#endif
+#ifndef EXERCISE_GAMMA_MDEG
+#define EXERCISE_GAMMA_MDEG 0        /* AD/AB angle held during the exercise (the platform already stands there) */
 #endif
 #ifndef EXERCISE_SPEED_MDEG_S
 #define EXERCISE_SPEED_MDEG_S 10000  /* 10 deg/s */
@@ -42,6 +50,7 @@ typedef struct {
     uint32_t outside_calibration_ticks; /* ticks whose correction was held at a domain edge */
     uint32_t neutral_crossings;         /* alpha crossed 0: the paper's DO/PL pieces step there (docs/mathematics.md) */
     int32_t fault;          /* 1 after PARR_OUT_OF_RANGE: set-points are frozen */
+    int32_t stopped;        /* 1 after PARR_OUT_OF_REACH: the exercise stopped, holding the last command */
     parr_track_t track;     /* parr_ik_track's state: initialised once, at home, then only parr_ik_track writes it */
 } exercise_t;
 

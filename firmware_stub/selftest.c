@@ -16,6 +16,7 @@
 
 #define EXIT_DONE 0u          /* the run completed */
 #define EXIT_EXERCISE_FAULT 1u /* parr_ik_track returned PARR_OUT_OF_RANGE: set-points frozen */
+#define EXIT_EXERCISE_STOPPED 2u /* parr_ik_track returned PARR_OUT_OF_REACH: the exercise holds its last command */
 #define EXIT_EXCEPTION 3u     /* a fault exception (HardFault, ...) fired */
 
 /* SysTick and the System Control Block (ARMv7-M ARM, B3.2 and B3.3). */
@@ -26,7 +27,7 @@
 #define SCB_HFSR (*(volatile const uint32_t *)0xE000ED2Cu)
 
 #define SELFTEST_PROBE_TICKS 8u /* SysTick periods the rate probe measures */
-#define LINE_CHARS 160u
+#define LINE_CHARS 200u
 static const char k_digits[] = "0123456789abcdef";
 #define SPIN_INSTRUCTIONS 4u /* instructions per iteration of spin_until_change's loop */
 
@@ -210,7 +211,7 @@ void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t tic
     before.len[1] = ex->len[1];
     before.pulses[0] = ex->pulses[0];
     before.pulses[1] = ex->pulses[1];
-    if ((control_ticks >= (uint32_t)STUB_SELFTEST_TICKS) || (ex->fault != 0)) {
+    if ((control_ticks >= (uint32_t)STUB_SELFTEST_TICKS) || (ex->fault != 0) || (ex->stopped != 0)) {
         begin_line(&line, "DONE");
         put_uint(&line, "control_ticks", control_ticks);
         put_uint(&line, "start_tick", start_tick);
@@ -225,8 +226,19 @@ void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t tic
         put_uint(&line, "outside_calibration_ticks", ex->outside_calibration_ticks);
         put_uint(&line, "neutral_crossings", ex->neutral_crossings);
         put_int(&line, "fault", ex->fault);
+        put_int(&line, "stopped", ex->stopped);
         emit(&line);
-        finish((ex->fault != 0) ? EXIT_EXERCISE_FAULT : EXIT_DONE);
+        if (ex->fault != 0) {
+            finish(EXIT_EXERCISE_FAULT);
+        } else if (ex->stopped != 0) {
+            begin_line(&line, "HELD");
+            put_uint(&line, "tick", control_ticks);
+            put_exercise(&line, &before);
+            emit(&line);
+            finish(EXIT_EXERCISE_STOPPED);
+        } else {
+            finish(EXIT_DONE);
+        }
     }
 }
 

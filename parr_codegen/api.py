@@ -85,6 +85,8 @@ class Function:
     calibrated: bool              # applies the calibration's correction (its domains matter)
     instructions_max: int         # budget: mean Cortex-M3 instructions per call in the calibration domain (bench)
     state: State | None = None
+    #: what PARR_OUTSIDE_CALIBRATION means for it ("" when it never returns it)
+    outside_calibration: str = ""
 
     @property
     def macro_stem(self) -> str:
@@ -127,13 +129,15 @@ FUNCTIONS: tuple[Function, ...] = (
         "Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), "
         "dl from eq. 13 (alpha >= 0) or eq. 14 (alpha < 0).",
         "geometry and calibration folded into one polynomial per piece, fitted at generation time.",
-        calibrated=True, instructions_max=38),
+        calibrated=True, instructions_max=38,
+        outside_calibration="alpha outside the DO or PL domain: the correction is held at the domain's nearer edge"),
     Function(
         "parr_ik_inev", ("beta",), Family.SINGLE_AXIS,
         "Calibrated lengths in IN/EV (alpha = gamma = 0), eqs. 21-22: l_i = |R_OM B_i - A_i| + dl_i(beta), "
         "dl_i from eqs. 15/17 (beta >= 0) or eqs. 16/18 (beta < 0).",
         "geometry and calibration folded into one polynomial per piece and branch, fitted at generation time.",
-        calibrated=True, instructions_max=46),
+        calibrated=True, instructions_max=46,
+        outside_calibration="beta outside the IN or EV domain: the correction is held at the domain's nearer edge"),
 )
 
 #: the stateful entry points: declared by every header like FUNCTIONS, but lowered by codegen/track.py and called

@@ -162,6 +162,7 @@ def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
             "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
             "written": "(" + " || ".join(f"\\result == {st.c_name}" for st in api.WRITTEN) + ")",
             "reach": api.Status.OUT_OF_REACH.c_name if any(p.reach for p in fn.pieces) else "",
+            "outside_calibration": fn.api.outside_calibration,
             "proven_inside": all(low.reach_q[0] <= o["lo"] and o["hi"] <= low.reach_q[1] for o in outputs),
             "out_of_range": api.Status.OUT_OF_RANGE.c_name, "args": ", ".join(fn.args)}
 

@@ -92,6 +92,17 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
     }
 
 
+def bounds_by_function(low: Lowered) -> list[tuple[str, int, str]]:
+    """(function, proven bound in nm rounded up, note): parr_ik_track first, then the API functions in order."""
+    rows = []
+    if low.track is not None:
+        entry = api.STATEFUL[0]
+        rows.append((entry.name, low.track.bound_nm, f" along any sequence ({entry.bound_macro}; the calibrated "
+                                                     f"entry point, {low.track.model} model)"))
+    rows += [(f.name, math.ceil(f.bound * 1e6), f" ({f.api.bound_macro})") for f in low.functions]
+    return rows
+
+
 def banner(file_name: str, low: Lowered, command: str, numeric: str, bound_nm: int | None) -> str:
     """Provenance: tool version, input names and sha256, "DO NOT EDIT" and the command; never a date, an
     absolute path or anything else of the environment."""
@@ -104,7 +115,8 @@ def banner(file_name: str, low: Lowered, command: str, numeric: str, bound_nm: i
         f"  calibration  {inputs.calibration_name}  sha256 {inputs.calibration_sha256}",
     ]
     if bound_nm is not None:
-        lines.append(f"Proven error bound over the MAW: {bound_nm} nm ({api.BOUND_MACRO}).")
+        lines += ["Proven |C - exact model| over the MAW, per function (the calibrated entry point first):",
+                  *(f"  {name:<14}{nm:>5} nm{note}" for name, nm, note in bounds_by_function(low))]
     return "/*\n" + "".join(f" * {ln}".rstrip() + "\n" for ln in lines) + " */\n"
 
 

@@ -41,7 +41,7 @@ QEMU_ICOUNT_SHIFT = 5
 QEMU_TIMEOUT_S = 30.0
 
 #: the self-test's exit statuses (firmware_stub/selftest.c)
-EXIT_DONE, EXIT_EXERCISE_FAULT, EXIT_EXCEPTION = 0, 1, 3
+EXIT_DONE, EXIT_EXERCISE_FAULT, EXIT_EXERCISE_STOPPED, EXIT_EXCEPTION = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)

@@ -110,9 +110,4 @@ def fresh_gen(tmp_path_factory: pytest.TempPathFactory) -> Callable[[str], Path]
 @pytest.fixture(scope="session")
 def exercise_lib(host_gcc: str, arm_gcc: str, committed_gen: Path,
                  tmp_path_factory: pytest.TempPathFactory) -> HostExercise:
-    work = tmp_path_factory.mktemp("exercise")
-    lib = work / "libexercise.so"
-    subprocess.run([host_gcc, "-O2", "-std=c99", *WARNINGS, "-shared", "-fPIC", f"-I{committed_gen}",
-                    f"-I{FIRMWARE_DIR}", str(FIRMWARE_DIR / "exercise.c"), str(committed_gen / "parr_kinematics.c"),
-                    "-o", str(lib)], check=True, capture_output=True, text=True)
-    return HostExercise.load(lib, header_constants(committed_gen, work))
+    return HostExercise.build(tmp_path_factory.mktemp("exercise"), committed_gen, cc=host_gcc)

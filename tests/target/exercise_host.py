@@ -4,16 +4,21 @@ compared with."""
 from __future__ import annotations
 
 import ctypes
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
+
+from parr_codegen.target.build import FIRMWARE_DIR, header_constants
+from parr_codegen.target.toolchain import WARNINGS
 
 #: exercise_t's fields before its parr_track_t, whose size is the generated header's PARR_TRACK_STATE_BYTES
 PREFIX_FIELDS = [("alpha", ctypes.c_int32), ("direction", ctypes.c_int32), ("remainder", ctypes.c_uint32),
                  ("len", ctypes.c_int32 * 2), ("pulses", ctypes.c_int32 * 2), ("status", ctypes.c_int),
                  ("outside_calibration_ticks", ctypes.c_uint32),
-                 ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32)]
+                 ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32),
+                 ("stopped", ctypes.c_int32)]
 #: the same prefix as a struct format for a little-endian target image (g_exercise read from its RAM)
-PREFIX_FORMAT = "<iiI2i2iiIIi"
+PREFIX_FORMAT = "<iiI2i2iiIIii"
 
 
 def exercise_struct(track_bytes: int) -> type[ctypes.Structure]:
@@ -35,6 +40,16 @@ class HostExercise:
     @classmethod
     def load(cls, so: Path, consts: dict[str, int]) -> HostExercise:
         return cls(ctypes.CDLL(str(so)), consts, exercise_struct(consts["TRACK_STATE_BYTES"]))
+
+    @classmethod
+    def build(cls, work: Path, gen: Path, defs: tuple[str, ...] = (), cc: str = "gcc") -> HostExercise:
+        """exercise.c and the generated C as a host shared library, with the firmware's -D defines."""
+        work.mkdir(parents=True, exist_ok=True)
+        lib = work / "libexercise.so"
+        subprocess.run([cc, "-O2", "-std=c99", *WARNINGS, "-shared", "-fPIC", f"-I{gen}", f"-I{FIRMWARE_DIR}",
+                        *(f"-D{d}" for d in defs), str(FIRMWARE_DIR / "exercise.c"), str(gen / "parr_kinematics.c"),
+                        "-o", str(lib)], check=True, capture_output=True, text=True)
+        return cls.load(lib, header_constants(gen, work))
 
     def start(self) -> ctypes.Structure:
         ex = self.struct()

@@ -187,6 +187,6 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     for _ in range(n_ticks):
         exercise_lib.tick(ex)
     on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.pulses[0], ex.pulses[1], ex.status,
-               ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault)
+               ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault, ex.stopped)
     assert on_target == on_host
     assert target_bytes == bytes(ex)  # the tracking state too

@@ -21,6 +21,7 @@ from parr_codegen.target.stub import (
     EXIT_DONE,
     EXIT_EXCEPTION,
     EXIT_EXERCISE_FAULT,
+    EXIT_EXERCISE_STOPPED,
     QEMU_BOARD,
     QEMU_CORE_CLOCK_HZ,
     QEMU_ICOUNT_SHIFT,
@@ -126,7 +127,7 @@ def test_exercise_crosses_neutral_like_on_the_host(booted: Booted, exercise_lib:
     state = run.one("STATE")
     assert state == {**_fields(host), "direction": host.direction, "remainder": host.remainder,
                      "status": host.status, "outside_calibration_ticks": host.outside_calibration_ticks,
-                     "neutral_crossings": host.neutral_crossings, "fault": 0}
+                     "neutral_crossings": host.neutral_crossings, "fault": 0, "stopped": 0}
 
 
 def test_run_is_deterministic(booted: Booted, tmp_path: Path) -> None:
@@ -141,6 +142,31 @@ def test_exercise_fault_exits_1(qemu: str, committed_gen: Path, tmp_path: Path) 
     state = booted.run.one("STATE")
     assert state["fault"] == 1 and state["status"] == 1  # PARR_OUT_OF_RANGE
     assert booted.run.one("DONE")["control_ticks"] < N_TICKS
+
+
+def test_exercise_into_the_reach_boundary_stops_and_holds(qemu: str, host_gcc: str, committed_gen: Path,
+                                                           tmp_path: Path) -> None:
+    """DO/PL at gamma = 30 deg towards +28 deg: past about +25.4 deg a leg would leave actuator.leg_length_mm.
+    parr_ik_track returns PARR_OUT_OF_REACH there, the exercise stops holding the last command it sent (no
+    fault, no exception), and the board's held command is the host run's last accepted one, bit for bit."""
+    defs = ("EXERCISE_GAMMA_MDEG=30000", "EXERCISE_HIGH_MDEG=28000")
+    booted = _boot(tmp_path, committed_gen, (*QEMU_DEFS, *defs))
+    run = booted.run
+    assert run.returncode == EXIT_EXERCISE_STOPPED, run.stdout
+    assert not run.all("FAULT")
+    state, held = run.one("STATE"), run.one("HELD")
+    assert state["status"] == 3 and state["stopped"] == 1 and state["fault"] == 0   # PARR_OUT_OF_REACH
+    assert 25.3 < state["alpha"] / 2**16 < 25.5 and run.one("DONE")["control_ticks"] < N_TICKS
+    # the host reference with the same defines: tick until the exercise stops
+    lib = HostExercise.build(tmp_path / "host", committed_gen, defs, cc=host_gcc)
+    host = lib.start()
+    accepted = _fields(host)
+    while not host.stopped:
+        lib.tick(host)
+        if not host.stopped:
+            accepted = _fields(host)
+    assert {k: held[k] for k in ("l1", "l2", "p1", "p2")} == {k: accepted[k] for k in ("l1", "l2", "p1", "p2")}
+    assert held["alpha"] == host.alpha and host.status == 3
 
 
 UDF_MAIN = """int main(void);
