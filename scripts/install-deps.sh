@@ -13,7 +13,7 @@ if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi
 if ! command -v apt-get >/dev/null 2>&1; then
-  echo "install-deps: no apt-get here; install ${missing[*]} by hand (the target tests skip without them)" >&2
+  echo "install-deps: no apt-get here; install ${missing[*]} by hand (the tests that need them skip without them)" >&2
   exit 0
 fi
 SUDO=""

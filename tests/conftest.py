@@ -5,11 +5,13 @@ from __future__ import annotations
 import csv
 import shutil
 import subprocess
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pytest
+from tools import require_tools
 
 from parr_codegen import api
 from parr_codegen.codegen.generate import design, generate
@@ -39,6 +41,12 @@ def paper_array(name: str) -> np.ndarray:
     """A numeric paper table as a 2-D array, columns in file order."""
     rows = paper_rows(name)
     return np.array([[float(v) for v in r.values()] for r in rows])
+
+
+@pytest.fixture
+def require() -> Callable[..., dict[str, str]]:
+    """tools.require_tools: the tools' paths; a missing one skips the test on a user's machine, fails it in CI."""
+    return require_tools
 
 
 @pytest.fixture(scope="session")

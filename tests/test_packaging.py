@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from tools import require_tools
 
 from parr_codegen.target.extra import MODULES
 
@@ -164,11 +165,7 @@ def test_bench_without_the_target_extra_exits_2_naming_it(installed: Installed) 
 
 def test_bench_of_the_installed_tool_needs_no_checkout(installed: Installed) -> None:
     """With the extra and the ARM toolchain, the wheel's own copy of the firmware stub's linker sections serves."""
-    if shutil.which("arm-none-eabi-gcc") is None:
-        message = "arm-none-eabi-gcc not found: sudo apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"
-        if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-            pytest.fail(message)
-        pytest.skip(message)
+    require_tools("arm-none-eabi-gcc")
     r = installed.run("bench", "--points", "2", "--out", "b.md")
     assert r.returncode == 0, r.stdout + r.stderr
     assert "parr_ik_dopl" in (installed.work / "b.md").read_text()

@@ -24,6 +24,9 @@ INSTALL_HINT = {
     "gcc": "gcc",
     "clang": "clang",
     "make": "make",
+    "nm": "binutils",
+    "frama-c": "frama-c-base",
+    "cppcheck": "cppcheck",
 }
 
 

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from tools import require_tools
 
 import parr_codegen
 from parr_codegen.inputs.calibration import (
@@ -157,11 +158,10 @@ def test_reformatted_calibration_changes_only_the_file_hash(tmp_path: Path, robo
 def _compiles(folder: Path, header: str, source: str) -> subprocess.CompletedProcess[str]:
     (folder / "parr_kinematics.h").write_text(header, encoding="utf-8")
     (folder / "parr_kinematics.c").write_text(source, encoding="utf-8")
-    cmd = ["gcc", "-std=c99", "-fsyntax-only", "-I", str(folder), str(folder / "parr_kinematics.c")]
+    cmd = [require_tools("gcc")["gcc"], "-std=c99", "-fsyntax-only", "-I", str(folder), str(folder / "parr_kinematics.c")]
     return subprocess.run(cmd, check=False, capture_output=True, text=True)
 
 
-@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs a host C compiler")
 def test_version_gate_rejects_a_header_of_another_generation(tmp_path: Path, robot: Robot, cal: Calibration,
                                                               generated: dict[str, str]) -> None:
     """The .c of one calibration against the .h of another must not compile (each pair alone must)."""

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import shutil
 import subprocess
 
 import pytest
@@ -44,9 +43,8 @@ def test_check_partition_detects_a_gap(low):
 
 
 @pytest.mark.parametrize("cc", [["gcc"], ["clang"], ["clang", "--target=thumbv7m-none-eabi", "-ffreestanding"]])
-def test_generated_c_builds_warning_free(low, tmp_path, cc):
-    if shutil.which(cc[0]) is None:
-        pytest.skip(f"{cc[0]} not installed")
+def test_generated_c_builds_warning_free(low, tmp_path, require, cc):
+    require(cc[0])
     src = _write(low, tmp_path)
     subprocess.run([*cc, *WARN, "-O2", "-c", str(src), "-o", str(tmp_path / "k.o")], check=True)
 
@@ -72,7 +70,7 @@ def test_report_names_each_deviated_rule_by_its_category(tmp_path):
         assert f"| {d.rule} ({misra.category(d.rule)}) |" in text
 
 
-@pytest.mark.skipif(shutil.which("cppcheck") is None, reason="cppcheck not installed (scripts/install-deps.sh)")
+@pytest.mark.usefixtures("cppcheck")
 def test_generated_c_has_no_misra_finding_without_record(low, tmp_path):
     src = _write(low, tmp_path)
     failing, _ = misra.verdict(misra.run([src], [tmp_path]), misra.deviations())
@@ -88,17 +86,14 @@ def _eva(low: Lowered, fn: FunctionIR, tmp_path) -> eva.JobResult:
                        tmp_path / "drv.log")
 
 
-needs_frama_c = pytest.mark.skipif(shutil.which("frama-c") is None, reason="frama-c not installed")
-
-
-@needs_frama_c
+@pytest.mark.usefixtures("frama_c")
 def test_eva_proves_parr_ik_dopl(low, tmp_path):
     res = _eva(low, low.function("parr_ik_dopl"), tmp_path)
     assert res.proven, res.alarms + res.unproven
     assert res.properties["Assertions"][0] > 40
 
 
-@needs_frama_c
+@pytest.mark.usefixtures("frama_c")
 def test_eva_catches_a_constant_that_overflows(low, tmp_path):
     """A lowering bug: one Horner constant 4x too large while its claimed range stays: Eva must object."""
     fn = low.function("parr_ik_dopl")
@@ -121,7 +116,7 @@ def test_eva_catches_a_constant_that_overflows(low, tmp_path):
     assert any(ops[k].name in u.text for u in res.unproven + res.alarms)
 
 
-@needs_frama_c
+@pytest.mark.usefixtures("frama_c")
 def test_eva_catches_a_removed_range_check(low, tmp_path):
     """The C without parr_ik_dopl's MAW check: every int32 reaches the polynomial, and Eva must object."""
     src = _write(low, tmp_path)

@@ -4,7 +4,6 @@ the box (every int32 input) on actuator calibrations, and a broken clamp or a wr
 from __future__ import annotations
 
 import re
-import shutil
 
 import pytest
 from track_helpers import actuator_calibration
@@ -15,9 +14,6 @@ from parr_codegen.evidence.boxes import check_partition
 from parr_codegen.fixedpoint.model import track_init
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
-
-needs_frama_c = pytest.mark.skipif(shutil.which("frama-c") is None, reason="frama-c not installed")
-
 
 @pytest.fixture(scope="module", params=["mild", "backlash"])
 def setup(request):
@@ -57,13 +53,13 @@ def test_input_boxes_cover_int32_cubed(setup):
     assert fb.function == "parr_ik_track" and fb.count("out of range") == 6
 
 
-@needs_frama_c
+@pytest.mark.usefixtures("frama_c")
 def test_eva_proves_track_from_any_state_of_the_box(setup, tmp_path):
     res = _prove(*setup, tmp_path)
     assert [r.proven for r in res] == [True, True], [str(a) for r in res for a in r.alarms + r.unproven]
 
 
-@needs_frama_c
+@pytest.mark.usefixtures("frama_c")
 def test_a_removed_clamp_is_caught(setup, tmp_path):
     """Without the lower clamp of the rising update, d = d - dv can leave [-r', r']: the state assertion fails."""
     def edit(text):
@@ -74,7 +70,7 @@ def test_a_removed_clamp_is_caught(setup, tmp_path):
     assert any(u.text.startswith("user assertion") and "t.play[" in u.text for u in maw.unproven)
 
 
-@needs_frama_c
+@pytest.mark.usefixtures("frama_c")
 def test_a_wrong_state_bound_is_caught(setup, tmp_path):
     """A wrong invariant: a play box 1 LSB narrower than [-r', r'] is not preserved (a call can move d to -/+r')."""
     _, _, low = setup

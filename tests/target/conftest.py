@@ -1,60 +1,24 @@
 """Fixtures of the Cortex-M3 target tests: required tools, generated sources, shared builds.
 
-One rule for missing tools: on a user's machine the test skips and says what to install; in CI
-(the CI environment variable set, as .ci/run is run) it fails, so a broken set-up can never pass as green.
+A missing tool follows the one rule of tests/tools.py: skip on a user's machine, fail in CI.
 """
 
 from __future__ import annotations
 
-import importlib
-import os
 import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from tools import require_modules, require_tools
 
 from parr_codegen.target.build import FIRMWARE_DIR, header_constants
-from parr_codegen.target.toolchain import WARNINGS, find_tool, install_hint
+from parr_codegen.target.toolchain import WARNINGS
 
 from .exercise_host import HostExercise
 
 REPO = Path(__file__).resolve().parents[2]
 COMMITTED_GEN = REPO / "firmware_stub" / "generated"
-PIP_HINT = "pip install -e '.[test]'"
-
-
-def in_ci() -> bool:
-    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
-
-
-def missing(message: str) -> None:
-    """Skip with the message on a user's machine; fail with it in CI."""
-    if in_ci():
-        pytest.fail(f"{message} (CI is set: a missing dependency fails instead of skipping)", pytrace=False)
-    pytest.skip(message)
-
-
-def require_tools(*tools: str) -> dict[str, str]:
-    paths = {t: find_tool(t) for t in tools}
-    absent = [t for t, p in paths.items() if p is None]
-    if absent:
-        missing("; ".join(install_hint(t) for t in absent))
-    return {t: p for t, p in paths.items() if p is not None}
-
-
-def require_modules(*names: str) -> None:
-    for name in names:
-        try:
-            importlib.import_module(name)
-        except ImportError:
-            missing(f"Python package {name} not installed: {PIP_HINT}")
-
-
-@pytest.fixture
-def require() -> Callable[..., dict[str, str]]:
-    """The helper itself, for tests that need a tool only in one branch (and for testing the rule)."""
-    return require_tools
 
 
 @pytest.fixture(scope="session")
