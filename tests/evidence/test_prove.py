@@ -3,18 +3,34 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import re
 import subprocess
+from pathlib import Path
 
 import pytest
 
+from parr_codegen import api
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.codegen.lowering import FunctionIR, Lowered
 from parr_codegen.evidence import boxes, driver, eva, misra
 from parr_codegen.fixedpoint.ops import Kind
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+from parr_codegen.target.toolchain import WARNINGS
 
-WARN = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-pedantic", "-Werror"]
+REPO = Path(__file__).resolve().parents[2]
+WARN = ["-std=c99", *WARNINGS]
+#: each compiler the generated C must build warning-free under: its command, and the predefined macros that show
+#: the command is that compiler for that target (and not, say, a gcc that is clang underneath) and those it must lack
+COMPILERS = {
+    "gcc": (("gcc",), ("__GNUC__",), ("__clang__",)),
+    "clang": (("clang",), ("__clang__",), ()),
+    "clang-cm3": (("clang", "--target=thumbv7m-none-eabi", "-ffreestanding"), ("__clang__", "__ARM_ARCH_7M__",
+                                                                               "__thumb2__"), ()),
+}
+#: what every generated .c defines: the API functions and the stateful ones' init
+API_SYMBOLS = {f.name for f in (*api.FUNCTIONS, *api.STATEFUL)} | {f.state.init for f in api.STATEFUL if f.state}
 
 
 @pytest.fixture(scope="module")
@@ -42,11 +58,59 @@ def test_check_partition_detects_a_gap(low):
         boxes.check_partition(dataclasses.replace(fb, boxes=fb.boxes[1:]))
 
 
-@pytest.mark.parametrize("cc", [["gcc"], ["clang"], ["clang", "--target=thumbv7m-none-eabi", "-ffreestanding"]])
-def test_generated_c_builds_warning_free(low, tmp_path, require, cc):
-    require(cc[0])
+def documented_flags() -> list[str]:
+    """The flags README.md promises the generated C is warning-free with."""
+    m = re.search(r"warning-free with\s+`([^`]+)`", (REPO / "README.md").read_text(encoding="utf-8"))
+    assert m, "README.md no longer says which flags the generated C is warning-free with"
+    return m.group(1).split()
+
+
+def predefined_macros(cmd: list[str]) -> dict[str, str]:
+    """The macros the compiler predefines under these flags (`-dM -E` on an empty file)."""
+    out = subprocess.run([*cmd, "-dM", "-E", "-x", "c", os.devnull], capture_output=True, text=True, check=True).stdout
+    return dict(re.findall(r"^#define (\w+) ?(.*)$", out, re.MULTILINE))
+
+
+def defined_functions(nm: str, obj: Path) -> set[str]:
+    """The global functions an object file defines (nm's T symbols)."""
+    out = subprocess.run([nm, "-P", "--defined-only", str(obj)], capture_output=True, text=True, check=True).stdout
+    return {f[0] for f in (line.split() for line in out.splitlines()) if len(f) >= 2 and f[1] == "T"}
+
+
+def check_warning_free(cc: tuple[str, ...], nm: str, src: Path, obj: Path) -> None:
+    """Compile src with the warning set: exit 0, not a line on stdout or stderr (no warning, note or message), and
+    an object that defines every API function."""
+    cmd = [*cc, *WARN, "-O2", "-c", str(src), "-o", str(obj)]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout == "" and r.stderr == "", f"$ {' '.join(cmd)}\n{r.stdout}{r.stderr}"
+    absent = API_SYMBOLS - defined_functions(nm, obj)
+    assert not absent, f"{src.name} under {cc[0]} defines no {sorted(absent)}"
+
+
+@pytest.mark.parametrize("compiler", COMPILERS)
+def test_generated_c_builds_warning_free(low, tmp_path, require, compiler):
+    """gcc and clang (host and Cortex-M3), in C99 with every flag the README documents, build it in silence."""
+    cc, has, lacks = COMPILERS[compiler]
+    nm = require(cc[0], "nm")["nm"]
+    assert set(documented_flags()) <= set(WARN), f"README documents {documented_flags()}, the test uses {WARN}"
+    macros = predefined_macros([*cc, *WARN])
+    assert macros.get("__STDC_VERSION__") == "199901L", "not C99"
+    assert all(m in macros for m in has) and not any(m in macros for m in lacks), f"{cc} is not {compiler}"
+    check_warning_free(cc, nm, _write(low, tmp_path), tmp_path / "k.o")
+
+
+@pytest.mark.parametrize("head, tail, caught", [
+    ("", "\nint parr_injected(unsigned x);\nint parr_injected(unsigned x) { return x; }\n", "Wsign-conversion"),
+    ('#pragma message("injected")\n', "", "pragma message"),   # a note even under -Werror: only stderr shows it
+    ("#define parr_ik_dopl parr_injected\n", "", r"defines no \['parr_ik_dopl'\]"),   # clean, but the function is gone
+], ids=["warning", "message", "lost-function"])
+def test_the_warning_free_check_catches_an_injected_defect(low, tmp_path, require, head, tail, caught):
+    """check_warning_free fails on a copy of the generated C with one defect added, and says which."""
+    nm = require("gcc", "nm")["nm"]
     src = _write(low, tmp_path)
-    subprocess.run([*cc, *WARN, "-O2", "-c", str(src), "-o", str(tmp_path / "k.o")], check=True)
+    src.write_text(head + src.read_text() + tail)
+    with pytest.raises(AssertionError, match=caught):
+        check_warning_free(("gcc",), nm, src, tmp_path / "k.o")
 
 
 def test_misra_verdict_needs_a_record_for_every_advisory_finding():
