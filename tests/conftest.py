@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import os
 import shutil
 import subprocess
 from collections.abc import Callable
@@ -81,23 +82,40 @@ def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:
     return path
 
 
+#: what the runner presets len[] to, so a test sees that an out-of-range call leaves it untouched
+PRIOR = (0x5A5A5A5A, -0x5A5A5A5A)
+
+
 class HostBuild:
     """The generated C compiled for the host with the test driver; call() runs a batch of API calls."""
 
     def __init__(self, exe: Path):
         self.exe = exe
 
-    def call(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def run(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = PRIOR,
+            env: dict[str, str] | None = None) -> subprocess.CompletedProcess[bytes]:
+        """The runner on one batch, as it ended (exit status, stdout, stderr unchecked); env adds to os.environ."""
         n, k = len(args[0]), api.MAX_ANGLES
         rec = np.zeros((n, 1 + k + 2), dtype="<i4")   # {function number, angles, prior len} (host_runner.c)
         rec[:, 0] = api.function_id(fn)
         for i, a in enumerate(args):
             rec[:, 1 + i] = a
         rec[:, 1 + k], rec[:, 2 + k] = prior
-        proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=300)
+        return subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, timeout=300,
+                              env=None if env is None else {**os.environ, **env})
+
+    @staticmethod
+    def results(proc: subprocess.CompletedProcess[bytes], n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(status, len) of the n calls of a batch the runner finished."""
+        assert len(proc.stdout) == 12 * n, f"{len(proc.stdout) // 12} results for {n} calls"
         out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 3).astype(np.int64)
         return out[:, 0], out[:, 1:]
+
+    def call(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = PRIOR
+             ) -> tuple[np.ndarray, np.ndarray]:
+        proc = self.run(fn, args, prior)
+        proc.check_returncode()
+        return self.results(proc, len(args[0]))
 
 
 def build_host(src_dir: Path, out_dir: Path, extra_flags: list[str] | None = None,

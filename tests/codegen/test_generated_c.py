@@ -13,7 +13,7 @@ import re
 import mpmath
 import numpy as np
 import pytest
-from conftest import build_host, paper_array
+from conftest import PRIOR, build_host, paper_array
 
 from parr_codegen import api
 from parr_codegen.api import Family, Status
@@ -202,18 +202,57 @@ def test_out_of_range_returns_status_and_leaves_len(host, lowered):
             assert np.all(status != Status.OUT_OF_RANGE), (fn.name, ax)   # the MAW limits themselves are accepted
 
 
-def test_sanitized_build_has_no_undefined_behaviour(generated_dir, lowered, tmp_path):
-    """-fsanitize=undefined,address, recovery off: any UB or bad access aborts the runner."""
-    san = build_host(generated_dir, tmp_path, ["-fsanitize=undefined,address", "-fno-sanitize-recover=all", "-g"])
+#: UBSan and ASan in the runner: built to stop at the first report (-fno-sanitize-recover=all) and told to at run time
+SANITIZE = ["-fsanitize=undefined,address", "-fno-sanitize-recover=all", "-g"]
+SANITIZER_ENV = {"UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1", "ASAN_OPTIONS": "halt_on_error=1"}
+
+
+def sanitizer_vectors(lowered) -> dict[str, list[np.ndarray]]:
+    """Per function: the MAW at random, its limits and the int32 edges beyond (and, single-axis, the golden grid and
+    random int32)."""
     lq = lowered.limits_q
     rng = np.random.default_rng(SEED + 5)
-    args = [np.concatenate([rng.integers(lq[ax][0], lq[ax][1] + 1, 5000), lq[ax], _edges(*lq[ax])])
-            for ax in IK.angles]
-    san.call(IK.name, args)
+    vectors = {IK.name: [np.concatenate([rng.integers(lq[ax][0], lq[ax][1] + 1, 5000), lq[ax], _edges(*lq[ax])])
+                         for ax in IK.angles]}
     for fn in SINGLE_AXIS:
-        x = np.concatenate([single_axis_vectors(lowered, fn), _edges(*lq[fn.axis]),
-                            rng.integers(INT32_MIN, INT32_MAX, 2000, endpoint=True)])
-        san.call(fn.name, [x])
+        vectors[fn.name] = [np.concatenate([single_axis_vectors(lowered, fn), _edges(*lq[fn.axis]),
+                                            rng.integers(INT32_MIN, INT32_MAX, 2000, endpoint=True)])]
+    return vectors
+
+
+def check_sanitized(san, lowered, vectors: dict[str, list[np.ndarray]]) -> None:
+    """Each batch runs to its end with no sanitizer report, one result per call, bit for bit the model's."""
+    for name, args in vectors.items():
+        proc = san.run(name, args, env=SANITIZER_ENV)
+        report = proc.stderr.decode(errors="replace")
+        assert proc.returncode == 0 and "runtime error:" not in report and "Sanitizer" not in report, \
+            f"{name}: exit {proc.returncode}\n{report[:4000]}"
+        n = len(args[0])
+        status, out = san.results(proc, n)
+        m_status, m_out = run(lowered.function(name), lowered, args, prior=np.tile(PRIOR, (n, 1)))
+        assert np.array_equal(status, m_status) and np.array_equal(out, m_out), f"{name}: C and model disagree"
+        assert np.any(status == Status.OK) and np.any(status == Status.OUT_OF_RANGE), f"{name}: no paths exercised"
+
+
+def test_sanitized_build_has_no_undefined_behaviour(generated_dir, lowered, tmp_path):
+    """-fsanitize=undefined,address, recovery off: the golden vectors and junk run clean and as the model says."""
+    check_sanitized(build_host(generated_dir, tmp_path, SANITIZE), lowered, sanitizer_vectors(lowered))
+
+
+def test_the_sanitized_check_catches_injected_undefined_behaviour(generated_dir, lowered, tmp_path):
+    """A signed overflow added to parr_ik_dopl, in a copy of the generated C: the same check must fail on it."""
+    src = tmp_path / "src"
+    src.mkdir()
+    for f in generated_dir.iterdir():
+        (src / f.name).write_text(f.read_text())
+    c = src / "parr_kinematics.c"
+    text, count = re.subn(r"(parr_ik_dopl\(int32_t alpha, int32_t len\[2\]\)\n\{\n)",
+                          r"\1    len[0] = alpha * INT32_C(65536);\n", c.read_text(), count=1)
+    assert count == 1, "parr_ik_dopl's definition not found"
+    c.write_text(text)
+    san = build_host(src, tmp_path, SANITIZE)
+    with pytest.raises(AssertionError, match=r"parr_ik_dopl: exit [1-9].*\n.*runtime error: signed integer overflow"):
+        check_sanitized(san, lowered, {DOPL.name: sanitizer_vectors(lowered)[DOPL.name]})
 
 
 # ---------------------------------------------------------------- the text of the generated files
