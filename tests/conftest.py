@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import re
 import shutil
 import subprocess
 from collections.abc import Callable
@@ -71,6 +72,13 @@ def generated_dir(tmp_path_factory, robot, cal, lowered) -> Path:
     for name, text in generate(robot, cal, lowered=lowered).items():
         (out / name).write_text(text)
     return out
+
+
+def header_macro(folder: Path, name: str) -> int:
+    """The integer value of a macro of the generated header in that folder (`#define NAME 29` or `INT32_C(-5)`)."""
+    m = re.search(rf"#define {name} (?:INT32_C\()?(-?\d+)", (folder / "parr_kinematics.h").read_text())
+    assert m, f"{name} not defined"
+    return int(m.group(1))
 
 
 def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:

@@ -13,7 +13,7 @@ import re
 import mpmath
 import numpy as np
 import pytest
-from conftest import PRIOR, build_host, paper_array
+from conftest import PRIOR, build_host, header_macro, paper_array
 
 from parr_codegen import api
 from parr_codegen.api import Family, Status
@@ -26,13 +26,6 @@ SEED = 20201
 IK = api.of_family(Family.IK)[0]                  # parr_ik: any pose, uncalibrated
 SINGLE_AXIS = api.of_family(Family.SINGLE_AXIS)  # the calibrated one-angle functions
 DOPL = api.single_axis_function("alpha")         # DO/PL, the motion of Table 8
-
-
-def header_macro(generated_dir, name: str) -> int:
-    text = (generated_dir / "parr_kinematics.h").read_text()
-    m = re.search(rf"#define {name} (?:INT32_C\()?(-?\d+)", text)
-    assert m, f"{name} not defined"
-    return int(m.group(1))
 
 
 def grid(lo_q: int, hi_q: int, step_deg: float, frac: int) -> np.ndarray:

@@ -8,11 +8,11 @@ within PARR_ERROR_BOUND_IK_TRACK_NM: the bound is claimed along any sequence, so
 from __future__ import annotations
 
 import dataclasses
-import re
 
 import mpmath
 import numpy as np
 import pytest
+from conftest import header_macro
 from track_helpers import actuator_calibration, build_track_host, pose_sequence
 
 from parr_codegen.codegen.generate import generate
@@ -26,12 +26,6 @@ from parr_codegen.kinematics.track_reference import mp_track_commands, track_com
 PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = Status.OK, Status.OUT_OF_RANGE, Status.OUTSIDE_CALIBRATION
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
 N_CALLS = 20_000
-
-
-def header_macro(folder, name: str) -> int:
-    m = re.search(rf"#define {name} (?:INT32_C\()?(-?\d+)", (folder / "parr_kinematics.h").read_text())
-    assert m, f"{name} not defined"
-    return int(m.group(1))
 
 
 class Setup:
