@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import math
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+from conftest import header_macro
+
+from parr_codegen import api
 from parr_codegen.codegen.generate import OUT_PLACEHOLDER, generate
 from parr_codegen.inputs.robot import DEFAULT_ROBOT
 
@@ -17,11 +22,35 @@ def cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
+#: a function's line of the summary: "  parr_ik_dopl  proven error <=    2.4 nm, 4 piece(s), ..."
+BOUND_LINE = re.compile(r"^\s*(parr_\w+)\s+proven error <=\s*(\d+(?:\.\d+)?) nm(.*)$", re.MULTILINE)
+
+
+def printed_bounds(summary: str) -> dict[str, tuple[float, str]]:
+    """{function: (its printed bound in nm, the rest of its line)}, whatever order the lines come in."""
+    found = BOUND_LINE.findall(summary)
+    names = [name for name, _, _ in found]
+    assert len(set(names)) == len(names), f"a function printed twice: {names}"
+    return {name: (float(nm), rest) for name, nm, rest in found}
+
+
 def test_generate_writes_files_and_summary(tmp_path):
     r = cli("generate", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["parr_kinematics.c", "parr_kinematics.h"]
-    assert "PARR_ERROR_BOUND_NM" in r.stdout and "Q11.20" in r.stdout and "mul" in r.stdout
+    assert "Q11.20" in r.stdout and "mul" in r.stdout
+    bounds = printed_bounds(r.stdout)
+    assert set(bounds) == {f.name for f in (*api.FUNCTIONS, *api.STATEFUL)}, r.stdout
+    for fn in (*api.FUNCTIONS, *api.STATEFUL):
+        nm, _ = bounds[fn.name]
+        macro = header_macro(tmp_path, fn.bound_macro)
+        # the macro is the bound rounded up to a whole nm; printed to 0.1 nm, the bound is within 0.05 of nm
+        assert math.ceil(nm - 0.05) <= macro <= math.ceil(nm + 0.05), f"{fn.name}: {nm} nm, {fn.bound_macro} {macro}"
+    assert "along any sequence" in bounds["parr_ik_track"][1]
+    overall = re.search(rf"^{api.BOUND_MACRO} = (\d+)$", r.stdout, re.MULTILINE)
+    assert overall, r.stdout
+    assert int(overall[1]) == header_macro(tmp_path, api.BOUND_MACRO) == max(
+        header_macro(tmp_path, fn.bound_macro) for fn in api.FUNCTIONS)
 
 
 def test_generate_matches_committed_default_output(robot, cal, lowered):
