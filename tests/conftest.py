@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import csv
+import os
+import re
 import shutil
 import subprocess
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pytest
+from tools import require_tools
 
 from parr_codegen import api
 from parr_codegen.codegen.generate import design, generate
@@ -41,6 +45,12 @@ def paper_array(name: str) -> np.ndarray:
     return np.array([[float(v) for v in r.values()] for r in rows])
 
 
+@pytest.fixture
+def require() -> Callable[..., dict[str, str]]:
+    """tools.require_tools: the tools' paths; a missing one skips the test on a user's machine, fails it in CI."""
+    return require_tools
+
+
 @pytest.fixture(scope="session")
 def robot():
     return load_robot()
@@ -64,6 +74,13 @@ def generated_dir(tmp_path_factory, robot, cal, lowered) -> Path:
     return out
 
 
+def header_macro(folder: Path, name: str) -> int:
+    """The integer value of a macro of the generated header in that folder (`#define NAME 29` or `INT32_C(-5)`)."""
+    m = re.search(rf"#define {name} (?:INT32_C\()?(-?\d+)", (folder / "parr_kinematics.h").read_text())
+    assert m, f"{name} not defined"
+    return int(m.group(1))
+
+
 def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:
     """A copy of an input file with one edit, named like the original (messages name the file)."""
     text = source.read_text()
@@ -73,23 +90,40 @@ def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:
     return path
 
 
+#: what the runner presets len[] to, so a test sees that an out-of-range call leaves it untouched
+PRIOR = (0x5A5A5A5A, -0x5A5A5A5A)
+
+
 class HostBuild:
     """The generated C compiled for the host with the test driver; call() runs a batch of API calls."""
 
     def __init__(self, exe: Path):
         self.exe = exe
 
-    def call(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)
-             ) -> tuple[np.ndarray, np.ndarray]:
+    def run(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = PRIOR,
+            env: dict[str, str] | None = None) -> subprocess.CompletedProcess[bytes]:
+        """The runner on one batch, as it ended (exit status, stdout, stderr unchecked); env adds to os.environ."""
         n, k = len(args[0]), api.MAX_ANGLES
         rec = np.zeros((n, 1 + k + 2), dtype="<i4")   # {function number, angles, prior len} (host_runner.c)
         rec[:, 0] = api.function_id(fn)
         for i, a in enumerate(args):
             rec[:, 1 + i] = a
         rec[:, 1 + k], rec[:, 2 + k] = prior
-        proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=300)
+        return subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, timeout=300,
+                              env=None if env is None else {**os.environ, **env})
+
+    @staticmethod
+    def results(proc: subprocess.CompletedProcess[bytes], n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(status, len) of the n calls of a batch the runner finished."""
+        assert len(proc.stdout) == 12 * n, f"{len(proc.stdout) // 12} results for {n} calls"
         out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 3).astype(np.int64)
         return out[:, 0], out[:, 1:]
+
+    def call(self, fn: str, args: list[np.ndarray], prior: tuple[int, int] = PRIOR
+             ) -> tuple[np.ndarray, np.ndarray]:
+        proc = self.run(fn, args, prior)
+        proc.check_returncode()
+        return self.results(proc, len(args[0]))
 
 
 def build_host(src_dir: Path, out_dir: Path, extra_flags: list[str] | None = None,
