@@ -22,8 +22,9 @@ def cli(*args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
                           timeout=300)
 
 
-#: a function's line of the summary: "  parr_ik_dopl  proven error <=    2.4 nm, 4 piece(s), ..."
-BOUND_LINE = re.compile(r"^\s*(parr_\w+)\s+proven error <=\s*(\d+(?:\.\d+)?) nm(.*)$", re.MULTILINE)
+#: a function's line of the summary: "  parr_ik_dopl: <= 2.4 nm (PARR_ERROR_BOUND_IK_DOPL_NM = 3), 4 piece(s), ..."
+#: or "  parr_ik_track (the calibrated entry point): <= 28.7 nm along any sequence (...)"
+BOUND_LINE = re.compile(r"^\s*(parr_\w+)(?: \([^)]*\))?: <= (\d+(?:\.\d+)?) nm(.*)$", re.MULTILINE)
 
 
 def printed_bounds(summary: str) -> dict[str, tuple[float, str]]:
@@ -47,7 +48,7 @@ def test_generate_writes_files_and_summary(tmp_path):
         # the macro is the bound rounded up to a whole nm; printed to 0.1 nm, the bound is within 0.05 of nm
         assert math.ceil(nm - 0.05) <= macro <= math.ceil(nm + 0.05), f"{fn.name}: {nm} nm, {fn.bound_macro} {macro}"
     assert "along any sequence" in bounds["parr_ik_track"][1]
-    overall = re.search(rf"^{api.BOUND_MACRO} = (\d+)$", r.stdout, re.MULTILINE)
+    overall = re.search(rf"^{api.BOUND_MACRO} = (\d+):", r.stdout, re.MULTILINE)
     assert overall, r.stdout
     assert int(overall[1]) == header_macro(tmp_path, api.BOUND_MACRO) == max(
         header_macro(tmp_path, fn.bound_macro) for fn in api.FUNCTIONS)
