@@ -170,6 +170,16 @@ def test_an_unknown_numeric_backend_exits_2_and_creates_nothing(tmp_path):
         assert list(tmp_path.iterdir()) == []
 
 
+def test_robot_without_leg_length_is_refused_naming_the_key(tmp_path):
+    robot = tmp_path / "robot.toml"
+    robot.write_text(DEFAULT_ROBOT.read_text().replace("leg_length_mm = [320.2, 470.2]\n", ""))
+    out = tmp_path / "out"
+    out.mkdir()
+    r = cli("generate", "--robot", str(robot), "--out", str(out))
+    assert r.returncode == 2 and "robot.toml" in r.stderr and "leg_length_mm" in r.stderr, r.stderr
+    assert list(out.iterdir()) == []
+
+
 def test_summary_names_each_bound_with_the_calibrated_entry_point_first(robot, lowered):
     """parr_ik_track's bound comes first, each function's on its own line with its name, bound and macro; the
     last line says PARR_ERROR_BOUND_NM is the stateless functions' maximum, not the entry point's bound."""

@@ -32,6 +32,12 @@ def _variant(tmp_path, old: str, new: str):
     ("beta = [-22.0, 22.0]", "beta = [5.0, 22.0]", "limits_deg.beta", "home pose"),
     ('schema = "parr-robot/1"', 'schema = "parr-robot/9"', "schema", "unsupported schema"),
     ("[actuator]", "colour = 3\n[actuator]", "limits_deg.colour", "unknown key"),
+    ("leg_length_mm = [320.2, 470.2]", "leg_length_mm = [320.2, 480.2]", "actuator.leg_length_mm", "150 mm stroke"),
+    ("leg_length_mm = [320.2, 470.2]", "leg_length_mm = [420.2, 470.2]", "actuator.leg_length_mm", "home pose"),
+    ("leg_length_mm = [320.2, 470.2]", "leg_length_mm = [470.2, 320.2]", "actuator.leg_length_mm", "min < max"),
+    ("leg_length_mm = [320.2, 470.2]", "leg_length_mm = [320.2]", "actuator.leg_length_mm", "expected 2 numbers"),
+    ("max_correction_mm = 5.0", "max_correction_mm = 0", "actuator.max_correction_mm", "must be > 0"),
+    ("operator_slope = [0.5, 2.0]", "operator_slope = [1.5, 2.0]", "actuator.operator_slope", "min <= 1 <= max"),
 ])
 def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
     path = _variant(tmp_path, old, new)
@@ -55,3 +61,17 @@ def test_malformed_toml_names_the_line(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(InputError, match="cannot read"):
         load_robot(tmp_path / "nope.toml")
+
+
+def test_the_reach_and_plausibility_limits_are_read(robot):
+    act = robot.actuator
+    assert act.leg_length_mm == (320.2, 470.2) and act.leg_length_mm[1] - act.leg_length_mm[0] == pytest.approx(150)
+    assert act.max_correction_mm == 5.0 and act.operator_slope == (0.5, 2.0)
+
+
+def test_without_leg_length_the_robot_loads_but_has_no_window(tmp_path):
+    """Only generate and check need the reach: robot.leg_window() names the missing key for them."""
+    robot = load_robot(_variant(tmp_path, "leg_length_mm = [320.2, 470.2]\n", ""))
+    assert robot.actuator.leg_length_mm is None
+    with pytest.raises(InputError, match=r"robot\.toml.*actuator.*leg_length_mm"):
+        robot.leg_window()
