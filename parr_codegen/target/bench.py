@@ -28,6 +28,8 @@ from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_p
 
 VARIANTS = ("fixed", "float32", "float64")
 STATUS_OK = 0
+#: the statuses under which a call wrote len (what the error column measures)
+WRITTEN = tuple(int(s) for s in api.WRITTEN)
 #: mean executed instructions per call, over calls inside the calibration domain (api.Function.instructions_max)
 TARGETS = {f.name: f.instructions_max for f in api.FUNCTIONS}
 #: limits of the fixed-point build: proven PARR_ERROR_BOUND_IK_NM, flash of every function, static RAM, stack
@@ -110,6 +112,8 @@ def measure_track(cpu: CortexM3, path: list[tuple[int, ...]], ref: list[tuple[fl
         cycles.append(res.cycles)
         if res.ret == STATUS_OK:
             inside.append(res.instructions)
+        if res.ret == Status.OUT_OF_REACH:   # the reference below has no reach rule: the path must stay inside
+            raise RuntimeError(f"the bench's parr_ik_track path left the actuators' reach at {p}")
         errors.append(max(abs(o * 2.0**-length_frac_bits - x) for o, x in zip(res.out, r)) * 1e6)
     mean_mix = tuple((cls, n / len(path)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
     return FunctionStats("parr_ik_track", len(path), len(inside), _mean(inside), max(inside, default=0),
@@ -142,12 +146,13 @@ def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref:
         cycles.append(res.cycles)
         if res.ret == Status.OK:
             inside.append(res.instructions)
-        errors.append(_error_nm(res.out, r, length_frac_bits))
+        if res.ret in WRITTEN:   # a refused call (out of range or of reach) writes nothing to measure
+            errors.append(_error_nm(res.out, r, length_frac_bits))
     mean_mix = tuple((cls, n / len(points)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
     parts = tuple(profile(addresses, lines[0], lines[1], len(points)).items()) if lines is not None else ()
     return FunctionStats(fn, len(points), len(inside), _mean(inside), max(inside, default=0), _mean(counts),
-                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors), mean_mix,
-                         parts)
+                         max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors, default=0.0),
+                         mean_mix, parts)
 
 
 def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],

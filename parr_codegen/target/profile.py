@@ -3,7 +3,7 @@
 Every executed address is mapped to a line of parr_kinematics.c through the DWARF of a -g build (-g does not
 change the code GCC emits). An address inside an inlined helper (parr_mulhi, ...) counts for the line that
 called it. The line's text names its part: a range check, an op of a sin/cos kernel, of l^2, of a square root,
-or the entry and exit (prologue, stores of len[], return) — the op names are the lowering's.
+the test against the actuators' reach, or the entry and exit (prologue, stores of len[], return) — the op names are the lowering's.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from elftools.elf.elffile import ELFFile
 
-PARTS = ("trig", "l^2", "square roots", "range checks", "entry/exit")
+PARTS = ("trig", "l^2", "square roots", "range checks", "reach test", "entry/exit")
 _OP = re.compile(r"^\s*const int32_t (\w+) =")
 _TRIG = re.compile(r"^((alpha|beta|gamma)_|[sc]_(alpha|beta|gamma)|ph\d*_)")
 _SQRT = re.compile(r"^l[12]_")
@@ -23,6 +23,8 @@ _SQRT = re.compile(r"^l[12]_")
 
 def part_of_line(text: str) -> str:
     """The part a line of the generated C belongs to."""
+    if "PARR_LEG_LENGTH_" in text or "PARR_OUT_OF_REACH" in text:
+        return "reach test"
     if "PARR_OUT_OF_RANGE" in text or re.search(r"\bif \(+\w+ < PARR_\w+_MIN", text):
         return "range checks"
     m = _OP.match(text)

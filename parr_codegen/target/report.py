@@ -129,9 +129,10 @@ def render(reports: list[VariantReport], meta: BenchMeta, passes: list[PassRepor
         "",
         f"Each API function is called at {meta.n_points} uniform random points of the MAW (seed {meta.seed}) in "
         f"unicorn's Cortex-M3 ({meta.emulator}); executed instructions are counted per call, including "
-        "instructions skipped inside IT blocks (the core issues them). A single-axis call is *in the calibration "
-        "domain* when it returns `PARR_OK`. Errors are max |C - mpmath reference| over all calls, both legs, at the "
-        "same quantised inputs. `parr_ik_track` is called along one path on one state from `parr_track_init`: "
+        "instructions skipped inside IT blocks (the core issues them). A call is *in the calibration "
+        "domain* when it returns `PARR_OK`: for a single-axis function inside its domain, for `parr_ik` inside the "
+        "actuators' reach (about a fifth of the MAW box is beyond it: `PARR_OUT_OF_REACH`). Errors are max |C - "
+        "mpmath reference| over the calls that wrote `len`, both legs, at the same quantised inputs. `parr_ik_track` is called along one path on one state from `parr_track_init`: "
         "an isokinetic DO/PL cycle and an IN/EV cycle (+-14 deg at 10 deg/s, 100 Hz ticks), then a combined "
         "random walk with reversals; its errors are against the float64 reference of the calibration's model "
         "(kinematics/track_reference.py). The float32/float64 rows are the same kinematics emitted by the same "
