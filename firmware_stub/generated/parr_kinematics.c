@@ -13,7 +13,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x17e290f5u
+#if PARR_GENERATION_ID != 0x17cf552du
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 

@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x17e290f5u
+#define PARR_GENERATION_ID 0x17cf552du
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -30,7 +30,10 @@ extern "C" {
 /* Using it from an ISR and the main loop: every function is reentrant. There is no global or static state and no
  * heap; parr_ik_track's state is the parr_track_t its caller owns. Calls on different states (or the stateless
  * functions) may run in any contexts at once; one parr_track_t must not be shared between contexts (an ISR and
- * the main loop, two tasks) without a lock, because a call reads and then writes it. */
+ * the main loop, two tasks) without a lock, because a call reads and then writes it.
+ * Cost per call (instructions, worst case and mean, and stack bytes on a Cortex-M3): `parr-codegen bench` with the
+ * inputs named in the banner counts them in an emulator and writes BENCHMARKS.md (the figures depend on the
+ * compiler, so they are measured there rather than written here). */
 
 /* Angles (eq. 1, R_OM = Rz(gamma) Ry(beta) Rx(alpha), counter-clockwise positive about the fixed frame's axes):
  *   alpha: about X, dorsiflexion (+) / plantarflexion (-), DO/PL
