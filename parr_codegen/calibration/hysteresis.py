@@ -43,10 +43,20 @@ HomeFrom = Literal["below", "above"]
 HOME_SIGN: dict[str, float] = {"below": -1.0, "above": +1.0}
 #: bisection steps of the float inversion of h (each halves a bracket of at most the stroke range)
 H_INVERSE_ITERATIONS = 80
+#: how far beyond the identified stroke range (besides one span of it) h is inverted, mm (h_bracket)
+H_BRACKET_MARGIN_MM = 10.0
 
 
 class HysteresisError(ParrError):
     """An actuator model that is not invertible (non-positive gain, unsorted widths, h not increasing)."""
+
+
+def h_bracket(y_lo: float, y_hi: float) -> tuple[float, float]:
+    """The v interval on which h is inverted for strokes in [y_lo, y_hi]: the generator's bracket (codegen/track.py)
+    and where the loader proves h increasing, one function so that the two cannot disagree. h^-1(y) lies within a
+    few mm of y for any sensible h, so one span and H_BRACKET_MARGIN_MM on either side is generous."""
+    span = y_hi - y_lo
+    return y_lo - span - H_BRACKET_MARGIN_MM, y_hi + span + H_BRACKET_MARGIN_MM
 
 
 def play(width: float, u: Sequence[float] | np.ndarray, state: float) -> np.ndarray:

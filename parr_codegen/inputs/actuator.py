@@ -10,16 +10,12 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from parr_codegen.calibration.hysteresis import HOME_SIGN, ActuatorHysteresis, HysteresisError, PIOperator
 from parr_codegen.inputs.tomlio import TableReader, user_key
 
 ACTUATOR_KEYS = {"leg", "gain", "play_widths_mm", "play_weights", "home_from", "output_poly", "extending_range_mm",
                  "retracting_range_mm", "take_up_smoothing_mm", "fit"}
 LEGS = ("l1", "l2")
-#: points per mm at which h (output_poly) is checked to increase over the stroke range
-H_CHECK_POINTS_PER_MM = 20
 
 
 def _range(t: TableReader, key: str) -> tuple[float, float]:
@@ -42,8 +38,6 @@ def _one(t: TableReader) -> ActuatorHysteresis:
         raise t.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
     if any(w <= 0 for w in widths) or any(b <= a for a, b in zip(widths, widths[1:])):
         raise t.error("play_widths_mm", f"play widths must be > 0 and strictly increasing, got {list(widths)}")
-    if any(w < 0 for w in weights):
-        raise t.error("play_weights", f"play weights must be >= 0, got {list(weights)}")
     home = t.string("home_from")
     if home not in HOME_SIGN:
         raise t.error("home_from", f"expected 'below' or 'above', got {home!r}")
@@ -57,21 +51,17 @@ def _one(t: TableReader) -> ActuatorHysteresis:
         raise t.error("fit", "expected a table")
     try:
         op = PIOperator(gain, widths, weights, home)  # type: ignore[arg-type]
-        act = ActuatorHysteresis(leg, op, poly, ext, ret, smoothing, fit)
+        return ActuatorHysteresis(leg, op, poly, ext, ret, smoothing, fit)
     except HysteresisError as exc:
         raise t.error("gain", str(exc)) from None
-    lo, hi = act.stroke_range_mm
-    v = np.linspace(lo, hi, max(2, int((hi - lo) * H_CHECK_POINTS_PER_MM) + 1))
-    slope = np.polyval(np.polyder(np.asarray(poly, dtype=float)), v)
-    if np.any(slope <= 0):
-        where = float(v[int(np.argmax(slope <= 0))])
-        raise t.error("output_poly", f"h must increase over the stroke range [{lo:g}, {hi:g}] mm; its slope is "
-                      f"{float(slope.min()):.4g} at {where:g} mm")
-    return act
 
 
-def parse_actuators(root: TableReader, key: str = "actuator") -> tuple[ActuatorHysteresis, ...]:
-    """The [[actuator]] array of a schema-2 file: exactly one per leg, returned in the order l1, l2."""
+def parse_actuators(root: TableReader, key: str = "actuator"
+                    ) -> tuple[tuple[ActuatorHysteresis, ...], tuple[int, ...]]:
+    """The [[actuator]] array of a schema-2 file: exactly one per leg, returned in the order l1, l2, with the
+    index of each one's table in the file (for errors found later, Calibration.actuator_key).
+
+    Structure only: whether a model is plausible for a robot is check_calibration's (inputs/plausible.py)."""
     items = root.raw(key)
     if not isinstance(items, list):
         raise root.error(key, "expected an array of tables [[actuator]]")
@@ -84,7 +74,8 @@ def parse_actuators(root: TableReader, key: str = "actuator") -> tuple[ActuatorH
         if len(found) > 1:
             raise tables[found[1]].error("leg", f"[[actuator]] for leg {leg} is given more than once (first as "
                                                 f"{user_key(tables[found[0]].where)})")
-    return tuple(sorted(acts, key=lambda a: LEGS.index(a.leg)))
+    order = sorted(range(len(acts)), key=lambda i: LEGS.index(acts[i].leg))
+    return tuple(acts[i] for i in order), tuple(order)
 
 
 def actuator_to_doc(act: ActuatorHysteresis) -> dict[str, Any]:

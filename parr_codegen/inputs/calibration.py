@@ -21,6 +21,7 @@ from parr_codegen.calibration.hysteresis import ActuatorHysteresis
 from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
+from parr_codegen.inputs.plausible import check_actuator
 from parr_codegen.inputs.tomlio import Origin, TableReader, dumps_toml, read_toml_located, sha256_hex, user_key
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
@@ -83,6 +84,8 @@ class Calibration:
     #: the file and the line of each key (polynomials[i] is the file's polynomial[i]), for errors found later
     origin: Origin = field(default_factory=lambda: Origin(Path("calibration.toml")), compare=False, hash=False,
                            repr=False)
+    #: the file's [[actuator]] index of each of actuators (they are kept in leg order); empty: the same order
+    actuator_tables: tuple[int, ...] = field(default=(), compare=False, hash=False, repr=False)
 
     @property
     def model(self) -> str:
@@ -97,6 +100,16 @@ class Calibration:
     def error(self, p: ErrorPolynomial, name: str, message: str) -> InputError:
         """An InputError at key `name` of polynomial p, naming its motion and branch as well."""
         return self.origin.error(f"{self.key(p)}.{name}", f"{p.motion} {p.branch}: {message}")
+
+    def actuator_key(self, a: ActuatorHysteresis) -> str:
+        """The actuator's table in the file (0-based internal path, as key() for a polynomial)."""
+        index = next((i for i, q in enumerate(self.actuators) if q is a), None)
+        index = self.actuators.index(a) if index is None else index
+        return f"actuator[{self.actuator_tables[index] if self.actuator_tables else index}]"
+
+    def actuator_error(self, a: ActuatorHysteresis, name: str, message: str) -> InputError:
+        """An InputError at key `name` of actuator a's table (name "" is the table itself)."""
+        return self.origin.error(f"{self.actuator_key(a)}.{name}" if name else self.actuator_key(a), message)
 
     def get(self, motion: str, branch: str) -> ErrorPolynomial:
         for p in self.polynomials:
@@ -144,7 +157,7 @@ def max_abs(p: ErrorPolynomial, lo: float, hi: float) -> tuple[float, float]:
 
 
 def _check_polynomial(cal: Calibration, p: ErrorPolynomial, robot: Robot) -> None:
-    """One polynomial against the robot: a domain inside the MAW on its motion's side, a correction < the stroke."""
+    """One polynomial against the robot: a domain inside the MAW on its motion's side, a plausible correction."""
     lo, hi = p.domain_deg
     if not lo < hi:
         raise cal.error(p, "domain_deg", f"domain must satisfy min < max, got [{lo:g}, {hi:g}] deg")
@@ -160,12 +173,12 @@ def _check_polynomial(cal: Calibration, p: ErrorPolynomial, robot: Robot) -> Non
         raise cal.error(p, "domain_deg", f"domain [{lo:g}, {hi:g}] deg leaves the MAW of {axis}, [{m_lo:g}, "
                                          f"{m_hi:g}] deg ({robot.source_name}): a correction is never evaluated "
                                          "outside the workspace")
-    stroke = robot.actuator.stroke_mm
+    limit = robot.actuator.max_correction_mm
     worst, at = max_abs(p, lo, hi)
-    if not worst <= stroke:
+    if not worst <= limit:
         raise cal.error(p, "coefficients", f"|dl| reaches {worst:g} mm at {at:g} deg inside the domain, more than "
-                                           f"the whole actuator stroke ({stroke:g} mm, {robot.source_name}): not a "
-                                           "length correction")
+                                           f"actuator.max_correction_mm = {limit:g} mm ({robot.source_name}): not a "
+                                           "plausible length correction (the paper's stay below about 2 mm)")
 
 
 def check_calibration(cal: Calibration, robot: Robot) -> None:
@@ -173,8 +186,10 @@ def check_calibration(cal: Calibration, robot: Robot) -> None:
 
     Each polynomial: min < max, at least MIN_DOMAIN_DEG wide, on its motion's side of neutral (DO/IN >= 0,
     PL/EV <= 0; touching 0 is allowed), inside the robot's MAW of its axis (inclusive), and |dl| at most the
-    actuator stroke over the domain. Each motion: l1 and l2 share one domain (the firmware has one per motion).
-    Every motion/branch pair once. A violation is an InputError naming the file, the line and the key.
+    robot's actuator.max_correction_mm over the domain. Each motion: l1 and l2 share one domain (the firmware has
+    one per motion). Every motion/branch pair once. Each actuator model: plausible against the same robot
+    (inputs/plausible.py: play widths, overall slope, h increasing, largest correction). A violation is an
+    InputError naming the file, the line and the key.
     """
     seen: dict[tuple[str, str], ErrorPolynomial] = {}
     for p in cal.polynomials:
@@ -196,6 +211,8 @@ def check_calibration(cal: Calibration, robot: Robot) -> None:
                             f"differs from {m} {other.branch}'s [{other.domain_deg[0]:g}, {other.domain_deg[1]:g}] "
                             f"deg ({user_key(cal.key(other))}.domain_deg{f', line {line}' if line else ''}): the "
                             "firmware has one domain per motion, give l1 and l2 the same one")
+    for a in cal.actuators:
+        check_actuator(a, robot, lambda name, message, a=a: cal.actuator_error(a, name, message))
 
 
 def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None = None) -> Calibration:
@@ -236,9 +253,9 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
     source = root.raw("source") if root.has("source") else {}
     if not isinstance(source, dict):
         raise root.error("source", "expected a table")
-    actuators = parse_actuators(root, "actuator") if actuator_file else ()
+    actuators, tables = parse_actuators(root, "actuator") if actuator_file else ((), ())
     cal = Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), actuators,
-                      origin=origin)
+                      origin=origin, actuator_tables=tables)
     check_calibration(cal, robot if robot is not None else load_robot())
     return cal
 

@@ -60,7 +60,7 @@ def line_of(text: str, pattern: str, after: int = 0) -> int:
 @pytest.mark.parametrize("key, old, new, message", [
     ("play_weights", "play_weights = [0.5, 0.4]", "play_weights = [0.5]", "1 weights for 2 play widths"),
     ("play_widths_mm", "play_widths_mm = [0.2, 0.4]", "play_widths_mm = [0.4, 0.2]", "strictly increasing"),
-    ("play_weights", "play_weights = [0.5, 0.4]", "play_weights = [0.5, -0.4]", "must be >= 0"),
+    ("play_weights[2]", "play_weights = [0.5, 0.4]", "play_weights = [0.5, -0.4]", "must be >= 0"),
     ("gain", "gain = 0.08", "gain = 0.0", "must be > 0"),
     ("home_from", 'home_from = "below"', 'home_from = "left"', "expected 'below' or 'above'"),
     ("output_poly", "output_poly = [1e-06, 6e-05, 1.0, 0.2]", "output_poly = [-0.01, 0.0, 1.0, 0.2]",
@@ -79,7 +79,7 @@ def test_defects_name_file_key_and_line(tmp_path: Path, key: str, old: str, new:
         load_calibration(path)
     head = line_of(bad, r"\[\[actuator\]\]")
     assert exc.value.field == f"actuator[1].{key}"      # 1-based, as a TOML user counts
-    assert exc.value.line == line_of(bad, rf"{key}\s*=", head)
+    assert exc.value.line == line_of(bad, rf"{key.split('[')[0]}\s*=", head)
     assert message in str(exc.value) and str(path) in str(exc.value)
 
 

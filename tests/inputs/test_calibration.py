@@ -117,8 +117,20 @@ def test_domains_may_touch_neutral_and_the_maw_edges(robot):
 def test_a_correction_beyond_the_stroke_is_refused(tmp_path):
     """Eq. 13 on [0, 30] deg (the MAW's whole DO side) reaches +699 mm: the extrapolation hazard, refused."""
     path = _variant(tmp_path, DOMAIN, "domain_deg = [0.0, 30.0]")
-    with pytest.raises(InputError, match=r"DO l1: \|dl\| reaches 698.98\d* mm at 30 deg .* stroke \(150 mm"):
+    with pytest.raises(InputError, match=r"DO l1: \|dl\| reaches 698.98\d* mm at 30 deg .* actuator.max_correction_mm = 5 mm"):
         load_calibration(path)
+
+
+def test_the_correction_limit_is_the_robots_max_correction(tmp_path, robot):
+    """Eq. 13 on [0, 18] deg reaches 9.5 mm: far inside the 150 mm stroke (accepted before), beyond the robot's
+    5 mm; a robot that allows 10 mm accepts it."""
+    path = _variant(tmp_path, DOMAIN, "domain_deg = [0.0, 18.0]")
+    with pytest.raises(InputError, match=r"DO l1: \|dl\| reaches 9.515\d* mm at 18 deg inside the domain, more "
+                                         r"than actuator.max_correction_mm = 5 mm \(robot.toml\)"):
+        load_calibration(path, robot)
+    loose = dataclasses.replace(robot, actuator=dataclasses.replace(robot.actuator, max_correction_mm=10.0))
+    with pytest.raises(InputError, match="DO l2"):       # l1 passes; l2 keeps the shipped domain, now different
+        load_calibration(path, loose)
 
 
 def test_the_maw_is_the_given_robots(tmp_path, robot):
