@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import mpmath
 import numpy as np
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis
-from parr_codegen.errors import GenerationError
+from parr_codegen.calibration.hysteresis import ActuatorHysteresis, h_bracket
+from parr_codegen.errors import GenerationError, InputError
 from parr_codegen.fixedpoint.approx import FLOAT64_ALLOWANCE, second_derivative_bound
 from parr_codegen.fixedpoint.design import KernelInfo, Lowered
 from parr_codegen.fixedpoint.ir import Builder
@@ -37,6 +37,7 @@ from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range, quantize
 from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg, TrackPlay
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
+from parr_codegen.inputs.plausible import Locate
 
 H_INV_TARGET = 2e-5           # mm: approximation target of the h^-1 kernel
 LENGTH_FRAC_BITS = 20         # the API's length format (lowering.LENGTH_FRAC_BITS; checked in lower_track)
@@ -88,7 +89,7 @@ def _h_derivative_bounds(act: ActuatorHysteresis, v_lo: float, v_hi: float) -> t
     return float(d.min()) - margin, float(d.max()) + margin, h2
 
 
-def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: int, e_y: float
+def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: int, e_y: float, error: Locate
                      ) -> tuple[tuple[Op, ...], str, str, tuple[KernelInfo, ...], float]:
     """The kernel c(yc) in Q20 on the identified stroke range: its ops, input, output, and sup |c'|."""
     if tuple(float(x) for x in act.output_poly) == (1.0, 0.0):
@@ -96,14 +97,13 @@ def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: 
     lsb = 2.0**-LENGTH_FRAC_BITS
     y_lo, y_hi = y_lo_q * lsb, y_hi_q * lsb
     # v = h^-1(y) lies within a few mm of y for any sensible h; bracket generously and check monotonicity there
-    span = y_hi - y_lo
-    v_lo, v_hi = y_lo - span - 10.0, y_hi + span + 10.0
+    v_lo, v_hi = h_bracket(y_lo, y_hi)
     h = np.poly1d(np.asarray(act.output_poly, dtype=float))
     if not (h(v_lo) < y_lo - e_y and h(v_hi) > y_hi + e_y):
-        raise GenerationError(f"{branch}: h does not cover the stroke range [{y_lo:g}, {y_hi:g}] mm")
+        raise error("output_poly", f"{branch}: h does not cover the stroke range [{y_lo:g}, {y_hi:g}] mm")
     d_min, d_max, h2 = _h_derivative_bounds(act, v_lo, v_hi)
     if d_min <= 0:
-        raise GenerationError(f"{branch}: the actuator model's stroke term h is not increasing on "
+        raise error("output_poly", f"{branch}: the actuator model's stroke term h is not increasing on "
                               f"[{v_lo:g}, {v_hi:g}] mm (min h' = {d_min:g}); it cannot be inverted")
     fn = _HInverse(tuple(float(x) for x in act.output_poly), (v_lo, v_hi))
     b = Builder(prefix=f"{branch}_h")
@@ -126,7 +126,9 @@ def _constant_shift(values: list[float]) -> int:
     return min(MAX_SHIFT, frac_for_range(biggest)) if biggest > 0 else MAX_SHIFT
 
 
-def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
+def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float, error: Locate) -> TrackLeg:
+    """One leg's design; error(key, message) locates a failure at a key of the actuator's table (its values are
+    what cannot be lowered)."""
     branch = act.leg
     lf = LENGTH_FRAC_BITS
     lsb = 2.0**-lf
@@ -135,12 +137,12 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     y_lo, y_hi = act.stroke_range_mm
     y_lo_q, y_hi_q = math.ceil(y_lo * 2**lf), math.floor(y_hi * 2**lf)
     if y_lo_q >= y_hi_q:
-        raise GenerationError(f"{branch}: empty identified stroke range [{y_lo:g}, {y_hi:g}] mm")
+        raise error("extending_range_mm", f"{branch}: empty identified stroke range [{y_lo:g}, {y_hi:g}] mm")
     # every y the C can see: the range of this leg's l that parr_ik's contract states (its claimed int32 range,
     # what Frama-C Eva proves for parr_ik and then assumes in parr_ik_track), minus l0_q
     l_lo_q, l_hi_q = ik_output_range_q(low, BRANCHES.index(branch))
     y_all = ((l_lo_q - low.l0_q) * lsb, (l_hi_q - low.l0_q) * lsb)
-    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y)
+    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y, error)
     if c_out:
         c = next(op for op in ops if op.name == c_out)
         # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
@@ -173,7 +175,7 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         r, w, z0 = inv.widths[j], inv.weights[j], inv.home_states()[j]
         r_q, w_q = quantize(r, lf), quantize(w, shift)
         if r_q < 0:
-            raise GenerationError(f"{branch}: inverse play width {r:g} mm is negative")
+            raise error(f"play_widths_mm[{j}]", f"{branch}: inverse play width {r:g} mm is negative")
         z0_q = v_home_q + sign * r_q
         rq = r_q * lsb
         z_range = (min(v_range[0] - rq, z0_q * lsb), max(v_range[1] + rq, z0_q * lsb))
@@ -187,7 +189,7 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
         plays.append(TrackPlay(r_q, w_q, sign * r_q, r, w, z0, (-rq, rq), z_range, e_z))
     # the C forms slope_q v + sum w_q d (the same value as gain_q v + sum w_q z); both forms' bounds must hold
     if acc_max >= INT64_SAFE or abs(slope_q) * x_max * 2**lf + d_max >= INT64_SAFE:
-        raise GenerationError(f"{branch}: the play dot product may overflow 64 bits")
+        raise error("play_weights", f"{branch}: the play dot product may overflow 64 bits")
     lo, hi = _product_range(slope_q * 2.0**-shift, v_range)
     u_range = (v_range[0] + lo - spread - lsb, v_range[1] + hi + spread)
     l0 = low.l0_q * lsb
@@ -196,8 +198,8 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
     sums = (x_max + r_max, max(abs(l0 + v_range[0]), abs(l0 + v_range[1])),
             max(abs(u_range[0]), abs(u_range[1])), max(abs(l0 + u_range[0]), abs(l0 + u_range[1])))
     if max(sums) * 2**lf > SAFE_MAX:
-        raise GenerationError(f"{branch}: the command range {u_range} mm (or v -/+ r') does not fit the "
-                              "length format")
+        raise error("", f"{branch}: the command range {u_range} mm (or v -/+ r') does not fit the length "
+                        "format")
     bound = e_u + e_l0
     return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, slope_q, inv.gain, shift,
                     v_home_q, tuple(plays), v_range, e_v, u_range, bound)
@@ -218,6 +220,18 @@ def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:
 
 # ---------------------------------------------------------------- all of it
 
+def _lower_located(cal: Calibration, act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
+    """lower_leg with every failure located at the actuator's table in the calibration file: a constant that does
+    not fit its format comes from the calibration's values, so the error names the file, the line and the key."""
+    def error(name: str, message: str) -> InputError:
+        return cal.actuator_error(act, name, message)
+
+    try:
+        return lower_leg(act, low, e_l, error)
+    except (GenerationError, OverflowError, ValueError, ZeroDivisionError) as exc:
+        raise error("", f"{act.leg}: cannot lower the actuator model to fixed point: {exc}") from exc
+
+
 def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
     """parr_ik_track's design for this calibration (paper model: no state, the single-axis functions' bounds)."""
     if low.length_frac != LENGTH_FRAC_BITS:
@@ -226,23 +240,20 @@ def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
     if not cal.actuators:
         bound = max(low.function(n).bound for n in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
         return TrackDesign("paper", (), bound)
-    for i, a in enumerate(cal.actuators):
+    for a in cal.actuators:
         if a.take_up_smoothing_mm > 0:
-            raise cal.origin.error(f"actuator[{i}].take_up_smoothing_mm",
-                                   f"{a.take_up_smoothing_mm:g} mm of take-up smoothing is not supported by "
-                                   "parr_ik_track, which inverts the actuator model exactly (the command steps across "
-                                   "the slack at a reversal): set it to 0 or leave it out")
+            raise cal.actuator_error(a, "take_up_smoothing_mm",
+                                     f"{a.take_up_smoothing_mm:g} mm of take-up smoothing is not supported by "
+                                     "parr_ik_track, which inverts the actuator model exactly (the command steps "
+                                     "across the slack at a reversal): set it to 0 or leave it out")
     by_leg = {a.leg: a for a in cal.actuators}
     if sorted(by_leg) != sorted(BRANCHES) or len(cal.actuators) != len(BRANCHES):
-        raise GenerationError(f"{cal.source_name}: the actuator model needs exactly one actuator per leg "
-                              f"({', '.join(BRANCHES)}), got {[a.leg for a in cal.actuators]}")
-    try:
-        legs = tuple(lower_leg(by_leg[b], low, ik_bound) for b in BRANCHES)
-    except (OverflowError, ValueError, ZeroDivisionError) as exc:
-        raise GenerationError(f"cannot lower the actuator model of {cal.source_name} to fixed point: {exc}") from exc
+        raise cal.origin.error("actuator", f"the actuator model needs exactly one actuator per leg "
+                                           f"({', '.join(BRANCHES)}), got {[a.leg for a in cal.actuators]}")
+    legs = tuple(_lower_located(cal, by_leg[b], low, ik_bound) for b in BRANCHES)
     n = sum(len(leg.plays) for leg in legs)
     if n > MAX_PLAYS:
-        raise GenerationError(f"{cal.source_name}: the actuator models have {n} plays with a non-zero weight; "
-                              f"parr_ik_track holds at most {MAX_PLAYS} (a {4 * (MAX_PLAYS + 2)}-byte state, "
-                              "about 9 Cortex-M3 instructions each per call)")
+        raise cal.origin.error("actuator", f"the actuator models have {n} plays with a non-zero weight; "
+                                           f"parr_ik_track holds at most {MAX_PLAYS} (a {4 * (MAX_PLAYS + 2)}-byte "
+                                           "state, about 9 Cortex-M3 instructions each per call)")
     return TrackDesign("actuator", legs, max(leg.bound for leg in legs))

@@ -229,7 +229,7 @@ def test_too_many_plays_are_refused(robot, cal, lowered):
     n = MAX_PLAYS + 1
     op = PIOperator(0.9, tuple(0.05 * (k + 1) for k in range(n)), (0.01,) * n)
     many = dataclasses.replace(acal, actuators=(dataclasses.replace(acal.actuators[0], operator=op), acal.actuators[1]))
-    with pytest.raises(GenerationError, match=f"at most {MAX_PLAYS}"):
+    with pytest.raises(InputError, match=f"at most {MAX_PLAYS}"):
         lower_track(many, lowered)
 
 
