@@ -5,13 +5,18 @@ from __future__ import annotations
 import csv
 import shutil
 import subprocess
+import tomllib
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import Result
+from typer.testing import CliRunner
 
 from parr_codegen import api
+from parr_codegen.cli import app
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
@@ -71,6 +76,50 @@ def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:
     path = tmp_path / source.name
     path.write_text(text.replace(old, new, 1))
     return path
+
+
+def cli(*args: str | Path) -> Result:
+    """One parr-codegen command line, in-process: its exit code, stdout and stderr."""
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture(scope="session")
+def bidirectional_calibration(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """(run.csv, cal.toml): `simulate --protocol bidirectional --seed 0` and the actuator-model calibration that
+    `calibrate --model actuator` writes from it, by the real commands (about 8 s, once per session)."""
+    folder = tmp_path_factory.mktemp("bidirectional")
+    csv_path, cal_path = folder / "run.csv", folder / "cal.toml"
+    result = cli("simulate", "--protocol", "bidirectional", "--seed", "0", "-o", csv_path)
+    assert result.exit_code == 0, result.output
+    result = cli("calibrate", csv_path, "--model", "actuator", "-o", cal_path)
+    assert result.exit_code == 0, result.output
+    return csv_path, cal_path
+
+
+def edit_actuator_array(source: Path, folder: Path, table: int, key: str,
+                        edit: Callable[[list[float]], tuple[list[float], int]]) -> tuple[Path, int, str]:
+    """A copy of a calibration with one array of its table-th [[actuator]] (1-based) edited by hand.
+
+    edit(values) returns the new values and the index of the element that should be refused; the result is the
+    copy (named like the source), the line of the key and the element's key as errors name it (1-based)."""
+    lines = source.read_text(encoding="utf-8").splitlines(keepends=True)
+    heads = [i for i, line in enumerate(lines) if line.startswith("[[actuator]]")]
+    at = next(i for i in range(heads[table - 1], len(lines)) if lines[i].startswith(f"{key} = "))
+    values, culprit = edit(tomllib.loads(lines[at])[key])
+    lines[at] = f"{key} = [{', '.join(repr(float(v)) for v in values)}]\n"
+    path = folder / source.name
+    path.write_text("".join(lines), encoding="utf-8")
+    return path, at + 1, f"actuator[{table}].{key}[{culprit + 1}]"
+
+
+#: the issue's four hand-damaged actuator calibrations (issue 15): (1-based [[actuator]], key, edit), edit as
+#: edit_actuator_array takes it; l1's first play has a weight in what `calibrate` fits to the seed-0 run
+DAMAGES: dict[str, tuple[int, str, Callable[[list[float]], tuple[list[float], int]]]] = {
+    "widths in micrometres": (1, "play_widths_mm", lambda w: ([x * 1000 for x in w], 0)),
+    "one width of 500 mm": (1, "play_widths_mm", lambda w: (w[:-1] + [500.0], len(w) - 1)),
+    "one width of 1e9 mm": (2, "play_widths_mm", lambda w: (w[:-1] + [1e9], len(w) - 1)),
+    "one weight of 1e12": (1, "play_weights", lambda w: (w[:1] + [1e12] + w[2:], 1)),
+}
 
 
 class HostBuild:

@@ -20,6 +20,7 @@ import numpy as np
 from parr_codegen.calibration.hysteresis import ActuatorHysteresis, HysteresisError, h_bracket
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.tomlio import user_key
 
 #: (key below the actuator's table, message) -> the located error; key "" is the table itself
 Locate = Callable[[str, str], InputError]
@@ -60,9 +61,14 @@ def enclose(coeffs: Sequence[Interval], lo: np.ndarray, hi: np.ndarray) -> tuple
     with np.errstate(all="ignore"):
         for c_lo, c_hi in coeffs[1:]:
             p = np.stack([a_lo * lo, a_lo * hi, a_hi * lo, a_hi * hi])
-            a_lo = _down(_down(np.nan_to_num(p, nan=-np.inf).min(axis=0)) + c_lo)
-            a_hi = _up(_up(np.nan_to_num(p, nan=np.inf).max(axis=0)) + c_hi)
-        return np.nan_to_num(a_lo, nan=-np.inf), np.nan_to_num(a_hi, nan=np.inf)
+            a_lo = _down(_down(_nan_as(p, -np.inf).min(axis=0)) + c_lo)
+            a_hi = _up(_up(_nan_as(p, np.inf).max(axis=0)) + c_hi)
+        return _nan_as(a_lo, -np.inf), _nan_as(a_hi, np.inf)
+
+
+def _nan_as(x: np.ndarray, fill: float) -> np.ndarray:
+    """inf * 0 or inf - inf (after an overflow) as the unbounded side, keeping every infinity as it is."""
+    return np.where(np.isnan(x), fill, x)
 
 
 def _pieces(lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
@@ -180,8 +186,8 @@ def _check_slope(act: ActuatorHysteresis, robot: Robot, error: Locate) -> None:
     key = max(terms, key=lambda k: terms[k])
     raise error(key, f"{act.leg}: the operator's overall slope, gain + sum of play_weights = {slope:g}, lies outside "
                      f"actuator.operator_slope [{s_lo:g}, {s_hi:g}] ({robot.source_name}): the rod would move "
-                     f"{slope:g} mm per mm commanded once the slack is taken up (the largest term is {key} = "
-                     f"{terms[key]:g})")
+                     f"{slope:g} mm per mm commanded once the slack is taken up (the largest term is "
+                     f"{user_key(key)} = {terms[key]:g})")
 
 
 def _check_h(act: ActuatorHysteresis, error: Locate) -> None:
