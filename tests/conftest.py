@@ -78,6 +78,12 @@ def variant_file(tmp_path: Path, source: Path, old: str, new: str) -> Path:
     return path
 
 
+def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
+    """Every file under folder with its bytes and mtime: proof that nothing was written or touched."""
+    return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
 def cli(*args: str | Path) -> Result:
     """One parr-codegen command line, in-process: its exit code, stdout and stderr."""
     return CliRunner().invoke(app, [str(a) for a in args])

@@ -29,15 +29,17 @@ def run(*args: str | Path):
 
 
 @pytest.fixture(scope="module")
-def experiment(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+def experiment(tmp_path_factory: pytest.TempPathFactory, bidirectional_calibration: tuple[Path, Path]
+               ) -> dict[str, Path]:
+    """The session's seed-0 run and its actuator calibration (conftest), plus a validation run and the paper
+    model fitted to the same file."""
     d = tmp_path_factory.mktemp("bidir")
-    files = {"run": d / "run.csv", "check": d / "check.csv", "actuator": d / "act.toml", "paper": d / "paper.toml"}
-    assert run("simulate", "--protocol", "bidirectional", "--seed", "0", "-o", files["run"]).exit_code == 0
+    files = {"run": bidirectional_calibration[0], "check": d / "check.csv", "actuator": bidirectional_calibration[1],
+             "paper": d / "paper.toml"}
     assert run("simulate", "--protocol", "bidirectional", "--seed", "0", "--run", "1", "-o", files["check"]).exit_code == 0
-    for model in ("actuator", "paper"):
-        result = run("calibrate", files["run"], "--model", model, "-o", files[model])
-        assert result.exit_code == 0, result.output
-        assert "the paper model uses the 124 rows moving away from neutral; it skipped 194 rows" in result.stderr
+    result = run("calibrate", files["run"], "--model", "paper", "-o", files["paper"])
+    assert result.exit_code == 0, result.output
+    assert "the paper model uses the 124 rows moving away from neutral; it skipped 194 rows" in result.stderr
     return files
 
 

@@ -7,17 +7,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from conftest import DAMAGES, cli, edit_actuator_array, variant_file
+from conftest import DAMAGES, cli, edit_actuator_array, snapshot, variant_file
 
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION
 from parr_codegen.inputs.robot import DEFAULT_ROBOT
 
 COMMANDS = ("generate", "check", "validate", "diff", "simulate --compare")
-
-
-def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
-    return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
-            for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 def command_line(command: str, bad: Path, measurements: Path, folder: Path) -> list[str | Path]:

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import snapshot
 from typer.testing import CliRunner
 
 from parr_codegen.cli import app
@@ -25,11 +26,6 @@ IN_L1_PLUS_10UM = "coefficients = [-0.0027, 0.0526, -0.4178, -0.4163]"
 
 def run(*args: str | Path):
     return CliRunner().invoke(app, [str(a) for a in args])
-
-
-def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
-    return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
-            for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 def edited_calibration(folder: Path, old: str = IN_L1, new: str = IN_L1_PLUS_10UM) -> Path:

@@ -10,6 +10,7 @@ import dataclasses
 from pathlib import Path
 
 import pytest
+from conftest import snapshot
 
 from parr_codegen.codegen.check import check, compare_files, format_report
 from parr_codegen.errors import InputError
@@ -23,12 +24,6 @@ TEXTS = {"parr_kinematics.h": "#define A 1\n#define B 2\n", "parr_kinematics.c":
 def write_files(folder: Path, files: dict[str, str]) -> None:
     for name, text in files.items():
         write_atomic(folder / name, text)
-
-
-def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
-    """Every file under folder with its bytes and mtime: proof that nothing was written or touched."""
-    return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mtime_ns)
-            for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 # ---------------------------------------------------------------- the comparison rules
