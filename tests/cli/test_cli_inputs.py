@@ -141,6 +141,8 @@ def test_calibrate_refuses_the_robot_every_command_refuses(tmp_path: Path) -> No
 
 def test_legs_too_long_for_the_length_format_name_the_geometry(tmp_path: Path) -> None:
     robot = _edit(tmp_path, DEFAULT_ROBOT, "A1 = [175.0, 80.0, -406.0]", "A1 = [175.0, 80.0, -3000.0]")
+    robot = _edit(tmp_path, robot, "A2 = [-175.0, 80.0, -406.0]", "A2 = [-175.0, 80.0, -3000.0]")
+    robot = _edit(tmp_path, robot, "leg_length_mm = [320.2, 470.2]", "leg_length_mm = [2940.0, 3090.0]")  # holds l0
     result = run("generate", "--robot", robot, "--out", tmp_path / "gen")
     assert result.exit_code == 2 and not (tmp_path / "gen").exists()
     assert (f"{robot}:{_line(robot, '[geometry]')}: field 'geometry': a leg length may reach" in result.stderr
