@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
+
+from parr_codegen import __version__
 
 # plain help text (rich_markup_mode=None): rich markup would swallow "[target]" in bench's help
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
                   help="parr-codegen: kinematic calibration of the 2-UPS/RRR ankle robot -> verified fixed-point C.")
 
 
+def _print_version(value: bool) -> None:
+    """--version: the version a bug report or a generated file's banner names, then exit 0."""
+    if value:
+        typer.echo(f"parr-codegen {__version__}")
+        raise typer.Exit(0)
+
+
 @app.callback()
-def _main() -> None:
+def _main(version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
+                                                help="print the version and exit")] = False) -> None:
     """Keep typer in multi-command mode even while one command is registered."""
 
 
