@@ -58,6 +58,7 @@ class Measurements:
     #: 0-based pass index of each row (consecutive), from the `pass` column or inferred (infer_passes)
     passes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     pass_column: bool = False        # whether the file had a `pass` column
+    pass_labels: tuple[str, ...] = ()  # the `pass` cell of each row, as written (empty without the column)
 
     def __len__(self) -> int:
         return len(self.motion)
@@ -73,7 +74,8 @@ class Measurements:
         idx = np.flatnonzero(keep)
         return replace(self, motion=tuple(self.motion[i] for i in idx), alpha_deg=self.alpha_deg[idx],
                        beta_deg=self.beta_deg[idx], gamma_deg=self.gamma_deg[idx], stroke_mm=self.stroke_mm[idx],
-                       lines=tuple(self.lines[i] for i in idx), passes=self.pass_ids()[idx])
+                       lines=tuple(self.lines[i] for i in idx), passes=self.pass_ids()[idx],
+                       pass_labels=tuple(self.pass_labels[i] for i in idx) if self.pass_labels else ())
 
     def away_from_neutral(self) -> np.ndarray:
         """Per row: does this row move away from home (the paper's measurement), see moving_away()."""
@@ -245,7 +247,7 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     return Measurements(p, sha256_hex(raw), tuple(motions), np.array(angles_all["alpha_deg"]),
                         np.array(angles_all["beta_deg"]), np.array(angles_all["gamma_deg"]),
                         stroke, tuple(lines), header_line, stroke_cols, _duplicate_warnings(p, duplicates), passes,
-                        "pass" in header)
+                        "pass" in header, tuple(labels))
 
 
 def _pass_label(path: Path, line: int, cell: str) -> str:
