@@ -1,4 +1,4 @@
-"""`calibrate --model paper|actuator`: which rows each model is fitted on, and the calibration it writes.
+"""`calibrate --model auto|paper|actuator`: which model, which rows each model is fitted on, and the calibration it writes.
 
 Why a layer above calibrate.py: the paper model (calibrate.py, unchanged) knows only rows moving away from
 neutral, as the paper measured them. On a bidirectional file the rows coming back and the MIX rows are left out of
@@ -15,8 +15,12 @@ import numpy as np
 from parr_codegen.calibration.actuator_fit import LegFit, identify
 from parr_codegen.calibration.calibrate import CalibrateOptions, CalibrationResult, calibrate
 from parr_codegen.calibration.measurements import MIX, Measurements
+from parr_codegen.calibration.passes import check_passes
 from parr_codegen.inputs.calibration import MODELS
 from parr_codegen.inputs.robot import Robot
+
+#: what `calibrate --model` accepts: a model, or `auto` (choose_model: the data say which)
+MODEL_CHOICES = ("auto",) + MODELS
 
 
 @dataclass(frozen=True)
@@ -24,6 +28,8 @@ class ModelResult:
     result: CalibrationResult          # the written calibration is result.calibration
     legs: tuple[LegFit, ...]           # empty for --model paper
     notes: tuple[str, ...]             # what the user should know (rows skipped), printed to stderr
+    model: str = "paper"               # the model fitted (never "auto")
+    reason: str = ""                   # why: "--model actuator", or what --model auto saw in the data
 
 
 def paper_rows(meas: Measurements) -> tuple[Measurements, str | None]:
@@ -39,15 +45,45 @@ def paper_rows(meas: Measurements) -> tuple[Measurements, str | None]:
     return meas.subset(away), note
 
 
+def choose_model(meas: Measurements) -> tuple[str, str]:
+    """`--model auto`: actuator exactly when the file has rows only the actuator model uses (coming back toward
+    neutral, or MIX) in at least two passes, which it needs; paper otherwise. Returns the model and why."""
+    mix = np.array([m == MIX for m in meas.motion], dtype=bool)
+    extra = int((~meas.away_from_neutral() | mix).sum())
+    if extra == 0:
+        why = "a pass column" if meas.pass_column else "no pass column, so"
+        return "paper", f"--model auto: {why} every row moves away from neutral, as the paper measured"
+    passes = int(np.unique(meas.pass_ids()).size)
+    if passes < 2:
+        return "paper", (f"--model auto: {extra} rows come back toward neutral or are MIX, but the actuator model "
+                         f"needs at least 2 passes, found {passes}")
+    return "actuator", (f"--model auto: {extra} of {len(meas)} rows come back toward neutral or are MIX poses, "
+                        "which only the actuator model uses")
+
+
+def paper_model_warnings(result: CalibrationResult, meas: Measurements) -> tuple[str, ...]:
+    """The paper fit's warnings, labelled as the paper model's: in an actuator calibration they are about the
+    polynomials (gaps at neutral, off-axis rows, steps at zero), not the actuator model. The file's own warnings
+    (rows given twice) concern both models and stay as they are."""
+    return tuple(w if w in meas.warnings else w.replace("warning: ", "warning: paper model: ", 1)
+                 for w in result.warnings)
+
+
 def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: str) -> ModelResult:
-    """The calibration of one model (MODELS); raises InputError/SelectionError before anything is written."""
-    if model not in MODELS:
+    """The calibration of one model (MODEL_CHOICES); raises InputError/SelectionError before anything is written.
+
+    The pass structure is checked first (passes.py): both models read it, and a broken one only shows in the fits."""
+    if model not in MODEL_CHOICES:
         raise ValueError(model)
+    check_passes(meas)
+    model, reason = choose_model(meas) if model == "auto" else (model, f"--model {model}")
     rows, note = paper_rows(meas)
     result = calibrate(rows, robot, opts)
     notes = (note,) if note else ()
     if model == "paper":
-        return ModelResult(result, (), notes)
+        notes = tuple(n + "; --model actuator (or auto) uses them too" for n in notes)
+        return ModelResult(result, (), notes, model, reason)
+    result = replace(result, warnings=paper_model_warnings(result, meas))
     legs = identify(meas, robot)
     for leg in legs:
         if not leg.actuator.fit.get("home_identified", True):
@@ -60,4 +96,4 @@ def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, mo
                               f"polynomials are the paper model on the {len(rows)} rows moving away from neutral",
                   source=result.calibration.source | {"model": "actuator", "paper_rows": len(rows),
                                                        "actuator_rows": len(meas)})
-    return ModelResult(replace(result, calibration=cal), legs, notes)
+    return ModelResult(replace(result, calibration=cal), legs, notes, model, reason)

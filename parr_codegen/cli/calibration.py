@@ -25,7 +25,7 @@ from parr_codegen.calibration.calibrate import (
 )
 from parr_codegen.calibration.fit import FALLBACKS, SELECTIONS, Thresholds
 from parr_codegen.calibration.measurements import Measurements, read_measurements
-from parr_codegen.calibration.models import ModelResult, calibrate_model
+from parr_codegen.calibration.models import MODEL_CHOICES, ModelResult, calibrate_model
 from parr_codegen.calibration.simulate import (
     DEFAULT_NOISE_MM,
     DEFAULT_PASSES,
@@ -42,7 +42,6 @@ from parr_codegen.cli.options import CalOpt, ReportOpt, RobotOpt
 from parr_codegen.errors import InputError, ParrError
 from parr_codegen.inputs.calibration import (
     DEFAULT_CALIBRATION,
-    MODELS,
     Calibration,
     calibration_to_toml,
     load_calibration,
@@ -143,10 +142,11 @@ def calibrate_command(
     std_max: Annotated[float, typer.Option("--std-max", help="criterion (12): Std <= this (mm)")] = 0.2,
     r2_min: Annotated[float, typer.Option("--r2-min", help="criterion (12): R^2 >= this")] = 0.6,
     model: Annotated[str, typer.Option("--model", help="paper (per-motion polynomials, as the paper) | actuator "
-                                       "(plus a direction-aware hysteresis model per leg)")] = "paper",
+                                       "(plus a direction-aware hysteresis model per leg) | auto (actuator when "
+                                       "rows come back toward neutral or are MIX, else paper)")] = "paper",
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
-    one_of("--model", model, MODELS)
+    one_of("--model", model, MODEL_CHOICES)
     opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
     rob = load_robot(robot)
     meas = read_measurements(measurements, rob)
@@ -160,7 +160,7 @@ def calibrate_command(
     if report is not None:
         from parr_codegen.calibration.report import build_calibration_report
         files = build_calibration_report(cal, result.fits, fitted.legs)
-    sys.stdout.write(_stats_text(cal))
+    sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}
@@ -173,18 +173,20 @@ def validate_command(
     calibration: CalOpt = DEFAULT_CALIBRATION,
     robot: RobotOpt = DEFAULT_ROBOT,
     report: ReportOpt = None,
+    rows: Annotated[bool, typer.Option("--rows", help="also print every row and branch as in Table 8")] = False,
 ) -> None:
-    """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8)."""
+    """The paper's section 4: l_no, l_yes, err_no, err_yes per motion and branch, and the mean errors (Table 8).
+
+    Prints the summaries (per motion and branch; per leg, direction and model); the per-row table with --rows."""
+    from parr_codegen.calibration.passes import check_passes
     from parr_codegen.calibration.validate import rows_text, summary_text, validate
+    from parr_codegen.calibration.validate_directions import by_direction, direction_text
     rob = load_robot(robot)
     cal = load_calibration(calibration, rob)
     meas = read_measurements(validation, rob)
     for warning in meas.warnings:
         typer.echo(warning, err=True)
-    from parr_codegen.calibration.validate_directions import (
-        by_direction,
-        direction_text,
-    )
+    check_passes(meas)     # the actuator model's predictions run along the passes
     results = validate(meas, rob, cal)
     directions = by_direction(meas, rob, cal)
     files: dict[str, str | bytes] = {}
@@ -192,11 +194,13 @@ def validate_command(
         from parr_codegen.calibration.report import build_validation_report
         files = build_validation_report(cal, results, meas, directions)
     sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
-    if cal.actuators:   # the table below is the polynomials': say so, the actuator model's figures follow it
+    if cal.actuators:   # the tables below are the polynomials': say so, the actuator model's figures follow them
         sys.stdout.write("the paper model (this calibration's polynomials) on the single-axis rows; both models "
                          "per direction of travel after it\n")
-    sys.stdout.write(rows_text(results) + "\n\n" + summary_text(results) + "\n")
-    sys.stdout.write("\n" + direction_text(directions) + "\n")
+    table = rows_text(results) + "\n\n" if rows else ""
+    sys.stdout.write(table + summary_text(results) + "\n\n" + direction_text(directions) + "\n")
+    if not rows:
+        sys.stdout.write(f"({sum(len(r.lines) for r in results)} row-branch values; --rows prints each)\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "

@@ -250,13 +250,14 @@ def test_rows_far_off_their_axis_are_warned_about(sim_csv: Path, tmp_path: Path)
 
 
 def test_validate_prints_every_row_as_table8(sim_csv: Path, tmp_path: Path) -> None:
-    """Per motion and branch, each row: commanded stroke, angle, l_no, l_yes, err_no, err_yes, then the summary."""
+    """With --rows, per motion and branch, each row: commanded stroke, angle, l_no, l_yes, err_no, err_yes, then the
+    summary."""
     from parr_codegen.calibration.measurements import read_measurements
     from parr_codegen.calibration.validate import validate
     from parr_codegen.inputs.robot import load_robot
     cal_path = tmp_path / "cal.toml"
     assert run("calibrate", sim_csv, "-o", cal_path).exit_code == 0
-    result = run("validate", sim_csv, "--calibration", cal_path)
+    result = run("validate", sim_csv, "--calibration", cal_path, "--rows")
     assert result.exit_code == 0, result.output
     table, summary = result.stdout.split("\n\n")[1:3]
     rows = [l.split() for l in table.splitlines()[1:]]
