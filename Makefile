@@ -12,7 +12,7 @@ help:
 	@echo "make test             install what the tests need, then run every test"
 	@echo "make check-generated  fail if the committed generated firmware is stale"
 	@echo "make prove            Frama-C Eva (all int32 inputs, 0 alarms) + MISRA C (cppcheck) -> build/prove/evidence/report.md"
-	@echo "make regenerate       recalibration recipe: calibrate -> validate -> generate -> check"
+	@echo "make regenerate       recalibration recipe: calibrate -> validate -> generate, check in build/regenerate/ (MODEL=auto|actuator|paper)"
 	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size (BOARD=, DEFS=)"
 	@echo "make firmware-qemu    boot the stub's self-test on QEMU's STM32 board (stm32vldiscovery) and report"
 	@echo "make bench            instruction counts in an emulated Cortex-M3 -> BENCHMARKS.md"
@@ -57,16 +57,22 @@ bench:
 	$(CLI) bench --out BENCHMARKS.md
 
 # ---- make regenerate: the recalibration recipe in one step (docs/workflow.md) ----
-# calibrate MEAS -> candidate calibration; validate it on VALID; diff it against CAL (report only); install it as
-# CAL; generate OUT from it; check OUT. The defaults run on simulated data inside build/regenerate/ (simulate
-# --run 0 to calibrate, --run 1, an independent experiment on the same robot, to validate) and touch nothing
-# committed. VALID defaults to MEAS for real data (in-sample). A real recalibration of the shipped firmware:
+# calibrate MEAS -> candidate calibration (MODEL: auto, actuator or paper); validate it on VALID; generate and check
+# the C from it in the scratch folder $(CAND_DIR)/; only then diff it against CAL (report only), install it as CAL
+# and generate OUT from it, and check OUT. Nothing outside the scratch folder is written before the candidate has
+# validated and its C has checked. The defaults run on simulated data inside build/regenerate/ (simulate --run 0 to
+# calibrate, --run 1, an independent experiment on the same robot, to validate; --protocol bidirectional when
+# MODEL=actuator) and touch nothing committed. VALID defaults to MEAS for real data (in-sample). A real
+# recalibration of the shipped firmware:
 #   make regenerate MEAS=lab/run.csv VALID=lab/check.csv CAL=parr_codegen/data/calibration.toml OUT=$(GEN)
 REGEN     := build/regenerate
-SIM_MEAS  := $(REGEN)/measurements.csv
-SIM_VALID := $(REGEN)/validation.csv
-CAND      := $(REGEN)/candidate/calibration.toml
+SIM_MEAS   = $(REGEN)/measurements.csv
+SIM_VALID  = $(REGEN)/validation.csv
+CAND_DIR   = $(REGEN)/candidate
+CAND       = $(CAND_DIR)/calibration.toml
 SEED      ?= 0
+MODEL     ?= auto
+PROTOCOL  ?= $(if $(filter actuator,$(MODEL)),bidirectional,paper)
 MEAS      ?= $(SIM_MEAS)
 VALID     ?= $(if $(filter $(SIM_MEAS),$(MEAS)),$(SIM_VALID),$(MEAS))
 CAL       ?= $(REGEN)/calibration.toml
@@ -76,15 +82,17 @@ ROBOT     ?=
 ROBOT_OPT  = $(if $(ROBOT),--robot $(ROBOT))
 
 regenerate:
-	@mkdir -p $(REGEN)/candidate
+	@mkdir -p $(CAND_DIR)
 ifeq ($(MEAS),$(SIM_MEAS))
-	$(CLI) simulate $(ROBOT_OPT) --seed $(SEED) --run 0 -o $(SIM_MEAS)
+	$(CLI) simulate $(ROBOT_OPT) --protocol $(PROTOCOL) --seed $(SEED) --run 0 -o $(SIM_MEAS)
 endif
 ifeq ($(VALID),$(SIM_VALID))
-	$(CLI) simulate $(ROBOT_OPT) --seed $(SEED) --run 1 -o $(SIM_VALID)
+	$(CLI) simulate $(ROBOT_OPT) --protocol $(PROTOCOL) --seed $(SEED) --run 1 -o $(SIM_VALID)
 endif
-	$(CLI) calibrate $(MEAS) $(ROBOT_OPT) -o $(CAND) --report $(REPORT)/calibrate
+	$(CLI) calibrate $(MEAS) $(ROBOT_OPT) --model $(MODEL) -o $(CAND) --report $(REPORT)/calibrate
 	$(CLI) validate $(VALID) $(ROBOT_OPT) --calibration $(CAND) --report $(REPORT)/validate
+	$(CLI) generate $(ROBOT_OPT) --calibration $(CAND) --out $(CAND_DIR)/generated
+	$(CLI) check $(ROBOT_OPT) --calibration $(CAND) --out $(CAND_DIR)/generated
 	@if [ -f $(CAL) ]; then $(CLI) diff $(CAL) $(CAND) $(ROBOT_OPT) || [ $$? -eq 1 ]; fi
 	@mkdir -p $(dir $(CAL))
 	cp $(CAND) $(CAL)
