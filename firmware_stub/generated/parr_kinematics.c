@@ -713,14 +713,29 @@ void parr_track_init(parr_track_t *t)
 /* Paper model: the paper's correction on single-axis poses, uncalibrated lengths on combined ones. */
 parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
+    int32_t l[2] = { 0, 0 };
     parr_status_t st;
     (void)t;
     if ((beta == 0) && (gamma == 0)) {
-        return parr_ik_dopl(alpha, len);
+        st = parr_ik_dopl(alpha, l);
+    } else if ((alpha == 0) && (gamma == 0)) {
+        st = parr_ik_inev(beta, l);
+    } else {
+        st = parr_ik(alpha, beta, gamma, l);
+        if (st == PARR_OK) {
+            st = PARR_OUTSIDE_CALIBRATION; /* a combined pose: uncalibrated lengths */
+        }
     }
-    if ((alpha == 0) && (gamma == 0)) {
-        return parr_ik_inev(beta, len);
+    if ((st != PARR_OK) && (st != PARR_OUTSIDE_CALIBRATION)) {
+        return st; /* PARR_OUT_OF_RANGE or PARR_OUT_OF_REACH: len untouched */
     }
-    st = parr_ik(alpha, beta, gamma, len);
-    return (st == PARR_OK) ? PARR_OUTSIDE_CALIBRATION : st;
+    /* The callee refused every length beyond the reach already; the write is guarded here too, where it happens
+     * (so the contract's envelope clause follows from this function's own code). */
+    if ((l[0] < PARR_LEG_LENGTH_MIN) || (l[0] > PARR_LEG_LENGTH_MAX) || (l[1] < PARR_LEG_LENGTH_MIN) ||
+        (l[1] > PARR_LEG_LENGTH_MAX)) {
+        return PARR_OUT_OF_REACH;
+    }
+    len[0] = l[0];
+    len[1] = l[1];
+    return st;
 }

@@ -66,10 +66,11 @@ def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job
 def track_jobs(low: Lowered, fb: FunctionBoxes) -> list[Job]:
     """parr_ik_track: one call from any state of the invariant box, every int32 input (evidence/track.py).
 
-    Two analyses: the MAW with the callees' proven contracts, and the out-of-range boxes. The paper model passes
-    len itself to its callees: there they run with their bodies (each returns at its range check, so the From
-    plugin sees nothing written, the contract's `assigns \\nothing`); the actuator model passes a local array,
-    so its callee's contract serves there too.
+    Two analyses: the MAW with the callees' proven contracts, and the out-of-range boxes (the paper model's
+    callees run there with their bodies and return at their range checks; the actuator model's contract serves
+    there too). Both models pass a local array to their callees and write len themselves, after their own test
+    of the reach, so "refused ==> len untouched, written ==> inside the reach" follows from parr_ik_track's code
+    and not from a relation between a callee's status and its output (which Eva's intervals cannot carry).
     """
     entry = api.STATEFUL[0]
     tmpl = templating.environment().get_template("evidence/eva_track.c.j2")
