@@ -123,7 +123,7 @@ FUNCTIONS: tuple[Function, ...] = (
         "sin/cos by polynomials in a normalised angle (less a phase that every (cos, sin) pair of l^2 shares, "
         "where there is one); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of cubic "
         "segments (or one polynomial) on the proven l^2 interval of the MAW.",
-        calibrated=False, instructions_max=147),   # 139 before the reach test (issue 10), which may cost 8
+        calibrated=False, instructions_max=147),   # 139 before the reach test, which may cost 8
     Function(
         "parr_ik_dopl", ("alpha",), Family.SINGLE_AXIS,
         "Calibrated lengths in DO/PL (beta = gamma = 0), eqs. 19-20: l_i = |R_OM B_i - A_i| + dl(alpha), "

@@ -138,7 +138,7 @@ def edit_actuator_array(source: Path, folder: Path, table: int, key: str,
     return path, at + 1, f"actuator[{table}].{key}[{culprit + 1}]"
 
 
-#: the issue's four hand-damaged actuator calibrations (issue 15): (1-based [[actuator]], key, edit), edit as
+#: four hand-damaged actuator calibrations (unit slips a user made): (1-based [[actuator]], key, edit), edit as
 #: edit_actuator_array takes it; l1's first play has a weight in what `calibrate` fits to the seed-0 run
 DAMAGES: dict[str, tuple[int, str, Callable[[list[float]], tuple[list[float], int]]]] = {
     "widths in micrometres": (1, "play_widths_mm", lambda w: ([x * 1000 for x in w], 0)),

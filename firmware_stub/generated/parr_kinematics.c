@@ -13,7 +13,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x17cf552du
+#if PARR_GENERATION_ID != 0x2652b9c9u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -332,7 +332,8 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     //@ assert -5371749 <= l2_p0 <= 5371745;
     //@ assert 308645697 <= l2_c0 <= 552842806;
     //@ assert 303273948 <= l2_h0 <= 558214551;
-    if ((l1_h0 < PARR_LEG_LENGTH_MIN) || (l1_h0 > PARR_LEG_LENGTH_MAX) || (l2_h0 < PARR_LEG_LENGTH_MIN) || (l2_h0 > PARR_LEG_LENGTH_MAX)) {
+    if ((l1_h0 < PARR_LEG_LENGTH_MIN) || (l1_h0 > PARR_LEG_LENGTH_MAX) ||
+        (l2_h0 < PARR_LEG_LENGTH_MIN) || (l2_h0 > PARR_LEG_LENGTH_MAX)) {
         return PARR_OUT_OF_REACH; /* a leg beyond the actuators' reach (actuator.leg_length_mm): len untouched */
     }
     len[0] = l1_h0;
@@ -713,7 +714,7 @@ void parr_track_init(parr_track_t *t)
 /* Paper model: the paper's correction on single-axis poses, uncalibrated lengths on combined ones. */
 parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
-    int32_t l[2] = { 0, 0 };
+    int32_t l[2] = { 0 };
     parr_status_t st;
     (void)t;
     if ((beta == 0) && (gamma == 0)) {

@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x17cf552du
+#define PARR_GENERATION_ID 0x2652b9c9u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -203,7 +203,9 @@ void parr_track_init(parr_track_t *t);
 /* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0).
  * PARR_OUT_OF_REACH comes from the function it dispatches to (len untouched; the state is unused).
  * Contract (ACSL, checked by Frama-C Eva from every state of the invariant box, make prove): an angle outside
- * the MAW leaves len and *t untouched; inside it, a command outside the actuators' reach is refused (PARR_OUT_OF_REACH, len untouched), and a written len[0] lies in [320.200, 470.200] mm, len[1] lies in [320.200, 470.200] mm.
+ * the MAW leaves len and *t untouched; inside it,
+ * a command outside the actuators' reach is refused (PARR_OUT_OF_REACH, len untouched), and
+ * a written len[0] lies in [320.200, 470.200] mm, len[1] lies in [320.200, 470.200] mm.
  */
 /*@ requires \valid(t);
   @ requires \valid(len + (0 .. 1));

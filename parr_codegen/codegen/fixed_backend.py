@@ -57,12 +57,12 @@ def _nm(mm: float) -> int:
     return math.ceil(mm * 1e6)
 
 
-def reach_test(piece: Piece) -> str:
-    """The C condition that refuses a length outside the actuators' reach ("" when none can leave it)."""
+def reach_test(piece: Piece) -> list[str]:
+    """The C condition that refuses a length outside the actuators' reach, one output's tests a line ([] when
+    none can leave it); the template joins the lines with ||."""
     lo, hi = api.REACH_MACROS
-    terms = [t for c in piece.reach for t, side in ((f"({c.output} < {lo})", c.below), (f"({c.output} > {hi})", c.above))
-             if side]
-    return " || ".join(terms)
+    return [" || ".join(t for t, side in ((f"({c.output} < {lo})", c.below), (f"({c.output} > {hi})", c.above))
+                        if side) for c in piece.reach]
 
 
 def _piece_view(piece: Piece) -> dict[str, Any]:

@@ -40,16 +40,17 @@ def output_range_q(track: TrackDesign, low: Lowered, index: int) -> tuple[int, i
     return min(r[0] for r in ranges), max(r[1] for r in ranges)
 
 
-def reach_test(track: TrackDesign, low: Lowered) -> str:
-    """The C condition on cmd[] that refuses a command outside the actuators' reach: each leg, on each side its
-    proven range crosses ("" when none can)."""
+def reach_test(track: TrackDesign, low: Lowered) -> list[str]:
+    """The C condition on cmd[] that refuses a command outside the actuators' reach: each leg's tests a line, on
+    each side its proven range crosses ([] when none can); the template joins the lines with ||."""
     lo_m, hi_m = api.REACH_MACROS
-    terms = []
+    lines = []
     for i in range(len(track.legs)):
         lo, hi = command_range_q(track, low, i)
-        terms += [f"(cmd[{i}] < {lo_m})"] if lo < low.reach_q[0] else []
+        terms = [f"(cmd[{i}] < {lo_m})"] if lo < low.reach_q[0] else []
         terms += [f"(cmd[{i}] > {hi_m})"] if hi > low.reach_q[1] else []
-    return " || ".join(terms)
+        lines += [" || ".join(terms)] if terms else []
+    return lines
 
 
 def can_refuse(track: TrackDesign, low: Lowered) -> bool:
@@ -109,4 +110,4 @@ def track_view(track: TrackDesign, low: Lowered) -> dict:
             "c_type": entry.state.c_type, "model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
             "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm,
             "contract": contract_view(track, low), "geometry": GEOMETRY,
-            "reach": reach_test(track, low) if track.legs else ""}
+            "reach": reach_test(track, low) if track.legs else []}

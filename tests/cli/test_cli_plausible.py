@@ -1,4 +1,4 @@
-"""Plausible calibrations only (issue 15), from the command line: every command that reads a calibration refuses
+"""Plausible calibrations only, from the command line: every command that reads a calibration refuses
 the four hand-damaged ones alike (exit 2, file:line and key, nothing written), and `calibrate` refuses to write
 an implausible one."""
 

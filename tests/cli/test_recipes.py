@@ -95,8 +95,9 @@ def test_make_regenerate_writes_out_only_after_validate_and_check_in_the_scratch
     assert "--model auto" in r.stdout
 
 
-@pytest.mark.skipif(shutil.which("make") is None, reason="needs make (apt install make)")
-def test_make_regenerate_model_actuator_uses_bidirectional_data_and_touches_nothing_committed(tmp_path: Path) -> None:
+def test_make_regenerate_model_actuator_uses_bidirectional_data_and_touches_nothing_committed(tmp_path: Path,
+                                                                                          require) -> None:
+    require("make")
     regen = tmp_path / "regenerate"
     before = committed_state()
     r = subprocess.run(["make", "regenerate", "MODEL=actuator", f"PYTHON={sys.executable}", f"REGEN={regen}"],

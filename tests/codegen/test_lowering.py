@@ -16,6 +16,7 @@ def test_a_leg_longer_than_the_length_format_is_refused(tmp_path):
     for leg in ("A1 = [175.0, 80.0, -406.0]", "A2 = [-175.0, 80.0, -406.0]"):
         assert leg in text
         text = text.replace(leg, leg.replace("-406.0", "-2406.0"))
+    text = text.replace("leg_length_mm = [320.2, 470.2]", "leg_length_mm = [2350.0, 2500.0]")   # holds l0 there
     path = tmp_path / "robot.toml"
     path.write_text(text)
     with pytest.raises(InputError, match=r"leg length may reach 250\d\.\d mm .* below 2048 mm") as err:

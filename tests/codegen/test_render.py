@@ -7,9 +7,11 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import HOST_CFLAGS, build_host
+from conftest import HOST_CFLAGS, PRIOR, build_host
+from reach_helpers import assert_reach_exact
 
 from parr_codegen import __version__, api
+from parr_codegen.api import Status
 from parr_codegen.codegen.generate import generate
 from parr_codegen.kinematics.reference import function_lengths
 
@@ -69,9 +71,13 @@ def test_float_baselines_compile_and_compute(tmp_path, robot, cal, lowered, nume
     lq = lowered.limits_q
     for fn in api.FUNCTIONS:
         args = [rng.integers(lq[ax][0], lq[ax][1] + 1, 3000) for ax in fn.angles]
-        _, out = host.call(fn.name, args)
+        status, out = host.call(fn.name, args, PRIOR)
         ref = function_lengths(fn, robot, cal, *(a * 2.0**-16 for a in args))
-        assert np.abs(out * 2.0**-20 - ref).max() < tol_mm, fn.name
+        # the same reach rule as the fixed backend, up to this backend's own precision
+        assert_reach_exact(status, out, np.tile(PRIOR, (len(status), 1)), ref, lowered, tol_mm, fn.name,
+                           expect_both=fn.name == "parr_ik")
+        written = status != Status.OUT_OF_REACH
+        assert np.abs(out[written] * 2.0**-20 - ref[written]).max() < tol_mm, fn.name
 
 
 def test_design_uses_no_blas(robot, cal, monkeypatch, lowered):

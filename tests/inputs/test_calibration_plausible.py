@@ -1,4 +1,4 @@
-"""Plausible calibrations only (issue 15): the loader refuses a unit slip in an actuator model or a polynomial,
+"""Plausible calibrations only: the loader refuses a unit slip in an actuator model or a polynomial,
 naming the file, the line and the key, and accepts every calibration the tool itself produces."""
 
 from __future__ import annotations

@@ -46,7 +46,7 @@ def test_profile_accounts_for_every_instruction(reports: list[list[VariantReport
     assert set(parts) == {"trig", "l^2", "square roots", "range checks", "reach test", "entry/exit"}
     assert abs(sum(parts.values()) - ik.mean_all) < 1e-9
     assert all(n > 0 for n in parts.values()), parts
-    assert parts["reach test"] <= 8, parts   # the budget of the actuators' reach test (issue 15)
+    assert parts["reach test"] <= 8, parts   # the budget of the actuators' reach test
     assert not any(f.parts for f in fixed.functions if f.function != "parr_ik")
 
 

@@ -20,6 +20,7 @@ from parr_codegen.target.toolchain import ToolchainError, cross_compile, cross_l
 from parr_codegen.target.vectors import Case, Limits, golden_cases, render_header
 
 OK, OUT_OF_RANGE, OUTSIDE_CALIBRATION = Status.OK, Status.OUT_OF_RANGE, Status.OUTSIDE_CALIBRATION
+OUT_OF_REACH = Status.OUT_OF_REACH
 UNTOUCHED = 0x5A5A5A5A
 
 
@@ -60,11 +61,32 @@ def _in(v: int, lo_hi: tuple[int, int]) -> bool:
     return lo_hi[0] <= v <= lo_hi[1]
 
 
-def _expected_status(case: Case, lim: Limits, cal: Calibration) -> set[int]:
-    """Status by the API's rules; within one LSB of a calibration domain edge either answer is accepted."""
+def _reach(case: Case, ref: tuple[mpmath.mpf, mpmath.mpf], consts: dict[str, int]) -> set[str]:
+    """"in", "out" or both: the exact lengths against the actuators' reach, up to the function's proven bound."""
+    scale = mpmath.mpf(2) ** consts["LENGTH_FRAC_BITS"]
+    bound = mpmath.mpf(consts[f"ERROR_BOUND_{case.function[5:].upper()}_NM"]) / 10**6 + 1 / scale
+    lo, hi = consts["LEG_LENGTH_MIN"] / scale, consts["LEG_LENGTH_MAX"] / scale
+    if all(lo + bound <= r <= hi - bound for r in ref):
+        return {"in"}
+    if any(r < lo - bound or r > hi + bound for r in ref):
+        return {"out"}
+    return {"in", "out"}
+
+
+def _expected_status(case: Case, lim: Limits, cal: Calibration, reach: set[str]) -> set[int]:
+    """Status by the API's rules; within one LSB of a calibration domain edge, or within the bound of the
+    actuators' reach, either answer is accepted."""
     fn = api.function(case.function)
     if not all(_in(v, lim.of(ax)) for v, ax in zip(case.args, fn.angles)):
         return {OUT_OF_RANGE}
+    refused = {OUT_OF_REACH} if "out" in reach else set()
+    if "in" not in reach:
+        return refused
+    return _written_status(case, fn, lim, cal) | refused
+
+
+def _written_status(case: Case, fn: api.Function, lim: Limits, cal: Calibration) -> set[int]:
+    """The status of a call that writes len: by the calibration domains."""
     if fn.family is Family.IK:
         return {OK}
     assert fn.family is Family.SINGLE_AXIS, fn
@@ -91,11 +113,21 @@ def _reference(case: Case, robot: Robot, cal: Calibration, frac_bits: int) -> tu
 
 
 def test_target_statuses_and_untouched_outputs(run: Run) -> None:
-    lim, cal = Limits.from_constants(run.consts), load_calibration()
+    lim, cal, robot = Limits.from_constants(run.consts), load_calibration(), load_robot()
+    seen = set()
     for case, out in zip(run.cases, run.target):
-        assert out.status in _expected_status(case, lim, cal), (case, out)
-        if out.status == OUT_OF_RANGE:
+        fn = api.function(case.function)
+        inside = all(_in(v, lim.of(ax)) for v, ax in zip(case.args, fn.angles))
+        reach = _reach(case, _reference(case, robot, cal, run.consts["ANGLE_FRAC_BITS"]), run.consts) if inside \
+            else {"in"}
+        assert out.status in _expected_status(case, lim, cal, reach), (case, out)
+        seen.add(out.status)
+        if out.status in (OUT_OF_RANGE, OUT_OF_REACH):
             assert (out.len0, out.len1) == (UNTOUCHED, UNTOUCHED), (case, out)
+        else:
+            assert run.consts["LEG_LENGTH_MIN"] <= min(out.len0, out.len1) <= max(out.len0, out.len1) \
+                <= run.consts["LEG_LENGTH_MAX"], (case, out)
+    assert {OK, OUT_OF_RANGE, OUTSIDE_CALIBRATION, OUT_OF_REACH} <= seen
 
 
 def test_target_within_error_bound_of_reference(run: Run) -> None:
@@ -103,7 +135,7 @@ def test_target_within_error_bound_of_reference(run: Run) -> None:
     scale = mpmath.mpf(2) ** run.consts["LENGTH_FRAC_BITS"]
     worst: dict[str, float] = {}
     for case, out in zip(run.cases, run.target):
-        if out.status == OUT_OF_RANGE:
+        if out.status in (OUT_OF_RANGE, OUT_OF_REACH):   # nothing written
             continue
         ref = _reference(case, robot, cal, run.consts["ANGLE_FRAC_BITS"])
         err = max(abs(mpmath.mpf(v) / scale - r) for v, r in zip((out.len0, out.len1), ref)) * 10**6
