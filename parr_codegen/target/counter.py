@@ -231,20 +231,22 @@ class CortexM3:
         """Instructions the block count includes but the code hook did not see, in the last call (trace_code
         only): (address, text, inside an IT block), once per time missed."""
         issued: Counter[int] = Counter()  # blocks may overlap (a branch into a block's middle): count by address
-        text: dict[int, tuple[str, bool]] = {}
+        text: dict[int, str] = {}
+        in_it: set[int] = set()   # addresses an executed IT instruction covers
         for (address, size), times in self._tally.blocks.items():
-            in_it = 0  # instructions left in the current IT block
             for insn in self._md.disasm(bytes(self.uc.mem_read(address, size)), address):
                 issued[insn.address] += times
-                text[insn.address] = (f"{insn.mnemonic} {insn.op_str}", in_it > 0)
-                if in_it:
-                    in_it -= 1
+                text[insn.address] = f"{insn.mnemonic} {insn.op_str}"
                 if insn.mnemonic.startswith("it"):
-                    in_it = len(insn.mnemonic) - 1  # it, itt, ite, ittt, ... : 1 + number of t/e letters
+                    # it, itt, ite, ittt, ...: 1 + number of t/e letters. Decoded from memory, not from this block:
+                    # unicorn may end a translation block inside an IT block, so the next block starts mid-way
+                    n = len(insn.mnemonic) - 1
+                    after = insn.address + insn.size
+                    in_it.update(i.address for i in self._md.disasm(bytes(self.uc.mem_read(after, 4 * n)), after, n))
         out: list[tuple[int, str, bool]] = []
         for address in sorted(issued):
             missed = issued[address] - self._tally.code_hooks[address]
             if missed < 0:
                 raise EmulationError(f"{address:#x} hooked more often than its blocks ran")
-            out += [(address, *text[address])] * missed
+            out += [(address, text[address], address in in_it)] * missed
         return out
