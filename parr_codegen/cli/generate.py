@@ -53,7 +53,10 @@ def workspace_lines(robot: Robot) -> list[str]:
     """The reachable workspace (kinematics/workspace.py), or why it is unknown."""
     if robot.actuator.leg_length_mm is None:
         return ["reachable workspace: unknown, the robot file has no actuator.leg_length_mm"]
-    return analyse(robot).lines()
+    assumed = ["  the window is ASSUMED, not measured (robot file: leg_length_assumed = true): every reach guarantee "
+               "rests on it"] if robot.actuator.leg_length_assumed else []
+    lines = analyse(robot).lines()
+    return [lines[0], *assumed, *lines[1:]]
 
 
 def generate_command(

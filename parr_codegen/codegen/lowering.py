@@ -538,7 +538,7 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) ->
     functions = tuple(with_reach(f, reach_q) for f in unchecked)
     inputs = Inputs(robot.source_name, robot.sha256, cal.source_name, cal.sha256, cal.content_id())
     low = Lowered(ANGLE_FRAC_BITS, LENGTH_FRAC_BITS, limits_q, l0, l0_q, functions, ctx.l_range, inputs,
-                  domains, actuator, _exact(cal, deriv), reach_mm, reach_q)
+                  domains, actuator, _exact(cal, deriv), reach_mm, reach_q, robot.actuator.leg_length_assumed)
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     low = replace(low, geometry=next(f for f in unchecked if f.name == "parr_ik"))

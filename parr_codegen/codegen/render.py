@@ -85,6 +85,7 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "step_length": c_int(act.step_q), "stroke_length": c_int(act.stroke_q),
         "reach_lo": c_int(low.reach_q[0]), "reach_hi": c_int(low.reach_q[1]),
         "reach_lo_mm": f"{low.reach_mm[0]:g}", "reach_hi_mm": f"{low.reach_mm[1]:g}",
+        "reach_assumed": low.reach_assumed,
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
         "track": track_view(low.track, low) if low.track is not None else None,
         "geometry": geometry_view(low, backend), "geometry_name": GEOMETRY,

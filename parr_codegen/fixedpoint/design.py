@@ -164,6 +164,7 @@ class Lowered:
     #: rounded inwards (every written length lies in it)
     reach_mm: tuple[float, float] = (0.0, 0.0)
     reach_q: tuple[int, int] = (0, 0)
+    reach_assumed: bool = False            # the robot file says the window is assumed, not measured
     #: parr_ik without its reach test: what parr_ik_track's actuator model calls (it tests its own command instead);
     #: emitted only with an actuator model (`uses_geometry`)
     geometry: FunctionIR | None = None

@@ -33,6 +33,8 @@ class Actuator:
     #: whole leg length at full retraction and full extension, mm (both legs); None when the file does not say
     #: (only `generate` and `check` need it: they refuse such a file, naming the key)
     leg_length_mm: tuple[float, float] | None = None
+    #: the window is an assumption, not a measurement of the mounting (the generated header says so)
+    leg_length_assumed: bool = False
     max_correction_mm: float = DEFAULT_MAX_CORRECTION_MM
     operator_slope: tuple[float, float] = DEFAULT_OPERATOR_SLOPE
 
@@ -89,8 +91,8 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
                                   f"MAW), got [{lo}, {hi}]")
         limits[axis] = (lo, hi)
     act = root.sub("actuator")
-    act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step", "leg_length_mm", "max_correction_mm",
-                        "operator_slope"})
+    act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step", "leg_length_mm", "leg_length_assumed",
+                        "max_correction_mm", "operator_slope"})
 
     def vec(key: str) -> Vec3:
         x, y, z = geo.numbers(key, length=3)
@@ -132,5 +134,9 @@ def _actuator(act: TableReader, home: tuple[float, float]) -> Actuator:
         if not 0.0 < s_lo <= 1.0 <= s_hi:
             raise act.error("operator_slope", f"must be [min, max] with 0 < min <= 1 <= max, got [{s_lo:g}, {s_hi:g}]")
         slope = (s_lo, s_hi)
+    assumed = act.boolean("leg_length_assumed", False)
+    if assumed and window is None:
+        raise act.error("leg_length_assumed", "says leg_length_mm is assumed, but there is no leg_length_mm")
     return Actuator(stroke, act.integer("pulses_per_step", minimum=1), act.number("mm_per_step", positive=True),
-                    window, max_corr, slope)
+                    leg_length_mm=window, leg_length_assumed=assumed, max_correction_mm=max_corr,
+                    operator_slope=slope)

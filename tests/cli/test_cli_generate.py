@@ -172,7 +172,8 @@ def test_an_unknown_numeric_backend_exits_2_and_creates_nothing(tmp_path):
 
 def test_robot_without_leg_length_is_refused_naming_the_key(tmp_path):
     robot = tmp_path / "robot.toml"
-    robot.write_text(DEFAULT_ROBOT.read_text().replace("leg_length_mm = [320.2, 470.2]\n", ""))
+    text = DEFAULT_ROBOT.read_text().replace("leg_length_mm = [320.2, 470.2]\n", "")
+    robot.write_text("\n".join(line for line in text.splitlines() if not line.startswith("leg_length_assumed")))
     out = tmp_path / "out"
     out.mkdir()
     r = cli("generate", "--robot", str(robot), "--out", str(out))

@@ -115,3 +115,14 @@ def test_an_out_of_range_constant_is_an_error_not_a_literal():
     assert c_int(2**31 - 1) == "INT32_C(2147483647)" and c_int(-(2**31)) == "INT32_MIN"
     with pytest.raises(GenerationError, match="PARR_X = 2147483648 does not fit int32_t"):
         c_int(2**31, "PARR_X")
+
+
+def test_header_says_when_the_reach_is_assumed(robot, cal, lowered):
+    """The bundled window is an assumption (robot.toml: leg_length_assumed = true): the header says so where it
+    defines the reach, and says nothing of the kind for a measured one."""
+    import dataclasses
+
+    header = generate(robot, cal, lowered=lowered)["parr_kinematics.h"]
+    assert robot.actuator.leg_length_assumed and "ASSUMED, not measured" in header
+    measured = dataclasses.replace(lowered, reach_assumed=False)
+    assert "ASSUMED" not in generate(robot, cal, lowered=measured)["parr_kinematics.h"]

@@ -38,6 +38,8 @@ def _variant(tmp_path, old: str, new: str):
     ("leg_length_mm = [320.2, 470.2]", "leg_length_mm = [320.2]", "actuator.leg_length_mm", "expected 2 numbers"),
     ("max_correction_mm = 5.0", "max_correction_mm = 0", "actuator.max_correction_mm", "must be > 0"),
     ("operator_slope = [0.5, 2.0]", "operator_slope = [1.5, 2.0]", "actuator.operator_slope", "min <= 1 <= max"),
+    ("leg_length_assumed = true", 'leg_length_assumed = "yes"', "actuator.leg_length_assumed", "true or false"),
+    ("leg_length_mm = [320.2, 470.2]\n", "", "actuator.leg_length_assumed", "no leg_length_mm"),
 ])
 def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
     path = _variant(tmp_path, old, new)
@@ -71,7 +73,9 @@ def test_the_reach_and_plausibility_limits_are_read(robot):
 
 def test_without_leg_length_the_robot_loads_but_has_no_window(tmp_path):
     """Only generate and check need the reach: robot.leg_window() names the missing key for them."""
-    robot = load_robot(_variant(tmp_path, "leg_length_mm = [320.2, 470.2]\n", ""))
+    path = _variant(tmp_path, "leg_length_mm = [320.2, 470.2]\n", "")
+    path.write_text("\n".join(line for line in path.read_text().splitlines() if not line.startswith("leg_length_assumed")))
+    robot = load_robot(path)
     assert robot.actuator.leg_length_mm is None
     with pytest.raises(InputError, match=r"robot\.toml.*actuator.*leg_length_mm"):
         robot.leg_window()
