@@ -146,6 +146,11 @@ def written_range_q(fn: FunctionIR, low: Lowered, index: int) -> tuple[int, int]
     return lo, hi
 
 
+def written_condition() -> str:
+    """The ACSL premise "the function wrote len" (api.WRITTEN), for every contract's envelope clause."""
+    return "(" + " || ".join(f"\\result == {st.c_name}" for st in api.WRITTEN) + ")"
+
+
 def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     """What the header's ACSL contract states: the MAW test, the statuses, each length's proven int32 range
     when written (inside the actuators' reach), and that a refused command leaves len untouched."""
@@ -160,7 +165,7 @@ def contract_view(fn: FunctionIR, low: Lowered) -> dict[str, Any]:
     return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
             "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
             "statuses": " || ".join(f"\\result == {st}" for st in statuses), "outputs": outputs,
-            "written": "(" + " || ".join(f"\\result == {st.c_name}" for st in api.WRITTEN) + ")",
+            "written": written_condition(),
             "reach": api.Status.OUT_OF_REACH.c_name if any(p.reach for p in fn.pieces) else "",
             "outside_calibration": fn.api.outside_calibration,
             "proven_inside": all(low.reach_q[0] <= o["lo"] and o["hi"] <= low.reach_q[1] for o in outputs),

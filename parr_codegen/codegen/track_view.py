@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from parr_codegen import api
-from parr_codegen.codegen.fixed_backend import ops_summary, ops_view, written_range_q
+from parr_codegen.codegen.fixed_backend import ops_summary, ops_view, written_condition, written_range_q
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.ops import c_int
 from parr_codegen.fixedpoint.track_design import TrackDesign
@@ -20,6 +20,8 @@ def _mm(q: int) -> str:
 #: the function parr_ik_track's actuator model calls for the lengths the pose needs: parr_ik without its reach
 #: test (the reach is tested on the command parr_ik_track would write, not on the uncalibrated geometry)
 GEOMETRY = "parr_ik_geometry"
+#: the functions the paper model's parr_ik_track dispatches to
+PAPER_CALLEES = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
 
 
 def command_range_q(track: TrackDesign, low: Lowered, index: int) -> tuple[int, int]:
@@ -36,7 +38,7 @@ def output_range_q(track: TrackDesign, low: Lowered, index: int) -> tuple[int, i
     if track.legs:
         lo, hi = command_range_q(track, low, index)
         return max(lo, low.reach_q[0]), min(hi, low.reach_q[1])
-    ranges = [written_range_q(low.function(name), low, index) for name in ("parr_ik", "parr_ik_dopl", "parr_ik_inev")]
+    ranges = [written_range_q(low.function(name), low, index) for name in PAPER_CALLEES]
     return min(r[0] for r in ranges), max(r[1] for r in ranges)
 
 
@@ -57,7 +59,7 @@ def can_refuse(track: TrackDesign, low: Lowered) -> bool:
     """parr_ik_track may return PARR_OUT_OF_REACH: its own test (actuator model) or a callee's (paper model)."""
     if track.legs:
         return bool(reach_test(track, low))
-    return any(p.reach for name in ("parr_ik", "parr_ik_dopl", "parr_ik_inev") for p in low.function(name).pieces)
+    return any(p.reach for name in PAPER_CALLEES for p in low.function(name).pieces)
 
 
 def contract_view(track: TrackDesign, low: Lowered) -> dict:
@@ -75,7 +77,7 @@ def contract_view(track: TrackDesign, low: Lowered) -> dict:
     return {"outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
             "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
             "statuses": " || ".join(f"\\result == {st.c_name}" for st in statuses), "outputs": outputs,
-            "written": "(" + " || ".join(f"\\result == {st.c_name}" for st in api.WRITTEN) + ")",
+            "written": written_condition(),
             "reach": api.Status.OUT_OF_REACH.c_name if refuse else ""}
 
 

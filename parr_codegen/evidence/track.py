@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from parr_codegen.codegen.track_view import GEOMETRY
+from parr_codegen.codegen.track_view import GEOMETRY, PAPER_CALLEES
 from parr_codegen.evidence.boxes import Box, out_of_range_boxes
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.model import track_init
@@ -26,7 +26,7 @@ from parr_codegen.fixedpoint.track_design import TrackDesign
 
 #: the callees whose proven contracts stand for their bodies in the analysis of parr_ik_track: the paper model's,
 #: and the actuator model's (parr_ik's lengths without its reach test, a static function of the .c)
-CALLEES = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
+CALLEES = PAPER_CALLEES
 ACTUATOR_CALLEES = (GEOMETRY,)
 
 

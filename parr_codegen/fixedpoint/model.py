@@ -128,9 +128,10 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
         if check and vs[-1] and not (leg.v_range[0] * 2.0**low.length_frac <= min(vs[-1])
                                      and max(vs[-1]) <= leg.v_range[1] * 2.0**low.length_frac):
             raise RangeProofViolation(f"parr_ik_track {leg.branch}: v outside its proven range")
+    slots = [_first_slot(track, i) for i in range(len(track.legs))]
     for k, row in enumerate(np.flatnonzero(ok)):
         n = list(z)                      # the state after this call: kept only with a command within reach
-        cmd = [_track_leg(leg, low, i, vs[i][k], n, _first_slot(track, i), check) for i, leg in enumerate(track.legs)]
+        cmd = [_track_leg(leg, low, i, vs[i][k], n, slots[i], check) for i, leg in enumerate(track.legs)]
         if any(not low.reach_q[0] <= c <= low.reach_q[1] for c in cmd):
             status[row] = Status.OUT_OF_REACH
             continue

@@ -28,8 +28,6 @@ from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_p
 
 VARIANTS = ("fixed", "float32", "float64")
 STATUS_OK = 0
-#: the statuses under which a call wrote len (what the error column measures)
-WRITTEN = tuple(int(s) for s in api.WRITTEN)
 #: mean executed instructions per call, over calls inside the calibration domain (api.Function.instructions_max)
 TARGETS = {f.name: f.instructions_max for f in api.FUNCTIONS}
 #: limits of the fixed-point build: proven PARR_ERROR_BOUND_IK_NM, flash of every function, static RAM, stack
@@ -146,7 +144,7 @@ def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref:
         cycles.append(res.cycles)
         if res.ret == Status.OK:
             inside.append(res.instructions)
-        if res.ret in WRITTEN:   # a refused call (out of range or of reach) writes nothing to measure
+        if res.ret in api.WRITTEN:   # a refused call (out of range or of reach) writes nothing to measure
             errors.append(_error_nm(res.out, r, length_frac_bits))
     mean_mix = tuple((cls, n / len(points)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
     parts = tuple(profile(addresses, lines[0], lines[1], len(points)).items()) if lines is not None else ()
