@@ -14,8 +14,9 @@ from parr_codegen.cli.errors import add_command, one_of, write_files
 from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.fixed_backend import ops_summary
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
+from parr_codegen.evidence.bounds import compose
 from parr_codegen.fixedpoint.design import Lowered
-from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, load_calibration
+from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 from parr_codegen.kinematics.workspace import analyse
 
@@ -41,8 +42,11 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
                      f"({entry.bound_macro} = {track.bound_nm}), {what}")
     for fn in low.functions:
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
+        parts = compose(fn)
         lines.append(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = "
-                     f"{math.ceil(fn.bound * 1e6)}), {len(fn.pieces)} piece(s), {ops}")
+                     f"{math.ceil(fn.bound * 1e6)}) = {parts.rounding * 1e6:.1f} nm rounding (Gappa goals) + "
+                     f"{parts.approximation * 1e6:.1f} nm approximation (interval-checked), {len(fn.pieces)} "
+                     f"piece(s), {ops}")
     names = ", ".join(fn.name for fn in low.functions)
     lines.append(f"{api.BOUND_MACRO} = {low.bound_nm}: the maximum over the stateless functions ({names})"
                  + (f", not {api.STATEFUL[0].name}'s bound" if track is not None else ""))
@@ -78,10 +82,11 @@ def generate_command(
     write_files({folder / name: text for name, text in sorted(files.items())})
     print(summary(low, folder, sorted(files), numeric, rob))
     if evidence is not None:
-        prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric)
+        prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric, rob, cal)
 
 
-def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: list[Path], numeric: str) -> None:
+def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: list[Path], numeric: str,
+                    robot: Robot, cal: Calibration) -> None:
     """The evidence run (docs/evidence.md); anything not proven, or a MISRA finding without a record, is exit 1."""
     from parr_codegen.evidence.prove import prove  # only this option needs it
 
@@ -89,7 +94,7 @@ def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: lis
         typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
         raise typer.Exit(2)
     try:
-        ev = prove(low, folder, evidence, misra_extra)
+        ev = prove(low, folder, evidence, misra_extra, robot=robot, cal=cal)
     except OverflowError as exc:   # no box partition meets the claims: a claimed range is wrong
         typer.echo(f"parr-codegen generate: evidence: NOT PROVEN: {exc}", err=True)
         raise typer.Exit(1) from exc
@@ -98,7 +103,10 @@ def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: lis
     boxes = sum(len(fb.boxes) for fb in ev.parts)
     print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
           f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
-          f"{len(ev.misra_failing)} without a deviation record; {ev.seconds:.0f} s; report {ev.report}")
+          f"{len(ev.misra_failing)} without a deviation record; "
+          + (f"error bounds {'proven' if ev.bounds.ok else 'NOT PROVEN'} ({len(ev.bounds.results)} Gappa goals, "
+             f"{len(ev.bounds.checks)} kernels by interval arithmetic); " if ev.bounds is not None else "")
+          + f"{ev.seconds:.0f} s; report {ev.report}")
     if not ev.ok:
         raise typer.Exit(1)
 

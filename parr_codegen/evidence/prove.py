@@ -1,5 +1,5 @@
 """The evidence run: Frama-C Eva over every int32 input of every generated function, cppcheck's MISRA addon,
-and a short report a firmware team can file (tool versions, flags, functions, boxes, alarms, MISRA summary and
+Gappa and interval arithmetic on every error bound (evidence.bound_proof), and a short report a firmware team can file (tool versions, flags, functions, boxes, alarms, MISRA summary and
 deviations, sha256 of every analysed file). `generate --evidence DIR` and `make prove` call it."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from pathlib import Path
 
 from parr_codegen.codegen.backend import HEADER, SOURCE
 from parr_codegen.evidence import driver, eva, misra, track
+from parr_codegen.evidence.bound_proof import BoundProof, prove_bounds, report_lines
 from parr_codegen.evidence.boxes import FunctionBoxes
 from parr_codegen.fixedpoint.design import Lowered
 
@@ -25,6 +26,7 @@ class Evidence:
     seconds: float
     report: Path
     state_box: tuple = ()        # parr_ik_track's invariant box (evidence.track.StateWord), if it has one
+    bounds: BoundProof | None = None   # the error bounds' proof (Gappa, interval arithmetic)
 
     @property
     def proven(self) -> bool:
@@ -32,7 +34,7 @@ class Evidence:
 
     @property
     def ok(self) -> bool:
-        return self.proven and not self.misra_failing
+        return self.proven and not self.misra_failing and (self.bounds is None or self.bounds.ok)
 
     def problems(self) -> list[str]:
         out = []
@@ -42,6 +44,8 @@ class Evidence:
             if not r.complete:
                 out.append(f"Eva ({r.name}): the analysis did not complete, see {r.name}.log")
         out += [f"{f} not allowed: {f.message}" for f in self.misra_failing]
+        if self.bounds is not None:
+            out += [f"error bound: {p}" for p in self.bounds.problems]
         return out
 
 
@@ -49,8 +53,11 @@ def _sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = (), workers: int = eva.JOBS) -> Evidence:
-    """Analyse the generated files in `generated`; write drivers, logs and report.md into `out`."""
+def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = (), workers: int = eva.JOBS,
+          robot=None, cal=None) -> Evidence:
+    """Analyse the generated files in `generated`; write drivers, logs, Gappa scripts (gappa/) and report.md into
+    `out`. The error bounds are proven too when the robot and calibration are given (the approximation check
+    derives what each kernel stands for from them)."""
     t0 = time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
     source, header = (generated / SOURCE).resolve(), (generated / HEADER).resolve()
@@ -68,16 +75,20 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
     findings = misra.run([source, *extra_misra], [generated.resolve()])
     failing, deviated = misra.verdict(findings, devs)
     box = track.state_box(low.track) if low.track is not None else ()
-    ev = Evidence(parts, results, findings, failing, deviated, time.monotonic() - t0, out / "report.md", box)
+    bp = None if robot is None else prove_bounds(low, robot, cal, header.read_text(), out / "gappa", workers)
+    ev = Evidence(parts, results, findings, failing, deviated, time.monotonic() - t0, out / "report.md", box, bp)
     analysed = [header, source, *[out / f"eva_{j.name}.c" for j in jobs], *extra_misra]
     ev.report.write_text(report_text(ev, devs, analysed, generated))
     return ev
 
 
 def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path], generated: Path) -> str:
-    lines = ["# Evidence: Frama-C Eva and MISRA C:2012 on the generated C", "",
+    bound_verdict = ("" if ev.bounds is None else
+                     f", error bounds {'proven' if ev.bounds.ok else 'NOT proven'} (Gappa, interval arithmetic)")
+    lines = ["# Evidence: Frama-C Eva, Gappa and MISRA C:2012 on the generated C", "",
              (f"Verdict: **{'PASS' if ev.ok else 'FAIL'}** (Eva {'proven' if ev.proven else 'NOT proven'}, "
-             f"MISRA {len(ev.misra_failing)} finding(s) without a deviation record). Wall time {ev.seconds:.0f} s."), "",
+             f"MISRA {len(ev.misra_failing)} finding(s) without a deviation record{bound_verdict}). "
+             f"Wall time {ev.seconds:.0f} s."), "",
              "## Tools", "", (f"- Frama-C {eva.version()} (Eva, From), flags: `{' '.join(eva.FLAGS)} {' '.join(eva.VERIFY)}`, "
              f"{eva.JOBS} analyses in parallel"), f"- {misra.version()}, `--addon={misra.ADDON} --std=c99`", "",
              "## Eva: every int32 input of every function", "",
@@ -103,6 +114,8 @@ def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path],
     problems = ev.problems()
     if problems:
         lines += ["## Problems", ""] + [f"- {p}" for p in problems] + [""]
+    if ev.bounds is not None:
+        lines += report_lines(ev.bounds)
     lines += ["## MISRA C:2012 (cppcheck addon)", "",
               f"{len(ev.misra_findings)} finding(s): "
               + (", ".join(f"{c} {sum(1 for f in ev.misra_findings if f.category == c)}"

@@ -37,6 +37,7 @@ class KernelInfo:
     phase: float = 0.0               # sin/cos: of (angle - phase), degrees, exactly (amplitude-phase fusion)
     theta: tuple[float, float] = (0.0, 0.0)   # single-axis piece: its angle theta = theta[0] + theta[1] t (deg)
     source: tuple = ()   # ... (axis, motion, branch, held angle or None)
+    variable: str = ""   # the op whose value is the polynomial's variable t (evidence.approx_check reads the IR from it)
 
 
 @dataclass(frozen=True)

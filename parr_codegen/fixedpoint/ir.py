@@ -58,9 +58,19 @@ class Builder:
         self._memo[key] = op.name
         return op.name
 
-    def widen_error(self, name: str, extra: float) -> None:
-        """Add an approximation error to an op's bound (a kernel's output stands for the function it approximates)."""
-        op = replace(self[name], err=self[name].err + extra)
+    def widen_error(self, name: str, approx: float, carry: str = "", lipschitz: float = 0.0) -> None:
+        """Add an approximation error to an op's bound (a kernel's output stands for the function it approximates).
+
+        approx: the approximation's own bound; carry, lipschitz: the kernel's input `carry`, whose whole error
+        (rounding and approximation) enters as lipschitz * err(carry), lipschitz >= sup |f'|. Both are recorded
+        in the op, so the bound can be split into its proven parts (evidence.error_parts).
+        """
+        op = self[name]
+        extra = approx + (lipschitz * self[carry].err if carry else 0.0)
+        if carry and op.carry:
+            raise ValueError(f"{name}: carries the error of {op.carry} already")
+        op = replace(op, err=op.err + extra, approx=op.approx + approx, carry=carry or op.carry,
+                     lipschitz=lipschitz if carry else op.lipschitz)
         self.ops[self.ops.index(self[name])] = op
         self._by_name[name] = op
 
@@ -164,11 +174,14 @@ class Builder:
         q = quantize(value, fc)
         cq = q * 2.0**-fc
         c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52   # + float64's own rounding
-        base_err = x.max_abs * c_err + abs(value) * x.err   # |x^c^ - xc| <= |x^||c^ - c| + |c||x^ - x|
+        # |x^c^ - xc| <= |c^||x^ - x| + |x||c^ - c| with |x| <= |x^| + err: the first term is the C's arithmetic
+        # on the error it is given, the second the constant's own residual (recorded as approximation)
+        residual = (x.max_abs + x.err) * c_err
+        base_err = abs(cq) * x.err + residual
         lo, hi = _mul_interval(x.lo, x.hi, cq, cq)
         lsb = 2.0**-f
         return self._emit(Op("", Kind.MULC, f, lo - lsb, hi, base_err + lsb, a=a, const=q, shift=shift,
-                             comment=comment), name)
+                             comment=comment, approx=residual), name)
 
     def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float) -> int:
         f_fit = min(frac_for_range(max(abs(lo), abs(hi)) + reserve + 2.0**-30), raw_frac - 1)
@@ -225,13 +238,14 @@ class Builder:
         cq = q * 2.0**-x.frac
         c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52
         return self._emit(Op("", Kind.ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a, const=q,
-                             comment=comment), name)
+                             comment=comment, approx=c_err), name)
 
 
 def _renamed_operands(op: Op, name: str, new: str) -> Op:
     if op.kind is Kind.INPUT:
         return op
-    return replace(op, a=new if op.a == name else op.a, b=new if op.b == name else op.b)
+    return replace(op, a=new if op.a == name else op.a, b=new if op.b == name else op.b,
+                   carry=new if op.carry == name else op.carry)
 
 
 def _mul_interval(alo: float, ahi: float, blo: float, bhi: float) -> tuple[float, float]:

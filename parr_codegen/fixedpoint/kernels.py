@@ -238,7 +238,8 @@ def sin_cos_deg(b: Builder, angle: str, axis: str, target: float,
                                     resolution=(target if kind == "sin" else cos_target) / 64)
         b.widen_error(out, bound.total)
         what = f"{kind}({axis} - {phase:.6g} deg)" if phase else f"{kind}({axis} deg)"
-        infos.append(KernelInfo(out, what, len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k, phase))
+        infos.append(KernelInfo(out, what, len(mono) - 1, bound.total, "", tuple(mono), (-X, X), k, phase,
+                                variable=x))
     return s, c, infos
 
 
@@ -272,8 +273,8 @@ def poly_kernel(b: Builder, v: str, f: Callable[[np.ndarray], np.ndarray],
     q = _trim(q)
     bound = approximation_error(fw, lambda t: poly_value(q, t), lo, hi, f2_bound,
                                 second_derivative_bound(q, max(abs(lo), abs(hi))), resolution=target / 64)
-    b.widen_error(out, bound.total + lipschitz * e_v)
-    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm", tuple(q), (lo, hi), unit)
+    b.widen_error(out, bound.total, carry=v, lipschitz=lipschitz)
+    return out, KernelInfo(out, label, len(q) - 1, bound.total, "mm", tuple(q), (lo, hi), unit, variable=w)
 
 
 def _constant_kernel(b: Builder, w: str, value: float, out_frac: int | None, prefix: str,
@@ -301,7 +302,6 @@ def table_kernel(b: Builder, x: str, table: SegmentTable, prefix: str, lipschitz
     the next coefficient's format. Rounding is carried by the IR; the approximation error is the table's
     largest segment bound, and x's own error enters as lipschitz * err(x) (lipschitz >= sup |f'|).
     """
-    e_x = b[x].err
     idx, v = b.segment(x, table.base_q, table.shift, table.n_segments, prefix)
     cols = list(zip(*table.rows))
 
@@ -314,8 +314,9 @@ def table_kernel(b: Builder, x: str, table: SegmentTable, prefix: str, lipschitz
     for k in range(table.degree - 1, -1, -1):
         p = b.mul(v, acc, frac=table.out_frac + k, name=f"{prefix}_p{k}", comment=f"v * h{k + 1}")
         acc = b.add(p, load(k), name=f"{prefix}_h{k}", comment=f"h{k} = c{k} + v * h{k + 1}")
-    b.widen_error(acc, table.bound + lipschitz * e_x)
-    info = KernelInfo(acc, f"{table.label}: {table.n_segments} segments", table.degree, table.bound, unit)
+    b.widen_error(acc, table.bound, carry=x, lipschitz=lipschitz)
+    info = KernelInfo(acc, f"{table.label}: {table.n_segments} segments", table.degree, table.bound, unit,
+                      variable=v)
     return acc, info
 
 

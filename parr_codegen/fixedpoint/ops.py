@@ -56,6 +56,11 @@ class Op:
     comment: str = ""
     table: str = ""                          # LOAD: the name of the table read ...
     rows: tuple[tuple[int, ...], ...] = ()   # ... and its integers (the model reads them; part of the key)
+    #: where err comes from beyond the op's own arithmetic (set by Builder.widen_error; evidence.error_parts
+    #: splits err into the rounding Gappa proves and the approximation checked by interval arithmetic):
+    approx: float = 0.0                      # approximation added here (a kernel's bound, a constant's residual)
+    carry: str = ""                          # a kernel's input whose WHOLE error enters here ...
+    lipschitz: float = 0.0                   # ... times this bound on |f'| (err(carry) * lipschitz)
 
     @property
     def max_abs(self) -> float:

@@ -27,6 +27,7 @@ INSTALL_HINT = {
     "nm": "binutils",
     "frama-c": "frama-c-base",
     "cppcheck": "cppcheck",
+    "gappa": "gappa",
 }
 
 

@@ -14,3 +14,8 @@ def frama_c() -> str:
 @pytest.fixture(scope="session")
 def cppcheck() -> str:
     return require_tools("cppcheck")["cppcheck"]
+
+
+@pytest.fixture(scope="session")
+def gappa_tool() -> str:
+    return require_tools("gappa")["gappa"]

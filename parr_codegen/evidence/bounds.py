@@ -1,0 +1,108 @@
+"""Each header bound composed from its proven parts, and checked against the macro the header states.
+
+Per function, at its worst output: the rounding part (the stages' rounding, each a Gappa goal, carried through
+the kernels by their Lipschitz constants) plus the approximation part (each kernel's interval-checked bound,
+the constants' residuals, and what the rounding of a kernel's input does). `compose` uses the generator's
+claims, `compose(..., proven=...)` Gappa's best bounds in their place. The header's macro must be at least
+the proven sum rounded up to the nm, and at most 1.05 times it (rounded up): so a bound scaled down fails,
+and so does one the generator inflates.
+
+parr_ik_track with an actuator model composes its per-call bound from parr_ik's (proven here), the h^-1
+kernel's (a Gappa goal of its own) and the play dot product (its own Gappa goal): codegen.track.lower_leg.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from parr_codegen import api
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered
+from parr_codegen.fixedpoint.error_parts import goals, split
+
+#: the header's bound may exceed the proven sum by at most this factor (then rounded up to the nm)
+SLACK = 1.05
+
+
+@dataclass(frozen=True)
+class Composed:
+    function: str
+    macro: str
+    rounding: float          # mm: the rounding part at the worst output
+    approximation: float     # mm
+    output: str              # the op of the worst output
+    piece: str
+
+    @property
+    def total(self) -> float:
+        return self.rounding + self.approximation
+
+    @property
+    def total_nm(self) -> int:
+        return math.ceil(self.total * 1e6)
+
+    @property
+    def allowed_nm(self) -> int:
+        """The largest header value the check accepts."""
+        return math.ceil(SLACK * self.total * 1e6)
+
+
+def compose(fn: FunctionIR, proven: Mapping[tuple[str, str], float] | None = None) -> Composed:
+    """The function's bound from its parts; proven: {(piece label, goal op): proven rounding bound}."""
+    worst: Composed | None = None
+    for p in fn.pieces:
+        ops = list(p.ops)
+        gs = goals(ops, list(p.outputs))
+        override = {g: proven[(p.label, g)] for g in gs if (p.label, g) in proven} if proven is not None else None
+        parts = split(ops, override)
+        only_approx = split(ops, {g: 0.0 for g in gs})
+        for out in p.outputs:
+            total = parts[out].total
+            approx = only_approx[out].total
+            c = Composed(fn.name, fn.api.bound_macro, total - approx, approx, out, p.label)
+            if worst is None or c.total > worst.total:
+                worst = c
+    assert worst is not None
+    return worst
+
+
+def compose_all(low: Lowered, proven: Mapping[tuple[str, str, str], float] | None = None) -> list[Composed]:
+    """compose() for every stateless function; proven keyed by (function, piece, goal)."""
+    out = []
+    for fn in low.functions:
+        mine = None if proven is None else {(p, g): v for (f, p, g), v in proven.items() if f == fn.name}
+        out.append(compose(fn, mine))
+    return out
+
+
+def header_macros(header: str) -> dict[str, int]:
+    """{macro: value} of every `#define PARR_ERROR_BOUND_*_NM n` in a header's text."""
+    return {m.group(1): int(m.group(2))
+            for m in re.finditer(r"^#define (PARR_ERROR_BOUND_\w+_NM) (\d+)\b", header, flags=re.M)}
+
+
+def check(composed: list[Composed], header: str) -> list[str]:
+    """Problems, one per function whose header macro is not within [proven sum, SLACK x proven sum]."""
+    macros = header_macros(header)
+    problems = []
+    for c in composed:
+        stated = macros.get(c.macro)
+        if stated is None:
+            problems.append(f"{c.function}: the header defines no {c.macro}")
+        elif stated < c.total_nm:
+            problems.append(f"{c.function}: {c.macro} = {stated} nm is below the proven bound {c.total * 1e6:.3f} nm "
+                            f"({c.rounding * 1e6:.3f} nm rounding, Gappa + {c.approximation * 1e6:.3f} nm "
+                            f"approximation, at {c.output} of {c.piece})")
+        elif stated > c.allowed_nm:
+            problems.append(f"{c.function}: {c.macro} = {stated} nm is more than {SLACK} x the proven bound "
+                            f"{c.total * 1e6:.3f} nm")
+    if api.BOUND_MACRO in macros and composed:
+        overall = max(c.total_nm for c in composed)
+        if macros[api.BOUND_MACRO] < overall:
+            problems.append(f"{api.BOUND_MACRO} = {macros[api.BOUND_MACRO]} nm is below the proven {overall} nm")
+    return problems
+
+
+__all__ = ["Composed", "compose", "compose_all", "check", "header_macros", "SLACK"]

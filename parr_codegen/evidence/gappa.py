@@ -1,0 +1,349 @@
+"""Gappa scripts from the IR: one per stage of every piece (and per table segment), each proving that the C's
+rounding stays within the part of the error bound the generator claims for it; and the run that checks them.
+
+A script is derived from the ops the C is rendered from (fixedpoint.ops), never from the C text: every op is
+spelled from its integer fields (kind, frac, shift, const, rows) as the C computes it, in real units, with
+Gappa's `fixed<-k,dn>` for a product's floor; its ideal twin is the op's meaning (a product of the ideal
+operands, the same constant). So a shift count off by one makes the C's value half or twice the ideal, and the
+claim fails. What is a stage, and which part of the bound is whose: fixedpoint.error_parts.
+
+A segment table is one script per segment the stage's input can reach: there the row is a set of constants and
+the local variable v = (x - centre) 2^(1 - shift) is exact, under the hypothesis that x lies in the segment.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+
+from parr_codegen import __version__
+from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
+from parr_codegen.fixedpoint.ops import Kind, Op
+from parr_codegen.fixedpoint.track_design import TrackLeg
+from parr_codegen.templating import environment
+
+#: seconds one script may take before it counts as not proven
+TIMEOUT_S = 120
+#: the generator sums its bounds in float64 (round to nearest): a claim is its rounding part times this, so the
+#: few dozen roundings of those sums (each <= 2^-53 relative) cannot put the claim an ulp below the exact sum
+FLOAT_SUM_MARGIN = 1 + 2.0**-40
+LENGTH_FRAC_BITS = 20   # parr_ik_track's lengths (codegen.track checks the design uses it)
+
+
+@dataclass(frozen=True)
+class Script:
+    """One Gappa goal: |goal - ideal| <= claim over the stage's inputs."""
+
+    function: str
+    piece: str
+    segment: str              # "" or "segment j of TABLE"
+    goal: str                 # the op whose rounding is claimed
+    claim: float              # the generator's rounding part at that op (fixedpoint.error_parts), real units
+    unit: str
+    text: str
+
+    @property
+    def name(self) -> str:
+        seg = re.sub(r"\D+", "_", self.segment).strip("_")
+        stem = f"{self.function}_{self.piece}_{self.goal}" + (f"_s{seg}" if seg else "")
+        return re.sub(r"[^A-Za-z0-9_]+", "_", stem).strip("_")
+
+    @property
+    def where(self) -> str:
+        return f"{self.function}, {self.piece}" + (f", {self.segment}" if self.segment else "") + f", {self.goal}"
+
+
+@dataclass(frozen=True)
+class Result:
+    script: Script
+    proven: bool
+    best: float | None        # Gappa's best bound on |goal - ideal| (exact dyadic, as a float rounded up)
+    seconds: float
+    message: str = ""
+
+
+def _lit(k: int, e: int) -> str:
+    """k * 2^e as a Gappa literal (exact)."""
+    return "0" if k == 0 else (f"{k}b{e}" if e else str(k))
+
+
+def exact_literal(x: float) -> str:
+    """The float x exactly, as a Gappa dyadic literal."""
+    num, den = Fraction(x).as_integer_ratio()
+    return _lit(num, -(den.bit_length() - 1))
+
+
+def _range(op: Op) -> tuple[str, str]:
+    lo, hi = op.range_q
+    return _lit(lo, -op.frac), _lit(hi, -op.frac)
+
+
+@dataclass(frozen=True)
+class _Definition:
+    name: str
+    fixed: str
+    ideal: str
+    comment: str
+
+
+@dataclass(frozen=True)
+class _Hypothesis:
+    text: str
+    why: str
+
+
+class _Stage:
+    """Spells the ops of one stage (with one segment chosen per table input)."""
+
+    def __init__(self, ops: list[Op], every: dict[str, Op], segment: dict[str, int]):
+        self.by_name = {op.name: op for op in ops}
+        self.every = every          # the whole sequence: a stage's input is an op of an earlier stage
+        self.segment = segment
+        self.index_source = {op.name: op.a for op in ops if op.kind is Kind.SEG_INDEX}
+
+    def ideal(self, name: str) -> str:
+        op = self.by_name.get(name)
+        return name if op is None or starts_stage(op, self.every) else f"M{name}"
+
+    def frac(self, name: str) -> int:
+        return self.every[name].frac
+
+    def spell(self, op: Op) -> _Definition | None:
+        n, a, b, k = op.name, op.a, op.b, op.kind
+        comment = f"{k.value}: {op.comment}" if op.comment else k.value
+        if k is Kind.INPUT:
+            return _Definition(n, f"fixed<-{op.frac},dn>({n}_arg)", "", f"{comment} (the int32 argument)")
+        if k is Kind.SEG_INDEX:
+            return None     # the row it selects is fixed by the segment's hypothesis
+        if k is Kind.SEG_LOCAL:
+            base = next(o.const for o in self.by_name.values() if o.kind is Kind.SEG_INDEX and o.a == a)
+            centre = base + (self.segment[a] << op.shift) + (1 << (op.shift - 1))
+            fa = self.frac(a)
+            return _Definition(n, f"({a} - {_lit(centre, -fa)}) * {_lit(1, fa + 1 - op.shift)}", "",
+                               f"{comment} (segment {self.segment[a]}: exact)")
+        if k is Kind.LOAD:
+            row = op.rows[self.segment[self.index_source[a]]]
+            return _Definition(n, _lit(row[op.const], -op.frac), "", f"{comment} (the segment's row)")
+        fa = self.frac(a)
+        if k is Kind.SCALE:   # q * const in Q(frac); meaning: a / 2^shift
+            fixed = f"{a} * {_lit(op.const, fa - op.frac)}"
+            if starts_stage(op, self.every):
+                return _Definition(n, fixed, "", f"{comment} (the kernel's exact view of {a})")
+            return _Definition(n, fixed, f"{self.ideal(a)} * {_lit(1, -op.shift)}", comment)
+        if k is Kind.OFFSET:
+            c = _lit(op.const, -fa)
+            return _Definition(n, f"{a} - {c}", f"{self.ideal(a)} - {c}", comment)
+        if k is Kind.ADDC:
+            c = _lit(op.const, -op.frac)
+            return _Definition(n, f"{a} + {c}", f"{self.ideal(a)} + {c}", comment)
+        if k in (Kind.ADD, Kind.SUB):
+            s = "+" if k is Kind.ADD else "-"
+            return _Definition(n, f"{a} {s} {b}", f"{self.ideal(a)} {s} {self.ideal(b)}", comment)
+        if k in (Kind.MUL, Kind.MULC):
+            if k is Kind.MUL:
+                fb, rhs, ideal_rhs = self.frac(b), b, self.ideal(b)
+            else:   # the constant's format is the one its shift implies (ops.RULES const_frac)
+                fb = op.frac + op.shift - fa
+                rhs = ideal_rhs = _lit(op.const, -fb)
+            g = fa + fb - op.shift   # floor(qa qb / 2^shift) = floor(a b 2^g) in units of 2^-g
+            fixed = f"fixed<-{g},dn>({a} * {rhs})" + (f" * {_lit(1, g - op.frac)}" if g != op.frac else "")
+            return _Definition(n, fixed, f"{self.ideal(a)} * {ideal_rhs}", comment)
+        raise ValueError(f"{n}: no Gappa spelling for {k}")
+
+
+def _segments(ops: list[Op]) -> tuple[str, list[int]] | None:
+    """(the table input, the segments its proven range can reach) of a stage, or None without a table."""
+    by_name = {op.name: op for op in ops}
+    idx = [op for op in ops if op.kind is Kind.SEG_INDEX]
+    if not idx:
+        return None
+    if len({op.a for op in idx}) > 1:
+        raise ValueError("a stage with two table inputs")
+    op = idx[0]
+    src = by_name.get(op.a)
+    n_rows = len(next(o.rows for o in ops if o.kind is Kind.LOAD))
+    lo_q, hi_q = src.range_q if src is not None else (op.const, op.const + (n_rows << op.shift) - 1)
+    first = max(0, (lo_q - op.const) >> op.shift)
+    last = min(n_rows - 1, (hi_q - op.const) >> op.shift)
+    return op.a, list(range(first, last + 1))
+
+
+def _script(function: str, piece: str, all_ops: list[Op], goal: str, claim: float, unit: str,
+            seg: tuple[str, int] | None) -> Script:
+    ops = stage_ops(all_ops, goal)
+    every = {op.name: op for op in all_ops}
+    stage = _Stage(ops, every, {seg[0]: seg[1]} if seg else {})
+    defs = [d for d in (stage.spell(op) for op in ops) if d is not None]
+    hyps: list[_Hypothesis] = []
+    cuts: list[str] = []
+    for op in ops:
+        if op.kind is Kind.INPUT:
+            lo, hi = _range(op)
+            hyps.append(_Hypothesis(f"{op.name} in [{lo}, {hi}]", "the argument's range (the C tests it first)"))
+        elif starts_stage(op, every) and op.kind is Kind.SCALE:
+            src = every[op.a]
+            lo, hi = _range(src)
+            cuts.append(op.name)
+            hyps.append(_Hypothesis(f"{src.name} in [{lo}, {hi}]", f"{src.name}'s range, proven by Eva"))
+    segment = ""
+    if seg:
+        src_name, j = seg
+        src = every[src_name]
+        index = next(op for op in ops if op.kind is Kind.SEG_INDEX)
+        table = next(op.table for op in ops if op.kind is Kind.LOAD)
+        s_lo = index.const + (j << index.shift)
+        lo_q, hi_q = max(s_lo, src.range_q[0]), min(s_lo + (1 << index.shift) - 1, src.range_q[1])
+        hyps.append(_Hypothesis(f"{src_name} in [{_lit(lo_q, -src.frac)}, {_lit(hi_q, -src.frac)}]",
+                                f"segment {j}: the row the C loads ({src_name}'s range, proven by Eva, within it)"))
+        cuts.append(next(op.name for op in ops if op.kind is Kind.SEG_LOCAL))
+        segment = f"segment {j} of {table}"
+    text = environment().get_template("evidence/gappa.g.j2").render(
+        function=function, piece=piece, segment=segment, version=__version__, goal=goal,
+        claim=exact_literal(claim), claim_text=f"{claim:.6g} {unit}".strip(), cuts=cuts, definitions=defs,
+        hypotheses=hyps, hints=[], claim_is="the rounding part of the bound that the generator claims")
+    return Script(function, piece, segment, goal, claim, unit, text)
+
+
+def piece_scripts(function: str, piece: str, ops: list[Op], outputs: list[str], unit: str = "mm") -> list[Script]:
+    """Every goal of one straight-line op sequence (a piece, a kernel), per segment where a table is read."""
+    parts = split(ops)
+    out = []
+    for g in goals(ops, outputs):
+        claim = parts[g].rounding * FLOAT_SUM_MARGIN
+        if claim == 0.0:
+            continue
+        stage = stage_ops(ops, g)
+        segs = _segments(stage)
+        if segs is None:
+            out.append(_script(function, piece, ops, g, claim, unit, None))
+        else:
+            out += [_script(function, piece, ops, g, claim, unit, (segs[0], j)) for j in segs[1]]
+    return out
+
+
+def track_script(low: Lowered, leg: TrackLeg) -> Script:
+    """parr_ik_track's command of one leg, one call (codegen.track, templates/_track.c.j2):
+    u = v + floor((slope' v + sum w'_j d_j) / 2^s) with d_j = z_j - v, against the exact model
+    u = gain v + sum w_j z_j (the calibration's float64 constants, exactly).
+
+    The play clamps are not spelled: Gappa has no min/max. What they give is stated as hypotheses, each proven
+    elsewhere: -r'_j <= d_j <= r'_j (the invariant box Eva proves preserved by every call from any state in
+    it), |z_j - exact z_j| <= e_z (a clamp is 1-Lipschitz, so by induction over any sequence of calls;
+    codegen.track), and |v - exact v| <= e_v (parr_ik's bound, the h^-1 kernel's and the held edge)."""
+    lsb_exp = -LENGTH_FRAC_BITS
+    grid = f"fixed<{lsb_exp},dn>"
+    s = leg.shift
+    e_l0 = abs(low.l0_q * 2.0**lsb_exp - low.l0)
+    claim = (leg.bound - e_l0) * FLOAT_SUM_MARGIN
+    defs = [_Definition("v", f"{grid}(v_arg)", "", "v = y + c(yc): the leg's stroke before the plays, Q20")]
+    hyps = [_Hypothesis(f"v in [{exact_literal(leg.v_range[0])}, {exact_literal(leg.v_range[1])}]",
+                        "v's proven range"),
+            _Hypothesis(f"v - Mv in [-{exact_literal(leg.v_error)}, {exact_literal(leg.v_error)}]",
+                        "|v - exact v| <= e_v: parr_ik's bound, the h^-1 kernel's, the held edge")]
+    acc, ideal, hint = [f"{_lit(leg.slope_q, -s)} * v"], [f"{exact_literal(leg.gain - 1.0)} * Mv"], \
+        [f"{_lit(leg.gain_q, -s)} * v"]
+    for j, p in enumerate(leg.plays):
+        defs += [_Definition(f"d{j}", f"{grid}(d{j}_arg)", "", f"play {j}: the state word d = z - v after its clamp"),
+                 _Definition(f"z{j}", f"v + d{j}", "", f"play {j}: its value z")]
+        hyps += [_Hypothesis(f"d{j} in [{_lit(-p.width_q, lsb_exp)}, {_lit(p.width_q, lsb_exp)}]",
+                             "the invariant box -r' <= d <= r' (Eva: preserved by every call)"),
+                 _Hypothesis(f"z{j} - Mz{j} in [-{exact_literal(p.error)}, {exact_literal(p.error)}]",
+                             "|z - exact z| <= e_z along any sequence (a clamp is 1-Lipschitz)")]
+        acc.append(f"{_lit(p.weight_q, -s)} * d{j}")
+        ideal.append(f"{exact_literal(p.weight)} * Mz{j}")
+        hint.append(f"{_lit(p.weight_q, -s)} * z{j}")
+    defs += [_Definition("acc", " + ".join(acc), " + ".join(ideal),
+                         "the 64-bit dot product (exact in the C); ideal: (gain - 1) v + sum w z, exact model"),
+             _Definition("u", f"v + {grid}(acc)", "Mv + Macc",
+                         f"u = v + floor(acc / 2^{s}): parr_floor64, in mm")]
+    text = environment().get_template("evidence/gappa.g.j2").render(
+        function="parr_ik_track", piece=f"{leg.branch} command", segment="", version=__version__, goal="u",
+        claim=exact_literal(claim), claim_text=f"{claim:.6g} mm", cuts=[], definitions=defs, hypotheses=hyps,
+        claim_is="the per-call bound the generator claims (PARR_ERROR_BOUND_IK_TRACK_NM without l0's rounding)",
+        hints=[_Hypothesis(f"acc -> {' + '.join(hint)}", "the same sum: slope' = (gain' - 1) + sum w', z = v + d")])
+    return Script("parr_ik_track", f"{leg.branch} command", "", "u", claim, "mm", text)
+
+
+def scripts(low: Lowered) -> list[Script]:
+    """Every Gappa goal of a design: each function's pieces, parr_ik_track's h^-1 kernels and commands."""
+    out = []
+    for fn in low.functions:
+        for p in fn.pieces:
+            out += piece_scripts(fn.name, p.label, list(p.ops), list(p.outputs))
+    if low.track is not None:
+        for leg in low.track.legs:
+            if leg.kernel_ops:
+                out += piece_scripts("parr_ik_track", f"{leg.branch} h^-1 kernel", list(leg.kernel_ops),
+                                     [leg.kernel_output])
+            out.append(track_script(low, leg))
+    return out
+
+
+# ---------------------------------------------------------------- running Gappa
+
+_DYADIC = r"(-?\d+(?:b-?\d+)?)"
+_RESULT = re.compile(r"in \[" + _DYADIC + r"(?: \{[^}]*\})?, " + _DYADIC + r"(?: \{[^}]*\})?\]")
+
+
+def _dyadic(text: str) -> Fraction:
+    m, _, e = text.partition("b")
+    return Fraction(int(m)) * Fraction(2) ** int(e or 0)
+
+
+def _round_up(x: Fraction) -> float:
+    f = float(x)
+    return f if Fraction(f) >= x else math.nextafter(f, math.inf)
+
+
+def parse(output: str) -> tuple[bool, float | None]:
+    """(every claim proven, the best bound on |goal - ideal| Gappa printed) from Gappa's output."""
+    proven = "some properties were not satisfied" not in output and "Error" not in output
+    best = None
+    for m in _RESULT.finditer(output):
+        lo, hi = _dyadic(m.group(1)), _dyadic(m.group(2))
+        best = _round_up(max(abs(lo), abs(hi)))
+    m = re.search(r"best: \[" + _DYADIC + r"?[^,]*, " + r"([0-9.e+-]+)\]", output)
+    if best is None and m:
+        best = float(m.group(2))   # the failure line prints decimals only: reported, never used in a bound
+    return proven, best
+
+
+def version() -> str:
+    exe = shutil.which("gappa")
+    if exe is None:
+        return "not installed"
+    run = subprocess.run([exe, "--version"], capture_output=True, text=True)
+    return (run.stdout + run.stderr).strip().splitlines()[0] if (run.stdout + run.stderr).strip() else "gappa"
+
+
+def run_one(script: Script, path: Path) -> Result:
+    path.write_text(script.text)
+    t0 = time.monotonic()
+    try:
+        run = subprocess.run(["gappa", str(path)], capture_output=True, text=True, timeout=TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        return Result(script, False, None, time.monotonic() - t0, f"timed out after {TIMEOUT_S} s")
+    text = run.stdout + run.stderr
+    proven, best = parse(text)
+    proven = proven and run.returncode == 0 and best is not None and best <= script.claim
+    message = "" if proven else " ".join(line.strip() for line in text.strip().splitlines()[-3:])
+    return Result(script, proven, best, time.monotonic() - t0, message)
+
+
+def run_all(items: list[Script], out: Path, workers: int = 2) -> list[Result]:
+    """Run every script (written into out/, one .g file each), `workers` Gappa processes at a time."""
+    out.mkdir(parents=True, exist_ok=True)
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(lambda s: run_one(s, out / f"{s.name}.g"), items))
+
+
+__all__ = ["Script", "Result", "scripts", "piece_scripts", "run_all", "run_one", "parse", "version",
+           "exact_literal"]

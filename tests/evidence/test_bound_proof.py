@@ -1,0 +1,112 @@
+"""Every error bound proven by parts: Gappa proves each stage's rounding from the IR, interval arithmetic each
+kernel's approximation, and each header macro must lie within [proven sum, 1.05 x proven sum]. The breakages a
+sampling test cannot see (an under-claimed bound sits below the measured error's slack) must each fail it, naming
+what failed."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from parr_codegen.codegen.generate import design
+from parr_codegen.evidence import approx_check, bounds, gappa
+from parr_codegen.evidence.bound_proof import prove_bounds
+from parr_codegen.fixedpoint.ops import Kind
+from parr_codegen.inputs.calibration import load_calibration
+
+IK = "parr_ik"
+
+
+def _with_piece(low, fn_name, piece):
+    fns = tuple(dataclasses.replace(f, pieces=(piece,) + f.pieces[1:]) if f.name == fn_name else f
+                for f in low.functions)
+    return dataclasses.replace(low, functions=fns)
+
+
+def _with_op(piece, name, **changes):
+    return dataclasses.replace(piece, ops=tuple(dataclasses.replace(op, **changes) if op.name == name else op
+                                                for op in piece.ops))
+
+
+@pytest.fixture(scope="module")
+def header(generated_dir):
+    return (generated_dir / "parr_kinematics.h").read_text()
+
+
+def test_bundled_bounds_proven(gappa_tool, lowered, robot, cal, header, tmp_path):
+    bp = prove_bounds(lowered, robot, cal, header, tmp_path)
+    assert bp.problems == []
+    assert len(bp.results) >= 70 and all(r.proven for r in bp.results)
+    assert {c.function for c in bp.composed} == {IK, "parr_ik_dopl", "parr_ik_inev"}
+    macros = bounds.header_macros(header)
+    for c in bp.composed:   # the header holds the proven sum, within the slack
+        assert c.total_nm <= macros[c.macro] <= c.allowed_nm
+        assert c.rounding > 0 and c.approximation > 0
+    # every script says what it proves and is written where the report points
+    assert all((tmp_path / f"{r.script.name}.g").is_file() for r in bp.results)
+    assert "fixed<-" in bp.results[0].script.text
+
+
+def test_actuator_build_bounds_proven(gappa_tool, robot, bidirectional_calibration, tmp_path):
+    from parr_codegen.codegen.generate import generate
+    cal = load_calibration(bidirectional_calibration[1], robot)
+    low = design(robot, cal)
+    header = generate(robot, cal, lowered=low)["parr_kinematics.h"]
+    bp = prove_bounds(low, robot, cal, header, tmp_path)
+    assert bp.problems == []
+    track = [r for r in bp.results if r.script.function == "parr_ik_track"]
+    assert {r.script.goal for r in track} >= {"u"} and len(track) == 4   # two h^-1 kernels, two commands
+
+
+def test_bound_scaled_by_0_7_fails(gappa_tool, lowered, robot, cal, header, tmp_path):
+    macro = "PARR_ERROR_BOUND_IK_NM"
+    stated = bounds.header_macros(header)[macro]
+    scaled = header.replace(f"#define {macro} {stated}\n", f"#define {macro} {int(stated * 0.7)}\n")
+    assert scaled != header
+    results = gappa.run_all(gappa.scripts(lowered), tmp_path)
+    from parr_codegen.evidence.bound_proof import proven_rounding
+    problems = bounds.check(bounds.compose_all(lowered, proven_rounding(results)), scaled)
+    assert len(problems) == 1 and problems[0].startswith(f"{IK}: {macro} = {int(stated * 0.7)} nm is below")
+
+
+def test_horner_coefficient_off_by_one_lsb_fails(lowered):
+    """c0 of cos(alpha)'s Horner scheme one LSB up, the bound left as it was: the interval check evaluates the
+    polynomial the IR holds, so the approximation it carries no longer covers it."""
+    piece = lowered.function(IK).pieces[0]
+    k = next(k for k in piece.kernels if k.function.startswith("cos(alpha"))
+    op = next(op for op in piece.ops if op.name == k.output)
+    assert op.kind is Kind.ADDC
+    before = [c for c in approx_check.sin_cos_checks(IK, piece) if c.kernel == k.function]
+    assert before and all(c.ok for c in before)
+    bad = _with_op(piece, op.name, const=op.const + 1)
+    after = [c for c in approx_check.sin_cos_checks(IK, bad) if c.kernel == k.function]
+    assert [c.ok for c in after] == [False], after
+    assert after[0].rigorous > after[0].claimed
+
+
+def test_shift_off_by_one_fails(gappa_tool, lowered, tmp_path):
+    """One product of l^2 shifted one bit too far: the C's value is half its meaning, and Gappa refuses the
+    stage's claim, naming the function, the piece and the goal."""
+    piece = lowered.function(IK).pieces[0]
+    op = next(op for op in piece.ops if op.kind is Kind.MUL and op.name.startswith("t"))
+    bad = _with_op(piece, op.name, shift=op.shift + 1)
+    results = gappa.run_all(gappa.piece_scripts(IK, bad.label, list(bad.ops), list(bad.outputs)), tmp_path)
+    refused = [r for r in results if not r.proven]
+    assert refused, "a shift off by one passed Gappa"
+    assert all(r.script.function == IK and r.script.piece == piece.label for r in refused)
+    assert {r.script.goal for r in refused} <= {"t_l1", "t_l2"}
+    assert all(r.best is None or r.best > r.script.claim for r in refused)
+
+
+def test_segment_bound_for_the_wrong_interval_fails(lowered):
+    """The square-root table's worst segment with the bound of its neighbour's interval: the check bounds each
+    segment on its own inputs, and names it."""
+    piece = lowered.function(IK).pieces[0]
+    (table,) = piece.tables
+    j = max(range(table.n_segments - 1), key=lambda i: table.errors[i])
+    errors = list(table.errors)
+    errors[j] = table.errors[j + 1]
+    bad = dataclasses.replace(table, errors=tuple(errors))
+    failed = [c for c in approx_check.table_checks(IK, piece, bad) if not c.ok]
+    assert [c.kernel for c in failed] == [f"{table.label}, segment {j}"]
