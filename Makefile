@@ -11,7 +11,7 @@ help:
 	@echo "make generate         regenerate $(GEN)/ from the bundled robot and calibration"
 	@echo "make test             install what the tests need, then run every test"
 	@echo "make check-generated  fail if the committed generated firmware is stale"
-	@echo "make prove            Frama-C Eva (all int32 inputs, 0 alarms) + MISRA C (cppcheck) -> build/prove/evidence/report.md"
+	@echo "make prove            Frama-C Eva (all int32 inputs, 0 alarms) + Gappa (error bounds) + MISRA C (cppcheck) -> build/prove/evidence/report.md"
 	@echo "make regenerate       recalibration recipe: calibrate -> validate -> generate, check in build/regenerate/ (MODEL=auto|actuator|paper)"
 	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size (BOARD=, DEFS=)"
 	@echo "make firmware-qemu    boot the stub's self-test on QEMU's STM32 board (stm32vldiscovery) and report"
