@@ -313,7 +313,9 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     for i, t in enumerate((t1, t2)):
         t_lo, t_hi = t_ranges[i]
         label = f"l{i + 1} = sqrt(s_c + s_h t_l{i + 1})"
-        s_min = s_c + s_h * (t_lo - b[t].err)
+        # the smallest l^2 either the C's value or the true one can take: the square root's Lipschitz constant
+        # holds between them (evidence.approx_check checks it over the same hull)
+        s_min = s_c + s_h * (min(t_lo, b[t].lo) - b[t].err)
         if table is not None:
             out, info = table_kernel(b, t, table, f"l{i + 1}", s_h / (2 * math.sqrt(s_min)))
             outs.append(out)

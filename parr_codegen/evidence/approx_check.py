@@ -1,20 +1,27 @@
-"""Every kernel's approximation error, checked by interval arithmetic (mpmath.iv) on the polynomial the IR holds.
+"""Every approximation the error bounds carry, checked by interval arithmetic (mpmath.iv) on the IR itself.
 
-The generator bounds a kernel's error by sampling plus an h^2/8 remainder (fixedpoint.approx). This check is
-independent of it, and of the coefficients the generator records: the polynomial is the IR's own ops from the
-kernel's variable to its output, evaluated in exact arithmetic (Taylor arithmetic to third order, every
-coefficient an interval), so a constant changed in the IR changes what is checked. The error e = f - p is
-enclosed on each part X of the domain (midpoint m, h = X - m) by its Taylor form
-e(m) + e'(m) h + e''(m) h^2/2 + e'''(X) h^3/6; parts are split while their enclosure is above 1/256 of the
-largest error found (branch and bound). f is what the kernel stands for, from the robot file afresh:
+The generator bounds a kernel's error by sampling plus an h^2/8 remainder (fixedpoint.approx), and records
+residuals and Lipschitz constants of its own. This check is independent of all of them and of the
+coefficients the generator records beside the IR: every polynomial is the IR's own ops, from the function's
+ARGUMENT (so the map from argument to kernel variable, its offsets and shifts, is checked too) to the kernel's
+output, evaluated in exact arithmetic (Taylor arithmetic to third order, every coefficient an interval). f is
+what the kernel stands for, from the robot file afresh:
 
-* sin/cos of an axis: sin(scale t) or cos(scale t), scale = pi/180 * 2^m (the float64 scale, enclosed);
-* each segment of a square-root table: sqrt(s_c + s_h x) on the segment's own inputs;
+* sin/cos of an axis: sin or cos of (angle - phase) degrees, with pi exact;
+* each segment of a square-root table: sqrt(s_c + s_h x) on the segment the IR's index and local variable
+  select, and the table's Lipschitz constant over every value the C's or the true input can take;
 * each single-axis piece: sqrt(l_i^2(theta)) + dl_i(theta) (SymPy from the robot file and the calibration);
-* each h^-1 kernel of parr_ik_track: c(y) = h^-1(y) - y, by the inverse function's derivatives.
+* each h^-1 kernel of parr_ik_track: c(y) = h^-1(y) - y (the inverse function's derivatives), and its
+  Lipschitz constant;
+* parr_ik's l^2 polynomial E +- O between the sin/cos kernels and the square roots: the IR's ops with the kernels'
+  outputs as symbols, against the robot's exact (l_i^2 - s_c)/s_h rotated by the fused phases; the difference
+  (every rounded constant, every dropped residual) bounded over the kernels' ranges.
 
-A kernel passes when the approximation it carries into the bound (the op's `approx`, and the per-segment
-bounds of a table) holds the rigorous upper end.
+The error e = f - p is enclosed on each part X of the domain (midpoint m, h = X - m) by its Taylor form
+e(m) + e'(m) h + e''(m) h^2/2 + e'''(X) h^3/6; parts are split while their enclosure is above 1/256 of the
+largest error found (branch and bound). A check passes when what the bound carries holds the rigorous upper end.
+Each check names the ops whose recorded approximation it vouches for (`covers`): evidence.bound_proof fails on
+any op that carries an approximation no check covers.
 """
 
 from __future__ import annotations
@@ -26,23 +33,26 @@ import mpmath
 import sympy as sp
 from mpmath import iv
 
-from parr_codegen.fixedpoint.design import KernelInfo, Lowered, Piece
-from parr_codegen.fixedpoint.error_parts import stage_ops
+from parr_codegen.fixedpoint.design import Lowered, Piece
+from parr_codegen.fixedpoint.error_parts import split, stage_ops
 from parr_codegen.fixedpoint.ops import Kind, Op
 from parr_codegen.fixedpoint.segments import SegmentTable
 
 iv.dps = 30
 ORDER = 4          # Taylor coefficients 0..3
 REL = 1 / 256      # branch and bound stops within this factor of the largest error found
+INVERSE_DIGITS = 60
 
 
 @dataclass(frozen=True)
 class Check:
     function: str
-    kernel: str            # what the kernel approximates (and the segment)
-    claimed: float         # the approximation the bound carries
-    rigorous: float        # the interval enclosure's upper end of sup |f - p|
-    lower: float           # ... and a lower bound of it
+    piece: str             # the piece (or track leg) label whose ops it covers
+    kernel: str            # what is checked
+    claimed: float         # what the bound carries
+    rigorous: float        # the interval enclosure's upper end
+    lower: float           # ... and a lower bound of the true value
+    covers: tuple[str, ...] = ()   # the ops whose recorded approximation (and Lipschitz carry) this vouches for
 
     @property
     def ok(self) -> bool:
@@ -60,37 +70,54 @@ def _const(c) -> Series:
     return [iv.mpf(c)] + [iv.mpf(0)] * (ORDER - 1)
 
 
-def ideal_series(ops: Sequence[Op], variable: str, output: str, t: Series,
-                 row: int | None = None) -> Series:
+def _exp2(e: int):
+    return iv.mpf(2) ** e
+
+
+def ideal_series(ops: Sequence[Op], variable: str, output: str, t: Series, row: int | None = None) -> Series:
     """The Taylor series of the output's ideal value (the IR's ops in exact arithmetic) in the variable, whose
-    series is t; row: the segment a table's coefficients come from."""
+    series is t; row: the segment a table's coefficients come from. An exact view of the kernel's input (a SCALE
+    that starts a stage) is read as what it means, a / 2^shift, like every other op."""
     every = {op.name: op for op in ops}
     env: dict[str, Series] = {variable: t}
-    for op in stage_ops(ops, output):
+    for op in _path(ops, output):
         if op.name in env:
             continue
         x = env.get(op.a)
         if op.kind is Kind.LOAD:
-            env[op.name] = _const(iv.mpf(op.rows[row][op.const]) * iv.mpf(2) ** -op.frac)
+            env[op.name] = _const(iv.mpf(op.rows[row][op.const]) * _exp2(-op.frac))
         elif x is None:
             continue   # before the variable (or on another path): not part of this polynomial
         elif op.kind is Kind.SCALE:
-            env[op.name] = [c * iv.mpf(2) ** -op.shift for c in x]
+            env[op.name] = [c * _exp2(-op.shift) for c in x]
         elif op.kind is Kind.OFFSET:
-            env[op.name] = [x[0] - iv.mpf(op.const) * iv.mpf(2) ** -every[op.a].frac] + x[1:]
+            env[op.name] = [x[0] - iv.mpf(op.const) * _exp2(-every[op.a].frac)] + x[1:]
         elif op.kind is Kind.ADDC:
-            env[op.name] = [x[0] + iv.mpf(op.const) * iv.mpf(2) ** -op.frac] + x[1:]
+            env[op.name] = [x[0] + iv.mpf(op.const) * _exp2(-op.frac)] + x[1:]
         elif op.kind in (Kind.ADD, Kind.SUB):
             y = env[op.b]
             env[op.name] = [p + q for p, q in zip(x, y)] if op.kind is Kind.ADD else [p - q for p, q in zip(x, y)]
         elif op.kind is Kind.MUL:
             env[op.name] = _mul(x, env[op.b])
         elif op.kind is Kind.MULC:
-            c = iv.mpf(op.const) * iv.mpf(2) ** -(op.frac + op.shift - every[op.a].frac)
+            c = iv.mpf(op.const) * _exp2(-(op.frac + op.shift - every[op.a].frac))
             env[op.name] = [p * c for p in x]
         else:
             raise ValueError(f"{op.name}: {op.kind} in a kernel's polynomial")
     return env[output]
+
+
+def _path(ops: Sequence[Op], output: str) -> list[Op]:
+    """Every op the output depends on, through the kernels' exact views (an argument to a kernel's output)."""
+    by_name = {op.name: op for op in ops}
+    keep, todo = set(), [output]
+    while todo:
+        n = todo.pop()
+        if n in keep or n not in by_name:
+            continue
+        keep.add(n)
+        todo.extend(by_name[n].operands)
+    return [op for op in ops if op.name in keep]
 
 
 def _cuts(lo, hi, parts: int) -> list:
@@ -132,58 +159,98 @@ def enclose_sup(fs: Derivatives, p: Callable[[Series], Series], lo, hi, parts: i
     return lower, upper
 
 
-def _float_enclosure(x: float):
-    ulp = iv.mpf(2) ** -52
-    return iv.mpf(x) * iv.mpf([1 - ulp.a, 1 + ulp.b])
+def _op(ops: Sequence[Op], name: str) -> Op:
+    return next(op for op in ops if op.name == name)
 
 
-def _carried(ops: Sequence[Op], output: str) -> float:
-    return next(op.approx for op in ops if op.name == output)
+def _argument(ops: Sequence[Op], output: str) -> Op:
+    """The function argument a kernel's polynomial starts from (its one INPUT)."""
+    inputs = [op for op in _path(ops, output) if op.kind is Kind.INPUT]
+    if len(inputs) != 1:
+        raise ValueError(f"{output}: a kernel of {len(inputs)} arguments")
+    return inputs[0]
+
+
+def _domain(op: Op) -> tuple[mpmath.mpf, mpmath.mpf]:
+    lo, hi = op.range_q
+    return mpmath.mpf(lo) * mpmath.mpf(2) ** -op.frac, mpmath.mpf(hi) * mpmath.mpf(2) ** -op.frac
 
 
 def sin_cos_checks(fn: str, piece: Piece) -> list[Check]:
+    """sin/cos of (angle - phase) degrees, from the angle argument through the IR's scale and offset."""
     out = []
     for k in piece.kernels:
-        if not k.poly or k.source or not k.variable:
+        if not k.poly or k.source:
             continue
-        s = _float_enclosure(k.scale)
-        sin = (lambda t, s=s: iv.sin(s * t))
-        cos = (lambda t, s=s: iv.cos(s * t))
+        arg = _argument(piece.ops, k.output)
+        rad = iv.pi / 180
+        phase = iv.mpf(k.phase)
+        sin = (lambda a: iv.sin(rad * (a - phase)))
+        cos = (lambda a: iv.cos(rad * (a - phase)))
         if k.function.startswith("sin"):
-            fs = (sin, lambda t, s=s: s * cos(t), lambda t, s=s: -s**2 * sin(t), lambda t, s=s: -s**3 * cos(t))
+            fs = (sin, lambda a: rad * cos(a), lambda a: -rad**2 * sin(a), lambda a: -rad**3 * cos(a))
         else:
-            fs = (cos, lambda t, s=s: -s * sin(t), lambda t, s=s: -s**2 * cos(t), lambda t, s=s: s**3 * sin(t))
-        p = (lambda t, k=k: ideal_series(piece.ops, k.variable, k.output, t))
-        low, up = enclose_sup(fs, p, *k.domain)
-        out.append(Check(fn, k.function, min(k.approx_error, _carried(piece.ops, k.output)), up, low))
+            fs = (cos, lambda a: -rad * sin(a), lambda a: -rad**2 * cos(a), lambda a: rad**3 * sin(a))
+        p = (lambda t, k=k, arg=arg: ideal_series(piece.ops, arg.name, k.output, t))
+        low, up = enclose_sup(fs, p, *_domain(arg))
+        out.append(Check(fn, piece.label, k.function, _op(piece.ops, k.output).approx, up, low, (k.output,)))
     return out
 
 
 def table_checks(fn: str, piece: Piece, table: SegmentTable) -> list[Check]:
-    """Each segment against its own bound, on its own inputs; the kernels reading the table carry the largest."""
+    """Each segment the IR's index can select, on the inputs it selects it for, against its own bound; each
+    reader carries the largest; and the readers' Lipschitz constant over every value their input can take."""
     params = dict(table.params)
     s_c, s_h = iv.mpf(params["s_c"]), iv.mpf(params["s_h"])
-    readers = [k for k in piece.kernels if not k.poly and k.variable]
+    readers = [op for op in piece.ops if op.carry and any(
+        o.kind is Kind.LOAD and o.table == table.name for o in stage_ops(piece.ops, op.name))]
+    reach: dict[int, tuple[int, int]] = {}      # segment -> the hull of the raw inputs that select it
+    for r in readers:
+        ops = stage_ops(piece.ops, r.name)
+        index = next(op for op in ops if op.kind is Kind.SEG_INDEX)
+        src = _op(piece.ops, index.a)
+        lo_q, hi_q = src.range_q
+        for j in range(max(0, (lo_q - index.const) >> index.shift),
+                       min(len(table.rows) - 1, (hi_q - index.const) >> index.shift) + 1):
+            s_lo = index.const + (j << index.shift)
+            part = (max(s_lo, lo_q), min(s_lo + (1 << index.shift) - 1, hi_q))
+            old = reach.get(j, part)
+            reach[j] = (min(old[0], part[0]), max(old[1], part[1]))
+    r0 = readers[0]
+    ops0 = stage_ops(piece.ops, r0.name)
+    index = next(op for op in ops0 if op.kind is Kind.SEG_INDEX)
+    local = next(op for op in ops0 if op.kind is Kind.SEG_LOCAL)
+    in_frac = _op(piece.ops, index.a).frac
+    half = 1 << (index.shift - 1)
     out = []
     worst = 0.0
-    for j in range(table.n_segments):
-        lo_q, hi_q = table.segment_inputs(j)
-        half = 2 ** (table.shift - 1)
-        mid = iv.mpf(lo_q + half) * iv.mpf(2) ** -table.in_frac
-        h = iv.mpf(half) * iv.mpf(2) ** -table.in_frac
-        A, B = s_c + s_h * mid, s_h * h    # f(v) = sqrt(A + B v)
+    for j in sorted(reach):   # the whole segment the IR's index selects (to the table's last input): what is claimed
+        lo_q = index.const + (j << index.shift)
+        hi_q = min(lo_q + (1 << index.shift) - 1, table.last_q)
+        if reach[j][1] > hi_q:
+            out.append(Check(fn, piece.label, f"{table.label}, segment {j}: inputs beyond the table's last",
+                             0.0, float("inf"), float("inf")))
+        mid_q = index.const + (j << index.shift) + half
+        mid, h = iv.mpf(mid_q) * _exp2(-in_frac), iv.mpf(half) * _exp2(-in_frac)
+        A, B = s_c + s_h * mid, s_h * h    # f(v) = sqrt(A + B v), v = (x - centre) / 2^(shift - 1)
         fs = (lambda v, A=A, B=B: iv.sqrt(A + B * v),
               lambda v, A=A, B=B: B / 2 / iv.sqrt(A + B * v),
               lambda v, A=A, B=B: -B**2 / 4 / (A + B * v) / iv.sqrt(A + B * v),
               lambda v, A=A, B=B: 3 * B**3 / 8 / (A + B * v) ** 2 / iv.sqrt(A + B * v))
-        k = readers[0]
-        p = (lambda t, k=k, j=j: ideal_series(piece.ops, k.variable, k.output, t, row=j))
-        low, up = enclose_sup(fs, p, table.v_of(lo_q), table.v_of(hi_q), parts=16)
-        out.append(Check(fn, f"{table.label}, segment {j}", table.errors[j], up, low))
+        p = (lambda t, j=j: ideal_series(piece.ops, local.name, r0.name, t, row=j))
+        v_lo = mpmath.mpf(lo_q - mid_q) / half
+        v_hi = mpmath.mpf(hi_q - mid_q) / half
+        low, up = enclose_sup(fs, p, v_lo, v_hi, parts=16)
+        out.append(Check(fn, piece.label, f"{table.label}, segment {j}", table.errors[j], up, low))
         worst = max(worst, up)
-    for k in readers:
-        out.append(Check(fn, f"{k.function} ({k.output} carries the table's largest)",
-                         _carried(piece.ops, k.output), worst, worst))
+    for r in readers:
+        src = _op(piece.ops, r.carry)
+        t_min = iv.mpf(src.range_q[0]) * _exp2(-src.frac) - iv.mpf(src.err)   # C's value or the true one
+        lipschitz = s_h / (2 * iv.sqrt(s_c + s_h * t_min))
+        out.append(Check(fn, piece.label, f"{r.name}: carries the table's largest segment error", r.approx, worst,
+                         worst, (r.name,)))
+        out.append(Check(fn, piece.label, f"{r.name}: Lipschitz constant of sqrt over {r.carry}'s values",
+                         r.lipschitz, float(lipschitz.b), float(lipschitz.a), (r.name,)))
     return out
 
 
@@ -197,17 +264,16 @@ def _interval_functions():
 
 
 def single_axis_checks(fn: str, piece: Piece, deriv, cal) -> list[Check]:
-    """l_i(theta) = sqrt(l_i^2(theta)) + dl_i(theta, or held), differentiated by SymPy from the robot file."""
+    """l_i(theta) = sqrt(l_i^2(theta)) + dl_i(theta, or held) in the angle argument itself, differentiated by
+    SymPy from the robot file and the calibration."""
     from parr_codegen.kinematics.symbolic import TRIG
     ivmod, printer = _interval_functions()
-    t = sp.Symbol("t", real=True)
+    theta = sp.Symbol("theta", real=True)
     out = []
     for k in piece.kernels:
         if not k.source:
             continue
         axis, motion, branch, hold = k.source
-        c0, scale = (sp.Rational(x) for x in k.theta)
-        theta = c0 + scale * t
         s_sym, c_sym = TRIG[axis]
         rad = sp.pi * theta / 180
         l_sq = deriv.single_axis_l_sq(axis)[0 if branch == "l1" else 1]
@@ -215,16 +281,66 @@ def single_axis_checks(fn: str, piece: Piece, deriv, cal) -> list[Check]:
         at = sp.Rational(repr(hold)) if hold is not None else theta
         dl = sum(cf * at ** (len(coeffs) - 1 - j) for j, cf in enumerate(coeffs))
         f = sp.sqrt(l_sq.subs({s_sym: sp.sin(rad), c_sym: sp.cos(rad)})) + dl
-        fs = [sp.lambdify(t, sp.diff(f, t, n), modules=[ivmod], printer=printer) for n in range(4)]
-        p = (lambda tt, k=k: ideal_series(piece.ops, k.variable, k.output, tt))
-        low, up = enclose_sup(fs, p, *k.domain, parts=16)
-        out.append(Check(fn, k.function, min(k.approx_error, _carried(piece.ops, k.output)), up, low))
+        fs = [sp.lambdify(theta, sp.diff(f, theta, n), modules=[ivmod], printer=printer) for n in range(4)]
+        arg = _argument(piece.ops, k.output)
+        p = (lambda tt, k=k, arg=arg: ideal_series(piece.ops, arg.name, k.output, tt))
+        low, up = enclose_sup(fs, p, *_domain(arg), parts=16)
+        out.append(Check(fn, piece.label, k.function, _op(piece.ops, k.output).approx, up, low, (k.output,)))
     return out
 
 
+class _Inverse:
+    """h^-1 of an increasing polynomial h, enclosed rigorously: a bisection at INVERSE_DIGITS digits, whose
+    bracket is then verified in interval arithmetic (h(lo) < y < h(hi))."""
+
+    def __init__(self, coeffs_high_first: Sequence[float]):
+        self.mp = [mpmath.mpf(x) for x in coeffs_high_first]
+        self.iv = [iv.mpf(mpmath.mpf(x)) for x in coeffs_high_first]
+        self._known: dict[str, tuple[mpmath.mpf, mpmath.mpf]] = {}
+
+    def h(self, x):
+        acc = iv.mpf(0)
+        for c in self.iv:
+            acc = acc * x + c
+        return acc
+
+    def of(self, y: mpmath.mpf) -> tuple[mpmath.mpf, mpmath.mpf]:
+        with mpmath.workdps(INVERSE_DIGITS):
+            key = mpmath.nstr(y, INVERSE_DIGITS)
+        if key not in self._known:
+            self._known[key] = self._bracket(y)
+        return self._known[key]
+
+    def _bracket(self, y: mpmath.mpf) -> tuple[mpmath.mpf, mpmath.mpf]:
+        with mpmath.workdps(INVERSE_DIGITS):
+            y = mpmath.mpf(y)
+            lo, hi = y - 100, y + 100
+            for _ in range(INVERSE_DIGITS * 4):
+                mid = (lo + hi) / 2
+                lo, hi = (mid, hi) if mpmath.polyval(self.mp, mid) < y else (lo, mid)
+            pad = mpmath.mpf(2) ** -80   # well above the interval evaluation's width, so the bracket verifies
+            lo, hi = lo - pad, hi + pad
+        if not (self.h(iv.mpf(lo)) < iv.mpf(y) and self.h(iv.mpf(hi)) > iv.mpf(y)):
+            raise ValueError(f"h^-1({y}): the bracket does not verify")
+        return lo, hi
+
+    def enclose(self, y):
+        """An interval holding h^-1 of every y in the interval y."""
+        y = iv.mpf(y)
+        with mpmath.workdps(INVERSE_DIGITS):   # the ends exactly (an iv endpoint has fewer bits than this)
+            lo, hi = mpmath.mpf(y.a), mpmath.mpf(y.b)
+        return iv.mpf([self.of(lo)[0], self.of(hi)[1]])
+
+
+def _derivative(cs: list) -> list:
+    n = len(cs) - 1
+    return [c * (n - i) for i, c in enumerate(cs[:-1])] or [iv.mpf(0)]
+
+
 def h_inverse_checks(low: Lowered, cal) -> list[Check]:
-    """c(y) = h^-1(y) - y with v = h^-1(y): c' = 1/h'(v) - 1, c'' = -h''/h'^3, c''' = (3 h''^2 - h' h''')/h'^5;
-    v enclosed at the ends of y's interval by bisection (h increasing, checked on the enclosure)."""
+    """c(y) = h^-1(y) - y with v = h^-1(y): c' = 1/h'(v) - 1, c'' = -h''/h'^3, c''' = (3 h''^2 - h' h''')/h'^5,
+    h' > 0 checked on every enclosure; and the kernel's Lipschitz constant sup |c'| over every value the C's or
+    the true y can take."""
     out: list[Check] = []
     if low.track is None:
         return out
@@ -232,11 +348,10 @@ def h_inverse_checks(low: Lowered, cal) -> list[Check]:
     for leg in low.track.legs:
         if not leg.kernel_ops:
             continue
-        (k,) = leg.kernels
-        hc = [iv.mpf(mpmath.mpf(x)) for x in by_leg[leg.branch].output_poly]   # highest power first
-        d1 = [c * (len(hc) - 1 - i) for i, c in enumerate(hc[:-1])]
-        d2 = [c * (len(d1) - 1 - i) for i, c in enumerate(d1[:-1])] or [iv.mpf(0)]
-        d3 = [c * (len(d2) - 1 - i) for i, c in enumerate(d2[:-1])] or [iv.mpf(0)]
+        inv = _Inverse([float(x) for x in by_leg[leg.branch].output_poly])
+        d1 = _derivative(inv.iv)
+        d2 = _derivative(d1)
+        d3 = _derivative(d2)
 
         def poly(cs, x):
             acc = iv.mpf(0)
@@ -244,42 +359,137 @@ def h_inverse_checks(low: Lowered, cal) -> list[Check]:
                 acc = acc * x + c
             return acc
 
-        hm = [mpmath.mpf(x) for x in by_leg[leg.branch].output_poly]
-
-        def inverse(y) -> mpmath.mpf:
-            lo, hi = mpmath.mpf(y) - 50, mpmath.mpf(y) + 50
-            for _ in range(200):
-                mid = (lo + hi) / 2
-                lo, hi = (mid, hi) if mpmath.polyval(hm, mid) < y else (lo, mid)
-            return lo, hi
-
-        def v_of(y):
-            a, b = iv.mpf(y).a, iv.mpf(y).b
-            return iv.mpf([inverse(mpmath.mpf(a))[0] - mpmath.mpf(10) ** -25, inverse(mpmath.mpf(b))[1] + mpmath.mpf(10) ** -25])
-
-        unit = iv.mpf(k.scale)   # y = unit * w
-
-        def derivs(w):
-            y = unit * w
-            v = v_of(y)
-            h1, h2, h3 = poly(d1, v), poly(d2, v), poly(d3, v)
+        def derivs(y, leg=leg):
+            v = inv.enclose(y)
+            h1 = poly(d1, v)
             if not h1.a > 0:
-                raise ValueError(f"{leg.branch}: h' not positive on {v}")
-            return v - y, h1, h2, h3
+                raise ValueError(f"{leg.branch}: h' is not positive on {v}")
+            return v - y, h1, poly(d2, v), poly(d3, v)
 
-        fs = (lambda w: derivs(w)[0],
-              lambda w: unit * (1 / derivs(w)[1] - 1),
-              lambda w: -unit**2 * derivs(w)[2] / derivs(w)[1] ** 3,
-              lambda w: unit**3 * (3 * derivs(w)[2] ** 2 - derivs(w)[1] * derivs(w)[3]) / derivs(w)[1] ** 5)
-        p = (lambda tt, k=k, leg=leg: ideal_series(leg.kernel_ops, k.variable, k.output, tt))
-        lo_b, up = enclose_sup(fs, p, *k.domain, parts=16)
-        out.append(Check("parr_ik_track", k.function, min(k.approx_error, _carried(leg.kernel_ops, k.output)),
-                         up, lo_b))
+        fs = (lambda y: derivs(y)[0],
+              lambda y: 1 / derivs(y)[1] - 1,
+              lambda y: -derivs(y)[2] / derivs(y)[1] ** 3,
+              lambda y: (3 * derivs(y)[2] ** 2 - derivs(y)[1] * derivs(y)[3]) / derivs(y)[1] ** 5)
+        output = leg.kernel_output
+        arg = _argument(leg.kernel_ops, output)
+        p = (lambda tt, arg=arg, leg=leg: ideal_series(leg.kernel_ops, arg.name, output, tt))
+        lo_b, up = enclose_sup(fs, p, *_domain(arg), parts=16)
+        label = f"{leg.branch} h^-1 kernel"
+        kernel = leg.kernels[0].function
+        out.append(Check("parr_ik_track", label, kernel, _op(leg.kernel_ops, output).approx, up, lo_b, (output,)))
+        # sup |c'| over [lo - err, hi + err] of the argument (the C's clamped value or the true y)
+        lo, hi = _domain(arg)
+        cuts = _cuts(lo - arg.err, hi + arg.err, 256)
+        slope = max(float(abs(fs[1](iv.mpf([a, b]))).b) for a, b in zip(cuts, cuts[1:]))
+        carrier = _op(leg.kernel_ops, output)
+        out.append(Check("parr_ik_track", label, f"{kernel}: Lipschitz constant", carrier.lipschitz, slope, slope,
+                         (output,)))
     return out
 
 
+def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
+    """parr_ik's l^2 stage: the IR's ops from the sin/cos kernels' outputs to t_l1, t_l2 (each (l_i^2 - s_c) / s_h),
+    exactly, against the robot's kinematics rotated by the kernels' phases; the difference's coefficients (the
+    constants' rounding, the dropped residuals) bounded over the kernels' values, against the part of the
+    approximation the IR carries for them (everything but the kernels' own)."""
+    from parr_codegen.kinematics.symbolic import TRIG
+    trig = [k for k in piece.kernels if k.poly and not k.source]
+    if not trig or not piece.tables:
+        return []
+    params = dict(piece.tables[0].params)
+    s_c, s_h = sp.Rational(params["s_c"]), sp.Rational(params["s_h"])
+    targets = [op.carry for op in piece.ops if op.carry]            # the square roots' inputs: t_l1, t_l2
+    symbol = {k.output: sp.Symbol(f"K_{k.output}") for k in trig}
+    by_axis: dict[str, dict[str, sp.Symbol]] = {}
+    phase: dict[str, float] = {}
+    for k in trig:
+        axis = k.function.split("(")[1].split()[0]
+        by_axis.setdefault(axis, {})["sin" if k.function.startswith("sin") else "cos"] = symbol[k.output]
+        phase[axis] = k.phase
+    c_phi = {ax: sp.Symbol(f"cphi_{ax}") for ax in by_axis}
+    s_phi = {ax: sp.Symbol(f"sphi_{ax}") for ax in by_axis}
+    subs = {}
+    for ax, sc in by_axis.items():   # sin(x) = sin(x' + phi) with x' = x - phi: what the kernels compute
+        s_sym, c_sym = TRIG[ax]
+        S, C = sc["sin"], sc["cos"]
+        subs[s_sym] = S * c_phi[ax] + C * s_phi[ax]
+        subs[c_sym] = C * c_phi[ax] - S * s_phi[ax]
+    ideal = _symbolic_ideal(piece.ops, symbol, targets)
+    true_l_sq = [deriv.even + deriv.odd, deriv.even - deriv.odd]
+    every = {op.name: op for op in piece.ops}
+    ranges = {symbol[n]: iv.mpf([max(-1.0, every[n].lo - every[n].err), min(1.0, every[n].hi + every[n].err)])
+              for n in symbol}
+    rad = iv.pi / 180
+    values = dict(ranges)
+    for ax in by_axis:
+        values[c_phi[ax]] = iv.cos(rad * iv.mpf(phase[ax]))
+        values[s_phi[ax]] = iv.sin(rad * iv.mpf(phase[ax]))
+    kernel_free = [op if op.name not in symbol else _without_approx(op) for op in piece.ops]
+    carried = split(kernel_free)
+    out = []
+    for i, t in enumerate(targets):
+        diff = sp.expand(ideal[t] - (true_l_sq[i].subs(subs, simultaneous=True) - s_c) / s_h)
+        # per monomial of the kernels' values: its coefficient (a polynomial in the phases' cos and sin, whose
+        # parts cancel only together) in intervals, times the monomial's range
+        bound = iv.mpf(0)
+        for monomial, coeff in sp.Poly(diff, *symbol.values()).terms():
+            c = sum((_iv_eval(term, values) for term in sp.Add.make_args(sp.expand(coeff))), iv.mpf(0))
+            m = iv.mpf(1)
+            for sym, e in zip(symbol.values(), monomial):
+                m = m * values[sym] ** e
+            bound += abs(c * m)
+        covers = tuple(op.name for op in stage_ops(piece.ops, t) if op.approx and op.name not in symbol)
+        out.append(Check(fn, piece.label, f"{t} = (l{i + 1}^2 - s_c)/s_h: constants and residuals",
+                         carried[t].approximation, float(bound.b), 0.0, covers))
+    return out
+
+
+def _without_approx(op: Op) -> Op:
+    from dataclasses import replace
+    return replace(op, approx=0.0)
+
+
+def _symbolic_ideal(ops: Sequence[Op], symbol: dict[str, sp.Symbol], targets: list[str]) -> dict[str, sp.Expr]:
+    every = {op.name: op for op in ops}
+    env: dict[str, sp.Expr] = {n: s for n, s in symbol.items()}
+    for op in ops:
+        if op.name in env:
+            continue
+        x = env.get(op.a)
+        if x is None:
+            continue
+        if op.kind is Kind.SCALE:
+            env[op.name] = x * sp.Rational(1, 2**op.shift)
+        elif op.kind is Kind.OFFSET:
+            env[op.name] = x - sp.Rational(op.const, 2 ** every[op.a].frac)
+        elif op.kind is Kind.ADDC:
+            env[op.name] = x + sp.Rational(op.const, 2**op.frac)
+        elif op.kind in (Kind.ADD, Kind.SUB):
+            y = env.get(op.b)
+            if y is None:
+                continue
+            env[op.name] = x + y if op.kind is Kind.ADD else x - y
+        elif op.kind is Kind.MUL:
+            y = env.get(op.b)
+            if y is None:
+                continue
+            env[op.name] = x * y
+        elif op.kind is Kind.MULC:
+            env[op.name] = x * sp.Rational(op.const, 2 ** (op.frac + op.shift - every[op.a].frac))
+    return {t: env[t] for t in targets}
+
+
+def _iv_eval(term: sp.Expr, values: dict) -> object:
+    coeff, factors = term.as_coeff_mul()
+    acc = iv.mpf(mpmath.mpf(sp.Rational(coeff).p)) / iv.mpf(mpmath.mpf(sp.Rational(coeff).q))
+    for f in factors:
+        base, exp = f.as_base_exp()
+        acc = acc * values[base] ** int(exp)
+    return acc
+
+
 def checks(low: Lowered, robot, cal) -> list[Check]:
-    """Every kernel of every function of the design."""
+    """Every approximation of every function of the design."""
     from parr_codegen.kinematics.symbolic import derive
     deriv = derive(robot)
     out: list[Check] = []
@@ -289,8 +499,10 @@ def checks(low: Lowered, robot, cal) -> list[Check]:
             for table in piece.tables:
                 out += table_checks(fn.name, piece, table)
             out += single_axis_checks(fn.name, piece, deriv, cal)
+            out += polynomial_checks(fn.name, piece, deriv)
     out += h_inverse_checks(low, cal)
     return out
 
 
-__all__ = ["Check", "checks", "enclose_sup", "ideal_series"]
+__all__ = ["Check", "checks", "enclose_sup", "ideal_series", "sin_cos_checks", "table_checks",
+           "single_axis_checks", "h_inverse_checks", "polynomial_checks"]

@@ -16,6 +16,7 @@ from pathlib import Path
 from parr_codegen import api
 from parr_codegen.evidence import approx_check, bounds, gappa
 from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.error_parts import goals, split
 
 
 @dataclass
@@ -43,35 +44,73 @@ def proven_rounding(results: list[gappa.Result]) -> dict[tuple[str, str, str], f
 
 
 def _track_problems(low: Lowered, header: str, proven: dict, composed: list[bounds.Composed]) -> list[str]:
-    """parr_ik_track's macro: the paper model's is the largest of the functions it calls; the actuator model's
-    is each leg's proven per-call bound (Gappa's, goal u) plus l0's rounding, and the bound it assumes for
-    parr_ik's lengths must hold parr_ik's proven one."""
+    """parr_ik_track's macro. Paper model: the largest of the functions it calls. Actuator model: each leg's
+    command bound (Gappa's, goal u) plus l0's rounding; and what that goal assumes, per leg, from proven parts:
+    the y the h^-1 kernel reads is within parr_ik's proven bound plus l0's rounding of the exact stroke, and
+    |v - exact v| <= e_v holds that plus the kernel's proven bound and its clamp at the rounded range edge."""
     if low.track is None:
         return []
     entry = api.STATEFUL[0]
     stated = bounds.header_macros(header).get(entry.bound_macro)
     if stated is None:
         return [f"{entry.name}: the header defines no {entry.bound_macro}"]
+    problems = []
     if not low.track.legs:
         need = max(c.total for c in composed if c.function in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
     else:
-        e_l0 = abs(low.l0_q * 2.0**-gappa.LENGTH_FRAC_BITS - low.l0)
-        legs = [proven.get((entry.name, f"{leg.branch} command", "u")) for leg in low.track.legs]
-        if any(v is None for v in legs):
-            return [f"{entry.name}: a leg's command bound is not proven by Gappa"]
-        need = max(legs) + e_l0
+        lsb = 2.0**-gappa.LENGTH_FRAC_BITS
+        e_l0 = abs(low.l0_q * lsb - low.l0)
         ik = next(c for c in composed if c.function == "parr_ik")
-        assumed = low.track.legs[0].v_error   # e_v >= parr_ik's bound + l0's rounding (+ the h^-1 kernel's)
-        if assumed < ik.total:
-            return [f"{entry.name}: assumes |v - exact| <= {assumed * 1e6:.3f} nm, below parr_ik's proven "
-                    f"{ik.total * 1e6:.3f} nm"]
-    problems = []
+        need = 0.0
+        for leg in low.track.legs:
+            u = proven.get((entry.name, f"{leg.branch} command", "u"))
+            if u is None:
+                problems.append(f"{entry.name}: {leg.branch}'s command bound is not proven by Gappa")
+                continue
+            need = max(need, u + e_l0)
+            e_y = ik.total + e_l0
+            kernel = 0.0
+            if leg.kernel_ops:
+                ops = list(leg.kernel_ops)
+                yc = next(op for op in ops if op.kind.value == "input")
+                if yc.approx < e_y:
+                    problems.append(f"{entry.name}: {leg.branch}'s h^-1 kernel assumes |y - exact| <= "
+                                    f"{yc.approx * 1e6:.3f} nm, below parr_ik's proven {e_y * 1e6:.3f} nm + l0")
+                gs = {g: proven[(entry.name, f"{leg.branch} h^-1 kernel", g)] for g in goals(ops, [leg.kernel_output])
+                      if (entry.name, f"{leg.branch} h^-1 kernel", g) in proven}
+                out = next(op for op in ops if op.name == leg.kernel_output)
+                kernel = split(ops, gs)[leg.kernel_output].total + out.lipschitz * lsb
+            if leg.v_error < e_y + kernel:
+                problems.append(f"{entry.name}: {leg.branch}'s command assumes |v - exact| <= "
+                                f"{leg.v_error * 1e6:.3f} nm, below the proven {(e_y + kernel) * 1e6:.3f} nm")
+    if problems:
+        return problems
     if stated < math.ceil(need * 1e6):
         problems.append(f"{entry.name}: {entry.bound_macro} = {stated} nm is below the proven {need * 1e6:.3f} nm")
     elif stated > math.ceil(bounds.SLACK * need * 1e6):
         problems.append(f"{entry.name}: {entry.bound_macro} = {stated} nm is more than {bounds.SLACK} x the "
                         f"proven {need * 1e6:.3f} nm")
     return problems
+
+
+def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
+    """Every op that carries an approximation (or another op's error by a Lipschitz constant) that no interval
+    check vouches for: its part of a bound would be the generator's word only."""
+    covered = {(c.function, c.piece, n) for c in checks for n in c.covers}
+    seqs = [(f.name, p.label, p.ops) for f in low.functions for p in f.pieces]
+    if low.track is not None:
+        seqs += [(api.STATEFUL[0].name, f"{leg.branch} h^-1 kernel", leg.kernel_ops) for leg in low.track.legs]
+    out = []
+    for fn, label, ops in seqs:
+        parts = split(list(ops))
+        for op in ops:
+            if op.kind.value == "input":
+                continue   # an argument's error is what the caller proves (parr_ik_track: checked above)
+            needs = op.approx > 0 or (op.carry and parts[op.carry].total > 0)
+            if needs and (fn, label, op.name) not in covered:
+                out.append(f"{fn}, {label}: {op.name} carries {op.approx:.3g} of approximation that no interval "
+                           "check covers")
+    return out
 
 
 def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int = 2) -> BoundProof:
@@ -83,6 +122,7 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
     checks = approx_check.checks(low, robot, cal)
     problems += [f"approximation of {c.function} {c.kernel}: rigorous {c.rigorous:.6g} > carried {c.claimed:.6g}"
                  for c in checks if not c.ok]
+    problems += uncovered(low, checks)
     proven = proven_rounding(results)
     composed = bounds.compose_all(low, proven)
     problems += bounds.check(composed, header)

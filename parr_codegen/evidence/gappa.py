@@ -4,8 +4,12 @@ rounding stays within the part of the error bound the generator claims for it; a
 A script is derived from the ops the C is rendered from (fixedpoint.ops), never from the C text: every op is
 spelled from its integer fields (kind, frac, shift, const, rows) as the C computes it, in real units, with
 Gappa's `fixed<-k,dn>` for a product's floor; its ideal twin is the op's meaning (a product of the ideal
-operands, the same constant). So a shift count off by one makes the C's value half or twice the ideal, and the
-claim fails. What is a stage, and which part of the bound is whose: fixedpoint.error_parts.
+operands, the same constant). So a product's shift off by one makes the C's value half or twice the ideal, and
+the claim fails. A constant's format is the one its op's shift implies, so a MULC's shift off by one changes the
+constant in the C and in the ideal alike: that is the approximation check's to catch (evidence.approx_check
+reads the constants the same way and compares with the true kinematics). The formats an op assumes (both
+operands of a sum in one format, a segment's centres) are asserted as it is spelled. What is a stage, and which
+part of the bound is whose: fixedpoint.error_parts.
 
 A segment table is one script per segment the stage's input can reach: there the row is a set of constants and
 the local variable v = (x - centre) 2^(1 - shift) is exact, under the hypothesis that x lies in the segment.
@@ -127,6 +131,9 @@ class _Stage:
             base = next(o.const for o in self.by_name.values() if o.kind is Kind.SEG_INDEX and o.a == a)
             centre = base + (self.segment[a] << op.shift) + (1 << (op.shift - 1))
             fa = self.frac(a)
+            # (int32)(a << (32 - shift)) is a - centre, in Q31, only when every centre is a multiple of 2^shift
+            _require(op.frac == 31 and centre % (1 << op.shift) == 0, op, "a segment's centre is not a multiple "
+                     f"of 2^{op.shift} (or the local variable is not Q31)")
             return _Definition(n, f"({a} - {_lit(centre, -fa)}) * {_lit(1, fa + 1 - op.shift)}", "",
                                f"{comment} (segment {self.segment[a]}: exact)")
         if k is Kind.LOAD:
@@ -139,12 +146,15 @@ class _Stage:
                 return _Definition(n, fixed, "", f"{comment} (the kernel's exact view of {a})")
             return _Definition(n, fixed, f"{self.ideal(a)} * {_lit(1, -op.shift)}", comment)
         if k is Kind.OFFSET:
+            _require(fa == op.frac, op, "an offset that changes the format")
             c = _lit(op.const, -fa)
             return _Definition(n, f"{a} - {c}", f"{self.ideal(a)} - {c}", comment)
         if k is Kind.ADDC:
+            _require(fa == op.frac, op, "a constant added in another format")
             c = _lit(op.const, -op.frac)
             return _Definition(n, f"{a} + {c}", f"{self.ideal(a)} + {c}", comment)
         if k in (Kind.ADD, Kind.SUB):
+            _require(self.frac(a) == self.frac(b) == op.frac, op, "a sum of operands in different formats")
             s = "+" if k is Kind.ADD else "-"
             return _Definition(n, f"{a} {s} {b}", f"{self.ideal(a)} {s} {self.ideal(b)}", comment)
         if k in (Kind.MUL, Kind.MULC):
@@ -159,9 +169,17 @@ class _Stage:
         raise ValueError(f"{n}: no Gappa spelling for {k}")
 
 
-def _segments(ops: list[Op]) -> tuple[str, list[int]] | None:
+def _require(ok: bool, op: Op, what: str) -> None:
+    if not ok:
+        raise ScriptError(f"{op.name}: {what}: the C and its Gappa spelling would differ")
+
+
+class ScriptError(ValueError):
+    """An op whose fields break an assumption its spelling makes (a lowering bug, or a mutated IR)."""
+
+
+def _segments(ops: list[Op], by_name: dict[str, Op]) -> tuple[str, list[int]] | None:
     """(the table input, the segments its proven range can reach) of a stage, or None without a table."""
-    by_name = {op.name: op for op in ops}
     idx = [op for op in ops if op.kind is Kind.SEG_INDEX]
     if not idx:
         return None
@@ -221,7 +239,7 @@ def piece_scripts(function: str, piece: str, ops: list[Op], outputs: list[str], 
         if claim == 0.0:
             continue
         stage = stage_ops(ops, g)
-        segs = _segments(stage)
+        segs = _segments(stage, {op.name: op for op in ops})
         if segs is None:
             out.append(_script(function, piece, ops, g, claim, unit, None))
         else:
@@ -303,11 +321,17 @@ def _round_up(x: Fraction) -> float:
     return f if Fraction(f) >= x else math.nextafter(f, math.inf)
 
 
-def parse(output: str) -> tuple[bool, float | None]:
-    """(every claim proven, the best bound on |goal - ideal| Gappa printed) from Gappa's output."""
-    proven = "some properties were not satisfied" not in output and "Error" not in output
+def parse(output: str, goal: str) -> tuple[bool, float | None]:
+    """(every claim proven, the best bound on |goal - ideal| Gappa printed) from Gappa's output.
+
+    Any warning but Gappa's renaming of an identifier counts as not proven: Gappa warns, and goes on, when a
+    rewriting hint is not an identity, so a wrong hint would otherwise pass."""
+    warnings = [line for line in output.splitlines() if line.startswith("Warning")
+                and not line.startswith("Warning: renaming identifier")]
+    proven = "some properties were not satisfied" not in output and "Error" not in output and not warnings
     best = None
-    for m in _RESULT.finditer(output):
+    result = re.compile(re.escape(f"{goal} - M{goal}") + " " + _RESULT.pattern)
+    for m in result.finditer(output):
         lo, hi = _dyadic(m.group(1)), _dyadic(m.group(2))
         best = _round_up(max(abs(lo), abs(hi)))
     m = re.search(r"best: \[" + _DYADIC + r"?[^,]*, " + r"([0-9.e+-]+)\]", output)
@@ -332,7 +356,7 @@ def run_one(script: Script, path: Path) -> Result:
     except subprocess.TimeoutExpired:
         return Result(script, False, None, time.monotonic() - t0, f"timed out after {TIMEOUT_S} s")
     text = run.stdout + run.stderr
-    proven, best = parse(text)
+    proven, best = parse(text, script.goal)
     proven = proven and run.returncode == 0 and best is not None and best <= script.claim
     message = "" if proven else " ".join(line.strip() for line in text.strip().splitlines()[-3:])
     return Result(script, proven, best, time.monotonic() - t0, message)

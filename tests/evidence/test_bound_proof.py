@@ -110,3 +110,51 @@ def test_segment_bound_for_the_wrong_interval_fails(lowered):
     bad = dataclasses.replace(table, errors=tuple(errors))
     failed = [c for c in approx_check.table_checks(IK, piece, bad) if not c.ok]
     assert [c.kernel for c in failed] == [f"{table.label}, segment {j}"]
+
+
+def test_mulc_shift_off_by_one_in_l_squared_fails(robot, lowered):
+    """A constant of E +- O read one bit off (its MULC's shift): Gappa cannot see it (the constant's format comes
+    from the shift, in the C and the ideal alike); the l^2 check against the robot's kinematics does."""
+    piece = lowered.function(IK).pieces[0]
+    op = next(op for op in piece.ops if op.kind is Kind.MULC and op.name.startswith("t"))
+    bad = _with_op(piece, op.name, shift=op.shift + 1)
+    from parr_codegen.kinematics.symbolic import derive
+    failed = [c for c in approx_check.polynomial_checks(IK, bad, derive(robot)) if not c.ok]
+    assert failed and all(c.kernel.startswith(("t_l1", "t_l2")) for c in failed)
+
+
+def test_argument_map_off_fails(robot, cal, lowered):
+    """A single-axis piece whose kernel variable reads theta / 32 instead of theta / 16 (the exact view's shift):
+    the check starts from the argument, so the polynomial no longer approximates l(theta)."""
+    from parr_codegen.kinematics.symbolic import derive
+    fn = lowered.function("parr_ik_dopl")
+    piece = fn.pieces[0]
+    scale = next(op for op in piece.ops if op.kind is Kind.SCALE)
+    bad = _with_op(piece, scale.name, shift=scale.shift + 1)
+    checks = approx_check.single_axis_checks(fn.name, bad, derive(robot), cal)
+    assert checks and not any(c.ok for c in checks)
+
+
+def test_wrong_gappa_hint_is_not_proven(gappa_tool, robot, bidirectional_calibration, tmp_path):
+    """Gappa only warns when a rewriting hint is not an identity, and goes on with it: that warning fails."""
+    low = design(robot, load_calibration(bidirectional_calibration[1], robot))
+    script = gappa.track_script(low, low.track.legs[0])
+    assert gappa.run_one(script, tmp_path / "good.g").proven
+    hint = next(line for line in script.text.splitlines() if line.startswith("acc -> "))
+    first = hint.split()[2]
+    wrong = dataclasses.replace(script, text=script.text.replace(hint, hint.replace(first, "1b-3", 1)))
+    result = gappa.run_one(wrong, tmp_path / "bad.g")
+    assert not result.proven
+
+
+def test_uncovered_approximation_fails(robot, cal, lowered):
+    """An op that carries an approximation no interval check covers is named: its part of the bound would be
+    the generator's word only."""
+    from parr_codegen.evidence.bound_proof import uncovered
+    fn = lowered.function("parr_ik_dopl")
+    piece = fn.pieces[0]
+    inner = next(op for op in piece.ops if op.kind is Kind.ADDC and op.name not in piece.outputs)
+    bad = _with_piece(lowered, fn.name, _with_op(piece, inner.name, approx=1e-9))
+    assert uncovered(lowered, approx_check.checks(lowered, robot, cal)) == []
+    problems = uncovered(bad, approx_check.checks(bad, robot, cal))
+    assert len(problems) == 1 and inner.name in problems[0] and piece.label in problems[0]

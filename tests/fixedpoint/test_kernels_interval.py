@@ -62,7 +62,7 @@ def test_sqrt_table_every_segment(case):
     piece = case[2].function("parr_ik").pieces[0]
     (table,) = piece.tables
     checks = approx_check.table_checks("parr_ik", piece, table)
-    assert len(checks) == table.n_segments + 2
+    assert len(checks) == table.n_segments + 4   # every segment; per leg, the largest carried and the Lipschitz
     magnitude = max(abs(c) for row in table.rows for c in row) * 2.0**-table.out_frac
     for c in checks[:table.n_segments]:
         assert_sound_and_tight(c, magnitude)
@@ -77,15 +77,33 @@ def test_single_axis_piece_kernels(case):
     checked = 0
     for fn in ("parr_ik_dopl", "parr_ik_inev"):
         for piece in lowered.function(fn).pieces:
-            for c, k in zip(approx_check.single_axis_checks(fn, piece, deriv, cal), piece.kernels):
+            checks = approx_check.single_axis_checks(fn, piece, deriv, cal)
+            assert len(checks) == len(piece.kernels) >= 1
+            for c, k in zip(checks, piece.kernels):
+                assert c.covers == (k.output,)
                 assert_sound_and_tight(c, max(abs(x) for x in k.poly) * len(k.poly))
                 checked += 1
     assert checked >= 8
 
 
+def test_l_squared_polynomial(case):
+    """parr_ik's E +- O against the robot's exact l^2: the rounded constants and the fused phases' residuals are
+    within what the bound carries for them, and not far below it (the residual bound is a sum of |terms|)."""
+    robot, _, lowered = case
+    piece = lowered.function("parr_ik").pieces[0]
+    checks = approx_check.polynomial_checks("parr_ik", piece, derive(robot))
+    assert [c.kernel.split(" ")[0] for c in checks] == ["t_l1", "t_l2"]
+    for c in checks:
+        assert c.ok, c
+        assert c.rigorous > 0 and c.covers
+
+
 def test_h_inverse_kernels(robot, bidirectional_calibration):
+    """Sound, and tight within 1/32: the generator bounds the kernel on the true y's range (the clamped range
+    widened by y's error), the check on the values the C gives it, so the claim may exceed the sampling slack."""
     cal = load_calibration(bidirectional_calibration[1], robot)
     checks = approx_check.h_inverse_checks(design(robot, cal), cal)
-    assert len(checks) == 2
-    for c in checks:
-        assert_sound_and_tight(c, 50.0)
+    assert len(checks) == 4   # per leg: the approximation, the Lipschitz constant
+    for c in checks[0::2]:
+        assert c.ok and c.claimed <= c.rigorous * (1 + 1 / 32), c
+    assert all(c.ok for c in checks[1::2])

@@ -24,7 +24,7 @@ def test_key_ignores_only_name_and_comment():
     assert dataclasses.replace(op, name="t9", comment="other").key() == op.key()
     semantic = [f.name for f in dataclasses.fields(Op) if f.name not in ("name", "comment")]
     changed = {"kind": Kind.ADDC, "frac": 21, "lo": -2.0, "hi": 2.0, "err": 2e-6, "a": "y", "b": "z", "const": 4,
-               "shift": 33, "table": "tab", "rows": ((1, 2),)}
+               "shift": 33, "table": "tab", "rows": ((1, 2),), "approx": 1e-7, "carry": "w", "lipschitz": 2.0}
     assert sorted(changed) == sorted(semantic), "a new Op field must be part of the key (add it here)"
     for field, value in changed.items():
         assert dataclasses.replace(op, **{field: value}).key() != op.key(), field
