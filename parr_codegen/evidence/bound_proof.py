@@ -134,8 +134,8 @@ def report_lines(bp: BoundProof) -> list[str]:
     """The evidence report's section on the error bounds."""
     lines = ["## Error bounds: Gappa (rounding) + interval arithmetic (approximation)", "",
              f"{bp.gappa_version}; {len(bp.results)} goals, {sum(r.proven for r in bp.results)} proven, "
-             f"{sum(r.seconds for r in bp.results):.1f} s of Gappa; {len(bp.checks)} kernel approximations "
-             f"checked with mpmath.iv; {bp.seconds:.0f} s in all. Coq certificates: not checked.", "",
+             f"{sum(r.seconds for r in bp.results):.1f} s of Gappa; {len(bp.checks)} interval checks (mpmath.iv) of "
+             f"approximations and Lipschitz constants; {bp.seconds:.0f} s in all. Coq certificates: not checked.", "",
              "| function | header macro | proven rounding (Gappa) | approximation (interval-checked) | sum |",
              "|---|---|---|---|---|"]
     for c in bp.composed:
@@ -146,8 +146,8 @@ def report_lines(bp: BoundProof) -> list[str]:
         best = "none" if r.best is None else f"{r.best:.6g}"
         lines.append(f"| {r.script.where} | {r.script.claim:.6g} {r.script.unit} | {best} | "
                      f"{'yes' if r.proven else '**NO**'} | {r.seconds:.2f} |")
-    lines += ["", "### Kernel approximations (mpmath.iv, on the IR's polynomial)", "",
-              "| function | kernel | carried | rigorous sup in | ok |", "|---|---|---|---|---|"]
+    lines += ["", "### Interval checks (mpmath.iv, on the IR's polynomials)", "",
+              "| function | what | carried | rigorous value in | ok |", "|---|---|---|---|---|"]
     for c in bp.checks:
         lines.append(f"| `{c.function}` | {c.kernel} | {c.claimed:.6g} | [{c.lower:.6g}, {c.rigorous:.6g}] | "
                      f"{'yes' if c.ok else '**NO**'} |")
