@@ -20,7 +20,7 @@ two differ by more than HOME_MARGIN residual variances (otherwise no move after 
 the data cannot tell, and DEFAULT_HOME is kept and flagged in the file's statistics); the width
 grid and the order of h are chosen by leave-one-pass-out cross-validation: each pass in turn is predicted, from
 its homing on, by a model fitted to all the other passes; the candidate with the smallest pooled RMS wins (ties:
-the fewer parameters).
+the fewer parameters, then the first in the grid's order: widths count, max width, order of h).
 """
 
 from __future__ import annotations

@@ -42,7 +42,7 @@ Row = tuple[str, int, float, float, float, float, float]
 
 
 def truth(sim: SimulatedRobot) -> tuple[TakeUpActuator, TakeUpActuator]:
-    return take_up_actuators(sim.actuators, sim.seed)
+    return take_up_actuators(sim.actuators, sim.seed, sim.home_from)
 
 
 def out_and_back(sim: SimulatedRobot, motion: str) -> list[tuple[float, float]]:
@@ -117,12 +117,14 @@ def to_csv_bidirectional(sim: SimulatedRobot, rows: list[Row], passes: int, run:
     """The measurement-file text with a pass column and the injected truth in comment lines (deterministic)."""
     t, n = sim.true, sim.nominal
     units = truth(sim)
-    lines = [f"# simulated by parr-codegen simulate --protocol bidirectional --seed {sim.seed} --run {run} (noise "
+    home = "" if sim.home_from == "below" else f" --home {sim.home_from}"
+    lines = [f"# simulated by parr-codegen simulate --protocol bidirectional --seed {sim.seed} --run {run}{home} (noise "
              f"{sim.noise_mm:g} mm, {passes} passes out and back per motion, {passes} MIX passes)",
              "# true geometry (mm): " + "; ".join(f"{k} = ({', '.join(f'{x:.4f}' for x in v)})" for k, v in
                                                     (("B1", t.B[0]), ("B2", t.B[1]), ("A1", t.A[0]), ("A2", t.A[1]))),
              f"# nominal geometry from {n.source_name}",
-             "# actuators (homed from below): " + "; ".join(f"l{i + 1}: {a.describe()}" for i, a in enumerate(units)),
+             f"# actuators (homed from {sim.home_from}): "
+             + "; ".join(f"l{i + 1}: {a.describe()}" for i, a in enumerate(units)),
              CSV_HEADER]
     for motion, label, alpha, beta, gamma, l1, l2 in rows:
         lines.append(f"{motion},{label},{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},"

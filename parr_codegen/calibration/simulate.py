@@ -93,6 +93,8 @@ class SimulatedRobot:
     actuators: tuple[ActuatorModel, ActuatorModel]
     noise_mm: float
     seed: int
+    #: how the bidirectional protocol's actuators home (truth.TakeUpActuator): "below" (extending) or "above"
+    home_from: str = "below"
 
     def direction(self, motion: str, branch: int) -> int:
         """Whether a branch extends (+1) or retracts (-1) during a motion, from the nominal IK."""
@@ -129,10 +131,11 @@ def _actuators(rng: np.random.Generator) -> tuple[ActuatorModel, ActuatorModel]:
     return units[0], units[1]
 
 
-def make_robot(nominal: Robot, seed: int, noise_mm: float = DEFAULT_NOISE_MM, geometry_mm: float = 0.4) -> SimulatedRobot:
+def make_robot(nominal: Robot, seed: int, noise_mm: float = DEFAULT_NOISE_MM, geometry_mm: float = 0.4,
+               home_from: str = "below") -> SimulatedRobot:
     rng = np.random.default_rng(seed)
     true = _perturb(nominal, rng, geometry_mm)
-    return SimulatedRobot(nominal, true, _actuators(rng), noise_mm, seed)
+    return SimulatedRobot(nominal, true, _actuators(rng), noise_mm, seed, home_from)
 
 
 def _nominal_angle(robot: Robot, motion: str, branch: int, stroke: float) -> float:

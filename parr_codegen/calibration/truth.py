@@ -14,7 +14,9 @@ against physics it does not assume:
   closed form, G(g_new) = G(g_old) - |du| / B, so a step of any size is exact and the model is rate-independent;
 - the rod stroke reached is y = homing + (1 + gain) x + bow (x / 50)^2 + lead * sin(2 pi x / pitch): the gain error
   and bow of ActuatorModel plus the periodic lead error of a ball screw, which no polynomial h represents.
-Homing approaches home from below: right after it the slack of an extending move is taken up (s = -B/2).
+Homing approaches home from below by default: right after it the slack of an extending move is taken up
+(s = -B/2, the last move was an extension). Homed from above (the limit switch approached retracting), the slack
+of a retracting move is taken up instead (s = +B/2).
 """
 
 from __future__ import annotations
@@ -39,10 +41,12 @@ class TakeUpActuator:
     backlash_mm: float        # B, the total lost motion
     kappa: float              # take-up shape: the tail spans a few kappa * B of command
     lead_mm: float            # amplitude of the periodic lead error
+    home_from: str = "below"  # the direction of the move that ends the homing ("below": extending)
 
     @classmethod
-    def from_model(cls, model: ActuatorModel, kappa: float, lead_mm: float) -> TakeUpActuator:
-        return cls(model.homing_mm, model.gain, model.bow_mm, model.backlash_mm, kappa, lead_mm)
+    def from_model(cls, model: ActuatorModel, kappa: float, lead_mm: float, home_from: str = "below"
+                   ) -> TakeUpActuator:
+        return cls(model.homing_mm, model.gain, model.bow_mm, model.backlash_mm, kappa, lead_mm, home_from)
 
     def _g_after(self, g: float, distance: float) -> float:
         """The slack left after moving `distance` >= 0 with slack g (closed form of dg/du = -rate(g)/B)."""
@@ -57,7 +61,8 @@ class TakeUpActuator:
         """x = u + s for a command sequence that starts right after homing (monotone between samples)."""
         u = np.asarray(u, dtype=float)
         half = self.backlash_mm / 2
-        s, direction, prev = -half, 1, 0.0
+        direction = 1 if self.home_from == "below" else -1   # the homing move's direction: its slack is taken up
+        s, prev = -direction * half, 0.0
         out = np.empty(u.size)
         for k, uk in enumerate(u):
             du = uk - prev
@@ -87,11 +92,12 @@ class TakeUpActuator:
                 f"{self.lead_mm:.4f} mm per {LEAD_PITCH_MM:g} mm")
 
 
-def take_up_actuators(models: tuple[ActuatorModel, ActuatorModel], seed: int) -> tuple[TakeUpActuator, TakeUpActuator]:
+def take_up_actuators(models: tuple[ActuatorModel, ActuatorModel], seed: int, home_from: str = "below"
+                      ) -> tuple[TakeUpActuator, TakeUpActuator]:
     """The same two units as the paper protocol's, with a take-up shape and a lead error of their own (a stream of
-    random numbers separate from make_robot's, so the paper protocol's files stay as they were)."""
+    random numbers separate from make_robot's, so the paper protocol's files stay as they were), homed alike."""
     rng = np.random.default_rng([seed, 2])
     kappa, lead = float(rng.uniform(0.15, 0.3)), float(rng.uniform(0.005, 0.015))
-    units = [TakeUpActuator.from_model(m, kappa * float(rng.uniform(0.85, 1.15)), lead * float(rng.uniform(0.8, 1.2)))
-             for m in models]
+    units = [TakeUpActuator.from_model(m, kappa * float(rng.uniform(0.85, 1.15)), lead * float(rng.uniform(0.8, 1.2)),
+                                       home_from) for m in models]
     return units[0], units[1]

@@ -50,6 +50,7 @@ from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 PROTOCOLS = ("paper", "bidirectional")
+HOMES = ("below", "above")
 
 
 
@@ -210,9 +211,15 @@ def validate_command(
         typer.echo(f"wrote the report in {report}/")
 
 
-def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, protocol: str) -> None:
-    """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM."""
+def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, protocol: str,
+                            home: str = "below") -> None:
+    """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM;
+    the homing direction matters only to the bidirectional protocol's actuators (the paper's have no memory)."""
     one_of("--protocol", protocol, PROTOCOLS)
+    one_of("--home", home, HOMES)
+    if home != "below" and protocol != "bidirectional":
+        raise bad_option("--home", "homing from above needs --protocol bidirectional (the paper protocol's actuator "
+                                   "takes up its whole lost motion at every start, whatever its homing)")
     if seed < 0:
         raise bad_option("--seed", f"must be >= 0, got {seed}")
     if not (math.isfinite(noise_mm) and 0 <= noise_mm <= MAX_NOISE_MM):
@@ -238,14 +245,16 @@ def simulate_command(
     compare: Annotated[Path | None, typer.Option("--compare", help="print how far this calibration is from the "
                                                  "injected error, and the rod error of its commands along the "
                                                  "exercise cycles")] = None,
+    home: Annotated[str, typer.Option("--home", help="how the actuators home (bidirectional protocol): below "
+                                      "(the last homing move extends) | above (it retracts)")] = "below",
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
     bidir = protocol == "bidirectional"
     noise = noise_mm if noise_mm is not None else (bidirectional.DEFAULT_NOISE_MM if bidir else DEFAULT_NOISE_MM)
     npass = passes if passes is not None else (bidirectional.DEFAULT_PASSES if bidir else DEFAULT_PASSES)
-    _check_simulate_options(seed, noise, npass, run, protocol)
+    _check_simulate_options(seed, noise, npass, run, protocol, home)
     rob = load_robot(robot)
-    sim = make_robot(rob, seed, noise)
+    sim = make_robot(rob, seed, noise, home_from=home)
     if compare is not None:
         from parr_codegen.calibration.compare import cycle_errors, cycle_text
         cal = load_calibration(compare, rob)

@@ -70,3 +70,19 @@ def test_cross_validation_needs_two_passes(tmp_path) -> None:
     with pytest.raises(InputError, match="at least 2 passes") as exc:
         identify(read_measurements(path, robot), robot)
     assert exc.value.line == 3 and exc.value.field == "pass"
+
+
+def test_cross_validation_chooses_its_minimum(bidirectional_calibration) -> None:
+    """Each leg's chosen structure is the candidate with the smallest pooled CV RMS; ties go to the fewer
+    parameters, then to the first in the grid's order (widths count, max width, order of h)."""
+    from parr_codegen.calibration.actuator_fit import MAX_WIDTHS_MM, OUTPUT_ORDERS, WIDTH_COUNTS
+    from parr_codegen.inputs.calibration import load_calibration
+    grid = [(c, w, o) for c in WIDTH_COUNTS for w in MAX_WIDTHS_MM for o in OUTPUT_ORDERS]
+    for a in load_calibration(bidirectional_calibration[1]).actuators:
+        table = a.fit["candidates"]
+        assert [(t["n_widths"], t["max_width_mm"], t["output_order"]) for t in table] == grid
+        best = min(range(len(table)), key=lambda i: (table[i]["cv_rms_mm"],
+                                                      Candidate(*grid[i]).parameters, i))
+        chosen = (a.fit["n_widths"], a.fit["max_width_mm"], a.fit["output_order"])
+        assert chosen == grid[best], (a.leg, chosen, grid[best])
+        assert a.fit["cv_rms_pooled_mm"] == table[best]["cv_rms_mm"] == min(t["cv_rms_mm"] for t in table)
