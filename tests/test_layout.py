@@ -66,3 +66,70 @@ def test_no_issue_numbers_in_code_docs_or_generated_files():
             continue
         hits += [f"{name}:{i}: {line.strip()}" for i, line in enumerate(text.splitlines(), 1) if pattern.search(line)]
     assert not hits, "\n".join(hits[:20])
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """{module: the parr_codegen modules it imports}, every import (lazy ones too) resolved to a module file."""
+    modules = {}
+    for path in PACKAGE.rglob("*.py"):
+        rel = path.relative_to(REPO).with_suffix("")
+        name = ".".join(rel.parts[:-1] if rel.name == "__init__" else rel.parts)
+        modules[name] = path
+    graph = {}
+    for name, path in modules.items():
+        deps = set()
+        for m in _imports(path):
+            while m and m not in modules:
+                m = m.rpartition(".")[0]
+            if m and m != name and m != "parr_codegen":
+                deps.add(m)
+        graph[name] = deps
+    return graph
+
+
+def test_no_import_cycles():
+    """No module reaches itself through imports (Tarjan's strongly connected components)."""
+    graph = _module_graph()
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    assert not cycles, f"import cycles: {cycles}"
+
+
+@pytest.mark.parametrize("sub, allowed", [
+    ("models", ("parr_codegen.errors", "parr_codegen.models")),          # the models are a layer below the rest
+])
+def test_the_model_layer_is_below_the_rest(sub, allowed):
+    for path in _modules(sub):
+        bad = sorted(m for m in _imports(path) if not m.startswith(allowed))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}"
+
+
+def test_inputs_never_import_the_calibration_package():
+    for path in _modules("inputs"):
+        bad = sorted(m for m in _imports(path) if m.startswith("parr_codegen.calibration"))
+        assert not bad, f"{path.relative_to(REPO)} imports {bad}"

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from parr_codegen.api import Status
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 from parr_codegen.inputs.robot import Robot

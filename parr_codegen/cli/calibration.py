@@ -15,18 +15,18 @@ from typing import Annotated
 
 import typer
 
-from parr_codegen.calibration import bidirectional
-from parr_codegen.calibration.calibrate import (
+from parr_codegen.calibration.virtual import bidirectional
+from parr_codegen.calibration.fitting.calibrate import (
     FIT_UNITS,
     STAT_ROWS,
     CalibrateOptions,
     header_comment,
     measurement_warnings,
 )
-from parr_codegen.calibration.fit import FALLBACKS, SELECTIONS, Thresholds
+from parr_codegen.calibration.fitting.fit import FALLBACKS, SELECTIONS, Thresholds
 from parr_codegen.calibration.measurements import Measurements, read_measurements
-from parr_codegen.calibration.models import MODEL_CHOICES, ModelResult, calibrate_model
-from parr_codegen.calibration.simulate import (
+from parr_codegen.calibration.fitting.models import MODEL_CHOICES, ModelResult, calibrate_model
+from parr_codegen.calibration.virtual.simulate import (
     DEFAULT_NOISE_MM,
     DEFAULT_PASSES,
     MAX_NOISE_MM,
@@ -159,7 +159,7 @@ def calibrate_command(
     cal = _reload(text, output, rob)
     files: dict[str, str | bytes] = {}
     if report is not None:
-        from parr_codegen.calibration.report import build_calibration_report
+        from parr_codegen.calibration.checking.report import build_calibration_report
         files = build_calibration_report(cal, result.fits, fitted.legs, rob)
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     outputs: dict[Path, str | bytes] = {output: text}
@@ -180,8 +180,8 @@ def validate_command(
 
     Prints the summaries (per motion and branch; per leg, direction and model); the per-row table with --rows."""
     from parr_codegen.calibration.passes import check_passes
-    from parr_codegen.calibration.validate import rows_text, summary_text, validate
-    from parr_codegen.calibration.validate_directions import by_direction, direction_text
+    from parr_codegen.calibration.checking.validate import rows_text, summary_text, validate
+    from parr_codegen.calibration.checking.validate_directions import by_direction, direction_text
     rob = load_robot(robot)
     cal = load_calibration(calibration, rob)
     meas = read_measurements(validation, rob)
@@ -192,7 +192,7 @@ def validate_command(
     directions = by_direction(meas, rob, cal)
     files: dict[str, str | bytes] = {}
     if report is not None:
-        from parr_codegen.calibration.report import build_validation_report
+        from parr_codegen.calibration.checking.report import build_validation_report
         files = build_validation_report(cal, results, meas, directions)
     sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
     if cal.actuators:   # the tables below are the polynomials': say so, the actuator model's figures follow them
@@ -256,7 +256,7 @@ def simulate_command(
     rob = load_robot(robot)
     sim = make_robot(rob, seed, noise, home_from=home)
     if compare is not None:
-        from parr_codegen.calibration.compare import cycle_errors, cycle_text
+        from parr_codegen.calibration.virtual.compare import cycle_errors, cycle_text
         cal = load_calibration(compare, rob)
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)) + "\n")
         sys.stdout.write(cycle_text(sim, cycle_errors(sim, cal)))

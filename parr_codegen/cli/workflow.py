@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from parr_codegen.calibration.diff import diff_calibrations, format_diff
+from parr_codegen.calibration.checking.diff import diff_calibrations, format_diff
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command, bad_option, one_of
 from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt

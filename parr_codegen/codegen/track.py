@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import mpmath
 import numpy as np
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, h_bracket
+from parr_codegen.models.hysteresis import ActuatorHysteresis, h_bracket
 from parr_codegen.errors import GenerationError, InputError
 from parr_codegen.fixedpoint.approx import FLOAT64_ALLOWANCE, second_derivative_bound
 from parr_codegen.fixedpoint.design import KernelInfo, Lowered

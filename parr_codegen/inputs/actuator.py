@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from parr_codegen.calibration.hysteresis import HOME_SIGN, ActuatorHysteresis, HysteresisError, PIOperator
+from parr_codegen.models.hysteresis import HOME_SIGN, ActuatorHysteresis, HysteresisError, PIOperator
 from parr_codegen.inputs.tomlio import TableReader, user_key
 
 ACTUATOR_KEYS = {"leg", "gain", "play_widths_mm", "play_weights", "home_from", "output_poly", "extending_range_mm",

@@ -17,12 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis
-from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.errors import InputError
+from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
 from parr_codegen.inputs.plausible import check_actuator
 from parr_codegen.inputs.tomlio import Origin, TableReader, dumps_toml, read_toml_located, sha256_hex, user_key
+from parr_codegen.models.hysteresis import ActuatorHysteresis
+from parr_codegen.models.paper import ErrorPolynomial, max_abs  # the paper's model, read from the file here
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
 #: the schema of a calibration that also carries one actuator model per leg ([[actuator]], inputs/actuator.py)
@@ -43,33 +44,6 @@ AXIS_MOTIONS = {"alpha": ("DO", "PL"), "beta": ("IN", "EV")}
 MIN_DOMAIN_DEG = 1e-3
 
 _POLY_KEYS = {"motion", "branch", "equation", "coefficients", "domain_deg", "domain_assumed", "note", "n_points", "fit"}
-
-
-@dataclass(frozen=True)
-class ErrorPolynomial:
-    """dl(theta) in mm for theta in degrees, valid on domain_deg only."""
-
-    motion: str
-    branch: str
-    coefficients: tuple[float, ...]          # highest power first, as in the paper
-    domain_deg: tuple[float, float]
-    domain_assumed: bool = False
-    equation: str = ""
-    note: str = ""
-    n_points: int | None = None
-    fit: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
-
-    @property
-    def order(self) -> int:
-        return len(self.coefficients) - 1
-
-    def __call__(self, theta_deg: Any) -> Any:
-        return np.polyval(np.asarray(self.coefficients, dtype=float), theta_deg)
-
-    def clamp(self, theta_deg: Any) -> Any:
-        """The angle at which the correction is evaluated: held at the nearer domain edge outside it."""
-        lo, hi = self.domain_deg
-        return np.clip(theta_deg, lo, hi)
 
 
 @dataclass(frozen=True)
@@ -136,24 +110,6 @@ class Calibration:
             blob += f"|{a.leg}|{op.home_from}|{len(op.widths)}|{len(a.output_poly)}|".encode()
             blob += struct.pack(f"<{len(numbers)}d", *numbers)
         return zlib.crc32(bytes(blob)) & 0xFFFFFFFF
-
-
-def max_abs(p: ErrorPolynomial, lo: float, hi: float) -> tuple[float, float]:
-    """max |p| on [lo, hi] and an angle where it is reached: from the ends and the real critical points (exact),
-    plus a 257-point grid in case a double critical point comes out of np.roots with a tiny imaginary part."""
-    c = np.asarray(p.coefficients, dtype=float)
-    candidates = [lo, hi, *np.linspace(lo, hi, 257)[1:-1].tolist()]
-    if c.size > 2:
-        with np.errstate(all="ignore"):
-            roots = np.roots(np.polyder(c))
-        candidates += [float(r.real) for r in roots if abs(r.imag) <= 1e-9 * max(1.0, abs(r)) and lo < r.real < hi]
-    with np.errstate(all="ignore"):
-        values = np.abs(np.polyval(c, np.asarray(candidates)))
-    if not np.all(np.isfinite(values)):
-        k = int(np.argmin(np.isfinite(values)))
-        return float("inf"), candidates[k]
-    k = int(np.argmax(values))
-    return float(values[k]), candidates[k]
 
 
 def _check_polynomial(cal: Calibration, p: ErrorPolynomial, robot: Robot) -> None:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, HysteresisError, h_bracket
+from parr_codegen.models.hysteresis import ActuatorHysteresis, HysteresisError, h_bracket
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.inputs.tomlio import user_key
@@ -118,7 +118,7 @@ def correction_bound(act: ActuatorHysteresis) -> CorrectionBound:
     stroke range and every state the plays can reach. Needs h increasing on h_bracket (checked before).
 
     Derivation. The command for a needed stroke y is u = gain' v + sum_j w'_j z_j with v = h^-1(y) (module
-    docstring of calibration/hysteresis.py), and after each update every play satisfies |z_j - v| <= r'_j, from
+    docstring of models/hysteresis.py), and after each update every play satisfies |z_j - v| <= r'_j, from
     whatever history (it is a clamp to [v - r'_j, v + r'_j]; the home states lie on its edge). Writing
     z_j = v + (z_j - v) and S' = gain' + sum_j w'_j,
 

@@ -12,7 +12,7 @@ from typing import Any
 import mpmath
 import numpy as np
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis
+from parr_codegen.models.hysteresis import ActuatorHysteresis
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import REFERENCE_DIGITS, home_length, ik_lengths, mp_ik_lengths

@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from parr_codegen.calibration.bidirectional import measure_bidirectional, to_csv_bidirectional
+from parr_codegen.calibration.virtual.bidirectional import measure_bidirectional, to_csv_bidirectional
 from parr_codegen.calibration.measurements import read_measurements
 from parr_codegen.calibration.passes import check_passes, first_bad_row
-from parr_codegen.calibration.simulate import make_robot, measure, to_csv
+from parr_codegen.calibration.virtual.simulate import make_robot, measure, to_csv
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.robot import load_robot
 

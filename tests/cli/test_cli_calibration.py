@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from parr_codegen.calibration.calibrate import EXTEND_TO_NEUTRAL_DEG, fit_domain
+from parr_codegen.calibration.fitting.calibrate import EXTEND_TO_NEUTRAL_DEG, fit_domain
 from parr_codegen.cli import app
 from parr_codegen.inputs.calibration import load_calibration
 
@@ -254,7 +254,7 @@ def test_validate_prints_every_row_as_table8(sim_csv: Path, tmp_path: Path) -> N
     """With --rows, per motion and branch, each row: commanded stroke, angle, l_no, l_yes, err_no, err_yes, then the
     summary."""
     from parr_codegen.calibration.measurements import read_measurements
-    from parr_codegen.calibration.validate import validate
+    from parr_codegen.calibration.checking.validate import validate
     from parr_codegen.inputs.robot import load_robot
     cal_path = tmp_path / "cal.toml"
     assert run("calibrate", sim_csv, "-o", cal_path).exit_code == 0

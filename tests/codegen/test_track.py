@@ -243,7 +243,7 @@ def test_take_up_smoothing_is_refused(robot, cal, lowered):
 
 
 def test_too_many_plays_are_refused(robot, cal, lowered):
-    from parr_codegen.calibration.hysteresis import PIOperator
+    from parr_codegen.models.hysteresis import PIOperator
     acal = actuator_calibration(cal, "mild")
     n = MAX_PLAYS + 1
     op = PIOperator(0.9, tuple(0.05 * (k + 1) for k in range(n)), (0.01,) * n)

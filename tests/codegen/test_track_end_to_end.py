@@ -17,9 +17,9 @@ from track_helpers import build_track_host
 
 from typer.testing import CliRunner
 
-from parr_codegen.calibration.bidirectional import truth
-from parr_codegen.calibration.cycles import PATHS, commanded_strokes, exercise_paths, needed_strokes
-from parr_codegen.calibration.simulate import make_robot
+from parr_codegen.calibration.virtual.bidirectional import truth
+from parr_codegen.calibration.virtual.cycles import PATHS, commanded_strokes, exercise_paths, needed_strokes
+from parr_codegen.calibration.virtual.simulate import make_robot
 from parr_codegen.cli import app
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.codegen.track import lower_track

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import (
     ACTUATOR_SCHEMA,

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import DAMAGES, edit_actuator_array
 
-from parr_codegen.calibration.hysteresis import PIOperator
+from parr_codegen.models.hysteresis import PIOperator
 from parr_codegen.codegen.track import lower_track
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, check_calibration, load_calibration

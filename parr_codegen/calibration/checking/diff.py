@@ -31,7 +31,7 @@ from itertools import pairwise
 
 import numpy as np
 
-from parr_codegen.calibration.calibrate import steps_at_zero
+from parr_codegen.calibration.fitting.calibrate import steps_at_zero
 from parr_codegen.inputs.calibration import (
     AXIS_MOTIONS,
     BRANCHES,
@@ -254,7 +254,7 @@ def diff_piece(old: Calibration, new: Calibration, motion: str, branch: str, pul
 
 def diff_cycles(old: Calibration, new: Calibration, robot: Robot) -> tuple[CycleDiff, ...]:
     """The change of the commanded strokes along each exercise cycle, each calibration with its firmware model."""
-    from parr_codegen.calibration.cycles import TICK_HZ, commanded_strokes, exercise_paths, firmware_model
+    from parr_codegen.calibration.virtual.cycles import TICK_HZ, commanded_strokes, exercise_paths, firmware_model
     ppm = robot.actuator.pulses_per_mm
     models = (firmware_model(old), firmware_model(new))
     out = []

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import nnls
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator, play
+from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator, play
 from parr_codegen.calibration.measurements import Measurements
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import BRANCHES

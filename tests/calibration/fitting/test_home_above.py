@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from parr_codegen.calibration.compare import cycle_errors
-from parr_codegen.calibration.simulate import make_robot
+from parr_codegen.calibration.virtual.compare import cycle_errors
+from parr_codegen.calibration.virtual.simulate import make_robot
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from conftest import cli

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parr_codegen.calibration.actuator_fit import (
+from parr_codegen.calibration.fitting.actuator_fit import (
     DEFAULT_HOME,
     GAIN_MIN,
     Candidate,
@@ -16,7 +16,7 @@ from parr_codegen.calibration.actuator_fit import (
     output_poly,
     predict,
 )
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
 from parr_codegen.calibration.measurements import read_measurements
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.robot import load_robot
@@ -75,7 +75,7 @@ def test_cross_validation_needs_two_passes(tmp_path) -> None:
 def test_cross_validation_chooses_its_minimum(bidirectional_calibration) -> None:
     """Each leg's chosen structure is the candidate with the smallest pooled CV RMS; ties go to the fewer
     parameters, then to the first in the grid's order (widths count, max width, order of h)."""
-    from parr_codegen.calibration.actuator_fit import MAX_WIDTHS_MM, OUTPUT_ORDERS, WIDTH_COUNTS
+    from parr_codegen.calibration.fitting.actuator_fit import MAX_WIDTHS_MM, OUTPUT_ORDERS, WIDTH_COUNTS
     from parr_codegen.inputs.calibration import load_calibration
     grid = [(c, w, o) for c in WIDTH_COUNTS for w in MAX_WIDTHS_MM for o in OUTPUT_ORDERS]
     for a in load_calibration(bidirectional_calibration[1]).actuators:

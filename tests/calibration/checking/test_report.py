@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from parr_codegen.calibration.calibrate import calibrate, header_comment
+from parr_codegen.calibration.fitting.calibrate import calibrate, header_comment
 from parr_codegen.calibration.measurements import read_measurements
-from parr_codegen.calibration.report import build_calibration_report, build_validation_report
-from parr_codegen.calibration.simulate import DEFAULT_PASSES, make_robot, measure, to_csv
-from parr_codegen.calibration.validate import validate
+from parr_codegen.calibration.checking.report import build_calibration_report, build_validation_report
+from parr_codegen.calibration.virtual.simulate import DEFAULT_PASSES, make_robot, measure, to_csv
+from parr_codegen.calibration.checking.validate import validate
 from parr_codegen.inputs.calibration import calibration_to_toml, load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.workspace import analyse
@@ -183,7 +183,7 @@ def test_calibration_report_shows_the_reachable_workspace(calibrated, tmp_path: 
 def test_a_robot_without_leg_length_gets_a_sentence_not_a_failure(calibrated) -> None:
     from dataclasses import replace
 
-    from parr_codegen.calibration.report_workspace import section
+    from parr_codegen.calibration.checking.report_workspace import section
 
     _, cal, result, _ = calibrated
     bare = replace(ROBOT, actuator=replace(ROBOT.actuator, leg_length_mm=None))

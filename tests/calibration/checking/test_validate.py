@@ -9,7 +9,7 @@ import pytest
 from conftest import paper_rows
 
 from parr_codegen.calibration.measurements import read_measurements
-from parr_codegen.calibration.validate import overall, reduction_pct, rows_text, summary_text, validate
+from parr_codegen.calibration.checking.validate import overall, reduction_pct, rows_text, summary_text, validate
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths

@@ -8,50 +8,21 @@ build_*() return {file name: content}; the CLI writes them.
 
 from __future__ import annotations
 
-import io
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")  # no display: the report is made on build machines and in CI
-import matplotlib.pyplot as plt
 import numpy as np
 
 from parr_codegen import templating
-from parr_codegen.calibration.calibrate import FIT_UNITS, STAT_ROWS, MotionFit
+from parr_codegen.calibration.checking.figures import Cell, cell, plt, png
+from parr_codegen.calibration.fitting.calibrate import FIT_UNITS, STAT_ROWS, MotionFit
 from parr_codegen.calibration.measurements import Measurements
-from parr_codegen.calibration.validate import BranchValidation, overall
+from parr_codegen.calibration.checking.validate import BranchValidation, overall
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration, ErrorPolynomial
 from parr_codegen.inputs.robot import Robot
 
 AXIS_LABEL = {"alpha": "alpha (deg): DO > 0, PL < 0", "beta": "beta (deg): IN > 0, EV < 0"}
-
-
-@dataclass(frozen=True)
-class Cell:
-    """One number as shown (text) and as stored (value, exact repr)."""
-
-    text: str
-    value: str
-
-
-def cell(x: float, digits: int | None = None) -> Cell:
-    """digits=None shows the exact value (coefficients); otherwise a fixed number of decimals (statistics)."""
-    x = float(x)
-    text = repr(x) if digits is None else ("nan" if math.isnan(x) else f"{x:.{digits}f}")
-    return Cell(text, repr(x))
-
-
-# ------------------------------------------------------------------------------------------------ plots
-
-def _png(fig: Any) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
 
 
 def _fit_name(motion: str, branches: Sequence[str]) -> str:
@@ -73,7 +44,7 @@ def _fit_figure(fit: MotionFit, poly: ErrorPolynomial) -> bytes:
     ax.set_title(f"Error fitting of {' and '.join(fit.branches)} during {fit.motion}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def _overview_figure(fits: Sequence[MotionFit], axis: str, branches: Sequence[str]) -> bytes:
@@ -88,7 +59,7 @@ def _overview_figure(fits: Sequence[MotionFit], axis: str, branches: Sequence[st
     ax.set_title(f"Error of {' and '.join(branches)} during calibration")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def _validation_figure(results: Sequence[BranchValidation], motion: str) -> bytes:
@@ -105,7 +76,7 @@ def _validation_figure(results: Sequence[BranchValidation], motion: str) -> byte
     ax.set_title(f"Error comparison of l1 and l2 during {motion}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def _mean_figure(results: Sequence[BranchValidation]) -> bytes:
@@ -122,7 +93,7 @@ def _mean_figure(results: Sequence[BranchValidation]) -> bytes:
     ax.grid(True, axis="y", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return _png(fig)
+    return png(fig)
 
 
 # ------------------------------------------------------------------------------------------------ tables
@@ -206,14 +177,14 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
         figures.append({"file": name, "caption": f"candidate fits, {fit.label}"})
     context = calibration_context(cal)
     if legs:
-        from parr_codegen.calibration.report_actuator import actuator_figures, actuator_rows
+        from parr_codegen.calibration.checking.report_actuator import actuator_figures, actuator_rows
         extra, more = actuator_figures(cal, legs)
         files |= extra
         figures += more
         context["actuators"] = actuator_rows(cal)
     reach = None
     if robot is not None:
-        from parr_codegen.calibration.report_workspace import section
+        from parr_codegen.calibration.checking.report_workspace import section
         pngs, reach = section(robot)
         files |= pngs
     ctx = {"title": "parr-codegen calibration report", "calibration": context,

@@ -11,7 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from parr_codegen.calibration.diff import BELOW_ZERO, diff_calibrations, format_diff
+from parr_codegen.calibration.checking.diff import BELOW_ZERO, diff_calibrations, format_diff
 from parr_codegen.inputs.calibration import Calibration, ErrorPolynomial
 from parr_codegen.inputs.robot import Actuator, Robot, load_robot
 
@@ -163,8 +163,8 @@ def test_report_names_the_piece_power_and_figures(cal: Calibration, robot: Robot
 
 
 def test_actuator_calibrations_are_compared_along_the_exercise_cycles() -> None:
-    from parr_codegen.calibration.cycles import PATHS
-    from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+    from parr_codegen.calibration.virtual.cycles import PATHS
+    from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
     from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 
     paper = load_calibration(DEFAULT_CALIBRATION)

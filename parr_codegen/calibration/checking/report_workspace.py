@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 from matplotlib.colors import ListedColormap
 from matplotlib.lines import Line2D
 
-from parr_codegen.calibration.report import Cell, _png, cell
+from parr_codegen.calibration.checking.figures import Cell, cell, png
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics import workspace
 
@@ -50,7 +50,7 @@ def figure(robot: Robot) -> tuple[bytes, list[tuple[float, float]]]:
     fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=8)
     fig.suptitle(f"Reachable poses of the MAW: both legs in [{lo:g}, {hi:g}] mm (uncalibrated lengths)")
     fig.tight_layout(rect=(0, 0.08, 1, 1))
-    return _png(fig), shares
+    return png(fig), shares
 
 
 def _end(reach: workspace.AxisReach, i: int) -> Cell:

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.calibration.simulate import ActuatorModel
+from parr_codegen.calibration.virtual.simulate import ActuatorModel
 
 #: ball-screw pitch (mm) of the periodic lead error; the CAHB-10 family uses a few mm
 LEAD_PITCH_MM = 4.0

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from parr_codegen.calibration.cycles import commanded_strokes, exercise_paths, firmware_model, models_of
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, PIOperator
+from parr_codegen.calibration.virtual.cycles import commanded_strokes, exercise_paths, firmware_model, models_of
+from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import load_robot
 

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from parr_codegen import __version__
-from parr_codegen.calibration.fit import CandidateFit, Thresholds, fit_candidates, select
+from parr_codegen.calibration.fitting.fit import CandidateFit, Thresholds, fit_candidates, select
 from parr_codegen.calibration.measurements import Measurements, require_fit_points
 from parr_codegen.inputs.calibration import (
     AXIS_MOTIONS,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from parr_codegen.calibration.simulate import (
+from parr_codegen.calibration.virtual.simulate import (
     ANGLE_DECIMALS,
     SimulatedRobot,
     SimulationError,
@@ -22,7 +22,7 @@ from parr_codegen.calibration.simulate import (
     commands,
     settle,
 )
-from parr_codegen.calibration.truth import TakeUpActuator, take_up_actuators
+from parr_codegen.calibration.virtual.truth import TakeUpActuator, take_up_actuators
 from parr_codegen.inputs.calibration import MOTIONS
 from parr_codegen.kinematics.reference import home_length, ik_lengths
 

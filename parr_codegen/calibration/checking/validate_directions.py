@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.calibration.actuator_fit import reached_strokes
+from parr_codegen.calibration.fitting.actuator_fit import reached_strokes
 from parr_codegen.calibration.measurements import MIX, Measurements
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration
 from parr_codegen.inputs.robot import Robot

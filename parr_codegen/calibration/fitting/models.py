@@ -12,8 +12,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from parr_codegen.calibration.actuator_fit import LegFit, identify
-from parr_codegen.calibration.calibrate import CalibrateOptions, CalibrationResult, calibrate
+from parr_codegen.calibration.fitting.actuator_fit import LegFit, identify
+from parr_codegen.calibration.fitting.calibrate import CalibrateOptions, CalibrationResult, calibrate
 from parr_codegen.calibration.measurements import MIX, Measurements
 from parr_codegen.calibration.passes import check_passes
 from parr_codegen.inputs.calibration import MODELS

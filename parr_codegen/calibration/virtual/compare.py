@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.calibration.bidirectional import truth
-from parr_codegen.calibration.cycles import PATHS, commanded_strokes, exercise_paths, models_of, needed_strokes
-from parr_codegen.calibration.simulate import SimulatedRobot
+from parr_codegen.calibration.virtual.bidirectional import truth
+from parr_codegen.calibration.virtual.cycles import PATHS, commanded_strokes, exercise_paths, models_of, needed_strokes
+from parr_codegen.calibration.virtual.simulate import SimulatedRobot
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 
 

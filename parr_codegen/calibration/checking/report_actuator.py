@@ -12,9 +12,9 @@ from typing import Any
 import matplotlib.pyplot as plt
 import numpy as np
 
-from parr_codegen.calibration.actuator_fit import LegFit
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis
-from parr_codegen.calibration.report import _png, cell
+from parr_codegen.calibration.fitting.actuator_fit import LegFit
+from parr_codegen.models.hysteresis import ActuatorHysteresis
+from parr_codegen.calibration.checking.figures import cell, png
 
 DIRECTION_STYLE = {1: ("extending", "tab:blue"), -1: ("retracting", "tab:red")}
 
@@ -39,7 +39,7 @@ def error_figure(leg: LegFit, act: ActuatorHysteresis) -> bytes:
     ax.set_title(f"{leg.leg}: error against stroke in both directions")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def loop_figure(leg: LegFit, act: ActuatorHysteresis) -> bytes:
@@ -59,7 +59,7 @@ def loop_figure(leg: LegFit, act: ActuatorHysteresis) -> bytes:
     a2.set_title(f"output polynomial h, order {len(act.output_poly) - 1}")
     a2.grid(True, alpha=0.3)
     fig.tight_layout()
-    return _png(fig)
+    return png(fig)
 
 
 def residual_figure(leg: LegFit) -> bytes:
@@ -79,7 +79,7 @@ def residual_figure(leg: LegFit) -> bytes:
     ax.set_title(f"{leg.leg}: residuals per pass")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def actuator_rows(cal: Any) -> list[dict[str, Any]]:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import paper_rows
 
-from parr_codegen.calibration.fit import (
+from parr_codegen.calibration.fitting.fit import (
     SelectionError,
     Thresholds,
     fit_candidate,

@@ -12,11 +12,11 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from parr_codegen.calibration.bidirectional import measure_bidirectional
-from parr_codegen.calibration.compare import cycle_errors, improvement
-from parr_codegen.calibration.cycles import PATHS
+from parr_codegen.calibration.virtual.bidirectional import measure_bidirectional
+from parr_codegen.calibration.virtual.compare import cycle_errors, improvement
+from parr_codegen.calibration.virtual.cycles import PATHS
 from parr_codegen.calibration.measurements import read_measurements
-from parr_codegen.calibration.simulate import make_robot
+from parr_codegen.calibration.virtual.simulate import make_robot
 from parr_codegen.cli import app
 from parr_codegen.inputs.calibration import BRANCHES, load_calibration
 from parr_codegen.inputs.robot import load_robot

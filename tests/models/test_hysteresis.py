@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from parr_codegen.calibration.hysteresis import ActuatorHysteresis, HysteresisError, PIOperator, play
+from parr_codegen.models.hysteresis import ActuatorHysteresis, HysteresisError, PIOperator, play
 
 
 def random_operator(rng: np.random.Generator, home_from: str) -> PIOperator:

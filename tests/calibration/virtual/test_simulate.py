@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from parr_codegen.calibration.calibrate import calibrate
-from parr_codegen.calibration.fit import fit_candidate, standard_error
+from parr_codegen.calibration.fitting.calibrate import calibrate
+from parr_codegen.calibration.fitting.fit import fit_candidate, standard_error
 from parr_codegen.calibration.measurements import read_measurements
-from parr_codegen.calibration.simulate import (
+from parr_codegen.calibration.virtual.simulate import (
     DEFAULT_PASSES,
     ActuatorModel,
     SimulatedRobot,

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from parr_codegen.calibration.actuator_fit import features, fit, predict
-from parr_codegen.calibration.truth import TakeUpActuator
+from parr_codegen.calibration.fitting.actuator_fit import features, fit, predict
+from parr_codegen.calibration.virtual.truth import TakeUpActuator
 
 UNIT = TakeUpActuator(homing_mm=0.0, gain=0.0, bow_mm=0.0, backlash_mm=0.8, kappa=0.2, lead_mm=0.0)
 
