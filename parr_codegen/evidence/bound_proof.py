@@ -27,6 +27,15 @@ class BoundProof:
     problems: list[str]
     seconds: float
     gappa_version: str
+    certified: bool = False      # every goal's Gappa proof was checked by Coq
+
+    @property
+    def certificates(self) -> str:
+        """What the report says of the Coq certificates."""
+        if not self.certified:
+            return "Coq certificates: not checked (no coqc with Gappa's Coq library: Debian coq, libcoq-gappa)."
+        n = sum(r.certified is True for r in self.results)
+        return f"Coq certificates: {n} of {len(self.results)} checked by coqc (gappa -Bcoq)."
 
     @property
     def ok(self) -> bool:
@@ -113,10 +122,14 @@ def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
     return out
 
 
-def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int = 2) -> BoundProof:
-    """Write and run every Gappa script into out/, check every kernel, compose and check every macro."""
+def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int = 2,
+                 certify: bool | None = None) -> BoundProof:
+    """Write and run every Gappa script into out/, check every kernel, compose and check every macro.
+
+    certify: check Gappa's proofs with Coq too (default: whenever coqc and Gappa's Coq library are installed)."""
     t0 = time.monotonic()
-    results = gappa.run_all(gappa.scripts(low), out, workers)
+    certify = gappa.coq_available() if certify is None else certify
+    results = gappa.run_all(gappa.scripts(low), out, workers, certify)
     problems = [f"Gappa refuses {r.script.where}: claimed {r.script.claim:.6g} {r.script.unit}, best bound "
                 f"{'none' if r.best is None else f'{r.best:.6g}'} ({r.message})" for r in results if not r.proven]
     checks = approx_check.checks(low, robot, cal)
@@ -127,25 +140,27 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
     composed = bounds.compose_all(low, proven)
     problems += bounds.check(composed, header)
     problems += _track_problems(low, header, proven, composed)
-    return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version())
+    return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version(), certify)
 
 
 def report_lines(bp: BoundProof) -> list[str]:
     """The evidence report's section on the error bounds."""
     lines = ["## Error bounds: Gappa (rounding) + interval arithmetic (approximation)", "",
              f"{bp.gappa_version}; {len(bp.results)} goals, {sum(r.proven for r in bp.results)} proven, "
-             f"{sum(r.seconds for r in bp.results):.1f} s of Gappa; {len(bp.checks)} interval checks (mpmath.iv) of "
-             f"approximations and Lipschitz constants; {bp.seconds:.0f} s in all. Coq certificates: not checked.", "",
+             f"{sum(r.seconds for r in bp.results):.1f} s of Gappa{' and Coq' if bp.certified else ''}; {len(bp.checks)} interval checks (mpmath.iv) of "
+             f"approximations and Lipschitz constants; {bp.seconds:.0f} s in all. {bp.certificates}", "",
              "| function | header macro | proven rounding (Gappa) | approximation (interval-checked) | sum |",
              "|---|---|---|---|---|"]
     for c in bp.composed:
         lines.append(f"| `{c.function}` | `{c.macro}` | {c.rounding * 1e6:.3f} nm | {c.approximation * 1e6:.3f} nm | "
                      f"{c.total * 1e6:.3f} nm (at `{c.output}`, {c.piece}) |")
-    lines += ["", "### Gappa goals", "", "| where | claimed | Gappa's best | proven | seconds |", "|---|---|---|---|---|"]
+    lines += ["", "### Gappa goals", "", "| where | claimed | Gappa's best | proven | Coq | seconds |",
+              "|---|---|---|---|---|---|"]
     for r in bp.results:
         best = "none" if r.best is None else f"{r.best:.6g}"
+        coq = {True: "checked", False: "**refused**", None: "-"}[r.certified]
         lines.append(f"| {r.script.where} | {r.script.claim:.6g} {r.script.unit} | {best} | "
-                     f"{'yes' if r.proven else '**NO**'} | {r.seconds:.2f} |")
+                     f"{'yes' if r.proven else '**NO**'} | {coq} | {r.seconds:.2f} |")
     lines += ["", "### Interval checks (mpmath.iv, on the IR's polynomials)", "",
               "| function | what | carried | rigorous value in | ok |", "|---|---|---|---|---|"]
     for c in bp.checks:

@@ -21,6 +21,7 @@ import math
 import re
 import shutil
 import subprocess
+import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -36,6 +37,8 @@ from parr_codegen.templating import environment
 
 #: seconds one script may take before it counts as not proven
 TIMEOUT_S = 120
+#: seconds Coq may take to check one certificate
+COQ_TIMEOUT_S = 600
 #: the generator sums its bounds in float64 (round to nearest): a claim is its rounding part times this, so the
 #: few dozen roundings of those sums (each <= 2^-53 relative) cannot put the claim an ulp below the exact sum
 FLOAT_SUM_MARGIN = 1 + 2.0**-40
@@ -72,6 +75,8 @@ class Result:
     best: float | None        # Gappa's best bound on |goal - ideal| (exact dyadic, as a float rounded up)
     seconds: float
     message: str = ""
+    #: Gappa's proof checked by Coq (gappa -Bcoq, then coqc): True, False (refused), None (not checked)
+    certified: bool | None = None
 
 
 def _lit(k: int, e: int) -> str:
@@ -348,7 +353,35 @@ def version() -> str:
     return (run.stdout + run.stderr).strip().splitlines()[0] if (run.stdout + run.stderr).strip() else "gappa"
 
 
-def run_one(script: Script, path: Path) -> Result:
+def coq_available() -> bool:
+    """Whether Coq and Gappa's Coq library (Debian coq, libcoq-gappa) can check a certificate here."""
+    exe = shutil.which("coqc")
+    if exe is None:
+        return False
+    with tempfile.TemporaryDirectory() as d:
+        probe = Path(d) / "probe.v"
+        probe.write_text("Require Import Gappa.Gappa_library.\n")
+        run = subprocess.run([exe, "-q", str(probe)], capture_output=True, text=True, cwd=d, timeout=TIMEOUT_S)
+    return run.returncode == 0
+
+
+def _certify(path: Path) -> tuple[bool, str]:
+    """Gappa's proof of the script as a Coq file (path.v), checked by coqc: (accepted, message)."""
+    proof = path.with_suffix(".v")
+    try:
+        made = subprocess.run(["gappa", "-Bcoq", str(path)], capture_output=True, text=True, timeout=TIMEOUT_S)
+        if made.returncode != 0:
+            return False, "gappa -Bcoq: " + made.stderr.strip()[-200:]
+        proof.write_text(made.stdout)
+        run = subprocess.run(["coqc", "-q", proof.name], capture_output=True, text=True, cwd=proof.parent,
+                             timeout=COQ_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        return False, "the Coq check timed out"
+    return run.returncode == 0, "" if run.returncode == 0 else "coqc: " + (run.stdout + run.stderr).strip()[-300:]
+
+
+def run_one(script: Script, path: Path, certify: bool = False) -> Result:
+    """Gappa on one script; with certify, its proof is also checked by Coq (once Gappa has proven the claim)."""
     path.write_text(script.text)
     t0 = time.monotonic()
     try:
@@ -359,14 +392,20 @@ def run_one(script: Script, path: Path) -> Result:
     proven, best = parse(text, script.goal)
     proven = proven and run.returncode == 0 and best is not None and best <= script.claim
     message = "" if proven else " ".join(line.strip() for line in text.strip().splitlines()[-3:])
-    return Result(script, proven, best, time.monotonic() - t0, message)
+    certified = None
+    if certify and proven:
+        certified, why = _certify(path)
+        if not certified:
+            proven, message = False, f"Gappa proved it, Coq refused its certificate: {why}"
+    return Result(script, proven, best, time.monotonic() - t0, message, certified)
 
 
-def run_all(items: list[Script], out: Path, workers: int = 2) -> list[Result]:
-    """Run every script (written into out/, one .g file each), `workers` Gappa processes at a time."""
+def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False) -> list[Result]:
+    """Run every script (written into out/, one .g file each, and its Coq proof .v with certify), `workers`
+    processes at a time."""
     out.mkdir(parents=True, exist_ok=True)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda s: run_one(s, out / f"{s.name}.g"), items))
+        return list(pool.map(lambda s: run_one(s, out / f"{s.name}.g", certify), items))
 
 
 __all__ = ["Script", "Result", "scripts", "piece_scripts", "run_all", "run_one", "parse", "version",

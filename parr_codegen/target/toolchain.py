@@ -28,6 +28,7 @@ INSTALL_HINT = {
     "frama-c": "frama-c-base",
     "cppcheck": "cppcheck",
     "gappa": "gappa",
+    "coqc": "coq libcoq-gappa",
 }
 
 

@@ -19,3 +19,8 @@ def cppcheck() -> str:
 @pytest.fixture(scope="session")
 def gappa_tool() -> str:
     return require_tools("gappa")["gappa"]
+
+
+@pytest.fixture(scope="session")
+def coq_tool(gappa_tool) -> str:
+    return require_tools("coqc")["coqc"]

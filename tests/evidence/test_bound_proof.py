@@ -158,3 +158,19 @@ def test_uncovered_approximation_fails(robot, cal, lowered):
     assert uncovered(lowered, approx_check.checks(lowered, robot, cal)) == []
     problems = uncovered(bad, approx_check.checks(bad, robot, cal))
     assert len(problems) == 1 and inner.name in problems[0] and piece.label in problems[0]
+
+
+def test_gappa_certificates_are_checked_by_coq(coq_tool, lowered, tmp_path):
+    """Gappa's proof of a goal, as a Coq script (gappa -Bcoq), is accepted by coqc; a goal Gappa cannot prove gets
+    no certificate."""
+    assert gappa.coq_available()
+    piece = lowered.function("parr_ik_dopl").pieces[0]
+    (script,) = gappa.piece_scripts("parr_ik_dopl", piece.label, list(piece.ops), list(piece.outputs))
+    result = gappa.run_one(script, tmp_path / "goal.g", certify=True)
+    assert result.proven and result.certified is True
+    assert "Require Import Gappa.Gappa_library." in (tmp_path / "goal.v").read_text()
+    tight = dataclasses.replace(script, claim=script.claim / 2,
+                                text=script.text.replace(gappa.exact_literal(script.claim),
+                                                         gappa.exact_literal(script.claim / 2)))
+    refused = gappa.run_one(tight, tmp_path / "tight.g", certify=True)
+    assert not refused.proven and refused.certified is None
