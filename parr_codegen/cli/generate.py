@@ -104,7 +104,8 @@ def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: lis
     print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
           f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
           f"{len(ev.misra_failing)} without a deviation record; "
-          + (f"error bounds {'proven' if ev.bounds.ok else 'NOT PROVEN'} ({len(ev.bounds.results)} Gappa goals, "
+          + (f"error bounds {'proven' if ev.bounds.ok else 'NOT PROVEN'} ({len(ev.bounds.results)} Gappa goals"
+             f"{', Coq-checked' if ev.bounds.certified else ''}, "
              f"{len(ev.bounds.checks)} interval checks); " if ev.bounds is not None else "")
           + f"{ev.seconds:.0f} s; report {ev.report}")
     if not ev.ok:
