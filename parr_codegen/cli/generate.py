@@ -32,7 +32,9 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
     if numeric != "fixed":
         lines.append(f"the {numeric} backend computes in floating point with <math.h>: no proven error bound")
         return "\n".join(lines)
-    lines.append("proven error bounds, |len - exact model| (each function's own macro applies to it):")
+    lines.append("proven error bounds, |len - exact model| (each function's own macro applies to it; the generator's "
+                 "range analysis, which `generate --evidence` and `make prove` check: Gappa for each rounding part, "
+                 "interval arithmetic for each approximation):")
     track = low.track
     if track is not None:
         what = (f"{track.model} model, {track.n_plays} plays, state {4 * track.state_words} B" if track.legs
@@ -44,9 +46,8 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
         parts = compose(fn)
         lines.append(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = "
-                     f"{math.ceil(fn.bound * 1e6)}) = {parts.rounding * 1e6:.1f} nm rounding (Gappa goals) + "
-                     f"{parts.approximation * 1e6:.1f} nm approximation (interval-checked), {len(fn.pieces)} "
-                     f"piece(s), {ops}")
+                     f"{math.ceil(fn.bound * 1e6)}) = {parts.rounding * 1e6:.1f} nm rounding + "
+                     f"{parts.approximation * 1e6:.1f} nm approximation, {len(fn.pieces)} piece(s), {ops}")
     names = ", ".join(fn.name for fn in low.functions)
     lines.append(f"{api.BOUND_MACRO} = {low.bound_nm}: the maximum over the stateless functions ({names})"
                  + (f", not {api.STATEFUL[0].name}'s bound" if track is not None else ""))
@@ -68,8 +69,10 @@ def generate_command(
     calibration: CalOpt = DEFAULT_CALIBRATION,
     out: GeneratedOutOpt = None,
     numeric: NumericOpt = "fixed",
-    evidence: Path | None = typer.Option(None, "--evidence", help="then prove the C with Frama-C Eva and check "
-                                         "MISRA C (cppcheck); write the drivers, logs and report.md here"),
+    evidence: Path | None = typer.Option(None, "--evidence", help="then prove the C with Frama-C Eva, prove every "
+                                         "error bound (Gappa, interval arithmetic; Coq checks Gappa's proofs where "
+                                         "installed) and check MISRA C (cppcheck); write the drivers, scripts, logs "
+                                         "and report.md here"),
     misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""

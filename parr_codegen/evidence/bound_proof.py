@@ -28,12 +28,17 @@ class BoundProof:
     seconds: float
     gappa_version: str
     certified: bool = False      # every goal's Gappa proof was checked by Coq
+    coq_found: bool = False      # coqc with Gappa's Coq library is installed (certified may still be switched off)
+    track_bound: float | None = None   # parr_ik_track's proven bound, mm (None: no track, or not proven)
+    track_model: str = ""
 
     @property
     def certificates(self) -> str:
         """What the report says of the Coq certificates."""
         if not self.certified:
-            return "Coq certificates: not checked (no coqc with Gappa's Coq library: Debian coq, libcoq-gappa)."
+            why = ("switched off" if self.coq_found else
+                   "no coqc with Gappa's Coq library: Debian coq, libcoq-gappa")
+            return f"Coq certificates: not checked ({why})."
         n = sum(r.certified is True for r in self.results)
         return f"Coq certificates: {n} of {len(self.results)} checked by coqc (gappa -Bcoq)."
 
@@ -52,17 +57,19 @@ def proven_rounding(results: list[gappa.Result]) -> dict[tuple[str, str, str], f
     return out
 
 
-def _track_problems(low: Lowered, header: str, proven: dict, composed: list[bounds.Composed]) -> list[str]:
+def _track_problems(low: Lowered, header: str, proven: dict, composed: list[bounds.Composed]
+                    ) -> tuple[list[str], float | None]:
     """parr_ik_track's macro. Paper model: the largest of the functions it calls. Actuator model: each leg's
     command bound (Gappa's, goal u) plus l0's rounding; and what that goal assumes, per leg, from proven parts:
     the y the h^-1 kernel reads is within parr_ik's proven bound plus l0's rounding of the exact stroke, and
-    |v - exact v| <= e_v holds that plus the kernel's proven bound and its clamp at the rounded range edge."""
+    |v - exact v| <= e_v holds that plus the kernel's proven bound and its clamp at the rounded range edge.
+    Returns (problems, the proven bound in mm or None)."""
     if low.track is None:
-        return []
+        return [], None
     entry = api.STATEFUL[0]
     stated = bounds.header_macros(header).get(entry.bound_macro)
     if stated is None:
-        return [f"{entry.name}: the header defines no {entry.bound_macro}"]
+        return [f"{entry.name}: the header defines no {entry.bound_macro}"], None
     problems = []
     if not low.track.legs:
         need = max(c.total for c in composed if c.function in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
@@ -93,13 +100,13 @@ def _track_problems(low: Lowered, header: str, proven: dict, composed: list[boun
                 problems.append(f"{entry.name}: {leg.branch}'s command assumes |v - exact| <= "
                                 f"{leg.v_error * 1e6:.3f} nm, below the proven {(e_y + kernel) * 1e6:.3f} nm")
     if problems:
-        return problems
+        return problems, None
     if stated < math.ceil(need * 1e6):
         problems.append(f"{entry.name}: {entry.bound_macro} = {stated} nm is below the proven {need * 1e6:.3f} nm")
     elif stated > math.ceil(bounds.SLACK * need * 1e6):
         problems.append(f"{entry.name}: {entry.bound_macro} = {stated} nm is more than {bounds.SLACK} x the "
                         f"proven {need * 1e6:.3f} nm")
-    return problems
+    return problems, need
 
 
 def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
@@ -128,7 +135,8 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
 
     certify: check Gappa's proofs with Coq too (default: whenever coqc and Gappa's Coq library are installed)."""
     t0 = time.monotonic()
-    certify = gappa.coq_available() if certify is None else certify
+    found = gappa.coq_available()
+    certify = found if certify is None else certify
     results = gappa.run_all(gappa.scripts(low), out, workers, certify)
     problems = [f"Gappa refuses {r.script.where}: claimed {r.script.claim:.6g} {r.script.unit}, best bound "
                 f"{'none' if r.best is None else f'{r.best:.6g}'} ({r.message})" for r in results if not r.proven]
@@ -139,8 +147,10 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
     proven = proven_rounding(results)
     composed = bounds.compose_all(low, proven)
     problems += bounds.check(composed, header)
-    problems += _track_problems(low, header, proven, composed)
-    return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version(), certify)
+    track_problems, track_bound = _track_problems(low, header, proven, composed)
+    problems += track_problems
+    return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version(), certify,
+                      found, track_bound, low.track.model if low.track is not None else "")
 
 
 def report_lines(bp: BoundProof) -> list[str]:
@@ -154,6 +164,11 @@ def report_lines(bp: BoundProof) -> list[str]:
     for c in bp.composed:
         lines.append(f"| `{c.function}` | `{c.macro}` | {c.rounding * 1e6:.3f} nm | {c.approximation * 1e6:.3f} nm | "
                      f"{c.total * 1e6:.3f} nm (at `{c.output}`, {c.piece}) |")
+    if bp.track_bound is not None:
+        how = ("each leg's command, a Gappa goal, + l0's rounding" if bp.track_model == "actuator"
+               else "the largest of the functions it dispatches to")
+        lines.append(f"| `parr_ik_track` | `{api.STATEFUL[0].bound_macro}` | {how} | | "
+                     f"{bp.track_bound * 1e6:.3f} nm (along any sequence) |")
     lines += ["", "### Gappa goals", "", "| where | claimed | Gappa's best | proven | Coq | seconds |",
               "|---|---|---|---|---|---|"]
     for r in bp.results:
