@@ -132,7 +132,7 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float, error: Locate) 
     branch = act.leg
     lf = LENGTH_FRAC_BITS
     lsb = 2.0**-lf
-    e_l0 = abs(low.l0_q * lsb - low.l0)
+    e_l0 = low.l0_error
     e_y = e_l + e_l0                                        # y = l - l0 with l0 rounded
     y_lo, y_hi = act.stroke_range_mm
     y_lo_q, y_hi_q = math.ceil(y_lo * 2**lf), math.floor(y_hi * 2**lf)

@@ -27,15 +27,16 @@ any op that carries an approximation no check covers.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mpmath
 import sympy as sp
 from mpmath import iv
 
+from parr_codegen.evidence.gappa import TRACK, h_inverse_piece
 from parr_codegen.fixedpoint.design import Lowered, Piece
 from parr_codegen.fixedpoint.error_parts import split, stage_ops
-from parr_codegen.fixedpoint.ops import Kind, Op
+from parr_codegen.fixedpoint.ops import ARITHMETIC, Kind, Op, ideal
 from parr_codegen.fixedpoint.segments import SegmentTable
 
 iv.dps = 30
@@ -62,49 +63,58 @@ class Check:
 Series = list  # ORDER iv values: the Taylor coefficients (k-th derivative / k!)
 
 
-def _mul(a: Series, b: Series) -> Series:
-    return [sum((a[i] * b[k - i] for i in range(k + 1)), iv.mpf(0)) for k in range(ORDER)]
+class _Taylor:
+    """A truncated Taylor series in interval arithmetic, with the + - * that fixedpoint.ops.ideal needs."""
 
+    __slots__ = ("c",)
 
-def _const(c) -> Series:
-    return [iv.mpf(c)] + [iv.mpf(0)] * (ORDER - 1)
+    def __init__(self, c: Series):
+        self.c = list(c)
+
+    @staticmethod
+    def _of(x) -> _Taylor:
+        return x if isinstance(x, _Taylor) else _Taylor([iv.mpf(x)] + [iv.mpf(0)] * (ORDER - 1))
+
+    def __add__(self, o) -> _Taylor:
+        return _Taylor([p + q for p, q in zip(self.c, self._of(o).c)])
+
+    def __sub__(self, o) -> _Taylor:
+        return _Taylor([p - q for p, q in zip(self.c, self._of(o).c)])
+
+    def __mul__(self, o) -> _Taylor:
+        if not isinstance(o, _Taylor):
+            return _Taylor([p * o for p in self.c])
+        return _Taylor([sum((self.c[i] * o.c[k - i] for i in range(k + 1)), iv.mpf(0)) for k in range(ORDER)])
 
 
 def _exp2(e: int):
     return iv.mpf(2) ** e
 
 
-def ideal_series(ops: Sequence[Op], variable: str, output: str, t: Series, row: int | None = None) -> Series:
-    """The Taylor series of the output's ideal value (the IR's ops in exact arithmetic) in the variable, whose
-    series is t; row: the segment a table's coefficients come from. An exact view of the kernel's input (a SCALE
-    that starts a stage) is read as what it means, a / 2^shift, like every other op."""
+def _iv_const(k: int, e: int):
+    return iv.mpf(k) * _exp2(e)
+
+
+def polynomial(ops: Sequence[Op], variable: str, output: str, row: int | None = None
+               ) -> Callable[[Series], Series]:
+    """The output's ideal value (the IR's ops in exact arithmetic, fixedpoint.ops.ideal) as a function of the
+    variable's Taylor series; row: the segment a table's coefficients come from. The ops from the variable to
+    the output are found once. An exact view of a kernel's input is read as what it means, like every op."""
     every = {op.name: op for op in ops}
-    env: dict[str, Series] = {variable: t}
-    for op in _path(ops, output):
-        if op.name in env:
-            continue
-        x = env.get(op.a)
-        if op.kind is Kind.LOAD:
-            env[op.name] = _const(iv.mpf(op.rows[row][op.const]) * _exp2(-op.frac))
-        elif x is None:
-            continue   # before the variable (or on another path): not part of this polynomial
-        elif op.kind is Kind.SCALE:
-            env[op.name] = [c * _exp2(-op.shift) for c in x]
-        elif op.kind is Kind.OFFSET:
-            env[op.name] = [x[0] - iv.mpf(op.const) * _exp2(-every[op.a].frac)] + x[1:]
-        elif op.kind is Kind.ADDC:
-            env[op.name] = [x[0] + iv.mpf(op.const) * _exp2(-op.frac)] + x[1:]
-        elif op.kind in (Kind.ADD, Kind.SUB):
-            y = env[op.b]
-            env[op.name] = [p + q for p, q in zip(x, y)] if op.kind is Kind.ADD else [p - q for p, q in zip(x, y)]
-        elif op.kind is Kind.MUL:
-            env[op.name] = _mul(x, env[op.b])
-        elif op.kind is Kind.MULC:
-            c = iv.mpf(op.const) * _exp2(-(op.frac + op.shift - every[op.a].frac))
-            env[op.name] = [p * c for p in x]
-        else:
-            raise ValueError(f"{op.name}: {op.kind} in a kernel's polynomial")
-    return env[output]
+    path = [op for op in _path(ops, output) if op.name != variable]
+
+    def evaluate(t: Series) -> Series:
+        env: dict[str, _Taylor] = {variable: _Taylor(t)}
+        for op in path:
+            if op.kind is Kind.LOAD:
+                env[op.name] = _Taylor._of(_iv_const(op.rows[row][op.const], -op.frac))
+            elif op.kind in ARITHMETIC and op.a in env:
+                a_frac = every[op.a].frac
+                env[op.name] = ideal(op, a_frac, env[op.a], env.get(op.b), _iv_const)
+            # else: before the variable (or on another path), not part of this polynomial
+        return env[output].c
+
+    return evaluate
 
 
 def _path(ops: Sequence[Op], output: str) -> list[Op]:
@@ -191,8 +201,7 @@ def sin_cos_checks(fn: str, piece: Piece) -> list[Check]:
             fs = (sin, lambda a: rad * cos(a), lambda a: -rad**2 * sin(a), lambda a: -rad**3 * cos(a))
         else:
             fs = (cos, lambda a: -rad * sin(a), lambda a: -rad**2 * cos(a), lambda a: rad**3 * sin(a))
-        p = (lambda t, k=k, arg=arg: ideal_series(piece.ops, arg.name, k.output, t))
-        low, up = enclose_sup(fs, p, *_domain(arg))
+        low, up = enclose_sup(fs, polynomial(piece.ops, arg.name, k.output), *_domain(arg))
         out.append(Check(fn, piece.label, k.function, _op(piece.ops, k.output).approx, up, low, (k.output,)))
     return out
 
@@ -237,7 +246,7 @@ def table_checks(fn: str, piece: Piece, table: SegmentTable) -> list[Check]:
               lambda v, A=A, B=B: B / 2 / iv.sqrt(A + B * v),
               lambda v, A=A, B=B: -B**2 / 4 / (A + B * v) / iv.sqrt(A + B * v),
               lambda v, A=A, B=B: 3 * B**3 / 8 / (A + B * v) ** 2 / iv.sqrt(A + B * v))
-        p = (lambda t, j=j: ideal_series(piece.ops, local.name, r0.name, t, row=j))
+        p = polynomial(piece.ops, local.name, r0.name, row=j)
         v_lo = mpmath.mpf(lo_q - mid_q) / half
         v_hi = mpmath.mpf(hi_q - mid_q) / half
         low, up = enclose_sup(fs, p, v_lo, v_hi, parts=16)
@@ -283,8 +292,7 @@ def single_axis_checks(fn: str, piece: Piece, deriv, cal) -> list[Check]:
         f = sp.sqrt(l_sq.subs({s_sym: sp.sin(rad), c_sym: sp.cos(rad)})) + dl
         fs = [sp.lambdify(theta, sp.diff(f, theta, n), modules=[ivmod], printer=printer) for n in range(4)]
         arg = _argument(piece.ops, k.output)
-        p = (lambda tt, k=k, arg=arg: ideal_series(piece.ops, arg.name, k.output, tt))
-        low, up = enclose_sup(fs, p, *_domain(arg), parts=16)
+        low, up = enclose_sup(fs, polynomial(piece.ops, arg.name, k.output), *_domain(arg), parts=16)
         out.append(Check(fn, piece.label, k.function, _op(piece.ops, k.output).approx, up, low, (k.output,)))
     return out
 
@@ -372,17 +380,16 @@ def h_inverse_checks(low: Lowered, cal) -> list[Check]:
               lambda y: (3 * derivs(y)[2] ** 2 - derivs(y)[1] * derivs(y)[3]) / derivs(y)[1] ** 5)
         output = leg.kernel_output
         arg = _argument(leg.kernel_ops, output)
-        p = (lambda tt, arg=arg, leg=leg: ideal_series(leg.kernel_ops, arg.name, output, tt))
-        lo_b, up = enclose_sup(fs, p, *_domain(arg), parts=16)
-        label = f"{leg.branch} h^-1 kernel"
+        lo_b, up = enclose_sup(fs, polynomial(leg.kernel_ops, arg.name, output), *_domain(arg), parts=16)
+        label = h_inverse_piece(leg.branch)
         kernel = leg.kernels[0].function
-        out.append(Check("parr_ik_track", label, kernel, _op(leg.kernel_ops, output).approx, up, lo_b, (output,)))
+        out.append(Check(TRACK, label, kernel, _op(leg.kernel_ops, output).approx, up, lo_b, (output,)))
         # sup |c'| over [lo - err, hi + err] of the argument (the C's clamped value or the true y)
         lo, hi = _domain(arg)
         cuts = _cuts(lo - arg.err, hi + arg.err, 256)
         slope = max(float(abs(fs[1](iv.mpf([a, b]))).b) for a, b in zip(cuts, cuts[1:]))
         carrier = _op(leg.kernel_ops, output)
-        out.append(Check("parr_ik_track", label, f"{kernel}: Lipschitz constant", carrier.lipschitz, slope, slope,
+        out.append(Check(TRACK, label, f"{kernel}: Lipschitz constant", carrier.lipschitz, slope, slope,
                          (output,)))
     return out
 
@@ -445,37 +452,22 @@ def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
 
 
 def _without_approx(op: Op) -> Op:
-    from dataclasses import replace
     return replace(op, approx=0.0)
 
 
 def _symbolic_ideal(ops: Sequence[Op], symbol: dict[str, sp.Symbol], targets: list[str]) -> dict[str, sp.Expr]:
+    """The targets' ideal values (fixedpoint.ops.ideal) in SymPy, from the given ops' values as symbols."""
     every = {op.name: op for op in ops}
-    env: dict[str, sp.Expr] = {n: s for n, s in symbol.items()}
+    env: dict[str, sp.Expr] = dict(symbol)
+
+    def const(k: int, e: int) -> sp.Rational:
+        return sp.Rational(k) * sp.Rational(2) ** e
+
     for op in ops:
-        if op.name in env:
+        binary = op.kind in (Kind.ADD, Kind.SUB, Kind.MUL)
+        if op.name in env or op.kind not in ARITHMETIC or op.a not in env or (binary and op.b not in env):
             continue
-        x = env.get(op.a)
-        if x is None:
-            continue
-        if op.kind is Kind.SCALE:
-            env[op.name] = x * sp.Rational(1, 2**op.shift)
-        elif op.kind is Kind.OFFSET:
-            env[op.name] = x - sp.Rational(op.const, 2 ** every[op.a].frac)
-        elif op.kind is Kind.ADDC:
-            env[op.name] = x + sp.Rational(op.const, 2**op.frac)
-        elif op.kind in (Kind.ADD, Kind.SUB):
-            y = env.get(op.b)
-            if y is None:
-                continue
-            env[op.name] = x + y if op.kind is Kind.ADD else x - y
-        elif op.kind is Kind.MUL:
-            y = env.get(op.b)
-            if y is None:
-                continue
-            env[op.name] = x * y
-        elif op.kind is Kind.MULC:
-            env[op.name] = x * sp.Rational(op.const, 2 ** (op.frac + op.shift - every[op.a].frac))
+        env[op.name] = ideal(op, every[op.a].frac, env[op.a], env.get(op.b), const)
     return {t: env[t] for t in targets}
 
 
@@ -504,5 +496,5 @@ def checks(low: Lowered, robot, cal) -> list[Check]:
     return out
 
 
-__all__ = ["Check", "checks", "enclose_sup", "ideal_series", "sin_cos_checks", "table_checks",
+__all__ = ["Check", "checks", "enclose_sup", "polynomial", "sin_cos_checks", "table_checks",
            "single_axis_checks", "h_inverse_checks", "polynomial_checks"]

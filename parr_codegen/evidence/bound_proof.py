@@ -8,14 +8,15 @@ named. See docs/evidence.md for what is proven where.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from parr_codegen import api
 from parr_codegen.evidence import approx_check, bounds, gappa
+from parr_codegen.codegen.track_view import PAPER_CALLEES
 from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.ops import Kind
 from parr_codegen.fixedpoint.error_parts import goals, split
 
 
@@ -67,19 +68,16 @@ def _track_problems(low: Lowered, header: str, proven: dict, composed: list[boun
     if low.track is None:
         return [], None
     entry = api.STATEFUL[0]
-    stated = bounds.header_macros(header).get(entry.bound_macro)
-    if stated is None:
-        return [f"{entry.name}: the header defines no {entry.bound_macro}"], None
     problems = []
     if not low.track.legs:
-        need = max(c.total for c in composed if c.function in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
+        need = max(c.total for c in composed if c.function in PAPER_CALLEES)
     else:
-        lsb = 2.0**-gappa.LENGTH_FRAC_BITS
-        e_l0 = abs(low.l0_q * lsb - low.l0)
+        lsb = 2.0**-low.length_frac
+        e_l0 = low.l0_error
         ik = next(c for c in composed if c.function == "parr_ik")
         need = 0.0
         for leg in low.track.legs:
-            u = proven.get((entry.name, f"{leg.branch} command", "u"))
+            u = proven.get((entry.name, gappa.command_piece(leg.branch), "u"))
             if u is None:
                 problems.append(f"{entry.name}: {leg.branch}'s command bound is not proven by Gappa")
                 continue
@@ -88,12 +86,13 @@ def _track_problems(low: Lowered, header: str, proven: dict, composed: list[boun
             kernel = 0.0
             if leg.kernel_ops:
                 ops = list(leg.kernel_ops)
-                yc = next(op for op in ops if op.kind.value == "input")
+                yc = next(op for op in ops if op.kind is Kind.INPUT)
                 if yc.approx < e_y:
                     problems.append(f"{entry.name}: {leg.branch}'s h^-1 kernel assumes |y - exact| <= "
                                     f"{yc.approx * 1e6:.3f} nm, below parr_ik's proven {e_y * 1e6:.3f} nm + l0")
-                gs = {g: proven[(entry.name, f"{leg.branch} h^-1 kernel", g)] for g in goals(ops, [leg.kernel_output])
-                      if (entry.name, f"{leg.branch} h^-1 kernel", g) in proven}
+                piece = gappa.h_inverse_piece(leg.branch)
+                gs = {g: proven[(entry.name, piece, g)] for g in goals(ops, [leg.kernel_output])
+                      if (entry.name, piece, g) in proven}
                 out = next(op for op in ops if op.name == leg.kernel_output)
                 kernel = split(ops, gs)[leg.kernel_output].total + out.lipschitz * lsb
             if leg.v_error < e_y + kernel:
@@ -101,12 +100,9 @@ def _track_problems(low: Lowered, header: str, proven: dict, composed: list[boun
                                 f"{leg.v_error * 1e6:.3f} nm, below the proven {(e_y + kernel) * 1e6:.3f} nm")
     if problems:
         return problems, None
-    if stated < math.ceil(need * 1e6):
-        problems.append(f"{entry.name}: {entry.bound_macro} = {stated} nm is below the proven {need * 1e6:.3f} nm")
-    elif stated > math.ceil(bounds.SLACK * need * 1e6):
-        problems.append(f"{entry.name}: {entry.bound_macro} = {stated} nm is more than {bounds.SLACK} x the "
-                        f"proven {need * 1e6:.3f} nm")
-    return problems, need
+    problem = bounds.macro_problem(entry.name, entry.bound_macro,
+                                   bounds.header_macros(header).get(entry.bound_macro), need)
+    return ([problem], None) if problem is not None else ([], need)
 
 
 def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
@@ -115,12 +111,12 @@ def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
     covered = {(c.function, c.piece, n) for c in checks for n in c.covers}
     seqs = [(f.name, p.label, p.ops) for f in low.functions for p in f.pieces]
     if low.track is not None:
-        seqs += [(api.STATEFUL[0].name, f"{leg.branch} h^-1 kernel", leg.kernel_ops) for leg in low.track.legs]
+        seqs += [(gappa.TRACK, gappa.h_inverse_piece(leg.branch), leg.kernel_ops) for leg in low.track.legs]
     out = []
     for fn, label, ops in seqs:
         parts = split(list(ops))
         for op in ops:
-            if op.kind.value == "input":
+            if op.kind is Kind.INPUT:
                 continue   # an argument's error is what the caller proves (parr_ik_track: checked above)
             needs = op.approx > 0 or (op.carry and parts[op.carry].total > 0)
             if needs and (fn, label, op.name) not in covered:

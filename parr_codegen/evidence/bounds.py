@@ -83,21 +83,28 @@ def header_macros(header: str) -> dict[str, int]:
             for m in re.finditer(r"^#define (PARR_ERROR_BOUND_\w+_NM) (\d+)\b", header, flags=re.M)}
 
 
+def macro_problem(function: str, macro: str, stated: int | None, proven: float, detail: str = "") -> str | None:
+    """What is wrong with a header macro for a bound proven to be `proven` mm: missing, below ceil(proven) nm, or
+    above ceil(SLACK x proven) nm; None when it is within."""
+    if stated is None:
+        return f"{function}: the header defines no {macro}"
+    if stated < math.ceil(proven * 1e6):
+        return f"{function}: {macro} = {stated} nm is below the proven bound {proven * 1e6:.3f} nm{detail}"
+    if stated > math.ceil(SLACK * proven * 1e6):
+        return f"{function}: {macro} = {stated} nm is more than {SLACK} x the proven bound {proven * 1e6:.3f} nm"
+    return None
+
+
 def check(composed: list[Composed], header: str) -> list[str]:
     """Problems, one per function whose header macro is not within [proven sum, SLACK x proven sum]."""
     macros = header_macros(header)
     problems = []
     for c in composed:
-        stated = macros.get(c.macro)
-        if stated is None:
-            problems.append(f"{c.function}: the header defines no {c.macro}")
-        elif stated < c.total_nm:
-            problems.append(f"{c.function}: {c.macro} = {stated} nm is below the proven bound {c.total * 1e6:.3f} nm "
-                            f"({c.rounding * 1e6:.3f} nm rounding, Gappa + {c.approximation * 1e6:.3f} nm "
-                            f"approximation, at {c.output} of {c.piece})")
-        elif stated > c.allowed_nm:
-            problems.append(f"{c.function}: {c.macro} = {stated} nm is more than {SLACK} x the proven bound "
-                            f"{c.total * 1e6:.3f} nm")
+        detail = (f" ({c.rounding * 1e6:.3f} nm rounding, Gappa + {c.approximation * 1e6:.3f} nm approximation, "
+                  f"at {c.output} of {c.piece})")
+        problem = macro_problem(c.function, c.macro, macros.get(c.macro), c.total, detail)
+        if problem is not None:
+            problems.append(problem)
     if api.BOUND_MACRO in macros and composed:
         overall = max(c.total_nm for c in composed)
         if macros[api.BOUND_MACRO] < overall:

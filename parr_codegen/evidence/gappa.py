@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 
-from parr_codegen import __version__
+from parr_codegen import __version__, api
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
 from parr_codegen.fixedpoint.ops import Kind, Op
@@ -42,7 +42,6 @@ COQ_TIMEOUT_S = 600
 #: the generator sums its bounds in float64 (round to nearest): a claim is its rounding part times this, so the
 #: few dozen roundings of those sums (each <= 2^-53 relative) cannot put the claim an ulp below the exact sum
 FLOAT_SUM_MARGIN = 1 + 2.0**-40
-LENGTH_FRAC_BITS = 20   # parr_ik_track's lengths (codegen.track checks the design uses it)
 
 
 @dataclass(frozen=True)
@@ -252,6 +251,18 @@ def piece_scripts(function: str, piece: str, ops: list[Op], outputs: list[str], 
     return out
 
 
+#: parr_ik_track's name, and the labels its goals and interval checks carry (the "pieces" of a track leg)
+TRACK = api.STATEFUL[0].name
+
+
+def h_inverse_piece(branch: str) -> str:
+    return f"{branch} h^-1 kernel"
+
+
+def command_piece(branch: str) -> str:
+    return f"{branch} command"
+
+
 def track_script(low: Lowered, leg: TrackLeg) -> Script:
     """parr_ik_track's command of one leg, one call (codegen.track, templates/_track.c.j2):
     u = v + floor((slope' v + sum w'_j d_j) / 2^s) with d_j = z_j - v, against the exact model
@@ -261,11 +272,10 @@ def track_script(low: Lowered, leg: TrackLeg) -> Script:
     elsewhere: -r'_j <= d_j <= r'_j (the invariant box Eva proves preserved by every call from any state in
     it), |z_j - exact z_j| <= e_z (a clamp is 1-Lipschitz, so by induction over any sequence of calls;
     codegen.track), and |v - exact v| <= e_v (parr_ik's bound, the h^-1 kernel's and the held edge)."""
-    lsb_exp = -LENGTH_FRAC_BITS
+    lsb_exp = -low.length_frac
     grid = f"fixed<{lsb_exp},dn>"
     s = leg.shift
-    e_l0 = abs(low.l0_q * 2.0**lsb_exp - low.l0)
-    claim = (leg.bound - e_l0) * FLOAT_SUM_MARGIN
+    claim = (leg.bound - low.l0_error) * FLOAT_SUM_MARGIN
     defs = [_Definition("v", f"{grid}(v_arg)", "", "v = y + c(yc): the leg's stroke before the plays, Q20")]
     hyps = [_Hypothesis(f"v in [{exact_literal(leg.v_range[0])}, {exact_literal(leg.v_range[1])}]",
                         "v's proven range"),
@@ -288,11 +298,11 @@ def track_script(low: Lowered, leg: TrackLeg) -> Script:
              _Definition("u", f"v + {grid}(acc)", "Mv + Macc",
                          f"u = v + floor(acc / 2^{s}): parr_floor64, in mm")]
     text = environment().get_template("evidence/gappa.g.j2").render(
-        function="parr_ik_track", piece=f"{leg.branch} command", segment="", version=__version__, goal="u",
+        function=TRACK, piece=command_piece(leg.branch), segment="", version=__version__, goal="u",
         claim=exact_literal(claim), claim_text=f"{claim:.6g} mm", cuts=[], definitions=defs, hypotheses=hyps,
         claim_is="the per-call bound the generator claims (PARR_ERROR_BOUND_IK_TRACK_NM without l0's rounding)",
         hints=[_Hypothesis(f"acc -> {' + '.join(hint)}", "the same sum: slope' = (gain' - 1) + sum w', z = v + d")])
-    return Script("parr_ik_track", f"{leg.branch} command", "", "u", claim, "mm", text)
+    return Script(TRACK, command_piece(leg.branch), "", "u", claim, "mm", text)
 
 
 def scripts(low: Lowered) -> list[Script]:
@@ -304,7 +314,7 @@ def scripts(low: Lowered) -> list[Script]:
     if low.track is not None:
         for leg in low.track.legs:
             if leg.kernel_ops:
-                out += piece_scripts("parr_ik_track", f"{leg.branch} h^-1 kernel", list(leg.kernel_ops),
+                out += piece_scripts(TRACK, h_inverse_piece(leg.branch), list(leg.kernel_ops),
                                      [leg.kernel_output])
             out.append(track_script(low, leg))
     return out

@@ -162,6 +162,11 @@ class Lowered:
         return max(f.bound for f in self.functions)
 
     @property
+    def l0_error(self) -> float:
+        """|PARR_L0 - l0|, mm: the home length's rounding to the length format, in every stroke y = l - PARR_L0."""
+        return abs(self.l0_q * 2.0**-self.length_frac - self.l0)
+
+    @property
     def bound_nm(self) -> int:
         return math.ceil(self.bound_mm * 1e6)
 

@@ -150,3 +150,31 @@ RULES: dict[Kind, KindRule] = {
 }
 
 assert set(RULES) == set(Kind), "every op kind needs its row"
+
+
+#: the kinds whose value is arithmetic on their operands (`ideal`); the others are arguments and table reads
+ARITHMETIC = frozenset({Kind.SCALE, Kind.OFFSET, Kind.ADDC, Kind.ADD, Kind.SUB, Kind.MUL, Kind.MULC})
+
+
+def ideal(op: Op, a_frac: int, x, y, const):
+    """What an arithmetic op means in exact arithmetic (its *ideal* value), in any number type with + - *.
+
+    x, y: its operands' ideal values; a_frac: the format of its first operand; const(k, e): the number k 2^e in
+    that type. A constant's value is the one its op's formats imply (RULES' const_frac), as in the C. The
+    evidence evaluates the IR by this one meaning, in interval Taylor arithmetic and in SymPy alike."""
+    k = op.kind
+    if k is Kind.SCALE:
+        return x * const(1, -op.shift)
+    if k is Kind.OFFSET:
+        return x - const(op.const, -a_frac)
+    if k is Kind.ADDC:
+        return x + const(op.const, -op.frac)
+    if k is Kind.ADD:
+        return x + y
+    if k is Kind.SUB:
+        return x - y
+    if k is Kind.MUL:
+        return x * y
+    if k is Kind.MULC:
+        return x * const(op.const, -(op.frac + op.shift - a_frac))
+    raise ValueError(f"{op.name}: a {k.value} op has no arithmetic meaning (its value is its fixed value)")
