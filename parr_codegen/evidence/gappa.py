@@ -31,7 +31,7 @@ from pathlib import Path
 from parr_codegen import __version__, api
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
-from parr_codegen.fixedpoint.ops import Kind, Op
+from parr_codegen.fixedpoint.ops import Kind, Op, ideal
 from parr_codegen.fixedpoint.track_design import TrackLeg
 from parr_codegen.templating import environment
 
@@ -108,6 +108,24 @@ class _Hypothesis:
     why: str
 
 
+class _Spelling(str):
+    """An ideal value as Gappa text, with the + - * that fixedpoint.ops.ideal needs (each op is its own
+    definition and its operands are names or literals, so no parentheses are needed)."""
+
+    def __add__(self, o: str) -> _Spelling:
+        return _Spelling(f"{self} + {o}")
+
+    def __sub__(self, o: str) -> _Spelling:
+        return _Spelling(f"{self} - {o}")
+
+    def __mul__(self, o: str) -> _Spelling:
+        return _Spelling(f"{self} * {o}")
+
+
+def _spelled_const(k: int, e: int) -> _Spelling:
+    return _Spelling(_lit(k, e))
+
+
 class _Stage:
     """Spells the ops of one stage (with one segment chosen per table input)."""
 
@@ -144,32 +162,31 @@ class _Stage:
             row = op.rows[self.segment[self.index_source[a]]]
             return _Definition(n, _lit(row[op.const], -op.frac), "", f"{comment} (the segment's row)")
         fa = self.frac(a)
+        # the ideal twin: the op's one meaning (fixedpoint.ops.ideal), spelled on its operands' ideal names
+        ideal_text = "" if k is Kind.SCALE and starts_stage(op, self.every) else str(
+            ideal(op, fa, _Spelling(self.ideal(a)), _Spelling(self.ideal(b)) if b else None, _spelled_const))
         if k is Kind.SCALE:   # q * const in Q(frac); meaning: a / 2^shift
             fixed = f"{a} * {_lit(op.const, fa - op.frac)}"
-            if starts_stage(op, self.every):
-                return _Definition(n, fixed, "", f"{comment} (the kernel's exact view of {a})")
-            return _Definition(n, fixed, f"{self.ideal(a)} * {_lit(1, -op.shift)}", comment)
+            why = f"{comment} (the kernel's exact view of {a})" if not ideal_text else comment
+            return _Definition(n, fixed, ideal_text, why)
         if k is Kind.OFFSET:
             _require(fa == op.frac, op, "an offset that changes the format")
-            c = _lit(op.const, -fa)
-            return _Definition(n, f"{a} - {c}", f"{self.ideal(a)} - {c}", comment)
+            return _Definition(n, f"{a} - {_lit(op.const, -fa)}", ideal_text, comment)
         if k is Kind.ADDC:
             _require(fa == op.frac, op, "a constant added in another format")
-            c = _lit(op.const, -op.frac)
-            return _Definition(n, f"{a} + {c}", f"{self.ideal(a)} + {c}", comment)
+            return _Definition(n, f"{a} + {_lit(op.const, -op.frac)}", ideal_text, comment)
         if k in (Kind.ADD, Kind.SUB):
             _require(self.frac(a) == self.frac(b) == op.frac, op, "a sum of operands in different formats")
-            s = "+" if k is Kind.ADD else "-"
-            return _Definition(n, f"{a} {s} {b}", f"{self.ideal(a)} {s} {self.ideal(b)}", comment)
+            return _Definition(n, f"{a} {'+' if k is Kind.ADD else '-'} {b}", ideal_text, comment)
         if k in (Kind.MUL, Kind.MULC):
             if k is Kind.MUL:
-                fb, rhs, ideal_rhs = self.frac(b), b, self.ideal(b)
+                fb, rhs = self.frac(b), b
             else:   # the constant's format is the one its shift implies (ops.RULES const_frac)
                 fb = op.frac + op.shift - fa
-                rhs = ideal_rhs = _lit(op.const, -fb)
+                rhs = _lit(op.const, -fb)
             g = fa + fb - op.shift   # floor(qa qb / 2^shift) = floor(a b 2^g) in units of 2^-g
             fixed = f"fixed<-{g},dn>({a} * {rhs})" + (f" * {_lit(1, g - op.frac)}" if g != op.frac else "")
-            return _Definition(n, fixed, f"{self.ideal(a)} * {ideal_rhs}", comment)
+            return _Definition(n, fixed, ideal_text, comment)
         raise ValueError(f"{n}: no Gappa spelling for {k}")
 
 
