@@ -15,6 +15,7 @@ from typing import Annotated
 
 import typer
 
+from parr_codegen.calibration.checking.confidence import DEFAULT_TARGET_UM, summary_text
 from parr_codegen.calibration.virtual import bidirectional
 from parr_codegen.calibration.fitting.calibrate import (
     FIT_UNITS,
@@ -67,10 +68,16 @@ def _reload(text: str, output: Path, robot: Robot) -> Calibration:
                              line=exc.line, field=exc.field) from exc
 
 
-def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: str) -> ModelResult:
+def _progress(message: str) -> None:
+    """The bootstrap's progress, on stderr (stdout carries the tables)."""
+    typer.echo(f"  {message}", err=True)
+
+
+def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: str,
+               uncertainty: bool = True) -> ModelResult:
     """calibrate_model(); when it fails, the measurements' warnings are printed first, since they often explain why."""
     try:
-        return calibrate_model(meas, robot, opts, model)
+        return calibrate_model(meas, robot, opts, model, uncertainty, _progress)
     except ParrError:
         for warning in measurement_warnings(meas):
             typer.echo(warning, err=True)
@@ -145,13 +152,22 @@ def calibrate_command(
     model: Annotated[str, typer.Option("--model", help="paper (per-motion polynomials, as the paper) | actuator "
                                        "(plus a direction-aware hysteresis model per leg) | auto (actuator when "
                                        "rows come back toward neutral or are MIX, else paper)")] = "paper",
+    uncertainty: Annotated[bool, typer.Option("--uncertainty/--no-uncertainty", help="estimate the 95% bands of "
+                                              "the corrections (pass bootstrap, a few seconds) and store them in "
+                                              "the file, for diff's verdict")] = True,
+    target_um: Annotated[float, typer.Option("--target-um", help="half-width the experiment planning aims at "
+                                             "(micrometres)")] = DEFAULT_TARGET_UM,
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
     one_of("--model", model, MODEL_CHOICES)
+    if not (math.isfinite(target_um) and target_um > 0):
+        raise bad_option("--target-um", f"must be a number > 0 um, got {target_um:g}")
     opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
     rob = load_robot(robot)
     meas = read_measurements(measurements, rob)
-    fitted = _calibrate(meas, rob, opts, model)
+    if uncertainty:
+        typer.echo("estimating the uncertainty of the corrections (pass bootstrap):", err=True)
+    fitted = _calibrate(meas, rob, opts, model, uncertainty)
     result = fitted.result
     for message in fitted.notes + result.warnings:   # before anything else can fail: they may explain the failure
         typer.echo(message, err=True)
@@ -162,6 +178,8 @@ def calibrate_command(
         from parr_codegen.calibration.checking.report import build_calibration_report
         files = build_calibration_report(cal, result.fits, fitted.legs, rob)
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
+    if cal.uncertainty is not None:
+        sys.stdout.write(summary_text(cal.uncertainty, target_um))
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}
@@ -202,6 +220,9 @@ def validate_command(
     sys.stdout.write(table + summary_text(results) + "\n\n" + direction_text(directions) + "\n")
     if not rows:
         sys.stdout.write(f"({sum(len(r.lines) for r in results)} row-branch values; --rows prints each)\n")
+    if cal.uncertainty is not None:
+        from parr_codegen.calibration.checking.coverage import coverage, coverage_text
+        sys.stdout.write("\n" + coverage_text(coverage(meas, rob, cal), cal.uncertainty.confidence) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "

@@ -1,7 +1,7 @@
 """The recalibration workflow commands: `check` (is the committed firmware stale?) and `diff` (what changed?).
 
 Both are read-only by design: CI runs `check` on every commit and gates on `diff`, so neither may write a file.
-Exit codes (the same for both): 0 = nothing to report, 1 = stale / a change above tolerance, 2 = bad input.
+Exit codes (the same for both): 0 = nothing to report, 1 = stale / a significant change, 2 = bad input.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from typing import Annotated
 import typer
 
 from parr_codegen.calibration.checking.diff import diff_calibrations, format_diff
+from parr_codegen.calibration.checking.verdict import decide, missing_bands, verdict_text
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command, bad_option, one_of
 from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
@@ -58,14 +59,22 @@ def diff_command(
     new: Annotated[Path, typer.Argument(help="the new calibration (TOML)", show_default=False)],
     robot: RobotOpt = DEFAULT_ROBOT,
     tolerance_um: Annotated[float, typer.Option("--tolerance-um", help="largest acceptable change of a commanded "
-                                                "length over the MAW, micrometres")] = 0.0,
+                                                "length, micrometres: the gate without uncertainty data; with it, a "
+                                                "significant change at most this large is accepted")] = 0.0,
 ) -> None:
-    """Semantic diff of two calibrations: how far each commanded actuator length moves (um, pulses).
+    """Semantic diff of two calibrations: how far each commanded actuator length moves (um, pulses), and whether
+    that exceeds the two calibrations' combined 95% uncertainty.
 
     Per motion and branch: the order, coefficient and domain changes, and the largest change of the commanded
     length over the common domain with its angle; per axis and branch the same over the whole MAW.
 
-    Exit 0 when no commanded length changes by more than --tolerance-um, 1 otherwise, 2 on bad input.
+    When both files carry uncertainty bands (calibrate writes them), the verdict decides: per motion (or exercise
+    path) and leg "significant" or "within repeatability", simultaneous over all of them at 5% false alarms.
+    Without bands in either file (schema 1, the bundled paper file) the tolerance gate decides, and the output
+    says so.
+
+    Exit 0: no significant change (or none above --tolerance-um without bands); 1: significant, regenerate;
+    2: bad input.
     """
     tol = _check_tolerance(tolerance_um)
     rob = load_robot(robot)
@@ -73,8 +82,20 @@ def diff_command(
     cal_new = load_calibration(new, rob)
     result = diff_calibrations(cal_old, cal_new, rob)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
-    if result.exceeds(tol):
+    verdict = decide(cal_old, cal_new, rob)
+    if verdict is None:
+        names = {"old": old.as_posix(), "new": new.as_posix()}
+        sys.stdout.write("no verdict against the uncertainty: " + " and ".join(names[m] for m in missing_bands(
+            cal_old, cal_new)) + " carries no [uncertainty] bands (a schema-1 file such as the bundled paper "
+            "calibration, or one written with --no-uncertainty): the tolerance gate decides\n")
+        if result.exceeds(tol):
+            raise typer.Exit(EXIT_CHANGED)
+        return
+    sys.stdout.write(verdict_text(verdict, rob.actuator.pulses_per_mm))
+    if verdict.significant and result.exceeds(tol):
         raise typer.Exit(EXIT_CHANGED)
+    if verdict.significant:
+        sys.stdout.write(f"the significant change is at most --tolerance-um {tol:g}: accepted\n")
 
 
 def register(app: typer.Typer) -> None:

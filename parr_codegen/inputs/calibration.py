@@ -23,7 +23,9 @@ from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
 from parr_codegen.inputs.plausible import check_actuator
 from parr_codegen.inputs.tomlio import Origin, TableReader, dumps_toml, read_toml_located, sha256_hex, user_key
 from parr_codegen.models.hysteresis import ActuatorHysteresis
+from parr_codegen.inputs.uncertainty import parse_uncertainty, uncertainty_to_doc
 from parr_codegen.models.paper import ErrorPolynomial, max_abs  # the paper's model, read from the file here
+from parr_codegen.models.uncertainty import Uncertainty
 
 CALIBRATION_SCHEMA = "parr-calibration/1"
 #: the schema of a calibration that also carries one actuator model per leg ([[actuator]], inputs/actuator.py)
@@ -60,6 +62,9 @@ class Calibration:
                            repr=False)
     #: the file's [[actuator]] index of each of actuators (they are kept in leg order); empty: the same order
     actuator_tables: tuple[int, ...] = field(default=(), compare=False, hash=False, repr=False)
+    #: the bands of the commanded corrections (inputs/uncertainty.py); None in a file without [uncertainty]. Not
+    #: part of content_id: it changes no command
+    uncertainty: Uncertainty | None = field(default=None, compare=False, hash=False, repr=False)
 
     @property
     def model(self) -> str:
@@ -182,8 +187,8 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
         raise root.error("schema", f"unsupported schema {schema!r} (expected {CALIBRATION_SCHEMA!r} or "
                          f"{ACTUATOR_SCHEMA!r})")
     actuator_file = schema == ACTUATOR_SCHEMA
-    root.reject_unknown({"schema", "description", "source", "polynomial"} | ({"model", "actuator"} if actuator_file
-                                                                            else set()))
+    root.reject_unknown({"schema", "description", "source", "polynomial", "uncertainty"}
+                        | ({"model", "actuator"} if actuator_file else set()))
     if actuator_file and root.string("model") != "actuator":
         raise root.error("model", f"schema {ACTUATOR_SCHEMA!r} needs model = \"actuator\", got {root.string('model')!r}")
     items = root.raw("polynomial")
@@ -211,7 +216,7 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
         raise root.error("source", "expected a table")
     actuators, tables = parse_actuators(root, "actuator") if actuator_file else ((), ())
     cal = Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), actuators,
-                      origin=origin, actuator_tables=tables)
+                      origin=origin, actuator_tables=tables, uncertainty=parse_uncertainty(root))
     check_calibration(cal, robot if robot is not None else load_robot())
     return cal
 
@@ -240,6 +245,8 @@ def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
     doc["polynomial"] = polys
     if cal.actuators:
         doc["actuator"] = [actuator_to_doc(a) for a in cal.actuators]
+    if cal.uncertainty is not None:
+        doc["uncertainty"] = uncertainty_to_doc(cal.uncertainty)
     text = dumps_toml(doc)
     prefix = "".join(f"# {line}\n" if line else "#\n" for line in header_comment.splitlines())
     return prefix + text

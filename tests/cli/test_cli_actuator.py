@@ -66,5 +66,6 @@ def test_actuator_model_on_a_paper_file_infers_the_passes(tmp_path: Path) -> Non
     fits = [p["fit"] for p in doc["polynomial"]] + [a["fit"] for a in doc["actuator"]]
     rows = sum(len(f["candidates"]) for f in fits)
     assert rows > 40 and all("cv_rms_mm" in a["fit"] and "r2" in a["fit"] for a in doc["actuator"])
-    assert sum(line.startswith("    { ") for line in text.splitlines()) == rows      # one line per candidate
+    bands = len(doc["uncertainty"]["band"])
+    assert sum(line.startswith("    { ") for line in text.splitlines()) == rows + bands   # one line per candidate, band
     assert "coefficients = [" in text and "coefficients = [\n" not in text          # arrays on one line

@@ -187,8 +187,11 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
         from parr_codegen.calibration.checking.report_workspace import section
         pngs, reach = section(robot)
         files |= pngs
-    ctx = {"title": "parr-codegen calibration report", "calibration": context,
-           "calibration_figures": figures, "validation": None, "validation_figures": [], "workspace": reach}
+    from parr_codegen.calibration.checking.report_uncertainty import section as uncertainty_section
+    pngs, bands = uncertainty_section(cal)
+    files |= pngs
+    ctx = {"title": "parr-codegen calibration report", "calibration": context, "calibration_figures": figures,
+           "validation": None, "validation_figures": [], "workspace": reach, "uncertainty": bands}
     files["index.html"] = render_html(ctx)
     return files
 
@@ -208,6 +211,6 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
     ctx = {"title": "parr-codegen validation report", "calibration": calibration_context(cal),
            "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data),
                                                                                   "directions": _directions(directions)},
-           "validation_figures": figures, "workspace": None}
+           "validation_figures": figures, "workspace": None, "uncertainty": None}
     files["index.html"] = render_html(ctx)
     return files

@@ -15,6 +15,7 @@ import numpy as np
 from parr_codegen.calibration.fitting.actuator_fit import LegFit, identify
 from parr_codegen.calibration.fitting.calibrate import CalibrateOptions, CalibrationResult, calibrate
 from parr_codegen.calibration.measurements import MIX, Measurements
+from parr_codegen.calibration.fitting.uncertainty import Progress, estimate
 from parr_codegen.calibration.passes import check_passes
 from parr_codegen.inputs.calibration import MODELS
 from parr_codegen.inputs.robot import Robot
@@ -69,10 +70,12 @@ def paper_model_warnings(result: CalibrationResult, meas: Measurements) -> tuple
                  for w in result.warnings)
 
 
-def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: str) -> ModelResult:
+def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: str,
+                    uncertainty: bool = True, progress: Progress | None = None) -> ModelResult:
     """The calibration of one model (MODEL_CHOICES); raises InputError/SelectionError before anything is written.
 
-    The pass structure is checked first (passes.py): both models read it, and a broken one only shows in the fits."""
+    The pass structure is checked first (passes.py): both models read it, and a broken one only shows in the fits.
+    With `uncertainty`, the calibration carries the bands of its corrections (fitting/uncertainty.py)."""
     if model not in MODEL_CHOICES:
         raise ValueError(model)
     check_passes(meas)
@@ -82,6 +85,9 @@ def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, mo
     notes = (note,) if note else ()
     if model == "paper":
         notes = tuple(n + "; --model actuator (or auto) uses them too" for n in notes)
+        if uncertainty:
+            bands = estimate(meas, rows, result.fits, (), robot, progress)
+            result = replace(result, calibration=replace(result.calibration, uncertainty=bands))
         return ModelResult(result, (), notes, model, reason)
     result = replace(result, warnings=paper_model_warnings(result, meas))
     legs = identify(meas, robot)
@@ -95,5 +101,6 @@ def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, mo
                               f"{meas.path.name} ({len(meas)} rows, {len(np.unique(meas.pass_ids()))} passes); the "
                               f"polynomials are the paper model on the {len(rows)} rows moving away from neutral",
                   source=result.calibration.source | {"model": "actuator", "paper_rows": len(rows),
-                                                       "actuator_rows": len(meas)})
+                                                       "actuator_rows": len(meas)},
+                  uncertainty=estimate(meas, rows, result.fits, legs, robot, progress) if uncertainty else None)
     return ModelResult(replace(result, calibration=cal), legs, notes, model, reason)

@@ -1,0 +1,144 @@
+"""Whether a recalibration changed what the robot is commanded by more than the two calibrations' uncertainty.
+
+Why: every number of a new calibration differs from the shipped one's; the team must know whether the commands
+differ by more than measurement noise and fitting allow. The rule, per band both calibrations carry (a paper
+polynomial's motion and leg, an actuator model's exercise path and leg; fitting/uncertainty.py):
+
+    delta(x) = correction_B(x) - correction_A(x)            on the band's grid (paper: the common domain)
+    limit(x) = c sqrt(se_A(x)^2 + se_B(x)^2)                A and B are independent experiments
+    c        = max over A, B of sqrt(p F(1 - 0.05 / K; p, dof))   Working-Hotelling over the grid, Bonferroni over
+                                                             the K bands compared: 5 % false alarms in all
+
+A band is "significant" when |delta| exceeds limit anywhere on its grid; the verdict is significant when any band
+is. So two calibrations of one robot from independent runs are called different at most 5 % of the time, over
+every motion and leg together, not 5 % per band.
+
+When the firmware models differ (one calibration commands with the paper model, the other with an actuator model),
+the commands differ by the model's whole correction along the cycles, which no band describes: the verdict is
+significant, and says why. A calibration without bands (the bundled paper file, or one written with
+--no-uncertainty) gets no verdict: the caller falls back to the tolerance gate and says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from parr_codegen.calibration.virtual.cycles import TICK_HZ, commanded_strokes, exercise_paths, firmware_model
+from parr_codegen.inputs.calibration import BRANCHES, Calibration
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.models.uncertainty import Band, simultaneous_factor
+
+FAMILY_ALPHA = 0.05
+
+
+@dataclass(frozen=True)
+class BandVerdict:
+    model: str
+    name: str
+    leg: str
+    x: float                  # where |delta| / limit peaks (deg or s)
+    change_mm: float          # |delta| there
+    limit_mm: float           # limit there
+    largest_change_mm: float  # max |delta| over the grid
+    factor: float             # c
+
+    @property
+    def significant(self) -> bool:
+        return self.change_mm > self.limit_mm
+
+    @property
+    def label(self) -> str:
+        return f"{self.name} {self.leg}"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    bands: tuple[BandVerdict, ...]
+    reason: str = ""          # set when the verdict is decided without bands (models differ)
+
+    @property
+    def significant(self) -> bool:
+        return bool(self.reason) or any(b.significant for b in self.bands)
+
+
+def missing_bands(old: Calibration, new: Calibration) -> list[str]:
+    """Which of the two files has no [uncertainty] table ("old", "new")."""
+    return [name for name, cal in (("old", old), ("new", new)) if cal.uncertainty is None]
+
+
+def _paper_delta(old: Calibration, new: Calibration, a: Band, b: Band) -> tuple[np.ndarray, np.ndarray] | None:
+    """(x, delta) of one polynomial on the union of both grids inside the common domain; None without one."""
+    po, pn = old.get(a.name, a.leg), new.get(a.name, a.leg)
+    lo, hi = max(po.domain_deg[0], pn.domain_deg[0]), min(po.domain_deg[1], pn.domain_deg[1])
+    x = np.unique(np.r_[a.grid, b.grid])
+    x = x[(x >= lo) & (x <= hi)]
+    if x.size == 0:
+        return None
+    return x, pn(pn.clamp(x)) - po(po.clamp(x))
+
+
+def _cycle_deltas(old: Calibration, new: Calibration, robot: Robot) -> dict[tuple[str, str], tuple[np.ndarray,
+                                                                                                   np.ndarray]]:
+    """(path, leg) -> (time of every tick, change of the commanded stroke) with each calibration's firmware model."""
+    out = {}
+    for path in exercise_paths():
+        delta = (commanded_strokes(new, robot, path, firmware_model(new))
+                 - commanded_strokes(old, robot, path, firmware_model(old)))
+        t = np.arange(len(delta)) / TICK_HZ
+        for i, leg in enumerate(BRANCHES):
+            out[(path.name, leg)] = (t, delta[:, i])
+    return out
+
+
+def _judge(a: Band, b: Band, x: np.ndarray, delta: np.ndarray, factor: float) -> BandVerdict:
+    limit = factor * np.sqrt(a.se_at(x) ** 2 + b.se_at(x) ** 2)
+    ratio = np.abs(delta) / np.maximum(limit, 1e-12)
+    k = int(np.argmax(ratio))
+    return BandVerdict(a.model, a.name, a.leg, float(x[k]), float(abs(delta[k])), float(limit[k]),
+                       float(np.max(np.abs(delta))), factor)
+
+
+def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
+    """The verdict (module docstring), or None when either calibration has no bands."""
+    if old.uncertainty is None or new.uncertainty is None:
+        return None
+    if firmware_model(old) != firmware_model(new):
+        return Verdict((), f"the firmware model changes ({firmware_model(old)} -> {firmware_model(new)}): the "
+                           "commands change by a whole model's correction, which no band describes")
+    pairs = [(a, new.uncertainty.band(a.model, a.name, a.leg)) for a in old.uncertainty.bands]
+    pairs = [(a, b) for a, b in pairs if b is not None]
+    k = len(pairs)
+    cycles = _cycle_deltas(old, new, robot) if any(a.model == "actuator" for a, _ in pairs) else {}
+    out = []
+    for a, b in pairs:
+        factor = max(simultaneous_factor(a, k, FAMILY_ALPHA), simultaneous_factor(b, k, FAMILY_ALPHA))
+        if a.model == "paper":
+            found = _paper_delta(old, new, a, b)
+            if found is None:
+                continue
+            x, delta = found
+        else:
+            t, full = cycles[(a.name, a.leg)]
+            x = np.asarray(a.grid, float)
+            delta = full[np.clip(np.rint(x * TICK_HZ).astype(int), 0, len(full) - 1)]
+        out.append(_judge(a, b, x, delta, factor))
+    return Verdict(tuple(out))
+
+
+def verdict_text(v: Verdict, pulses_per_mm: float) -> str:
+    lines = [f"verdict against the combined uncertainty of both calibrations (simultaneous, {FAMILY_ALPHA:.0%} false "
+             "alarms over every band together):"]
+    unit = {"paper": "deg", "actuator": "s"}
+    for b in v.bands:
+        word = "significant" if b.significant else "within repeatability"
+        lines.append(f"  {b.model:<8} {b.label:<12} {word:<21} |delta| {b.change_mm * 1000:8.1f} um "
+                     f"({b.change_mm * pulses_per_mm:.2f} pulses) vs limit {b.limit_mm * 1000:7.1f} um at "
+                     f"{b.x:g} {unit[b.model]} (largest |delta| {b.largest_change_mm * 1000:.1f} um, c = "
+                     f"{b.factor:.2f})")
+    if v.reason:
+        lines.append(f"  significant: {v.reason}")
+    lines.append("verdict: " + ("SIGNIFICANT change: regenerate the firmware" if v.significant else
+                                "no significant change: the change is within repeatability"))
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,225 @@
+"""How well each commanded correction is known: a standard error on a grid, from the fit and a pass bootstrap.
+
+Why: a recalibration changes every number in the file; whether the robot moves differently by more than noise
+and fitting allow is what decides whether new firmware ships (checking/diff.py), and how many passes an
+experiment needs (planning). Both need the sampling uncertainty of the correction the firmware commands.
+
+What a band is: for one leg, the standard error se(x) of the commanded correction at grid points x, and what a
+confidence statement needs besides (parameters p, points n, passes G). It is the uncertainty of the fitted model
+(noise, pass-to-pass spread), not a bound on the model's own error against the physics: that error is the same in
+two calibrations of one robot by one model and cancels in a diff; `simulate --compare` measures it.
+
+- **Paper polynomials** (one band per motion and leg, x = the driving angle on the polynomial's domain): the
+  least-squares standard error sigma sqrt(x^T (X^T X)^-1 x) with sigma^2 = SSR / (n - p), and a bootstrap that
+  resamples whole passes with replacement and refits the selected order (rows of one pass share a homing and
+  drift, so rows are never resampled one by one). The bootstrap's spread is scaled by sqrt(G / (G - 1)) (the
+  variance of a mean of G clusters is underestimated by (G - 1) / G). se(x) is the larger of the two: with few
+  passes the bootstrap sees few distinct resamples, and the least-squares figure keeps a floor that assumes rows
+  independent; with correlated rows the bootstrap is the larger.
+- **Actuator model** (one band per exercise path and leg, x = time along the path from home, every CYCLE_GRID_S):
+  the same pass bootstrap over the identification, with the structure the cross-validation selected (widths,
+  home state, order of h) held fixed: re-running the selection in every replicate would cost about 5 s each.
+  Each replicate's commands along the exercise cycles (cycles.py) give the spread of the commanded stroke.
+
+Pointwise 95 % half-width: t(0.975, d) se(x), d = n - p for the paper model (its least-squares se) and the
+bootstrap's cluster degrees of freedom sum_h (G_h - 1) for the actuator model; the passes are resampled within
+each motion (a stratum: the experiment fixes how many passes each motion gets, and a replicate without any IN pass
+would be an experiment nobody ran). Simultaneous bands (the diff's verdict, over every band and
+grid point together): the Working-Hotelling factor sqrt(p F(1 - a, p, n - p)) with a Bonferroni share a = 0.05 / K
+of the K bands (simultaneous_factor). Deterministic: a fixed seed, and every figure kept to SE_DIGITS digits.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.polynomial import Polynomial
+
+from parr_codegen.calibration.fitting.actuator_fit import LegFit, features, fit, output_poly
+from parr_codegen.calibration.fitting.calibrate import MotionFit
+from parr_codegen.calibration.fitting.fit import standard_error
+from parr_codegen.calibration.measurements import Measurements
+from parr_codegen.calibration.virtual.cycles import TICK_HZ, exercise_paths, needed_strokes
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
+from parr_codegen.models.uncertainty import Band, Uncertainty
+
+CONFIDENCE = 0.95
+BOOTSTRAP_SEED = 0
+PAPER_REPLICATES = 400
+ACTUATOR_REPLICATES = 200
+#: grid points of a polynomial's band over its domain
+GRID_POINTS = 25
+#: spacing of an actuator band along an exercise path, seconds (the paths run at 10 deg/s: 2.5 deg)
+CYCLE_GRID_S = 0.25
+#: significant digits of every stored figure: the least squares run on a CPU-dependent BLAS
+SE_DIGITS = 4
+
+Progress = Callable[[str], None]
+
+
+def _kept(values: np.ndarray) -> tuple[float, ...]:
+    return tuple(float(f"{v:.{SE_DIGITS}g}") for v in np.asarray(values, float))
+
+
+def _one(value: float) -> float:
+    return float(f"{float(value):.{SE_DIGITS}g}")
+
+
+def cluster_spread(curves: np.ndarray, inflation: float) -> np.ndarray:
+    """Standard deviation over bootstrap replicates (rows), times sqrt(inflation) (strata_inflation)."""
+    if curves.shape[0] < 2:
+        return np.zeros(curves.shape[1])
+    return np.std(curves, axis=0, ddof=1) * math.sqrt(inflation)
+
+
+def strata_of(passes: np.ndarray, motions: Sequence[str]) -> dict[str, np.ndarray]:
+    """The passes of each motion: the experiment fixes how many passes each motion gets, so a replicate does too."""
+    out: dict[str, list[int]] = {}
+    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
+    for s in starts:
+        out.setdefault(motions[s], []).append(int(passes[s]))
+    return {m: np.unique(np.asarray(ids)) for m, ids in out.items()}
+
+
+def strata_inflation(strata: dict[str, np.ndarray]) -> float:
+    """G_h / (G_h - 1) for the smallest stratum of G_h >= 2 passes: resampling G_h clusters with replacement
+    underestimates the variance of their mean by (G_h - 1) / G_h; the smallest stratum's factor is the largest."""
+    sizes = [ids.size for ids in strata.values() if ids.size >= 2]
+    return max((g / (g - 1) for g in sizes), default=1.0)
+
+
+def resample_passes(rng: np.random.Generator, passes: np.ndarray, strata: dict[str, np.ndarray]) -> np.ndarray:
+    """Row indices of one bootstrap replicate: in each stratum, its G_h passes drawn with replacement, each with all
+    its rows (never rows one by one: rows of one pass share a homing and its drift)."""
+    drawn = np.concatenate([rng.choice(ids, size=ids.size, replace=True) for ids in strata.values()])
+    return np.concatenate([np.flatnonzero(passes == p) for p in drawn])
+
+
+# ---------------------------------------------------------------- paper polynomials
+
+def _paper_band(fit_unit: MotionFit, passes: np.ndarray, rng: np.random.Generator, replicates: int) -> list[Band]:
+    """One band per branch the unit serves (DO/PL: both legs share one polynomial, so one band each, alike)."""
+    chosen = fit_unit.chosen
+    theta, err = fit_unit.theta, fit_unit.error
+    grid = np.linspace(*fit_unit.domain_deg, GRID_POINTS)
+    n, p = theta.size, chosen.order + 1
+    resid = err - chosen(theta)
+    sigma = math.sqrt(float(np.sum(resid ** 2)) / max(n - p, 1))
+    analytic = standard_error(theta, chosen.order, sigma, grid)
+    g = int(np.unique(passes).size)
+    strata = {fit_unit.motion: np.unique(passes)}
+    curves = []
+    for _ in range(replicates if g >= 2 else 0):
+        rows = resample_passes(rng, passes, strata)
+        if np.unique(theta[rows]).size < p + 1:      # a replicate too thin to fit this order: draw again later
+            continue
+        curves.append(Polynomial.fit(theta[rows], err[rows], chosen.order)(grid))
+    boot = cluster_spread(np.asarray(curves).reshape(-1, grid.size), strata_inflation(strata))
+    se = np.maximum(analytic, boot)
+    return [Band("paper", fit_unit.motion, leg, _kept(grid), _kept(se), p, n, g, max(n - p, 1), _one(sigma), _one(analytic.max()),
+                 _one(boot.max())) for leg in fit_unit.branches]
+
+
+def paper_bands(rows: Measurements, fits: Sequence[MotionFit], rng: np.random.Generator,
+                replicates: int = PAPER_REPLICATES, progress: Progress | None = None) -> tuple[Band, ...]:
+    """The bands of every fitted polynomial; `rows` are the measurements the paper model was fitted on."""
+    out: list[Band] = []
+    for fit_unit in fits:
+        idx = rows.indices(fit_unit.motion)
+        passes = np.tile(rows.pass_ids()[idx], len(fit_unit.branches))
+        out += _paper_band(fit_unit, passes, rng, replicates)
+        if progress:
+            progress(f"paper model {fit_unit.label}: {replicates} pass resamples")
+    return tuple(out)
+
+
+# ---------------------------------------------------------------- actuator model
+
+@dataclass(frozen=True)
+class CyclePoints:
+    """The ticks a path's band is given at, and the ticks its commands are computed on: the grid plus every turning
+    point of either leg, so that between two computed ticks each leg moves monotonically (the plays stay exact)."""
+
+    name: str
+    grid_ticks: np.ndarray
+    ticks: np.ndarray
+    needed: np.ndarray      # (len(ticks), 2) strokes the nominal robot needs at those ticks
+
+    @property
+    def grid_s(self) -> np.ndarray:
+        return self.grid_ticks / TICK_HZ
+
+    def at_grid(self, values: np.ndarray) -> np.ndarray:
+        return values[np.searchsorted(self.ticks, self.grid_ticks)]
+
+
+def cycle_points(robot: Robot) -> tuple[CyclePoints, ...]:
+    out = []
+    step = int(round(CYCLE_GRID_S * TICK_HZ))
+    for path in exercise_paths():
+        need = needed_strokes(robot, path)
+        grid = np.arange(0, len(need), step)
+        turns = [np.flatnonzero(np.diff(np.sign(np.diff(need[:, i]))) != 0) + 1 for i in (0, 1)]
+        ticks = np.unique(np.concatenate([grid, *turns, [len(need) - 1]]))
+        out.append(CyclePoints(path.name, grid, ticks, need[ticks]))
+    return tuple(out)
+
+
+def _refit(leg: LegFit, phi: np.ndarray, rows: np.ndarray) -> ActuatorHysteresis:
+    act = leg.actuator
+    theta, a = fit(phi[rows], leg.y[rows], len(act.output_poly) - 1)
+    op = PIOperator(float(theta[0]), act.operator.widths, tuple(float(w) for w in theta[1:]), act.operator.home_from)
+    return ActuatorHysteresis(act.leg, op, output_poly(a), act.extending_range_mm, act.retracting_range_mm)
+
+
+def actuator_bands(meas: Measurements, legs: Sequence[LegFit], robot: Robot, rng: np.random.Generator,
+                   replicates: int = ACTUATOR_REPLICATES, progress: Progress | None = None) -> tuple[Band, ...]:
+    """The bands of each leg's commands along each exercise path (module docstring)."""
+    points = cycle_points(robot)
+    strata = strata_of(meas.pass_ids(), meas.motion)
+    dof = max(sum(ids.size - 1 for ids in strata.values()), 1)
+    out: list[Band] = []
+    for b, leg in enumerate(legs):
+        act = leg.actuator
+        phi = features(leg.u, leg.passes, act.operator.widths, act.operator.home_from)
+        g = int(np.unique(leg.passes).size)
+        curves: list[list[np.ndarray]] = [[] for _ in points]
+        for k in range(replicates):
+            model = _refit(leg, phi, resample_passes(rng, leg.passes, strata))
+            for j, pts in enumerate(points):
+                curves[j].append(pts.at_grid(model.commands(pts.needed[:, b])))
+            if progress and (k + 1) % 50 == 0:
+                progress(f"actuator model {leg.leg}: {k + 1}/{replicates} pass resamples")
+        n, p = leg.u.size, len(act.operator.widths) + len(act.output_poly)   # gain, weights, h but its slope
+        sigma = float(np.sqrt(np.sum(leg.residual ** 2) / max(n - p, 1)))
+        for j, pts in enumerate(points):
+            se = cluster_spread(np.asarray(curves[j]), strata_inflation(strata))
+            out.append(Band("actuator", pts.name, leg.leg, _kept(pts.grid_s), _kept(se), p, n, g, dof, _one(sigma), 0.0,
+                            _one(se.max())))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------- the whole calibration
+
+METHOD_DOC = ("se(x) of the commanded correction. Paper polynomials: max(least-squares se, pass-bootstrap spread "
+              "x sqrt(G/(G-1))) over each domain, dof n-p. Actuator model: spread x sqrt(G_h/(G_h-1)) of the "
+              "commands along each exercise path over a pass bootstrap stratified by motion, the selected "
+              "structure (widths, home state, order of h) held fixed, dof sum of G_h-1. 95 % pointwise "
+              "half-width t(0.975, dof) se; simultaneous over K bands: sqrt(p F(1-0.05/K; p, dof)) se")
+
+
+def estimate(actuator_rows: Measurements, paper_rows: Measurements, fits: Sequence[MotionFit], legs: Sequence[LegFit], robot: Robot,
+             progress: Progress | None = None, paper_replicates: int = PAPER_REPLICATES,
+             actuator_replicates: int = ACTUATOR_REPLICATES) -> Uncertainty:
+    """Every band of one calibration, from a seeded generator (same data, same bands)."""
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    bands = paper_bands(paper_rows, fits, rng, paper_replicates, progress)
+    replicates = {"paper": paper_replicates}
+    if legs:
+        bands += actuator_bands(actuator_rows, legs, robot, rng, actuator_replicates, progress)
+        replicates["actuator"] = actuator_replicates
+    return Uncertainty(CONFIDENCE, BOOTSTRAP_SEED, replicates, METHOD_DOC, bands)
