@@ -5,6 +5,7 @@ Format (a header row names the columns; lines starting with '#' and blank lines 
     motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm      required (or l1_pulses,l2_pulses instead of the strokes)
     gamma_deg                                                optional, default 0
     pass                                                     optional: which pass (run from homing) a row belongs to
+    run                                                      optional: which repetition of the whole protocol
 
 `motion` is DO, PL, IN, EV or MIX (any pose in the MAW, no sign rule); the angles are the measured platform angles
 in degrees; the strokes are the commanded actuator displacements from home (mm, or pulses converted with the robot
@@ -12,6 +13,13 @@ file's pulses per mm). The rows of one pass are consecutive, in recording order,
 right after homing; between two rows each motor moves monotonically. A DO/PL/IN/EV pass may come back toward
 neutral (its driving angle keeps its sign). Without a `pass` column the passes are inferred (infer_passes).
 Every error raises InputError naming the file, the line and the column, so a user can go straight to it.
+
+Runs: a file may hold several repetitions of the same protocol on the same robot (`run` column: a whole number
+>= 0 or a name, the rows of one run consecutive), which is what repeatability (checking/repeatability.py) needs.
+Runs are numbered 0, 1, ... in file order (Measurements.runs). Passes stay numbered within the file, and a new run
+always starts a new pass; a `pass` label names a pass within its run, so the same labels may (and in a repeated
+protocol do) appear again in the next run: (run, pass label) identifies a pass. Without a `run` column the whole
+file is run 0, and everything is as before.
 """
 
 from __future__ import annotations
@@ -34,7 +42,7 @@ ANGLE_COLUMNS = ("alpha_deg", "beta_deg", "gamma_deg")
 MM_COLUMNS = ("l1_stroke_mm", "l2_stroke_mm")
 PULSE_COLUMNS = ("l1_pulses", "l2_pulses")
 REQUIRED_COLUMNS = ("motion", "alpha_deg", "beta_deg")
-KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg", "pass") + MM_COLUMNS + PULSE_COLUMNS
+KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg", "pass", "run") + MM_COLUMNS + PULSE_COLUMNS
 #: a combined pose anywhere in the MAW (calibrates the actuator model; the paper model has no polynomial for it)
 MIX = "MIX"
 ROW_MOTIONS = MOTIONS + (MIX,)
@@ -59,6 +67,10 @@ class Measurements:
     passes: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     pass_column: bool = False        # whether the file had a `pass` column
     pass_labels: tuple[str, ...] = ()  # the `pass` cell of each row, as written (empty without the column)
+    #: 0-based run index of each row (consecutive, non-decreasing), from the `run` column; all 0 without it
+    runs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    run_column: bool = False         # whether the file had a `run` column
+    run_names: tuple[str, ...] = ()  # the `run` label of each run index, as written (empty without the column)
 
     def __len__(self) -> int:
         return len(self.motion)
@@ -67,7 +79,21 @@ class Measurements:
         """The pass of each row; inferred when the file had no `pass` column (or when built by hand)."""
         if self.passes.size == len(self):
             return self.passes
-        return infer_passes(self.motion, self.stroke_mm)
+        return infer_passes(self.motion, self.stroke_mm, self.run_ids())
+
+    def run_ids(self) -> np.ndarray:
+        """The 0-based run of each row; all 0 without a `run` column (or when built by hand without runs)."""
+        if self.runs.size == len(self):
+            return self.runs
+        return np.zeros(len(self), dtype=int)
+
+    def run_count(self) -> int:
+        """How many runs the rows hold (1 without a `run` column)."""
+        return int(np.unique(self.run_ids()).size) if len(self) else 0
+
+    def run_name(self, run: int) -> str:
+        """The label a run had in the file (its index without a `run` column)."""
+        return self.run_names[run] if run < len(self.run_names) else str(run)
 
     def subset(self, keep: np.ndarray) -> "Measurements":
         """The same file restricted to some rows (a boolean mask), lines and passes kept."""
@@ -75,7 +101,8 @@ class Measurements:
         return replace(self, motion=tuple(self.motion[i] for i in idx), alpha_deg=self.alpha_deg[idx],
                        beta_deg=self.beta_deg[idx], gamma_deg=self.gamma_deg[idx], stroke_mm=self.stroke_mm[idx],
                        lines=tuple(self.lines[i] for i in idx), passes=self.pass_ids()[idx],
-                       pass_labels=tuple(self.pass_labels[i] for i in idx) if self.pass_labels else ())
+                       pass_labels=tuple(self.pass_labels[i] for i in idx) if self.pass_labels else (),
+                       runs=self.run_ids()[idx])
 
     def away_from_neutral(self) -> np.ndarray:
         """Per row: does this row move away from home (the paper's measurement), see moving_away()."""
@@ -212,6 +239,7 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     strokes: list[tuple[float, float]] = []
     lines: list[int] = []
     labels: list[str] = []
+    run_cells: list[str] = []
     seen: dict[tuple[float | str, ...], int] = {}
     duplicates: list[tuple[int, int]] = []     # (line, the earlier line it repeats)
     for line, cells in records[1:]:
@@ -226,6 +254,8 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
                              field="motion")
         if "pass" in row:
             labels.append(_pass_label(p, line, row["pass"]))
+        if "run" in row:
+            run_cells.append(_run_label(p, line, row["run"]))
         angles = {c: _number(p, line, c, row[c]) if c in row else 0.0 for c in ANGLE_COLUMNS}
         _check_angles(p, line, motion, angles, robot)
         pair = tuple(_number(p, line, c, row[c]) * scale for c in stroke_cols)
@@ -243,11 +273,13 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
         strokes.append((pair[0], pair[1]))
         lines.append(line)
     stroke = np.array(strokes, dtype=float).reshape(-1, 2)
-    passes = _passes_from_labels(p, labels, motions, lines) if "pass" in header else infer_passes(motions, stroke)
+    runs, run_names = _runs_from_labels(p, run_cells, lines) if "run" in header else (np.zeros(len(lines), int), ())
+    passes = (_passes_from_labels(p, labels, motions, lines, runs) if "pass" in header
+              else infer_passes(motions, stroke, runs))
     return Measurements(p, sha256_hex(raw), tuple(motions), np.array(angles_all["alpha_deg"]),
                         np.array(angles_all["beta_deg"]), np.array(angles_all["gamma_deg"]),
                         stroke, tuple(lines), header_line, stroke_cols, _duplicate_warnings(p, duplicates), passes,
-                        "pass" in header, tuple(labels))
+                        "pass" in header, tuple(labels), runs, "run" in header, run_names)
 
 
 def _pass_label(path: Path, line: int, cell: str) -> str:
@@ -257,12 +289,58 @@ def _pass_label(path: Path, line: int, cell: str) -> str:
     return cell
 
 
-def _passes_from_labels(path: Path, labels: list[str], motions: list[str], lines: list[int]) -> np.ndarray:
-    """0-based pass indices from the `pass` column: each label's rows consecutive and of one motion."""
+def _run_label(path: Path, line: int, cell: str) -> str:
+    """A `run` cell: a whole number >= 0 (as simulate writes) or a name; a number of any other kind (negative,
+    fractional, not finite) is refused as the typo it most likely is."""
+    if not cell:
+        raise InputError(path, "empty run label (every row of a file with a run column names its run)",
+                         line=line, field="run")
+    if _whole(cell):
+        return cell
+    try:
+        float(cell)
+    except ValueError:
+        return cell                      # a name: "morning", "r2", ...
+    raise InputError(path, f"run label {cell!r} is a number but not a whole number >= 0 (a run is labelled 0, 1, "
+                     "2, ... or by a name)", line=line, field="run")
+
+
+def _whole(cell: str) -> bool:
+    return cell.isascii() and cell.isdigit()
+
+
+def _runs_from_labels(path: Path, labels: list[str], lines: list[int]) -> tuple[np.ndarray, tuple[str, ...]]:
+    """0-based run indices from the `run` column, in order of appearance (each run's rows consecutive), and
+    each run's label. Whole-number labels compare by value ("1" and "01" are one run)."""
+    keys = [str(int(label)) if _whole(label) else label for label in labels]
+    out = np.empty(len(keys), dtype=int)
+    names: list[str] = []
+    first: dict[str, int] = {}
+    for k, key in enumerate(keys):
+        if k > 0 and key == keys[k - 1]:
+            out[k] = out[k - 1]
+            continue
+        if key in first:
+            raise InputError(path, f"run {labels[k]!r} appears again after other rows (line {first[key]} began it): "
+                             "the rows of one run must be consecutive", line=lines[k], field="run")
+        first[key] = lines[k]
+        out[k] = len(names)
+        names.append(labels[k])
+    return out, tuple(names)
+
+
+def _passes_from_labels(path: Path, labels: list[str], motions: list[str], lines: list[int],
+                        runs: np.ndarray | None = None) -> np.ndarray:
+    """0-based pass indices from the `pass` column: each label's rows consecutive and of one motion. A label
+    names a pass within its run (runs: 0-based run of each row, default all 0): a new run starts a new pass,
+    and the next run may use the same labels again."""
+    runs = np.zeros(len(labels), dtype=int) if runs is None else runs
     out = np.empty(len(labels), dtype=int)
     seen: dict[str, int] = {}
     for k, label in enumerate(labels):
-        if k > 0 and label == labels[k - 1]:
+        if k > 0 and runs[k] != runs[k - 1]:
+            seen = {}
+        elif k > 0 and label == labels[k - 1]:
             if motions[k] != motions[k - 1]:
                 raise InputError(path, f"pass {label!r} changes motion from {motions[k - 1]} to {motions[k]} (one "
                                  "pass is one motion)", line=lines[k], field="motion")
@@ -276,16 +354,19 @@ def _passes_from_labels(path: Path, labels: list[str], motions: list[str], lines
     return out
 
 
-def infer_passes(motions: tuple[str, ...] | list[str], stroke_mm: np.ndarray) -> np.ndarray:
+def infer_passes(motions: tuple[str, ...] | list[str], stroke_mm: np.ndarray,
+                 runs: np.ndarray | None = None) -> np.ndarray:
     """Passes of a file without a `pass` column, which keeps its old meaning: every row moves away from home.
 
-    A new pass starts at the first row, wherever the motion changes, and wherever the commands come back toward
-    home (sum of |stroke| of both legs decreases): such a row can only follow an unrecorded homing.
+    A new pass starts at the first row, wherever the motion changes, wherever the commands come back toward
+    home (sum of |stroke| of both legs decreases): such a row can only follow an unrecorded homing, and wherever
+    a new run starts (runs: 0-based run of each row; default all 0).
     """
     out = np.zeros(len(motions), dtype=int)
     reach = np.abs(np.asarray(stroke_mm, dtype=float)).sum(axis=1) if len(motions) else np.zeros(0)
     for k in range(1, len(motions)):
-        new = motions[k] != motions[k - 1] or reach[k] < reach[k - 1]
+        new = (motions[k] != motions[k - 1] or reach[k] < reach[k - 1]
+               or (runs is not None and runs[k] != runs[k - 1]))
         out[k] = out[k - 1] + int(new)
     return out
 

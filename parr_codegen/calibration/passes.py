@@ -56,9 +56,11 @@ def check_passes(meas: Measurements) -> None:
         return
     reach = np.abs(meas.stroke_mm).sum(axis=1)
     for s, e in pass_spans(meas):
-        name = meas.pass_labels[s] if meas.pass_labels else str(meas.pass_ids()[s] + 1)
+        name = repr(meas.pass_labels[s] if meas.pass_labels else str(meas.pass_ids()[s] + 1))
+        if meas.run_column:     # a label names a pass within its run
+            name += f" of run {meas.run_name(int(meas.run_ids()[s]))!r}"
         if e - s < MIN_PASS_ROWS:
-            raise InputError(meas.path, f"pass {name!r} has {e - s} row, a pass needs at least {MIN_PASS_ROWS} (it runs "
+            raise InputError(meas.path, f"pass {name} has {e - s} row, a pass needs at least {MIN_PASS_ROWS} (it runs "
                              "from one homing to the next): is `pass` a row counter? Give every row of one run from "
                              "homing the same label", line=meas.lines[s], field="pass")
         if meas.motion[s] == MIX:
@@ -69,6 +71,6 @@ def check_passes(meas: Measurements) -> None:
                    "reversed?" if bad == 1 else
                    "moves away from neutral again after coming back: the commands of a pass go out from home and "
                    "at most back (one turning point); is it shuffled, or two passes under one label?")
-            raise InputError(meas.path, f"pass {name!r} ({meas.motion[s]}) {why} (sum of |stroke| "
+            raise InputError(meas.path, f"pass {name} ({meas.motion[s]}) {why} (sum of |stroke| "
                              f"{reach[s + bad - 1]:g} -> {reach[s + bad]:g} mm)", line=meas.lines[s + bad],
                              field="pass")

@@ -31,8 +31,10 @@ from parr_codegen.calibration.virtual.simulate import (
     DEFAULT_PASSES,
     MAX_NOISE_MM,
     MAX_PASSES,
+    MAX_REPEATS,
     make_robot,
     measure,
+    measure_runs,
     recovery,
     recovery_text,
     to_csv,
@@ -212,7 +214,7 @@ def validate_command(
 
 
 def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, protocol: str,
-                            home: str = "below") -> None:
+                            home: str = "below", repeats: int = 1) -> None:
     """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM;
     the homing direction matters only to the bidirectional protocol's actuators (the paper's have no memory)."""
     one_of("--protocol", protocol, PROTOCOLS)
@@ -228,6 +230,8 @@ def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, p
         raise bad_option("--passes", f"must lie in [1, {MAX_PASSES}], got {passes}")
     if run < 0:
         raise bad_option("--run", f"must be >= 0, got {run}")
+    if not 1 <= repeats <= MAX_REPEATS:
+        raise bad_option("--repeats", f"must lie in [1, {MAX_REPEATS}], got {repeats}")
 
 
 def simulate_command(
@@ -247,12 +251,15 @@ def simulate_command(
                                                  "exercise cycles")] = None,
     home: Annotated[str, typer.Option("--home", help="how the actuators home (bidirectional protocol): below "
                                       "(the last homing move extends) | above (it retracts)")] = "below",
+    repeats: Annotated[int, typer.Option("--repeats", help="independent runs of the whole protocol on the same "
+                                         "robot (--run, --run + 1, ...), in a run column when > 1: what validate's "
+                                         "repeatability needs")] = 1,
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
     bidir = protocol == "bidirectional"
     noise = noise_mm if noise_mm is not None else (bidirectional.DEFAULT_NOISE_MM if bidir else DEFAULT_NOISE_MM)
     npass = passes if passes is not None else (bidirectional.DEFAULT_PASSES if bidir else DEFAULT_PASSES)
-    _check_simulate_options(seed, noise, npass, run, protocol, home)
+    _check_simulate_options(seed, noise, npass, run, protocol, home, repeats)
     rob = load_robot(robot)
     sim = make_robot(rob, seed, noise, home_from=home)
     if compare is not None:
@@ -262,7 +269,13 @@ def simulate_command(
         sys.stdout.write(cycle_text(sim, cycle_errors(sim, cal)))
         if output is None:
             return
-    if bidir:
+    if repeats > 1 and bidir:
+        rows, row_runs = bidirectional.measure_bidirectional_runs(sim, npass, run, repeats)
+        text = bidirectional.to_csv_bidirectional(sim, rows, npass, run, row_runs)
+    elif repeats > 1:
+        rows, row_runs = measure_runs(sim, npass, run, repeats)
+        text = to_csv(sim, rows, npass, run, row_runs)
+    elif bidir:
         text = bidirectional.to_csv_bidirectional(sim, bidirectional.measure_bidirectional(sim, npass, run), npass,
                                                   run)
     else:

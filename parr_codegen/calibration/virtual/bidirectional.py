@@ -20,6 +20,7 @@ from parr_codegen.calibration.virtual.simulate import (
     SimulationError,
     _signed,
     commands,
+    repeats_note,
     settle,
 )
 from parr_codegen.calibration.virtual.truth import TakeUpActuator, take_up_actuators
@@ -37,6 +38,8 @@ MIX_LEAD_IN = (0.03, 0.1, 0.3)
 #: combined exercise path of cycles.py is a different loop, so the evaluation does not replay the training data
 MIX_LOOP = (12.0, 10.0, 6.0)
 CSV_HEADER = "motion,pass,alpha_deg,beta_deg,gamma_deg,l1_stroke_mm,l2_stroke_mm"
+#: the header of a file of several runs (`simulate --repeats`): pass labels restart at 1 in each run
+CSV_HEADER_RUNS = "motion,run,pass,alpha_deg,beta_deg,gamma_deg,l1_stroke_mm,l2_stroke_mm"
 
 Row = tuple[str, int, float, float, float, float, float]
 
@@ -113,20 +116,38 @@ def measure_bidirectional(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run
     return rows
 
 
-def to_csv_bidirectional(sim: SimulatedRobot, rows: list[Row], passes: int, run: int = 0) -> str:
-    """The measurement-file text with a pass column and the injected truth in comment lines (deterministic)."""
+def measure_bidirectional_runs(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0,
+                               repeats: int = 1) -> tuple[list[Row], list[int]]:
+    """`repeats` independent runs run, run + 1, ... of measure_bidirectional() (same commands, fresh noise, pass
+    labels from 1 in each), one after the other, and the run number of each row."""
+    rows: list[Row] = []
+    row_runs: list[int] = []
+    for r in range(run, run + repeats):
+        more = measure_bidirectional(sim, passes, r)
+        rows += more
+        row_runs += [r] * len(more)
+    return rows, row_runs
+
+
+def to_csv_bidirectional(sim: SimulatedRobot, rows: list[Row], passes: int, run: int = 0,
+                         row_runs: list[int] | None = None) -> str:
+    """The measurement-file text with a pass column and the injected truth in comment lines (deterministic);
+    with row_runs (the run number of each row: `simulate --repeats`) also a `run` column after `motion`."""
     t, n = sim.true, sim.nominal
     units = truth(sim)
     home = "" if sim.home_from == "below" else f" --home {sim.home_from}"
-    lines = [f"# simulated by parr-codegen simulate --protocol bidirectional --seed {sim.seed} --run {run}{home} (noise "
-             f"{sim.noise_mm:g} mm, {passes} passes out and back per motion, {passes} MIX passes)",
+    repeats, count = repeats_note(row_runs)
+    lines = [f"# simulated by parr-codegen simulate --protocol bidirectional --seed {sim.seed} --run {run}{repeats}"
+             f"{home} (noise {sim.noise_mm:g} mm, {passes} passes out and back per motion, {passes} MIX passes"
+             f"{count})",
              "# true geometry (mm): " + "; ".join(f"{k} = ({', '.join(f'{x:.4f}' for x in v)})" for k, v in
                                                     (("B1", t.B[0]), ("B2", t.B[1]), ("A1", t.A[0]), ("A2", t.A[1]))),
              f"# nominal geometry from {n.source_name}",
              f"# actuators (homed from {sim.home_from}): "
              + "; ".join(f"l{i + 1}: {a.describe()}" for i, a in enumerate(units)),
-             CSV_HEADER]
-    for motion, label, alpha, beta, gamma, l1, l2 in rows:
-        lines.append(f"{motion},{label},{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},"
+             CSV_HEADER_RUNS if row_runs is not None else CSV_HEADER]
+    for k, (motion, label, alpha, beta, gamma, l1, l2) in enumerate(rows):
+        run_cell = f"{row_runs[k]}," if row_runs is not None else ""
+        lines.append(f"{motion},{run_cell}{label},{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},"
                      f"{gamma:.{ANGLE_DECIMALS}f},{l1:.6f},{l2:.6f}")
     return "\n".join(lines) + "\n"

@@ -42,6 +42,8 @@ DEFAULT_PASSES = 3
 MAX_NOISE_MM = 1.0
 #: the most --passes accepted: a run takes about 50 ms per pass (100 passes: 5 s); the paper recorded 3
 MAX_PASSES = 100
+#: the most --repeats accepted: each repetition is a whole run of the protocol (the paper protocol: about 0.2 s)
+MAX_REPEATS = 20
 #: Newton steps allowed to settle the platform, and the step size (deg) that counts as converged
 SETTLE_ITERATIONS = 30
 SETTLE_TOLERANCE_DEG = 1e-12
@@ -252,6 +254,19 @@ def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> 
     return rows
 
 
+def measure_runs(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0,
+                 repeats: int = 1) -> tuple[list[tuple[str, float, float, float, float]], list[int]]:
+    """`repeats` independent runs run, run + 1, ... of measure() (the same commands, fresh noise each), one after
+    the other, and the run number of each row."""
+    rows: list[tuple[str, float, float, float, float]] = []
+    row_runs: list[int] = []
+    for r in range(run, run + repeats):
+        more = measure(sim, passes, r)
+        rows += more
+        row_runs += [r] * len(more)
+    return rows, row_runs
+
+
 def _settle_step(sim: SimulatedRobot, reached: np.ndarray, guess: tuple[float, float], where: str) -> tuple[float, float]:
     """settle() for one recorded step; a failure names the step and the noise that caused it."""
     try:
@@ -269,19 +284,30 @@ def _signed(value: float, motion: str, axis: str) -> float:
     return value
 
 
-def to_csv(sim: SimulatedRobot, rows: list[tuple[str, float, float, float, float]], passes: int, run: int = 0) -> str:
-    """The measurement-file text, with the injected parameters in comment lines (deterministic)."""
+def repeats_note(row_runs: list[int] | None) -> tuple[str, str]:
+    """(' --repeats N', ', N runs') for the first comment line of a file of N > 1 runs, ('', '') otherwise."""
+    n = len(dict.fromkeys(row_runs)) if row_runs is not None else 1
+    return (f" --repeats {n}", f", {n} runs in a run column") if row_runs is not None else ("", "")
+
+
+def to_csv(sim: SimulatedRobot, rows: list[tuple[str, float, float, float, float]], passes: int, run: int = 0,
+           row_runs: list[int] | None = None) -> str:
+    """The measurement-file text, with the injected parameters in comment lines (deterministic). With row_runs
+    (the run number of each row: `simulate --repeats`), a `run` column after `motion`."""
     t, n = sim.true, sim.nominal
-    lines = [f"# simulated by parr-codegen simulate --seed {sim.seed} --run {run} (noise {sim.noise_mm:g} mm, "
-             f"{passes} passes per motion)",
+    repeats, count = repeats_note(row_runs)
+    lines = [f"# simulated by parr-codegen simulate --seed {sim.seed} --run {run}{repeats} (noise {sim.noise_mm:g} mm, "
+             f"{passes} passes per motion{count})",
              "# true geometry (mm): " + "; ".join(f"{k} = ({', '.join(f'{x:.4f}' for x in v)})" for k, v in
                                                     (("B1", t.B[0]), ("B2", t.B[1]), ("A1", t.A[0]), ("A2", t.A[1]))),
              f"# nominal geometry from {n.source_name}",
              "# actuators: " + "; ".join(f"l{i + 1}: homing {a.homing_mm:+.4f} mm, gain {a.gain:+.5f}, bow {a.bow_mm:+.4f} mm"
                                          f" at 50 mm, backlash {a.backlash_mm:.4f} mm" for i, a in enumerate(sim.actuators)),
+             "motion,run,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm" if row_runs is not None else
              "motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm"]
-    for motion, alpha, beta, l1, l2 in rows:
-        lines.append(f"{motion},{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},{l1:.6f},{l2:.6f}")
+    for k, (motion, alpha, beta, l1, l2) in enumerate(rows):
+        label = f"{row_runs[k]}," if row_runs is not None else ""
+        lines.append(f"{motion},{label}{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},{l1:.6f},{l2:.6f}")
     return "\n".join(lines) + "\n"
 
 
