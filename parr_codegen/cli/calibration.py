@@ -11,7 +11,7 @@ import math
 import sys
 import tempfile
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -50,6 +50,9 @@ from parr_codegen.inputs.calibration import (
 )
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
 
+if TYPE_CHECKING:
+    from parr_codegen.calibration.checking.repeatability import Repeatability
+
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 PROTOCOLS = ("paper", "bidirectional")
 HOMES = ("below", "above")
@@ -77,6 +80,15 @@ def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: 
         for warning in measurement_warnings(meas):
             typer.echo(warning, err=True)
         raise
+
+
+def _repeatability(meas: Measurements, robot: Robot) -> Repeatability | None:
+    """The ISO 9283 repeatability of measurements of several runs (None for one run); raises InputError when the
+    runs do not repeat the same commands."""
+    if meas.run_count() < 2:
+        return None
+    from parr_codegen.calibration.checking.repeatability import repeatability
+    return repeatability(meas, robot)
 
 
 def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
@@ -162,7 +174,7 @@ def calibrate_command(
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.checking.report import build_calibration_report
-        files = build_calibration_report(cal, result.fits, fitted.legs, rob)
+        files = build_calibration_report(cal, result.fits, fitted.legs, rob, _repeatability(meas, rob))
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
@@ -192,10 +204,11 @@ def validate_command(
     check_passes(meas)     # the actuator model's predictions run along the passes
     results = validate(meas, rob, cal)
     directions = by_direction(meas, rob, cal)
+    repeat = _repeatability(meas, rob)
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.checking.report import build_validation_report
-        files = build_validation_report(cal, results, meas, directions)
+        files = build_validation_report(cal, results, meas, directions, repeat)
     sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
     if cal.actuators:   # the tables below are the polynomials': say so, the actuator model's figures follow them
         sys.stdout.write("the paper model (this calibration's polynomials) on the single-axis rows; both models "
@@ -204,6 +217,9 @@ def validate_command(
     sys.stdout.write(table + summary_text(results) + "\n\n" + direction_text(directions) + "\n")
     if not rows:
         sys.stdout.write(f"({sum(len(r.lines) for r in results)} row-branch values; --rows prints each)\n")
+    if repeat is not None:
+        from parr_codegen.calibration.checking.repeatability import repeatability_text
+        sys.stdout.write("\n" + repeatability_text(repeat) + "\n")
     outside = sum(int(r.outside_domain.sum()) for r in results)
     if outside:
         typer.echo(f"warning: {outside} row-branch values lie outside their polynomial's domain; the correction "

@@ -156,15 +156,26 @@ def _directions(rows: Sequence[Any]) -> dict[str, Any]:
                                        for r in rows]}
 
 
+def repeatability_context(rep: Any) -> dict[str, Any] | None:
+    """The repeatability section (repeatability.Repeatability, or None for a file of one run: no section)."""
+    if rep is None:
+        return None
+    rows = [{"motion": r.motion, "quantity": r.quantity, "unit": r.unit, "poses": r.poses,
+             "ap": [cell(r.ap_mean, 4), cell(r.ap_max, 4)] if r.ap_mean is not None else None, "ap_line": r.ap_line,
+             "rp": [cell(r.rp_mean, 4), cell(r.rp_max, 4)], "rp_line": r.rp_line} for r in rep.summary]
+    return {"runs": len(rep.runs), "labels": ", ".join(rep.runs), "poses": len(rep.poses), "rows": rows}
+
+
 def render_html(context: dict[str, Any]) -> str:
     return templating.environment(autoescape=True).get_template("report/index.html.j2").render(**context)
 
 
 def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = (),
-                             robot: Robot | None = None) -> dict[str, str | bytes]:
+                             robot: Robot | None = None, repeatability: Any = None) -> dict[str, str | bytes]:
     """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration;
     with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table; with
-    `robot` (the calibrate command's --robot) also its reachable workspace (report_workspace.py)."""
+    `robot` (the calibrate command's --robot) also its reachable workspace (report_workspace.py); with
+    `repeatability` (repeatability.Repeatability, for measurements of several runs) its summary table."""
     files: dict[str, str | bytes] = {}
     figures = []
     for name, axis, branches in (("error_alpha.png", "alpha", BRANCHES), ("error_beta_l1.png", "beta", ("l1",)),
@@ -188,15 +199,17 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
         pngs, reach = section(robot)
         files |= pngs
     ctx = {"title": "parr-codegen calibration report", "calibration": context,
-           "calibration_figures": figures, "validation": None, "validation_figures": [], "workspace": reach}
+           "calibration_figures": figures, "validation": None, "validation_figures": [], "workspace": reach,
+           "repeatability": repeatability_context(repeatability)}
     files["index.html"] = render_html(ctx)
     return files
 
 
 def build_validation_report(cal: Calibration, results: Sequence[BranchValidation], data: Measurements,
-                            directions: Sequence[Any] = ()) -> dict[str, str | bytes]:
+                            directions: Sequence[Any] = (), repeatability: Any = None) -> dict[str, str | bytes]:
     """Figs. 14-18 and the Table 8 of every motion and branch of `data`, with the calibration's own tables; with
-    `directions` (validate_directions.DirectionSummary) also both models per leg and direction of travel."""
+    `directions` (validate_directions.DirectionSummary) also both models per leg and direction of travel; with
+    `repeatability` (for validation data of several runs) its summary table."""
     files: dict[str, str | bytes] = {}
     figures = []
     for motion in dict.fromkeys(r.motion for r in results):
@@ -208,6 +221,6 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
     ctx = {"title": "parr-codegen validation report", "calibration": calibration_context(cal),
            "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data),
                                                                                   "directions": _directions(directions)},
-           "validation_figures": figures, "workspace": None}
+           "validation_figures": figures, "workspace": None, "repeatability": repeatability_context(repeatability)}
     files["index.html"] = render_html(ctx)
     return files
