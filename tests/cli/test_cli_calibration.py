@@ -318,7 +318,7 @@ def test_a_gap_at_neutral_is_not_extrapolated_but_warned_about(sim_csv: Path, tm
 
 SIMULATE_BAD = [("--seed", "-1"), ("--noise-mm", "nan"), ("--noise-mm", "inf"), ("--noise-mm", "100"),
                 ("--noise-mm", "-0.1"), ("--passes", "0"), ("--passes", "101"), ("--run", "-1"),
-                ("--protocol", "both")]
+                ("--protocol", "both"), ("--repeats", "0"), ("--repeats", "21")]
 
 
 @pytest.mark.parametrize("option, value", SIMULATE_BAD, ids=[f"{o}={v}" for o, v in SIMULATE_BAD])
