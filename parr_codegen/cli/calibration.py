@@ -11,7 +11,7 @@ import math
 import sys
 import tempfile
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -32,8 +32,10 @@ from parr_codegen.calibration.virtual.simulate import (
     DEFAULT_PASSES,
     MAX_NOISE_MM,
     MAX_PASSES,
+    MAX_REPEATS,
     make_robot,
     measure,
+    measure_runs,
     recovery,
     recovery_text,
     to_csv,
@@ -48,6 +50,9 @@ from parr_codegen.inputs.calibration import (
     load_calibration,
 )
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
+
+if TYPE_CHECKING:
+    from parr_codegen.calibration.checking.repeatability import Repeatability
 
 MAX_ORDER_LIMIT = 10     # beyond this a power-basis polynomial in degrees is numerically meaningless in the firmware
 PROTOCOLS = ("paper", "bidirectional")
@@ -82,6 +87,15 @@ def _calibrate(meas: Measurements, robot: Robot, opts: CalibrateOptions, model: 
         for warning in measurement_warnings(meas):
             typer.echo(warning, err=True)
         raise
+
+
+def _repeatability(meas: Measurements, robot: Robot) -> Repeatability | None:
+    """The ISO 9283 repeatability of measurements of several runs (None for one run); raises InputError when the
+    runs do not repeat the same commands."""
+    if meas.run_count() < 2:
+        return None
+    from parr_codegen.calibration.checking.repeatability import repeatability
+    return repeatability(meas, robot)
 
 
 def _options(min_order: int, max_order: int, select: str, fallback: str, var_max: float, std_max: float,
@@ -176,7 +190,7 @@ def calibrate_command(
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.checking.report import build_calibration_report
-        files = build_calibration_report(cal, result.fits, fitted.legs, rob)
+        files = build_calibration_report(cal, result.fits, fitted.legs, rob, _repeatability(meas, rob))
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     if cal.uncertainty is not None:
         sys.stdout.write(summary_text(cal.uncertainty, target_um))
@@ -208,10 +222,11 @@ def validate_command(
     check_passes(meas)     # the actuator model's predictions run along the passes
     results = validate(meas, rob, cal)
     directions = by_direction(meas, rob, cal)
+    repeat = _repeatability(meas, rob)
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.checking.report import build_validation_report
-        files = build_validation_report(cal, results, meas, directions)
+        files = build_validation_report(cal, results, meas, directions, repeat)
     sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
     if cal.actuators:   # the tables below are the polynomials': say so, the actuator model's figures follow them
         sys.stdout.write("the paper model (this calibration's polynomials) on the single-axis rows; both models "
@@ -220,6 +235,9 @@ def validate_command(
     sys.stdout.write(table + summary_text(results) + "\n\n" + direction_text(directions) + "\n")
     if not rows:
         sys.stdout.write(f"({sum(len(r.lines) for r in results)} row-branch values; --rows prints each)\n")
+    if repeat is not None:
+        from parr_codegen.calibration.checking.repeatability import repeatability_text
+        sys.stdout.write("\n" + repeatability_text(repeat) + "\n")
     if cal.uncertainty is not None:
         from parr_codegen.calibration.checking.coverage import coverage, coverage_text
         sys.stdout.write("\n" + coverage_text(coverage(meas, rob, cal), cal.uncertainty.confidence) + "\n")
@@ -233,7 +251,7 @@ def validate_command(
 
 
 def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, protocol: str,
-                            home: str = "below") -> None:
+                            home: str = "below", repeats: int = 1) -> None:
     """Seeds and run numbers index numpy's seed sequence (>= 0); the noise is a finite std within MAX_NOISE_MM;
     the homing direction matters only to the bidirectional protocol's actuators (the paper's have no memory)."""
     one_of("--protocol", protocol, PROTOCOLS)
@@ -249,6 +267,8 @@ def _check_simulate_options(seed: int, noise_mm: float, passes: int, run: int, p
         raise bad_option("--passes", f"must lie in [1, {MAX_PASSES}], got {passes}")
     if run < 0:
         raise bad_option("--run", f"must be >= 0, got {run}")
+    if not 1 <= repeats <= MAX_REPEATS:
+        raise bad_option("--repeats", f"must lie in [1, {MAX_REPEATS}], got {repeats}")
 
 
 def simulate_command(
@@ -268,12 +288,15 @@ def simulate_command(
                                                  "exercise cycles")] = None,
     home: Annotated[str, typer.Option("--home", help="how the actuators home (bidirectional protocol): below "
                                       "(the last homing move extends) | above (it retracts)")] = "below",
+    repeats: Annotated[int, typer.Option("--repeats", help="independent runs of the whole protocol on the same "
+                                         "robot (--run, --run + 1, ...), in a run column when > 1: what validate's "
+                                         "repeatability needs")] = 1,
 ) -> None:
     """Synthetic calibration measurements from a seeded robot with machining errors, backlash and noise."""
     bidir = protocol == "bidirectional"
     noise = noise_mm if noise_mm is not None else (bidirectional.DEFAULT_NOISE_MM if bidir else DEFAULT_NOISE_MM)
     npass = passes if passes is not None else (bidirectional.DEFAULT_PASSES if bidir else DEFAULT_PASSES)
-    _check_simulate_options(seed, noise, npass, run, protocol, home)
+    _check_simulate_options(seed, noise, npass, run, protocol, home, repeats)
     rob = load_robot(robot)
     sim = make_robot(rob, seed, noise, home_from=home)
     if compare is not None:
@@ -283,7 +306,13 @@ def simulate_command(
         sys.stdout.write(cycle_text(sim, cycle_errors(sim, cal)))
         if output is None:
             return
-    if bidir:
+    if repeats > 1 and bidir:
+        rows, row_runs = bidirectional.measure_bidirectional_runs(sim, npass, run, repeats)
+        text = bidirectional.to_csv_bidirectional(sim, rows, npass, run, row_runs)
+    elif repeats > 1:
+        rows, row_runs = measure_runs(sim, npass, run, repeats)
+        text = to_csv(sim, rows, npass, run, row_runs)
+    elif bidir:
         text = bidirectional.to_csv_bidirectional(sim, bidirectional.measure_bidirectional(sim, npass, run), npass,
                                                   run)
     else:
