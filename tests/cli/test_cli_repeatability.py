@@ -103,7 +103,8 @@ def test_validate_prints_the_repeatability_of_several_runs(three: dict[str, Path
     assert result.exit_code == 0, result.output
     text = result.stdout
     head = text.index("repeatability (ISO 9283) over 3 runs, 186 poses")
-    table = text[head:].splitlines()[3:]
+    section = text[head:].split("\n\n")[0]             # the table ends at the next blank line (coverage follows)
+    table = section.splitlines()[3:]
     assert [line.split()[:2] for line in table] == [[m, q] for m in ("DO", "PL", "IN", "EV")
                                                    for q in ("l1", "l2", "alpha" if m in ("DO", "PL") else "beta")] \
         + [["all", "l1"], ["all", "l2"]]
