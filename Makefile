@@ -58,9 +58,10 @@ bench:
 
 # ---- make regenerate: the recalibration recipe in one step (docs/workflow.md) ----
 # calibrate MEAS -> candidate calibration (MODEL: auto, actuator or paper); validate it on VALID; generate and check
-# the C from it in the scratch folder $(CAND_DIR)/; only then diff it against CAL (report only), install it as CAL
-# and generate OUT from it, and check OUT. Nothing outside the scratch folder is written before the candidate has
-# validated and its C has checked. The defaults run on simulated data inside build/regenerate/ (simulate --run 0 to
+# the C from it in the scratch folder $(CAND_DIR)/; only then diff it against CAL, and when the diff says the
+# change is significant (exit 1; or CAL does not exist yet, or FORCE=1) install it as CAL, generate OUT from it and
+# check OUT; "no significant change" (exit 0) keeps CAL and OUT as they are; bad input (exit 2) stops the recipe.
+# Nothing outside the scratch folder is written before the candidate has validated and its C has checked. The defaults run on simulated data inside build/regenerate/ (simulate --run 0 to
 # calibrate, --run 1, an independent experiment on the same robot, to validate; --protocol bidirectional when
 # MODEL=actuator) and touch nothing committed. VALID defaults to MEAS for real data (in-sample). A real
 # recalibration of the shipped firmware:
@@ -93,11 +94,16 @@ endif
 	$(CLI) validate $(VALID) $(ROBOT_OPT) --calibration $(CAND) --report $(REPORT)/validate
 	$(CLI) generate $(ROBOT_OPT) --calibration $(CAND) --out $(CAND_DIR)/generated
 	$(CLI) check $(ROBOT_OPT) --calibration $(CAND) --out $(CAND_DIR)/generated
-	@if [ -f $(CAL) ]; then $(CLI) diff $(CAL) $(CAND) $(ROBOT_OPT) || [ $$? -eq 1 ]; fi
-	@mkdir -p $(dir $(CAL))
-	cp $(CAND) $(CAL)
-	$(CLI) generate $(ROBOT_OPT) --calibration $(CAL) --out $(OUT)
-	$(CLI) check $(ROBOT_OPT) --calibration $(CAL) --out $(OUT)
+	@status=0; \
+	if [ -f $(CAL) ]; then $(CLI) diff $(CAL) $(CAND) $(ROBOT_OPT) || status=$$?; fi; \
+	if [ $$status -ge 2 ]; then exit $$status; fi; \
+	if [ $$status -eq 0 ] && [ -f $(CAL) ] && [ -z "$(FORCE)" ]; then \
+	  echo "regenerate: no significant change against $(CAL): it and $(OUT) stay as they are (FORCE=1 installs the candidate)"; \
+	else \
+	  mkdir -p $(dir $(CAL)) && echo "cp $(CAND) $(CAL)" && cp $(CAND) $(CAL) && \
+	  $(CLI) generate $(ROBOT_OPT) --calibration $(CAL) --out $(OUT) && \
+	  $(CLI) check $(ROBOT_OPT) --calibration $(CAL) --out $(OUT); \
+	fi
 
 clean:
 	rm -rf build .pytest_cache

@@ -109,3 +109,27 @@ def test_make_regenerate_model_actuator_uses_bidirectional_data_and_touches_noth
     assert "motion,pass," in (regen / "measurements.csv").read_text()      # the bidirectional protocol's header
     assert tomllib.loads((regen / "calibration.toml").read_text())["model"] == "actuator"
     assert "2 generated file(s) up to date" in r.stdout
+
+
+def test_make_regenerate_installs_only_a_significant_change(tmp_path: Path, require) -> None:
+    """The recipe's gate is diff's verdict: the same experiment again keeps CAL and OUT; another robot (seed)
+    is a significant change and is installed."""
+    require("make")
+    regen = tmp_path / "regenerate"
+
+    def regenerate(*extra: str) -> subprocess.CompletedProcess[str]:
+        r = subprocess.run(["make", "regenerate", "MODEL=paper", f"PYTHON={sys.executable}", f"REGEN={regen}", *extra],
+                           cwd=REPO, check=False, capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(REPO)})
+        assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+        return r
+
+    regenerate()
+    cal = regen / "calibration.toml"
+    first = cal.read_bytes()
+    again = regenerate()
+    assert "verdict: no significant change" in again.stdout and "stay as they are" in again.stdout
+    assert cal.read_bytes() == first
+    other = regenerate("SEED=1")
+    assert "verdict: SIGNIFICANT change" in other.stdout and "up to date" in other.stdout
+    assert cal.read_bytes() != first
