@@ -2,8 +2,8 @@
 # Installs the system packages the tests and the firmware build need: the ARM bare-metal toolchain with newlib,
 # and QEMU's ARM system emulator. Idempotent; needs root (or sudo) and Debian's apt.
 set -euo pipefail
-pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc clang make frama-c-base cppcheck gappa coq libcoq-gappa)
-# gcc, clang, make: host builds, firmware; frama-c-base (Eva), cppcheck (MISRA addon), gappa (error bounds), coq + libcoq-gappa (Gappa's certificates): make prove
+pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc clang make frama-c-base cppcheck gappa coq libcoq-gappa chromium)
+# gcc, clang, make: host builds, firmware; frama-c-base (Eva), cppcheck (MISRA addon), gappa (error bounds), coq + libcoq-gappa (Gappa's certificates): make prove; chromium: the report renders in a browser (tests)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from parr_codegen.calibration.checking.confidence import DEFAULT_TARGET_UM, summary_text
+from parr_codegen.calibration.checking.verdict import Verdict, decide, missing_bands, verdict_text
 from parr_codegen.calibration.virtual import bidirectional
 from parr_codegen.calibration.fitting.calibrate import (
     FIT_UNITS,
@@ -126,6 +127,18 @@ def _thresholds(var_max: float, std_max: float, r2_min: float) -> Thresholds:
     return Thresholds(var_max, std_max, r2_min)
 
 
+def _verdict(shipped: Calibration | None, cal: Calibration, robot: Robot) -> tuple[Verdict | None, str]:
+    """diff's verdict of the new calibration against the shipped one, or why there is none."""
+    if shipped is None:
+        return None, ""
+    verdict = decide(shipped, cal, robot)
+    if verdict is not None:
+        return verdict, ""
+    which = " and ".join(n for n in missing_bands(shipped, cal))
+    return None, (f"no verdict: the {which} calibration carries no uncertainty bands (a schema-1 file such as the "
+                  "bundled paper calibration, or --no-uncertainty); `parr-codegen diff` gates it by tolerance")
+
+
 def _stats_text(cal: Calibration) -> str:
     """Tables 2-7 in plain text, from the calibration as it will be written."""
     out = []
@@ -171,6 +184,8 @@ def calibrate_command(
                                               "the file, for diff's verdict")] = True,
     target_um: Annotated[float, typer.Option("--target-um", help="half-width the experiment planning aims at "
                                              "(micrometres)")] = DEFAULT_TARGET_UM,
+    against: Annotated[Path | None, typer.Option("--against", help="the shipped calibration: print (and open the "
+                                                 "report with) diff's verdict of the new one against it")] = None,
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
     one_of("--model", model, MODEL_CHOICES)
@@ -178,6 +193,7 @@ def calibrate_command(
         raise bad_option("--target-um", f"must be a number > 0 um, got {target_um:g}")
     opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
     rob = load_robot(robot)
+    shipped = load_calibration(against, rob) if against is not None else None   # bad input fails before the fit
     meas = read_measurements(measurements, rob)
     if uncertainty:
         typer.echo("estimating the uncertainty of the corrections (pass bootstrap):", err=True)
@@ -187,13 +203,21 @@ def calibrate_command(
         typer.echo(message, err=True)
     text = calibration_to_toml(result.calibration, header_comment(meas))
     cal = _reload(text, output, rob)
+    verdict, no_verdict = _verdict(shipped, cal, rob)
     files: dict[str, str | bytes] = {}
     if report is not None:
         from parr_codegen.calibration.checking.report import build_calibration_report
-        files = build_calibration_report(cal, result.fits, fitted.legs, rob, _repeatability(meas, rob))
+        from parr_codegen.calibration.checking.report_summary import summary_context
+        repeat = _repeatability(meas, rob)
+        summary = summary_context(cal, fitted.reason, repeat, verdict, against.as_posix() if against else None,
+                                  no_verdict)
+        files = build_calibration_report(cal, result.fits, fitted.legs, rob, repeat, summary, target_um)
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     if cal.uncertainty is not None:
         sys.stdout.write(summary_text(cal.uncertainty, target_um))
+    if against is not None:
+        sys.stdout.write(f"against {against.as_posix()}: " + (verdict_text(verdict, rob.actuator.pulses_per_mm)
+                                                             if verdict is not None else no_verdict + "\n"))
     outputs: dict[Path, str | bytes] = {output: text}
     if report is not None:
         outputs |= {report / name: content for name, content in sorted(files.items())}

@@ -29,6 +29,7 @@ INSTALL_HINT = {
     "cppcheck": "cppcheck",
     "gappa": "gappa",
     "coqc": "coq libcoq-gappa",
+    "chromium": "chromium",
 }
 
 

@@ -171,7 +171,9 @@ def render_html(context: dict[str, Any]) -> str:
 
 
 def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = (),
-                             robot: Robot | None = None, repeatability: Any = None) -> dict[str, str | bytes]:
+                             robot: Robot | None = None, repeatability: Any = None,
+                             summary: dict[str, Any] | None = None, target_um: float | None = None
+                             ) -> dict[str, str | bytes]:
     """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration;
     with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table; with
     `robot` (the calibrate command's --robot) also its reachable workspace (report_workspace.py); with
@@ -199,11 +201,11 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
         pngs, reach = section(robot)
         files |= pngs
     from parr_codegen.calibration.checking.report_uncertainty import section as uncertainty_section
-    pngs, bands = uncertainty_section(cal)
+    pngs, bands = uncertainty_section(cal) if target_um is None else uncertainty_section(cal, target_um)
     files |= pngs
     ctx = {"title": "parr-codegen calibration report", "calibration": context, "calibration_figures": figures,
            "validation": None, "validation_figures": [], "workspace": reach, "uncertainty": bands,
-           "repeatability": repeatability_context(repeatability)}
+           "repeatability": repeatability_context(repeatability), "summary": summary}
     files["index.html"] = render_html(ctx)
     return files
 
@@ -225,6 +227,6 @@ def build_validation_report(cal: Calibration, results: Sequence[BranchValidation
            "calibration_figures": [], "validation": validation_context(results) | {"files": validated_files(cal, data),
                                                                                   "directions": _directions(directions)},
            "validation_figures": figures, "workspace": None, "uncertainty": None,
-           "repeatability": repeatability_context(repeatability)}
+           "repeatability": repeatability_context(repeatability), "summary": None}
     files["index.html"] = render_html(ctx)
     return files

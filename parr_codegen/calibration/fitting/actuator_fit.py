@@ -180,6 +180,10 @@ def _cv(phi: np.ndarray, y: np.ndarray, passes: np.ndarray, order: int) -> tuple
     return resid, per
 
 
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
+
+
 def home_identified(ssr: dict[str, float], dof: int) -> bool:
     """Whether the data tell the home states apart: their SSRs differ by more than HOME_MARGIN residual variances."""
     best = min(ssr.values())
@@ -231,6 +235,7 @@ def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
     theta, a = fit(phi, y, cand.order)
     resid = y - predict(phi, theta, a)
     direction = meas.leg_direction()[:, leg]
+    held_out, _ = _cv(phi, y, passes, cand.order)
     ext, ret = _ranges(u, direction)
     n = u.size
     sst = float(np.sum((y - y.mean()) ** 2))
@@ -245,6 +250,7 @@ def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
         "r2": 1.0 - float(np.sum(resid ** 2)) / sst if sst > 0 else float("nan"),
         "cv_rms_pooled_mm": best[0], "cv_rms_mm": [float(x) for x in per],
         "cv_passes": [int(p) + 1 for p in np.unique(passes)],
+        "cv_rms_extending_mm": _rms(held_out[direction > 0]), "cv_rms_retracting_mm": _rms(held_out[direction < 0]),
         "candidates": table,
     }
     op = PIOperator(float(theta[0]), cand.widths, tuple(float(w) for w in theta[1:]), home)  # type: ignore[arg-type]
