@@ -20,6 +20,7 @@ from parr_codegen.calibration.virtual.simulate import (
     SimulationError,
     _signed,
     commands,
+    repeated,
     repeats_note,
     settle,
 )
@@ -118,15 +119,8 @@ def measure_bidirectional(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run
 
 def measure_bidirectional_runs(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0,
                                repeats: int = 1) -> tuple[list[Row], list[int]]:
-    """`repeats` independent runs run, run + 1, ... of measure_bidirectional() (same commands, fresh noise, pass
-    labels from 1 in each), one after the other, and the run number of each row."""
-    rows: list[Row] = []
-    row_runs: list[int] = []
-    for r in range(run, run + repeats):
-        more = measure_bidirectional(sim, passes, r)
-        rows += more
-        row_runs += [r] * len(more)
-    return rows, row_runs
+    """repeated() runs of measure_bidirectional() (pass labels from 1 in each run)."""
+    return repeated(lambda r: measure_bidirectional(sim, passes, r), run, repeats)
 
 
 def to_csv_bidirectional(sim: SimulatedRobot, rows: list[Row], passes: int, run: int = 0,

@@ -15,6 +15,7 @@ alpha and beta, gamma = 0), and the encoders report that pose to 0.001 deg.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, TypeVar
 
@@ -26,6 +27,7 @@ from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths
 
 T = TypeVar("T", float, np.ndarray)
+R = TypeVar("R")
 
 #: the farthest nominal angle a motion is stepped to (deg), like Table 8's 14.5 deg; see stop_deg()
 STOP_DEG_MAX = 15.0
@@ -254,17 +256,22 @@ def measure(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> 
     return rows
 
 
-def measure_runs(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0,
-                 repeats: int = 1) -> tuple[list[tuple[str, float, float, float, float]], list[int]]:
-    """`repeats` independent runs run, run + 1, ... of measure() (the same commands, fresh noise each), one after
-    the other, and the run number of each row."""
-    rows: list[tuple[str, float, float, float, float]] = []
+def repeated(measure_one: Callable[[int], list[R]], run: int, repeats: int) -> tuple[list[R], list[int]]:
+    """`repeats` independent runs run, run + 1, ... of one protocol (measure_one(run): the same commands, fresh
+    noise each), one after the other, and the run number of each row."""
+    rows: list[R] = []
     row_runs: list[int] = []
     for r in range(run, run + repeats):
-        more = measure(sim, passes, r)
+        more = measure_one(r)
         rows += more
         row_runs += [r] * len(more)
     return rows, row_runs
+
+
+def measure_runs(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0,
+                 repeats: int = 1) -> tuple[list[tuple[str, float, float, float, float]], list[int]]:
+    """repeated() runs of measure()."""
+    return repeated(lambda r: measure(sim, passes, r), run, repeats)
 
 
 def _settle_step(sim: SimulatedRobot, reached: np.ndarray, guess: tuple[float, float], where: str) -> tuple[float, float]:
