@@ -59,11 +59,15 @@ def test_in_memory_models_get_the_same_rules(bidirectional_calibration, robot) -
     l1 = cal.actuators[0]
     op = l1.operator
     slow = _with_actuator(cal, 0, operator=PIOperator(op.gain, op.widths, tuple(w * 0.3 for w in op.weights)))
-    with pytest.raises(InputError, match=r"overall slope, gain \+ sum of play_weights = 0.33\d*, lies outside "
+    slope = op.gain + 0.3 * sum(op.weights)
+    assert 0.2 < slope < 0.5
+    with pytest.raises(InputError, match=rf"overall slope, gain \+ sum of play_weights = {slope:g}, lies outside "
                                          r"actuator.operator_slope \[0.5, 2\]") as exc:
         check_calibration(slow, robot)
-    assert exc.value.field == "actuator[1].play_weights[1]"          # the largest term
-    negative = _with_actuator(cal, 0, operator=PIOperator(op.gain, op.widths, (op.weights[0], -0.01, op.weights[2])))
+    assert exc.value.field == f"actuator[1].play_weights[{int(np.argmax(op.weights)) + 1}]"    # the largest term
+    assert len(op.weights) >= 2
+    negative = _with_actuator(cal, 0, operator=PIOperator(op.gain, op.widths,
+                                                          op.weights[:1] + (-0.01,) + op.weights[2:]))
     with pytest.raises(InputError, match="play weights must be >= 0") as exc:
         check_calibration(negative, robot)
     assert exc.value.field == "actuator[1].play_weights[2]"
@@ -74,7 +78,7 @@ def test_in_memory_models_get_the_same_rules(bidirectional_calibration, robot) -
     short = _with_actuator(cal, 1, output_poly=(0.9, 0.0))      # the rod reaching 0.9 mm per mm: 5.99 mm at 36 mm
     with pytest.raises(InputError, match=r"l2: the command may differ from the stroke it serves by up to 5.986 mm "
                                          r"over the identified stroke range \[-34.05, 36.3375\] mm \(5.628 mm from h "
-                                         r"and the overall slope, 0.3588 mm from the plays\)") as exc:
+                                         r"and the overall slope, 0.3586 mm from the plays\)") as exc:
         check_calibration(short, robot)
     assert exc.value.field == "actuator[2].output_poly"
 
@@ -104,7 +108,8 @@ def test_an_actuator_in_the_file_is_named_by_its_own_table(bidirectional_calibra
     bad, line, key = edit_actuator_array(path, edited, 1, "play_widths_mm", lambda w: (w[:-1] + [500.0], len(w) - 1))
     with pytest.raises(InputError) as exc:
         load_calibration(bad)
-    assert exc.value.field == key == "actuator[1].play_widths_mm[8]" and exc.value.line == line
+    last = len(cal.actuators[1].operator.widths)             # l2's last width, in the file's first table
+    assert exc.value.field == key == f"actuator[1].play_widths_mm[{last}]" and exc.value.line == line
     assert "l2: play width 500 mm" in str(exc.value)
 
 

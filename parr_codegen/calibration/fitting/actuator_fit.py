@@ -17,10 +17,22 @@ nonlinear optimiser, and each sub-problem has a unique answer.
 
 Selection: the home state (homing from below or above) is the one with the smaller SSR on all the data, when the
 two differ by more than HOME_MARGIN residual variances (otherwise no move after homing was shorter than the slack,
-the data cannot tell, and DEFAULT_HOME is kept and flagged in the file's statistics); the width
-grid and the order of h are chosen by leave-one-pass-out cross-validation: each pass in turn is predicted, from
-its homing on, by a model fitted to all the other passes; the candidate with the smallest pooled RMS wins (ties:
-the fewer parameters, then the first in the grid's order: widths count, max width, order of h).
+the data cannot tell, and DEFAULT_HOME is kept and flagged in the file's statistics); the play widths and the order
+of h are chosen by leave-one-pass-out cross-validation: each pass in turn is predicted, from its homing on, by a
+model fitted to all the other passes; the candidate with the smallest pooled RMS wins (ties: the fewer parameters,
+then the first in candidates()' order: narrow ladder, tail, order of h).
+
+The candidate widths come from the data. First the lost motion L (the command distance the rod loses across a whole
+reversal) from a pilot fit on a fine ladder (lost_motion): every reversal the data cross completely pins it. Then
+each candidate is a narrow ladder ending at c = L/2, the play a sharp take-up needs (c/ratio^k below it, for the
+gradual part), followed by a tail of wider plays (uniform widths as the former grid's, max * (1..n)/n). Why: after
+a reversal the data mostly show the rod only once the slack is crossed, so "a narrow play" and "a gain near 0.5 and
+a play twice as wide" fit them almost equally, and cross-validation between uniform grids (whose first width was
+max/n, often 0.2 mm) chose the second by chance: the commands then stepped too little right after homing and every
+reversal of a narrow (0.1 mm) play. With the ladder anchored at L/2 the narrow play is always a candidate at the
+right place, and a tail play of width r is offered only where at least TAIL_ROWS rows lie past the lost motion
+but inside its slack (L < distance since the last reversal < 2 r): the rows that tell its weight apart from the gain.
+At most MAX_PLAYS_PER_LEG plays, so that both legs fit parr_ik_track's state (codegen/track.py MAX_PLAYS).
 """
 
 from __future__ import annotations
@@ -41,9 +53,20 @@ from parr_codegen.kinematics.reference import home_length, ik_lengths
 #: the smallest PI gain (rod speed right after a reversal, per unit of command) the fit may choose: keeps the
 #: inverse's gain 1/gain <= 50, i.e. at most a 50-fold command step across the slack
 GAIN_MIN = 0.02
-#: candidate width grids: widths max * (1..n) / n
-MAX_WIDTHS_MM = (0.3, 0.45, 0.6, 0.8, 1.0)
-WIDTH_COUNTS = (3, 5, 8)
+#: the pilot fit that measures the lost motion (order-1 h, home from below): a fine uniform ladder of widths
+PILOT_WIDTHS_MM = tuple(0.05 * (j + 1) for j in range(20))
+#: the narrowest a candidate's play may be (mm), when the data show (almost) no lost motion
+NARROW_MIN_MM = 0.02
+#: the narrow ladders: (count, ratio) -> widths c / ratio^(count-1), ..., c / ratio, c, with c half the lost motion
+NARROW_LADDERS = ((1, 1.0), (3, 1.25), (3, 1.6), (5, 1.6))
+#: the tails: uniform widths max * (1..n) / n, each kept only if wider than c and pinned by the data (TAIL_ROWS)
+TAIL_MAX_MM = (0.3, 0.45, 0.6, 0.8, 1.0)
+TAIL_COUNTS = (1, 2, 3)
+#: a tail play of width r is offered only when at least this many rows lie between the lost motion and its onset
+#: (lost motion < distance since the last reversal < 2 r): the rows that tell its weight apart from the gain
+TAIL_ROWS = 2
+#: plays per leg: parr_ik_track holds 14 in all (codegen/track.py MAX_PLAYS), so 7 a leg always fit
+MAX_PLAYS_PER_LEG = 7
 OUTPUT_ORDERS = (1, 2, 3)
 ALS_ROUNDS = 12
 #: the home states count as told apart when their SSRs differ by more than this many residual variances (the
@@ -54,19 +77,23 @@ DEFAULT_HOME = "below"
 #: scale of v in h's least-squares columns (mm), for conditioning
 V_SCALE_MM = 30.0
 METHOD_DOC = ("y = h(P[u]); P by NNLS (gain >= {gmin}) and h (slope 1 at 0) by least squares, alternated "
-              "{rounds} rounds; home state by SSR; width grid (max {widths} mm, {counts} widths) and order of h "
-              "{orders} by leave-one-pass-out cross-validation (pooled RMS)")
+              "{rounds} rounds; home state by SSR; widths: a narrow ladder {ladders} (count, ratio) ending at half "
+              "the lost motion, plus a tail (max {tails} mm, {counts} widths) of the plays the data pin, at most "
+              "{plays} plays; widths and order of h {orders} by leave-one-pass-out cross-validation (pooled RMS)")
 
 
 @dataclass(frozen=True)
 class Candidate:
-    count: int
-    max_width_mm: float
+    """One structure: the play widths (a narrow ladder, then a tail) and the order of h."""
+
+    widths: tuple[float, ...]
     order: int
+    ladder: tuple[int, float] = (1, 1.0)      # the narrow ladder's (count, ratio)
+    tail: tuple[int, float] = (0, 0.0)        # the tail grid's (count, max width) it came from; (0, 0) none
 
     @property
-    def widths(self) -> tuple[float, ...]:
-        return tuple(self.max_width_mm * (j + 1) / self.count for j in range(self.count))
+    def count(self) -> int:
+        return len(self.widths)
 
     @property
     def parameters(self) -> int:
@@ -180,6 +207,53 @@ def _cv(phi: np.ndarray, y: np.ndarray, passes: np.ndarray, order: int) -> tuple
     return resid, per
 
 
+def lost_motion(u: np.ndarray, y: np.ndarray, passes: np.ndarray) -> float:
+    """The command distance the rod loses across a whole reversal (mm), from a pilot fit (order-1 h, home from
+    below) on the fine ladder PILOT_WIDTHS_MM: 2 sum_j w_j r_j / (gain + sum_j w_j). Every reversal the data
+    cross completely pins it, so it is well determined even when the take-up's shape is not."""
+    theta, _ = fit(features(u, passes, PILOT_WIDTHS_MM, "below"), y, 1)
+    return 2.0 * float(np.dot(theta[1:], PILOT_WIDTHS_MM)) / float(np.sum(theta))
+
+
+def reversal_distances(u: np.ndarray, passes: np.ndarray) -> np.ndarray:
+    """Per row, the command distance since the last reversal of its pass (inf before the first one)."""
+    out = np.full(u.size, np.inf)
+    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
+    for s, e in zip(starts, np.r_[starts[1:], u.size]):
+        prev, direction, turn = 0.0, 0, None
+        for k in range(s, e):
+            step = float(np.sign(u[k] - prev))
+            if step:
+                if direction and step != direction:
+                    turn = prev
+                direction = int(step)
+            if turn is not None:
+                out[k] = abs(u[k] - turn)
+            prev = float(u[k])
+    return out
+
+
+def candidates(lost_mm: float, distances: np.ndarray) -> list[Candidate]:
+    """The candidate structures of one leg, in the tie rule's order (module docstring): each narrow ladder ending
+    at c = half the lost motion, alone and then with each tail, each with every order of h."""
+    c = max(lost_mm / 2.0, NARROW_MIN_MM)
+    ladders = [(count, ratio, tuple(c / ratio ** k for k in range(count - 1, -1, -1)))
+               for count, ratio in NARROW_LADDERS]
+    tails: list[tuple[int, float, tuple[float, ...]]] = [(0, 0.0, ())]
+    for rmax in TAIL_MAX_MM:
+        for count in TAIL_COUNTS:
+            tail = tuple(w for w in (rmax * (j + 1) / count for j in range(count)) if w > c * (1 + 1e-6)
+                         and np.count_nonzero((distances > lost_mm) & (distances < 2 * w)) >= TAIL_ROWS)
+            if tail and all(tail != t[2] for t in tails):
+                tails.append((count, rmax, tail))
+    out = []
+    for count, ratio, ladder in ladders:
+        for tcount, tmax, tail in tails:
+            if len(ladder) + len(tail) <= MAX_PLAYS_PER_LEG:
+                out += [Candidate(ladder + tail, order, (count, ratio), (tcount, tmax)) for order in OUTPUT_ORDERS]
+    return out
+
+
 def home_identified(ssr: dict[str, float], dof: int) -> bool:
     """Whether the data tell the home states apart: their SSRs differ by more than HOME_MARGIN residual variances."""
     best = min(ssr.values())
@@ -205,26 +279,25 @@ def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
     passes = meas.pass_ids()
     table: list[dict[str, Any]] = []
     best: tuple[float, int, Candidate, str, np.ndarray] | None = None
-    homes: dict[tuple[int, float], dict[str, float]] = {}
-    for count in WIDTH_COUNTS:
-        for rmax in MAX_WIDTHS_MM:
-            for order in OUTPUT_ORDERS:
-                cand = Candidate(count, rmax, order)
-                ssr = {}
-                for home in ("below", "above"):
-                    phi = features(u, passes, cand.widths, home)
-                    theta, a = fit(phi, y, order)
-                    ssr[home] = float(np.sum((y - predict(phi, theta, a)) ** 2))
-                home = choose_home(ssr, u.size - cand.parameters)
-                homes[(count, rmax)] = ssr
-                _, per = _cv(features(u, passes, cand.widths, home), y, passes, order)
-                pooled = float(np.sqrt(np.sum(per ** 2 * np.bincount(np.searchsorted(np.unique(passes), passes)))
-                                       / u.size))
-                table.append({"n_widths": count, "max_width_mm": rmax, "output_order": order, "home_from": home,
-                              "train_rms_mm": float(np.sqrt(ssr[home] / u.size)), "cv_rms_mm": pooled})
-                key = (pooled, cand.parameters)
-                if best is None or key < (best[0], best[1]):
-                    best = (pooled, cand.parameters, cand, home, per)
+    homes: dict[Candidate, dict[str, float]] = {}
+    lost = lost_motion(u, y, passes)
+    counts = np.bincount(np.searchsorted(np.unique(passes), passes))
+    for cand in candidates(lost, reversal_distances(u, passes)):
+        ssr = {}
+        for home in ("below", "above"):
+            phi = features(u, passes, cand.widths, home)
+            theta, a = fit(phi, y, cand.order)
+            ssr[home] = float(np.sum((y - predict(phi, theta, a)) ** 2))
+        home = choose_home(ssr, u.size - cand.parameters)
+        homes[cand] = ssr
+        _, per = _cv(features(u, passes, cand.widths, home), y, passes, cand.order)
+        pooled = float(np.sqrt(np.sum(per ** 2 * counts) / u.size))
+        table.append({"widths_mm": list(cand.widths), "ladder": list(cand.ladder), "tail": list(cand.tail),
+                      "output_order": cand.order, "home_from": home,
+                      "train_rms_mm": float(np.sqrt(ssr[home] / u.size)), "cv_rms_mm": pooled})
+        key = (pooled, cand.parameters)
+        if best is None or key < (best[0], best[1]):
+            best = (pooled, cand.parameters, cand, home, per)
     assert best is not None
     _, _, cand, home, per = best
     phi = features(u, passes, cand.widths, home)
@@ -235,12 +308,14 @@ def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
     n = u.size
     sst = float(np.sum((y - y.mean()) ** 2))
     stats: dict[str, Any] = {
-        "method": METHOD_DOC.format(gmin=GAIN_MIN, rounds=ALS_ROUNDS, widths=list(MAX_WIDTHS_MM),
-                                    counts=list(WIDTH_COUNTS), orders=list(OUTPUT_ORDERS)),
+        "method": METHOD_DOC.format(gmin=GAIN_MIN, rounds=ALS_ROUNDS, ladders=[list(x) for x in NARROW_LADDERS],
+                                    tails=list(TAIL_MAX_MM), counts=list(TAIL_COUNTS), plays=MAX_PLAYS_PER_LEG,
+                                    orders=list(OUTPUT_ORDERS)),
         "n_points": n, "n_passes": int(np.unique(passes).size),
-        "n_widths": cand.count, "max_width_mm": cand.max_width_mm, "output_order": cand.order,
-        "home_from": home, "home_ssr_mm2": homes[(cand.count, cand.max_width_mm)],
-        "home_identified": home_identified(homes[(cand.count, cand.max_width_mm)], n - cand.parameters),
+        "lost_motion_mm": lost, "n_widths": cand.count, "max_width_mm": cand.widths[-1],
+        "ladder": list(cand.ladder), "tail": list(cand.tail), "output_order": cand.order,
+        "home_from": home, "home_ssr_mm2": homes[cand],
+        "home_identified": home_identified(homes[cand], n - cand.parameters),
         "residual_std_mm": float(np.std(resid, ddof=1)), "residual_max_mm": float(np.max(np.abs(resid))),
         "r2": 1.0 - float(np.sum(resid ** 2)) / sst if sst > 0 else float("nan"),
         "cv_rms_pooled_mm": best[0], "cv_rms_mm": [float(x) for x in per],

@@ -34,7 +34,7 @@ def passes_of_walks(rng: np.random.Generator, n_passes: int = 6, steps: int = 50
 def test_recovers_a_model_of_its_own_class_exactly(home: str) -> None:
     rng = np.random.default_rng(3)
     u, passes = passes_of_walks(rng)
-    cand = Candidate(5, 0.8, 2)
+    cand = Candidate(tuple(0.8 * (j + 1) / 5 for j in range(5)), 2)
     true = ActuatorHysteresis("l1", PIOperator(0.1, cand.widths, (0.0, 0.5, 0.3, 0.0, 0.1), home),  # type: ignore[arg-type]
                               (2e-4, 1.0, 0.15))
     y = np.concatenate([true.reached(u[passes == p]) for p in np.unique(passes)])
@@ -51,7 +51,7 @@ def test_recovers_a_model_of_its_own_class_exactly(home: str) -> None:
 def test_gain_never_falls_below_its_bound() -> None:
     rng = np.random.default_rng(4)
     u, passes = passes_of_walks(rng)
-    cand = Candidate(3, 0.6, 1)
+    cand = Candidate((0.2, 0.4, 0.6), 1)
     y = np.concatenate([PIOperator(0.0 + 1e-9, cand.widths, (0.4, 0.3, 0.3))(u[passes == p]) for p in np.unique(passes)])
     theta, _ = fit(features(u, passes, cand.widths, "below"), y, 1)
     assert theta[0] >= GAIN_MIN and np.all(theta[1:] >= 0)
@@ -73,16 +73,27 @@ def test_cross_validation_needs_two_passes(tmp_path) -> None:
 
 
 def test_cross_validation_chooses_its_minimum(bidirectional_calibration) -> None:
-    """Each leg's chosen structure is the candidate with the smallest pooled CV RMS; ties go to the fewer
-    parameters, then to the first in the grid's order (widths count, max width, order of h)."""
-    from parr_codegen.calibration.fitting.actuator_fit import MAX_WIDTHS_MM, OUTPUT_ORDERS, WIDTH_COUNTS
+    """Each leg's candidates are the ones candidates() builds from the data's lost motion and reversal distances,
+    in that order; the chosen structure is the one with the smallest pooled CV RMS, ties going to the fewer
+    parameters, then to the first in that order (narrow ladder, tail, order of h)."""
+    from parr_codegen.calibration.fitting.actuator_fit import (
+        candidates,
+        lost_motion,
+        reached_strokes,
+        reversal_distances,
+    )
     from parr_codegen.inputs.calibration import load_calibration
-    grid = [(c, w, o) for c in WIDTH_COUNTS for w in MAX_WIDTHS_MM for o in OUTPUT_ORDERS]
-    for a in load_calibration(bidirectional_calibration[1]).actuators:
+    robot = load_robot()
+    meas = read_measurements(bidirectional_calibration[0], robot)
+    y = reached_strokes(meas, robot)
+    for leg, a in enumerate(load_calibration(bidirectional_calibration[1]).actuators):
+        u, passes = meas.stroke_mm[:, leg], meas.pass_ids()
+        assert a.fit["lost_motion_mm"] == lost_motion(u, y[:, leg], passes)
+        cands = candidates(a.fit["lost_motion_mm"], reversal_distances(u, passes))
         table = a.fit["candidates"]
-        assert [(t["n_widths"], t["max_width_mm"], t["output_order"]) for t in table] == grid
-        best = min(range(len(table)), key=lambda i: (table[i]["cv_rms_mm"],
-                                                      Candidate(*grid[i]).parameters, i))
-        chosen = (a.fit["n_widths"], a.fit["max_width_mm"], a.fit["output_order"])
-        assert chosen == grid[best], (a.leg, chosen, grid[best])
+        assert [(tuple(t["widths_mm"]), t["output_order"]) for t in table] == [(c.widths, c.order) for c in cands]
+        best = min(range(len(table)), key=lambda i: (table[i]["cv_rms_mm"], cands[i].parameters, i))
+        assert (a.operator.widths, len(a.output_poly) - 1) == (cands[best].widths, cands[best].order), a.leg
         assert a.fit["cv_rms_pooled_mm"] == table[best]["cv_rms_mm"] == min(t["cv_rms_mm"] for t in table)
+        # every structure appears once per order of h: no duplicate for the tie rule to split
+        assert len({c.widths for c in cands}) * len({c.order for c in cands}) == len(cands)
