@@ -152,4 +152,6 @@ def test_the_calibration_report_has_a_repeatability_section_only_for_several_run
     single = tmp_path / "single.csv"
     assert run("simulate", "-o", single).exit_code == 0
     assert run("calibrate", single, "-o", tmp_path / "b.toml", "--report", one).exit_code == 0
-    assert "repeatability" not in (one / "index.html").read_text(encoding="utf-8")
+    text = (one / "index.html").read_text(encoding="utf-8")
+    assert 'id="repeatability-summary"' not in text and 'id="summary-repeatability"' not in text
+    assert 'id="summary-repeatability-missing"' in text        # the summary says why there is none

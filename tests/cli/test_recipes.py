@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.conftest import cli
+
 REPO = Path(__file__).resolve().parents[2]
 #: (document, the heading whose first ```sh block is the recipe)
 RECIPES = [("README.md", "## Recalibration"), ("docs/calibration.md", "### The recalibration recipe")]
@@ -112,24 +114,27 @@ def test_make_regenerate_model_actuator_uses_bidirectional_data_and_touches_noth
 
 
 def test_make_regenerate_installs_only_a_significant_change(tmp_path: Path, require) -> None:
-    """The recipe's gate is diff's verdict: the same experiment again keeps CAL and OUT; another robot (seed)
-    is a significant change and is installed."""
+    """The recipe's gate is diff's verdict: a shipped calibration of another robot (seed 1) is replaced, being a
+    significant change; the same experiment again then keeps CAL and OUT as they are."""
     require("make")
     regen = tmp_path / "regenerate"
+    cal = regen / "calibration.toml"
+    regen.mkdir()
+    assert cli("simulate", "--seed", "1", "-o", tmp_path / "other.csv").exit_code == 0
+    assert cli("calibrate", tmp_path / "other.csv", "-o", cal).exit_code == 0
+    shipped = cal.read_bytes()
 
-    def regenerate(*extra: str) -> subprocess.CompletedProcess[str]:
-        r = subprocess.run(["make", "regenerate", "MODEL=paper", f"PYTHON={sys.executable}", f"REGEN={regen}", *extra],
+    def regenerate() -> subprocess.CompletedProcess[str]:
+        r = subprocess.run(["make", "regenerate", "MODEL=paper", f"PYTHON={sys.executable}", f"REGEN={regen}"],
                            cwd=REPO, check=False, capture_output=True, text=True,
                            env={**os.environ, "PYTHONPATH": str(REPO)})
         assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
         return r
 
-    regenerate()
-    cal = regen / "calibration.toml"
-    first = cal.read_bytes()
+    other = regenerate()
+    assert "verdict: SIGNIFICANT change" in other.stdout and "up to date" in other.stdout
+    installed = cal.read_bytes()
+    assert installed != shipped
     again = regenerate()
     assert "verdict: no significant change" in again.stdout and "stay as they are" in again.stdout
-    assert cal.read_bytes() == first
-    other = regenerate("SEED=1")
-    assert "verdict: SIGNIFICANT change" in other.stdout and "up to date" in other.stdout
-    assert cal.read_bytes() != first
+    assert cal.read_bytes() == installed
