@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from parr_codegen.calibration.checking.confidence import DEFAULT_TARGET_UM, summary_text
+from parr_codegen.calibration.checking.confidence import DEFAULT_TARGET_UM, MAX_TARGET_UM, MIN_TARGET_UM, summary_text
 from parr_codegen.calibration.checking.verdict import Verdict, decide, missing_bands, verdict_text
 from parr_codegen.calibration.virtual import bidirectional
 from parr_codegen.calibration.fitting.calibrate import (
@@ -134,7 +134,7 @@ def _verdict(shipped: Calibration | None, cal: Calibration, robot: Robot) -> tup
     verdict = decide(shipped, cal, robot)
     if verdict is not None:
         return verdict, ""
-    which = " and ".join(n for n in missing_bands(shipped, cal))
+    which = " and the ".join({"old": "shipped", "new": "new"}[n] for n in missing_bands(shipped, cal))
     return None, (f"no verdict: the {which} calibration carries no uncertainty bands (a schema-1 file such as the "
                   "bundled paper calibration, or --no-uncertainty); `parr-codegen diff` gates it by tolerance")
 
@@ -182,15 +182,19 @@ def calibrate_command(
     uncertainty: Annotated[bool, typer.Option("--uncertainty/--no-uncertainty", help="estimate the 95% bands of "
                                               "the corrections (pass bootstrap, a few seconds) and store them in "
                                               "the file, for diff's verdict")] = True,
-    target_um: Annotated[float, typer.Option("--target-um", help="half-width the experiment planning aims at "
-                                             "(micrometres)")] = DEFAULT_TARGET_UM,
+    target_um: Annotated[float | None, typer.Option("--target-um", help="half-width the experiment planning aims "
+                                                    f"at (micrometres, default {DEFAULT_TARGET_UM:g})")] = None,
     against: Annotated[Path | None, typer.Option("--against", help="the shipped calibration: print (and open the "
                                                  "report with) diff's verdict of the new one against it")] = None,
 ) -> None:
     """Fit and select the length-error polynomials (section 3) and write the calibration file `generate` reads."""
     one_of("--model", model, MODEL_CHOICES)
-    if not (math.isfinite(target_um) and target_um > 0):
-        raise bad_option("--target-um", f"must be a number > 0 um, got {target_um:g}")
+    if target_um is not None and not uncertainty:
+        raise bad_option("--target-um", "plans from the uncertainty bands, which --no-uncertainty skips: drop one")
+    target_um = DEFAULT_TARGET_UM if target_um is None else target_um
+    if not (math.isfinite(target_um) and MIN_TARGET_UM <= target_um <= MAX_TARGET_UM):
+        raise bad_option("--target-um", f"must be a number in [{MIN_TARGET_UM:g}, {MAX_TARGET_UM:g}] um, got "
+                                        f"{target_um:g}")
     opts = _options(min_order, max_order, select, fallback, var_max, std_max, r2_min)
     rob = load_robot(robot)
     shipped = load_calibration(against, rob) if against is not None else None   # bad input fails before the fit
@@ -209,8 +213,8 @@ def calibrate_command(
         from parr_codegen.calibration.checking.report import build_calibration_report
         from parr_codegen.calibration.checking.report_summary import summary_context
         repeat = _repeatability(meas, rob)
-        summary = summary_context(cal, fitted.reason, repeat, verdict, against.as_posix() if against else None,
-                                  no_verdict)
+        summary = summary_context(cal, fitted.reason, repeat, verdict, against.name if against else None,
+                                  no_verdict)   # the file's name: no machine's absolute path in a report
         files = build_calibration_report(cal, result.fits, fitted.legs, rob, repeat, summary, target_um)
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     if cal.uncertainty is not None:

@@ -81,13 +81,15 @@ def diff_command(
     cal_old = load_calibration(old, rob)
     cal_new = load_calibration(new, rob)
     result = diff_calibrations(cal_old, cal_new, rob)
-    sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol))
     verdict = decide(cal_old, cal_new, rob)
+    sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol, gate=verdict is None))
     if verdict is None:
         names = {"old": old.as_posix(), "new": new.as_posix()}
-        sys.stdout.write("no verdict against the uncertainty: " + " and ".join(names[m] for m in missing_bands(
-            cal_old, cal_new)) + " carries no [uncertainty] bands (a schema-1 file such as the bundled paper "
-            "calibration, or one written with --no-uncertainty): the tolerance gate decides\n")
+        missing = [names[m] for m in missing_bands(cal_old, cal_new)]
+        sys.stdout.write("no verdict against the uncertainty: " + (f"{missing[0]} carries" if len(missing) == 1 else
+                         f"neither {missing[0]} nor {missing[1]} carries") + " [uncertainty] bands (a schema-1 file "
+                         "such as the bundled paper calibration, or one written with --no-uncertainty): the "
+                         "tolerance gate decides\n")
         if result.exceeds(tol):
             raise typer.Exit(EXIT_CHANGED)
         return
@@ -95,7 +97,8 @@ def diff_command(
     if verdict.significant and result.exceeds(tol):
         raise typer.Exit(EXIT_CHANGED)
     if verdict.significant:
-        sys.stdout.write(f"the significant change is at most --tolerance-um {tol:g}: accepted\n")
+        sys.stdout.write(f"the significant change is at most --tolerance-um {tol:g} um: waived, exit 0 (make "
+                         "regenerate keeps the shipped calibration)\n")
 
 
 def register(app: typer.Typer) -> None:

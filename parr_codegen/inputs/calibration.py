@@ -23,7 +23,7 @@ from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
 from parr_codegen.inputs.plausible import check_actuator
 from parr_codegen.inputs.tomlio import Origin, TableReader, dumps_toml, read_toml_located, sha256_hex, user_key
 from parr_codegen.models.hysteresis import ActuatorHysteresis
-from parr_codegen.inputs.uncertainty import parse_uncertainty, uncertainty_to_doc
+from parr_codegen.inputs.uncertainty import check_uncertainty, parse_uncertainty, uncertainty_to_doc
 from parr_codegen.models.paper import ErrorPolynomial, max_abs  # the paper's model, read from the file here
 from parr_codegen.models.uncertainty import Uncertainty
 
@@ -174,6 +174,9 @@ def check_calibration(cal: Calibration, robot: Robot) -> None:
                             "firmware has one domain per motion, give l1 and l2 the same one")
     for a in cal.actuators:
         check_actuator(a, robot, lambda name, message, a=a: cal.actuator_error(a, name, message))
+    if cal.uncertainty is not None:
+        check_uncertainty(cal.uncertainty, {m: cal.get(m, "l1").domain_deg for m in MOTIONS},
+                          robot.actuator.max_correction_mm, cal.origin.error)
 
 
 def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None = None) -> Calibration:

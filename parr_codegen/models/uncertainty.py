@@ -21,6 +21,9 @@ from scipy import stats
 
 #: the models a band can belong to, and the unit of its grid
 BAND_UNITS = {"paper": "deg", "actuator": "s"}
+#: what a band of each model is named after: a paper polynomial's motion, an exercise path of cycles.py (a test
+#: holds these equal to inputs.calibration.MOTIONS and cycles.PATHS)
+BAND_NAMES = {"paper": ("DO", "PL", "IN", "EV"), "actuator": ("DO/PL", "IN/EV", "combined")}
 
 
 @dataclass(frozen=True)

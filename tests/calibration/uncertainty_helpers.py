@@ -23,22 +23,24 @@ def simulated(seed: int, protocol: str, noise_mm: float | None = None) -> Simula
     return make_robot(ROBOT, seed, noise)
 
 
-def measurements(sim: SimulatedRobot, protocol: str, run: int = 0) -> Measurements:
+def measurements(sim: SimulatedRobot, protocol: str, run: int = 0, passes: int | None = None) -> Measurements:
     if protocol == "bidirectional":
-        text = bd.to_csv_bidirectional(sim, bd.measure_bidirectional(sim, bd.DEFAULT_PASSES, run), bd.DEFAULT_PASSES, run)
+        n = passes or bd.DEFAULT_PASSES
+        text = bd.to_csv_bidirectional(sim, bd.measure_bidirectional(sim, n, run), n, run)
     else:
-        text = to_csv(sim, measure(sim, 3, run), 3, run)
-    path = _TMP / f"{protocol}-{sim.seed}-{run}-{sim.noise_mm:g}-{abs(hash(sim.actuators))}.csv"
+        n = passes or 3
+        text = to_csv(sim, measure(sim, n, run), n, run)
+    path = _TMP / f"{protocol}-{sim.seed}-{run}-{n}-{sim.noise_mm:g}-{abs(hash(sim.actuators))}.csv"
     path.write_text(text)
     return read_measurements(path, ROBOT)
 
 
 @lru_cache(maxsize=None)
 def calibrated(seed: int, protocol: str, run: int = 0, noise_mm: float | None = None,
-               gain_shift: float = 0.0) -> tuple[SimulatedRobot, Measurements, ModelResult]:
+               gain_shift: float = 0.0, passes: int | None = None) -> tuple[SimulatedRobot, Measurements, ModelResult]:
     sim = simulated(seed, protocol, noise_mm)
     if gain_shift:
         sim = replace(sim, actuators=tuple(replace(a, gain=a.gain + gain_shift) for a in sim.actuators))
-    meas = measurements(sim, protocol, run)
+    meas = measurements(sim, protocol, run, passes)
     model = "actuator" if protocol == "bidirectional" else "paper"
     return sim, meas, calibrate_model(meas, ROBOT, CalibrateOptions(), model)

@@ -16,8 +16,10 @@ import numpy as np
 
 from parr_codegen.models.uncertainty import Band, Uncertainty
 
-#: the half-width `calibrate --report` plans for by default, micrometres
+#: the half-width `calibrate --report` plans for by default, micrometres, and what --target-um accepts: from a tenth
+#: of a micrometre (below any actuator's resolution) to a millimetre (above any correction)
 DEFAULT_TARGET_UM = 10.0
+MIN_TARGET_UM, MAX_TARGET_UM = 0.1, 1000.0
 
 
 @dataclass(frozen=True)

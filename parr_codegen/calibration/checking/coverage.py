@@ -10,7 +10,9 @@ standard deviation (n - p of them; both stored in the file), and e the row's err
   away from neutral, the rows the polynomials describe; se at the row's angle;
 - actuator model: e = h(P[u]) - reached stroke along the row's pass (validate_directions' actuator error) on every
   row; se is the median of the leg's bands along the exercise cycles (the rows do not lie on those paths).
-On simulated data the share should come out near the confidence, 95 %.
+On simulated data the share should come out near the confidence, 95 %; a share outside what a correct band gives on
+that many rows 99 % of the time (binomial) is flagged. The check is weak on se: with the paper protocol's noise the
+prediction band is mostly sigma, so it tests the residual sigma and that the model holds on new data.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats
 
 from parr_codegen.calibration.checking.validate_directions import model_errors
 from parr_codegen.calibration.fitting.models import paper_rows
@@ -25,6 +28,10 @@ from parr_codegen.calibration.measurements import MIX, Measurements
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.models.uncertainty import Band, t_factor
+
+
+#: the share of rows inside the band is flagged when a correct band would give it less often than 1 - this
+PLAUSIBLE_LEVEL = 0.99
 
 
 @dataclass(frozen=True)
@@ -78,9 +85,19 @@ def coverage(meas: Measurements, robot: Robot, cal: Calibration) -> tuple[Covera
     return tuple(out)
 
 
+def plausible_range(rows: int, confidence: float, level: float = PLAUSIBLE_LEVEL) -> tuple[float, float]:
+    """The central `level` range of the share a correct band gives on `rows` independent rows (binomial)."""
+    lo, hi = stats.binom.interval(level, rows, confidence)
+    return float(lo) / rows, float(hi) / rows
+
+
 def coverage_text(rows: tuple[Coverage, ...], confidence: float) -> str:
     lines = [f"coverage: held-out rows inside the calibration's {confidence:.0%} prediction band (should be near "
-             f"{confidence:.0%}):"]
+             f"{confidence:.0%}; the band is mostly the fit's residual sigma, se adds little):"]
     for r in rows:
-        lines.append(f"  {r.model:<8} {r.leg}: {r.inside} of {r.rows} rows = {100 * r.share:.1f} %")
+        lo, hi = plausible_range(r.rows, confidence)
+        flag = "" if lo <= r.share <= hi else (f"  OUTSIDE [{100 * lo:.1f}, {100 * hi:.1f}] %, what a correct band "
+                                               f"gives on {r.rows} rows {PLAUSIBLE_LEVEL:.0%} of the time: the "
+                                               "model or its sigma does not hold on these data")
+        lines.append(f"  {r.model:<8} {r.leg}: {r.inside} of {r.rows} rows = {100 * r.share:.1f} %{flag}")
     return "\n".join(lines)

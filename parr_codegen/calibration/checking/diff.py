@@ -310,8 +310,9 @@ def _format_piece(p: PieceDiff) -> list[str]:
     return lines
 
 
-def format_diff(d: CalibrationDiff, old_name: str, new_name: str, tolerance_um: float) -> str:
-    """What `parr-codegen diff` prints; every line is deterministic (fixed order, fixed formats)."""
+def format_diff(d: CalibrationDiff, old_name: str, new_name: str, tolerance_um: float, gate: bool = True) -> str:
+    """What `parr-codegen diff` prints; every line is deterministic (fixed order, fixed formats). `gate`: the
+    tolerance decides (no uncertainty bands); otherwise the verdict does, and the last line says so."""
     lines = [f"calibration diff: {old_name} -> {new_name}",
              f"PARR_CALIBRATION_ID: 0x{d.old_id:08X} -> 0x{d.new_id:08X}", ""]
     for p in d.pieces:
@@ -330,6 +331,10 @@ def format_diff(d: CalibrationDiff, old_name: str, new_name: str, tolerance_um: 
                       f"max |delta l| = {mc.um:.3f} um = {mc.pulses:.4f} pulses at t = {mc.angle_deg:.3f} s, "
                       f"rms {c.rms_mm * 1000.0:.3f} um")
             lines.append(f"  {c.path:<9} {c.leg}: {change}")
-    verdict = "exceeds" if d.exceeds(tolerance_um) else "within"
-    lines += ["", f"largest change {d.worst_um():.3f} um {verdict} the tolerance of {tolerance_um:g} um"]
+    if gate:
+        verdict = "exceeds" if d.exceeds(tolerance_um) else "within"
+        lines += ["", f"largest change {d.worst_um():.3f} um {verdict} the tolerance of {tolerance_um:g} um"]
+    else:
+        lines += ["", f"largest change {d.worst_um():.3f} um; both files carry uncertainty bands, so the verdict below "
+                  "decides (--tolerance-um only waives a significant change up to it)"]
     return "\n".join(lines) + "\n"

@@ -57,6 +57,7 @@ class BandVerdict:
 class Verdict:
     bands: tuple[BandVerdict, ...]
     reason: str = ""          # set when the verdict is decided without bands (models differ)
+    unmatched: tuple[str, ...] = ()   # bands only one of the two files has: not judged, and said so
 
     @property
     def significant(self) -> bool:
@@ -72,10 +73,10 @@ def _paper_delta(old: Calibration, new: Calibration, a: Band, b: Band) -> tuple[
     """(x, delta) of one polynomial on the union of both grids inside the common domain; None without one."""
     po, pn = old.get(a.name, a.leg), new.get(a.name, a.leg)
     lo, hi = max(po.domain_deg[0], pn.domain_deg[0]), min(po.domain_deg[1], pn.domain_deg[1])
-    x = np.unique(np.r_[a.grid, b.grid])
-    x = x[(x >= lo) & (x <= hi)]
-    if x.size == 0:
+    if lo > hi:
         return None
+    x = np.unique(np.r_[a.grid, b.grid, lo, hi])          # the domain's ends too: changes and bands peak there
+    x = x[(x >= lo) & (x <= hi)]
     return x, pn(pn.clamp(x)) - po(po.clamp(x))
 
 
@@ -108,6 +109,8 @@ def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
         return Verdict((), f"the firmware model changes ({firmware_model(old)} -> {firmware_model(new)}): the "
                            "commands change by a whole model's correction, which no band describes")
     pairs = [(a, new.uncertainty.band(a.model, a.name, a.leg)) for a in old.uncertainty.bands]
+    unmatched = tuple(f"{a.model} {a.label}" for a, b in pairs if b is None) + tuple(
+        f"{b.model} {b.label}" for b in new.uncertainty.bands if old.uncertainty.band(b.model, b.name, b.leg) is None)
     pairs = [(a, b) for a, b in pairs if b is not None]
     k = len(pairs)
     cycles = _cycle_deltas(old, new, robot) if any(a.model == "actuator" for a, _ in pairs) else {}
@@ -124,19 +127,24 @@ def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
             x = np.asarray(a.grid, float)
             delta = full[np.clip(np.rint(x * TICK_HZ).astype(int), 0, len(full) - 1)]
         out.append(_judge(a, b, x, delta, factor))
-    return Verdict(tuple(out))
+    return Verdict(tuple(out), unmatched=unmatched)
 
 
 def verdict_text(v: Verdict, pulses_per_mm: float) -> str:
     lines = [f"verdict against the combined uncertainty of both calibrations (simultaneous, {FAMILY_ALPHA:.0%} false "
-             "alarms over every band together):"]
+             "alarms over every band together; |delta| and limit where their ratio peaks on the band's grid):"]
     unit = {"paper": "deg", "actuator": "s"}
     for b in v.bands:
         word = "significant" if b.significant else "within repeatability"
         lines.append(f"  {b.model:<8} {b.label:<12} {word:<21} |delta| {b.change_mm * 1000:8.1f} um "
                      f"({b.change_mm * pulses_per_mm:.2f} pulses) vs limit {b.limit_mm * 1000:7.1f} um at "
-                     f"{b.x:g} {unit[b.model]} (largest |delta| {b.largest_change_mm * 1000:.1f} um, c = "
-                     f"{b.factor:.2f})")
+                     f"{b.x:.3f} {unit[b.model]} (largest |delta| on the grid {b.largest_change_mm * 1000:.1f} um, "
+                     f"c = {b.factor:.2f})")
+    if any(b.model == "actuator" for b in v.bands):
+        lines.append("  (actuator bands cover the settled branches: the take-up right after each reversal, where "
+                     "the per-tick figures above peak, has no band and is not judged)")
+    if v.unmatched:
+        lines.append(f"  not judged (a band only one file has): {', '.join(v.unmatched)}")
     if v.reason:
         lines.append(f"  significant: {v.reason}")
     lines.append("verdict: " + ("SIGNIFICANT change: regenerate the firmware" if v.significant else

@@ -10,23 +10,27 @@ confidence statement needs besides (parameters p, points n, passes G). It is the
 two calibrations of one robot by one model and cancels in a diff; `simulate --compare` measures it.
 
 - **Paper polynomials** (one band per motion and leg, x = the driving angle on the polynomial's domain): the
-  least-squares standard error sigma sqrt(x^T (X^T X)^-1 x) with sigma^2 = SSR / (n - p), and a bootstrap that
-  resamples whole passes with replacement and refits the selected order (rows of one pass share a homing and
-  drift, so rows are never resampled one by one). The bootstrap's spread is scaled by sqrt(G / (G - 1)) (the
-  variance of a mean of G clusters is underestimated by (G - 1) / G). se(x) is the larger of the two: with few
-  passes the bootstrap sees few distinct resamples, and the least-squares figure keeps a floor that assumes rows
-  independent; with correlated rows the bootstrap is the larger.
+  least-squares standard error sigma sqrt(x^T (X^T X)^-1 x) with sigma^2 = SSR / (n - p), dof n - p, and a
+  bootstrap that resamples whole passes with replacement and refits the selected order (rows of one pass share a
+  homing and its drift, so rows are never resampled one by one). The bootstrap's spread is scaled by
+  sqrt(G / (G - 1)) (a bootstrap of G clusters underestimates the variance of their mean by (G - 1) / G). With
+  at least MIN_BOOTSTRAP_PASSES passes, where it exceeds the least-squares figure se(x) is the larger of the two
+  and dof drops to G - 1 (correlated rows within a pass: what the bootstrap sees and least squares does not);
+  with fewer passes the bootstrap is reported but not used.
 - **Actuator model** (one band per exercise path and leg, x = time along the path from home, every CYCLE_GRID_S):
   the same pass bootstrap over the identification, with the structure the cross-validation selected (widths,
-  home state, order of h) held fixed: re-running the selection in every replicate would cost about 5 s each.
-  Each replicate's commands along the exercise cycles (cycles.py) give the spread of the commanded stroke.
+  home state, order of h) held fixed: re-running the selection in every replicate would cost seconds each.
+  Each replicate's commands along the exercise cycles (cycles.py) give the spread of the commanded stroke. The
+  band covers the settled branches only: right after each reversal, until every play of the inverse is saturated
+  (settled), the command crosses the slack, and when it does depends on the play structure the bootstrap holds
+  fixed, so its spread there says nothing (two runs may well choose other structures); those ticks have no band.
 
-Pointwise 95 % half-width: t(0.975, d) se(x), d = n - p for the paper model (its least-squares se) and the
-bootstrap's cluster degrees of freedom sum_h (G_h - 1) for the actuator model; the passes are resampled within
-each motion (a stratum: the experiment fixes how many passes each motion gets, and a replicate without any IN pass
-would be an experiment nobody ran). Simultaneous bands (the diff's verdict, over every band and
-grid point together): the Working-Hotelling factor sqrt(p F(1 - a, p, n - p)) with a Bonferroni share a = 0.05 / K
-of the K bands (simultaneous_factor). Deterministic: a fixed seed, and every figure kept to SE_DIGITS digits.
+Pointwise 95 % half-width: t(0.975, d) se(x), d = n - p for the paper model (G - 1 where its bootstrap decides)
+and the bootstrap's cluster degrees of freedom sum_h (G_h - 1) for the actuator model; the passes are resampled
+within each motion (a stratum: the experiment fixes how many passes each motion gets, and a replicate without any
+IN pass would be an experiment nobody ran). Simultaneous bands (the diff's verdict, over every band and grid point
+together): the Working-Hotelling factor sqrt(p F(1 - a; p, d)) with a Bonferroni share a = 0.05 / K of the K
+bands (models/uncertainty.py). Deterministic: a fixed seed, and every se kept to SE_DIGITS digits.
 """
 
 from __future__ import annotations
@@ -51,10 +55,16 @@ CONFIDENCE = 0.95
 BOOTSTRAP_SEED = 0
 PAPER_REPLICATES = 400
 ACTUATOR_REPLICATES = 200
+#: the fewest passes of a motion whose pass bootstrap may widen a polynomial's band: fewer clusters allow at most
+#: 35 distinct resamples, and a spread from them is noise (it is still reported, as se_bootstrap_max_mm)
+MIN_BOOTSTRAP_PASSES = 5
 #: grid points of a polynomial's band over its domain
 GRID_POINTS = 25
 #: spacing of an actuator band along an exercise path, seconds (the paths run at 10 deg/s: 2.5 deg)
 CYCLE_GRID_S = 0.25
+#: an actuator band leaves out the take-up after each reversal: until the inverse model's input has moved this many
+#: times twice its widest play since the reversal (settled)
+SETTLE_MARGIN = 1.25
 #: significant digits of every stored figure: the least squares run on a CPU-dependent BLAS
 SE_DIGITS = 4
 
@@ -115,12 +125,14 @@ def _paper_band(fit_unit: MotionFit, passes: np.ndarray, rng: np.random.Generato
     curves = []
     for _ in range(replicates if g >= 2 else 0):
         rows = resample_passes(rng, passes, strata)
-        if np.unique(theta[rows]).size < p + 1:      # a replicate too thin to fit this order: draw again later
+        if np.unique(theta[rows]).size < p + 1:      # a replicate too thin to fit this order: skipped
             continue
         curves.append(Polynomial.fit(theta[rows], err[rows], chosen.order)(grid))
     boot = cluster_spread(np.asarray(curves).reshape(-1, grid.size), strata_inflation(strata))
-    se = np.maximum(analytic, boot)
-    return [Band("paper", fit_unit.motion, leg, _kept(grid), _kept(se), p, n, g, max(n - p, 1), _one(sigma), _one(analytic.max()),
+    se, dof = analytic, max(n - p, 1)
+    if g >= MIN_BOOTSTRAP_PASSES and np.any(boot > analytic):
+        se, dof = np.maximum(analytic, boot), min(n - p, g - 1)
+    return [Band("paper", fit_unit.motion, leg, tuple(float(x) for x in grid), _kept(se), p, n, g, dof, _one(sigma), _one(analytic.max()),
                  _one(boot.max())) for leg in fit_unit.branches]
 
 
@@ -169,6 +181,31 @@ def cycle_points(robot: Robot) -> tuple[CyclePoints, ...]:
     return tuple(out)
 
 
+def travel_since_reversal(y: np.ndarray) -> np.ndarray:
+    """Per tick, how far y has moved since its last reversal (home counts as one: the slack may be untaken)."""
+    out = np.empty(y.size)
+    turn, direction, prev = 0.0, 0, 0.0
+    for k, yk in enumerate(np.asarray(y, float)):
+        step = int(np.sign(yk - prev))
+        if step and direction and step != direction:
+            turn = prev
+        if step:
+            direction = step
+        out[k] = abs(yk - turn)
+        prev = float(yk)
+    return out
+
+
+def settled(act: ActuatorHysteresis, needed: np.ndarray, margin: float = SETTLE_MARGIN) -> np.ndarray:
+    """Whether each point lies on a settled branch of the model's inverse: every play of P^-1 saturated, i.e. its
+    input has moved at least twice the widest inverse play (times a margin) since the last reversal. Inside the
+    take-up after a reversal the command's timing depends on the play structure, which the bootstrap holds
+    fixed, so no honest band exists there (module docstring)."""
+    widths = act.operator.inverse().widths
+    reach = 2.0 * margin * (max(widths) if widths else 0.0)
+    return travel_since_reversal(needed) >= reach
+
+
 def _refit(leg: LegFit, phi: np.ndarray, rows: np.ndarray) -> ActuatorHysteresis:
     act = leg.actuator
     theta, a = fit(phi[rows], leg.y[rows], len(act.output_poly) - 1)
@@ -197,9 +234,12 @@ def actuator_bands(meas: Measurements, legs: Sequence[LegFit], robot: Robot, rng
         n, p = leg.u.size, len(act.operator.widths) + len(act.output_poly)   # gain, weights, h but its slope
         sigma = float(np.sqrt(np.sum(leg.residual ** 2) / max(n - p, 1)))
         for j, pts in enumerate(points):
-            se = cluster_spread(np.asarray(curves[j]), strata_inflation(strata))
-            out.append(Band("actuator", pts.name, leg.leg, _kept(pts.grid_s), _kept(se), p, n, g, dof, _one(sigma), 0.0,
-                            _one(se.max())))
+            keep = pts.at_grid(settled(act, pts.needed[:, b]))
+            if np.count_nonzero(keep) < 2:
+                continue
+            se = cluster_spread(np.asarray(curves[j]), strata_inflation(strata))[keep]
+            out.append(Band("actuator", pts.name, leg.leg, tuple(float(t) for t in pts.grid_s[keep]), _kept(se), p, n,
+                            g, dof, _one(sigma), 0.0, _one(se.max())))
     return tuple(out)
 
 

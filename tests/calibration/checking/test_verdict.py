@@ -58,7 +58,7 @@ def test_diff_exit_codes_follow_the_verdict(tmp_path: Path) -> None:
     assert changed.exit_code == 1, changed.output
     assert "verdict: SIGNIFICANT change" in changed.stdout
     waived = cli("diff", a, c, "--tolerance-um", "100000")
-    assert waived.exit_code == 0 and "accepted" in waived.stdout
+    assert waived.exit_code == 0 and "waived, exit 0" in waived.stdout
     broken = tmp_path / "broken.toml"
     broken.write_text(a.read_text().replace("confidence = 0.95", "confidence = 1.5"))
     bad = cli("diff", a, broken)
