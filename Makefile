@@ -27,8 +27,9 @@ deps: install
 generate:
 	$(CLI) generate --out $(GEN)
 
+# -n auto: one pytest-xdist worker per core (the suite is about 20 min of CPU; 11 min on two cores)
 test: deps
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n auto
 
 check-generated:
 	$(CLI) check --out $(GEN)
