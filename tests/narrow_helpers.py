@@ -2,7 +2,7 @@
 
 Why a helper and not a simulator option: `simulate`'s truth (truth.take_up_actuators) stays as it is, byte for byte;
 the tests replace only the lost motion and the take-up shape of its two units (dataclasses.replace) and run the
-same bidirectional experiment (bidirectional._pass_rows, the same passes and commands) and the same exercise
+same bidirectional experiment (bidirectional.measure_bidirectional, the same passes and commands) and the same exercise
 cycles (cycles.py) on them.
 """
 
@@ -20,16 +20,13 @@ from parr_codegen.calibration.virtual.bidirectional import (
     CSV_HEADER,
     DEFAULT_NOISE_MM,
     DEFAULT_PASSES,
-    _pass_rows,
-    mix_commands,
-    mix_poses,
-    out_and_back,
+    measure_bidirectional,
     truth,
 )
 from parr_codegen.calibration.virtual.cycles import exercise_paths, needed_strokes
 from parr_codegen.calibration.virtual.simulate import ANGLE_DECIMALS, SimulatedRobot, make_robot
 from parr_codegen.calibration.virtual.truth import TakeUpActuator
-from parr_codegen.inputs.calibration import BRANCHES, MOTIONS
+from parr_codegen.inputs.calibration import BRANCHES
 from parr_codegen.inputs.robot import Robot
 
 #: ticks counted as "right after" homing or a reversal of a leg's needed stroke (1 ms each)
@@ -46,19 +43,7 @@ def narrow_units(sim: SimulatedRobot, backlash_mm: float, kappa: float) -> tuple
 def measure_with(sim: SimulatedRobot, units: tuple[TakeUpActuator, TakeUpActuator], passes: int = DEFAULT_PASSES,
                  run: int = 0) -> list[tuple[str, int, float, float, float, float, float]]:
     """bidirectional.measure_bidirectional with these units as the truth."""
-    rng = np.random.default_rng([sim.seed, 3, run])
-    rows = []
-    label = 0
-    for motion in MOTIONS:
-        cmds = out_and_back(sim, motion)
-        for _ in range(passes):
-            label += 1
-            rows += _pass_rows(sim, units, motion, label, cmds, np.zeros(len(cmds)), rng)
-    for p in range(passes):
-        label += 1
-        poses = mix_poses(reverse=p % 2 == 1)
-        rows += _pass_rows(sim, units, "MIX", label, mix_commands(sim, poses), poses[:, 2], rng)
-    return rows
+    return measure_bidirectional(sim, passes, run, units)
 
 
 def write_run(path: Path, rows: list[tuple[str, int, float, float, float, float, float]]) -> Path:

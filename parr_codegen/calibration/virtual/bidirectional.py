@@ -99,10 +99,12 @@ def _settle_step(sim: SimulatedRobot, lengths: np.ndarray, guess: tuple[float, f
                               "noise)") from exc
 
 
-def measure_bidirectional(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0) -> list[Row]:
-    """Rows of the bidirectional experiment in recording order: each motion's passes, then the MIX passes."""
+def measure_bidirectional(sim: SimulatedRobot, passes: int = DEFAULT_PASSES, run: int = 0,
+                          units: tuple[TakeUpActuator, TakeUpActuator] | None = None) -> list[Row]:
+    """Rows of the bidirectional experiment in recording order: each motion's passes, then the MIX passes. `units`:
+    other actuators as the truth (tests), instead of the simulated robot's own (truth())."""
     rng = np.random.default_rng([sim.seed, 3, run])
-    units = truth(sim)
+    units = truth(sim) if units is None else units
     rows: list[Row] = []
     label = 0
     for motion in MOTIONS:
