@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from parr_codegen.calibration.checking.confidence import DEFAULT_TARGET_UM, MAX_TARGET_UM, MIN_TARGET_UM, summary_text
-from parr_codegen.calibration.checking.verdict import Verdict, decide, missing_bands, verdict_text
+from parr_codegen.calibration.checking.verdict import Verdict, decide, no_verdict_text, verdict_text
 from parr_codegen.calibration.virtual import bidirectional
 from parr_codegen.calibration.fitting.calibrate import (
     FIT_UNITS,
@@ -134,9 +134,7 @@ def _verdict(shipped: Calibration | None, cal: Calibration, robot: Robot) -> tup
     verdict = decide(shipped, cal, robot)
     if verdict is not None:
         return verdict, ""
-    which = " and the ".join({"old": "shipped", "new": "new"}[n] for n in missing_bands(shipped, cal))
-    return None, (f"no verdict: the {which} calibration carries no uncertainty bands (a schema-1 file such as the "
-                  "bundled paper calibration, or --no-uncertainty); `parr-codegen diff` gates it by tolerance")
+    return None, no_verdict_text(shipped, cal, "the shipped calibration", "the new calibration")
 
 
 def _stats_text(cal: Calibration) -> str:

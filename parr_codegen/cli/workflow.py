@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 
 from parr_codegen.calibration.checking.diff import diff_calibrations, format_diff
-from parr_codegen.calibration.checking.verdict import decide, missing_bands, verdict_text
+from parr_codegen.calibration.checking.verdict import decide, no_verdict_text, verdict_text
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command, bad_option, one_of
 from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
@@ -81,15 +81,10 @@ def diff_command(
     cal_old = load_calibration(old, rob)
     cal_new = load_calibration(new, rob)
     result = diff_calibrations(cal_old, cal_new, rob)
-    verdict = decide(cal_old, cal_new, rob)
+    verdict = decide(cal_old, cal_new, rob, result.cycle_deltas or None)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol, gate=verdict is None))
     if verdict is None:
-        names = {"old": old.as_posix(), "new": new.as_posix()}
-        missing = [names[m] for m in missing_bands(cal_old, cal_new)]
-        sys.stdout.write("no verdict against the uncertainty: " + (f"{missing[0]} carries" if len(missing) == 1 else
-                         f"neither {missing[0]} nor {missing[1]} carries") + " [uncertainty] bands (a schema-1 file "
-                         "such as the bundled paper calibration, or one written with --no-uncertainty): the "
-                         "tolerance gate decides\n")
+        sys.stdout.write(no_verdict_text(cal_old, cal_new, old.as_posix(), new.as_posix()) + "\n")
         if result.exceeds(tol):
             raise typer.Exit(EXIT_CHANGED)
         return

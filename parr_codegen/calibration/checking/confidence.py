@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.models.uncertainty import Band, Uncertainty
+from parr_codegen.models.uncertainty import BAND_UNITS, Band, Uncertainty
 
 #: the half-width `calibrate --report` plans for by default, micrometres, and what --target-um accepts: from a tenth
 #: of a micrometre (below any actuator's resolution) to a millimetre (above any correction)
@@ -56,13 +56,12 @@ def summarise(u: Uncertainty, target_um: float = DEFAULT_TARGET_UM) -> tuple[Ban
 
 
 def summary_text(u: Uncertainty, target_um: float = DEFAULT_TARGET_UM) -> str:
-    unit = {"paper": "deg", "actuator": "s"}
     lines = [f"uncertainty of the commanded corrections ({u.confidence:.0%} pointwise bands; "
              + ", ".join(f"{m} {n} pass resamples" for m, n in u.replicates.items()) + f", seed {u.seed}):",
              f"model     band          largest half-width     passes/motion  for {target_um:g} um"]
     for s in summarise(u, target_um):
         b = s.band
-        where = f"at {s.at:g} {unit[b.model]}"
+        where = f"at {s.at:g} {BAND_UNITS[b.model]}"
         need = f"{s.passes_needed} passes" + (" (met)" if s.meets_target else "")
         lines.append(f"{b.model:<9} {b.label:<13} {s.max_half_width_um:>8.1f} um {where:<13} {s.passes_per_motion:>6}"
                      f"         {need}")

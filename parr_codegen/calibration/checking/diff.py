@@ -26,7 +26,7 @@ limit from below, both in the per-piece and the per-axis figures.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import pairwise
 
 import numpy as np
@@ -125,6 +125,8 @@ class CalibrationDiff:
     pieces: tuple[PieceDiff, ...]
     axes: tuple[AxisDiff, ...]
     cycles: tuple[CycleDiff, ...] = ()   # only when either calibration has an actuator model
+    #: the per-tick changes the cycles summarise (cycle_deltas), for the verdict: computed once
+    cycle_deltas: dict[tuple[str, str], np.ndarray] = field(default_factory=dict, compare=False, repr=False)
 
     def worst_um(self) -> float:
         """The largest change of any commanded length over the MAW, um, and along the exercise cycles when an
@@ -252,18 +254,29 @@ def diff_piece(old: Calibration, new: Calibration, motion: str, branch: str, pul
     return PieceDiff(motion, branch, po, pn, coefficient_changes(po, pn), dom, mc)
 
 
-def diff_cycles(old: Calibration, new: Calibration, robot: Robot) -> tuple[CycleDiff, ...]:
-    """The change of the commanded strokes along each exercise cycle, each calibration with its firmware model."""
-    from parr_codegen.calibration.virtual.cycles import TICK_HZ, commanded_strokes, exercise_paths, firmware_model
+def cycle_deltas(old: Calibration, new: Calibration, robot: Robot) -> dict[tuple[str, str], np.ndarray]:
+    """(path, leg) -> the change of the commanded stroke at every tick (1 ms, from home), each calibration
+    commanding with its firmware model: what diff_cycles summarises and the verdict judges."""
+    from parr_codegen.calibration.virtual.cycles import commanded_strokes, exercise_paths, firmware_model
+    out = {}
+    for path in exercise_paths():
+        delta = (commanded_strokes(new, robot, path, firmware_model(new))
+                 - commanded_strokes(old, robot, path, firmware_model(old)))
+        for b, leg in enumerate(BRANCHES):
+            out[(path.name, leg)] = delta[:, b]
+    return out
+
+
+def diff_cycles(old: Calibration, new: Calibration, robot: Robot,
+                deltas: dict[tuple[str, str], np.ndarray]) -> tuple[CycleDiff, ...]:
+    """The change of the commanded strokes along each exercise cycle (cycle_deltas), largest and RMS per leg."""
+    from parr_codegen.calibration.virtual.cycles import TICK_HZ, firmware_model
     ppm = robot.actuator.pulses_per_mm
     models = (firmware_model(old), firmware_model(new))
     out = []
-    for path in exercise_paths():
-        delta = commanded_strokes(new, robot, path, models[1]) - commanded_strokes(old, robot, path, models[0])
+    for (path, leg), delta in deltas.items():
         time_s = np.arange(len(delta)) / TICK_HZ
-        for b, leg in enumerate(BRANCHES):
-            out.append(CycleDiff(path.name, leg, models, _argmax(time_s, delta[:, b], ppm),
-                                 float(np.sqrt(np.mean(delta[:, b] ** 2)))))
+        out.append(CycleDiff(path, leg, models, _argmax(time_s, delta, ppm), float(np.sqrt(np.mean(delta ** 2)))))
     return tuple(out)
 
 
@@ -275,8 +288,9 @@ def diff_calibrations(old: Calibration, new: Calibration, robot: Robot) -> Calib
     ppm = robot.actuator.pulses_per_mm
     pieces = tuple(diff_piece(old, new, m, b, ppm) for m in MOTIONS for b in BRANCHES)
     axes = tuple(axis_max_change(old, new, robot, axis, b) for axis in AXIS_MOTIONS for b in BRANCHES)
-    cycles = diff_cycles(old, new, robot) if (old.actuators or new.actuators) else ()
-    return CalibrationDiff(old.content_id(), new.content_id(), pieces, axes, cycles)
+    deltas = cycle_deltas(old, new, robot) if (old.actuators or new.actuators) else {}
+    return CalibrationDiff(old.content_id(), new.content_id(), pieces, axes, diff_cycles(old, new, robot, deltas),
+                           deltas)
 
 
 # ---------------------------------------------------------------- text report

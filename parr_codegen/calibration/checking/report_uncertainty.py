@@ -15,7 +15,7 @@ from parr_codegen.calibration.checking.confidence import DEFAULT_TARGET_UM, summ
 from parr_codegen.calibration.checking.figures import cell, png
 from parr_codegen.calibration.virtual.cycles import PATHS
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, MOTIONS, Calibration
-from parr_codegen.models.uncertainty import Uncertainty
+from parr_codegen.models.uncertainty import BAND_UNITS, Uncertainty
 
 LEG_COLOUR = {"l1": "tab:blue", "l2": "tab:orange"}
 
@@ -73,7 +73,7 @@ def section(cal: Calibration, target_um: float = DEFAULT_TARGET_UM) -> tuple[dic
         files["band_cycles.png"] = _cycle_figure(u)
         figures.append({"file": "band_cycles.png", "caption": "actuator model: half-width along the cycles"})
     rows = [{"model": s.band.model, "label": s.band.label, "half_width": cell(s.max_half_width_um, 1),
-             "at": cell(s.at, 3), "unit": "deg" if s.band.model == "paper" else "s", "passes": s.passes_per_motion,
+             "at": cell(s.at, 3), "unit": BAND_UNITS[s.band.model], "passes": s.passes_per_motion,
              "needed": s.passes_needed, "met": s.meets_target} for s in summarise(u, target_um)]
     return files, {"confidence": f"{u.confidence:.0%}", "method": u.method, "target_um": f"{target_um:g}",
                    "replicates": ", ".join(f"{m} {n}" for m, n in u.replicates.items()), "seed": u.seed,

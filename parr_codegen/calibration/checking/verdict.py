@@ -25,10 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from parr_codegen.calibration.virtual.cycles import TICK_HZ, commanded_strokes, exercise_paths, firmware_model
+from parr_codegen.calibration.checking.diff import cycle_deltas
+from parr_codegen.calibration.virtual.cycles import TICK_HZ, firmware_model
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 from parr_codegen.inputs.robot import Robot
-from parr_codegen.models.uncertainty import Band, simultaneous_factor
+from parr_codegen.models.uncertainty import BAND_UNITS, Band, simultaneous_factor
 
 FAMILY_ALPHA = 0.05
 
@@ -64,9 +65,12 @@ class Verdict:
         return bool(self.reason) or any(b.significant for b in self.bands)
 
 
-def missing_bands(old: Calibration, new: Calibration) -> list[str]:
-    """Which of the two files has no [uncertainty] table ("old", "new")."""
-    return [name for name, cal in (("old", old), ("new", new)) if cal.uncertainty is None]
+def no_verdict_text(old: Calibration, new: Calibration, old_name: str, new_name: str) -> str:
+    """Why there is no verdict: which of the two files carries no [uncertainty] bands (decide() returned None)."""
+    missing = [name for name, cal in ((old_name, old), (new_name, new)) if cal.uncertainty is None]
+    who = f"{missing[0]} carries no" if len(missing) == 1 else f"neither {missing[0]} nor {missing[1]} carries"
+    return (f"no verdict against the uncertainty: {who} [uncertainty] bands (a schema-1 file such as the bundled "
+            "paper calibration, or one written with --no-uncertainty): the tolerance gate decides")
 
 
 def _paper_delta(old: Calibration, new: Calibration, a: Band, b: Band) -> tuple[np.ndarray, np.ndarray] | None:
@@ -80,19 +84,6 @@ def _paper_delta(old: Calibration, new: Calibration, a: Band, b: Band) -> tuple[
     return x, pn(pn.clamp(x)) - po(po.clamp(x))
 
 
-def _cycle_deltas(old: Calibration, new: Calibration, robot: Robot) -> dict[tuple[str, str], tuple[np.ndarray,
-                                                                                                   np.ndarray]]:
-    """(path, leg) -> (time of every tick, change of the commanded stroke) with each calibration's firmware model."""
-    out = {}
-    for path in exercise_paths():
-        delta = (commanded_strokes(new, robot, path, firmware_model(new))
-                 - commanded_strokes(old, robot, path, firmware_model(old)))
-        t = np.arange(len(delta)) / TICK_HZ
-        for i, leg in enumerate(BRANCHES):
-            out[(path.name, leg)] = (t, delta[:, i])
-    return out
-
-
 def _judge(a: Band, b: Band, x: np.ndarray, delta: np.ndarray, factor: float) -> BandVerdict:
     limit = factor * np.sqrt(a.se_at(x) ** 2 + b.se_at(x) ** 2)
     ratio = np.abs(delta) / np.maximum(limit, 1e-12)
@@ -101,8 +92,10 @@ def _judge(a: Band, b: Band, x: np.ndarray, delta: np.ndarray, factor: float) ->
                        float(np.max(np.abs(delta))), factor)
 
 
-def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
-    """The verdict (module docstring), or None when either calibration has no bands."""
+def decide(old: Calibration, new: Calibration, robot: Robot,
+           deltas: dict[tuple[str, str], np.ndarray] | None = None) -> Verdict | None:
+    """The verdict (module docstring), or None when either calibration has no bands. `deltas`: the per-tick changes
+    along the cycles when the caller has them already (diff.cycle_deltas, CalibrationDiff.cycle_deltas)."""
     if old.uncertainty is None or new.uncertainty is None:
         return None
     if firmware_model(old) != firmware_model(new):
@@ -113,7 +106,8 @@ def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
         f"{b.model} {b.label}" for b in new.uncertainty.bands if old.uncertainty.band(b.model, b.name, b.leg) is None)
     pairs = [(a, b) for a, b in pairs if b is not None]
     k = len(pairs)
-    cycles = _cycle_deltas(old, new, robot) if any(a.model == "actuator" for a, _ in pairs) else {}
+    if deltas is None and any(a.model == "actuator" for a, _ in pairs):
+        deltas = cycle_deltas(old, new, robot)
     out = []
     for a, b in pairs:
         factor = max(simultaneous_factor(a, k, FAMILY_ALPHA), simultaneous_factor(b, k, FAMILY_ALPHA))
@@ -123,7 +117,8 @@ def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
                 continue
             x, delta = found
         else:
-            t, full = cycles[(a.name, a.leg)]
+            assert deltas is not None
+            full = deltas[(a.name, a.leg)]
             x = np.asarray(a.grid, float)
             delta = full[np.clip(np.rint(x * TICK_HZ).astype(int), 0, len(full) - 1)]
         out.append(_judge(a, b, x, delta, factor))
@@ -133,12 +128,11 @@ def decide(old: Calibration, new: Calibration, robot: Robot) -> Verdict | None:
 def verdict_text(v: Verdict, pulses_per_mm: float) -> str:
     lines = [f"verdict against the combined uncertainty of both calibrations (simultaneous, {FAMILY_ALPHA:.0%} false "
              "alarms over every band together; |delta| and limit where their ratio peaks on the band's grid):"]
-    unit = {"paper": "deg", "actuator": "s"}
     for b in v.bands:
         word = "significant" if b.significant else "within repeatability"
         lines.append(f"  {b.model:<8} {b.label:<12} {word:<21} |delta| {b.change_mm * 1000:8.1f} um "
                      f"({b.change_mm * pulses_per_mm:.2f} pulses) vs limit {b.limit_mm * 1000:7.1f} um at "
-                     f"{b.x:.3f} {unit[b.model]} (largest |delta| on the grid {b.largest_change_mm * 1000:.1f} um, "
+                     f"{b.x:.3f} {BAND_UNITS[b.model]} (largest |delta| on the grid {b.largest_change_mm * 1000:.1f} um, "
                      f"c = {b.factor:.2f})")
     if any(b.model == "actuator" for b in v.bands):
         lines.append("  (actuator bands cover the settled branches: the take-up right after each reversal, where "

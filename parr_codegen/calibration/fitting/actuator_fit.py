@@ -219,12 +219,13 @@ def lost_motion(u: np.ndarray, y: np.ndarray, passes: np.ndarray) -> float:
     return 2.0 * float(np.dot(theta[1:], PILOT_WIDTHS_MM)) / float(np.sum(theta))
 
 
-def reversal_distances(u: np.ndarray, passes: np.ndarray) -> np.ndarray:
-    """Per row, the command distance since the last reversal of its pass (inf before the first one)."""
+def reversal_distances(u: np.ndarray, passes: np.ndarray, from_home: bool = False) -> np.ndarray:
+    """Per row, the command distance since the last reversal of its pass: inf before the first one, or, with
+    `from_home`, the distance from home (homing counts as a reversal: its slack may be untaken)."""
     out = np.full(u.size, np.inf)
     starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
     for s, e in zip(starts, np.r_[starts[1:], u.size]):
-        prev, direction, turn = 0.0, 0, None
+        prev, direction, turn = 0.0, 0, (0.0 if from_home else None)
         for k in range(s, e):
             step = float(np.sign(u[k] - prev))
             if step:
@@ -282,7 +283,7 @@ def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
     u = meas.stroke_mm[:, leg]
     passes = meas.pass_ids()
     table: list[dict[str, Any]] = []
-    best: tuple[float, int, Candidate, str, np.ndarray] | None = None
+    best: tuple[float, int, Candidate, str, np.ndarray, np.ndarray] | None = None
     homes: dict[Candidate, dict[str, float]] = {}
     lost = lost_motion(u, y, passes)
     counts = np.bincount(np.searchsorted(np.unique(passes), passes))
@@ -294,21 +295,20 @@ def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
             ssr[home] = float(np.sum((y - predict(phi, theta, a)) ** 2))
         home = choose_home(ssr, u.size - cand.parameters)
         homes[cand] = ssr
-        _, per = _cv(features(u, passes, cand.widths, home), y, passes, cand.order)
+        held, per = _cv(features(u, passes, cand.widths, home), y, passes, cand.order)
         pooled = float(np.sqrt(np.sum(per ** 2 * counts) / u.size))
         table.append({"widths_mm": list(cand.widths), "ladder": list(cand.ladder), "tail": list(cand.tail),
                       "output_order": cand.order, "home_from": home,
                       "train_rms_mm": float(np.sqrt(ssr[home] / u.size)), "cv_rms_mm": pooled})
         key = (pooled, cand.parameters)
         if best is None or key < (best[0], best[1]):
-            best = (pooled, cand.parameters, cand, home, per)
+            best = (pooled, cand.parameters, cand, home, per, held)
     assert best is not None
-    _, _, cand, home, per = best
+    _, _, cand, home, per, held_out = best
     phi = features(u, passes, cand.widths, home)
     theta, a = fit(phi, y, cand.order)
     resid = y - predict(phi, theta, a)
     direction = meas.leg_direction()[:, leg]
-    held_out, _ = _cv(phi, y, passes, cand.order)
     ext, ret = _ranges(u, direction)
     n = u.size
     sst = float(np.sum((y - y.mean()) ** 2))

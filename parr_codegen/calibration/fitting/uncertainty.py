@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import Polynomial
 
-from parr_codegen.calibration.fitting.actuator_fit import LegFit, features, fit, output_poly
+from parr_codegen.calibration.fitting.actuator_fit import LegFit, features, fit, output_poly, reversal_distances
 from parr_codegen.calibration.fitting.calibrate import MotionFit
 from parr_codegen.calibration.fitting.fit import standard_error
 from parr_codegen.calibration.measurements import Measurements
@@ -132,8 +132,8 @@ def _paper_band(fit_unit: MotionFit, passes: np.ndarray, rng: np.random.Generato
     se, dof = analytic, max(n - p, 1)
     if g >= MIN_BOOTSTRAP_PASSES and np.any(boot > analytic):
         se, dof = np.maximum(analytic, boot), min(n - p, g - 1)
-    return [Band("paper", fit_unit.motion, leg, tuple(float(x) for x in grid), _kept(se), p, n, g, dof, _one(sigma), _one(analytic.max()),
-                 _one(boot.max())) for leg in fit_unit.branches]
+    return [Band("paper", fit_unit.motion, leg, tuple(float(x) for x in grid), _kept(se), p, n, g, dof, _one(sigma),
+                 _one(analytic.max()), _one(boot.max())) for leg in fit_unit.branches]
 
 
 def paper_bands(rows: Measurements, fits: Sequence[MotionFit], rng: np.random.Generator,
@@ -181,21 +181,6 @@ def cycle_points(robot: Robot) -> tuple[CyclePoints, ...]:
     return tuple(out)
 
 
-def travel_since_reversal(y: np.ndarray) -> np.ndarray:
-    """Per tick, how far y has moved since its last reversal (home counts as one: the slack may be untaken)."""
-    out = np.empty(y.size)
-    turn, direction, prev = 0.0, 0, 0.0
-    for k, yk in enumerate(np.asarray(y, float)):
-        step = int(np.sign(yk - prev))
-        if step and direction and step != direction:
-            turn = prev
-        if step:
-            direction = step
-        out[k] = abs(yk - turn)
-        prev = float(yk)
-    return out
-
-
 def settled(act: ActuatorHysteresis, needed: np.ndarray, margin: float = SETTLE_MARGIN) -> np.ndarray:
     """Whether each point lies on a settled branch of the model's inverse: every play of P^-1 saturated, i.e. its
     input has moved at least twice the widest inverse play (times a margin) since the last reversal. Inside the
@@ -203,7 +188,7 @@ def settled(act: ActuatorHysteresis, needed: np.ndarray, margin: float = SETTLE_
     fixed, so no honest band exists there (module docstring)."""
     widths = act.operator.inverse().widths
     reach = 2.0 * margin * (max(widths) if widths else 0.0)
-    return travel_since_reversal(needed) >= reach
+    return reversal_distances(needed, np.zeros(needed.size, dtype=int), from_home=True) >= reach
 
 
 def _refit(leg: LegFit, phi: np.ndarray, rows: np.ndarray) -> ActuatorHysteresis:
@@ -245,15 +230,17 @@ def actuator_bands(meas: Measurements, legs: Sequence[LegFit], robot: Robot, rng
 
 # ---------------------------------------------------------------- the whole calibration
 
-METHOD_DOC = ("se(x) of the commanded correction. Paper polynomials: max(least-squares se, pass-bootstrap spread "
-              "x sqrt(G/(G-1))) over each domain, dof n-p. Actuator model: spread x sqrt(G_h/(G_h-1)) of the "
-              "commands along each exercise path over a pass bootstrap stratified by motion, the selected "
-              "structure (widths, home state, order of h) held fixed, dof sum of G_h-1. 95 % pointwise "
-              "half-width t(0.975, dof) se; simultaneous over K bands: sqrt(p F(1-0.05/K; p, dof)) se")
+METHOD_DOC = ("se(x) of the commanded correction. Paper polynomials: the least-squares se over each domain, dof n-p; "
+              "with at least 5 passes of a motion, the larger of it and the pass-bootstrap spread x sqrt(G/(G-1)), "
+              "dof G-1, where the bootstrap is larger. Actuator model: spread x sqrt(G_h/(G_h-1)) of the commands "
+              "along each exercise path over a pass bootstrap stratified by motion, the selected structure (widths, "
+              "home state, order of h) held fixed, dof sum of G_h-1, on the settled branches only (the take-up "
+              "after each reversal has no band). 95 % pointwise half-width t(0.975, dof) se; simultaneous over K "
+              "bands: sqrt(p F(1-0.05/K; p, dof)) se")
 
 
-def estimate(actuator_rows: Measurements, paper_rows: Measurements, fits: Sequence[MotionFit], legs: Sequence[LegFit], robot: Robot,
-             progress: Progress | None = None, paper_replicates: int = PAPER_REPLICATES,
+def estimate(actuator_rows: Measurements, paper_rows: Measurements, fits: Sequence[MotionFit],
+             legs: Sequence[LegFit], robot: Robot, progress: Progress | None = None, paper_replicates: int = PAPER_REPLICATES,
              actuator_replicates: int = ACTUATOR_REPLICATES) -> Uncertainty:
     """Every band of one calibration, from a seeded generator (same data, same bands)."""
     rng = np.random.default_rng(BOOTSTRAP_SEED)

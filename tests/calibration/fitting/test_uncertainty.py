@@ -13,7 +13,7 @@ import pytest
 from numpy.polynomial import Polynomial
 
 from parr_codegen.calibration.fitting import uncertainty as unc
-from parr_codegen.calibration.fitting.actuator_fit import features, reached_strokes
+from parr_codegen.calibration.fitting.actuator_fit import features, reached_strokes, reversal_distances
 from parr_codegen.calibration.fitting.calibrate import CalibrateOptions, all_fits
 from parr_codegen.calibration.fitting.models import paper_rows
 from parr_codegen.calibration.virtual.cycles import PATHS, TICK_HZ
@@ -121,9 +121,11 @@ def test_band_names_are_the_motions_and_the_exercise_paths() -> None:
     assert BAND_NAMES == {"paper": MOTIONS, "actuator": PATHS}
 
 
-def test_travel_since_reversal_counts_from_home_and_from_each_turn() -> None:
+def test_reversal_distances_count_from_home_or_from_the_first_turn() -> None:
     y = np.array([0.5, 1.0, 2.0, 1.5, 0.5, 0.5, 1.0])
-    assert unc.travel_since_reversal(y).tolist() == [0.5, 1.0, 2.0, 0.5, 1.5, 1.5, 0.5]
+    one_pass = np.zeros(y.size, dtype=int)
+    assert reversal_distances(y, one_pass, from_home=True).tolist() == [0.5, 1.0, 2.0, 0.5, 1.5, 1.5, 0.5]
+    assert reversal_distances(y, one_pass).tolist() == [np.inf] * 3 + [0.5, 1.5, 1.5, 0.5]   # the fit's reading
 
 
 def test_actuator_bands_leave_out_the_take_up_after_each_reversal() -> None:
@@ -135,7 +137,8 @@ def test_actuator_bands_leave_out_the_take_up_after_each_reversal() -> None:
         for name, pts in points.items():
             band = u.band("actuator", name, leg.leg)
             ticks = np.rint(np.asarray(band.grid) * TICK_HZ).astype(int)
-            travel = unc.travel_since_reversal(pts.needed[:, i])[np.searchsorted(pts.ticks, ticks)]
+            travel = reversal_distances(pts.needed[:, i], np.zeros(len(pts.ticks), dtype=int),
+                                        from_home=True)[np.searchsorted(pts.ticks, ticks)]
             assert np.all(travel >= reach)                          # only settled points carry a band
             assert 0.5 < len(band.grid) / pts.grid_ticks.size < 1.0   # and most of the path is settled, not all
 
