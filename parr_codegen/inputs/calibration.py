@@ -21,6 +21,7 @@ from parr_codegen.errors import InputError
 from parr_codegen.inputs.robot import Robot, load_robot
 from parr_codegen.inputs.actuator import actuator_to_doc, parse_actuators
 from parr_codegen.inputs.plausible import check_actuator
+from parr_codegen.inputs.servo import SERVO, check_servo, parse_servo, servo_to_doc
 from parr_codegen.inputs.tomlio import Origin, TableReader, dumps_toml, read_toml_located, sha256_hex, user_key
 from parr_codegen.models.hysteresis import ActuatorHysteresis
 from parr_codegen.inputs.uncertainty import check_uncertainty, parse_uncertainty, uncertainty_to_doc
@@ -65,6 +66,8 @@ class Calibration:
     #: the bands of the commanded corrections (inputs/uncertainty.py); None in a file without [uncertainty]. Not
     #: part of content_id: it changes no command
     uncertainty: Uncertainty | None = field(default=None, compare=False, hash=False, repr=False)
+    #: the AD/AB servo's model (inputs/servo.py; leg "servo", in degrees), None without one. Schema 2 only
+    servo: ActuatorHysteresis | None = None
 
     @property
     def model(self) -> str:
@@ -87,8 +90,9 @@ class Calibration:
         return f"actuator[{self.actuator_tables[index] if self.actuator_tables else index}]"
 
     def actuator_error(self, a: ActuatorHysteresis, name: str, message: str) -> InputError:
-        """An InputError at key `name` of actuator a's table (name "" is the table itself)."""
-        return self.origin.error(f"{self.actuator_key(a)}.{name}" if name else self.actuator_key(a), message)
+        """An InputError at key `name` of actuator a's table (name "" is the table itself), or of [servo]."""
+        table = SERVO if a.leg == SERVO else self.actuator_key(a)
+        return self.origin.error(f"{table}.{name}" if name else table, message)
 
     def get(self, motion: str, branch: str) -> ErrorPolynomial:
         for p in self.polynomials:
@@ -108,7 +112,7 @@ class Calibration:
         for p in sorted(self.polynomials, key=lambda q: (MOTIONS.index(q.motion), q.branch)):
             blob += f"|{p.motion}|{p.branch}|".encode()
             blob += struct.pack(f"<{len(p.coefficients) + 2}d", *p.coefficients, *p.domain_deg)
-        for a in self.actuators:
+        for a in self.actuators + ((self.servo,) if self.servo is not None else ()):
             op = a.operator
             numbers = (op.gain, *op.widths, *op.weights, *a.output_poly, *a.extending_range_mm,
                        *a.retracting_range_mm, a.take_up_smoothing_mm)
@@ -174,6 +178,8 @@ def check_calibration(cal: Calibration, robot: Robot) -> None:
                             "firmware has one domain per motion, give l1 and l2 the same one")
     for a in cal.actuators:
         check_actuator(a, robot, lambda name, message, a=a: cal.actuator_error(a, name, message))
+    if cal.servo is not None:
+        check_servo(cal.servo, robot, lambda name, message: cal.actuator_error(cal.servo, name, message))
     if cal.uncertainty is not None:
         check_uncertainty(cal.uncertainty, {m: cal.get(m, "l1").domain_deg for m in MOTIONS},
                           robot.actuator.max_correction_mm, cal.origin.error)
@@ -191,7 +197,7 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
                          f"{ACTUATOR_SCHEMA!r})")
     actuator_file = schema == ACTUATOR_SCHEMA
     root.reject_unknown({"schema", "description", "source", "polynomial", "uncertainty"}
-                        | ({"model", "actuator"} if actuator_file else set()))
+                        | ({"model", "actuator", SERVO} if actuator_file else set()))
     if actuator_file and root.string("model") != "actuator":
         raise root.error("model", f"schema {ACTUATOR_SCHEMA!r} needs model = \"actuator\", got {root.string('model')!r}")
     items = root.raw("polynomial")
@@ -219,7 +225,8 @@ def load_calibration(path: str | Path = DEFAULT_CALIBRATION, robot: Robot | None
         raise root.error("source", "expected a table")
     actuators, tables = parse_actuators(root, "actuator") if actuator_file else ((), ())
     cal = Calibration(tuple(polys), root.string("description", ""), source, p.name, sha256_hex(raw), actuators,
-                      origin=origin, actuator_tables=tables, uncertainty=parse_uncertainty(root))
+                      origin=origin, actuator_tables=tables, uncertainty=parse_uncertainty(root),
+                      servo=parse_servo(root) if actuator_file else None)
     check_calibration(cal, robot if robot is not None else load_robot())
     return cal
 
@@ -248,6 +255,8 @@ def calibration_to_toml(cal: Calibration, header_comment: str = "") -> str:
     doc["polynomial"] = polys
     if cal.actuators:
         doc["actuator"] = [actuator_to_doc(a) for a in cal.actuators]
+    if cal.servo is not None:
+        doc["servo"] = servo_to_doc(cal.servo)
     if cal.uncertainty is not None:
         doc["uncertainty"] = uncertainty_to_doc(cal.uncertainty)
     text = dumps_toml(doc)

@@ -159,75 +159,100 @@ def _v_range(act: ActuatorHysteresis) -> Interval:
     return v_a, v_b
 
 
-def _check_plays(act: ActuatorHysteresis, max_correction: float, robot: Robot, error: Locate) -> None:
+@dataclass(frozen=True)
+class ModelLimits:
+    """What a plausible PI model may do, and how its messages name things: a leg's in mm from the robot file's
+    [actuator] table (leg_limits), the AD/AB servo's in degrees (inputs/servo.py SERVO_LIMITS)."""
+
+    max_correction: float           # largest |command - needed output|, and the widest play
+    slope: tuple[float, float]      # range of gain + sum of weights
+    unit: str                       # "mm" or "deg"
+    widths_key: str                 # the table's key of the play widths
+    correction_key: str             # where max_correction and slope come from, as the messages name them
+    slope_key: str
+    source: str                     # the file (or the module) that sets them
+    what: str = "stroke"            # the model's output: "stroke" (a rod) or "angle" (the servo)
+    typo_hint: str = "a width typed in micrometres is 1000x its value in mm"
+
+
+def leg_limits(robot: Robot) -> ModelLimits:
+    """A leg actuator's limits: [actuator] max_correction_mm and operator_slope of the robot file."""
+    return ModelLimits(robot.actuator.max_correction_mm, robot.actuator.operator_slope, "mm", "play_widths_mm",
+                       "actuator.max_correction_mm", "actuator.operator_slope", robot.source_name)
+
+
+def _check_plays(act: ActuatorHysteresis, lim: ModelLimits, error: Locate) -> None:
     """Weights >= 0, and every play that counts (non-zero weight) no wider than the largest plausible correction."""
     op = act.operator
+    u = lim.unit
     for j, w in enumerate(op.weights):
         if w < 0:
             raise error(f"play_weights[{j}]", f"{act.leg}: play weights must be >= 0, got {w:g} (a negative play "
-                                              "weight makes the rod move against its command)")
+                                              "weight makes the output move against its command)")
     for j, (r, w) in enumerate(zip(op.widths, op.weights)):
-        if w != 0 and not 0 < r <= max_correction:
-            raise error(f"play_widths_mm[{j}]", f"{act.leg}: play width {r:g} mm (weight {w:g}) lies outside (0, "
-                                                f"{max_correction:g}] mm, actuator.max_correction_mm of "
-                                                f"{robot.source_name}: no backlash is that wide (a width typed in "
-                                                "micrometres is 1000x its value in mm)")
+        if w != 0 and not 0 < r <= lim.max_correction:
+            raise error(f"{lim.widths_key}[{j}]", f"{act.leg}: play width {r:g} {u} (weight {w:g}) lies outside (0, "
+                                                  f"{lim.max_correction:g}] {u}, {lim.correction_key} of {lim.source}: no backlash "
+                                                  f"is that wide ({lim.typo_hint})")
 
 
-def _check_slope(act: ActuatorHysteresis, robot: Robot, error: Locate) -> None:
-    """gain + sum of weights (mm of rod per mm of command once the slack is taken up) in actuator.operator_slope;
-    the error names the largest term, the likeliest typo."""
+def _check_slope(act: ActuatorHysteresis, lim: ModelLimits, error: Locate) -> None:
+    """gain + sum of weights (output per unit of command once the slack is taken up) in the slope range; the
+    error names the largest term, the likeliest typo."""
     op = act.operator
     slope = op.gain + sum(op.weights)
-    s_lo, s_hi = robot.actuator.operator_slope
+    s_lo, s_hi = lim.slope
     if s_lo <= slope <= s_hi:
         return
     terms = {"gain": op.gain} | {f"play_weights[{j}]": w for j, w in enumerate(op.weights)}
     key = max(terms, key=lambda k: terms[k])
     raise error(key, f"{act.leg}: the operator's overall slope, gain + sum of play_weights = {slope:g}, lies outside "
-                     f"actuator.operator_slope [{s_lo:g}, {s_hi:g}] ({robot.source_name}): the rod would move "
-                     f"{slope:g} mm per mm commanded once the slack is taken up (the largest term is "
-                     f"{user_key(key)} = {terms[key]:g})")
+                     f"{lim.slope_key} [{s_lo:g}, {s_hi:g}] ({lim.source}): the output would "
+                     f"move {slope:g} {lim.unit} per {lim.unit} commanded once the slack is taken up (the largest "
+                     f"term is {user_key(key)} = {terms[key]:g})")
 
 
-def _check_h(act: ActuatorHysteresis, error: Locate) -> None:
-    """h strictly increasing (h' > 0 proven) on the bracket the generator inverts it on, and covering the stroke
+def _check_h(act: ActuatorHysteresis, lim: ModelLimits, error: Locate) -> None:
+    """h strictly increasing (h' > 0 proven) on the bracket the generator inverts it on, and covering the output
     range there: otherwise h has no inverse where the firmware needs one."""
     y_lo, y_hi = act.stroke_range_mm
     v_lo, v_hi = h_bracket(y_lo, y_hi)
-    where = f"[{v_lo:g}, {v_hi:g}] mm (the identified stroke range [{y_lo:g}, {y_hi:g}] mm, widened as the " \
+    u, what = lim.unit, lim.what
+    where = f"[{v_lo:g}, {v_hi:g}] {u} (the identified {what} range [{y_lo:g}, {y_hi:g}] {u}, widened as the " \
             "generator inverts h)"
     slope_poly = np.polyder(np.asarray(act.output_poly, dtype=float)) if len(act.output_poly) > 1 else np.zeros(1)
     bad = first_not_positive(interval_coefficients(slope_poly, PARAMETER_SLACK), v_lo, v_hi)
     if bad is not None:
         slope = float(np.polyval(slope_poly, bad))
-        raise error("output_poly", f"{act.leg}: h must increase over {where}; its slope is {slope:.4g} at {bad:g} mm")
+        raise error("output_poly", f"{act.leg}: h must increase over {where}; its slope is {slope:.4g} at {bad:g} {u}")
     h = interval_coefficients(act.output_poly)
     at = np.array([v_lo, v_hi])
     low, high = enclose(h, at, at)
     if not (high[0] < y_lo and low[1] > y_hi):
-        raise error("output_poly", f"{act.leg}: h does not cover the stroke range [{y_lo:g}, {y_hi:g}] mm on "
+        raise error("output_poly", f"{act.leg}: h does not cover the {what} range [{y_lo:g}, {y_hi:g}] {u} on "
                                    f"{where}: it cannot be inverted there")
 
 
-def _check_correction(act: ActuatorHysteresis, robot: Robot, error: Locate) -> None:
-    """The model's largest |command - needed stroke| (correction_bound) at most actuator.max_correction_mm."""
-    limit = robot.actuator.max_correction_mm
+def _check_correction(act: ActuatorHysteresis, lim: ModelLimits, error: Locate) -> None:
+    """The model's largest |command - needed output| (correction_bound) at most the limit's max_correction."""
     b = correction_bound(act)
-    if b.total <= limit:
+    if b.total <= lim.max_correction:
         return
     y_lo, y_hi = act.stroke_range_mm
-    key = "output_poly" if b.stroke_part >= b.plays_part else "play_widths_mm"
-    raise error(key, f"{act.leg}: the command may differ from the stroke it serves by up to {b.total:.4g} mm over the "
-                     f"identified stroke range [{y_lo:g}, {y_hi:g}] mm ({b.stroke_part:.4g} mm from h and the "
-                     f"overall slope, {b.plays_part:.4g} mm from the plays), more than actuator.max_correction_mm = "
-                     f"{limit:g} mm ({robot.source_name}): not a plausible correction")
+    u, what = lim.unit, lim.what
+    key = "output_poly" if b.stroke_part >= b.plays_part else lim.widths_key
+    raise error(key, f"{act.leg}: the command may differ from the {what} it serves by up to {b.total:.4g} {u} over the "
+                     f"identified {what} range [{y_lo:g}, {y_hi:g}] {u} ({b.stroke_part:.4g} {u} from h and the "
+                     f"overall slope, {b.plays_part:.4g} {u} from the plays), more than {lim.correction_key} = "
+                     f"{lim.max_correction:g} {u} ({lim.source}): not a plausible "
+                     "correction")
 
 
-def check_actuator(act: ActuatorHysteresis, robot: Robot, error: Locate) -> None:
-    """Every plausibility rule on one actuator model, cheapest and most specific first (the gain is > 0 by
-    construction: PIOperator refuses anything else)."""
-    _check_plays(act, robot.actuator.max_correction_mm, robot, error)
-    _check_slope(act, robot, error)
-    _check_h(act, error)
-    _check_correction(act, robot, error)
+def check_actuator(act: ActuatorHysteresis, robot: Robot, error: Locate, limits: ModelLimits | None = None) -> None:
+    """Every plausibility rule on one PI model (a leg's, or with `limits` the servo's), cheapest and most specific
+    first (the gain is > 0 by construction: PIOperator refuses anything else)."""
+    lim = leg_limits(robot) if limits is None else limits
+    _check_plays(act, lim, error)
+    _check_slope(act, lim, error)
+    _check_h(act, lim, error)
+    _check_correction(act, lim, error)

@@ -1,0 +1,98 @@
+"""The `[servo]` table of a schema-2 calibration file: the AD/AB servo's Prandtl-Ishlinskii model, in degrees.
+
+Why the same model as a leg's: the servo turns the platform about Z through a gear train, whose lost motion and
+gain error are what a screw's are, in degrees instead of millimetres: gamma = h(P[servo command]), every
+quantity in degrees from home (models/hysteresis.py). It is read into an ActuatorHysteresis whose `leg` is
+"servo" and whose ranges are the identified gamma ranges while gamma increased and decreased, so that the
+plausibility rules, the float reference and the generator's lowering are the legs' own, with the servo's units.
+
+Optional: a file without it has no servo model, and parr_ik_track's *servo equals gamma.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from parr_codegen.inputs.plausible import ModelLimits, check_actuator
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.tomlio import TableReader
+from parr_codegen.models.hysteresis import HOME_SIGN, ActuatorHysteresis, HysteresisError, PIOperator
+
+SERVO = "servo"
+SERVO_KEYS = {"gain", "play_widths_deg", "play_weights", "home_from", "output_poly", "increasing_range_deg",
+              "decreasing_range_deg", "fit"}
+#: The servo's plausibility limits. The paper gives no servo data: a hobby or industrial servo's gear train loses a
+#: fraction of a degree and its gain is within a few percent, so 3 degrees of correction (10x a typical lost motion,
+#: and a 5 % gain error over the whole +-36 deg of AD/AB) and a slope within [0.5, 2] can only be exceeded by a
+#: unit slip (radians for degrees, arcminutes for degrees).
+SERVO_LIMITS = ModelLimits(max_correction=3.0, slope=(0.5, 2.0), unit="deg", widths_key="play_widths_deg",
+                           correction_key="the servo's largest correction", slope_key="the servo's slope range",
+                           source="parr_codegen/inputs/servo.py", what="angle",
+                           typo_hint="a width typed in arcminutes is 60x its value in degrees")
+
+
+def _range(t: TableReader, key: str) -> tuple[float, float]:
+    lo, hi = t.numbers(key, length=2)
+    if not lo <= hi:
+        raise t.error(key, f"expected [min, max] with min <= max, got [{lo:g}, {hi:g}]")
+    return lo, hi
+
+
+def parse_servo(root: TableReader, key: str = SERVO) -> ActuatorHysteresis | None:
+    """The [servo] table, or None without one. Structure only: check_servo judges plausibility."""
+    if not root.has(key):
+        return None
+    item = root.raw(key)
+    if not isinstance(item, dict):
+        raise root.error(key, "expected a table [servo]")
+    t = TableReader(root.path, item, root.key(key), root.origin)
+    t.reject_unknown(SERVO_KEYS)
+    gain = t.number("gain", positive=True)
+    widths = t.numbers("play_widths_deg", min_length=0)
+    weights = t.numbers("play_weights", min_length=0)
+    if len(widths) != len(weights):
+        raise t.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
+    if any(w <= 0 for w in widths) or any(b <= a for a, b in zip(widths, widths[1:])):
+        raise t.error("play_widths_deg", f"play widths must be > 0 and strictly increasing, got {list(widths)}")
+    home = t.string("home_from")
+    if home not in HOME_SIGN:
+        raise t.error("home_from", f"expected 'below' or 'above', got {home!r}")
+    poly = t.numbers("output_poly", min_length=2)
+    inc, dec = _range(t, "increasing_range_deg"), _range(t, "decreasing_range_deg")
+    fit = t.raw("fit") if t.has("fit") else {}
+    if not isinstance(fit, dict):
+        raise t.error("fit", "expected a table")
+    try:
+        op = PIOperator(gain, widths, weights, home)  # type: ignore[arg-type]
+        return ActuatorHysteresis(SERVO, op, poly, inc, dec, 0.0, fit)
+    except HysteresisError as exc:
+        raise t.error("gain", str(exc)) from None
+
+
+def check_servo(servo: ActuatorHysteresis, robot: Robot, error: Any) -> None:
+    """The legs' plausibility rules with SERVO_LIMITS, and an identified range inside the MAW of gamma.
+    error(key, message) locates a key below [servo]."""
+    g_lo, g_hi = robot.limit("gamma")
+    for key, (lo, hi) in (("increasing_range_deg", servo.extending_range_mm),
+                          ("decreasing_range_deg", servo.retracting_range_mm)):
+        if lo < g_lo or hi > g_hi:
+            raise error(key, f"servo: identified range [{lo:g}, {hi:g}] deg leaves the MAW of gamma, [{g_lo:g}, "
+                             f"{g_hi:g}] deg ({robot.source_name})")
+    check_actuator(servo, robot, error, SERVO_LIMITS)
+
+
+def servo_to_doc(servo: ActuatorHysteresis) -> dict[str, Any]:
+    """The [servo] table, keys in the reader's order."""
+    op = servo.operator
+    doc: dict[str, Any] = {
+        "gain": float(op.gain),
+        "play_widths_deg": [float(w) for w in op.widths],
+        "play_weights": [float(w) for w in op.weights],
+        "home_from": op.home_from,
+        "output_poly": [float(c) for c in servo.output_poly],
+        "increasing_range_deg": [float(x) for x in servo.extending_range_mm],
+        "decreasing_range_deg": [float(x) for x in servo.retracting_range_mm],
+    }
+    if servo.fit:
+        doc["fit"] = servo.fit
+    return doc
