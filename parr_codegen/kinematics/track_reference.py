@@ -46,31 +46,51 @@ def track_commands(robot: Robot, cal: Calibration, alpha: Any, beta: Any, gamma:
     return out
 
 
+def servo_commands(cal: Calibration, gamma: Any) -> np.ndarray:
+    """The servo commands (deg, shape (n,)) the exact model gives along one gamma sequence from homing:
+    P^-1[h^-1(gamma)] with the same hold rule as the legs; gamma itself without a servo model."""
+    g = np.atleast_1d(np.asarray(gamma, dtype=float))
+    if cal.servo is None:
+        return g.copy()
+    return cal.servo.operator.inverse()(held_h_inverse(cal.servo, g))
+
+
+def mp_servo_commands(cal: Calibration, gammas: list[Any]) -> list[mpmath.mpf]:
+    """servo_commands at REFERENCE_DIGITS digits (the model's float64 parameters taken as exact)."""
+    with mpmath.workdps(REFERENCE_DIGITS):
+        if cal.servo is None:
+            return [mpmath.mpf(g) for g in gammas]
+        step = _mp_stepper(cal.servo)
+        return [step(mpmath.mpf(g)) for g in gammas]
+
+
+def _mp_stepper(act: ActuatorHysteresis) -> Any:
+    """One call per sample: the exact command for output y, the plays' states kept between calls."""
+    inv = act.operator.inverse()
+    z = [mpmath.mpf(x) for x in inv.home_states()]
+    lo, hi = (mpmath.mpf(x) for x in act.stroke_range_mm)
+
+    def step(y: mpmath.mpf) -> mpmath.mpf:
+        yc = min(max(y, lo), hi)
+        v = _mp_h_inverse(act, yc) + (y - yc)
+        u = mpmath.mpf(inv.gain) * v
+        for j, (r, w) in enumerate(zip(inv.widths, inv.weights)):
+            z[j] = max(v - mpmath.mpf(r), min(v + mpmath.mpf(r), z[j]))
+            u += mpmath.mpf(w) * z[j]
+        return u
+    return step
+
+
 def mp_track_commands(robot: Robot, cal: Calibration, poses: list[tuple[Any, Any, Any]]
                       ) -> list[tuple[mpmath.mpf, mpmath.mpf]]:
     """The same at REFERENCE_DIGITS digits (the model's float64 parameters taken as exact)."""
     with mpmath.workdps(REFERENCE_DIGITS):
         l0 = mp_ik_lengths(robot, 0, 0, 0)[0]
-        legs = []
-        for branch in BRANCHES:
-            act = _actuator(cal, branch)
-            inv = act.operator.inverse()
-            legs.append((act, inv, [mpmath.mpf(z) for z in inv.home_states()]))
+        legs = [_mp_stepper(_actuator(cal, branch)) for branch in BRANCHES]
         out = []
         for pose in poses:
             lengths = mp_ik_lengths(robot, *pose)
-            row = []
-            for (act, inv, z), length in zip(legs, lengths):
-                y = length - l0
-                lo, hi = (mpmath.mpf(x) for x in act.stroke_range_mm)
-                yc = min(max(y, lo), hi)
-                v = _mp_h_inverse(act, yc) + (y - yc)
-                u = mpmath.mpf(inv.gain) * v
-                for j, (r, w) in enumerate(zip(inv.widths, inv.weights)):
-                    z[j] = max(v - mpmath.mpf(r), min(v + mpmath.mpf(r), z[j]))
-                    u += mpmath.mpf(w) * z[j]
-                row.append(l0 + u)
-            out.append((row[0], row[1]))
+            out.append((l0 + legs[0](lengths[0] - l0), l0 + legs[1](lengths[1] - l0)))
         return out
 
 
