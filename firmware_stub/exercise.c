@@ -46,8 +46,9 @@ static int32_t clamp_pulses(int32_t p)
 static void command(exercise_t *ex)
 {
     int32_t len[2];
+    int32_t servo;
     uint32_t i;
-    ex->status = parr_ik_track(&ex->track, ex->alpha, 0, EXERCISE_GAMMA, len);
+    ex->status = parr_ik_track(&ex->track, ex->alpha, 0, EXERCISE_GAMMA, len, &servo);
     if (ex->status == PARR_OUT_OF_RANGE) {
         ex->fault = 1; /* len and the state untouched: freeze the set-points where they are */
     } else if (ex->status == PARR_OUT_OF_REACH) {
@@ -56,6 +57,7 @@ static void command(exercise_t *ex)
         if (ex->status == PARR_OUTSIDE_CALIBRATION) {
             ++ex->outside_calibration_ticks;
         }
+        ex->servo = servo; /* the servo's set-point: the calibrated AD/AB command (gamma without a servo model) */
         for (i = 0u; i < 2u; ++i) {
             ex->len[i] = len[i];
             ex->pulses[i] = clamp_pulses(ACTUATOR_HOME_PULSES + exercise_stroke_to_pulses(len[i] - PARR_L0));
@@ -72,6 +74,7 @@ void exercise_init(exercise_t *ex)
     ex->remainder = 0u;
     ex->len[0] = PARR_L0;
     ex->len[1] = PARR_L0;
+    ex->servo = EXERCISE_GAMMA;
     ex->pulses[0] = ACTUATOR_HOME_PULSES;
     ex->pulses[1] = ACTUATOR_HOME_PULSES;
     ex->outside_calibration_ticks = 0u;

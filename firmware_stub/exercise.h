@@ -45,6 +45,7 @@ typedef struct {
     int32_t direction;      /* +1 towards EXERCISE_HIGH, -1 towards EXERCISE_LOW */
     uint32_t remainder;     /* fractional angle accumulated between ticks (Bresenham), 0 .. EXERCISE_STEP_DEN-1 */
     int32_t len[2];         /* last commanded whole leg lengths l1, l2 (parr_ik_track's len, length format) */
+    int32_t servo;          /* last AD/AB servo command (parr_ik_track's *servo, angle format) */
     int32_t pulses[2];      /* last set-points of actuators 1 and 2, pulses from the retracted end */
     parr_status_t status;   /* status of the last parr_ik_track() call */
     uint32_t outside_calibration_ticks; /* ticks whose correction was held at a domain edge */

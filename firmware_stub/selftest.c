@@ -223,6 +223,7 @@ void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t tic
         put_int(&line, "direction", ex->direction);
         put_uint(&line, "remainder", ex->remainder);
         put_int(&line, "status", (int32_t)ex->status);
+        put_int(&line, "servo", ex->servo);
         put_uint(&line, "outside_calibration_ticks", ex->outside_calibration_ticks);
         put_uint(&line, "neutral_crossings", ex->neutral_crossings);
         put_int(&line, "fault", ex->fault);

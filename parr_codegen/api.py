@@ -18,6 +18,8 @@ WORD = "int32_t"
 #: the output parameter every function writes: len[0] = l1, len[1] = l2
 OUT_PARAM = "len"
 N_OUTPUTS = 2
+#: parr_ik_track's output parameter for the AD/AB servo's command (angle format)
+SERVO_PARAM = "servo"
 #: the overall proven bound (the maximum over the functions), nanometres
 BOUND_MACRO = "PARR_ERROR_BOUND_NM"
 
@@ -87,6 +89,8 @@ class Function:
     state: State | None = None
     #: what PARR_OUTSIDE_CALIBRATION means for it ("" when it never returns it)
     outside_calibration: str = ""
+    #: further output parameters after len, e.g. "int32_t *servo"
+    extra_params: tuple[str, ...] = ()
 
     @property
     def macro_stem(self) -> str:
@@ -102,7 +106,8 @@ class Function:
     def params(self) -> tuple[str, ...]:
         """The C parameter declarations, in order."""
         state = (f"{self.state.c_type} *{self.state.param}",) if self.state else ()
-        return (*state, *(f"{WORD} {a}" for a in self.angles), f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]")
+        return (*state, *(f"{WORD} {a}" for a in self.angles), f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]",
+                *self.extra_params)
 
     @property
     def signature(self) -> str:
@@ -145,9 +150,12 @@ FUNCTIONS: tuple[Function, ...] = (
 STATEFUL: tuple[Function, ...] = (
     Function(
         "parr_ik_track", ("alpha", "beta", "gamma"), Family.IK,
-        "Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0).",
-        "parr_ik, then per leg h^-1 (a polynomial kernel) and the inverse Prandtl-Ishlinskii operator on *t.",
-        calibrated=True, instructions_max=400, state=State("parr_track_t", "t", "parr_track_init")),
+        "Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0), "
+        "and the AD/AB servo's command (*servo, angle format).",
+        "parr_ik, then per leg (and for the servo) h^-1 (a polynomial kernel) and the inverse Prandtl-Ishlinskii "
+        "operator on *t.",
+        calibrated=True, instructions_max=400, state=State("parr_track_t", "t", "parr_track_init"),
+        extra_params=(f"{WORD} *{SERVO_PARAM}",)),
 )
 
 #: the most angle arguments a function takes (the test runners' record width)

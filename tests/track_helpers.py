@@ -41,10 +41,21 @@ TAKE_UP = (
      (0.0, 0.042, 0.822, 0.0, 0.0, 0.0, 0.0089, 0.0186), "below", (-4.8e-07, 1.06e-04, 1.0, 0.1825)),
 )
 STROKE_RANGE = ((-20.0, 25.0), (-22.0, 24.0))   # extending, retracting (mm): narrower than the MAW's strokes
+#: what the host driver puts in len[0], len[1] and *servo before each call: a refused call must leave them so
+PRIOR = (0x5A5A5A5A, -0x5A5A5A5A, 0x3C3C3C3C)
+#: a servo model for the tests (gear lost motion of about 0.2 deg, gain 1.02 once taken up, a 0.01 deg offset),
+#: identified over +-20 deg of gamma
+SERVO = ActuatorHysteresis("servo", PIOperator(0.35, (0.1, 0.2), (0.4, 0.27), "below"), (1.0, 0.01),
+                           (-20.0, 20.0), (-19.5, 20.0))
 
 
 def actuator_calibration(cal: Calibration, variant: str) -> Calibration:
-    """variant: "mild", "backlash" (VARIANTS) or "take-up" (TAKE_UP)."""
+    """variant: "mild", "backlash" (VARIANTS) or "take-up" (TAKE_UP); with "+servo" (e.g. "mild+servo") the
+    calibration carries SERVO as its servo model too."""
+    if variant.endswith("+servo"):
+        base = actuator_calibration(cal, variant.removesuffix("+servo"))
+        return dataclasses.replace(base, servo=SERVO, source_name=f"calibration-{variant}.toml",
+                                   sha256=f"{variant:0>64}"[-64:])
     if variant == "take-up":
         acts = tuple(ActuatorHysteresis(leg, PIOperator(gain, widths, weights, home), poly, *STROKE_RANGE)
                      for leg, gain, widths, weights, home, poly in TAKE_UP)
@@ -83,17 +94,18 @@ class TrackHost:
         self.exe, self.words = exe, state_words
 
     def run(self, args: list[np.ndarray], init: np.ndarray | None = None,
-            prior: tuple[int, int] = (0x5A5A5A5A, -0x5A5A5A5A)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(status, len (n, 2), state after each call (n, words)); init[k]: call parr_track_init at k instead."""
+            prior: tuple[int, int, int] = PRIOR) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(status, out (n, 3): len[0], len[1], *servo, state after each call (n, words)); init[k]: call
+        parr_track_init at k instead."""
         n = len(args[0])
-        rec = np.zeros((n, 6), dtype="<i4")
+        rec = np.zeros((n, 7), dtype="<i4")
         rec[:, 0] = 1 if init is None else np.where(init, 0, 1)
         for i, a in enumerate(args):
             rec[:, 1 + i] = a
-        rec[:, 4], rec[:, 5] = prior
+        rec[:, 4], rec[:, 5], rec[:, 6] = prior
         proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=300)
-        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 3 + self.words).astype(np.int64)
-        return out[:, 0], out[:, 1:3], out[:, 3:]
+        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 4 + self.words).astype(np.int64)
+        return out[:, 0], out[:, 1:4], out[:, 4:]
 
 
 def build_track_host(src_dir: Path, out_dir: Path, state_words: int, extra_flags: list[str] | None = None,

@@ -13,7 +13,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0xd8291b08u
+#if PARR_GENERATION_ID != 0xcd443281u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -712,7 +712,7 @@ void parr_track_init(parr_track_t *t)
 }
 
 /* Paper model: the paper's correction on single-axis poses, uncalibrated lengths on combined ones. */
-parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
+parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2], int32_t *servo)
 {
     int32_t l[2] = { 0 };
     parr_status_t st;
@@ -728,7 +728,7 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
         }
     }
     if ((st != PARR_OK) && (st != PARR_OUTSIDE_CALIBRATION)) {
-        return st; /* PARR_OUT_OF_RANGE or PARR_OUT_OF_REACH: len untouched */
+        return st; /* PARR_OUT_OF_RANGE or PARR_OUT_OF_REACH: len and *servo untouched */
     }
     /* The callee refused every length beyond the reach already; the write is guarded here too, where it happens
      * (so the contract's envelope clause follows from this function's own code). */
@@ -738,5 +738,6 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
     }
     len[0] = l[0];
     len[1] = l[1];
+    *servo = gamma; /* the paper model has no servo model: the servo is commanded gamma */
     return st;
 }

@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0xd8291b08u
+#define PARR_GENERATION_ID 0xcd443281u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -195,6 +195,8 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
 #define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
 #define PARR_ERROR_BOUND_IK_TRACK_NM 29 /* proven, along any sequence of calls */
+#define PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG 0 /* |*servo - exact model|, micro-degrees, along any sequence (no servo model: *servo = gamma) */
+#define PARR_TRACK_SERVO_MODEL 0 /* 1: *servo from the calibration's servo model; 0: *servo = gamma */
 
 typedef struct {
     int32_t unused; /* the paper model keeps no state */
@@ -203,32 +205,36 @@ typedef struct {
 /* The state right after homing (the direction homing approached home from is part of the model). */
 void parr_track_init(parr_track_t *t);
 
-/* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0).
+/* Calibrated whole leg lengths to command (same format and meaning as parr_ik: stroke = len[i] - PARR_L0), and
+ * the servo's command *servo (angle format), written whenever len is.
  * PARR_OUT_OF_REACH comes from the function it dispatches to (len untouched; the state is unused).
  * Contract (ACSL, checked by Frama-C Eva from every state of the invariant box, make prove): an angle outside
  * the MAW leaves len and *t untouched; inside it,
  * a command outside the actuators' reach is refused (PARR_OUT_OF_REACH, len untouched), and
- * a written len[0] lies in [320.200, 470.200] mm, len[1] lies in [320.200, 470.200] mm.
+ * a written len[0] lies in [320.200, 470.200] mm, len[1] lies in [320.200, 470.200] mm, *servo in [-36.0000, 36.0000] deg.
  */
 /*@ requires \valid(t);
   @ requires \valid(len + (0 .. 1));
-  @ assigns len[0 .. 1], *t;
+  @ requires \valid(servo);
+  @ requires \separated(t, len + (0 .. 1), servo);
+  @ assigns len[0 .. 1], *t, *servo;
   @ behavior out_of_range:
   @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha || beta < PARR_BETA_MIN || PARR_BETA_MAX < beta || gamma < PARR_GAMMA_MIN || PARR_GAMMA_MAX < gamma;
   @   assigns \nothing;
   @   ensures \result == PARR_OUT_OF_RANGE;
-  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]);
+  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]) && *servo == \old(*servo);
   @ behavior in_maw:
   @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
-  @   assigns len[0 .. 1], *t;
+  @   assigns len[0 .. 1], *t, *servo;
   @   ensures \result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION || \result == PARR_OUT_OF_REACH;
-  @   ensures \result == PARR_OUT_OF_REACH ==> len[0] == \old(len[0]) && len[1] == \old(len[1]);
+  @   ensures \result == PARR_OUT_OF_REACH ==> len[0] == \old(len[0]) && len[1] == \old(len[1]) && *servo == \old(*servo);
   @   ensures (\result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION) ==> 335754036 <= len[0] <= 493040435;
   @   ensures (\result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION) ==> 335754036 <= len[1] <= 493040435;
+  @   ensures (\result == PARR_OK || \result == PARR_OUTSIDE_CALIBRATION) ==> -2359296 <= *servo <= 2359296;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/
-parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2]);
+parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2], int32_t *servo);
 
 #ifdef __cplusplus
 }

@@ -42,6 +42,12 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
         entry = api.STATEFUL[0]
         lines.append(f"  {entry.name} (the calibrated entry point): <= {track.bound * 1e6:.1f} nm along any sequence "
                      f"({entry.bound_macro} = {track.bound_nm}), {what}")
+        if track.servo is not None:
+            lines.append(f"  {entry.name} *servo: <= {track.servo.bound * 1e6:.1f} udeg along any sequence "
+                         f"(PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG = {track.servo_bound_udeg}), the servo model, "
+                         f"{len(track.servo.plays)} plays")
+        else:
+            lines.append(f"  {entry.name} *servo: gamma itself (no servo model in the calibration)")
     for fn in low.functions:
         ops = ops_summary(tuple(op for p in fn.pieces for op in p.ops))
         parts = compose(fn)

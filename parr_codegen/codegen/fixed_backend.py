@@ -126,7 +126,7 @@ def helpers_used(low: Lowered, *, functions: bool = True) -> list[str]:
     ops = [op for fn in low.functions for p in fn.pieces for op in p.ops] if functions else []
     calls: set[str] = set()
     if low.track is not None:
-        ops += [op for leg in low.track.legs for op in leg.kernel_ops]
+        ops += [op for ch in low.track.channels for op in ch.kernel_ops]
         calls.update(TRACK_TEMPLATE_CALLS[low.track.model])
     exprs = [op_expression(op) for op in ops if RULES[op.kind].c_expression is not None]
     calls.update(h for h in HELPERS if any(f"{h}(" in e for e in exprs))

@@ -35,13 +35,14 @@ from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.kernels import poly_kernel
 from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range, quantize
-from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg, TrackPlay
+from parr_codegen.fixedpoint.track_design import SERVO, TrackDesign, TrackLeg, TrackPlay
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 from parr_codegen.inputs.plausible import Locate
 
 H_INV_TARGET = 2e-5           # mm: approximation target of the h^-1 kernel
 LENGTH_FRAC_BITS = 20         # the API's length format (lowering.LENGTH_FRAC_BITS; checked in lower_track)
-MAX_PLAYS = 14                # in all: 14 plays + 2 previous v = 16 words = 64 B, the state budget
+STATE_WORDS = 16              # the state budget: 64 B of parr_track_t, each channel's previous v and every play
+MAX_PLAYS = STATE_WORDS - 2   # the legs' plays in all without a servo model (with one: a word less, and its plays)
 MAX_SHIFT = 32                # floor(acc / 2^s) with s <= 32 is the high word (or a 64-bit shift) on the M3
 INT64_SAFE = 2**62            # the accumulator's proven magnitude stays below this
 
@@ -89,31 +90,32 @@ def _h_derivative_bounds(act: ActuatorHysteresis, v_lo: float, v_hi: float) -> t
     return float(d.min()) - margin, float(d.max()) + margin, h2
 
 
-def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: int, e_y: float, error: Locate
+def _lower_h_inverse(act: ActuatorHysteresis, branch: str, y_lo_q: int, y_hi_q: int, e_y: float, error: Locate,
+                     frac: int = LENGTH_FRAC_BITS, unit: str = "mm"
                      ) -> tuple[tuple[Op, ...], str, str, tuple[KernelInfo, ...], float]:
-    """The kernel c(yc) in Q20 on the identified stroke range: its ops, input, output, and sup |c'|."""
+    """The kernel c(yc) in Q(frac) on the identified output range: its ops, input, output, and sup |c'|."""
     if tuple(float(x) for x in act.output_poly) == (1.0, 0.0):
         return (), "", "", (), 0.0
-    lsb = 2.0**-LENGTH_FRAC_BITS
+    lsb = 2.0**-frac
     y_lo, y_hi = y_lo_q * lsb, y_hi_q * lsb
     # v = h^-1(y) lies within a few mm of y for any sensible h; bracket generously and check monotonicity there
     v_lo, v_hi = h_bracket(y_lo, y_hi)
     h = np.poly1d(np.asarray(act.output_poly, dtype=float))
     if not (h(v_lo) < y_lo - e_y and h(v_hi) > y_hi + e_y):
-        raise error("output_poly", f"{branch}: h does not cover the stroke range [{y_lo:g}, {y_hi:g}] mm")
+        raise error("output_poly", f"{branch}: h does not cover the identified range [{y_lo:g}, {y_hi:g}] {unit}")
     d_min, d_max, h2 = _h_derivative_bounds(act, v_lo, v_hi)
     if d_min <= 0:
-        raise error("output_poly", f"{branch}: the actuator model's stroke term h is not increasing on "
-                              f"[{v_lo:g}, {v_hi:g}] mm (min h' = {d_min:g}); it cannot be inverted")
+        raise error("output_poly", f"{branch}: the model's output term h is not increasing on "
+                              f"[{v_lo:g}, {v_hi:g}] {unit} (min h' = {d_min:g}); it cannot be inverted")
     fn = _HInverse(tuple(float(x) for x in act.output_poly), (v_lo, v_hi))
     b = Builder(prefix=f"{branch}_h")
-    yc = b.input("yc", LENGTH_FRAC_BITS, y_lo, y_hi,
-                 comment=f"{branch}: needed stroke held to the identified range, mm")
+    yc = b.input("yc", frac, y_lo, y_hi,
+                 comment=f"{branch}: needed output held to the identified range, {unit}")
     b.widen_error(yc, e_y)
     lipschitz = max(abs(1 / d_min - 1), abs(1 / d_max - 1))
     f2 = h2 / d_min**3                                  # |(h^-1)''| = |h''| / h'^3
-    out, info = poly_kernel(b, yc, fn, fn.mp, y_lo, y_hi, f2, LENGTH_FRAC_BITS, H_INV_TARGET,
-                            prefix=f"{branch}_c", label=f"{branch}: c = h^-1(y) - y on {y_lo:g}..{y_hi:g} mm",
+    out, info = poly_kernel(b, yc, fn, fn.mp, y_lo, y_hi, f2, frac, H_INV_TARGET,
+                            prefix=f"{branch}_c", label=f"{branch}: c = h^-1(y) - y on {y_lo:g}..{y_hi:g} {unit}",
                             lipschitz=lipschitz)
     return tuple(b.live_ops([out])), yc, out, (info,), lipschitz
 
@@ -126,23 +128,57 @@ def _constant_shift(values: list[float]) -> int:
     return min(MAX_SHIFT, frac_for_range(biggest)) if biggest > 0 else MAX_SHIFT
 
 
+@dataclass(frozen=True)
+class Channel:
+    """What differs between a leg's channel and the servo's: the format, the inputs the C may see, their error,
+    and the offset added to the command (len = PARR_L0 + u for a leg; the servo's command is u itself)."""
+
+    branch: str
+    frac: int
+    y_all: tuple[float, float]      # every y the C can see (a leg: parr_ik's claimed range less l0; the servo: the MAW)
+    e_y: float                      # |y - exact y|
+    offset_q: int                   # PARR_L0, or 0
+    offset_error: float             # |offset_q - exact offset|
+    unit: str
+    range_key: str                  # the table's key of the identified range (errors)
+
+
+def leg_channel(act: ActuatorHysteresis, low: Lowered, e_l: float) -> Channel:
+    """A leg: y = l - l0 in Q20, from parr_ik's lengths (their proven bound e_l) and l0 rounded."""
+    lsb = 2.0**-LENGTH_FRAC_BITS
+    l_lo_q, l_hi_q = ik_output_range_q(low, BRANCHES.index(act.leg))
+    y_all = ((l_lo_q - low.l0_q) * lsb, (l_hi_q - low.l0_q) * lsb)
+    return Channel(act.leg, LENGTH_FRAC_BITS, y_all, e_l + low.l0_error, low.l0_q, low.l0_error, "mm",
+                   "extending_range_mm")
+
+
+def servo_channel(low: Lowered) -> Channel:
+    """The AD/AB servo: y = gamma itself, exact, in the angle format, over the MAW of gamma (the only gammas that
+    reach it: parr_ik_track refuses the others first)."""
+    lo_q, hi_q = low.limits_q["gamma"]
+    lsb = 2.0**-low.angle_frac
+    return Channel(SERVO, low.angle_frac, (lo_q * lsb, hi_q * lsb), 0.0, 0, 0.0, "deg", "increasing_range_deg")
+
+
 def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float, error: Locate) -> TrackLeg:
-    """One leg's design; error(key, message) locates a failure at a key of the actuator's table (its values are
-    what cannot be lowered)."""
+    """One leg's design (lower_channel on leg_channel)."""
+    return lower_channel(act, leg_channel(act, low, e_l), error)
+
+
+def lower_channel(act: ActuatorHysteresis, ch: Channel, error: Locate) -> TrackLeg:
+    """One channel's design; error(key, message) locates a failure at a key of the model's table (its values are
+    what cannot be lowered). Every quantity in the channel's unit (mm for a leg, deg for the servo)."""
     branch = act.leg
-    lf = LENGTH_FRAC_BITS
+    lf = ch.frac
     lsb = 2.0**-lf
-    e_l0 = low.l0_error
-    e_y = e_l + e_l0                                        # y = l - l0 with l0 rounded
+    unit = ch.unit
+    e_y = ch.e_y
     y_lo, y_hi = act.stroke_range_mm
     y_lo_q, y_hi_q = math.ceil(y_lo * 2**lf), math.floor(y_hi * 2**lf)
     if y_lo_q >= y_hi_q:
-        raise error("extending_range_mm", f"{branch}: empty identified stroke range [{y_lo:g}, {y_hi:g}] mm")
-    # every y the C can see: the range of this leg's l that parr_ik's contract states (its claimed int32 range,
-    # what Frama-C Eva proves for parr_ik and then assumes in parr_ik_track), minus l0_q
-    l_lo_q, l_hi_q = ik_output_range_q(low, BRANCHES.index(branch))
-    y_all = ((l_lo_q - low.l0_q) * lsb, (l_hi_q - low.l0_q) * lsb)
-    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y, error)
+        raise error(ch.range_key, f"{branch}: empty identified range [{y_lo:g}, {y_hi:g}] {unit}")
+    y_all = ch.y_all
+    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y, error, lf, unit)
     if c_out:
         c = next(op for op in ops if op.name == c_out)
         # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
@@ -175,7 +211,7 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float, error: Locate) 
         r, w, z0 = inv.widths[j], inv.weights[j], inv.home_states()[j]
         r_q, w_q = quantize(r, lf), quantize(w, shift)
         if r_q < 0:
-            raise error(f"play_widths_mm[{j}]", f"{branch}: inverse play width {r:g} mm is negative")
+            raise error(f"play_widths_{unit}[{j}]", f"{branch}: inverse play width {r:g} {unit} is negative")
         z0_q = v_home_q + sign * r_q
         rq = r_q * lsb
         z_range = (min(v_range[0] - rq, z0_q * lsb), max(v_range[1] + rq, z0_q * lsb))
@@ -192,17 +228,17 @@ def lower_leg(act: ActuatorHysteresis, low: Lowered, e_l: float, error: Locate) 
         raise error("play_weights", f"{branch}: the play dot product may overflow 64 bits")
     lo, hi = _product_range(slope_q * 2.0**-shift, v_range)
     u_range = (v_range[0] + lo - spread - lsb, v_range[1] + hi + spread)
-    l0 = low.l0_q * lsb
+    l0 = ch.offset_q * lsb
     r_max = max((p.width_q * lsb for p in plays), default=0.0)
-    # every int32 the C forms: v -/+ r', PARR_L0 + v, u, PARR_L0 + u
+    # every int32 the C forms: v -/+ r', offset + v, u, offset + u (offset: PARR_L0 for a leg, 0 for the servo)
     sums = (x_max + r_max, max(abs(l0 + v_range[0]), abs(l0 + v_range[1])),
             max(abs(u_range[0]), abs(u_range[1])), max(abs(l0 + u_range[0]), abs(l0 + u_range[1])))
     if max(sums) * 2**lf > SAFE_MAX:
-        raise error("", f"{branch}: the command range {u_range} mm (or v -/+ r') does not fit the length "
-                        "format")
-    bound = e_u + e_l0
+        raise error("", f"{branch}: the command range {u_range} {unit} (or v -/+ r') does not fit the "
+                        f"Q{lf} format")
+    bound = e_u + ch.offset_error
     return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, slope_q, inv.gain, shift,
-                    v_home_q, tuple(plays), v_range, e_v, u_range, bound)
+                    v_home_q, tuple(plays), v_range, e_v, u_range, bound, lf, ch.offset_q, ch.offset_error, unit)
 
 
 def ik_output_range_q(low: Lowered, index: int) -> tuple[int, int]:
@@ -220,16 +256,16 @@ def _product_range(c: float, x: tuple[float, float]) -> tuple[float, float]:
 
 # ---------------------------------------------------------------- all of it
 
-def _lower_located(cal: Calibration, act: ActuatorHysteresis, low: Lowered, e_l: float) -> TrackLeg:
-    """lower_leg with every failure located at the actuator's table in the calibration file: a constant that does
+def _lower_located(cal: Calibration, act: ActuatorHysteresis, ch: Channel) -> TrackLeg:
+    """lower_channel with every failure located at the model's table in the calibration file: a constant that does
     not fit its format comes from the calibration's values, so the error names the file, the line and the key."""
     def error(name: str, message: str) -> InputError:
         return cal.actuator_error(act, name, message)
 
     try:
-        return lower_leg(act, low, e_l, error)
+        return lower_channel(act, ch, error)
     except (GenerationError, OverflowError, ValueError, ZeroDivisionError) as exc:
-        raise error("", f"{act.leg}: cannot lower the actuator model to fixed point: {exc}") from exc
+        raise error("", f"{act.leg}: cannot lower the model to fixed point: {exc}") from exc
 
 
 def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
@@ -250,10 +286,14 @@ def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:
     if sorted(by_leg) != sorted(BRANCHES) or len(cal.actuators) != len(BRANCHES):
         raise cal.origin.error("actuator", f"the actuator model needs exactly one actuator per leg "
                                            f"({', '.join(BRANCHES)}), got {[a.leg for a in cal.actuators]}")
-    legs = tuple(_lower_located(cal, by_leg[b], low, ik_bound) for b in BRANCHES)
-    n = sum(len(leg.plays) for leg in legs)
-    if n > MAX_PLAYS:
-        raise cal.origin.error("actuator", f"the actuator models have {n} plays with a non-zero weight; "
-                                           f"parr_ik_track holds at most {MAX_PLAYS} (a {4 * (MAX_PLAYS + 2)}-byte "
-                                           "state, about 9 Cortex-M3 instructions each per call)")
-    return TrackDesign("actuator", legs, max(leg.bound for leg in legs))
+    legs = tuple(_lower_located(cal, by_leg[b], leg_channel(by_leg[b], low, ik_bound)) for b in BRANCHES)
+    servo = _lower_located(cal, cal.servo, servo_channel(low)) if cal.servo is not None else None
+    design = TrackDesign("actuator", legs, max(leg.bound for leg in legs), servo)
+    if design.state_words > STATE_WORDS:
+        n, room = design.n_plays, STATE_WORDS - len(design.channels)
+        raise cal.origin.error("servo" if servo is not None else "actuator",
+                               f"the models have {n} plays with a non-zero weight "
+                               f"({' + '.join(f'{ch.branch} {len(ch.plays)}' for ch in design.channels)}); "
+                               f"parr_ik_track's {4 * STATE_WORDS}-byte state holds {room} beside the channels' "
+                               "previous inputs (each play costs about 9 Cortex-M3 instructions per call)")
+    return design

@@ -22,6 +22,8 @@ def _mm(q: int) -> str:
 GEOMETRY = "parr_ik_geometry"
 #: the functions the paper model's parr_ik_track dispatches to
 PAPER_CALLEES = ("parr_ik", "parr_ik_dopl", "parr_ik_inev")
+#: the servo command's proven bound, micro-degrees (0: *servo = gamma exactly)
+SERVO_BOUND_MACRO = "PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG"
 
 
 def command_range_q(track: TrackDesign, low: Lowered, index: int) -> tuple[int, int]:
@@ -81,35 +83,78 @@ def contract_view(track: TrackDesign, low: Lowered) -> dict:
             "reach": api.Status.OUT_OF_REACH.c_name if refuse else ""}
 
 
+def _channel_view(track: TrackDesign, low: Lowered, i: int, slot: int) -> dict:
+    """One channel's names, constants and comments: a leg (index 0, 1) or the servo (index 2)."""
+    leg = track.channels[i]
+    q = 2.0**-leg.frac
+    unit = leg.unit
+
+    def amount(x: float) -> str:
+        return f"{x * 1e6:.3g} {'nm' if unit == 'mm' else 'udeg'}"
+
+    plays = []
+    for p in leg.plays:
+        plays.append({"slot": slot, "width": c_int(p.width_q), "weight": c_int(p.weight_q),
+                      "home": c_int(p.home_q),
+                      "comment": f"r' = {p.width:.6g} {unit}, w' = {p.weight:.9g} (Q{leg.shift}), "
+                                 f"z = v_prev + d in [{p.state_range[0]:.4g}, {p.state_range[1]:.4g}] {unit}, "
+                                 f"|state - exact| <= {amount(p.error)} along any sequence"})
+        slot += 1
+    kern = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g} {unit}"
+                     for k in leg.kernels)
+    lo_q, hi_q = channel_range_q(track, low, i)
+    if leg.is_servo:
+        io = {"input": "gamma", "input_comment": "the AD/AB angle the pose needs, angle format", "out": "srv",
+              "out_name": "*servo", "offset": "", "bound_text": f"{track.servo_bound_udeg} udeg"}
+    else:
+        io = {"input": f"l[{i}] - PARR_L0", "input_comment": "the stroke the pose needs", "out": f"cmd[{i}]",
+              "out_name": f"len[{i}]", "offset": "PARR_L0 + ", "bound_text": f"{math.ceil(leg.bound * 1e6)} nm"}
+    return io | {
+        "index": i, "branch": leg.branch, "y_lo": c_int(leg.y_lo_q), "y_hi": c_int(leg.y_hi_q),
+        "y_lo_mm": f"{leg.y_lo_q * q:.6f} {unit}", "y_hi_mm": f"{leg.y_hi_q * q:.6f} {unit}",
+        "yc": leg.kernel_input or "yc", "c": leg.kernel_output,
+        "kernel_title": kern or "h is the identity: v = y",
+        "ops": ops_view(leg.kernel_ops), "ops_summary": ops_summary(leg.kernel_ops),
+        "gain": c_int(leg.gain_q), "slope": f"INT64_C({leg.slope_q})", "gain_mm": f"{leg.gain:.9g}",
+        "shift": leg.shift, "plays": plays,
+        "v_home": c_int(leg.v_home_q), "v_home_mm": f"{leg.v_home_q * q:.6f} {unit}",
+        "v_error_text": amount(leg.v_error), "v_error_nm": f"{leg.v_error * 1e6:.3g}",
+        "bound_nm": math.ceil(leg.bound * 1e6),
+        "cmd_lo_text": f"{lo_q * q:.3f} {unit}", "cmd_hi_text": f"{hi_q * q:.3f} {unit}",
+    }
+
+
+def channel_range_q(track: TrackDesign, low: Lowered, index: int) -> tuple[int, int]:
+    """The int32 range of a channel's command before any reach test: command_range_q for a leg; for the servo the
+    proven range of u (its command is u itself)."""
+    ch = track.channels[index]
+    if not ch.is_servo:
+        return command_range_q(track, low, index)
+    return math.floor(ch.u_range[0] * 2**ch.frac), math.ceil(ch.u_range[1] * 2**ch.frac)
+
+
+def servo_range_q(track: TrackDesign, low: Lowered) -> tuple[int, int]:
+    """The int32 range of *servo whenever parr_ik_track writes it: the servo channel's, or the MAW of gamma."""
+    if track.servo is None:
+        return low.limits_q["gamma"]
+    return channel_range_q(track, low, len(track.legs))
+
+
 def track_view(track: TrackDesign, low: Lowered) -> dict:
     """Plain dicts for templates/_track.{h,c}.j2: every name, constant and comment computed here."""
-
-    legs, slot = [], 0
-    for i, leg in enumerate(track.legs):
-        plays = []
-        for p in leg.plays:
-            plays.append({"slot": slot, "width": c_int(p.width_q), "weight": c_int(p.weight_q),
-                          "home": c_int(p.home_q),
-                          "comment": f"r' = {p.width:.6g} mm, w' = {p.weight:.9g} (Q{leg.shift}), "
-                                     f"z = v_prev + d in [{p.state_range[0]:.4g}, {p.state_range[1]:.4g}] mm, "
-                                     f"|state - exact| <= {p.error * 1e6:.3g} nm along any sequence"})
-            slot += 1
-        kern = "; ".join(f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g} mm" for k in leg.kernels)
-        legs.append({
-            "index": i, "branch": leg.branch, "y_lo": c_int(leg.y_lo_q), "y_hi": c_int(leg.y_hi_q),
-            "y_lo_mm": _mm(leg.y_lo_q), "y_hi_mm": _mm(leg.y_hi_q),
-            "yc": leg.kernel_input or "yc", "c": leg.kernel_output,
-            "kernel_title": kern or "h is the identity: v = y",
-            "ops": ops_view(leg.kernel_ops), "ops_summary": ops_summary(leg.kernel_ops),
-            "gain": c_int(leg.gain_q), "slope": f"INT64_C({leg.slope_q})", "gain_mm": f"{leg.gain:.9g}", "shift": leg.shift, "plays": plays,
-            "v_home": c_int(leg.v_home_q), "v_home_mm": _mm(leg.v_home_q),
-            "v_error_nm": f"{leg.v_error * 1e6:.3g}", "bound_nm": math.ceil(leg.bound * 1e6),
-            "cmd_lo_mm": f"{command_range_q(track, low, i)[0] * 2.0**-LENGTH_FRAC_BITS:.3f}",
-            "cmd_hi_mm": f"{command_range_q(track, low, i)[1] * 2.0**-LENGTH_FRAC_BITS:.3f}",
-        })
+    channels = []
+    for i in range(len(track.channels)):
+        channels.append(_channel_view(track, low, i, track.first_slot(i)))
+    legs = channels[:len(track.legs)]
+    servo = channels[len(track.legs)] if track.servo is not None else None
+    s_lo, s_hi = servo_range_q(track, low)
     entry = api.STATEFUL[0]
     return {"signature": entry.signature, "bound_macro": entry.bound_macro, "init": entry.state.init,
-            "c_type": entry.state.c_type, "model": track.model, "legs": legs, "state_words": track.state_words, "n_plays": track.n_plays,
-            "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm,
+            "c_type": entry.state.c_type, "model": track.model, "legs": legs, "servo": servo,
+            "channels": channels, "state_words": track.state_words, "n_plays": track.n_plays,
+            "n_v": len(track.channels), "state_bytes": 4 * track.state_words, "bound_nm": track.bound_nm,
+            "servo_bound_udeg": track.servo_bound_udeg, "servo_bound_macro": SERVO_BOUND_MACRO,
+            "servo_lo": s_lo, "servo_hi": s_hi, "servo_lo_deg": f"{s_lo * 2.0**-low.angle_frac:.4f}",
+            "servo_hi_deg": f"{s_hi * 2.0**-low.angle_frac:.4f}",
             "contract": contract_view(track, low), "geometry": GEOMETRY,
             "reach": reach_test(track, low) if track.legs else []}

@@ -352,8 +352,8 @@ def h_inverse_checks(low: Lowered, cal) -> list[Check]:
     out: list[Check] = []
     if low.track is None:
         return out
-    by_leg = {a.leg: a for a in cal.actuators}
-    for leg in low.track.legs:
+    by_leg = {a.leg: a for a in (*cal.actuators, *((cal.servo,) if cal.servo is not None else ()))}
+    for leg in low.track.channels:
         if not leg.kernel_ops:
             continue
         inv = _Inverse([float(x) for x in by_leg[leg.branch].output_poly])

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from parr_codegen import api
 from parr_codegen.evidence import approx_check, bounds, gappa
-from parr_codegen.codegen.track_view import PAPER_CALLEES
+from parr_codegen.codegen.track_view import PAPER_CALLEES, SERVO_BOUND_MACRO
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.ops import Kind
 from parr_codegen.fixedpoint.error_parts import goals, split
@@ -32,6 +32,7 @@ class BoundProof:
     coq_found: bool = False      # coqc with Gappa's Coq library is installed (certified may still be switched off)
     track_bound: float | None = None   # parr_ik_track's proven bound, mm (None: no track, or not proven)
     track_model: str = ""
+    servo_bound: float | None = None   # parr_ik_track's *servo, proven, deg (None: no servo model, or not proven)
 
     @property
     def certificates(self) -> str:
@@ -58,51 +59,67 @@ def proven_rounding(results: list[gappa.Result]) -> dict[tuple[str, str, str], f
     return out
 
 
+def _channel_problems(low: Lowered, ch, e_y: float, proven: dict) -> tuple[list[str], float | None]:
+    """One channel of parr_ik_track: its command bound (Gappa's, goal u), and what that goal assumes from proven
+    parts: the y the h^-1 kernel reads is within e_y of the exact one (a leg: parr_ik's proven bound plus l0's
+    rounding; the servo: 0, gamma is exact), and |v - exact v| <= e_v holds that plus the kernel's proven bound
+    and its clamp at the rounded range edge. Returns (problems, the proven command bound or None)."""
+    entry = api.STATEFUL[0]
+    lsb = 2.0**-ch.frac
+    per = "nm" if ch.unit == "mm" else "udeg"
+    problems = []
+    u = proven.get((entry.name, gappa.command_piece(ch.branch), "u"))
+    if u is None:
+        problems.append(f"{entry.name}: {ch.branch}'s command bound is not proven by Gappa")
+    kernel = 0.0
+    if ch.kernel_ops:
+        ops = list(ch.kernel_ops)
+        yc = next(op for op in ops if op.kind is Kind.INPUT)
+        if yc.approx < e_y:
+            problems.append(f"{entry.name}: {ch.branch}'s h^-1 kernel assumes |y - exact| <= "
+                            f"{yc.approx * 1e6:.3f} {per}, below the proven {e_y * 1e6:.3f} {per}")
+        piece = gappa.h_inverse_piece(ch.branch)
+        gs = {g: proven[(entry.name, piece, g)] for g in goals(ops, [ch.kernel_output])
+              if (entry.name, piece, g) in proven}
+        out = next(op for op in ops if op.name == ch.kernel_output)
+        kernel = split(ops, gs)[ch.kernel_output].total + out.lipschitz * lsb
+    if ch.v_error < e_y + kernel:
+        problems.append(f"{entry.name}: {ch.branch}'s command assumes |v - exact| <= "
+                        f"{ch.v_error * 1e6:.3f} {per}, below the proven {(e_y + kernel) * 1e6:.3f} {per}")
+    return problems, (None if u is None else u + ch.offset_error)
+
+
 def _track_problems(low: Lowered, header: str, proven: dict, composed: list[bounds.Composed]
-                    ) -> tuple[list[str], float | None]:
-    """parr_ik_track's macro. Paper model: the largest of the functions it calls. Actuator model: each leg's
-    command bound (Gappa's, goal u) plus l0's rounding; and what that goal assumes, per leg, from proven parts:
-    the y the h^-1 kernel reads is within parr_ik's proven bound plus l0's rounding of the exact stroke, and
-    |v - exact v| <= e_v holds that plus the kernel's proven bound and its clamp at the rounded range edge.
-    Returns (problems, the proven bound in mm or None)."""
+                    ) -> tuple[list[str], float | None, float | None]:
+    """parr_ik_track's macros. Paper model: the largest of the functions it calls. Actuator model: each leg's
+    command bound plus l0's rounding (_channel_problems), and the servo's command bound against its own macro.
+    Returns (problems, the legs' proven bound in mm or None, the servo's in deg or None)."""
     if low.track is None:
-        return [], None
+        return [], None, None
     entry = api.STATEFUL[0]
     problems = []
+    servo = None
+    macros = bounds.header_macros(header)
     if not low.track.legs:
         need = max(c.total for c in composed if c.function in PAPER_CALLEES)
     else:
-        lsb = 2.0**-low.length_frac
-        e_l0 = low.l0_error
         ik = next(c for c in composed if c.function == "parr_ik")
         need = 0.0
         for leg in low.track.legs:
-            u = proven.get((entry.name, gappa.command_piece(leg.branch), "u"))
-            if u is None:
-                problems.append(f"{entry.name}: {leg.branch}'s command bound is not proven by Gappa")
-                continue
-            need = max(need, u + e_l0)
-            e_y = ik.total + e_l0
-            kernel = 0.0
-            if leg.kernel_ops:
-                ops = list(leg.kernel_ops)
-                yc = next(op for op in ops if op.kind is Kind.INPUT)
-                if yc.approx < e_y:
-                    problems.append(f"{entry.name}: {leg.branch}'s h^-1 kernel assumes |y - exact| <= "
-                                    f"{yc.approx * 1e6:.3f} nm, below parr_ik's proven {e_y * 1e6:.3f} nm + l0")
-                piece = gappa.h_inverse_piece(leg.branch)
-                gs = {g: proven[(entry.name, piece, g)] for g in goals(ops, [leg.kernel_output])
-                      if (entry.name, piece, g) in proven}
-                out = next(op for op in ops if op.name == leg.kernel_output)
-                kernel = split(ops, gs)[leg.kernel_output].total + out.lipschitz * lsb
-            if leg.v_error < e_y + kernel:
-                problems.append(f"{entry.name}: {leg.branch}'s command assumes |v - exact| <= "
-                                f"{leg.v_error * 1e6:.3f} nm, below the proven {(e_y + kernel) * 1e6:.3f} nm")
+            found, u = _channel_problems(low, leg, ik.total + low.l0_error, proven)
+            problems += found
+            need = max(need, u or 0.0)
+        if low.track.servo is not None:
+            found, servo = _channel_problems(low, low.track.servo, 0.0, proven)
+            problems += found
+            u = servo
+            if u is not None:
+                problem = bounds.macro_problem(entry.name, SERVO_BOUND_MACRO, macros.get(SERVO_BOUND_MACRO), u)
+                problems += [problem.replace(" nm", " udeg")] if problem is not None else []
     if problems:
-        return problems, None
-    problem = bounds.macro_problem(entry.name, entry.bound_macro,
-                                   bounds.header_macros(header).get(entry.bound_macro), need)
-    return ([problem], None) if problem is not None else ([], need)
+        return problems, None, None
+    problem = bounds.macro_problem(entry.name, entry.bound_macro, macros.get(entry.bound_macro), need)
+    return ([problem], None, None) if problem is not None else ([], need, servo)
 
 
 def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
@@ -111,7 +128,7 @@ def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
     covered = {(c.function, c.piece, n) for c in checks for n in c.covers}
     seqs = [(f.name, p.label, p.ops) for f in low.functions for p in f.pieces]
     if low.track is not None:
-        seqs += [(gappa.TRACK, gappa.h_inverse_piece(leg.branch), leg.kernel_ops) for leg in low.track.legs]
+        seqs += [(gappa.TRACK, gappa.h_inverse_piece(ch.branch), ch.kernel_ops) for ch in low.track.channels]
     out = []
     for fn, label, ops in seqs:
         parts = split(list(ops))
@@ -143,10 +160,10 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
     proven = proven_rounding(results)
     composed = bounds.compose_all(low, proven)
     problems += bounds.check(composed, header)
-    track_problems, track_bound = _track_problems(low, header, proven, composed)
+    track_problems, track_bound, servo_bound = _track_problems(low, header, proven, composed)
     problems += track_problems
     return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version(), certify,
-                      found, track_bound, low.track.model if low.track is not None else "")
+                      found, track_bound, low.track.model if low.track is not None else "", servo_bound)
 
 
 def report_lines(bp: BoundProof) -> list[str]:
@@ -165,6 +182,9 @@ def report_lines(bp: BoundProof) -> list[str]:
                else "the largest of the functions it dispatches to")
         lines.append(f"| `parr_ik_track` | `{api.STATEFUL[0].bound_macro}` | {how} | | "
                      f"{bp.track_bound * 1e6:.3f} nm (along any sequence) |")
+    if bp.servo_bound is not None:
+        lines.append(f"| `parr_ik_track` `*servo` | `{SERVO_BOUND_MACRO}` | the servo's command, a Gappa goal | | "
+                     f"{bp.servo_bound * 1e6:.3f} udeg (along any sequence) |")
     lines += ["", "### Gappa goals", "", "| where | claimed | Gappa's best | proven | Coq | seconds |",
               "|---|---|---|---|---|---|"]
     for r in bp.results:

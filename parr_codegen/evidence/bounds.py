@@ -78,9 +78,9 @@ def compose_all(low: Lowered, proven: Mapping[tuple[str, str, str], float] | Non
 
 
 def header_macros(header: str) -> dict[str, int]:
-    """{macro: value} of every `#define PARR_ERROR_BOUND_*_NM n` in a header's text."""
+    """{macro: value} of every `#define PARR_ERROR_BOUND_*_NM n` (and *_UDEG, the servo's) in a header's text."""
     return {m.group(1): int(m.group(2))
-            for m in re.finditer(r"^#define (PARR_ERROR_BOUND_\w+_NM) (\d+)\b", header, flags=re.M)}
+            for m in re.finditer(r"^#define (PARR_ERROR_BOUND_\w+_(?:NM|UDEG)) (\d+)\b", header, flags=re.M)}
 
 
 def macro_problem(function: str, macro: str, stated: int | None, proven: float, detail: str = "") -> str | None:

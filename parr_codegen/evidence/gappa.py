@@ -289,11 +289,12 @@ def track_script(low: Lowered, leg: TrackLeg) -> Script:
     elsewhere: -r'_j <= d_j <= r'_j (the invariant box Eva proves preserved by every call from any state in
     it), |z_j - exact z_j| <= e_z (a clamp is 1-Lipschitz, so by induction over any sequence of calls;
     codegen.track), and |v - exact v| <= e_v (parr_ik's bound, the h^-1 kernel's and the held edge)."""
-    lsb_exp = -low.length_frac
+    lsb_exp = -leg.frac
     grid = f"fixed<{lsb_exp},dn>"
     s = leg.shift
-    claim = (leg.bound - low.l0_error) * FLOAT_SUM_MARGIN
-    defs = [_Definition("v", f"{grid}(v_arg)", "", "v = y + c(yc): the leg's stroke before the plays, Q20")]
+    claim = (leg.bound - leg.offset_error) * FLOAT_SUM_MARGIN
+    what = "the servo's angle" if leg.is_servo else "the leg's stroke"
+    defs = [_Definition("v", f"{grid}(v_arg)", "", f"v = y + c(yc): {what} before the plays, Q{leg.frac}")]
     hyps = [_Hypothesis(f"v in [{exact_literal(leg.v_range[0])}, {exact_literal(leg.v_range[1])}]",
                         "v's proven range"),
             _Hypothesis(f"v - Mv in [-{exact_literal(leg.v_error)}, {exact_literal(leg.v_error)}]",
@@ -313,13 +314,14 @@ def track_script(low: Lowered, leg: TrackLeg) -> Script:
     defs += [_Definition("acc", " + ".join(acc), " + ".join(ideal),
                          "the 64-bit dot product (exact in the C); ideal: (gain - 1) v + sum w z, exact model"),
              _Definition("u", f"v + {grid}(acc)", "Mv + Macc",
-                         f"u = v + floor(acc / 2^{s}): parr_floor64, in mm")]
+                         f"u = v + floor(acc / 2^{s}): parr_floor64, in {leg.unit}")]
     text = environment().get_template("evidence/gappa.g.j2").render(
         function=TRACK, piece=command_piece(leg.branch), segment="", version=__version__, goal="u",
-        claim=exact_literal(claim), claim_text=f"{claim:.6g} mm", cuts=[], definitions=defs, hypotheses=hyps,
-        claim_is="the per-call bound the generator claims (PARR_ERROR_BOUND_IK_TRACK_NM without l0's rounding)",
+        claim=exact_literal(claim), claim_text=f"{claim:.6g} {leg.unit}", cuts=[], definitions=defs, hypotheses=hyps,
+        claim_is=("the per-call bound the generator claims (PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG)" if leg.is_servo
+                  else "the per-call bound the generator claims (PARR_ERROR_BOUND_IK_TRACK_NM without l0's rounding)"),
         hints=[_Hypothesis(f"acc -> {' + '.join(hint)}", "the same sum: slope' = (gain' - 1) + sum w', z = v + d")])
-    return Script(TRACK, command_piece(leg.branch), "", "u", claim, "mm", text)
+    return Script(TRACK, command_piece(leg.branch), "", "u", claim, leg.unit, text)
 
 
 def scripts(low: Lowered) -> list[Script]:
@@ -329,10 +331,10 @@ def scripts(low: Lowered) -> list[Script]:
         for p in fn.pieces:
             out += piece_scripts(fn.name, p.label, list(p.ops), list(p.outputs))
     if low.track is not None:
-        for leg in low.track.legs:
+        for leg in low.track.channels:
             if leg.kernel_ops:
                 out += piece_scripts(TRACK, h_inverse_piece(leg.branch), list(leg.kernel_ops),
-                                     [leg.kernel_output])
+                                     [leg.kernel_output], leg.unit)
             out.append(track_script(low, leg))
     return out
 

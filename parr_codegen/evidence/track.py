@@ -1,7 +1,7 @@
 """The Eva analysis of parr_ik_track: every int32 input together with every state of a box that holds every
 state reachable from parr_track_init.
 
-The state box (`state_box`): each leg's previous v in an interval that contains v at home and every v one call
+The state box (`state_box`): each channel's (leg's, and the servo's) previous v in an interval that contains v at home and every v one call
 can compute, and each play word d = z - v_prev in [-r', r'] (the invariant the C's one-sided updates rely on;
 the C keeps d, not z, so the invariant is a box). The driver starts ONE call from ANY state in that box, with
 every int32 input, and asserts that the state after it lies in the box again; parr_track_init's state lies in
@@ -33,9 +33,6 @@ ACTUATOR_CALLEES = (GEOMETRY,)
 def callees(design: TrackDesign) -> tuple[str, ...]:
     """The functions parr_ik_track calls, for this calibration's model."""
     return ACTUATOR_CALLEES if design.legs else CALLEES
-LENGTH_FRAC_BITS = 20
-
-
 @dataclass(frozen=True)
 class StateWord:
     """lo <= t->field <= hi for every reachable state."""
@@ -51,12 +48,12 @@ def state_box(track: TrackDesign) -> tuple[StateWord, ...]:
     if not track.legs:
         return (StateWord("unused", INT32_MIN, INT32_MAX, "never read"),)
     words, slot = [], 0
-    scale = 2**LENGTH_FRAC_BITS
-    for i, leg in enumerate(track.legs):
+    for i, leg in enumerate(track.channels):
+        scale = 2**leg.frac
         lo = min(math.floor(leg.v_range[0] * scale), leg.v_home_q)
         hi = max(math.ceil(leg.v_range[1] * scale), leg.v_home_q)
         words.append(StateWord(f"v[{i}]", lo, hi, f"{leg.branch}: v_prev, the proven range of v and v at home"))
-    for leg in track.legs:
+    for leg in track.channels:
         for p in leg.plays:
             words.append(StateWord(f"play[{slot}]", -p.width_q, p.width_q, f"{leg.branch}: d = z - v_prev in [-r', r']"))
             slot += 1

@@ -87,83 +87,89 @@ def check_reach(name: str, written: np.ndarray, low: Lowered) -> None:
 
 # ---------------------------------------------------------------- parr_ik_track (stateful)
 
+#: parr_ik_track's outputs per call, as run_track returns them: len[0], len[1], *servo
+TRACK_OUTPUTS = 3
+
+
 def track_init(track: TrackDesign) -> list[int]:
-    """parr_track_init: the state right after homing, in parr_track_t's order: each leg's previous v, then
-    every play as d = z - v_prev (one unused word for the paper model)."""
+    """parr_track_init: the state right after homing, in parr_track_t's order: each channel's previous v (l1, l2,
+    then the servo's), then every play as d = z - v_prev (one unused word for the paper model)."""
     if not track.legs:
         return [0]
-    return [leg.v_home_q for leg in track.legs] + [p.home_q for leg in track.legs for p in leg.plays]
+    return [ch.v_home_q for ch in track.channels] + [p.home_q for ch in track.channels for p in ch.plays]
 
 
 def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], state: Sequence[int] | None = None,
               prior: np.ndarray | None = None, check: bool = True) -> tuple[np.ndarray, np.ndarray, list[int]]:
     """parr_ik_track over one sequence of calls on one state (from parr_track_init unless given).
 
-    Returns (status, len, final state); where the status is Status.OUT_OF_RANGE or Status.OUT_OF_REACH, len keeps
-    `prior` and the state is not touched, as in the C. The stateless parts (parr_ik's lengths, the h^-1 kernels)
-    run vectorised; the plays in order, with Python integers (>> is a floor, as the C's helper).
+    Returns (status, out (n, 3): len[0], len[1] and *servo, final state); where the status is Status.OUT_OF_RANGE
+    or Status.OUT_OF_REACH, out keeps `prior` and the state is not touched, as in the C. The stateless parts
+    (parr_ik's lengths, the h^-1 kernels) run vectorised; the plays in order, with Python integers (>> is a floor,
+    as the C's helper).
     """
     alpha, beta, gamma = (np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args)
     z = list(track_init(track) if state is None else state)
+    out = np.zeros((alpha.shape[0], TRACK_OUTPUTS), dtype=np.int64) if prior is None else \
+        np.array(prior, dtype=np.int64).reshape(-1, TRACK_OUTPUTS).copy()
     if track.model == "paper":
-        return (*_track_paper(low, alpha, beta, gamma, prior, check), z)
+        status, lens = _track_paper(low, alpha, beta, gamma, out[:, :2], check)
+        written = (status == Status.OK) | (status == Status.OUTSIDE_CALIBRATION)
+        out[:, :2] = lens
+        out[written, 2] = gamma[written]
+        return status, out, z
     if low.geometry is None:
         raise ValueError("the actuator model's parr_ik_track needs the design's parr_ik lengths without the reach test")
     status, lengths = run(low.geometry, low, [alpha, beta, gamma], None, check)
-    out = np.zeros((alpha.shape[0], 2), dtype=np.int64) if prior is None else \
-        np.array(prior, dtype=np.int64).reshape(-1, 2)
     ok = status == Status.OK
     status = status.copy()
     vs = []
-    for i, leg in enumerate(track.legs):
-        y = lengths[ok, i] - np.int64(low.l0_q)
-        yc = np.clip(y, leg.y_lo_q, leg.y_hi_q)
+    inputs = [lengths[ok, i] - np.int64(low.l0_q) for i in range(len(track.legs))] + \
+        ([gamma[ok]] if track.servo is not None else [])
+    for ch, y in zip(track.channels, inputs):
+        yc = np.clip(y, ch.y_lo_q, ch.y_hi_q)
         outside = yc != y
         status[np.flatnonzero(ok)[outside]] = Status.OUTSIDE_CALIBRATION
-        if leg.kernel_output:
-            env = eval_ops(leg.kernel_ops, {leg.kernel_input: yc}, check)
-            vs.append((y + env[leg.kernel_output]).tolist())
+        if ch.kernel_output:
+            env = eval_ops(ch.kernel_ops, {ch.kernel_input: yc}, check)
+            vs.append((y + env[ch.kernel_output]).tolist())
         else:
             vs.append(y.tolist())
-        if check and vs[-1] and not (leg.v_range[0] * 2.0**low.length_frac <= min(vs[-1])
-                                     and max(vs[-1]) <= leg.v_range[1] * 2.0**low.length_frac):
-            raise RangeProofViolation(f"parr_ik_track {leg.branch}: v outside its proven range")
-    slots = [_first_slot(track, i) for i in range(len(track.legs))]
+        if check and vs[-1] and not (ch.v_range[0] * 2.0**ch.frac <= min(vs[-1])
+                                     and max(vs[-1]) <= ch.v_range[1] * 2.0**ch.frac):
+            raise RangeProofViolation(f"parr_ik_track {ch.branch}: v outside its proven range")
+    slots = [len(track.channels) + track.first_slot(i) for i in range(len(track.channels))]
     for k, row in enumerate(np.flatnonzero(ok)):
         n = list(z)                      # the state after this call: kept only with a command within reach
-        cmd = [_track_leg(leg, low, i, vs[i][k], n, slots[i], check) for i, leg in enumerate(track.legs)]
-        if any(not low.reach_q[0] <= c <= low.reach_q[1] for c in cmd):
+        cmd = [_track_channel(ch, i, vs[i][k], n, slots[i], check) for i, ch in enumerate(track.channels)]
+        if any(not low.reach_q[0] <= c <= low.reach_q[1] for c in cmd[:len(track.legs)]):
             status[row] = Status.OUT_OF_REACH
             continue
         z = n
-        out[row] = cmd
+        out[row] = cmd if track.servo is not None else cmd + [int(gamma[row])]
     return status, out, z
 
 
-def _first_slot(track: TrackDesign, index: int) -> int:
-    """The state word of leg `index`'s first play: after every leg's previous v and the plays of the legs before."""
-    return len(track.legs) + sum(len(leg.plays) for leg in track.legs[:index])
-
-
-def _track_leg(leg: TrackLeg, low: Lowered, i: int, v: int, z: list[int], slot0: int, check: bool) -> int:
-    """One leg of one call: its plays updated in z (the C's one-sided updates), the command it would write."""
+def _track_channel(ch: TrackLeg, i: int, v: int, z: list[int], slot0: int, check: bool) -> int:
+    """One channel of one call: its plays updated in z (the C's one-sided updates), the command it would write
+    (offset + u: PARR_L0 + u for a leg, u for the servo)."""
     dv = v - z[i]                         # the C keeps each play as d = z - v_prev
-    acc = v * leg.slope_q
-    for s, p in zip(range(slot0, slot0 + len(leg.plays)), leg.plays):
+    acc = v * ch.slope_q
+    for s, p in zip(range(slot0, slot0 + len(ch.plays)), ch.plays):
         # the C's one-sided update, and the clamp it stands for (equal for every state reached from init)
         e = z[s] - dv
         new = max(e, -p.width_q) if dv >= 0 else min(e, p.width_q)
         if check and new != max(-p.width_q, min(p.width_q, e)):
-            raise RangeProofViolation(f"parr_ik_track {leg.branch}: a one-sided play update is not the clamp")
+            raise RangeProofViolation(f"parr_ik_track {ch.branch}: a one-sided play update is not the clamp")
         z[s] = new
         acc += z[s] * p.weight_q
-        lo_q, hi_q = (x * 2.0**low.length_frac for x in p.d_range)
+        lo_q, hi_q = (x * 2.0**ch.frac for x in p.d_range)
         if check and not lo_q <= z[s] <= hi_q:
-            raise RangeProofViolation(f"parr_ik_track {leg.branch}: play state outside its proven range")
+            raise RangeProofViolation(f"parr_ik_track {ch.branch}: play state outside its proven range")
     if check and abs(acc) >= 2**62:
-        raise RangeProofViolation(f"parr_ik_track {leg.branch}: the dot product left its proven range")
+        raise RangeProofViolation(f"parr_ik_track {ch.branch}: the dot product left its proven range")
     z[i] = v
-    cmd = low.l0_q + v + (acc >> leg.shift)
+    cmd = ch.offset_q + v + (acc >> ch.shift)
     if check and not INT32_MIN <= cmd <= INT32_MAX:
         raise RangeProofViolation("parr_ik_track: a command overflows int32")
     return cmd

@@ -28,7 +28,8 @@ class TrackPlay:
 
 @dataclass(frozen=True)
 class TrackLeg:
-    """Everything one leg's part of parr_ik_track needs."""
+    """Everything one channel's part of parr_ik_track needs: a leg's (length format, mm, offset PARR_L0) or the
+    AD/AB servo's (branch "servo": angle format, degrees, no offset). Every "mm" below is the channel's unit."""
 
     branch: str
     y_lo_q: int                 # identified stroke range, inclusive, length format (rounded inwards)
@@ -48,6 +49,18 @@ class TrackLeg:
     v_error: float
     u_range: tuple[float, float]
     bound: float                # proven |len - exact| along any sequence, mm
+    frac: int = 20              # the channel's fixed-point format: Q20 lengths, Q16 angles
+    offset_q: int = 0           # added to the command: PARR_L0 for a leg (y = l - l0), 0 for the servo
+    offset_error: float = 0.0   # |offset_q - exact offset|: l0's rounding for a leg
+    unit: str = "mm"
+
+    @property
+    def is_servo(self) -> bool:
+        return self.branch == SERVO
+
+
+#: the servo channel's branch name (inputs/servo.py SERVO)
+SERVO = "servo"
 
 
 @dataclass(frozen=True)
@@ -56,17 +69,33 @@ class TrackDesign:
 
     model: str
     legs: tuple[TrackLeg, ...]
-    bound: float                # mm
+    bound: float                # mm: the legs' commands
+    #: the AD/AB servo's channel (actuator model with a [servo] table), None: *servo = gamma
+    servo: TrackLeg | None = None
+
+    @property
+    def channels(self) -> tuple[TrackLeg, ...]:
+        """The stateful channels in state order: l1, l2, then the servo when there is one."""
+        return self.legs + ((self.servo,) if self.servo is not None else ())
 
     @property
     def n_plays(self) -> int:
-        return sum(len(leg.plays) for leg in self.legs)
+        return sum(len(ch.plays) for ch in self.channels)
 
     @property
     def state_words(self) -> int:
-        """int32 words of parr_track_t: each leg's previous v, then the plays (C99 has no empty struct: one
+        """int32 words of parr_track_t: each channel's previous v, then the plays (C99 has no empty struct: one
         unused word for a stateless model)."""
-        return len(self.legs) + self.n_plays if self.legs else 1
+        return len(self.channels) + self.n_plays if self.legs else 1
+
+    def first_slot(self, index: int) -> int:
+        """The play index (in parr_track_t's play[]) of channel `index`'s first play."""
+        return sum(len(ch.plays) for ch in self.channels[:index])
+
+    @property
+    def servo_bound_udeg(self) -> int:
+        """The servo command's proven bound, micro-degrees (0 without a servo model: *servo = gamma exactly)."""
+        return math.ceil(self.servo.bound * 1e6) if self.servo is not None else 0
 
     @property
     def bound_nm(self) -> int:

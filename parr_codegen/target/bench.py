@@ -19,7 +19,7 @@ from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import mp_function_lengths
 from parr_codegen.kinematics.reference import calibrated_lengths, ik_lengths
-from parr_codegen.kinematics.track_reference import track_commands
+from parr_codegen.kinematics.track_reference import servo_commands, track_commands
 from parr_codegen.target.build import API, SOURCE, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
@@ -34,6 +34,8 @@ TARGETS = {f.name: f.instructions_max for f in api.FUNCTIONS}
 BOUND_TARGET_NM, FLASH_TARGET, RAM_TARGET, STACK_TARGET = 50, 2304, 0, 64
 #: parr_ik_track: at most this many instructions in ANY call along the bench's path, and this many state bytes
 TRACK_TARGET, TRACK_STATE_TARGET = 400, 64
+#: with a servo model too (three channels in one call): at most this many in any call
+TRACK_SERVO_TARGET = 300
 TRACK_WALK = 400   # combined-pose ticks after the DO/PL and IN/EV cycles of the track path
 CORE_MHZ = 72
 
@@ -53,6 +55,7 @@ class FunctionStats:
     max_error_nm: float
     mix: tuple[tuple[str, float], ...]  # mean executed instructions per call by class, largest first
     parts: tuple[tuple[str, float], ...] = ()  # fixed parr_ik: mean executed instructions per call by part
+    max_servo_error_udeg: float = 0.0           # parr_ik_track: |*servo - the exact servo command|, micro-degrees
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,8 @@ class VariantReport:
     functions: tuple[FunctionStats, ...]
     track_state_bytes: int = 0   # sizeof(parr_track_t)
     function_bounds_nm: dict[str, int] = field(default_factory=dict)   # PARR_ERROR_BOUND_IK_NM, ... (-1: none)
+    track_servo: bool = False    # parr_ik_track commands the servo from a servo model (PARR_TRACK_SERVO_MODEL)
+    servo_bound_udeg: int = 0    # PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG
 
 
 Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
@@ -80,10 +85,12 @@ def reference_lengths(robot: Robot, cal: Calibration, points: dict[str, list[tup
 
 
 def track_reference(robot: Robot, cal: Calibration, path: list[tuple[int, ...]], angle_frac_bits: int
-                    ) -> list[tuple[float, float]]:
+                    ) -> list[tuple[float, float, float]]:
     """What parr_ik_track must command along the path (float64: the actuator model's commands; for a paper
-    model the single-axis corrections, or the uncalibrated lengths on combined poses)."""
+    model the single-axis corrections, or the uncalibrated lengths on combined poses), and the servo's command
+    (its exact model's, or gamma)."""
     deg = [[x * 2.0**-angle_frac_bits for x in axis] for axis in zip(*path)]
+    servo = servo_commands(cal, deg[2])
     if cal.actuators:
         out = track_commands(robot, cal, *deg)
     else:
@@ -93,18 +100,18 @@ def track_reference(robot: Robot, cal: Calibration, path: list[tuple[int, ...]],
                 out[k] = calibrated_lengths(robot, cal, "alpha", a)
             elif a == 0 and g == 0:
                 out[k] = calibrated_lengths(robot, cal, "beta", b)
-    return [(float(x), float(y)) for x, y in out]
+    return [(float(x), float(y), float(g)) for (x, y), g in zip(out, servo)]
 
 
-def measure_track(cpu: CortexM3, path: list[tuple[int, ...]], ref: list[tuple[float, float]],
-                  length_frac_bits: int) -> FunctionStats:
+def measure_track(cpu: CortexM3, path: list[tuple[int, ...]], ref: list[tuple[float, float, float]],
+                  length_frac_bits: int, angle_frac_bits: int = 16) -> FunctionStats:
     """parr_ik_track along the path on one state from parr_track_init (the state lives in the emulator's RAM)."""
     cpu.paint_stack()
     cpu.call("parr_track_init", STATE)
-    counts, inside, cycles, errors = [], [], [], []
+    counts, inside, cycles, errors, servo_errors = [], [], [], [], []
     mix: Counter[str] = Counter()
     for p, r in zip(path, ref):
-        res = cpu.call("parr_ik_track", STATE, *p)
+        res = cpu.call("parr_ik_track", STATE, *p, servo_out=True)
         mix.update(cpu.last_mix())
         counts.append(res.instructions)
         cycles.append(res.cycles)
@@ -112,11 +119,13 @@ def measure_track(cpu: CortexM3, path: list[tuple[int, ...]], ref: list[tuple[fl
             inside.append(res.instructions)
         if res.ret == Status.OUT_OF_REACH:   # the reference below has no reach rule: the path must stay inside
             raise RuntimeError(f"the bench's parr_ik_track path left the actuators' reach at {p}")
-        errors.append(max(abs(o * 2.0**-length_frac_bits - x) for o, x in zip(res.out, r)) * 1e6)
+        errors.append(max(abs(o * 2.0**-length_frac_bits - x) for o, x in zip(res.out, r[:2])) * 1e6)
+        assert res.servo is not None
+        servo_errors.append(abs(res.servo * 2.0**-angle_frac_bits - r[2]) * 1e6)
     mean_mix = tuple((cls, n / len(path)) for cls, n in sorted(mix.items(), key=lambda kv: (-kv[1], kv[0])))
     return FunctionStats("parr_ik_track", len(path), len(inside), _mean(inside), max(inside, default=0),
                          _mean(counts), max(counts), _mean(cycles), max(cycles), cpu.stack_high_water(), max(errors),
-                         mean_mix)
+                         mean_mix, max_servo_error_udeg=max(servo_errors))
 
 
 def _error_nm(out: tuple[int, int], ref: tuple[mpmath.mpf, mpmath.mpf], length_frac_bits: int) -> float:
@@ -169,11 +178,12 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
                                    lines if fn == "parr_ik" else None) for fn in API)
     if "parr_ik_track" in points:
         stats += (measure_track(cpu, points["parr_ik_track"], ref["parr_ik_track"],  # type: ignore[arg-type]
-                                consts["LENGTH_FRAC_BITS"]),)
+                                consts["LENGTH_FRAC_BITS"], consts["ANGLE_FRAC_BITS"]),)
     linked = section_sizes(elf)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
                          report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"],
-                         {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API})
+                         {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API},
+                         bool(consts.get("TRACK_SERVO_MODEL", 0)), consts.get("ERROR_BOUND_IK_TRACK_SERVO_UDEG", 0))
 
 
 def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,

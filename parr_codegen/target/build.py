@@ -30,10 +30,11 @@ TRACK_API = ("parr_ik_track", "parr_track_init")   # stateful: the bench calls t
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped); a float baseline
 #: defines no proven bound, so the bounds are optional (read as -1)
 _BOUNDS = tuple(m.removeprefix("PARR_") for m in (api.BOUND_MACRO, *(f.bound_macro for f in api.FUNCTIONS)))
-OPTIONAL_CONSTANTS = _BOUNDS
-HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *_BOUNDS, "PULSES_PER_STEP",
+OPTIONAL_CONSTANTS = (*_BOUNDS, "ERROR_BOUND_IK_TRACK_SERVO_UDEG")
+HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *OPTIONAL_CONSTANTS, "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "LEG_LENGTH_MIN", "LEG_LENGTH_MAX", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
-                    "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS", "TRACK_MODEL_ACTUATOR")
+                    "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS", "TRACK_MODEL_ACTUATOR",
+                    "TRACK_SERVO_MODEL")
 _CONST_PREFIX = "parr_const_"
 
 

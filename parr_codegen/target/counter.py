@@ -63,6 +63,7 @@ class CallResult:
     out: tuple[int, int]
     instructions: int
     cycles: int
+    servo: int | None = None    # parr_ik_track's *servo (call(..., servo_out=True))
 
 
 @dataclass
@@ -154,14 +155,16 @@ class CortexM3:
             raise EmulationError(f"stack use reached the painted limit ({STACK_REGION} bytes)")
         return STACK_REGION - (untouched & ~3)  # whole words: a pushed byte may equal the pattern
 
-    def call(self, name: str, *args: int, out_words: tuple[int, int] = (0x5A5A5A5A, 0x5A5A5A5A)) -> CallResult:
+    def call(self, name: str, *args: int, out_words: tuple[int, int] = (0x5A5A5A5A, 0x5A5A5A5A),
+             servo_out: bool = False) -> CallResult:
         """Call name(args..., int32_t out[2]) per the AAPCS; out starts as out_words, so untouched is visible.
+        servo_out: name(args..., int32_t out[2], int32_t *servo) (parr_ik_track), *servo starting as 0x5A5A5A5A.
 
         A caller-owned state (parr_track_t) lives at STATE: pass STATE as an argument, read it with read_state."""
         address = self.symbols[name][0]
         uc = self.uc
-        uc.mem_write(SCRATCH, struct.pack("<2I", *(w & 0xFFFFFFFF for w in out_words)))
-        regs = [a & 0xFFFFFFFF for a in args] + [SCRATCH]
+        uc.mem_write(SCRATCH, struct.pack("<3I", *(w & 0xFFFFFFFF for w in (*out_words, 0x5A5A5A5A))))
+        regs = [a & 0xFFFFFFFF for a in args] + [SCRATCH] + ([SCRATCH + 8] if servo_out else [])
         for reg, value in zip(_ARG_REGS, regs):
             uc.reg_write(reg, value)
         sp = RAM_BASE + RAM_SIZE
@@ -184,8 +187,8 @@ class CortexM3:
         if t.prev is not None:
             t.cycles += t.prev.taken_extra  # the return itself
         ret = uc.reg_read(UC_ARM_REG_R0)
-        out = struct.unpack("<2i", bytes(uc.mem_read(SCRATCH, 8)))
-        return CallResult(ret, (out[0], out[1]), t.instructions, t.cycles)
+        out = struct.unpack("<3i", bytes(uc.mem_read(SCRATCH, 12)))
+        return CallResult(ret, (out[0], out[1]), t.instructions, t.cycles, out[2] if servo_out else None)
 
     def write_state(self, words: list[int]) -> None:
         self.uc.mem_write(STATE, struct.pack(f"<{len(words)}I", *(w & 0xFFFFFFFF for w in words)))

@@ -16,11 +16,13 @@ QEMU_TIMEOUT_S = 60.0
 
 @dataclass(frozen=True)
 class Output:
-    """One case's result as the runner printed it: status and len[0..1] as signed int32."""
+    """One case's result as the runner printed it: status, len[0..1] and *servo (parr_ik_track's; 0x5A5A5A5A for
+    the other functions) as signed int32."""
 
     status: int
     len0: int
     len1: int
+    servo: int
 
 
 def _signed(hex_word: str) -> int:
@@ -36,8 +38,8 @@ def parse_output(text: str, n_cases: int) -> list[Output]:
         raise ValueError(f"expected {n_cases} result lines and END, got {len(lines)} lines ending:\n{tail}")
     out = []
     for line in lines[:-1]:
-        s, a, b = line.split(" ")
-        out.append(Output(_signed(s), _signed(a), _signed(b)))
+        s, a, b, c = line.split(" ")
+        out.append(Output(_signed(s), _signed(a), _signed(b), _signed(c)))
     return out
 
 

@@ -13,6 +13,7 @@ from parr_codegen.target.bench import (
     STACK_TARGET,
     TARGETS,
     TRACK_STATE_TARGET,
+    TRACK_SERVO_TARGET,
     TRACK_TARGET,
     PassReport,
     VariantReport,
@@ -98,10 +99,18 @@ def target_lines(reports: list[VariantReport]) -> list[str]:
     out = []
     for f in fixed.functions:
         if f.function == "parr_ik_track":
-            ok = f.max_all <= TRACK_TARGET and fixed.track_state_bytes <= TRACK_STATE_TARGET
-            out.append(f"- `parr_ik_track`: at most {f.max_all:,} instructions in any call of the path "
-                       f"(mean {_f(f.mean_all)}), state {fixed.track_state_bytes} B; target <= {TRACK_TARGET} "
+            target = TRACK_SERVO_TARGET if fixed.track_servo else TRACK_TARGET
+            ok = f.max_all <= target and fixed.track_state_bytes <= TRACK_STATE_TARGET
+            servo = " (legs and servo)" if fixed.track_servo else ""
+            out.append(f"- `parr_ik_track`{servo}: at most {f.max_all:,} instructions in any call of the path "
+                       f"(mean {_f(f.mean_all)}), state {fixed.track_state_bytes} B; target <= {target} "
                        f"instructions and <= {TRACK_STATE_TARGET} B: **{'met' if ok else 'NOT met'}**")
+            if fixed.track_servo:
+                ok = f.max_servo_error_udeg <= fixed.servo_bound_udeg
+                out.append(f"- `parr_ik_track`'s `*servo`: max |C - exact servo model| = "
+                           f"{f.max_servo_error_udeg:.2f} udeg along the path, proven bound "
+                           f"`PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG` = {fixed.servo_bound_udeg} udeg: "
+                           f"**{'within' if ok else 'NOT within'}**")
             continue
         limit = TARGETS[f.function]
         verdict = "met" if f.mean_in_domain <= limit else "NOT met"

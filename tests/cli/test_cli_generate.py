@@ -193,8 +193,9 @@ def test_summary_names_each_bound_with_the_calibrated_entry_point_first(robot, l
     track = lowered.track
     assert bounds[0] == (f"  parr_ik_track (the calibrated entry point): <= {track.bound * 1e6:.1f} nm along any "
                          f"sequence (PARR_ERROR_BOUND_IK_TRACK_NM = {track.bound_nm}), " + bounds[0].split("), ", 1)[1])
-    assert [line.split()[0].rstrip(":") for line in bounds] == ["parr_ik_track", *(f.name for f in lowered.functions)]
-    for line, fn in zip(bounds[1:], lowered.functions):
+    assert bounds[1] == "  parr_ik_track *servo: gamma itself (no servo model in the calibration)"
+    assert [line.split()[0].rstrip(":") for line in bounds[2:]] == [f.name for f in lowered.functions]
+    for line, fn in zip(bounds[2:], lowered.functions):
         assert line.startswith(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = ")
     assert lines[-1] == (f"PARR_ERROR_BOUND_NM = {lowered.bound_nm}: the maximum over the stateless functions "
                          "(parr_ik, parr_ik_dopl, parr_ik_inev), not parr_ik_track's bound")

@@ -13,7 +13,7 @@ import mpmath
 import numpy as np
 import pytest
 from conftest import header_macro
-from track_helpers import actuator_calibration, build_track_host, pose_sequence, reach_reference
+from track_helpers import PRIOR, actuator_calibration, build_track_host, pose_sequence, reach_reference
 
 from parr_codegen.codegen.generate import generate
 from parr_codegen.codegen.track import MAX_PLAYS, lower_track
@@ -21,7 +21,12 @@ from parr_codegen.errors import GenerationError, InputError
 from parr_codegen.api import Status
 from parr_codegen.fixedpoint.model import run, run_track, track_init
 from parr_codegen.kinematics.reference import home_length, ik_lengths
-from parr_codegen.kinematics.track_reference import mp_track_commands, track_commands
+from parr_codegen.kinematics.track_reference import (
+    mp_servo_commands,
+    mp_track_commands,
+    servo_commands,
+    track_commands,
+)
 
 PARR_OK, PARR_OUT_OF_RANGE, PARR_OUTSIDE_CALIBRATION = Status.OK, Status.OUT_OF_RANGE, Status.OUTSIDE_CALIBRATION
 PARR_OUT_OF_REACH = Status.OUT_OF_REACH
@@ -40,7 +45,7 @@ class Setup:
         self.host = build_track_host(folder, tmp, self.track.state_words)
 
 
-@pytest.fixture(scope="module", params=["mild", "backlash", "take-up"])
+@pytest.fixture(scope="module", params=["mild", "backlash", "take-up", "backlash+servo"])
 def act(request, robot, cal, lowered, tmp_path_factory):
     return Setup(robot, actuator_calibration(cal, request.param), lowered,
                  tmp_path_factory.mktemp(f"gen_{request.param}"), tmp_path_factory.mktemp(f"host_{request.param}"))
@@ -68,7 +73,7 @@ def long_run(act):
 
 def test_bit_exact_with_model_along_a_long_sequence(act, long_run):
     args, status, out, states = long_run
-    prior = np.tile([0x5A5A5A5A, -0x5A5A5A5A], (N_CALLS, 1))
+    prior = np.tile(PRIOR, (N_CALLS, 1))
     m_status, m_out, _ = run_track(act.track, act.low, args, prior=prior)
     assert np.array_equal(status, m_status)
     bad = np.flatnonzero(np.any(out != m_out, axis=1))
@@ -86,7 +91,7 @@ def test_out_of_range_leaves_len_and_state_untouched(act, long_run):
     args, status, out, states = long_run
     bad = np.flatnonzero(status == PARR_OUT_OF_RANGE)
     assert bad.size >= N_CALLS // 200   # most junk calls (a +-40 deg may fall inside a wide axis)
-    assert np.all(out[bad] == [0x5A5A5A5A, -0x5A5A5A5A])
+    assert np.all(out[bad] == PRIOR)
     bad = bad[bad > 0]
     assert np.array_equal(states[bad], states[bad - 1])
 
@@ -98,7 +103,7 @@ def test_within_bound_of_the_exact_model_at_every_tick(act, long_run):
     ok = (status != PARR_OUT_OF_RANGE) & ~refused
     deg = [a[ok] * 2.0**-16 for a in args]
     ref = ref_all[ok]
-    err_nm = np.abs(to_mm(out[ok]) - ref) * 1e6
+    err_nm = np.abs(to_mm(out[ok, :2]) - ref) * 1e6
     bound = header_macro(act.folder, "PARR_ERROR_BOUND_IK_TRACK_NM")
     assert bound == act.track.bound_nm
     assert err_nm.max() <= bound, f"max |C - exact| = {err_nm.max():.2f} nm > {bound} nm at call {err_nm.argmax()}"
@@ -108,6 +113,27 @@ def test_within_bound_of_the_exact_model_at_every_tick(act, long_run):
     assert np.abs(ref - l0 - plain).max() > 0.05
     print(f"parr_ik_track ({act.cal.source_name}): {ok.sum()} calls, max |C - exact| = {err_nm.max():.2f} nm, "
           f"bound {bound} nm")
+
+
+def test_servo_within_its_bound_of_the_exact_model(act, long_run):
+    """*servo along the same sequence: the exact servo model's command within PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG
+    (written calls only; the exact model sees the gammas of those calls, in order), or gamma itself without a
+    servo model."""
+    args, status, out, _ = long_run
+    written = (status == PARR_OK) | (status == PARR_OUTSIDE_CALIBRATION)
+    gamma_q = args[2][written]
+    bound = header_macro(act.folder, "PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG")
+    if act.cal.servo is None:
+        assert bound == 0 and np.array_equal(out[written, 2], gamma_q)
+        return
+    assert bound == act.track.servo_bound_udeg > 0
+    ref = servo_commands(act.cal, gamma_q * 2.0**-16)
+    err_udeg = np.abs(out[written, 2] * 2.0**-16 - ref) * 1e6
+    assert err_udeg.max() <= bound, f"max |servo - exact| = {err_udeg.max():.2f} udeg > {bound} udeg"
+    # the sequence exercises the servo's lost motion: its commands differ from gamma by more than the slack
+    assert np.abs(ref - gamma_q * 2.0**-16).max() > 0.1
+    print(f"parr_ik_track servo ({act.cal.source_name}): max |C - exact| = {err_udeg.max():.2f} udeg, "
+          f"bound {bound} udeg")
 
 
 def test_reach_on_200k_random_poses(act):
@@ -120,12 +146,12 @@ def test_reach_on_200k_random_poses(act):
     _, refused = reach_reference(act.robot, act.cal, act.low, args, status, act.track.bound)
     assert np.array_equal(refused, status == PARR_OUT_OF_REACH)
     assert 0.1 < refused.mean() < 0.5   # about a fifth of the MAW box is beyond the reach
-    assert np.all(out[refused] == [0x5A5A5A5A, -0x5A5A5A5A])
+    assert np.all(out[refused] == PRIOR)
     k = np.flatnonzero(refused)
     k = k[k > 0]
     assert np.array_equal(states[k], states[k - 1])   # the state as the call before left it
     written = ~refused
-    assert np.all((out[written] >= act.low.reach_q[0]) & (out[written] <= act.low.reach_q[1]))
+    assert np.all((out[written, :2] >= act.low.reach_q[0]) & (out[written, :2] <= act.low.reach_q[1]))
     print(f"parr_ik_track ({act.cal.source_name}): {refused.sum()} of 200000 random MAW poses refused")
 
 
@@ -151,6 +177,9 @@ def test_statuses_follow_the_identified_stroke_range(act, long_run):
     outside = np.zeros(ok.sum(), dtype=bool)
     for i, leg in enumerate(act.track.legs):
         outside |= (y[:, i] < leg.y_lo_q) | (y[:, i] > leg.y_hi_q)
+    if act.track.servo is not None:      # the servo's identified range of gamma counts as well
+        g = args[2][ok]
+        outside |= (g < act.track.servo.y_lo_q) | (g > act.track.servo.y_hi_q)
     assert np.array_equal(status[ok] == PARR_OUTSIDE_CALIBRATION, outside)
 
 
@@ -167,6 +196,12 @@ def test_against_mpmath(act):
             assert abs(float(e) - ref64[k, leg]) < 1e-9         # the float64 reference is good to < 1 pm
             worst = max(worst, abs(float(mpmath.mpf(int(out[k, leg])) / 2**20 - e)))
     assert worst * 1e6 <= act.track.bound_nm
+    gammas = [mpmath.mpf(int(g)) / 2**16 for g in args[2]]
+    servo = mp_servo_commands(act.cal, gammas)
+    servo64 = servo_commands(act.cal, args[2] * 2.0**-16)
+    assert max(abs(float(e) - x) for e, x in zip(servo, servo64)) < 1e-9
+    worst = max(abs(float(mpmath.mpf(int(out[k, 2])) / 2**16 - e)) for k, e in enumerate(servo))
+    assert worst * 1e6 <= act.track.servo_bound_udeg
 
 
 def test_init_restarts_from_homing(act):
@@ -216,15 +251,18 @@ def test_paper_model_dispatches_to_the_single_axis_functions(robot, cal, lowered
     cases = [(a, zero, zero), (zero, b, zero), (a, b, g), (zero, zero, zero), (junk, z3, z3)]
     for args in cases:
         status, out, _ = th.run(list(args))
-        prior = np.tile([0x5A5A5A5A, -0x5A5A5A5A], (len(args[0]), 1))
+        prior = np.tile(PRIOR, (len(args[0]), 1))
         m_status, m_out, _ = run_track(track, lowered, list(args), prior=prior)
         assert np.array_equal(status, m_status) and np.array_equal(out, m_out)
+        w = (status == PARR_OK) | (status == PARR_OUTSIDE_CALIBRATION)
+        assert np.array_equal(out[w, 2], args[2][w]) and np.all(out[~w, 2] == PRIOR[2])   # *servo = gamma
     s, o, _ = th.run([a, zero, zero])
     dopl_s, dopl_o = host.call("parr_ik_dopl", [a])
-    assert np.array_equal(s, dopl_s) and np.array_equal(o, dopl_o)
+    assert np.array_equal(s, dopl_s) and np.array_equal(o[:, :2], dopl_o)
     s, o, _ = th.run([zero, b, zero])
-    assert np.array_equal(o, host.call("parr_ik_inev", [b])[1])
+    assert np.array_equal(o[:, :2], host.call("parr_ik_inev", [b])[1])
     s, o, _ = th.run([a, b, g])
+    o = o[:, :2]
     ik_s, ik_o = host.call("parr_ik", [a, b, g])
     combined = ~(((b == 0) & (g == 0)) | ((a == 0) & (g == 0)))
     # parr_ik's status, PARR_OK said as PARR_OUTSIDE_CALIBRATION (uncalibrated); its refusals pass through
@@ -248,7 +286,7 @@ def test_too_many_plays_are_refused(robot, cal, lowered):
     n = MAX_PLAYS + 1
     op = PIOperator(0.9, tuple(0.05 * (k + 1) for k in range(n)), (0.01,) * n)
     many = dataclasses.replace(acal, actuators=(dataclasses.replace(acal.actuators[0], operator=op), acal.actuators[1]))
-    with pytest.raises(InputError, match=f"at most {MAX_PLAYS}"):
+    with pytest.raises(InputError, match=f"64-byte state holds {MAX_PLAYS} beside"):
         lower_track(many, lowered)
 
 
@@ -266,4 +304,4 @@ def test_every_backend_has_the_entry_point(robot, cal, lowered, tmp_path):
         status, out, _ = h.run(args)
         ref, refused = reach_reference(robot, acal, low, args, status, 1e-3)
         assert np.array_equal(refused, status == PARR_OUT_OF_REACH)
-        assert np.abs(to_mm(out[~refused]) - ref[~refused]).max() < 1e-3    # float32's parr_ik: ~0.1 um at 400 mm
+        assert np.abs(to_mm(out[~refused, :2]) - ref[~refused]).max() < 1e-3    # float32's parr_ik: ~0.1 um at 400 mm

@@ -79,7 +79,7 @@ def _rod_errors(firmware: dict[str, tuple], model: str) -> dict[tuple[str, str],
         assert not np.any(status == Status.OUT_OF_RANGE)
         m_status, m_lens, _ = run_track(track, low, args)
         assert np.array_equal(status, m_status) and np.array_equal(lens, m_lens), "C and model differ"
-        stroke = (lens - low.l0_q) * 2.0**-low.length_frac
+        stroke = (lens[:, :2] - low.l0_q) * 2.0**-low.length_frac
         need = needed_strokes(sim.true, path)
         for i, leg in enumerate(BRANCHES):
             out[(path.name, leg)] = units[i].reached(stroke[:, i]) - need[:, i]
@@ -118,7 +118,7 @@ def test_the_c_commands_equal_the_float_model_within_the_bound(firmware) -> None
     for path in exercise_paths():
         q = np.round(path.poses * 2**low.angle_frac).astype(np.int64)
         _, lens, _ = host.run([q[:, 0], q[:, 1], q[:, 2]])
-        stroke = (lens - low.l0_q) * 2.0**-low.length_frac
+        stroke = (lens[:, :2] - low.l0_q) * 2.0**-low.length_frac
         quantised = type(path)(path.name, q * 2.0**-low.angle_frac, path.single_axis)
         ref = commanded_strokes(cal, robot, quantised, "actuator")
         # l0 is rounded in the C's stroke: one LSB more than the bound of whole lengths

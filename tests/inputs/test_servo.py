@@ -8,11 +8,7 @@ import pytest
 
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import calibration_to_toml, load_calibration
-from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
-from tests.track_helpers import actuator_calibration
-
-SERVO = ActuatorHysteresis("servo", PIOperator(0.35, (0.1, 0.2), (0.4, 0.27), "below"), (1.0, 0.01),
-                           (-20.0, 20.0), (-19.5, 20.0))
+from tests.track_helpers import SERVO, actuator_calibration
 
 
 @pytest.fixture()

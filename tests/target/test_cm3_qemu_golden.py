@@ -124,6 +124,7 @@ def test_target_statuses_and_untouched_outputs(run: Run) -> None:
         seen.add(out.status)
         if out.status in (OUT_OF_RANGE, OUT_OF_REACH):
             assert (out.len0, out.len1) == (UNTOUCHED, UNTOUCHED), (case, out)
+        assert out.servo == UNTOUCHED, (case, out)   # only parr_ik_track writes it
         else:
             assert run.consts["LEG_LENGTH_MIN"] <= min(out.len0, out.len1) <= max(out.len0, out.len1) \
                 <= run.consts["LEG_LENGTH_MAX"], (case, out)

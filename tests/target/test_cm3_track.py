@@ -21,17 +21,17 @@ PARR_OUT_OF_RANGE = Status.OUT_OF_RANGE
 UNTOUCHED = 0x5A5A5A5A
 
 
-def _model(cases, track, low) -> list[tuple[int, int, int]]:
+def _model(cases, track, low) -> list[tuple[int, int, int, int]]:
     """The model's answer to every case: init resets the state, parr_ik_track runs in order on it."""
     out, state = [], None
     for c in cases:
         if c.function == "parr_track_init":
             state = None
-            out.append((0, UNTOUCHED, UNTOUCHED))
+            out.append((0, UNTOUCHED, UNTOUCHED, UNTOUCHED))
             continue
-        status, lens, state = run_track(track, low, [np.array([a]) for a in c.args], state=state,
-                                        prior=np.array([[UNTOUCHED, UNTOUCHED]]))
-        out.append((int(status[0]), int(lens[0, 0]), int(lens[0, 1])))
+        status, res, state = run_track(track, low, [np.array([a]) for a in c.args], state=state,
+                                       prior=np.array([[UNTOUCHED] * 3]))
+        out.append((int(status[0]), int(res[0, 0]), int(res[0, 1]), int(res[0, 2])))
     return out
 
 
@@ -47,7 +47,7 @@ def _folder(tmp_path_factory, variant):
     return folder, robot, cal
 
 
-@pytest.mark.parametrize("variant", ["committed", "mild", "backlash", "take-up"])
+@pytest.mark.parametrize("variant", ["committed", "mild", "backlash", "take-up", "mild+servo"])
 def test_track_on_qemu_equals_host_and_model(variant: str, qemu: str, host_gcc: str,
                                              tmp_path_factory: pytest.TempPathFactory) -> None:
     folder, robot, cal = _folder(tmp_path_factory, variant)
@@ -61,11 +61,11 @@ def test_track_on_qemu_equals_host_and_model(variant: str, qemu: str, host_gcc: 
     assert not diffs, f"{len(diffs)} calls differ, first {cases[diffs[0]]}: {host[diffs[0]]} {target[diffs[0]]}"
     low = design(robot, cal)
     model = _model(cases, lower_track(cal, low), low)
-    got = [(o.status, o.len0, o.len1) for o in target]
+    got = [(o.status, o.len0, o.len1, o.servo) for o in target]
     bad = [k for k, (m, g) in enumerate(zip(model, got)) if m != g]
     assert not bad, f"{len(bad)} calls differ from the model, first {cases[bad[0]]}: {model[bad[0]]} {got[bad[0]]}"
-    assert sum(s == PARR_OUT_OF_RANGE for s, _, _ in got) >= 10
-    assert all(g[1:] == (UNTOUCHED, UNTOUCHED) for g in got if g[0] == PARR_OUT_OF_RANGE)
+    assert sum(g[0] == PARR_OUT_OF_RANGE for g in got) >= 10
+    assert all(g[1:] == (UNTOUCHED,) * 3 for g in got if g[0] == PARR_OUT_OF_RANGE)
 
 
 def test_track_cases_exercise_reversals_and_reinit() -> None:

@@ -1,6 +1,7 @@
 /*
  * Golden-vector runner: calls the generated API on every case of golden_vectors.h and prints one line per
- * case, "<status> <len0> <len1>" in hex (len starts as 0x5A5A5A5A so "left untouched" is visible), then "END".
+ * case, "<status> <len0> <len1> <servo>" in hex (len and servo start as 0x5A5A5A5A so "left untouched" is visible; only
+ * parr_ik_track writes servo), then "END".
  * The same file builds for the host (-DPARR_HOST, stdout) and for a Cortex-M3 under QEMU (semihosting), so the
  * two outputs can be compared byte for byte. No printf: the target image stays free of newlib's stdio.
  */
@@ -13,10 +14,10 @@
 #define PARR_GOLDEN_TRACK 100
 static parr_track_t track;
 
-static int32_t call(const int32_t *c, int32_t len[2])
+static int32_t call(const int32_t *c, int32_t len[2], int32_t *servo)
 {
     if (c[0] == PARR_GOLDEN_TRACK) {
-        return (int32_t)parr_ik_track(&track, c[1], c[2], c[3], len);
+        return (int32_t)parr_ik_track(&track, c[1], c[2], c[3], len, servo);
     }
     if (c[0] == PARR_GOLDEN_TRACK + 1) {
         parr_track_init(&track);
@@ -70,19 +71,22 @@ static char *put_hex(char *p, uint32_t v)
 
 int main(void)
 {
-    static char buf[LINES_PER_WRITE * 27 + 1];
+    static char buf[LINES_PER_WRITE * 36 + 1];
     char *p = buf;
     uint32_t i;
     parr_api_init();
     for (i = 0u; i < (uint32_t)PARR_GOLDEN_N; ++i) {
         const int32_t *c = parr_golden[i];
         int32_t len[2] = {0x5A5A5A5A, 0x5A5A5A5A};
-        const int32_t st = call(c, len);
+        int32_t servo = 0x5A5A5A5A;
+        const int32_t st = call(c, len, &servo);
         p = put_hex(p, (uint32_t)st);
         *p++ = ' ';
         p = put_hex(p, (uint32_t)len[0]);
         *p++ = ' ';
         p = put_hex(p, (uint32_t)len[1]);
+        *p++ = ' ';
+        p = put_hex(p, (uint32_t)servo);
         *p++ = '\n';
         if ((i + 1u) % LINES_PER_WRITE == 0u) {
             *p = '\0';
