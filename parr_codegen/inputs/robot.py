@@ -1,4 +1,5 @@
-"""Robot description: the geometry of eq. 5, the MAW of Table 1 and the actuator, validated on load."""
+"""Robot description: the geometry of eq. 5, the MAW of Table 1, the actuators, the AD/AB servo and the rate range,
+validated on load."""
 
 from __future__ import annotations
 
@@ -21,6 +22,16 @@ DEFAULT_MAX_CORRECTION_MM = 5.0
 #: the range of a Prandtl-Ishlinskii operator's overall slope (gain + sum of weights) a plausible model has, when
 #: the robot file does not say (the simulated actuators: about 0.96)
 DEFAULT_OPERATOR_SLOPE = (0.5, 2.0)
+#: the rate and force limits when the robot file does not say: the bundled file's values, all ASSUMPTIONS (the paper
+#: gives none; robot.toml says why each is what it is)
+DEFAULT_MAX_SPEED_MM_S = 30.0
+DEFAULT_MAX_FORCE_N = 1000.0
+DEFAULT_MAX_TORQUE_NM = 10.0
+DEFAULT_MAX_RATE_DEG_S = 30.0
+#: the open-closed range (0, max] each limit must lie in: beyond it only a unit slip explains the number (m/s typed
+#: as mm/s is 1000x too small and still positive, so the floors are not 0 but what no ankle robot would have)
+PLAUSIBLE = {"max_speed_mm_s": (0.1, 1000.0), "max_force_n": (1.0, 50_000.0), "max_torque_nm": (0.01, 1000.0),
+             "max_rate_deg_s": (0.1, 360.0)}
 
 
 @dataclass(frozen=True)
@@ -37,10 +48,21 @@ class Actuator:
     leg_length_assumed: bool = False
     max_correction_mm: float = DEFAULT_MAX_CORRECTION_MM
     operator_slope: tuple[float, float] = DEFAULT_OPERATOR_SLOPE
+    #: the largest rod speed (mm/s) and push/pull force (N) of either actuator: what the isokinetic speeds and the
+    #: future force map are checked against
+    max_speed_mm_s: float = DEFAULT_MAX_SPEED_MM_S
+    max_force_n: float = DEFAULT_MAX_FORCE_N
 
     @property
     def pulses_per_mm(self) -> float:
         return self.pulses_per_step / self.mm_per_step
+
+
+@dataclass(frozen=True)
+class Servo:
+    """The AD/AB servo that drives gamma directly (no leg): only its torque limit matters to the kinematics."""
+
+    max_torque_nm: float = DEFAULT_MAX_TORQUE_NM
 
 
 @dataclass(frozen=True)
@@ -57,6 +79,9 @@ class Robot:
     sha256: str = ""
     #: the file and the line of each key, so that a later check (a generated constant) can point at its input
     origin: Origin = field(default_factory=lambda: Origin(Path("robot.toml")), compare=False, hash=False, repr=False)
+    servo: Servo = Servo()
+    #: |d angle / dt| <= this for each of alpha, beta, gamma: the range of joint-angle-rate inputs, deg/s
+    max_rate_deg_s: float = DEFAULT_MAX_RATE_DEG_S
 
     def limit(self, axis: str) -> tuple[float, float]:
         return self.limits_deg[axis]
@@ -75,7 +100,7 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
     """Load and validate a robot file; any defect raises InputError naming the file and key."""
     doc, raw, origin = read_toml_located(path)
     root = TableReader(path, doc, origin=origin)
-    root.reject_unknown({"schema", "name", "geometry", "limits_deg", "actuator"})
+    root.reject_unknown({"schema", "name", "geometry", "limits_deg", "actuator", "servo", "rates"})
     schema = root.string("schema")
     if schema != ROBOT_SCHEMA:
         raise root.error("schema", f"unsupported schema {schema!r} (expected {ROBOT_SCHEMA!r})")
@@ -92,7 +117,7 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
         limits[axis] = (lo, hi)
     act = root.sub("actuator")
     act.reject_unknown({"stroke_mm", "pulses_per_step", "mm_per_step", "leg_length_mm", "leg_length_assumed",
-                        "max_correction_mm", "operator_slope"})
+                        "max_correction_mm", "operator_slope", "max_speed_mm_s", "max_force_n"})
 
     def vec(key: str) -> Vec3:
         x, y, z = geo.numbers(key, length=3)
@@ -100,8 +125,32 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
 
     r_M, B, A = vec("r_M"), (vec("B1"), vec("B2")), (vec("A1"), vec("A2"))
     actuator = _actuator(act, _home_lengths(r_M, B, A))
+    servo = Servo(_optional_table(root, "servo", "max_torque_nm", DEFAULT_MAX_TORQUE_NM))
+    rate = _optional_table(root, "rates", "max_rate_deg_s", DEFAULT_MAX_RATE_DEG_S)
     return Robot(name=root.string("name"), r_M=r_M, B=B, A=A, limits_deg=limits, actuator=actuator,
-                 source_name=Path(path).name, sha256=sha256_hex(raw), origin=origin)
+                 source_name=Path(path).name, sha256=sha256_hex(raw), origin=origin, servo=servo,
+                 max_rate_deg_s=rate)
+
+
+def _optional_table(root: TableReader, table: str, key: str, default: float) -> float:
+    """The one limit of an optional table ([servo], [rates]); a file without the table (or key) gets the default."""
+    if not root.has(table):
+        return default
+    sub = root.sub(table)
+    sub.reject_unknown({key})
+    return _limit(sub, key, default)
+
+
+def _limit(table: TableReader, key: str, default: float) -> float:
+    """An optional rate or force limit: a finite number inside PLAUSIBLE[key], else an error naming file and key."""
+    if not table.has(key):
+        return default
+    value = table.number(key, positive=True)
+    lo, hi = PLAUSIBLE[key]
+    if not lo <= value <= hi:
+        raise table.error(key, f"{value:g} lies outside the plausible range [{lo:g}, {hi:g}] (the unit is in the key's "
+                               "name: a number in another unit, m/s, kN or rad/s, is off by a large factor)")
+    return value
 
 
 def _home_lengths(r_M: Vec3, B: tuple[Vec3, Vec3], A: tuple[Vec3, Vec3]) -> tuple[float, float]:
@@ -139,4 +188,5 @@ def _actuator(act: TableReader, home: tuple[float, float]) -> Actuator:
         raise act.error("leg_length_assumed", "says leg_length_mm is assumed, but there is no leg_length_mm")
     return Actuator(stroke, act.integer("pulses_per_step", minimum=1), act.number("mm_per_step", positive=True),
                     leg_length_mm=window, leg_length_assumed=assumed, max_correction_mm=max_corr,
-                    operator_slope=slope)
+                    operator_slope=slope, max_speed_mm_s=_limit(act, "max_speed_mm_s", DEFAULT_MAX_SPEED_MM_S),
+                    max_force_n=_limit(act, "max_force_n", DEFAULT_MAX_FORCE_N))

@@ -6,7 +6,8 @@ import pytest
 from conftest import variant_file
 
 from parr_codegen.errors import InputError
-from parr_codegen.inputs.robot import DEFAULT_ROBOT, load_robot
+from parr_codegen.inputs.robot import (DEFAULT_MAX_FORCE_N, DEFAULT_MAX_RATE_DEG_S, DEFAULT_MAX_SPEED_MM_S,
+                                       DEFAULT_MAX_TORQUE_NM, DEFAULT_ROBOT, load_robot)
 
 
 def test_default_robot_is_the_papers(robot):
@@ -40,6 +41,16 @@ def _variant(tmp_path, old: str, new: str):
     ("operator_slope = [0.5, 2.0]", "operator_slope = [1.5, 2.0]", "actuator.operator_slope", "min <= 1 <= max"),
     ("leg_length_assumed = true", 'leg_length_assumed = "yes"', "actuator.leg_length_assumed", "true or false"),
     ("leg_length_mm = [320.2, 470.2]\n", "", "actuator.leg_length_assumed", "no leg_length_mm"),
+    ("max_speed_mm_s = 30.0", "max_speed_mm_s = -3.0", "actuator.max_speed_mm_s", "must be > 0"),
+    ("max_speed_mm_s = 30.0", "max_speed_mm_s = 0.03", "actuator.max_speed_mm_s", "plausible range"),
+    ("max_force_n = 1000.0", "max_force_n = nan", "actuator.max_force_n", "finite"),
+    ("max_force_n = 1000.0", "max_force_n = 1e6", "actuator.max_force_n", "plausible range"),
+    ("max_torque_nm = 10.0", 'max_torque_nm = "10"', "servo.max_torque_nm", "drop the quotes"),
+    ("max_torque_nm = 10.0", "max_torque_nm = 1e4", "servo.max_torque_nm", "plausible range"),
+    ("max_torque_nm = 10.0", "max_torque_nm = 10.0\ntorque = 3", "servo.torque", "unknown key"),
+    ("max_rate_deg_s = 30.0", "max_rate_deg_s = 0", "rates.max_rate_deg_s", "must be > 0"),
+    ("max_rate_deg_s = 30.0", "max_rate_deg_s = 1000.0", "rates.max_rate_deg_s", "plausible range"),
+    ("max_rate_deg_s = 30.0", "max_rate_deg_s = inf", "rates.max_rate_deg_s", "finite"),
 ])
 def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
     path = _variant(tmp_path, old, new)
@@ -79,3 +90,29 @@ def test_without_leg_length_the_robot_loads_but_has_no_window(tmp_path):
     assert robot.actuator.leg_length_mm is None
     with pytest.raises(InputError, match=r"robot\.toml.*actuator.*leg_length_mm"):
         robot.leg_window()
+
+
+def test_the_rate_and_force_limits_are_read(robot):
+    assert (robot.actuator.max_speed_mm_s, robot.actuator.max_force_n) == (30.0, 1000.0)
+    assert robot.servo.max_torque_nm == 10.0 and robot.max_rate_deg_s == 30.0
+
+
+def test_a_robot_file_without_the_rate_and_force_limits_gets_the_defaults(tmp_path):
+    """Robot files written before the limits existed still load, with the bundled values."""
+    text = DEFAULT_ROBOT.read_text()
+    text = text[:text.index("max_speed_mm_s")] + text[text.index("max_force_n = 1000.0\n") + len("max_force_n = 1000.0\n"):]
+    text = text[:text.index("[servo]")]
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    robot = load_robot(path)
+    assert (robot.actuator.max_speed_mm_s, robot.actuator.max_force_n) == (DEFAULT_MAX_SPEED_MM_S, DEFAULT_MAX_FORCE_N)
+    assert robot.servo.max_torque_nm == DEFAULT_MAX_TORQUE_NM and robot.max_rate_deg_s == DEFAULT_MAX_RATE_DEG_S
+
+
+def test_other_limits_are_read_and_an_empty_table_means_the_default(tmp_path):
+    path = _variant(tmp_path, "max_rate_deg_s = 30.0", "")
+    path.write_text(path.read_text().replace("max_speed_mm_s = 30.0", "max_speed_mm_s = 42.5")
+                    .replace("max_torque_nm = 10.0", "max_torque_nm = 2.5"))
+    robot = load_robot(path)
+    assert robot.actuator.max_speed_mm_s == 42.5 and robot.servo.max_torque_nm == 2.5
+    assert robot.max_rate_deg_s == DEFAULT_MAX_RATE_DEG_S
