@@ -1,7 +1,8 @@
 """The Python reference of the kinematics, kept apart from the fixed-point path.
 
 Two evaluations of eqs. 4-5 and 19-22: float64 numpy (fast, vectorised; for calibration and plots) and mpmath
-at REFERENCE_DIGITS significant digits (the high-precision reference the generated C is measured against).
+at REFERENCE_DIGITS significant digits (the high-precision reference the generated C is measured against), and at
+those digits the Jacobian d(l1, l2)/d(alpha, beta, gamma) by differentiating the mpmath lengths themselves.
 """
 
 from __future__ import annotations
@@ -72,14 +73,45 @@ def _mp_rotation(a: mpmath.mpf, b: mpmath.mpf, g: mpmath.mpf) -> list[list[mpmat
 def mp_ik_lengths(robot: Robot, alpha_deg: Any, beta_deg: Any = 0, gamma_deg: Any = 0) -> tuple[mpmath.mpf, mpmath.mpf]:
     """Eq. 4 at REFERENCE_DIGITS digits for one pose; angles may be exact rationals (e.g. mpmath.mpf(k) / 2**16)."""
     with mpmath.workdps(REFERENCE_DIGITS):
-        deg = mpmath.pi / 180
-        R = _mp_rotation(mpmath.mpf(alpha_deg) * deg, mpmath.mpf(beta_deg) * deg, mpmath.mpf(gamma_deg) * deg)
-        out = []
-        for B, A in zip(robot.B, robot.A):
-            v = [mpmath.mpf(robot.r_M[r]) + sum(R[r][c] * mpmath.mpf(B[c]) for c in range(3)) - mpmath.mpf(A[r])
-                 for r in range(3)]
-            out.append(mpmath.sqrt(sum(x * x for x in v)))
-        return out[0], out[1]
+        return _mp_legs(robot, alpha_deg, beta_deg, gamma_deg)
+
+
+def _mp_legs(robot: Robot, alpha_deg: Any, beta_deg: Any, gamma_deg: Any) -> tuple[mpmath.mpf, mpmath.mpf]:
+    """Eq. 4 at the caller's precision (mpmath.diff raises it while it differentiates)."""
+    deg = mpmath.pi / 180
+    R = _mp_rotation(mpmath.mpf(alpha_deg) * deg, mpmath.mpf(beta_deg) * deg, mpmath.mpf(gamma_deg) * deg)
+    out = []
+    for B, A in zip(robot.B, robot.A):
+        v = [mpmath.mpf(robot.r_M[r]) + sum(R[r][c] * mpmath.mpf(B[c]) for c in range(3)) - mpmath.mpf(A[r])
+             for r in range(3)]
+        out.append(mpmath.sqrt(sum(x * x for x in v)))
+    return out[0], out[1]
+
+
+def mp_jacobian(robot: Robot, alpha_deg: Any, beta_deg: Any = 0, gamma_deg: Any = 0) -> list[list[mpmath.mpf]]:
+    """J = d(l1, l2)/d(alpha, beta, gamma) in mm/deg at REFERENCE_DIGITS digits, 2 x 3 (rows: legs).
+
+    Independent of the SymPy Jacobian (kinematics/jacobian.py): mpmath.diff differentiates eq. 4 itself, the
+    norm of the rotated vector, numerically at raised precision; no expansion of l^2 and no chain rule is shared."""
+    with mpmath.workdps(REFERENCE_DIGITS):
+        pose = [mpmath.mpf(x) for x in (alpha_deg, beta_deg, gamma_deg)]
+
+        def leg(i: int, j: int):
+            def f(t: mpmath.mpf) -> mpmath.mpf:
+                p = list(pose)
+                p[j] = t
+                return _mp_legs(robot, *p)[i]
+            return f
+
+        return [[mpmath.diff(leg(i, j), pose[j]) for j in range(3)] for i in range(2)]
+
+
+def mp_leg_speeds(robot: Robot, pose_deg: Any, rate_deg_s: Any) -> tuple[mpmath.mpf, mpmath.mpf]:
+    """l' = J omega, mm/s, at REFERENCE_DIGITS digits, for one pose (deg) and angle rates (deg/s)."""
+    with mpmath.workdps(REFERENCE_DIGITS):
+        J = mp_jacobian(robot, *pose_deg)
+        w = [mpmath.mpf(x) for x in rate_deg_s]
+        return tuple(sum(J[i][j] * w[j] for j in range(3)) for i in range(2))  # type: ignore[return-value]
 
 
 def mp_correction(cal: Calibration, axis: str, branch: str, theta_deg: Any) -> mpmath.mpf:
