@@ -20,6 +20,7 @@ from parr_codegen.fixedpoint.passes import Passes
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot
 from parr_codegen.inputs.tomlio import sha256_hex
+from parr_codegen.kinematics.conditioning import require_regular
 from parr_codegen.kinematics.symbolic import derive
 
 #: the numeric backends, by their --numeric name
@@ -68,7 +69,11 @@ def _is_bundled(sha256: str, name: str, bundled: Path) -> bool:
 
 
 def design(robot: Robot, cal: Calibration, passes: Passes = Passes()) -> Lowered:
-    """The lowered fixed-point design (also what the bit-exact model and the summary use)."""
+    """The lowered fixed-point design (also what the bit-exact model and the summary use); a robot file with a
+    singularity inside its reach is refused first (kinematics/conditioning.py; without a reach, lower() names the
+    missing key in its place)."""
+    if robot.actuator.leg_length_mm is not None:
+        require_regular(robot)
     return lower(robot, cal, derive(robot), passes)
 
 
