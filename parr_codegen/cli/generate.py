@@ -18,6 +18,7 @@ from parr_codegen.evidence.bounds import compose
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
+from parr_codegen.kinematics import conditioning, isokinetic
 from parr_codegen.kinematics.workspace import analyse
 
 
@@ -61,7 +62,12 @@ def workspace_lines(robot: Robot) -> list[str]:
     assumed = ["  the window is ASSUMED, not measured (robot file: leg_length_assumed = true): every reach guarantee "
                "rests on it"] if robot.actuator.leg_length_assumed else []
     lines = analyse(robot).lines()
-    return [lines[0], *assumed, *lines[1:]]
+    return [lines[0], *assumed, *lines[1:], *rates_lines(robot)]
+
+
+def rates_lines(robot: Robot) -> list[str]:
+    """The allowed isokinetic speeds (kinematics/isokinetic.py) and the conditioning margin (conditioning.py)."""
+    return [*isokinetic.lines(robot), conditioning.cached(robot).text()]
 
 
 def generate_command(

@@ -132,3 +132,14 @@ def motion_speed(robot: Robot, path: Path) -> MotionSpeed:
 def speeds(robot: Robot) -> tuple[MotionSpeed, ...]:
     """DO/PL, IN/EV, AD/AB and combined, in that order."""
     return tuple(motion_speed(robot, p) for p in (*(axis_path(robot, a) for a in AXES), combined_path()))
+
+
+def lines(robot: Robot) -> list[str]:
+    """The speeds as text, one per line (generate's summary); a motion slower than the paper's exercises says so."""
+    out = [f"isokinetic speeds: the fastest constant speed of each motion at which no leg exceeds "
+           f"actuator.max_speed_mm_s = {robot.actuator.max_speed_mm_s:g} mm/s (a proven bound, not a sample)"]
+    for s in speeds(robot):
+        slow = (f"; SLOWER than the paper's {SPEED_DEG_S:g} deg/s exercises" if s.allowed_deg_s < SPEED_DEG_S
+                else "")
+        out.append(f"  {s.text()}{slow}")
+    return out

@@ -217,3 +217,28 @@ def test_summary_tells_the_reachable_workspace(robot, lowered):
     bare = replace(robot, actuator=replace(robot.actuator, leg_length_mm=None))
     assert ("reachable workspace: unknown, the robot file has no actuator.leg_length_mm"
             in summary(lowered, Path("g"), ["x.c"], "float64", bare))
+
+
+def test_summary_tells_the_isokinetic_speeds_and_the_conditioning(robot, lowered):
+    from parr_codegen.cli.generate import summary
+
+    text = summary(lowered, Path("g"), ["parr_kinematics.c"], "fixed", robot)
+    assert "isokinetic speeds: the fastest constant speed of each motion at which no leg exceeds " \
+           "actuator.max_speed_mm_s = 30 mm/s" in text
+    assert "  IN/EV (beta over [-22, 22] deg, alpha = gamma = 0): up to 20.91 mm/s of leg speed at 10 deg/s; allowed " \
+           "up to 14.35 deg/s (the fastest leg, l1, at alpha 0.00, beta -9.78, gamma 0.00 deg" in text
+    for motion in ("DO/PL", "AD/AB", "combined"):
+        assert f"\n  {motion} (" in text
+    assert "SLOWER" not in text
+    assert "conditioning: |det d(l1, l2)/d(alpha, beta)| >= 3.641 mm^2/deg^2 over the reachable workspace" in text
+    assert text.index("reachable workspace") < text.index("isokinetic speeds") < text.index("proven error bounds")
+
+
+def test_a_singular_robot_exits_2_naming_the_file(tmp_path):
+    robot = tmp_path / "robot.toml"
+    robot.write_text(DEFAULT_ROBOT.read_text().replace("110.0, -4.5]", "0.0, -4.5]").replace("80.0, -406.0]", "0.0, -406.0]"))
+    out = tmp_path / "out"
+    out.mkdir()
+    r = cli("generate", "--robot", str(robot), "--out", str(out))
+    assert r.returncode == 2 and "robot.toml: the legs' Jacobian" in r.stderr and "singular" in r.stderr, r.stderr
+    assert list(out.iterdir()) == []
