@@ -1,5 +1,6 @@
 """The calibration report's reachable-workspace section: the figures of kinematics/workspace.py for the robot the
-calibration was made with, and a picture of the reachable (alpha, beta) region at three gamma slices (PNG).
+calibration was made with, a picture of the reachable (alpha, beta) region at three gamma slices (PNG), the allowed
+isokinetic speeds and the conditioning bound (kinematics/isokinetic.py, conditioning.py).
 
 A robot file without actuator.leg_length_mm gets a sentence saying so instead of the figures.
 """
@@ -14,7 +15,8 @@ from matplotlib.lines import Line2D
 
 from parr_codegen.calibration.checking.figures import Cell, cell, png
 from parr_codegen.inputs.robot import Robot
-from parr_codegen.kinematics import workspace
+from parr_codegen.calibration.virtual.cycles import SPEED_DEG_S
+from parr_codegen.kinematics import conditioning, isokinetic, workspace
 
 FIGURE = "workspace_alpha_beta.png"
 LEG_STYLE = {0: "tab:blue", 1: "tab:red"}
@@ -81,4 +83,15 @@ def section(robot: Robot) -> tuple[dict[str, bytes], dict[str, Any]]:
         "figure": {"file": FIGURE, "caption": "reachable (alpha, beta) region at gamma = "
                    + ", ".join(f"{g:g}" for g in workspace.slices(robot)) + " deg; lines: where a leg meets "
                    "the window; +: home"},
-        "points": " x ".join(str(n) for n in workspace.SLICE_POINTS)}
+        "points": " x ".join(str(n) for n in workspace.SLICE_POINTS), **rates(robot)}
+
+
+def rates(robot: Robot) -> dict[str, Any]:
+    """The allowed isokinetic speeds and the conditioning bound (the same figures as generate's summary)."""
+    speeds = [{"motion": s.motion, "where": s.where, "at_reference": cell(s.at_reference_mm_s, 2),
+               "allowed": cell(s.allowed_deg_s, 2), "leg": s.worst_leg, "pose": [cell(x, 2) for x in s.worst_pose]}
+              for s in isokinetic.speeds(robot)]
+    c = conditioning.cached(robot)
+    return {"speeds": speeds, "max_speed": cell(robot.actuator.max_speed_mm_s, 1), "reference_speed": SPEED_DEG_S,
+            "conditioning": {"bound": cell(c.bound, 4), "sampled": cell(c.sampled_min, 4), "home": cell(c.home, 4),
+                             "pose": [cell(x, 2) for x in c.worst_pose]}}

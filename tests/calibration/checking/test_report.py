@@ -180,6 +180,19 @@ def test_calibration_report_shows_the_reachable_workspace(calibrated, tmp_path: 
     assert again["workspace_alpha_beta.png"] == files["workspace_alpha_beta.png"] and again["index.html"] == html
 
 
+def test_calibration_report_shows_the_isokinetic_speeds_and_the_conditioning(calibrated) -> None:
+    from parr_codegen.kinematics import conditioning, isokinetic
+
+    _, cal, result, _ = calibrated
+    html = build_calibration_report(cal, result.fits, robot=ROBOT)["index.html"]
+    cells = cells_of(html)
+    for s in isokinetic.speeds(ROBOT):
+        row = [c for c in cells if c["row"].get("data-motion") == s.motion]
+        assert [float(c["value"]) for c in row] == [s.at_reference_mm_s, s.allowed_deg_s, *s.worst_pose]
+    bound = [c for c in cells if any(t.get("id") == "workspace-conditioning" for t in c["tables"])]
+    assert float(bound[0]["value"]) == conditioning.cached(ROBOT).bound and bound[0]["text"] == "3.6411"
+
+
 def test_a_robot_without_leg_length_gets_a_sentence_not_a_failure(calibrated) -> None:
     from dataclasses import replace
 
