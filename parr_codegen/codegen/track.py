@@ -178,13 +178,22 @@ def lower_channel(act: ActuatorHysteresis, ch: Channel, error: Locate) -> TrackL
     if y_lo_q >= y_hi_q:
         raise error(ch.range_key, f"{branch}: empty identified range [{y_lo:g}, {y_hi:g}] {unit}")
     y_all = ch.y_all
-    ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y, error, lf, unit)
-    if c_out:
-        c = next(op for op in ops if op.name == c_out)
-        # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
-        v_range, e_v = (y_all[0] + c.lo, y_all[1] + c.hi), e_y + c.err + c_lipschitz * lsb
+    poly = tuple(float(x) for x in act.output_poly)
+    c_const_q = 0
+    if len(poly) == 2 and poly[0] == 1.0:
+        # h(v) = v + c0: c = h^-1(y) - y = -c0 whatever y, so no kernel: one rounded constant, exact to half an LSB
+        ops, yc, c_out, kernels = (), "", "", ()
+        c_const_q = quantize(-poly[1], lf)
+        c_err = abs(c_const_q * lsb + poly[1]) + FLOAT64_ALLOWANCE * (1 + abs(poly[1]))
+        v_range, e_v = (y_all[0] + c_const_q * lsb, y_all[1] + c_const_q * lsb), e_y + c_err
     else:
-        v_range, e_v = y_all, e_y
+        ops, yc, c_out, kernels, c_lipschitz = _lower_h_inverse(act, branch, y_lo_q, y_hi_q, e_y, error, lf, unit)
+        if c_out:
+            c = next(op for op in ops if op.name == c_out)
+            # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
+            v_range, e_v = (y_all[0] + c.lo, y_all[1] + c.hi), e_y + c.err + c_lipschitz * lsb
+        else:
+            v_range, e_v = y_all, e_y
     inv = act.operator.inverse()
     keep = [j for j, w in enumerate(inv.weights) if w != 0.0]     # a zero weight is a play that changes nothing
     # the plays start from v_home_q -/+ width_q exactly, so that every state satisfies
@@ -238,7 +247,8 @@ def lower_channel(act: ActuatorHysteresis, ch: Channel, error: Locate) -> TrackL
                         f"Q{lf} format")
     bound = e_u + ch.offset_error
     return TrackLeg(branch, y_lo_q, y_hi_q, (y_lo, y_hi), ops, yc, c_out, kernels, gain_q, slope_q, inv.gain, shift,
-                    v_home_q, tuple(plays), v_range, e_v, u_range, bound, lf, ch.offset_q, ch.offset_error, unit)
+                    v_home_q, tuple(plays), v_range, e_v, u_range, bound, lf, ch.offset_q, ch.offset_error, unit,
+                    c_const_q)
 
 
 def ik_output_range_q(low: Lowered, index: int) -> tuple[int, int]:

@@ -134,7 +134,7 @@ def run_track(track: TrackDesign, low: Lowered, args: Sequence[np.ndarray], stat
             env = eval_ops(ch.kernel_ops, {ch.kernel_input: yc}, check)
             vs.append((y + env[ch.kernel_output]).tolist())
         else:
-            vs.append(y.tolist())
+            vs.append((y + np.int64(ch.c_const_q)).tolist())
         if check and vs[-1] and not (ch.v_range[0] * 2.0**ch.frac <= min(vs[-1])
                                      and max(vs[-1]) <= ch.v_range[1] * 2.0**ch.frac):
             raise RangeProofViolation(f"parr_ik_track {ch.branch}: v outside its proven range")

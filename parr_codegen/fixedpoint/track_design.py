@@ -53,6 +53,8 @@ class TrackLeg:
     offset_q: int = 0           # added to the command: PARR_L0 for a leg (y = l - l0), 0 for the servo
     offset_error: float = 0.0   # |offset_q - exact offset|: l0's rounding for a leg
     unit: str = "mm"
+    #: c = h^-1(y) - y when h is v + c0 (no kernel: c = -c0 rounded, every y); 0 otherwise
+    c_const_q: int = 0
 
     @property
     def is_servo(self) -> bool:

@@ -98,7 +98,7 @@ def track_path_points() -> list[tuple[int, ...]]:
         return track_path(Limits.from_constants(header_constants(COMMITTED_GEN, Path(tmp))), TRACK_WALK)
 
 
-@pytest.fixture(scope="module", params=["mild", "backlash"])
+@pytest.fixture(scope="module", params=["mild", "backlash+servo"])
 def actuator_report(request, emulator: None, tmp_path_factory: pytest.TempPathFactory) -> tuple[VariantReport, int]:
     """The fixed-point build of an actuator-model calibration (built in Python: tests/track_helpers.py)."""
     from track_helpers import actuator_calibration
@@ -149,6 +149,10 @@ def test_track_errors_within_its_bound_on_target(actuator_report: tuple[VariantR
     report, bound_nm = actuator_report
     track = next(f for f in report.functions if f.function == "parr_ik_track")
     assert 0 < track.max_error_nm <= bound_nm, track
+    if report.track_servo:      # the servo's command too, against its exact model and its own proven bound
+        assert 0 < track.max_servo_error_udeg <= report.servo_bound_udeg, track
+    else:                       # *servo is gamma, exactly
+        assert track.max_servo_error_udeg == 0.0, track
 
 
 def test_every_pass_is_measured(emulator: None, tmp_path: Path) -> None:
