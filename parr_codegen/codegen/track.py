@@ -275,7 +275,8 @@ def _lower_located(cal: Calibration, act: ActuatorHysteresis, ch: Channel) -> Tr
     try:
         return lower_channel(act, ch, error)
     except (GenerationError, OverflowError, ValueError, ZeroDivisionError) as exc:
-        raise error("", f"{act.leg}: cannot lower the model to fixed point: {exc}") from exc
+        what = "servo" if act.leg == SERVO else "actuator"
+        raise error("", f"{act.leg}: cannot lower the {what} model to fixed point: {exc}") from exc
 
 
 def lower_track(cal: Calibration, low: Lowered) -> TrackDesign:

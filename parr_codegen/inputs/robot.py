@@ -58,11 +58,20 @@ class Actuator:
         return self.pulses_per_step / self.mm_per_step
 
 
+#: a servo model's plausibility limits ([servo]): the largest correction it may command, degrees, and the range of
+#: its overall slope (a gear train loses a fraction of a degree; 3 deg is 10x that and a 5 % gain error over 36 deg)
+DEFAULT_SERVO_MAX_CORRECTION_DEG = 3.0
+DEFAULT_SERVO_SLOPE = (0.5, 2.0)
+
+
 @dataclass(frozen=True)
 class Servo:
-    """The AD/AB servo that drives gamma directly (no leg): only its torque limit matters to the kinematics."""
+    """The AD/AB servo that drives gamma directly (no leg): its torque limit, and what a calibration's model of it
+    may plausibly do (inputs/servo.py)."""
 
     max_torque_nm: float = DEFAULT_MAX_TORQUE_NM
+    max_correction_deg: float = DEFAULT_SERVO_MAX_CORRECTION_DEG
+    operator_slope: tuple[float, float] = DEFAULT_SERVO_SLOPE
 
 
 @dataclass(frozen=True)
@@ -125,7 +134,7 @@ def load_robot(path: str | Path = DEFAULT_ROBOT) -> Robot:
 
     r_M, B, A = vec("r_M"), (vec("B1"), vec("B2")), (vec("A1"), vec("A2"))
     actuator = _actuator(act, _home_lengths(r_M, B, A))
-    servo = Servo(_optional_table(root, "servo", "max_torque_nm", DEFAULT_MAX_TORQUE_NM))
+    servo = _servo(root)
     rate = _optional_table(root, "rates", "max_rate_deg_s", DEFAULT_MAX_RATE_DEG_S)
     return Robot(name=root.string("name"), r_M=r_M, B=B, A=A, limits_deg=limits, actuator=actuator,
                  source_name=Path(path).name, sha256=sha256_hex(raw), origin=origin, servo=servo,
@@ -139,6 +148,29 @@ def _optional_table(root: TableReader, table: str, key: str, default: float) -> 
     sub = root.sub(table)
     sub.reject_unknown({key})
     return _limit(sub, key, default)
+
+
+def _servo(root: TableReader) -> Servo:
+    """[servo] (optional): the torque limit, and a servo model's plausibility limits (degrees, slope range)."""
+    if not root.has("servo"):
+        return Servo()
+    sub = root.sub("servo")
+    sub.reject_unknown({"max_torque_nm", "max_correction_deg", "operator_slope"})
+    corr = sub.number("max_correction_deg", positive=True) if sub.has("max_correction_deg") \
+        else DEFAULT_SERVO_MAX_CORRECTION_DEG
+    if corr > 20.0:
+        raise sub.error("max_correction_deg", f"{corr:g} deg is more than 20 deg: no servo is that far off (a value "
+                                              "in arcminutes is 60x its value in degrees)")
+    return Servo(_limit(sub, "max_torque_nm", DEFAULT_MAX_TORQUE_NM), corr,
+                 _slope(sub) if sub.has("operator_slope") else DEFAULT_SERVO_SLOPE)
+
+
+def _slope(table: TableReader) -> tuple[float, float]:
+    """operator_slope = [min, max] with 0 < min <= 1 <= max ([actuator] and [servo])."""
+    s_lo, s_hi = table.numbers("operator_slope", length=2)
+    if not 0.0 < s_lo <= 1.0 <= s_hi:
+        raise table.error("operator_slope", f"must be [min, max] with 0 < min <= 1 <= max, got [{s_lo:g}, {s_hi:g}]")
+    return s_lo, s_hi
 
 
 def _limit(table: TableReader, key: str, default: float) -> float:
@@ -177,12 +209,7 @@ def _actuator(act: TableReader, home: tuple[float, float]) -> Actuator:
         window = (lo, hi)
     max_corr = act.number("max_correction_mm", positive=True) if act.has("max_correction_mm") \
         else DEFAULT_MAX_CORRECTION_MM
-    slope = DEFAULT_OPERATOR_SLOPE
-    if act.has("operator_slope"):
-        s_lo, s_hi = act.numbers("operator_slope", length=2)
-        if not 0.0 < s_lo <= 1.0 <= s_hi:
-            raise act.error("operator_slope", f"must be [min, max] with 0 < min <= 1 <= max, got [{s_lo:g}, {s_hi:g}]")
-        slope = (s_lo, s_hi)
+    slope = _slope(act) if act.has("operator_slope") else DEFAULT_OPERATOR_SLOPE
     assumed = act.boolean("leg_length_assumed", False)
     if assumed and window is None:
         raise act.error("leg_length_assumed", "says leg_length_mm is assumed, but there is no leg_length_mm")

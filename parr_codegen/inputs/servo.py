@@ -21,14 +21,13 @@ from parr_codegen.models.hysteresis import HOME_SIGN, ActuatorHysteresis, Hyster
 SERVO = "servo"
 SERVO_KEYS = {"gain", "play_widths_deg", "play_weights", "home_from", "output_poly", "increasing_range_deg",
               "decreasing_range_deg", "fit"}
-#: The servo's plausibility limits. The paper gives no servo data: a hobby or industrial servo's gear train loses a
-#: fraction of a degree and its gain is within a few percent, so 3 degrees of correction (10x a typical lost motion,
-#: and a 5 % gain error over the whole +-36 deg of AD/AB) and a slope within [0.5, 2] can only be exceeded by a
-#: unit slip (radians for degrees, arcminutes for degrees).
-SERVO_LIMITS = ModelLimits(max_correction=3.0, slope=(0.5, 2.0), unit="deg", widths_key="play_widths_deg",
-                           correction_key="the servo's largest correction", slope_key="the servo's slope range",
-                           source="parr_codegen/inputs/servo.py", what="angle",
-                           typo_hint="a width typed in arcminutes is 60x its value in degrees")
+
+
+def servo_limits(robot: Robot) -> ModelLimits:
+    """The servo model's plausibility limits: the robot file's [servo] max_correction_deg and operator_slope."""
+    return ModelLimits(robot.servo.max_correction_deg, robot.servo.operator_slope, "deg", "play_widths_deg",
+                       "servo.max_correction_deg", "servo.operator_slope", robot.source_name, what="angle",
+                       typo_hint="a width typed in arcminutes is 60x its value in degrees")
 
 
 def _range(t: TableReader, key: str) -> tuple[float, float]:
@@ -70,7 +69,7 @@ def parse_servo(root: TableReader, key: str = SERVO) -> ActuatorHysteresis | Non
 
 
 def check_servo(servo: ActuatorHysteresis, robot: Robot, error: Any) -> None:
-    """The legs' plausibility rules with SERVO_LIMITS, and an identified range inside the MAW of gamma.
+    """The legs' plausibility rules with the robot's servo limits, and an identified range inside the MAW of gamma.
     error(key, message) locates a key below [servo]."""
     g_lo, g_hi = robot.limit("gamma")
     for key, (lo, hi) in (("increasing_range_deg", servo.extending_range_mm),
@@ -78,7 +77,7 @@ def check_servo(servo: ActuatorHysteresis, robot: Robot, error: Any) -> None:
         if lo < g_lo or hi > g_hi:
             raise error(key, f"servo: identified range [{lo:g}, {hi:g}] deg leaves the MAW of gamma, [{g_lo:g}, "
                              f"{g_hi:g}] deg ({robot.source_name})")
-    check_actuator(servo, robot, error, SERVO_LIMITS)
+    check_actuator(servo, robot, error, servo_limits(robot))
 
 
 def servo_to_doc(servo: ActuatorHysteresis) -> dict[str, Any]:
