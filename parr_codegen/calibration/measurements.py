@@ -4,15 +4,25 @@ Format (a header row names the columns; lines starting with '#' and blank lines 
 
     motion,alpha_deg,beta_deg,l1_stroke_mm,l2_stroke_mm      required (or l1_pulses,l2_pulses instead of the strokes)
     gamma_deg                                                optional, default 0
+    servo_deg                                                optional: the commanded AD/AB servo angle
     pass                                                     optional: which pass (run from homing) a row belongs to
     run                                                      optional: which repetition of the whole protocol
 
-`motion` is DO, PL, IN, EV or MIX (any pose in the MAW, no sign rule); the angles are the measured platform angles
+`motion` is DO, PL, IN, EV, MIX (any pose in the MAW, no sign rule) or ADAB (gamma out and back alone, driven by
+the servo, alpha = beta ~ 0; no sign rule either, and no paper polynomial: like MIX, only the actuator and servo
+models use it); the angles are the measured platform angles
 in degrees; the strokes are the commanded actuator displacements from home (mm, or pulses converted with the robot
 file's pulses per mm). The rows of one pass are consecutive, in recording order, of one motion, and each pass starts
 right after homing; between two rows each motor moves monotonically. A DO/PL/IN/EV pass may come back toward
 neutral (its driving angle keeps its sign). Without a `pass` column the passes are inferred (infer_passes).
 Every error raises InputError naming the file, the line and the column, so a user can go straight to it.
+
+Servo: `servo_deg` is where the AD/AB servo was commanded (deg from its home), next to the gamma it reached
+(`gamma_deg`, measured). A cell may be empty: the servo was not part of that pass (it stayed homed and gamma was
+not commanded through it, as in the single-axis passes). Why per pass and not per row: the servo's gear has
+memory, so its model runs along a pass from homing and needs every row of it; a pass whose rows give servo_deg
+only in part is an error, and so is an ADAB row without it (an ADAB pass is the servo's own). Empty cells read
+as NaN (Measurements.servo_rows() says which rows have one).
 
 Runs: a file may hold several repetitions of the same protocol on the same robot (`run` column: a whole number
 >= 0 or a name, the rows of one run consecutive), which is what repeatability (checking/repeatability.py) needs.
@@ -42,10 +52,15 @@ ANGLE_COLUMNS = ("alpha_deg", "beta_deg", "gamma_deg")
 MM_COLUMNS = ("l1_stroke_mm", "l2_stroke_mm")
 PULSE_COLUMNS = ("l1_pulses", "l2_pulses")
 REQUIRED_COLUMNS = ("motion", "alpha_deg", "beta_deg")
-KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg", "pass", "run") + MM_COLUMNS + PULSE_COLUMNS
+SERVO_COLUMN = "servo_deg"
+KNOWN_COLUMNS = REQUIRED_COLUMNS + ("gamma_deg", SERVO_COLUMN, "pass", "run") + MM_COLUMNS + PULSE_COLUMNS
 #: a combined pose anywhere in the MAW (calibrates the actuator model; the paper model has no polynomial for it)
 MIX = "MIX"
-ROW_MOTIONS = MOTIONS + (MIX,)
+#: gamma alone, out and back through the servo (alpha = beta ~ 0): the servo's calibration passes
+ADAB = "ADAB"
+#: the motions with no paper polynomial and no sign rule: only the actuator (and servo) models use their rows
+FREE_MOTIONS = (MIX, ADAB)
+ROW_MOTIONS = MOTIONS + FREE_MOTIONS
 
 
 @dataclass(frozen=True)
@@ -71,6 +86,8 @@ class Measurements:
     runs: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     run_column: bool = False         # whether the file had a `run` column
     run_names: tuple[str, ...] = ()  # the `run` label of each run index, as written (empty without the column)
+    #: the commanded servo angle of each row (deg), NaN where the cell was empty or the file has no such column
+    servo_deg: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __len__(self) -> int:
         return len(self.motion)
@@ -102,7 +119,19 @@ class Measurements:
                        beta_deg=self.beta_deg[idx], gamma_deg=self.gamma_deg[idx], stroke_mm=self.stroke_mm[idx],
                        lines=tuple(self.lines[i] for i in idx), passes=self.pass_ids()[idx],
                        pass_labels=tuple(self.pass_labels[i] for i in idx) if self.pass_labels else (),
-                       runs=self.run_ids()[idx])
+                       runs=self.run_ids()[idx], servo_deg=self.servo_commands()[idx])
+
+    def servo_commands(self) -> np.ndarray:
+        """The commanded servo angle of each row, NaN where none was given (all NaN without the column)."""
+        return self.servo_deg if self.servo_deg.size == len(self) else np.full(len(self), np.nan)
+
+    def servo_rows(self) -> np.ndarray:
+        """Per row: was the servo part of its pass (a servo_deg given)."""
+        return ~np.isnan(self.servo_commands())
+
+    def free_rows(self) -> np.ndarray:
+        """Per row: a MIX or ADAB pose (FREE_MOTIONS), which no paper polynomial covers."""
+        return np.array([m in FREE_MOTIONS for m in self.motion], dtype=bool)
 
     def away_from_neutral(self) -> np.ndarray:
         """Per row: does this row move away from home (the paper's measurement), see moving_away()."""
@@ -212,7 +241,7 @@ def _check_angles(path: Path, line: int, motion: str, angles: dict[str, float], 
         lo, hi = robot.limit(column.removesuffix("_deg"))
         if not lo <= angles[column] <= hi:
             raise InputError(path, f"angle {angles[column]} deg is outside the MAW [{lo}, {hi}] deg", line=line, field=column)
-    if motion == MIX:
+    if motion in FREE_MOTIONS:
         return
     column = f"{MOTION_AXIS[motion]}_deg"
     if angles[column] * MOTION_SIGN[motion] < 0:
@@ -240,6 +269,7 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     lines: list[int] = []
     labels: list[str] = []
     run_cells: list[str] = []
+    servo: list[float] = []
     seen: dict[tuple[float | str, ...], int] = {}
     duplicates: list[tuple[int, int]] = []     # (line, the earlier line it repeats)
     for line, cells in records[1:]:
@@ -258,6 +288,11 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
             run_cells.append(_run_label(p, line, row["run"]))
         angles = {c: _number(p, line, c, row[c]) if c in row else 0.0 for c in ANGLE_COLUMNS}
         _check_angles(p, line, motion, angles, robot)
+        if SERVO_COLUMN in row:
+            servo.append(_servo_cell(p, line, motion, row[SERVO_COLUMN], robot))
+        elif motion == ADAB:
+            raise InputError(p, "an ADAB row needs the commanded servo angle: add a servo_deg column", line=line,
+                             field=SERVO_COLUMN)
         pair = tuple(_number(p, line, c, row[c]) * scale for c in stroke_cols)
         for column, value in zip(stroke_cols, pair):
             if abs(value) > robot.actuator.stroke_mm:
@@ -276,10 +311,40 @@ def read_measurements(path: str | Path, robot: Robot) -> Measurements:
     runs, run_names = _runs_from_labels(p, run_cells, lines) if "run" in header else (np.zeros(len(lines), int), ())
     passes = (_passes_from_labels(p, labels, motions, lines, runs) if "pass" in header
               else infer_passes(motions, stroke, runs))
+    servo_deg = np.array(servo, dtype=float) if SERVO_COLUMN in header else np.full(len(lines), np.nan)
+    _check_servo_passes(p, servo_deg, passes, lines)
     return Measurements(p, sha256_hex(raw), tuple(motions), np.array(angles_all["alpha_deg"]),
                         np.array(angles_all["beta_deg"]), np.array(angles_all["gamma_deg"]),
                         stroke, tuple(lines), header_line, stroke_cols, _duplicate_warnings(p, duplicates), passes,
-                        "pass" in header, tuple(labels), runs, "run" in header, run_names)
+                        "pass" in header, tuple(labels), runs, "run" in header, run_names, servo_deg)
+
+
+def _servo_cell(path: Path, line: int, motion: str, cell: str, robot: Robot) -> float:
+    """A `servo_deg` cell: empty (NaN: the servo was not part of the pass; not for an ADAB row) or a finite angle
+    inside the MAW of gamma (a command outside it would drive the platform past its limits)."""
+    if not cell:
+        if motion == ADAB:
+            raise InputError(path, "an ADAB row needs the commanded servo angle (the pass is the servo's own)",
+                             line=line, field=SERVO_COLUMN)
+        return math.nan
+    value = _number(path, line, SERVO_COLUMN, cell)
+    lo, hi = robot.limit("gamma")
+    if not lo <= value <= hi:
+        raise InputError(path, f"servo command {value:g} deg is outside the MAW of gamma [{lo:g}, {hi:g}] deg",
+                         line=line, field=SERVO_COLUMN)
+    return value
+
+
+def _check_servo_passes(path: Path, servo_deg: np.ndarray, passes: np.ndarray, lines: list[int]) -> None:
+    """The servo takes part in a pass or not: every row of a pass gives servo_deg, or none does (its gear's
+    state runs along the pass from homing, so a row without a command leaves the model's state unknown)."""
+    given = ~np.isnan(servo_deg)
+    for k in range(1, len(lines)):
+        if passes[k] == passes[k - 1] and given[k] != given[k - 1]:
+            here, before = ("given", "empty") if given[k] else ("empty", "given")
+            raise InputError(path, f"servo_deg is {here} here but {before} on the row before it in its pass (line "
+                             f"{lines[k - 1]}): the servo takes part in a whole pass or not at all", line=lines[k],
+                             field=SERVO_COLUMN)
 
 
 def _pass_label(path: Path, line: int, cell: str) -> str:
@@ -388,15 +453,15 @@ def moving_away(passes: np.ndarray, stroke_mm: np.ndarray) -> np.ndarray:
 
 
 def travel_direction(passes: np.ndarray, stroke_mm: np.ndarray) -> np.ndarray:
-    """(n, 2) direction of travel of each leg into each row: sign of the command change since the previous row
-    of the pass (home, 0, before its first row); a leg that did not move keeps its previous direction (+1 at a
-    pass's start: homing)."""
+    """(n, m) direction of travel of each commanded channel (the two legs' strokes, or the servo's angle) into each
+    row: sign of the command change since the previous row of the pass (home, 0, before its first row); a channel
+    that did not move keeps its previous direction (+1 at a pass's start: homing)."""
     u = np.asarray(stroke_mm, dtype=float)
     out = np.ones(u.shape, dtype=int)
     for k in range(len(u)):
         first = k == 0 or passes[k] != passes[k - 1]
         step = u[k] - (0.0 if first else u[k - 1])
-        for leg in (0, 1):
+        for leg in range(u.shape[1]):
             if step[leg] != 0:
                 out[k, leg] = 1 if step[leg] > 0 else -1
             elif not first:

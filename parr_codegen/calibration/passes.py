@@ -10,7 +10,7 @@ first bad line. The rules (docs/calibration.md, *Passes*):
 - a single-axis pass (DO/PL/IN/EV) goes out from home and may come back: its reach (sum of |stroke| of both legs,
   the quantity `moving_away` reads) rises to one turning point, then falls. A second turning point (a shuffled
   pass), or a fall right from the first row (a reversed pass, or one whose way out was not recorded), is an error.
-  MIX passes follow a loop, whose turning points are the loop's: only the row count applies to them.
+  MIX and ADAB passes follow a loop, whose turning points are the loop's: only the row count applies to them.
 
 Files without a `pass` column infer their passes (measurements.infer_passes), which satisfy the second rule by
 construction; nothing is checked there.
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from parr_codegen.calibration.measurements import MIX, Measurements
+from parr_codegen.calibration.measurements import FREE_MOTIONS, Measurements
 from parr_codegen.errors import InputError
 
 #: a pass from homing with a single recorded row tells neither model anything about the way back
@@ -63,7 +63,7 @@ def check_passes(meas: Measurements) -> None:
             raise InputError(meas.path, f"pass {name} has {e - s} row, a pass needs at least {MIN_PASS_ROWS} (it runs "
                              "from one homing to the next): is `pass` a row counter? Give every row of one run from "
                              "homing the same label", line=meas.lines[s], field="pass")
-        if meas.motion[s] == MIX:
+        if meas.motion[s] in FREE_MOTIONS:
             continue
         bad = first_bad_row(reach[s:e])
         if bad is not None:

@@ -24,7 +24,7 @@ from scipy import stats
 
 from parr_codegen.calibration.checking.validate_directions import model_errors
 from parr_codegen.calibration.fitting.models import paper_rows
-from parr_codegen.calibration.measurements import MIX, Measurements
+from parr_codegen.calibration.measurements import Measurements
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.models.uncertainty import Band, t_factor
@@ -60,7 +60,7 @@ def coverage(meas: Measurements, robot: Robot, cal: Calibration) -> tuple[Covera
     out = []
     away, _ = paper_rows(meas)
     errors = model_errors(away, robot, cal)["paper"]
-    single = np.array([m != MIX for m in away.motion], dtype=bool)
+    single = ~away.free_rows()
     for b, leg in enumerate(BRANCHES):
         inside = rows = 0
         for k in np.flatnonzero(single):

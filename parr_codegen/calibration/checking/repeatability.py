@@ -28,7 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from parr_codegen.calibration.fitting.actuator_fit import reached_strokes
-from parr_codegen.calibration.measurements import MIX, ROW_MOTIONS, Measurements
+from parr_codegen.calibration.measurements import ADAB, MIX, ROW_MOTIONS, Measurements
 from parr_codegen.calibration.passes import pass_spans
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS
@@ -175,6 +175,8 @@ def _angles(meas: Measurements, motion: str) -> tuple[str, np.ndarray]:
     """The name and (n, d) columns of the angle(s) that describe a pose of this motion."""
     if motion == MIX:
         return ",".join(MIX_ANGLES), np.stack([meas.alpha_deg, meas.beta_deg, meas.gamma_deg], axis=1)
+    if motion == ADAB:              # the servo's passes: gamma drives them
+        return "gamma", meas.gamma_deg[:, None]
     axis = MOTION_AXIS[motion]
     return axis, (meas.alpha_deg if axis == "alpha" else meas.beta_deg)[:, None]
 

@@ -4,10 +4,10 @@ Why: a one-way model looks fine on rows that move like its calibration and fails
 Table 8 mixes both. For every row and leg, with y = IK(measured pose) - l0 the stroke the leg reached and u the
 commanded stroke, each model predicts the reached stroke from the commands:
     uncalibrated  u                 (err = u - y = Table 8's err_no)
-    paper         u - dl(theta)     with the row's own motion's polynomial (err = err_yes); MIX rows: u (none)
+    paper         u - dl(theta)     with the row's own motion's polynomial (err = err_yes); MIX, ADAB rows: u (none)
     actuator      h(P[u])           along the row's pass from its homing
 and err = prediction - y. Rows are grouped by leg, direction of travel into the row (measurements.py) and kind of
-pose (single-axis rows, where the paper model applies, apart from MIX rows, where it has nothing to apply).
+pose (single-axis rows, where the paper model applies, apart from MIX and ADAB rows, where it has nothing to apply).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from parr_codegen.calibration.fitting.actuator_fit import reached_strokes
-from parr_codegen.calibration.measurements import MIX, Measurements
+from parr_codegen.calibration.measurements import FREE_MOTIONS, Measurements
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration
 from parr_codegen.inputs.robot import Robot
 
@@ -28,7 +28,7 @@ DIRECTIONS = {1: "extending", -1: "retracting"}
 class DirectionSummary:
     leg: str
     direction: str
-    poses: str                        # "single-axis" (DO/PL/IN/EV rows) or "MIX"
+    poses: str                        # "single-axis" (DO/PL/IN/EV rows), "MIX" or "ADAB"
     rows: int
     mean_abs_mm: dict[str, float]     # per model
     max_abs_mm: dict[str, float]
@@ -40,7 +40,7 @@ def model_errors(meas: Measurements, robot: Robot, cal: Calibration) -> dict[str
     u = meas.stroke_mm
     dl = np.zeros_like(u)
     for k, motion in enumerate(meas.motion):
-        if motion == MIX:
+        if motion in FREE_MOTIONS:
             continue
         theta = meas.alpha_deg[k] if MOTION_AXIS[motion] == "alpha" else meas.beta_deg[k]
         for b, branch in enumerate(BRANCHES):
@@ -61,11 +61,11 @@ def model_errors(meas: Measurements, robot: Robot, cal: Calibration) -> dict[str
 def by_direction(meas: Measurements, robot: Robot, cal: Calibration) -> tuple[DirectionSummary, ...]:
     errors = model_errors(meas, robot, cal)
     direction = meas.leg_direction()
-    mix = np.array([m == MIX for m in meas.motion], dtype=bool)
+    kinds = {"single-axis": ~meas.free_rows()} | {m: np.array([x == m for x in meas.motion]) for m in FREE_MOTIONS}
     out = []
     for b, leg in enumerate(BRANCHES):
         for d, name in DIRECTIONS.items():
-            for poses, kind in (("single-axis", ~mix), ("MIX", mix)):
+            for poses, kind in kinds.items():
                 m = (direction[:, b] == d) & kind
                 if not m.any():
                     continue

@@ -33,6 +33,14 @@ reversal of a narrow (0.1 mm) play. With the ladder anchored at L/2 the narrow p
 right place, and a tail play of width r is offered only where at least TAIL_ROWS rows lie past the lost motion
 but inside its slack (L < distance since the last reversal < 2 r): the rows that tell its weight apart from the gain.
 At most MAX_PLAYS_PER_LEG plays, so that both legs fit parr_ik_track's state (codegen/track.py MAX_PLAYS).
+
+The AD/AB servo is identified by the same machinery (identify_servo: u = the commanded servo angle, y = the
+measured gamma, on every row of every pass that gives servo_deg), in degrees. What differs is a Channel: the unit
+and the width constants, which are a screw's in mm (LEG) and a gear train's in degrees (SERVO_CHANNEL): its lost motion is
+a few tenths of a degree and is taken up over about its own width, so the pilot ladder is finer (0.02 to 0.4 deg),
+the narrowest play 0.005 deg, and the tails' widths 0.2 to 0.6 deg (the legs' 0.3 to 1 mm would sit far beyond its
+slack, where no row pins them); on simulated servos those tails bring the exercise cycle's largest error from about
+0.06 deg (narrow ladders alone) to 0.015 deg.
 """
 
 from __future__ import annotations
@@ -44,10 +52,11 @@ import numpy as np
 from scipy.optimize import nnls
 
 from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator, play
-from parr_codegen.calibration.measurements import Measurements
+from parr_codegen.calibration.measurements import SERVO_COLUMN, Measurements, travel_direction
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import BRANCHES
 from parr_codegen.inputs.robot import Robot
+from parr_codegen.inputs.servo import SERVO as SERVO_LEG
 from parr_codegen.kinematics.reference import home_length, ik_lengths
 
 #: the smallest PI gain (rod speed right after a reversal, per unit of command) the fit may choose: keeps the
@@ -76,9 +85,32 @@ HOME_MARGIN = 2.0
 DEFAULT_HOME = "below"
 #: scale of v in h's least-squares columns (mm), for conditioning
 V_SCALE_MM = 30.0
+
+
+@dataclass(frozen=True)
+class Channel:
+    """What differs between a leg and the servo: the unit and the width constants (module docstring), the scale
+    of v in h's columns, and the words for the two directions of travel."""
+
+    unit: str
+    pilot_widths: tuple[float, ...]
+    narrow_min: float
+    tail_max: tuple[float, ...]
+    v_scale: float
+    directions: tuple[str, str] = ("extending", "retracting")
+
+    def key(self, name: str) -> str:
+        """A statistic's key in the fit table, with the channel's unit: cv_rms -> cv_rms_mm / cv_rms_deg."""
+        return f"{name}_{self.unit}"
+
+
+LEG = Channel("mm", PILOT_WIDTHS_MM, NARROW_MIN_MM, TAIL_MAX_MM, V_SCALE_MM)
+#: the servo's gear train (module docstring); v scaled by 20 deg, about the AD/AB exercises' amplitude
+SERVO_CHANNEL = Channel("deg", tuple(0.02 * (j + 1) for j in range(20)), 0.005, (0.2, 0.3, 0.45, 0.6), 20.0,
+                ("increasing", "decreasing"))
 METHOD_DOC = ("y = h(P[u]); P by NNLS (gain >= {gmin}) and h (slope 1 at 0) by least squares, alternated "
               "{rounds} rounds; home state by SSR; widths: a narrow ladder {ladders} (count, ratio) ending at half "
-              "the lost motion, plus a tail (max {tails} mm, {counts} widths) of the plays the data pin, at most "
+              "the lost motion, plus a tail (max {tails} {unit}, {counts} widths) of the plays the data pin, at most "
               "{plays} plays; widths and order of h {orders} by leave-one-pass-out cross-validation (pooled RMS)")
 
 
@@ -102,16 +134,18 @@ class Candidate:
 
 @dataclass(frozen=True)
 class LegFit:
-    """What the report shows for one leg: the data, the model, its residuals and the cross-validation."""
+    """What the report shows for one leg (or the servo): the data, the model, its residuals and the
+    cross-validation, in the channel's unit."""
 
     leg: str
     actuator: ActuatorHysteresis
     u: np.ndarray
     y: np.ndarray
     passes: np.ndarray
-    direction: np.ndarray      # +1 extending, -1 retracting into each row
-    residual: np.ndarray       # y - model, mm
-    cv_rms_mm: tuple[float, ...]   # per pass (in pass order)
+    direction: np.ndarray      # +1 extending (increasing), -1 retracting (decreasing) into each row
+    residual: np.ndarray       # y - model, in the channel's unit
+    cv_rms_mm: tuple[float, ...]   # per pass (in pass order), in the channel's unit
+    channel: Channel = LEG
 
 
 def reached_strokes(meas: Measurements, robot: Robot) -> np.ndarray:
@@ -132,18 +166,18 @@ def features(u: np.ndarray, passes: np.ndarray, widths: tuple[float, ...], home_
     return out
 
 
-def _h(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+def _h(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
     """h(v) = v + a[0] + sum_k a[k-1] (v/S)^k for k >= 2 (a holds c0 then the scaled higher coefficients)."""
     out = v + a[0]
     for k, coef in enumerate(a[1:], start=2):
-        out = out + coef * (v / V_SCALE_MM) ** k
+        out = out + coef * (v / scale) ** k
     return out
 
 
-def _dh(a: np.ndarray, v: np.ndarray) -> np.ndarray:
+def _dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
     out = np.ones_like(v)
     for k, coef in enumerate(a[1:], start=2):
-        out = out + coef * k * (v / V_SCALE_MM) ** (k - 1) / V_SCALE_MM
+        out = out + coef * k * (v / scale) ** (k - 1) / scale
     return out
 
 
@@ -160,7 +194,7 @@ def _fit_p(phi: np.ndarray, target: np.ndarray, weight: np.ndarray, with_offset:
     return theta, float(x[-2] - x[-1]) if with_offset else 0.0
 
 
-def fit(phi: np.ndarray, y: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+def fit(phi: np.ndarray, y: np.ndarray, order: int, scale: float = V_SCALE_MM) -> tuple[np.ndarray, np.ndarray]:
     """(theta = gain and weights, a = h's coefficients as in _h) minimising sum (y - h(phi theta))^2 (module doc)."""
     theta, c0 = _fit_p(phi, y, np.ones(len(y)), with_offset=True)
     a = np.zeros(order)
@@ -169,40 +203,41 @@ def fit(phi: np.ndarray, y: np.ndarray, order: int) -> tuple[np.ndarray, np.ndar
         return theta, a
     for _ in range(ALS_ROUNDS):
         v = phi @ theta
-        cols = np.stack([np.ones_like(v)] + [(v / V_SCALE_MM) ** k for k in range(2, order + 1)], axis=1)
+        cols = np.stack([np.ones_like(v)] + [(v / scale) ** k for k in range(2, order + 1)], axis=1)
         a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
         target = v.copy()
         for _ in range(6):          # Newton for h(target) = y, from the current v
-            target -= (_h(a, target) - y) / _dh(a, target)
-        theta, _ = _fit_p(phi, target, np.abs(_dh(a, v)), with_offset=False)
+            target -= (_h(a, target, scale) - y) / _dh(a, target, scale)
+        theta, _ = _fit_p(phi, target, np.abs(_dh(a, v, scale)), with_offset=False)
     v = phi @ theta
-    cols = np.stack([np.ones_like(v)] + [(v / V_SCALE_MM) ** k for k in range(2, order + 1)], axis=1)
+    cols = np.stack([np.ones_like(v)] + [(v / scale) ** k for k in range(2, order + 1)], axis=1)
     a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
     return theta, a
 
 
-def predict(phi: np.ndarray, theta: np.ndarray, a: np.ndarray) -> np.ndarray:
-    return _h(a, phi @ theta)
+def predict(phi: np.ndarray, theta: np.ndarray, a: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
+    return _h(a, phi @ theta, scale)
 
 
-def output_poly(a: np.ndarray) -> tuple[float, ...]:
-    """h's coefficients in mm, highest power first (the file's output_poly)."""
+def output_poly(a: np.ndarray, scale: float = V_SCALE_MM) -> tuple[float, ...]:
+    """h's coefficients in the channel's unit, highest power first (the file's output_poly)."""
     order = len(a)
     powers = {0: float(a[0]), 1: 1.0}
     for k in range(2, order + 1):
-        powers[k] = float(a[k - 1]) / V_SCALE_MM ** k
+        powers[k] = float(a[k - 1]) / scale ** k
     return tuple(powers[k] for k in range(max(order, 1), -1, -1))
 
 
-def _cv(phi: np.ndarray, y: np.ndarray, passes: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
+def _cv(phi: np.ndarray, y: np.ndarray, passes: np.ndarray, order: int,
+        scale: float = V_SCALE_MM) -> tuple[np.ndarray, np.ndarray]:
     """Held-out residuals of every row and the RMS per pass (leave one pass out)."""
     resid = np.empty_like(y)
     ids = np.unique(passes)
     per = np.empty(ids.size)
     for i, p in enumerate(ids):
         test = passes == p
-        theta, a = fit(phi[~test], y[~test], order)
-        resid[test] = y[test] - predict(phi[test], theta, a)
+        theta, a = fit(phi[~test], y[~test], order, scale)
+        resid[test] = y[test] - predict(phi[test], theta, a, scale)
         per[i] = float(np.sqrt(np.mean(resid[test] ** 2)))
     return resid, per
 
@@ -211,12 +246,13 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(x ** 2))) if x.size else float("nan")
 
 
-def lost_motion(u: np.ndarray, y: np.ndarray, passes: np.ndarray) -> float:
+def lost_motion(u: np.ndarray, y: np.ndarray, passes: np.ndarray, channel: Channel = LEG) -> float:
     """The command distance the rod loses across a whole reversal (mm), from a pilot fit (order-1 h, home from
-    below) on the fine ladder PILOT_WIDTHS_MM: 2 sum_j w_j r_j / (gain + sum_j w_j). Every reversal the data
-    cross completely pins it, so it is well determined even when the take-up's shape is not."""
-    theta, _ = fit(features(u, passes, PILOT_WIDTHS_MM, "below"), y, 1)
-    return 2.0 * float(np.dot(theta[1:], PILOT_WIDTHS_MM)) / float(np.sum(theta))
+    below) on the channel's fine ladder (PILOT_WIDTHS_MM for a leg): 2 sum_j w_j r_j / (gain + sum_j w_j). Every
+    reversal the data cross completely pins it, so it is well determined even when the take-up's shape is not."""
+    widths = channel.pilot_widths
+    theta, _ = fit(features(u, passes, widths, "below"), y, 1, channel.v_scale)
+    return 2.0 * float(np.dot(theta[1:], widths)) / float(np.sum(theta))
 
 
 def reversal_distances(u: np.ndarray, passes: np.ndarray, from_home: bool = False) -> np.ndarray:
@@ -238,14 +274,14 @@ def reversal_distances(u: np.ndarray, passes: np.ndarray, from_home: bool = Fals
     return out
 
 
-def candidates(lost_mm: float, distances: np.ndarray) -> list[Candidate]:
-    """The candidate structures of one leg, in the tie rule's order (module docstring): each narrow ladder ending
-    at c = half the lost motion, alone and then with each tail, each with every order of h."""
-    c = max(lost_mm / 2.0, NARROW_MIN_MM)
+def candidates(lost_mm: float, distances: np.ndarray, channel: Channel = LEG) -> list[Candidate]:
+    """The candidate structures of one leg (or the servo), in the tie rule's order (module docstring): each narrow
+    ladder ending at c = half the lost motion, alone and then with each tail, each with every order of h."""
+    c = max(lost_mm / 2.0, channel.narrow_min)
     ladders = [(count, ratio, tuple(c / ratio ** k for k in range(count - 1, -1, -1)))
                for count, ratio in NARROW_LADDERS]
     tails: list[tuple[int, float, tuple[float, ...]]] = [(0, 0.0, ())]
-    for rmax in TAIL_MAX_MM:
+    for rmax in channel.tail_max:
         for count in TAIL_COUNTS:
             tail = tuple(w for w in (rmax * (j + 1) / count for j in range(count)) if w > c * (1 + 1e-6)
                          and np.count_nonzero((distances > lost_mm) & (distances < 2 * w)) >= TAIL_ROWS)
@@ -280,65 +316,93 @@ def _ranges(u: np.ndarray, direction: np.ndarray) -> tuple[tuple[float, float], 
 
 def identify_leg(meas: Measurements, leg: int, y: np.ndarray) -> LegFit:
     """Choose and fit one leg's model (module docstring)."""
-    u = meas.stroke_mm[:, leg]
-    passes = meas.pass_ids()
+    return identify_channel(BRANCHES[leg], meas.stroke_mm[:, leg], y, meas.pass_ids(),
+                            meas.leg_direction()[:, leg], LEG)
+
+
+def identify_channel(name: str, u: np.ndarray, y: np.ndarray, passes: np.ndarray, direction: np.ndarray,
+                     channel: Channel, covered: np.ndarray | None = None) -> LegFit:
+    """Choose and fit the model of one commanded channel (a leg, the servo) from its commands u and the outputs y
+    reached at each row, the rows' passes and directions of travel (module docstring). `covered`: the values whose
+    hull per direction the model records as its ranges (default the commands, as a leg's file states them)."""
+    named, scale = channel.key, channel.v_scale
     table: list[dict[str, Any]] = []
     best: tuple[float, int, Candidate, str, np.ndarray, np.ndarray] | None = None
     homes: dict[Candidate, dict[str, float]] = {}
-    lost = lost_motion(u, y, passes)
+    lost = lost_motion(u, y, passes, channel)
     counts = np.bincount(np.searchsorted(np.unique(passes), passes))
-    for cand in candidates(lost, reversal_distances(u, passes)):
+    for cand in candidates(lost, reversal_distances(u, passes), channel):
         ssr = {}
         for home in ("below", "above"):
             phi = features(u, passes, cand.widths, home)
-            theta, a = fit(phi, y, cand.order)
-            ssr[home] = float(np.sum((y - predict(phi, theta, a)) ** 2))
+            theta, a = fit(phi, y, cand.order, scale)
+            ssr[home] = float(np.sum((y - predict(phi, theta, a, scale)) ** 2))
         home = choose_home(ssr, u.size - cand.parameters)
         homes[cand] = ssr
-        held, per = _cv(features(u, passes, cand.widths, home), y, passes, cand.order)
+        held, per = _cv(features(u, passes, cand.widths, home), y, passes, cand.order, scale)
         pooled = float(np.sqrt(np.sum(per ** 2 * counts) / u.size))
-        table.append({"widths_mm": list(cand.widths), "ladder": list(cand.ladder), "tail": list(cand.tail),
+        table.append({named("widths"): list(cand.widths), "ladder": list(cand.ladder), "tail": list(cand.tail),
                       "output_order": cand.order, "home_from": home,
-                      "train_rms_mm": float(np.sqrt(ssr[home] / u.size)), "cv_rms_mm": pooled})
+                      named("train_rms"): float(np.sqrt(ssr[home] / u.size)), named("cv_rms"): pooled})
         key = (pooled, cand.parameters)
         if best is None or key < (best[0], best[1]):
             best = (pooled, cand.parameters, cand, home, per, held)
     assert best is not None
     _, _, cand, home, per, held_out = best
     phi = features(u, passes, cand.widths, home)
-    theta, a = fit(phi, y, cand.order)
-    resid = y - predict(phi, theta, a)
-    direction = meas.leg_direction()[:, leg]
-    ext, ret = _ranges(u, direction)
+    theta, a = fit(phi, y, cand.order, scale)
+    resid = y - predict(phi, theta, a, scale)
+    ext, ret = _ranges(u if covered is None else covered, direction)
     n = u.size
+    up, down = channel.directions
     sst = float(np.sum((y - y.mean()) ** 2))
     stats: dict[str, Any] = {
         "method": METHOD_DOC.format(gmin=GAIN_MIN, rounds=ALS_ROUNDS, ladders=[list(x) for x in NARROW_LADDERS],
-                                    tails=list(TAIL_MAX_MM), counts=list(TAIL_COUNTS), plays=MAX_PLAYS_PER_LEG,
-                                    orders=list(OUTPUT_ORDERS)),
+                                    tails=list(channel.tail_max), counts=list(TAIL_COUNTS), plays=MAX_PLAYS_PER_LEG,
+                                    orders=list(OUTPUT_ORDERS), unit=channel.unit),
         "n_points": n, "n_passes": int(np.unique(passes).size),
-        "lost_motion_mm": lost, "n_widths": cand.count, "max_width_mm": cand.widths[-1],
+        named("lost_motion"): lost, "n_widths": cand.count, named("max_width"): cand.widths[-1],
         "ladder": list(cand.ladder), "tail": list(cand.tail), "output_order": cand.order,
-        "home_from": home, "home_ssr_mm2": homes[cand],
+        "home_from": home, named("home_ssr") + "2": homes[cand],
         "home_identified": home_identified(homes[cand], n - cand.parameters),
-        "residual_std_mm": float(np.std(resid, ddof=1)), "residual_max_mm": float(np.max(np.abs(resid))),
+        named("residual_std"): float(np.std(resid, ddof=1)), named("residual_max"): float(np.max(np.abs(resid))),
         "r2": 1.0 - float(np.sum(resid ** 2)) / sst if sst > 0 else float("nan"),
-        "cv_rms_pooled_mm": best[0], "cv_rms_mm": [float(x) for x in per],
+        named("cv_rms_pooled"): best[0], named("cv_rms"): [float(x) for x in per],
         "cv_passes": [int(p) + 1 for p in np.unique(passes)],
-        "cv_rms_extending_mm": _rms(held_out[direction > 0]), "cv_rms_retracting_mm": _rms(held_out[direction < 0]),
+        named(f"cv_rms_{up}"): _rms(held_out[direction > 0]), named(f"cv_rms_{down}"): _rms(held_out[direction < 0]),
         "candidates": table,
     }
     op = PIOperator(float(theta[0]), cand.widths, tuple(float(w) for w in theta[1:]), home)  # type: ignore[arg-type]
-    act = ActuatorHysteresis(BRANCHES[leg], op, output_poly(a), ext, ret, 0.0, stats)
-    return LegFit(BRANCHES[leg], act, u, y, passes, direction, resid, tuple(float(x) for x in per))
+    act = ActuatorHysteresis(name, op, output_poly(a, scale), ext, ret, 0.0, stats)
+    return LegFit(name, act, u, y, passes, direction, resid, tuple(float(x) for x in per), channel)
 
 
 def identify(meas: Measurements, robot: Robot) -> tuple[LegFit, LegFit]:
     """Both legs; needs at least two passes (cross-validation leaves one out)."""
-    passes = np.unique(meas.pass_ids())
-    if passes.size < 2:
-        last = meas.lines[-1] if meas.lines else meas.header_line
-        raise InputError(meas.path, f"the actuator model needs at least 2 passes for leave-one-pass-out "
-                         f"cross-validation, found {passes.size}", line=last, field="pass")
+    _require_passes(meas, meas.pass_ids(), "the actuator model", "pass")
     y = reached_strokes(meas, robot)
     return identify_leg(meas, 0, y[:, 0]), identify_leg(meas, 1, y[:, 1])
+
+
+def identify_servo(meas: Measurements) -> LegFit | None:
+    """The servo's model (module docstring) from every row that gives servo_deg: u = that command, y = the
+    measured gamma, each pass from its homing; its ranges are the measured gamma's per direction of travel (the
+    [servo] table's increasing/decreasing ranges). None when no row gives servo_deg."""
+    rows = meas.servo_rows()
+    if not rows.any():
+        return None
+    sub = meas.subset(rows)
+    passes = sub.pass_ids()
+    _require_passes(sub, passes, "the servo model (rows with servo_deg)", SERVO_COLUMN)
+    u = sub.servo_commands()
+    direction = travel_direction(passes, u[:, None])[:, 0]
+    return identify_channel(SERVO_LEG, u, sub.gamma_deg, passes, direction, SERVO_CHANNEL, covered=sub.gamma_deg)
+
+
+def _require_passes(meas: Measurements, passes: np.ndarray, what: str, field: str) -> None:
+    """Leave-one-pass-out cross-validation needs at least two passes (InputError at the last row otherwise)."""
+    count = np.unique(passes).size
+    if count < 2:
+        last = meas.lines[-1] if meas.lines else meas.header_line
+        raise InputError(meas.path, f"{what} needs at least 2 passes for leave-one-pass-out cross-validation, "
+                         f"found {count}", line=last, field=field)

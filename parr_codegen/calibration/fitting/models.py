@@ -14,7 +14,7 @@ import numpy as np
 
 from parr_codegen.calibration.fitting.actuator_fit import LegFit, identify
 from parr_codegen.calibration.fitting.calibrate import CalibrateOptions, CalibrationResult, calibrate
-from parr_codegen.calibration.measurements import MIX, Measurements
+from parr_codegen.calibration.measurements import FREE_MOTIONS, MIX, Measurements
 from parr_codegen.calibration.fitting.uncertainty import Progress, estimate
 from parr_codegen.calibration.passes import check_passes
 from parr_codegen.inputs.calibration import MODELS
@@ -35,22 +35,23 @@ class ModelResult:
 
 def paper_rows(meas: Measurements) -> tuple[Measurements, str | None]:
     """The rows the paper model is fitted on (moving away from neutral, not MIX) and a note of what was skipped."""
-    mix = np.array([m == MIX for m in meas.motion], dtype=bool)
-    away = meas.away_from_neutral() & ~mix
+    free = meas.free_rows()
+    away = meas.away_from_neutral() & ~free
     skipped = len(meas) - int(away.sum())
     if skipped == 0:
         return meas, None
-    back = int((~away & ~mix).sum())
+    back = int((~away & ~free).sum())
+    counts = ", ".join(f"{int(sum(m == f for m in meas.motion))} {f}" for f in FREE_MOTIONS
+                       if f == MIX or f in meas.motion)
     note = (f"note: {meas.path}: the paper model uses the {int(away.sum())} rows moving away from neutral; it "
-            f"skipped {skipped} rows ({back} coming back toward neutral, {int(mix.sum())} MIX)")
+            f"skipped {skipped} rows ({back} coming back toward neutral, {counts})")
     return meas.subset(away), note
 
 
 def choose_model(meas: Measurements) -> tuple[str, str]:
     """`--model auto`: actuator exactly when the file has rows only the actuator model uses (coming back toward
     neutral, or MIX) in at least two passes, which it needs; paper otherwise. Returns the model and why."""
-    mix = np.array([m == MIX for m in meas.motion], dtype=bool)
-    extra = int((~meas.away_from_neutral() | mix).sum())
+    extra = int((~meas.away_from_neutral() | meas.free_rows()).sum())
     if extra == 0:
         why = "a pass column" if meas.pass_column else "no pass column, so"
         return "paper", f"--model auto: {why} every row moves away from neutral, as the paper measured"

@@ -31,6 +31,36 @@ from parr_codegen.calibration.virtual.simulate import ActuatorModel
 LEAD_PITCH_MM = 4.0
 
 
+def _g_after(g: float, distance: float, lost: float, kappa: float) -> float:
+    """The slack left after moving `distance` >= 0 with slack g (closed form of dg/du = -rate(g)/B)."""
+    if g <= 0.0 or distance <= 0.0:
+        return g
+    k = kappa
+    big_g = k * (g / k + np.log(-np.expm1(-g / k)))      # G(g) = kappa ln(e^{g/kappa} - 1), stable
+    big_g -= distance / lost
+    return float(k * np.logaddexp(0.0, big_g / k))       # inverse: g = kappa ln(1 + e^{G/kappa})
+
+
+def take_up_positions(u: np.ndarray, lost: float, kappa: float, home_from: str) -> np.ndarray:
+    """x = u + s along a command sequence from homing: the take-up law of the module docstring, for a lost motion
+    `lost` in the command's own unit (mm of a screw, degrees of a gear train)."""
+    u = np.asarray(u, dtype=float)
+    half = lost / 2
+    direction = 1 if home_from == "below" else -1   # the homing move's direction: its slack is taken up
+    s, prev = -direction * half, 0.0
+    out = np.empty(u.size)
+    for k, uk in enumerate(u):
+        du = uk - prev
+        if du != 0.0:
+            d = 1 if du > 0 else -1
+            g = (s * d + half) / lost                  # slack left in direction d, in [0, 1]
+            g = _g_after(min(max(g, 0.0), 1.0), abs(du), lost, kappa)
+            s = d * (lost * g - half)
+        prev = uk
+        out[k] = uk + s
+    return out
+
+
 @dataclass(frozen=True)
 class TakeUpActuator:
     """One actuator of the bidirectional simulation (module docstring)."""
@@ -48,34 +78,9 @@ class TakeUpActuator:
                    ) -> TakeUpActuator:
         return cls(model.homing_mm, model.gain, model.bow_mm, model.backlash_mm, kappa, lead_mm, home_from)
 
-    def _g_after(self, g: float, distance: float) -> float:
-        """The slack left after moving `distance` >= 0 with slack g (closed form of dg/du = -rate(g)/B)."""
-        if g <= 0.0 or distance <= 0.0:
-            return g
-        k = self.kappa
-        big_g = k * (g / k + np.log(-np.expm1(-g / k)))      # G(g) = kappa ln(e^{g/kappa} - 1), stable
-        big_g -= distance / self.backlash_mm
-        return float(k * np.logaddexp(0.0, big_g / k))       # inverse: g = kappa ln(1 + e^{G/kappa})
-
     def drive_positions(self, u: np.ndarray) -> np.ndarray:
         """x = u + s for a command sequence that starts right after homing (monotone between samples)."""
-        u = np.asarray(u, dtype=float)
-        half = self.backlash_mm / 2
-        direction = 1 if self.home_from == "below" else -1   # the homing move's direction: its slack is taken up
-        s, prev = -direction * half, 0.0
-        out = np.empty(u.size)
-        for k, uk in enumerate(u):
-            du = uk - prev
-            if du != 0.0:
-                d = 1 if du > 0 else -1
-                if d != direction:
-                    direction = d
-                g = (s * d + half) / self.backlash_mm      # slack left in direction d, in [0, 1]
-                g = self._g_after(min(max(g, 0.0), 1.0), abs(du))
-                s = d * (self.backlash_mm * g - half)
-            prev = uk
-            out[k] = uk + s
-        return out
+        return take_up_positions(u, self.backlash_mm, self.kappa, self.home_from)
 
     def rod(self, x: np.ndarray) -> np.ndarray:
         x = np.asarray(x, dtype=float)
