@@ -1,9 +1,10 @@
 """`calibrate --model auto|paper|actuator`: which model, which rows each model is fitted on, and the calibration it writes.
 
 Why a layer above calibrate.py: the paper model (calibrate.py, unchanged) knows only rows moving away from
-neutral, as the paper measured them. On a bidirectional file the rows coming back and the MIX rows are left out of
-it, and counted, so that the paper model of an actuator calibration is the same fit `--model paper` gives. The
-actuator model (actuator_fit.py) uses every row of every pass.
+neutral, as the paper measured them. On a bidirectional file the rows coming back and the MIX and ADAB rows are left
+out of it, and counted, so that the paper model of an actuator calibration is the same fit `--model paper` gives.
+The actuator model (actuator_fit.py) uses every row of every pass, and with it comes the servo's model, from every
+row that gives servo_deg (none without such rows: the file then has no [servo] and the firmware commands gamma).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from parr_codegen.calibration.fitting.actuator_fit import LegFit, identify
+from parr_codegen.calibration.fitting.actuator_fit import LegFit, identify, identify_servo
 from parr_codegen.calibration.fitting.calibrate import CalibrateOptions, CalibrationResult, calibrate
 from parr_codegen.calibration.measurements import FREE_MOTIONS, MIX, Measurements
 from parr_codegen.calibration.fitting.uncertainty import Progress, estimate
@@ -31,6 +32,7 @@ class ModelResult:
     notes: tuple[str, ...]             # what the user should know (rows skipped), printed to stderr
     model: str = "paper"               # the model fitted (never "auto")
     reason: str = ""                   # why: "--model actuator", or what --model auto saw in the data
+    servo: LegFit | None = None        # the servo's fit, when the actuator model ran on rows with servo_deg
 
 
 def paper_rows(meas: Measurements) -> tuple[Measurements, str | None]:
@@ -92,16 +94,19 @@ def calibrate_model(meas: Measurements, robot: Robot, opts: CalibrateOptions, mo
         return ModelResult(result, (), notes, model, reason)
     result = replace(result, warnings=paper_model_warnings(result, meas))
     legs = identify(meas, robot)
-    for leg in legs:
+    servo = identify_servo(meas)
+    for leg in legs + ((servo,) if servo is not None else ()):
         if not leg.actuator.fit.get("home_identified", True):
-            notes += (f"warning: {meas.path}: leg {leg.leg}: no move after homing is shorter than the slack, so the "
+            what = "the servo" if leg is servo else f"leg {leg.leg}"
+            notes += (f"warning: {meas.path}: {what}: no move after homing is shorter than the slack, so the "
                       f"data cannot tell the home state; kept home_from = \"{leg.actuator.operator.home_from}\" "
-                      "(record a first step of a few tenths of a mm after homing to identify it)",)
+                      f"(record a first step of a few tenths of a {leg.channel.unit} after homing to identify it)",)
     cal = replace(result.calibration, actuators=tuple(leg.actuator for leg in legs),
+                  servo=servo.actuator if servo is not None else None,
                   description=f"Actuator calibration fitted by parr-codegen calibrate --model actuator from "
                               f"{meas.path.name} ({len(meas)} rows, {len(np.unique(meas.pass_ids()))} passes); the "
                               f"polynomials are the paper model on the {len(rows)} rows moving away from neutral",
                   source=result.calibration.source | {"model": "actuator", "paper_rows": len(rows),
                                                        "actuator_rows": len(meas)},
                   uncertainty=estimate(meas, rows, result.fits, legs, robot, progress) if uncertainty else None)
-    return ModelResult(replace(result, calibration=cal), legs, notes, model, reason)
+    return ModelResult(replace(result, calibration=cal), legs, notes, model, reason, servo)

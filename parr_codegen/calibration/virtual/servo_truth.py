@@ -45,6 +45,7 @@ class ServoGear:
     def reached(self, u: np.ndarray) -> np.ndarray:
         """gamma reached along a servo command sequence that starts right after homing."""
         x = take_up_positions(np.asarray(u, dtype=float), self.lost_deg, self.kappa, self.home_from)
+        x = x + (self.lost_deg / 2 if self.home_from == "below" else -self.lost_deg / 2)   # 0 at home (docstring)
         return (1 + self.gain) * x + self.bow_deg * (x / BOW_AT_DEG) ** 2
 
     def describe(self) -> str:
