@@ -51,6 +51,7 @@ from parr_codegen.inputs.calibration import (
     load_calibration,
 )
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
+from parr_codegen.models.hysteresis import ActuatorHysteresis
 
 if TYPE_CHECKING:
     from parr_codegen.calibration.checking.repeatability import Repeatability
@@ -150,16 +151,24 @@ def _stats_text(cal: Calibration) -> str:
             label = f"{name} ({unit})" if unit else name
             out.append(f"  {label:<16}" + "".join(f"{c[key]:>11.{digits}f}" for c in cands))
     for a in cal.actuators:
-        f, op = a.fit, a.operator
-        out.append(f"actuator {a.leg}: gain {op.gain:.4f}, {len(op.widths)} plays up to {op.widths[-1]:g} mm "
-                   f"(weights {', '.join(f'{w:.3f}' for w in op.weights)}), h of order {len(a.output_poly) - 1}, "
-                   f"home from {op.home_from}" + ("" if f.get("home_identified", True) else " (not identified)"))
-        out.append(f"  residual Std {f['residual_std_mm']:.4f} mm, max {f['residual_max_mm']:.4f} mm, R^2 "
-                   f"{f['r2']:.6f}, {f['n_points']} rows; leave-one-pass-out RMS {f['cv_rms_pooled_mm']:.4f} mm "
-                   f"(per pass {', '.join(f'{x:.3f}' for x in f['cv_rms_mm'])})")
-        out.append(f"  commanded strokes extending [{a.extending_range_mm[0]:g}, {a.extending_range_mm[1]:g}] mm, "
-                   f"retracting [{a.retracting_range_mm[0]:g}, {a.retracting_range_mm[1]:g}] mm")
+        out += _pi_lines(f"actuator {a.leg}", a, "mm", ("commanded strokes", "extending", "retracting"))
+    if cal.servo is not None:
+        out += _pi_lines("servo", cal.servo, "deg", ("gamma", "increasing", "decreasing"))
     return "\n".join(out) + "\n"
+
+
+def _pi_lines(what: str, a: ActuatorHysteresis, unit: str, ranges: tuple[str, str, str]) -> list[str]:
+    """A leg's or the servo's PI model and its fit statistics (keys in the model's unit), three lines."""
+    f, op = a.fit, a.operator
+    widths = f"{len(op.widths)} plays up to {op.widths[-1]:g} {unit}" if op.widths else "no plays"
+    lo, hi = a.extending_range_mm, a.retracting_range_mm
+    return [f"{what}: gain {op.gain:.4f}, {widths} (weights {', '.join(f'{w:.3f}' for w in op.weights)}), h of order "
+            f"{len(a.output_poly) - 1}, home from {op.home_from}"
+            + ("" if f.get("home_identified", True) else " (not identified)"),
+            f"  residual Std {f[f'residual_std_{unit}']:.4f} {unit}, max {f[f'residual_max_{unit}']:.4f} {unit}, R^2 "
+            f"{f['r2']:.6f}, {f['n_points']} rows; leave-one-pass-out RMS {f[f'cv_rms_pooled_{unit}']:.4f} {unit} "
+            f"(per pass {', '.join(f'{x:.3f}' for x in f[f'cv_rms_{unit}'])})",
+            f"  {ranges[0]} {ranges[1]} [{lo[0]:g}, {lo[1]:g}] {unit}, {ranges[2]} [{hi[0]:g}, {hi[1]:g}] {unit}"]
 
 
 def calibrate_command(
@@ -240,6 +249,7 @@ def validate_command(
     from parr_codegen.calibration.passes import check_passes
     from parr_codegen.calibration.checking.validate import rows_text, summary_text, validate
     from parr_codegen.calibration.checking.validate_directions import by_direction, direction_text
+    from parr_codegen.calibration.checking.validate_servo import servo_summary, servo_text
     rob = load_robot(robot)
     cal = load_calibration(calibration, rob)
     meas = read_measurements(validation, rob)
@@ -254,6 +264,7 @@ def validate_command(
         from parr_codegen.calibration.checking.report import build_validation_report
         files = build_validation_report(cal, results, meas, directions, repeat)
     sys.stdout.write(f"{meas.path} (sha256 {meas.sha256}) against {calibration} (sha256 {cal.sha256})\n\n")
+    servo_rows = servo_summary(meas, cal)
     if cal.actuators:   # the tables below are the polynomials': say so, the actuator model's figures follow them
         sys.stdout.write("the paper model (this calibration's polynomials) on the single-axis rows; both models "
                          "per direction of travel after it\n")
@@ -261,6 +272,8 @@ def validate_command(
     sys.stdout.write(table + summary_text(results) + "\n\n" + direction_text(directions) + "\n")
     if not rows:
         sys.stdout.write(f"({sum(len(r.lines) for r in results)} row-branch values; --rows prints each)\n")
+    if servo_rows:
+        sys.stdout.write("\n" + servo_text(servo_rows) + "\n")
     if repeat is not None:
         from parr_codegen.calibration.checking.repeatability import repeatability_text
         sys.stdout.write("\n" + repeatability_text(repeat) + "\n")
@@ -326,10 +339,11 @@ def simulate_command(
     rob = load_robot(robot)
     sim = make_robot(rob, seed, noise, home_from=home)
     if compare is not None:
-        from parr_codegen.calibration.virtual.compare import cycle_errors, cycle_text
+        from parr_codegen.calibration.virtual.compare import cycle_errors, cycle_text, servo_errors, servo_text
         cal = load_calibration(compare, rob)
         sys.stdout.write(recovery_text(sim, recovery(sim, cal)) + "\n")
         sys.stdout.write(cycle_text(sim, cycle_errors(sim, cal)))
+        sys.stdout.write("\n" + servo_text(sim, servo_errors(sim, cal)))
         if output is None:
             return
     if repeats > 1 and bidir:

@@ -36,11 +36,13 @@ At most MAX_PLAYS_PER_LEG plays, so that both legs fit parr_ik_track's state (co
 
 The AD/AB servo is identified by the same machinery (identify_servo: u = the commanded servo angle, y = the
 measured gamma, on every row of every pass that gives servo_deg), in degrees. What differs is a Channel: the unit
-and the width constants, which are a screw's in mm (LEG) and a gear train's in degrees (SERVO_CHANNEL): its lost motion is
-a few tenths of a degree and is taken up over about its own width, so the pilot ladder is finer (0.02 to 0.4 deg),
-the narrowest play 0.005 deg, and the tails' widths 0.2 to 0.6 deg (the legs' 0.3 to 1 mm would sit far beyond its
-slack, where no row pins them); on simulated servos those tails bring the exercise cycle's largest error from about
-0.06 deg (narrow ladders alone) to 0.015 deg.
+and the width constants, which are a screw's in mm (LEG) and a gear train's in degrees (SERVO_CHANNEL). Its lost
+motion is a few tenths of a degree, so the pilot ladder is finer (0.02 to 0.4 deg) and the narrowest play 0.005
+deg; and its take-up is gradual over about a whole lost motion, so its tails are counted in lost motions L (max
+0.75, 1, 1.25 or 1.5 L; 1, 2, 3 or 5 widths) instead of the legs' fixed 0.3 to 1 mm, which would sit beyond its
+slack where no row pins them. Why: on simulated servos (seeds 0-5) the narrow ladders with the legs' kind of tail
+(0.2 to 0.6 deg) left up to 0.02 deg on the AD/AB cycle right after each reversal, noise-free data too (the model
+could not take the shape up); with the tails in lost motions at most 0.015 deg.
 """
 
 from __future__ import annotations
@@ -98,6 +100,9 @@ class Channel:
     tail_max: tuple[float, ...]
     v_scale: float
     directions: tuple[str, str] = ("extending", "retracting")
+    #: whether tail_max counts in lost motions (the widths follow the data) rather than in the unit
+    tails_in_lost_motions: bool = False
+    tail_counts: tuple[int, ...] = TAIL_COUNTS
 
     def key(self, name: str) -> str:
         """A statistic's key in the fit table, with the channel's unit: cv_rms -> cv_rms_mm / cv_rms_deg."""
@@ -106,8 +111,8 @@ class Channel:
 
 LEG = Channel("mm", PILOT_WIDTHS_MM, NARROW_MIN_MM, TAIL_MAX_MM, V_SCALE_MM)
 #: the servo's gear train (module docstring); v scaled by 20 deg, about the AD/AB exercises' amplitude
-SERVO_CHANNEL = Channel("deg", tuple(0.02 * (j + 1) for j in range(20)), 0.005, (0.2, 0.3, 0.45, 0.6), 20.0,
-                ("increasing", "decreasing"))
+SERVO_CHANNEL = Channel("deg", tuple(0.02 * (j + 1) for j in range(20)), 0.005, (0.75, 1.0, 1.25, 1.5), 20.0,
+                ("increasing", "decreasing"), True, (1, 2, 3, 5))
 METHOD_DOC = ("y = h(P[u]); P by NNLS (gain >= {gmin}) and h (slope 1 at 0) by least squares, alternated "
               "{rounds} rounds; home state by SSR; widths: a narrow ladder {ladders} (count, ratio) ending at half "
               "the lost motion, plus a tail (max {tails} {unit}, {counts} widths) of the plays the data pin, at most "
@@ -281,8 +286,9 @@ def candidates(lost_mm: float, distances: np.ndarray, channel: Channel = LEG) ->
     ladders = [(count, ratio, tuple(c / ratio ** k for k in range(count - 1, -1, -1)))
                for count, ratio in NARROW_LADDERS]
     tails: list[tuple[int, float, tuple[float, ...]]] = [(0, 0.0, ())]
-    for rmax in channel.tail_max:
-        for count in TAIL_COUNTS:
+    scale = lost_mm if channel.tails_in_lost_motions else 1.0
+    for rmax in (m * scale for m in channel.tail_max):
+        for count in channel.tail_counts:
             tail = tuple(w for w in (rmax * (j + 1) / count for j in range(count)) if w > c * (1 + 1e-6)
                          and np.count_nonzero((distances > lost_mm) & (distances < 2 * w)) >= TAIL_ROWS)
             if tail and all(tail != t[2] for t in tails):
@@ -358,8 +364,9 @@ def identify_channel(name: str, u: np.ndarray, y: np.ndarray, passes: np.ndarray
     sst = float(np.sum((y - y.mean()) ** 2))
     stats: dict[str, Any] = {
         "method": METHOD_DOC.format(gmin=GAIN_MIN, rounds=ALS_ROUNDS, ladders=[list(x) for x in NARROW_LADDERS],
-                                    tails=list(channel.tail_max), counts=list(TAIL_COUNTS), plays=MAX_PLAYS_PER_LEG,
-                                    orders=list(OUTPUT_ORDERS), unit=channel.unit),
+                                    tails=list(channel.tail_max), counts=list(channel.tail_counts),
+                                    plays=MAX_PLAYS_PER_LEG, orders=list(OUTPUT_ORDERS),
+                                    unit="lost motions" if channel.tails_in_lost_motions else channel.unit),
         "n_points": n, "n_passes": int(np.unique(passes).size),
         named("lost_motion"): lost, "n_widths": cand.count, named("max_width"): cand.widths[-1],
         "ladder": list(cand.ladder), "tail": list(cand.tail), "output_order": cand.order,

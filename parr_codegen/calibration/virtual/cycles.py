@@ -7,12 +7,15 @@ what a calibration commands, tick by tick, the way the firmware's control loop (
 - "DO/PL": alpha from 0 to +14, -14, +14, -14 and back to 0 deg at 10 deg/s (two isokinetic cycles), beta = gamma = 0;
 - "IN/EV": the same in beta;
 - "combined": two laps of the loop alpha = 10 sin(phi), beta = 5 (1 - cos(phi)), gamma = 5 sin(2 phi), from home,
-  at 10 deg/s along the path (a different loop from the MIX passes calibrate is fitted on).
+  at 10 deg/s along the path (a different loop from the MIX passes calibrate is fitted on);
+- "AD/AB" (servo_path, the servo's alone, not in PATHS: the legs' consumers keep their three): gamma from 0 to
+  +20, -20, +20, -20 and back to 0 deg at 10 deg/s, alpha = beta = 0, judged by the gamma the servo reaches.
 
 What a calibration commands (the float reference of parr_ik_track):
 - actuator model: stroke = P^-1[h^-1(y)] with y = IK(pose) - l0 per leg, from the state right after homing;
 - paper model: IK(pose) - l0 + dl(theta) on single-axis poses (piece rule, held outside the domains), and the
-  uncalibrated IK on combined poses (parr_ik_track returns PARR_OUTSIDE_CALIBRATION there).
+  uncalibrated IK on combined poses (parr_ik_track returns PARR_OUTSIDE_CALIBRATION there);
+- the servo: gamma itself uncalibrated, track_reference.servo_commands (P^-1[h^-1(gamma)]) calibrated.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import numpy as np
 from parr_codegen.inputs.calibration import Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths
+from parr_codegen.kinematics.track_reference import servo_commands
 
 TICK_HZ = 1000
 SPEED_DEG_S = 10.0
@@ -31,6 +35,10 @@ AMPLITUDE_DEG = 14.0
 CYCLES = 2
 COMBINED_LOOP = (10.0, 5.0, 5.0)
 PATHS = ("DO/PL", "IN/EV", "combined")
+SERVO_PATH = "AD/AB"
+SERVO_AMPLITUDE_DEG = 20.0
+#: what a servo comparison reports, in order: command = gamma, and the calibration's servo_commands
+SERVO_MODELS = ("uncalibrated", "calibrated")
 #: the models a --compare reports, in order
 MODELS = ("uncalibrated", "paper", "actuator")
 
@@ -39,7 +47,7 @@ MODELS = ("uncalibrated", "paper", "actuator")
 class ExercisePath:
     name: str
     poses: np.ndarray        # (n, 3) alpha, beta, gamma in degrees, one row per tick
-    single_axis: str | None  # "alpha" / "beta" for the isokinetic paths, None for the combined one
+    single_axis: str | None  # "alpha" / "beta" / "gamma" for the isokinetic paths, None for the combined one
 
 
 def _triangle(amplitude: float, cycles: int) -> np.ndarray:
@@ -69,6 +77,25 @@ def exercise_paths() -> tuple[ExercisePath, ...]:
     return (ExercisePath("DO/PL", np.stack([tri, zero, zero], axis=1), "alpha"),
             ExercisePath("IN/EV", np.stack([zero, tri, zero], axis=1), "beta"),
             ExercisePath("combined", _combined(CYCLES), None))
+
+
+def servo_path() -> ExercisePath:
+    """The AD/AB cycle (module docstring)."""
+    tri = _triangle(SERVO_AMPLITUDE_DEG, CYCLES)
+    zero = np.zeros_like(tri)
+    return ExercisePath(SERVO_PATH, np.stack([zero, zero, tri], axis=1), "gamma")
+
+
+def servo_commanded(cal: Calibration, path: ExercisePath, model: str) -> np.ndarray:
+    """(n,) servo commands (deg) along a path with one of SERVO_MODELS (module docstring)."""
+    gamma = path.poses[:, 2]
+    if model == "uncalibrated":
+        return gamma.copy()
+    if model == "calibrated":
+        if cal.servo is None:
+            raise ValueError("this calibration has no servo model")
+        return servo_commands(cal, gamma)
+    raise ValueError(f"unknown servo model {model!r}")
 
 
 def needed_strokes(robot: Robot, path: ExercisePath) -> np.ndarray:
