@@ -222,7 +222,8 @@ def calibrate_command(
         repeat = _repeatability(meas, rob)
         summary = summary_context(cal, fitted.reason, repeat, verdict, against.name if against else None,
                                   no_verdict)   # the file's name: no machine's absolute path in a report
-        files = build_calibration_report(cal, result.fits, fitted.legs, rob, repeat, summary, target_um)
+        files = build_calibration_report(cal, result.fits, fitted.legs, rob, repeat, summary, target_um,
+                                         fitted.servo)
     sys.stdout.write(f"model: {fitted.model} ({fitted.reason})\n" + _stats_text(cal))
     if cal.uncertainty is not None:
         sys.stdout.write(summary_text(cal.uncertainty, target_um))

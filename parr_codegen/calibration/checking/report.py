@@ -120,7 +120,7 @@ def calibration_context(cal: Calibration) -> dict[str, Any]:
     return {"description": cal.description, "source": {k: v for k, v in cal.source.items() if isinstance(v, str)},
             "polynomials": [_poly_row(p) for p in cal.polynomials], "stats_tables": tables,
             "steps": [{"key": k, "cell": cell(v, 4)} for k, v in sorted(steps.items())],
-            "statistics_doc": cal.source.get("statistics", ""), "actuators": []}
+            "statistics_doc": cal.source.get("statistics", ""), "actuators": [], "servo": None}
 
 
 def validated_files(cal: Calibration, data: Measurements) -> list[dict[str, str]]:
@@ -172,10 +172,11 @@ def render_html(context: dict[str, Any]) -> str:
 
 def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: Sequence[Any] = (),
                              robot: Robot | None = None, repeatability: Any = None,
-                             summary: dict[str, Any] | None = None, target_um: float | None = None
-                             ) -> dict[str, str | bytes]:
+                             summary: dict[str, Any] | None = None, target_um: float | None = None,
+                             servo: Any = None) -> dict[str, str | bytes]:
     """Figs. 4-12 and Tables 2-7 (plus the coefficients, domains and steps at zero) from the written calibration;
-    with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table; with
+    with `legs` (actuator_fit.LegFit, for an actuator calibration) also the actuator figures and table, and with
+    `servo` (its LegFit, when the calibration has a servo model) the servo's; with
     `robot` (the calibrate command's --robot) also its reachable workspace (report_workspace.py); with
     `repeatability` (repeatability.Repeatability, for measurements of several runs) its summary table."""
     files: dict[str, str | bytes] = {}
@@ -190,11 +191,12 @@ def build_calibration_report(cal: Calibration, fits: Sequence[MotionFit], legs: 
         figures.append({"file": name, "caption": f"candidate fits, {fit.label}"})
     context = calibration_context(cal)
     if legs:
-        from parr_codegen.calibration.checking.report_actuator import actuator_figures, actuator_rows
-        extra, more = actuator_figures(cal, legs)
+        from parr_codegen.calibration.checking.report_actuator import actuator_figures, actuator_rows, servo_row
+        extra, more = actuator_figures(cal, legs, servo)
         files |= extra
         figures += more
         context["actuators"] = actuator_rows(cal)
+        context["servo"] = servo_row(cal)
     reach = None
     if robot is not None:
         from parr_codegen.calibration.checking.report_workspace import section

@@ -2,7 +2,8 @@
 
 - the model the firmware commands with, and why calibrate chose it;
 - its cross-validated error per leg and direction (actuator model: leave-one-pass-out, split by the direction
-  each leg travelled into the row; paper model: leave-one-row-out of each motion's selected polynomial);
+  each leg travelled into the row; paper model: leave-one-row-out of each motion's selected polynomial), and the
+  servo model's per direction of its command, in millidegrees (no bands for the servo: confidence.py has none);
 - the largest 95 % half-width of each correction (confidence.py);
 - the repeatability per leg (ISO 9283 RP, from measurements of several runs);
 - the verdict against the shipped calibration given with `calibrate --against FILE` (verdict.py).
@@ -16,6 +17,7 @@ from typing import Any
 from parr_codegen.calibration.checking.confidence import summarise
 from parr_codegen.calibration.checking.figures import cell
 from parr_codegen.calibration.checking.verdict import Verdict
+from parr_codegen.calibration.fitting.actuator_fit import SERVO_CHANNEL
 from parr_codegen.calibration.fitting.calibrate import FIT_UNITS
 from parr_codegen.inputs.calibration import Calibration
 
@@ -44,6 +46,17 @@ def _cross_validation(cal: Calibration) -> list[dict[str, Any]]:
     return rows
 
 
+def _servo_cross_validation(cal: Calibration) -> list[dict[str, Any]]:
+    """The servo model's leave-one-pass-out RMS per direction of its command and over all rows (mdeg)."""
+    if cal.servo is None:
+        return []
+    f = cal.servo.fit
+    keys = [(f"servo, {d}", f"cv_rms_{d}_deg") for d in SERVO_CHANNEL.directions] + [("servo, all rows",
+                                                                                     "cv_rms_pooled_deg")]
+    return [{"what": what, "rms": cell(f[key] * 1000.0, 1), "how": "leave one pass out"}
+            for what, key in keys if key in f]
+
+
 def _verdict(verdict: Verdict | None, against: str | None, reason: str) -> dict[str, Any] | None:
     if against is None:
         return None
@@ -68,6 +81,7 @@ def summary_context(cal: Calibration, model_reason: str = "", repeatability: Any
         rp = [{"leg": r.quantity, "mean": cell(r.rp_mean * 1000.0, 1), "max": cell(r.rp_max * 1000.0, 1),
                "line": r.rp_line} for r in repeatability.summary if r.motion == "all"]
     return {"model": MODEL_NAME[cal.model], "reason": model_reason, "cross_validation": _cross_validation(cal),
+            "servo_cross_validation": _servo_cross_validation(cal),
             "half_widths": half, "confidence": f"{cal.uncertainty.confidence:.0%}" if cal.uncertainty else "",
             "repeatability": rp, "runs": len(repeatability.runs) if repeatability is not None else 1,
             "verdict": _verdict(verdict, against, no_verdict_reason)}
