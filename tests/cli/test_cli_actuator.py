@@ -30,8 +30,9 @@ def test_the_bidirectional_protocol_is_deterministic_and_has_a_pass_column() -> 
     a, b = (run("simulate", "--protocol", "bidirectional", "--seed", "3") for _ in range(2))
     assert a.exit_code == 0 and a.stdout == b.stdout
     lines = [line for line in a.stdout.splitlines() if not line.startswith("#")]
-    assert lines[0] == "motion,pass,alpha_deg,beta_deg,gamma_deg,l1_stroke_mm,l2_stroke_mm"
+    assert lines[0] == "motion,pass,alpha_deg,beta_deg,gamma_deg,servo_deg,l1_stroke_mm,l2_stroke_mm"
     assert "noise 0.03 mm" in a.stdout and "lost motion" in a.stdout
+    assert "# servo (homed from below): gain" in a.stdout and "gamma measured with noise 0.005 deg" in a.stdout
 
 
 @pytest.mark.parametrize("args, field", [

@@ -39,14 +39,15 @@ def experiment(tmp_path_factory: pytest.TempPathFactory, bidirectional_calibrati
     assert run("simulate", "--protocol", "bidirectional", "--seed", "0", "--run", "1", "-o", files["check"]).exit_code == 0
     result = run("calibrate", files["run"], "--model", "paper", "-o", files["paper"])
     assert result.exit_code == 0, result.output
-    assert "the paper model uses the 124 rows moving away from neutral; it skipped 194 rows" in result.stderr
+    assert ("the paper model uses the 124 rows moving away from neutral; it skipped 320 rows (116 coming back toward "
+            "neutral, 78 MIX, 126 ADAB)") in result.stderr
     return files
 
 
 def test_the_experiment_is_the_bidirectional_protocol(experiment: dict[str, Path]) -> None:
     meas = read_measurements(experiment["run"], ROBOT)
-    assert 290 <= len(meas) <= 330 and meas.pass_column
-    assert set(meas.motion) == {"DO", "PL", "IN", "EV", "MIX"}
+    assert 430 <= len(meas) <= 460 and meas.pass_column
+    assert set(meas.motion) == {"DO", "PL", "IN", "EV", "MIX", "ADAB"}
     assert (~meas.away_from_neutral()).sum() > 100          # the way back is measured
     sim = make_robot(ROBOT, 0, 0.03)
     assert sim.noise_mm == 0.03 and len(measure_bidirectional(sim)) == len(meas)
@@ -73,7 +74,7 @@ def test_the_paper_model_of_both_files_is_the_same_fit(experiment: dict[str, Pat
     assert act.polynomials == paper.polynomials
     for a in act.actuators:
         assert a.operator.home_from == "below" and a.fit["home_identified"]
-        assert len(a.fit["cv_rms_mm"]) == a.fit["n_passes"] == 10
+        assert len(a.fit["cv_rms_mm"]) == a.fit["n_passes"] == 12       # 8 single-axis, 2 MIX, 2 ADAB
         assert a.fit["residual_std_mm"] < 0.05 and a.fit["r2"] > 0.999
 
 
@@ -94,12 +95,14 @@ def test_validate_reports_both_models_per_direction_on_held_out_rows(experiment:
     assert 'id="validation-directions"' in html and "actuator max |err|" in html
     lines = result.stdout.splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("per leg and direction of travel"))
-    table = [line.split() for line in lines[start + 2: start + 10]]
+    table = [line.split() for line in lines[start + 2: start + 14]]
     assert [tuple(r[:3]) for r in table] == [(leg, d, kind) for leg in ("l1", "l2") for d in ("extending", "retracting")
-                                             for kind in ("single-axis", "MIX")]
+                                             for kind in ("single-axis", "MIX", "ADAB")]
     for r in table:
         uncal, paper, actuator = float(r[4]), float(r[6]), float(r[8])
-        assert actuator < 0.05 and actuator * 4 < paper
+        # ADAB rows (new with the servo's passes): l2 turns over ~0.4 mm while gamma swings, partial take-ups where
+        # the PI model approximates the take-up least well (seed 0: 0.049 and 0.052 mm); the other groups as before
+        assert actuator < (0.06 if r[2] == "ADAB" else 0.05) and actuator * 4 < paper
         assert paper < uncal if r[2] == "single-axis" else paper == uncal    # no paper correction off the axes
 
 
