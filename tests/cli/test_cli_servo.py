@@ -1,0 +1,66 @@
+"""The servo's calibration from the command line: calibrate stores and prints it, validate and simulate --compare
+judge it, the report shows it."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import parr_codegen.templates
+from parr_codegen.inputs.calibration import load_calibration
+from tests.conftest import cli
+
+TEMPLATES = Path(__file__).resolve().parents[2] / "templates"
+
+
+@pytest.fixture
+def checkout_templates(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Render this checkout's report template: an editable install made from another working tree resolves the
+    package parr_codegen.templates there."""
+    monkeypatch.setattr(parr_codegen.templates, "__path__", [str(TEMPLATES)])
+    monkeypatch.setattr(parr_codegen.templates.__spec__, "submodule_search_locations", [str(TEMPLATES)])
+
+
+def test_the_actuator_calibration_carries_the_servo(bidirectional_calibration: tuple[Path, Path]) -> None:
+    cal = load_calibration(bidirectional_calibration[1])
+    assert cal.servo is not None and cal.servo.leg == "servo"
+    doc = tomllib.loads(bidirectional_calibration[1].read_text(encoding="utf-8"))["servo"]
+    assert doc["fit"]["n_passes"] == 4 and doc["fit"]["n_points"] == 204      # 2 MIX and 2 ADAB passes
+    assert 0.0 < doc["fit"]["cv_rms_increasing_deg"] < 0.01 and 0.0 < doc["fit"]["cv_rms_decreasing_deg"] < 0.01
+    assert -24.5 < doc["increasing_range_deg"][0] < -23 and 23 < doc["decreasing_range_deg"][1] < 24.5
+
+
+def test_calibrate_prints_and_reports_the_servo(bidirectional_calibration: tuple[Path, Path], tmp_path: Path,
+                                                checkout_templates: None) -> None:
+    out, rep = tmp_path / "cal.toml", tmp_path / "rep"
+    result = cli("calibrate", bidirectional_calibration[0], "--model", "auto", "--no-uncertainty", "-o", out,
+                 "--report", rep)
+    assert result.exit_code == 0, result.output
+    servo = [line for line in result.stdout.splitlines() if line.startswith("servo: gain")]
+    assert len(servo) == 1 and "plays up to" in servo[0] and "deg" in servo[0]
+    assert "leave-one-pass-out RMS 0.00" in result.stdout and "gamma increasing [" in result.stdout
+    assert "126 ADAB" in result.stderr                                # the paper model skipped them
+    html = (rep / "index.html").read_text(encoding="utf-8")
+    assert 'id="servo-model"' in html and 'id="summary-servo-cv"' in html and "servo, decreasing" in html
+    for name in ("servo_error.png", "servo_loop.png", "servo_residuals.png"):
+        assert (rep / name).is_file() and f'src="{name}"' in html
+
+
+def test_compare_and_validate_judge_the_servo(bidirectional_calibration: tuple[Path, Path], tmp_path: Path) -> None:
+    result = cli("simulate", "--protocol", "bidirectional", "--seed", "0", "--compare", bidirectional_calibration[1])
+    assert result.exit_code == 0, result.output
+    rows = {line.split()[0]: line.split() for line in result.stdout.splitlines()
+            if line.startswith(("uncalibrated  ", "calibrated  "))}
+    assert float(rows["calibrated"][2]) <= 0.02 and float(rows["uncalibrated"][2]) > 0.3
+    check = tmp_path / "check.csv"
+    assert cli("simulate", "--protocol", "bidirectional", "--seed", "0", "--run", "1", "-o", check).exit_code == 0
+    result = cli("validate", check, "--calibration", bidirectional_calibration[1])
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("the servo, per direction of travel"))
+    for line in lines[start + 2: start + 4]:
+        direction, n, uncal, _, model, _ = line.split()
+        assert direction in ("increasing", "decreasing") and int(n) > 50
+        assert float(model) < 0.01 and float(uncal) > 10 * float(model)
