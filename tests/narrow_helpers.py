@@ -20,11 +20,13 @@ from parr_codegen.calibration.virtual.bidirectional import (
     CSV_HEADER,
     DEFAULT_NOISE_MM,
     DEFAULT_PASSES,
+    Row,
+    csv_row,
     measure_bidirectional,
     truth,
 )
 from parr_codegen.calibration.virtual.cycles import exercise_paths, needed_strokes
-from parr_codegen.calibration.virtual.simulate import ANGLE_DECIMALS, SimulatedRobot, make_robot
+from parr_codegen.calibration.virtual.simulate import SimulatedRobot, make_robot
 from parr_codegen.calibration.virtual.truth import TakeUpActuator
 from parr_codegen.inputs.calibration import BRANCHES
 from parr_codegen.inputs.robot import Robot
@@ -41,16 +43,13 @@ def narrow_units(sim: SimulatedRobot, backlash_mm: float, kappa: float) -> tuple
 
 
 def measure_with(sim: SimulatedRobot, units: tuple[TakeUpActuator, TakeUpActuator], passes: int = DEFAULT_PASSES,
-                 run: int = 0) -> list[tuple[str, int, float, float, float, float, float]]:
+                 run: int = 0) -> list[Row]:
     """bidirectional.measure_bidirectional with these units as the truth."""
     return measure_bidirectional(sim, passes, run, units)
 
 
-def write_run(path: Path, rows: list[tuple[str, int, float, float, float, float, float]]) -> Path:
-    lines = ["# narrow take-up test run (tests/narrow_helpers.py)", CSV_HEADER]
-    for motion, label, alpha, beta, gamma, l1, l2 in rows:
-        lines.append(f"{motion},{label},{alpha:.{ANGLE_DECIMALS}f},{beta:.{ANGLE_DECIMALS}f},"
-                     f"{gamma:.{ANGLE_DECIMALS}f},{l1:.6f},{l2:.6f}")
+def write_run(path: Path, rows: list[Row]) -> Path:
+    lines = ["# narrow take-up test run (tests/narrow_helpers.py)", CSV_HEADER] + [csv_row(row) for row in rows]
     path.write_text("\n".join(lines) + "\n")
     return path
 

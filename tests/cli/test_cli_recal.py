@@ -33,7 +33,7 @@ def test_auto_fits_the_actuator_model_on_bidirectional_data_and_says_so(bidir: P
     out = tmp_path / "cal.toml"
     result = run("calibrate", bidir, "--model", "auto", "-o", out)
     assert result.exit_code == 0, result.output
-    assert result.stdout.startswith("model: actuator (--model auto: 194 of 318 rows come back toward neutral")
+    assert result.stdout.startswith("model: actuator (--model auto: 320 of 444 rows come back toward neutral")
     assert load_calibration(out).model == "actuator"
     steps = [w for w in result.stderr.splitlines() if "pieces of" in w]
     assert steps and all(w.startswith("warning: paper model: ") for w in steps)

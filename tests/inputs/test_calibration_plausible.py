@@ -76,9 +76,10 @@ def test_in_memory_models_get_the_same_rules(bidirectional_calibration, robot) -
         check_calibration(bowed, robot)
     assert exc.value.field == "actuator[2].output_poly"
     short = _with_actuator(cal, 1, output_poly=(0.9, 0.0))      # the rod reaching 0.9 mm per mm: 5.99 mm at 36 mm
-    with pytest.raises(InputError, match=r"l2: the command may differ from the stroke it serves by up to 5.986 mm "
-                                         r"over the identified stroke range \[-34.05, 36.3375\] mm \(5.628 mm from h "
-                                         r"and the overall slope, 0.3586 mm from the plays\)") as exc:
+    # the figures of l2's model fitted to the bidirectional protocol's rows, its ADAB passes included
+    with pytest.raises(InputError, match=r"l2: the command may differ from the stroke it serves by up to 5.902 mm "
+                                         r"over the identified stroke range \[-34.05, 36.3375\] mm \(5.561 mm from h "
+                                         r"and the overall slope, 0.3411 mm from the plays\)") as exc:
         check_calibration(short, robot)
     assert exc.value.field == "actuator[2].output_poly"
 

@@ -52,16 +52,16 @@ def paper_rows(meas: Measurements) -> tuple[Measurements, str | None]:
 
 def choose_model(meas: Measurements) -> tuple[str, str]:
     """`--model auto`: actuator exactly when the file has rows only the actuator model uses (coming back toward
-    neutral, or MIX) in at least two passes, which it needs; paper otherwise. Returns the model and why."""
+    neutral, or MIX or ADAB) in at least two passes, which it needs; paper otherwise. Returns the model and why."""
     extra = int((~meas.away_from_neutral() | meas.free_rows()).sum())
     if extra == 0:
         why = "a pass column" if meas.pass_column else "no pass column, so"
         return "paper", f"--model auto: {why} every row moves away from neutral, as the paper measured"
     passes = int(np.unique(meas.pass_ids()).size)
     if passes < 2:
-        return "paper", (f"--model auto: {extra} rows come back toward neutral or are MIX, but the actuator model "
-                         f"needs at least 2 passes, found {passes}")
-    return "actuator", (f"--model auto: {extra} of {len(meas)} rows come back toward neutral or are MIX poses, "
+        return "paper", (f"--model auto: {extra} rows come back toward neutral or are MIX or ADAB, but the actuator "
+                         f"model needs at least 2 passes, found {passes}")
+    return "actuator", (f"--model auto: {extra} of {len(meas)} rows come back toward neutral or are MIX or ADAB poses, "
                         "which only the actuator model uses")
 
 

@@ -208,4 +208,5 @@ def test_bidirectional_runs_give_a_3d_angle_rp_for_mix(tmp_path: Path) -> None:
     points = np.stack([meas.alpha_deg, meas.beta_deg, meas.gamma_deg], axis=1)[[meas.lines.index(x) for x in p.lines]]
     dist = np.linalg.norm(points - points.mean(axis=0), axis=1)
     assert p.angle.rp == pytest.approx(dist.mean() + 3 * np.std(dist, ddof=1), abs=1e-12)
-    assert [r.motion for r in rep.summary if r.unit == "deg"] == ["DO", "PL", "IN", "EV", "MIX"]
+    assert [r.motion for r in rep.summary if r.unit == "deg"] == ["DO", "PL", "IN", "EV", "MIX", "ADAB"]
+    assert {p.angle_name for p in rep.poses if p.motion == "ADAB"} == {"gamma"}     # the servo's passes: gamma
