@@ -70,7 +70,8 @@ def test_validate_prints_the_summaries_and_the_rows_on_request(bidir: Path, tmp_
     assert run("calibrate", bidir, "--model", "actuator", "-o", cal).exit_code == 0
     short, full = run("validate", bidir, "--calibration", cal), run("validate", bidir, "--calibration", cal, "--rows")
     assert short.exit_code == 0 and full.exit_code == 0
-    assert len(short.stdout.splitlines()) < 40 < 400 < len(full.stdout.splitlines())
+    # the summaries only: 41 lines on seed 0 (the ADAB rows' four groups and the servo's table added 9), --rows 500+
+    assert len(short.stdout.splitlines()) < 50 < 400 < len(full.stdout.splitlines())
     for text in (short.stdout, full.stdout):
         assert "actuator mean|err|" in text and "all    l2" in text
     assert "--rows prints each" in short.stdout and "err_yes (mm)" in full.stdout

@@ -13,8 +13,8 @@ distances l_j = |y_j - y_bar|, their mean l_bar and standard deviation S_l = sqr
     RP = l_bar + 3 S_l        the radius about y_bar that holds the attained strokes of that command
     AP = |y_bar - u|          how far, on average, the leg lands from its command u
 
-The same for the platform's driving angle of the motion (alpha for DO/PL, beta for IN/EV), and for MIX rows for
-(alpha, beta, gamma) as a point in 3D, l_j its Euclidean distance to the barycentre, as ISO 9283 does for a
+The same for the platform's driving angle of the motion (alpha for DO/PL, beta for IN/EV, gamma for ADAB), and for
+MIX rows for (alpha, beta, gamma) as a point in 3D, l_j its Euclidean distance to the barycentre, as ISO 9283 does for a
 position: RP in degrees (no AP: a command is a pair of strokes, not an angle). For Gaussian noise of std sigma on
 a leg and many runs, l_bar -> sigma sqrt(2 / pi) = 0.80 sigma, S_l -> sigma sqrt(1 - 2 / pi) = 0.60 sigma and RP ->
 2.6 sigma. Pure functions: the CLI prints repeatability_text(), the report shows the summary.
@@ -209,7 +209,7 @@ def _row(motion: str, quantity: str, unit: str, poses: list[PoseRepeatability], 
 
 
 def summarise(poses: tuple[PoseRepeatability, ...]) -> tuple[SummaryRow, ...]:
-    """Per motion (DO, PL, IN, EV, MIX order): l1, l2 (RP and AP) and the angle (RP); then each leg over all."""
+    """Per motion (DO, PL, IN, EV, MIX, ADAB order): l1, l2 (RP and AP) and the angle (RP); then each leg over all."""
     out = []
     for motion in ROW_MOTIONS:
         mine = [p for p in poses if p.motion == motion]
