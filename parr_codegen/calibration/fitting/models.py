@@ -36,7 +36,8 @@ class ModelResult:
 
 
 def paper_rows(meas: Measurements) -> tuple[Measurements, str | None]:
-    """The rows the paper model is fitted on (moving away from neutral, not MIX) and a note of what was skipped."""
+    """The rows the paper model is fitted on (moving away from neutral, not MIX or ADAB) and a note of what was
+    skipped."""
     free = meas.free_rows()
     away = meas.away_from_neutral() & ~free
     skipped = len(meas) - int(away.sum())
