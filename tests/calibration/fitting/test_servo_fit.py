@@ -59,3 +59,11 @@ def test_no_servo_rows_no_servo_model_and_one_pass_is_refused(tmp_path: Path) ->
         identify_servo(one)
     assert err.value.field == "servo_deg" and "the servo model (rows with servo_deg) needs at least 2 passes" in \
         err.value.message
+
+
+def test_home_above_homes_the_servo_too_and_the_fit_tells(tmp_path: Path) -> None:
+    sim = make_robot(ROBOT, 1, 0.03, home_from="above")
+    path = tmp_path / "above.csv"
+    path.write_text(to_csv_bidirectional(sim, measure_bidirectional(sim), 2), encoding="utf-8")
+    fit = identify_servo(read_measurements(path, ROBOT))
+    assert fit is not None and fit.actuator.operator.home_from == "above" and fit.actuator.fit["home_identified"]
