@@ -33,7 +33,7 @@ def test_auto_fits_the_actuator_model_on_bidirectional_data_and_says_so(bidir: P
     out = tmp_path / "cal.toml"
     result = run("calibrate", bidir, "--model", "auto", "-o", out)
     assert result.exit_code == 0, result.output
-    assert result.stdout.startswith("model: actuator (--model auto: 194 of 318 rows come back toward neutral")
+    assert result.stdout.startswith("model: actuator (--model auto: 320 of 444 rows come back toward neutral")
     assert load_calibration(out).model == "actuator"
     steps = [w for w in result.stderr.splitlines() if "pieces of" in w]
     assert steps and all(w.startswith("warning: paper model: ") for w in steps)
@@ -70,7 +70,8 @@ def test_validate_prints_the_summaries_and_the_rows_on_request(bidir: Path, tmp_
     assert run("calibrate", bidir, "--model", "actuator", "-o", cal).exit_code == 0
     short, full = run("validate", bidir, "--calibration", cal), run("validate", bidir, "--calibration", cal, "--rows")
     assert short.exit_code == 0 and full.exit_code == 0
-    assert len(short.stdout.splitlines()) < 40 < 400 < len(full.stdout.splitlines())
+    # the summaries only: 41 lines on seed 0 (the ADAB rows' four groups and the servo's table added 9), --rows 500+
+    assert len(short.stdout.splitlines()) < 50 < 400 < len(full.stdout.splitlines())
     for text in (short.stdout, full.stdout):
         assert "actuator mean|err|" in text and "all    l2" in text
     assert "--rows prints each" in short.stdout and "err_yes (mm)" in full.stdout
