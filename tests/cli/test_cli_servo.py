@@ -6,21 +6,8 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-import pytest
-
-import parr_codegen.templates
 from parr_codegen.inputs.calibration import load_calibration
 from tests.conftest import cli
-
-TEMPLATES = Path(__file__).resolve().parents[2] / "templates"
-
-
-@pytest.fixture
-def checkout_templates(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Render this checkout's report template: an editable install made from another working tree resolves the
-    package parr_codegen.templates there."""
-    monkeypatch.setattr(parr_codegen.templates, "__path__", [str(TEMPLATES)])
-    monkeypatch.setattr(parr_codegen.templates.__spec__, "submodule_search_locations", [str(TEMPLATES)])
 
 
 def test_the_actuator_calibration_carries_the_servo(bidirectional_calibration: tuple[Path, Path]) -> None:
@@ -32,8 +19,7 @@ def test_the_actuator_calibration_carries_the_servo(bidirectional_calibration: t
     assert -24.5 < doc["increasing_range_deg"][0] < -23 and 23 < doc["decreasing_range_deg"][1] < 24.5
 
 
-def test_calibrate_prints_and_reports_the_servo(bidirectional_calibration: tuple[Path, Path], tmp_path: Path,
-                                                checkout_templates: None) -> None:
+def test_calibrate_prints_and_reports_the_servo(bidirectional_calibration: tuple[Path, Path], tmp_path: Path) -> None:
     out, rep = tmp_path / "cal.toml", tmp_path / "rep"
     result = cli("calibrate", bidirectional_calibration[0], "--model", "auto", "--no-uncertainty", "-o", out,
                  "--report", rep)
