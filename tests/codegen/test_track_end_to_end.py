@@ -4,7 +4,8 @@ simulator's take-up truth, not the fitted model) with its commands.
 
 Done when, at every 1 ms tick of the isokinetic DO/PL cycle (+-14 deg at 10 deg/s), the IN/EV cycle and a combined
 alpha/beta/gamma path: |rod - needed| <= 0.25 mm, RMS <= 0.05 mm, and at least 4x better than the paper model's
-firmware (parr_ik_track of the paper-model calibration of the same file).
+firmware (parr_ik_track of the paper-model calibration of the same file). And the servo: its commands (*servo)
+drive the SIMULATED gear along an AD/AB cycle (+-20 deg at 10 deg/s) to within 0.02 deg of gamma at every tick.
 """
 
 from __future__ import annotations
@@ -17,8 +18,14 @@ from track_helpers import build_track_host
 
 from typer.testing import CliRunner
 
-from parr_codegen.calibration.virtual.bidirectional import truth
-from parr_codegen.calibration.virtual.cycles import PATHS, commanded_strokes, exercise_paths, needed_strokes
+from parr_codegen.calibration.virtual.bidirectional import servo_truth, truth
+from parr_codegen.calibration.virtual.cycles import (
+    PATHS,
+    commanded_strokes,
+    exercise_paths,
+    needed_strokes,
+    servo_path,
+)
 from parr_codegen.calibration.virtual.simulate import make_robot
 from parr_codegen.cli import app
 from parr_codegen.codegen.generate import design, generate
@@ -30,6 +37,7 @@ from parr_codegen.inputs.robot import load_robot
 
 SEED, NOISE_MM = 0, 0.03
 MAX_MM, RMS_MM, BETTER = 0.25, 0.05, 4.0
+SERVO_MAX_DEG = 0.02
 
 
 def _cli(*args: str | Path) -> None:
@@ -138,3 +146,29 @@ def test_generate_refuses_take_up_smoothing_naming_file_line_and_field(experimen
     assert f"smooth.toml:{k + 1}: field 'actuator[2].take_up_smoothing_mm'" in result.output, result.output
     assert "not supported by parr_ik_track" in result.output
     assert not out.exists()
+
+
+def test_the_generated_servo_commands_bring_gamma_within_002_deg_every_tick(firmware) -> None:
+    """*servo of the generated C along the AD/AB cycle (one sequence from parr_track_init), bit-exact with the
+    model, drives the simulator's gear (not the fitted model) to within SERVO_MAX_DEG of the set-point; the
+    uncalibrated servo (commanded gamma itself, as the paper-model firmware does) is far off."""
+    cal, track, low, host = firmware["actuator"]
+    assert cal.servo is not None and track.servo is not None
+    gear = servo_truth(make_robot(load_robot(), SEED, NOISE_MM))
+    path = servo_path()
+    q = np.round(path.poses * 2**low.angle_frac).astype(np.int64)
+    args = [q[:, 0], q[:, 1], q[:, 2]]
+    status, out, _ = host.run(args)
+    assert np.all((status == Status.OK) | (status == Status.OUTSIDE_CALIBRATION))
+    m_status, m_out, _ = run_track(track, low, args)
+    assert np.array_equal(status, m_status) and np.array_equal(out, m_out), "C and model differ"
+    wanted = q[:, 2] * 2.0**-low.angle_frac
+    err = gear.reached(out[:, 2] * 2.0**-low.angle_frac) - wanted
+    plain = gear.reached(wanted) - wanted
+    print(f"servo along the AD/AB cycle: max |gamma - set-point| {np.abs(err).max():.4f} deg with the generated "
+          f"C's commands, {np.abs(plain).max():.4f} deg uncalibrated, {err.size} ticks")
+    assert np.abs(err).max() <= SERVO_MAX_DEG
+    assert np.abs(plain).max() > 10 * SERVO_MAX_DEG
+    _, _, _, paper_host = firmware["paper"]
+    _, paper_out, _ = paper_host.run(args)
+    assert np.array_equal(paper_out[:, 2], q[:, 2])      # no servo model: *servo = gamma

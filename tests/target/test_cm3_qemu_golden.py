@@ -122,9 +122,9 @@ def test_target_statuses_and_untouched_outputs(run: Run) -> None:
             else {"in"}
         assert out.status in _expected_status(case, lim, cal, reach), (case, out)
         seen.add(out.status)
+        assert out.servo == UNTOUCHED, (case, out)   # only parr_ik_track writes it
         if out.status in (OUT_OF_RANGE, OUT_OF_REACH):
             assert (out.len0, out.len1) == (UNTOUCHED, UNTOUCHED), (case, out)
-        assert out.servo == UNTOUCHED, (case, out)   # only parr_ik_track writes it
         else:
             assert run.consts["LEG_LENGTH_MIN"] <= min(out.len0, out.len1) <= max(out.len0, out.len1) \
                 <= run.consts["LEG_LENGTH_MAX"], (case, out)
