@@ -13,7 +13,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0xa0096983u
+#if PARR_GENERATION_ID != 0xbc36100bu
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 

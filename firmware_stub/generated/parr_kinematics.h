@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0xa0096983u
+#define PARR_GENERATION_ID 0xbc36100bu
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -195,8 +195,8 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
 #define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
 #define PARR_ERROR_BOUND_IK_TRACK_NM 29 /* proven, along any sequence of calls */
-#define PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG 0 /* |*servo - exact model|, micro-degrees, along any sequence (no servo model: *servo = gamma) */
-#define PARR_TRACK_SERVO_MODEL 0 /* 1: *servo from the calibration's servo model; 0: *servo = gamma */
+#define PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG 0 /* |*servo - exact|, udeg, along any sequence */
+#define PARR_TRACK_SERVO_MODEL 0 /* 1: *servo from the servo model; 0: *servo = gamma */
 
 typedef struct {
     int32_t unused; /* the paper model keeps no state */

@@ -191,7 +191,9 @@ def lower_channel(act: ActuatorHysteresis, ch: Channel, error: Locate) -> TrackL
         if c_out:
             c = next(op for op in ops if op.name == c_out)
             # + the clamp at the range rounded inwards (by < 1 LSB) instead of the exact edge
-            v_range, e_v = (y_all[0] + c.lo, y_all[1] + c.hi), e_y + c.err + c_lipschitz * lsb
+            # the sum carries a float64 allowance: the evidence run re-adds the same parts in another order
+            v_range = (y_all[0] + c.lo, y_all[1] + c.hi)
+            e_v = (e_y + c.err + c_lipschitz * lsb) * (1 + FLOAT64_ALLOWANCE)
         else:
             v_range, e_v = y_all, e_y
     inv = act.operator.inverse()

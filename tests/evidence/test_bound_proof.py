@@ -56,7 +56,10 @@ def test_actuator_build_bounds_proven(gappa_tool, robot, bidirectional_calibrati
     bp = prove_bounds(low, robot, cal, header, tmp_path)
     assert bp.problems == []
     track = [r for r in bp.results if r.script.function == "parr_ik_track"]
-    assert {r.script.goal for r in track} >= {"u"} and len(track) == 4   # two h^-1 kernels, two commands
+    # l1, l2 and the servo: an h^-1 kernel and a command each
+    assert {r.script.piece for r in track} == {f"{ch} {what}" for ch in ("l1", "l2", "servo")
+                                               for what in ("h^-1 kernel", "command")}
+    assert bp.servo_bound is not None and 0 < bp.servo_bound * 1e6 <= low.track.servo_bound_udeg
 
 
 def test_bound_scaled_by_0_7_fails(gappa_tool, lowered, robot, cal, header, tmp_path):

@@ -103,7 +103,9 @@ def test_h_inverse_kernels(robot, bidirectional_calibration):
     widened by y's error), the check on the values the C gives it, so the claim may exceed the sampling slack."""
     cal = load_calibration(bidirectional_calibration[1], robot)
     checks = approx_check.h_inverse_checks(design(robot, cal), cal)
-    assert len(checks) == 4   # per leg: the approximation, the Lipschitz constant
+    assert cal.servo is not None   # the simulated run calibrates the servo too: its kernel is checked like a leg's
+    assert len(checks) == 6   # per channel (l1, l2, servo): the approximation, the Lipschitz constant
+    assert [c.piece for c in checks[0::2]] == ["l1 h^-1 kernel", "l2 h^-1 kernel", "servo h^-1 kernel"]
     for c in checks[0::2]:
         assert c.ok and c.claimed <= c.rigorous * (1 + 1 / 32), c
     assert all(c.ok for c in checks[1::2])

@@ -13,12 +13,13 @@ from parr_codegen.target.toolchain import WARNINGS
 
 #: exercise_t's fields before its parr_track_t, whose size is the generated header's PARR_TRACK_STATE_BYTES
 PREFIX_FIELDS = [("alpha", ctypes.c_int32), ("direction", ctypes.c_int32), ("remainder", ctypes.c_uint32),
-                 ("len", ctypes.c_int32 * 2), ("pulses", ctypes.c_int32 * 2), ("status", ctypes.c_int),
+                 ("len", ctypes.c_int32 * 2), ("servo", ctypes.c_int32), ("pulses", ctypes.c_int32 * 2),
+                 ("status", ctypes.c_int),
                  ("outside_calibration_ticks", ctypes.c_uint32),
                  ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32),
                  ("stopped", ctypes.c_int32)]
 #: the same prefix as a struct format for a little-endian target image (g_exercise read from its RAM)
-PREFIX_FORMAT = "<iiI2i2iiIIii"
+PREFIX_FORMAT = "<iiI2ii2iiIIii"
 
 
 def exercise_struct(track_bytes: int) -> type[ctypes.Structure]:

@@ -68,8 +68,10 @@ def test_isokinetic_trajectory_and_pulse_setpoints(exercise_lib: HostExercise) -
     def check_setpoints(k: int) -> None:
         # the set-points are the strokes parr_ik_track commands at this angle (beta = gamma = 0), 100 pulses per
         # 1.875 mm, from mid-stroke; with the paper's model those are parr_ik_dopl's lengths
-        assert lib.parr_ik_track(ctypes.byref(track), ex.alpha, 0, 0, out) == 0
+        servo = ctypes.c_int32(0x5A5A5A5A)
+        assert lib.parr_ik_track(ctypes.byref(track), ex.alpha, 0, 0, out, ctypes.byref(servo)) == 0
         assert bytes(track) == bytes(ex.track), k
+        assert ex.servo == servo.value == 0, k   # the servo's set-point: gamma = 0 (no servo model in this build)
         if paper_model:
             assert lib.parr_ik_dopl(ex.alpha, dopl) == 0 and list(dopl) == list(out), k
         for i in range(2):
@@ -186,7 +188,8 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
     ex = exercise_lib.start()
     for _ in range(n_ticks):
         exercise_lib.tick(ex)
-    on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.pulses[0], ex.pulses[1], ex.status,
+    on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.servo, ex.pulses[0], ex.pulses[1],
+               ex.status,
                ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault, ex.stopped)
     assert on_target == on_host
     assert target_bytes == bytes(ex)  # the tracking state too

@@ -126,7 +126,8 @@ def test_exercise_crosses_neutral_like_on_the_host(booted: Booted, exercise_lib:
     assert froms[0]["alpha"] >= 0 > froms[1]["alpha"]  # down through neutral, then back up
     state = run.one("STATE")
     assert state == {**_fields(host), "direction": host.direction, "remainder": host.remainder,
-                     "status": host.status, "outside_calibration_ticks": host.outside_calibration_ticks,
+                     "status": host.status, "servo": host.servo,
+                     "outside_calibration_ticks": host.outside_calibration_ticks,
                      "neutral_crossings": host.neutral_crossings, "fault": 0, "stopped": 0}
 
 
