@@ -249,8 +249,37 @@ def fusion_phases(deriv: Derivation, passes: Passes) -> dict[str, float]:
 
 
 
+@dataclass
+class IKStage:
+    """parr_ik's ops up to its lengths, in their builder: what a function sharing parr_ik's trigonometry and
+    lengths (parr_jacobian) continues from, so it computes the very same l_i (and the same reach test)."""
+
+    b: Builder
+    env: dict[sp.Symbol, str]      # each trig symbol's op (sin/cos of angle - phase on a fused axis)
+    kernels: list[KernelInfo]
+    t: tuple[str, str]             # t_li = (l_i^2 - s_c) / s_h
+    s_c: float
+    s_h: float
+    s_min: tuple[float, float]     # the smallest l_i^2 either the C's or the true value can take, mm^2
+    lengths: tuple[str, str]       # l1, l2 (length format)
+    tables: tuple[SegmentTable, ...]
+    phases: dict[str, float]       # the axes whose symbols stand for sin/cos(angle - phase), degrees
+
+
 def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     """Eqs. 4-5 for any pose of the MAW: sin/cos kernels, l^2 = E +- O, a sqrt kernel (or table) per leg."""
+    st = ik_stage(ctx, api_fn)
+    b, outs = st.b, list(st.lengths)
+    ops = tuple(b.live_ops(outs))
+    bound = max(b[o].err for o in outs)
+    lo_q, hi_q = ctx.limits_q[api_fn.angles[0]]
+    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(st.kernels),
+                  st.tables)
+    return FunctionIR(api_fn, (piece,), bound)
+
+
+def ik_stage(ctx: LoweringContext, api_fn: Function) -> IKStage:
+    """parr_ik's sin/cos kernels, l^2 = E +- O and its sqrt kernel (or table) per leg, in one builder."""
     robot, deriv, limits_q, passes = ctx.robot, ctx.deriv, ctx.limits_q, ctx.passes
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
@@ -258,6 +287,7 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     phases = fusion_phases(deriv, passes)
     targets = trig_targets(robot, deriv, passes, phases)
     even, odd, dropped = deriv.even, deriv.odd, 0.0
+    applied: dict[str, float] = {}
     for ax in api_fn.angles:
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
@@ -269,6 +299,7 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
         if infos[0].phase:   # the symbols of this axis now stand for sin/cos(angle - phase), exactly
             (even, odd), d = rotate([even, odd], *TRIG[ax], infos[0].phase)
             dropped += d
+            applied[ax] = infos[0].phase
     ranges = ctx.l_sq_ranges
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)   # LoweringContext.build checked l < 2^11 mm
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
@@ -328,12 +359,8 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
                                 lipschitz=s_h / (2 * math.sqrt(s_min)))
         outs.append(out)
         kernels.append(info)
-    ops = tuple(b.live_ops(outs))
-    bound = max(b[o].err for o in outs)
-    lo_q, hi_q = limits_q[api_fn.angles[0]]
-    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels),
-                  tables)
-    return FunctionIR(api_fn, (piece,), bound)
+    s_mins = tuple(s_c + s_h * (min(t_ranges[i][0], b[t].lo) - b[t].err) for i, t in enumerate((t1, t2)))
+    return IKStage(b, env, kernels, (t1, t2), s_c, s_h, (s_mins[0], s_mins[1]), (outs[0], outs[1]), tables, applied)
 
 
 
