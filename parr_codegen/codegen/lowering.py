@@ -571,6 +571,8 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) ->
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     low = replace(low, geometry=next(f for f in unchecked if f.name == "parr_ik"))
+    from parr_codegen.codegen.jacobian import lower_jacobian   # it builds on this module's ik_stage
+    low = replace(low, jacobian=lower_jacobian(ctx, api.RATES[0], reach_q))
     return replace(low, track=lower_track(cal, low))
 
 

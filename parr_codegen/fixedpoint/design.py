@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from parr_codegen.api import Function, Status
+from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
 from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.segments import SegmentTable
@@ -151,6 +152,8 @@ class Lowered:
     geometry: FunctionIR | None = None
     #: parr_ik_track's design (fixedpoint.track_design.TrackDesign), set by the lowering
     track: TrackDesign | None = None
+    #: parr_jacobian's design (fixedpoint.jacobian_design), set by the lowering
+    jacobian: JacobianDesign | None = None
 
     @property
     def uses_geometry(self) -> bool:
