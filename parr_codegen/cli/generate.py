@@ -14,7 +14,7 @@ from parr_codegen.cli.errors import add_command, one_of, write_files
 from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.fixed_backend import ops_summary
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
-from parr_codegen.evidence.bounds import compose
+from parr_codegen.evidence.bounds import compose, compose_jacobian
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
@@ -55,6 +55,14 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
         lines.append(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = "
                      f"{math.ceil(fn.bound * 1e6)}) = {parts.rounding * 1e6:.1f} nm rounding + "
                      f"{parts.approximation * 1e6:.1f} nm approximation, {len(fn.pieces)} piece(s), {ops}")
+    jd = low.jacobian
+    if jd is not None:
+        parts = compose_jacobian(low)
+        assert parts is not None
+        lines.append(f"  {jd.name}: <= {jd.bound * 1e6:.2f} nm/deg ({jd.api.bound_macro} = {jd.bound_nm_per_deg}, "
+                     f"nm/deg) = {parts.rounding * 1e6:.2f} rounding + {parts.approximation * 1e6:.2f} approximation, "
+                     f"jac in Q{31 - jd.frac}.{jd.frac} mm/deg ({api.JACOBIAN_FRAC_MACRO}; the bound is "
+                     f"{jd.bound / jd.full_scale:.1e} of its full-scale range), {ops_summary(jd.ops)}")
     names = ", ".join(fn.name for fn in low.functions)
     lines.append(f"{api.BOUND_MACRO} = {low.bound_nm}: the maximum over the stateless functions ({names})"
                  + (f", not {api.STATEFUL[0].name}'s bound" if track is not None else ""))

@@ -27,7 +27,7 @@ from parr_codegen.fixedpoint.design import Piece
 from parr_codegen.fixedpoint.factor import cheapest_nesting
 from parr_codegen.fixedpoint.fusion import rotate
 from parr_codegen.fixedpoint.ir import Builder
-from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.jacobian_design import RSQRT_PARAM, JacobianDesign
 from parr_codegen.fixedpoint.kernels import raw_range, renormalize, table_kernel
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
@@ -65,7 +65,7 @@ def rsqrt_table(b: Builder, ts: tuple[str, str], s_c: float, s_h: float) -> Segm
                              lambda t: DEG / np.sqrt(s_c + s_h * t),
                              lambda t: deg_mp / mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q,
                              frac, out_frac, RSQRT_DEGREE, relax * RSQRT_REL_TARGET * r_max,
-                             params=(("s_c", s_c), ("s_h", s_h), ("k", DEG)), unit="rad/(deg mm)")
+                             params=(("s_c", s_c), ("s_h", s_h), (RSQRT_PARAM, 1.0)), unit="rad/(deg mm)")
         except GenerationError:
             continue
     raise GenerationError("no (pi/180)/l table within the flash limit meets the Jacobian's target")

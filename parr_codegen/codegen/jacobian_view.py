@@ -5,9 +5,10 @@ from __future__ import annotations
 from typing import Any
 
 from parr_codegen import api
-from parr_codegen.codegen.fixed_backend import piece_view
+from parr_codegen.codegen.fixed_backend import ops_view, piece_view
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.ops import Op
 
 #: the unit of PARR_ERROR_BOUND_JACOBIAN, stated in the header
 BOUND_UNIT = "nm/deg"
@@ -31,10 +32,42 @@ def untouched(jd: JacobianDesign) -> str:
     return " && ".join(f"{p}[{i}][{k}] == \\old({p}[{i}][{k}])" for i in range(len(jd.jac)) for k in range(len(jd.jac[0])))
 
 
+def emission_order(jd: JacobianDesign) -> tuple[tuple[Op, ...], tuple[Op, ...]]:
+    """(the ops parr_ik's lengths need, the rest): the C tests the reach between them, so a refused pose returns
+    before any of the Jacobian's own work, and emits the rest element by element (each op just before the first
+    element that needs it): shorter live ranges, fewer spills on the Cortex-M3. Any order of the ops that keeps
+    their dependencies computes the same values; the model evaluates them in the design's order."""
+    by_name = {op.name: op for op in jd.ops}
+    done: dict[str, Op] = {}
+
+    def visit(name: str) -> None:
+        stack = [(name, False)]
+        while stack:
+            n, expanded = stack.pop()
+            if not n or n in done:
+                continue
+            if expanded:
+                done[n] = by_name[n]
+                continue
+            stack.append((n, True))
+            stack.extend((d, False) for d in reversed(by_name[n].operands))
+
+    for n in jd.piece.outputs:
+        visit(n)
+    first = tuple(done.values())
+    for row in jd.jac:
+        for n in row:
+            visit(n)
+    return first, tuple(done.values())[len(first):]
+
+
 def jacobian_view(jd: JacobianDesign, low: Lowered) -> dict[str, Any]:
     entry = jd.api
     checks = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in entry.angles]
     rows, cols = len(jd.jac), len(jd.jac[0])
+    first, rest = emission_order(jd)
+    rows_view = ops_view(first + rest)   # one view: an op's comment reads its operands' formats
+    first_names = {op.name for op in first}
     return {
         "name": entry.name, "signature": entry.signature, "doc": entry.doc, "method": entry.method,
         "param": api.JACOBIAN_PARAM, "rows": rows, "cols": cols,
@@ -45,6 +78,8 @@ def jacobian_view(jd: JacobianDesign, low: Lowered) -> dict[str, Any]:
         "outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
         "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
         "piece": piece_view(jd.piece), "elements": element_checks(jd), "untouched": untouched(jd),
+        "lengths_ops": [r for r in rows_view if r["name"] in first_names],
+        "rest_ops": [r for r in rows_view if r["name"] not in first_names],
         "reach": api.Status.OUT_OF_REACH.c_name if jd.piece.reach else "",
         "ok": api.Status.OK.c_name, "out_of_range": api.Status.OUT_OF_RANGE.c_name,
     }

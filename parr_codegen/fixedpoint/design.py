@@ -69,6 +69,12 @@ class FunctionIR:
         return self.args[0]
 
 
+def jacobian_function(jd: JacobianDesign) -> FunctionIR:
+    """parr_jacobian as the evidence sees a function (box partition, bound composition): its one piece over the
+    MAW, the reach tests included; its outputs are jd.jac, not the piece's lengths."""
+    return FunctionIR(jd.api, (jd.piece,), jd.bound)
+
+
 @dataclass(frozen=True)
 class Inputs:
     """Which inputs the design comes from: names and contents, for the banner and the generation id."""

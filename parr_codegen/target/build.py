@@ -26,6 +26,7 @@ SOURCE = "parr_kinematics.c"
 #: the functions of the generated API, in API order
 API = tuple(f.name for f in api.FUNCTIONS)
 TRACK_API = ("parr_ik_track", "parr_track_init")   # stateful: the bench calls them along a path
+RATES_API = tuple(f.name for f in api.RATES)          # their own output shape: the bench calls them apart
 
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped); a float baseline
 #: defines no proven bound, so the bounds are optional (read as -1)
@@ -97,6 +98,6 @@ def link_call_image(objects: list[Path], elf: Path) -> Path:
     require_firmware_dir()
     ldflags = ["--specs=nano.specs", "-nostartfiles", "-Wl,--gc-sections", f"-L{FIRMWARE_DIR}",
                "-T", str(C_DIR / "lm3s6965evb.ld"), f"-Wl,--entry={API[0]}",
-               *(f"-Wl,--undefined={f}" for f in API + TRACK_API)]
+               *(f"-Wl,--undefined={f}" for f in API + TRACK_API + RATES_API)]
     cross_link(objects, elf, ldflags, ["-lm"])
     return elf
