@@ -35,9 +35,10 @@ class JacobianHost:
 
 
 def build_jacobian_host(cc: str, src_dir: Path, out_dir: Path) -> JacobianHost:
+    """tests/c/jacobian_runner.c with the generated C (-lm: a float backend's <math.h>)."""
     exe = out_dir / f"jacobian_runner_{Path(cc).name}"
     subprocess.run([cc, *HOST_CFLAGS, f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
-                    str(REPO / "tests" / "c" / "jacobian_runner.c"), "-o", str(exe)],
+                    str(REPO / "tests" / "c" / "jacobian_runner.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True, text=True)
     return JacobianHost(exe)
 

@@ -44,7 +44,7 @@ def test_statuses_are_numbered_in_declaration_order():
 def test_header_declares_exactly_the_api(robot, cal, lowered, numeric):
     header = generate(robot, cal, numeric, lowered=lowered)["parr_kinematics.h"]
     protos = re.findall(r"^parr_status_t (parr_\w+\(.*\));$", header, flags=re.M)
-    rates = api.RATES if numeric == "fixed" else ()   # the float backends do not print parr_jacobian yet
+    rates = api.RATES
     assert protos == [f.signature for f in (*api.FUNCTIONS, *api.STATEFUL, *rates)]
     enum = re.search(r"typedef enum \{(.*?)\} parr_status_t;", header, flags=re.S).group(1)
     assert re.findall(r"^    (PARR_\w+)", enum, flags=re.M) == [s.c_name for s in Status]

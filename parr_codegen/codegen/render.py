@@ -90,8 +90,9 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
         "track": track_view(low.track, low) if low.track is not None else None,
         "geometry": geometry_view(low, backend), "geometry_name": GEOMETRY,
-        # the integer backend's parr_jacobian (a float backend that prints it gives its own view)
-        "jacobian": jacobian_view(low.jacobian, low) if backend.proven and low.jacobian is not None else None,
+        # parr_jacobian's header part (every backend), and a float backend's own body for it
+        "jacobian": jacobian_view(low.jacobian, low) if low.jacobian is not None else None,
+        "float_jacobian": backend.jacobian_view(low) if not backend.proven else None,
         **backend.view(low),
     }
 

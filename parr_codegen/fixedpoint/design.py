@@ -130,6 +130,10 @@ class ExactKinematics:
     odd: sp.Expr                           # O = (l1^2 - l2^2)/2
     single_axis_l_sq: dict[str, tuple[sp.Expr, sp.Expr]]   # per axis: l_i^2 with the other angles at 0
     corrections: tuple[Correction, ...]
+    #: parr_jacobian's H: half the derivatives of E and of O per radian, one per angle (alpha, beta, gamma),
+    #: nested for evaluation (H_1k = dE_k + dO_k, H_2k = dE_k - dO_k)
+    half_d_even: tuple[sp.Expr, ...] = ()
+    half_d_odd: tuple[sp.Expr, ...] = ()
 
     def correction(self, motion: str, branch: str) -> Correction:
         return next(c for c in self.corrections if (c.motion, c.branch) == (motion, branch))

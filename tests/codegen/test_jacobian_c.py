@@ -117,3 +117,20 @@ def test_other_robots(variant):
     ok = np.flatnonzero(status == Status.OK)
     worst = worst_error_mm_per_deg(robot, low, args, jac, ok[:300])
     assert worst <= low.jacobian.bound
+
+
+@pytest.mark.parametrize("numeric, tolerance", [("float64", 2.0**-28), ("float32", 1e-4)])
+def test_float_backends_print_it_too(robot, cal, tmp_path, numeric, tolerance):
+    """The float baselines: the same statuses as their own parr_ik, and values near the reference (float64
+    within an LSB of the format; float32 as float32 allows)."""
+    low = design(robot, cal)
+    for name, body in generate(robot, cal, numeric, lowered=low).items():
+        (tmp_path / name).write_text(body)
+    jhost, host = build_jacobian_host("gcc", tmp_path, tmp_path), build_host(tmp_path, tmp_path, libs=["-lm"])
+    args = random_poses(low, 5_000, 17)
+    status, jac = jhost.call(args)
+    assert np.array_equal(status, host.call("parr_ik", args)[0])
+    ok = np.flatnonzero(status == Status.OK)
+    ref = jacobian(robot, *(a[ok] * 2.0**-low.angle_frac for a in args))
+    assert np.abs(jac[ok] * 2.0**-low.jacobian.frac - ref).max() <= tolerance
+    assert np.all(jac[status != Status.OK] == PRIOR)
