@@ -12,8 +12,9 @@ from pathlib import Path
 
 from parr_codegen import api
 from parr_codegen.api import Status
-from parr_codegen.target.build import build_object, link_call_image
+from parr_codegen.target.build import RATES_API, build_object, link_call_image
 from parr_codegen.target.counter import SCRATCH, CortexM3
+from parr_codegen.target.elfinfo import function_symbols
 
 ENTRY = api.RATES[0]
 #: the instruction budget: this many times parr_ik's mean count at the same poses
@@ -27,6 +28,7 @@ class JacobianCount:
     max: int
     ik_mean: float               # parr_ik at the same poses
     stack_bytes: int             # -fstack-usage of the worst generated function
+    code_bytes: int              # parr_jacobian's own code (its symbol's size; the tables are apart)
     results: tuple[tuple[int, tuple[int, ...]], ...]   # per pose: (status, the six words of jac)
 
     @property
@@ -38,7 +40,8 @@ def count_jacobian(gen_dir: Path, work: Path, poses: list[tuple[int, int, int]])
     """Cross-compile the fixed-point C, call parr_jacobian (and parr_ik) at every pose."""
     work.mkdir(parents=True, exist_ok=True)
     report = build_object(gen_dir, work)
-    cpu = CortexM3(link_call_image([report.obj], work / "jacobian.elf"))
+    elf = link_call_image([report.obj], work / "jacobian.elf", RATES_API)
+    cpu = CortexM3(elf)
     counts, ik_counts, results = [], [], []
     words = 6
     for p in poses:
@@ -50,4 +53,6 @@ def count_jacobian(gen_dir: Path, work: Path, poses: list[tuple[int, int, int]])
             ik_counts.append(cpu.call("parr_ik", *p).instructions)
     mean = sum(counts) / len(counts) if counts else float("nan")
     ik_mean = sum(ik_counts) / len(ik_counts) if ik_counts else float("nan")
-    return JacobianCount(len(counts), mean, max(counts, default=0), ik_mean, report.worst_stack, tuple(results))
+    code = function_symbols(elf)[ENTRY.name][1]
+    return JacobianCount(len(counts), mean, max(counts, default=0), ik_mean, report.worst_stack, code,
+                         tuple(results))

@@ -26,4 +26,4 @@ def test_emulated_m3_matches_the_model(emulator, generated_dir, lowered, tmp_pat
     # straight-line code: every accepted pose runs the same instructions
     assert count.max == count.mean
     print(f"parr_jacobian: {count.mean:.0f} instructions per call, parr_ik {count.ik_mean:.0f} "
-          f"({count.ratio:.2f}x), stack {count.stack_bytes} B")
+          f"({count.ratio:.2f}x), stack {count.stack_bytes} B, code {count.code_bytes} B")
