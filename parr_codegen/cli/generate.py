@@ -33,6 +33,15 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
     if numeric != "fixed":
         lines.append(f"the {numeric} backend computes in floating point with <math.h>: no proven error bound")
         return "\n".join(lines)
+    jd = low.jacobian
+    if jd is not None:   # not a length: its own line, before the length functions' bounds
+        parts = compose_jacobian(low)
+        assert parts is not None
+        lines.append(f"rates: {jd.name} proven <= {jd.bound * 1e6:.2f} nm/deg ({jd.api.bound_macro} = "
+                     f"{jd.bound_nm_per_deg}, nm/deg) = {parts.rounding * 1e6:.2f} rounding + "
+                     f"{parts.approximation * 1e6:.2f} approximation, jac in Q{31 - jd.frac}.{jd.frac} mm/deg "
+                     f"({api.JACOBIAN_FRAC_MACRO}; the bound is {jd.bound / jd.full_scale:.1e} of its full-scale "
+                     f"range), {ops_summary(jd.ops)}")
     lines.append("proven error bounds, |len - exact model| (each function's own macro applies to it; the generator's "
                  "range analysis, which `generate --evidence` and `make prove` check: Gappa for each rounding part, "
                  "interval arithmetic for each approximation):")
@@ -55,14 +64,6 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
         lines.append(f"  {fn.name}: <= {fn.bound * 1e6:.1f} nm ({api.function(fn.name).bound_macro} = "
                      f"{math.ceil(fn.bound * 1e6)}) = {parts.rounding * 1e6:.1f} nm rounding + "
                      f"{parts.approximation * 1e6:.1f} nm approximation, {len(fn.pieces)} piece(s), {ops}")
-    jd = low.jacobian
-    if jd is not None:
-        parts = compose_jacobian(low)
-        assert parts is not None
-        lines.append(f"  {jd.name}: <= {jd.bound * 1e6:.2f} nm/deg ({jd.api.bound_macro} = {jd.bound_nm_per_deg}, "
-                     f"nm/deg) = {parts.rounding * 1e6:.2f} rounding + {parts.approximation * 1e6:.2f} approximation, "
-                     f"jac in Q{31 - jd.frac}.{jd.frac} mm/deg ({api.JACOBIAN_FRAC_MACRO}; the bound is "
-                     f"{jd.bound / jd.full_scale:.1e} of its full-scale range), {ops_summary(jd.ops)}")
     names = ", ".join(fn.name for fn in low.functions)
     lines.append(f"{api.BOUND_MACRO} = {low.bound_nm}: the maximum over the stateless functions ({names})"
                  + (f", not {api.STATEFUL[0].name}'s bound" if track is not None else ""))
