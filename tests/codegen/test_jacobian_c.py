@@ -14,7 +14,7 @@ from tools import require_tools
 from parr_codegen import api
 from parr_codegen.api import Status
 from parr_codegen.codegen.generate import design, generate
-from parr_codegen.fixedpoint.model import run, run_jacobian
+from parr_codegen.fixedpoint.model import run_jacobian
 from parr_codegen.inputs.calibration import load_calibration
 from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.jacobian import jacobian
