@@ -18,11 +18,37 @@ ACTUATOR_KEYS = {"leg", "gain", "play_widths_mm", "play_weights", "home_from", "
 LEGS = ("l1", "l2")
 
 
-def _range(t: TableReader, key: str) -> tuple[float, float]:
+def range_pair(t: TableReader, key: str) -> tuple[float, float]:
+    """An identified range [min, max] with min <= max (a leg's stroke range, the servo's gamma range)."""
     lo, hi = t.numbers(key, length=2)
     if not lo <= hi:
         raise t.error(key, f"expected [min, max] with min <= max, got [{lo:g}, {hi:g}]")
     return lo, hi
+
+
+def operator_fields(t: TableReader, widths_key: str) -> tuple[float, tuple[float, ...], tuple[float, ...], str,
+                                                               tuple[float, ...]]:
+    """(gain, widths, weights, home_from, output_poly) of a PI model's table, a leg's or the servo's (its widths
+    under widths_key): the structure every such table shares, each error through t.error."""
+    gain = t.number("gain", positive=True)
+    widths = t.numbers(widths_key, min_length=0)
+    weights = t.numbers("play_weights", min_length=0)
+    if len(widths) != len(weights):
+        raise t.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
+    if any(w <= 0 for w in widths) or any(b <= a for a, b in zip(widths, widths[1:])):
+        raise t.error(widths_key, f"play widths must be > 0 and strictly increasing, got {list(widths)}")
+    home = t.string("home_from")
+    if home not in HOME_SIGN:
+        raise t.error("home_from", f"expected 'below' or 'above', got {home!r}")
+    return gain, tuple(widths), tuple(weights), home, tuple(t.numbers("output_poly", min_length=2))
+
+
+def fit_table(t: TableReader) -> dict[str, Any]:
+    """The optional `fit` table of statistics."""
+    fit = t.raw("fit") if t.has("fit") else {}
+    if not isinstance(fit, dict):
+        raise t.error("fit", "expected a table")
+    return fit
 
 
 def _one(t: TableReader) -> ActuatorHysteresis:
@@ -31,24 +57,12 @@ def _one(t: TableReader) -> ActuatorHysteresis:
     leg = t.string("leg")
     if leg not in LEGS:
         raise t.error("leg", f"unknown leg {leg!r} (expected l1 or l2)")
-    gain = t.number("gain", positive=True)
-    widths = t.numbers("play_widths_mm", min_length=0)
-    weights = t.numbers("play_weights", min_length=0)
-    if len(widths) != len(weights):
-        raise t.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
-    if any(w <= 0 for w in widths) or any(b <= a for a, b in zip(widths, widths[1:])):
-        raise t.error("play_widths_mm", f"play widths must be > 0 and strictly increasing, got {list(widths)}")
-    home = t.string("home_from")
-    if home not in HOME_SIGN:
-        raise t.error("home_from", f"expected 'below' or 'above', got {home!r}")
-    poly = t.numbers("output_poly", min_length=2)
-    ext, ret = _range(t, "extending_range_mm"), _range(t, "retracting_range_mm")
+    gain, widths, weights, home, poly = operator_fields(t, "play_widths_mm")
+    ext, ret = range_pair(t, "extending_range_mm"), range_pair(t, "retracting_range_mm")
     smoothing = t.number("take_up_smoothing_mm") if t.has("take_up_smoothing_mm") else 0.0
     if smoothing < 0:
         raise t.error("take_up_smoothing_mm", f"must be >= 0, got {smoothing:g}")
-    fit = t.raw("fit") if t.has("fit") else {}
-    if not isinstance(fit, dict):
-        raise t.error("fit", "expected a table")
+    fit = fit_table(t)
     try:
         op = PIOperator(gain, widths, weights, home)  # type: ignore[arg-type]
         return ActuatorHysteresis(leg, op, poly, ext, ret, smoothing, fit)

@@ -16,7 +16,8 @@ from typing import Any
 from parr_codegen.inputs.plausible import ModelLimits, check_actuator
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.inputs.tomlio import TableReader
-from parr_codegen.models.hysteresis import HOME_SIGN, ActuatorHysteresis, HysteresisError, PIOperator
+from parr_codegen.inputs.actuator import fit_table, operator_fields, range_pair
+from parr_codegen.models.hysteresis import ActuatorHysteresis, HysteresisError, PIOperator
 
 SERVO = "servo"
 SERVO_KEYS = {"gain", "play_widths_deg", "play_weights", "home_from", "output_poly", "increasing_range_deg",
@@ -30,13 +31,6 @@ def servo_limits(robot: Robot) -> ModelLimits:
                        typo_hint="a width typed in arcminutes is 60x its value in degrees")
 
 
-def _range(t: TableReader, key: str) -> tuple[float, float]:
-    lo, hi = t.numbers(key, length=2)
-    if not lo <= hi:
-        raise t.error(key, f"expected [min, max] with min <= max, got [{lo:g}, {hi:g}]")
-    return lo, hi
-
-
 def parse_servo(root: TableReader, key: str = SERVO) -> ActuatorHysteresis | None:
     """The [servo] table, or None without one. Structure only: check_servo judges plausibility."""
     if not root.has(key):
@@ -46,21 +40,9 @@ def parse_servo(root: TableReader, key: str = SERVO) -> ActuatorHysteresis | Non
         raise root.error(key, "expected a table [servo]")
     t = TableReader(root.path, item, root.key(key), root.origin)
     t.reject_unknown(SERVO_KEYS)
-    gain = t.number("gain", positive=True)
-    widths = t.numbers("play_widths_deg", min_length=0)
-    weights = t.numbers("play_weights", min_length=0)
-    if len(widths) != len(weights):
-        raise t.error("play_weights", f"{len(weights)} weights for {len(widths)} play widths (must be equal)")
-    if any(w <= 0 for w in widths) or any(b <= a for a, b in zip(widths, widths[1:])):
-        raise t.error("play_widths_deg", f"play widths must be > 0 and strictly increasing, got {list(widths)}")
-    home = t.string("home_from")
-    if home not in HOME_SIGN:
-        raise t.error("home_from", f"expected 'below' or 'above', got {home!r}")
-    poly = t.numbers("output_poly", min_length=2)
-    inc, dec = _range(t, "increasing_range_deg"), _range(t, "decreasing_range_deg")
-    fit = t.raw("fit") if t.has("fit") else {}
-    if not isinstance(fit, dict):
-        raise t.error("fit", "expected a table")
+    gain, widths, weights, home, poly = operator_fields(t, "play_widths_deg")
+    inc, dec = range_pair(t, "increasing_range_deg"), range_pair(t, "decreasing_range_deg")
+    fit = fit_table(t)
     try:
         op = PIOperator(gain, widths, weights, home)  # type: ignore[arg-type]
         return ActuatorHysteresis(SERVO, op, poly, inc, dec, 0.0, fit)
