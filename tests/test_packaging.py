@@ -166,6 +166,7 @@ def test_bench_without_the_target_extra_exits_2_naming_it(installed: Installed) 
 def test_bench_of_the_installed_tool_needs_no_checkout(installed: Installed) -> None:
     """With the extra and the ARM toolchain, the wheel's own copy of the firmware stub's linker sections serves."""
     require_tools("arm-none-eabi-gcc")
-    r = installed.run("bench", "--points", "2", "--out", "b.md")
+    r = installed.run("bench", "--points", "2", "--no-passes", "--out", "b.md")   # the pass table: test_cm3_bench
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "parr_ik_dopl" in (installed.work / "b.md").read_text()
+    text = (installed.work / "b.md").read_text()
+    assert "parr_ik_dopl" in text and "## What each lowering pass buys" not in text

@@ -85,6 +85,8 @@ def bench(robot: RobotOpt = DEFAULT_ROBOT,
           calibration: CalOpt = DEFAULT_CALIBRATION,
           points: Annotated[int, typer.Option(help="random MAW points per function (fixed seed), >= 1")] = N_POINTS,
           out: Annotated[Path, typer.Option(help="where the Markdown table goes")] = Path("BENCHMARKS.md"),
+          passes: Annotated[bool, typer.Option(help="also regenerate parr_ik with each lowering pass switched off "
+                                                    "and count it (the pass table; about a minute)")] = True,
           ) -> None:
     """Count executed Cortex-M3 instructions of the fixed, float32 and float64 builds (unicorn); write OUT.
 
@@ -103,9 +105,11 @@ def bench(robot: RobotOpt = DEFAULT_ROBOT,
         work = Path(tmp)
         reports = run_bench(_generate_into(rob, cal), rob, cal, work, points,
                             progress=lambda msg: typer.echo(f"bench: {msg}", err=True))
-        typer.echo("bench: parr_ik with each lowering pass switched off", err=True)
-        passes = run_passes(_generate_without(rob, cal), tuple(DESCRIPTIONS), work / "passes", _ik_points(work))
-        text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"), passes)
+        table = None
+        if passes:
+            typer.echo("bench: parr_ik with each lowering pass switched off", err=True)
+            table = run_passes(_generate_without(rob, cal), tuple(DESCRIPTIONS), work / "passes", _ik_points(work))
+        text = render(reports, _meta(points, work / "fixed" / "src" / "parr_kinematics.h"), table)
     write_files({out: text})
     typer.echo(text)
     typer.echo(f"wrote {out}", err=True)

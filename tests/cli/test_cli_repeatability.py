@@ -77,7 +77,10 @@ def test_repeats_start_at_the_run_given(tmp_path: Path) -> None:
 @pytest.mark.parametrize("protocol, model", [("paper", "paper"), ("paper", "actuator"), ("bidirectional", "actuator")])
 def test_calibrate_fits_every_run_together(three: dict[str, Path], tmp_path: Path, protocol: str, model: str) -> None:
     out = tmp_path / "cal.toml"
-    result = run("calibrate", three[protocol], "--model", model, "-o", out)
+    # the bootstrap over the runs is what the paper-protocol cases exercise; on the bidirectional runs it would
+    # add two minutes to a test of how the rows are pooled
+    extra = ("--no-uncertainty",) if protocol == "bidirectional" else ()
+    result = run("calibrate", three[protocol], "--model", model, "-o", out, *extra)
     assert result.exit_code == 0, result.output
     cal = tomllib.loads(out.read_text(encoding="utf-8"))
     meas = read_measurements(three[protocol], ROBOT)

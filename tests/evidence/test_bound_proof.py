@@ -35,7 +35,7 @@ def header(generated_dir):
 
 
 def test_bundled_bounds_proven(gappa_tool, lowered, robot, cal, header, tmp_path):
-    bp = prove_bounds(lowered, robot, cal, header, tmp_path)
+    bp = prove_bounds(lowered, robot, cal, header, tmp_path, certify=False)   # Coq: make prove, and the test below
     assert bp.problems == []
     assert len(bp.results) >= 70 and all(r.proven for r in bp.results)
     assert {c.function for c in bp.composed} == {IK, "parr_ik_dopl", "parr_ik_inev"}
@@ -53,7 +53,7 @@ def test_actuator_build_bounds_proven(gappa_tool, robot, bidirectional_calibrati
     cal = load_calibration(bidirectional_calibration[1], robot)
     low = design(robot, cal)
     header = generate(robot, cal, lowered=low)["parr_kinematics.h"]
-    bp = prove_bounds(low, robot, cal, header, tmp_path)
+    bp = prove_bounds(low, robot, cal, header, tmp_path, certify=False)
     assert bp.problems == []
     track = [r for r in bp.results if r.script.function == "parr_ik_track"]
     # l1, l2 and the servo: an h^-1 kernel and a command each

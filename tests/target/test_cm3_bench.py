@@ -58,10 +58,13 @@ def test_integer_code_is_cheaper_than_soft_float(reports: list[list[VariantRepor
         assert by["fixed"][fn].calls == (N if fn != "parr_ik_track" else len(track_path_points()))
 
 
-def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
+def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_path: Path) -> None:
+    """The CLI's file: every variant's row per function, and the pass table (parr_ik with each lowering pass off,
+    then all off): one row per pass, none cheaper than all on, and all off costs instructions."""
     from typer.testing import CliRunner
 
     from parr_codegen.cli import app
+    from parr_codegen.fixedpoint.passes import DESCRIPTIONS
 
     out = tmp_path / "BENCHMARKS.md"
     result = CliRunner().invoke(app, ["bench", "--points", "5", "--out", str(out)])
@@ -71,8 +74,14 @@ def test_bench_cli_writes_the_table(emulator: None, tmp_path: Path) -> None:
     for variant in ("fixed", "float32", "float64"):
         for fn in api.FUNCTIONS:
             assert f"| {variant} | `{fn.name}` |" in text
-
-
+    table = text[text.index("## What each lowering pass buys"):].split("\n")
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in table
+            if line.startswith("| ") and ("without `" in line or line.startswith(("| all on", "| all off")))]
+    assert [r[0] for r in rows] == ["all on", *(f"without `{n}`" for n in DESCRIPTIONS), "all off"]
+    counts = [float(r[2]) for r in rows]
+    bound_on = int(rows[0][4])
+    assert counts[-1] > counts[0] and 0 < bound_on <= 50
+    assert all(c >= counts[0] for c in counts[1:]), rows
 
 
 def test_fixed_point_meets_instruction_targets(reports: list[list[VariantReport]]) -> None:
@@ -153,19 +162,3 @@ def test_track_errors_within_its_bound_on_target(actuator_report: tuple[VariantR
         assert 0 < track.max_servo_error_udeg <= report.servo_bound_udeg, track
     else:                       # *servo is gamma, exactly
         assert track.max_servo_error_udeg == 0.0, track
-
-
-def test_every_pass_is_measured(emulator: None, tmp_path: Path) -> None:
-    """The pass table: one row per pass off, and switching them all off costs instructions."""
-    import parr_codegen.cli  # noqa: F401
-    from parr_codegen.fixedpoint.passes import DESCRIPTIONS
-    from parr_codegen.target.bench import run_passes
-    from parr_codegen.cli.bench import _generate_without
-
-    robot, cal = load_robot(), load_calibration()
-    points = [(0, 0, 0), (-2_000_000, 1_000_000, 2_000_000)]
-    rows = run_passes(_generate_without(robot, cal), tuple(DESCRIPTIONS), tmp_path, points)
-    assert [r.name for r in rows] == ["all on", *DESCRIPTIONS, "all off"]
-    on, off = rows[0], rows[-1]
-    assert off.instructions > on.instructions and 0 < on.bound_nm <= 50
-    assert all(r.instructions >= on.instructions for r in rows[1:]), rows
