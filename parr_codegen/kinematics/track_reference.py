@@ -27,10 +27,8 @@ def _actuator(cal: Calibration, branch: str) -> ActuatorHysteresis:
 
 
 def held_h_inverse(act: ActuatorHysteresis, y: np.ndarray) -> np.ndarray:
-    """v = h^-1(y) inside the identified range; outside it h^-1(edge) + (y - edge)."""
-    lo, hi = act.stroke_range_mm
-    yc = np.clip(y, lo, hi)
-    return act.h_inverse(yc, (lo - BRACKET_MM, hi + BRACKET_MM)) + (y - yc)
+    """v = h^-1(y) inside the identified range; outside it h^-1(edge) + (y - edge) (ActuatorHysteresis's rule)."""
+    return act.held_h_inverse(y, BRACKET_MM)
 
 
 def track_commands(robot: Robot, cal: Calibration, alpha: Any, beta: Any, gamma: Any) -> np.ndarray:

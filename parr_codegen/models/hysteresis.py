@@ -164,9 +164,16 @@ class ActuatorHysteresis:
         """The rod strokes a command sequence (starting right after homing) reaches."""
         return np.asarray(self.h(self.operator(u)))
 
-    def commands(self, y: Sequence[float] | np.ndarray, margin_mm: float = 50.0) -> np.ndarray:
-        """The command sequence that makes the rod follow y exactly (the float reference of parr_ik_track)."""
-        y = np.asarray(y, dtype=float)
+    def held_h_inverse(self, y: Sequence[float] | np.ndarray, margin_mm: float = 50.0) -> np.ndarray:
+        """v = h^-1(y) inside the identified range; outside it h^-1(edge) + (y - edge). The firmware's rule:
+        parr_ik_track holds h^-1's stroke-dependent part at the nearer edge (and says PARR_OUTSIDE_CALIBRATION),
+        so every figure computed from commands() (diff, compare, the bands) sees what the C commands."""
+        y = np.atleast_1d(np.asarray(y, dtype=float))
         lo, hi = self.stroke_range_mm
-        v = self.h_inverse(y, (lo - margin_mm, hi + margin_mm))
-        return self.operator.inverse()(v)
+        yc = np.clip(y, lo, hi)
+        return self.h_inverse(yc, (lo - margin_mm, hi + margin_mm)) + (y - yc)
+
+    def commands(self, y: Sequence[float] | np.ndarray, margin_mm: float = 50.0) -> np.ndarray:
+        """The command sequence that makes the rod follow y exactly inside the identified range, with the
+        firmware's hold outside it (held_h_inverse): the float reference of parr_ik_track."""
+        return self.operator.inverse()(self.held_h_inverse(y, margin_mm))

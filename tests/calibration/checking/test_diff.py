@@ -181,3 +181,24 @@ def test_actuator_calibrations_are_compared_along_the_exercise_cycles() -> None:
     # a larger gain takes up the same slack with a smaller command step: the change is largest at a reversal
     assert all(c.max_change.mm > 0.1 for c in d.cycles) and d.worst_um() == max(c.max_change.um for c in d.cycles)
     assert diff_calibrations(with_gain(0.1), with_gain(0.1), robot).worst_um() == 0.0
+
+
+def test_a_shrunk_identified_range_changes_the_commands_as_the_firmware_holds_them() -> None:
+    """A range typed in cm instead of mm (4 instead of 40): parr_ik_track holds h^-1's stroke-dependent part at the
+    range's edge beyond it, so the commands along the cycles change, and the diff must say so (it compares what
+    each firmware commands, ActuatorHysteresis.commands with its hold)."""
+    from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
+    from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
+
+    paper = load_calibration(DEFAULT_CALIBRATION)
+
+    def with_range(edge: float) -> Calibration:
+        acts = tuple(ActuatorHysteresis(leg, PIOperator(0.1, (0.3,), (0.9,)), (0.002, 1.0, 0.0), (-edge, edge),
+                                        (-edge, edge)) for leg in ("l1", "l2"))
+        return Calibration(paper.polynomials, actuators=acts)
+
+    robot = load_robot()
+    d = diff_calibrations(with_range(40.0), with_range(4.0), robot)
+    # h(v) = v + 0.002 v^2: held at 4 mm instead of followed to ~30 mm, c = h^-1 - id differs by ~1.7 mm there
+    assert d.worst_um() > 500.0, d.worst_um()
+    assert diff_calibrations(with_range(40.0), with_range(40.0), robot).worst_um() == 0.0
