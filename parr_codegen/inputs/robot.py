@@ -31,7 +31,12 @@ DEFAULT_MAX_RATE_DEG_S = 30.0
 #: the open-closed range (0, max] each limit must lie in: beyond it only a unit slip explains the number (m/s typed
 #: as mm/s is 1000x too small and still positive, so the floors are not 0 but what no ankle robot would have)
 PLAUSIBLE = {"max_speed_mm_s": (0.1, 1000.0), "max_force_n": (1.0, 50_000.0), "max_torque_nm": (0.01, 1000.0),
-             "max_rate_deg_s": (0.1, 360.0)}
+             "max_rate_deg_s": (0.1, 360.0),
+             # the rod's travel per motor step: a lead screw's or ball screw's lead lies between these; 1875 is
+             # micrometres typed as mm (a 1.9 m step on a 150 mm stroke), 0.001875 metres
+             "mm_per_step": (0.01, 100.0)}
+#: what a number outside PLAUSIBLE most likely is: the units a slip would have typed instead
+_SLIPS = {"mm_per_step": "um or m"}
 
 
 @dataclass(frozen=True)
@@ -173,16 +178,20 @@ def _slope(table: TableReader) -> tuple[float, float]:
     return s_lo, s_hi
 
 
-def _limit(table: TableReader, key: str, default: float) -> float:
-    """An optional rate or force limit: a finite number inside PLAUSIBLE[key], else an error naming file and key."""
-    if not table.has(key):
-        return default
+def _plausible(table: TableReader, key: str) -> float:
+    """A required number inside PLAUSIBLE[key], else an error naming file, line and key."""
     value = table.number(key, positive=True)
     lo, hi = PLAUSIBLE[key]
     if not lo <= value <= hi:
         raise table.error(key, f"{value:g} lies outside the plausible range [{lo:g}, {hi:g}] (the unit is in the key's "
-                               "name: a number in another unit, m/s, kN or rad/s, is off by a large factor)")
+                               f"name: a number in another unit, {_SLIPS.get(key, 'm/s, kN or rad/s')}, is off by a "
+                               "large factor)")
     return value
+
+
+def _limit(table: TableReader, key: str, default: float) -> float:
+    """An optional rate or force limit: a finite number inside PLAUSIBLE[key], else an error naming file and key."""
+    return _plausible(table, key) if table.has(key) else default
 
 
 def _home_lengths(r_M: Vec3, B: tuple[Vec3, Vec3], A: tuple[Vec3, Vec3]) -> tuple[float, float]:
@@ -213,7 +222,7 @@ def _actuator(act: TableReader, home: tuple[float, float]) -> Actuator:
     assumed = act.boolean("leg_length_assumed", False)
     if assumed and window is None:
         raise act.error("leg_length_assumed", "says leg_length_mm is assumed, but there is no leg_length_mm")
-    return Actuator(stroke, act.integer("pulses_per_step", minimum=1), act.number("mm_per_step", positive=True),
+    return Actuator(stroke, act.integer("pulses_per_step", minimum=1), _plausible(act, "mm_per_step"),
                     leg_length_mm=window, leg_length_assumed=assumed, max_correction_mm=max_corr,
                     operator_slope=slope, max_speed_mm_s=_limit(act, "max_speed_mm_s", DEFAULT_MAX_SPEED_MM_S),
                     max_force_n=_limit(act, "max_force_n", DEFAULT_MAX_FORCE_N))

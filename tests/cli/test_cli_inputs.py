@@ -113,13 +113,14 @@ def test_stroke_5000_is_refused_by_every_command_that_emits_it(tmp_path: Path) -
     assert _snapshot(out) == {"parr_kinematics.h": b"previous\n"}
 
 
-def test_a_header_constant_names_its_key_for_any_input(tmp_path: Path) -> None:
-    """The check is general: mm_per_step = 4096 overflows PARR_STEP_LENGTH, named by its own key."""
+def test_a_step_only_a_unit_slip_explains_is_refused_before_any_header_constant(tmp_path: Path) -> None:
+    """mm_per_step = 4096 would overflow PARR_STEP_LENGTH, but no lead screw moves 4 m a step: the loader refuses
+    it as implausible (naming its key) before the header constants are formed (stroke_mm above shows that check)."""
     robot = _edit(tmp_path, DEFAULT_ROBOT, "mm_per_step = 1.875", "mm_per_step = 4096.0")
     result = run("generate", "--robot", robot, "--out", tmp_path / "gen")
     assert result.exit_code == 2 and not (tmp_path / "gen").exists()
-    assert (f"{robot}:{_line(robot, 'mm_per_step')}: field 'actuator.mm_per_step': PARR_STEP_LENGTH (4096 mm * 2^20"
-            in result.stderr), result.stderr
+    assert (f"{robot}:{_line(robot, 'mm_per_step')}: field 'actuator.mm_per_step': 4096 lies outside the plausible "
+            "range [0.01, 100]" in result.stderr), result.stderr
 
 
 def test_calibrate_refuses_the_robot_every_command_refuses(tmp_path: Path) -> None:
