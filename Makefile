@@ -7,7 +7,7 @@ GEN    := firmware_stub/generated
 
 help:
 	@echo "make install          pip-install parr-codegen (editable) with its test extras"
-	@echo "make deps             install the ARM toolchain, QEMU, clang, Frama-C and cppcheck (Debian) and the Python packages"
+	@echo "make deps             install the ARM toolchain, QEMU, clang, Frama-C, cppcheck, Gappa, Coq, Chromium (Debian) and the Python packages"
 	@echo "make generate         regenerate $(GEN)/ from the bundled robot and calibration"
 	@echo "make test             install what the tests need, then run every test"
 	@echo "make check-generated  fail if the committed generated firmware is stale"

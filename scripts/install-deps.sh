@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs the system packages the tests and the firmware build need: the ARM bare-metal toolchain with newlib,
-# and QEMU's ARM system emulator. Idempotent; needs root (or sudo) and Debian's apt.
+# Installs the system packages the tests, make prove and the firmware build need (the list below: the ARM
+# bare-metal toolchain with newlib, QEMU's ARM system emulator, host compilers, Frama-C, cppcheck, Gappa, Coq and
+# Chromium). Idempotent; needs root (or sudo) and Debian's apt.
 set -euo pipefail
 pkgs=(gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc clang make frama-c-base cppcheck gappa coq libcoq-gappa chromium)
 # gcc, clang, make: host builds, firmware; frama-c-base (Eva), cppcheck (MISRA addon), gappa (error bounds), coq + libcoq-gappa (Gappa's certificates): make prove; chromium: the report renders in a browser (tests)
