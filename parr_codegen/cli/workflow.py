@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from parr_codegen.calibration.checking.diff import diff_calibrations, format_diff
+from parr_codegen.calibration.checking.diff import SERVO_TOLERANCE_MDEG, diff_calibrations, format_diff, servo_lines
 from parr_codegen.calibration.checking.verdict import decide, no_verdict_text, verdict_text
 from parr_codegen.cli.checkout import resolve_out
 from parr_codegen.cli.errors import add_command, bad_option, one_of
@@ -61,6 +61,10 @@ def diff_command(
     tolerance_um: Annotated[float, typer.Option("--tolerance-um", help="largest acceptable change of a commanded "
                                                 "length, micrometres: the gate without uncertainty data; with it, a "
                                                 "significant change at most this large is accepted")] = 0.0,
+    servo_tolerance_mdeg: Annotated[float, typer.Option(
+        "--servo-tolerance-mdeg", help="largest acceptable RMS change of the AD/AB servo's command along the AD/AB "
+                                       "cycle, millidegrees (servo models carry no uncertainty bands: this gate "
+                                       "decides for the servo)")] = SERVO_TOLERANCE_MDEG,
 ) -> None:
     """Semantic diff of two calibrations: how far each commanded actuator length moves (um, pulses), and whether
     that exceeds the two calibrations' combined 95% uncertainty.
@@ -73,23 +77,35 @@ def diff_command(
     Without bands in either file (schema 1, the bundled paper file) the tolerance gate decides, and the output
     says so.
 
-    Exit 0: no significant change (or none above --tolerance-um without bands); 1: significant, regenerate;
-    2: bad input.
+    With a servo model in either file, the servo's commands are compared along the AD/AB and the exercise cycles,
+    and their RMS change along the AD/AB cycle is gated by --servo-tolerance-mdeg.
+
+    Exit 0: no significant change (or none above --tolerance-um without bands) and the servo within its gate;
+    1: significant, regenerate; 2: bad input.
     """
     tol = _check_tolerance(tolerance_um)
+    if not servo_tolerance_mdeg >= 0.0:   # also rejects NaN
+        raise bad_option("--servo-tolerance-mdeg", f"must be a number >= 0, got {servo_tolerance_mdeg}")
     rob = load_robot(robot)
     cal_old = load_calibration(old, rob)
     cal_new = load_calibration(new, rob)
     result = diff_calibrations(cal_old, cal_new, rob)
     verdict = decide(cal_old, cal_new, rob, result.cycle_deltas or None)
     sys.stdout.write(format_diff(result, old.as_posix(), new.as_posix(), tol, gate=verdict is None))
+    servo = servo_lines(result, servo_tolerance_mdeg)
+    if servo:
+        sys.stdout.write("\n".join(servo) + "\n")
+    servo_changed = result.servo_exceeds(servo_tolerance_mdeg)
     if verdict is None:
         sys.stdout.write(no_verdict_text(cal_old, cal_new, old.as_posix(), new.as_posix()) + "\n")
-        if result.exceeds(tol):
+        if result.exceeds(tol) or servo_changed:
             raise typer.Exit(EXIT_CHANGED)
         return
     sys.stdout.write(verdict_text(verdict, rob.actuator.pulses_per_mm))
-    if verdict.significant and result.exceeds(tol):
+    if (verdict.significant and result.exceeds(tol)) or servo_changed:
+        if servo_changed and not verdict.significant:
+            sys.stdout.write("the legs are within repeatability, but the servo's command changed beyond its gate: "
+                             "regenerate (exit 1)\n")
         raise typer.Exit(EXIT_CHANGED)
     if verdict.significant:
         sys.stdout.write(f"the significant change is at most --tolerance-um {tol:g} um: waived, exit 0 (make "

@@ -50,3 +50,37 @@ def test_compare_and_validate_judge_the_servo(bidirectional_calibration: tuple[P
         direction, n, uncal, _, model, _ = line.split()
         assert direction in ("increasing", "decreasing") and int(n) > 50
         assert float(model) < 0.01 and float(uncal) > 10 * float(model)
+
+
+def _servo_gain_times(source: Path, folder: Path, factor: float) -> Path:
+    """A copy of a calibration whose [servo] gain is scaled (the legs' tables untouched)."""
+    lines = source.read_text(encoding="utf-8").splitlines(keepends=True)
+    head = lines.index("[servo]\n")
+    at = next(i for i in range(head, len(lines)) if lines[i].startswith("gain = "))
+    lines[at] = f"gain = {float(lines[at].split('=')[1]) * factor!r}\n"
+    path = folder / "servo_changed.toml"
+    path.write_text("".join(lines), encoding="utf-8")
+    return path
+
+
+def test_diff_decides_on_the_servo_too(bidirectional_calibration: tuple[Path, Path], tmp_path: Path) -> None:
+    """The legs unchanged (their verdict: within repeatability), the servo's gain 2 % up: its command moves along
+    the AD/AB cycle by more than the gate, so diff says regenerate (exit 1); the same file again is within it, and a
+    looser --servo-tolerance-mdeg waives the change."""
+    cal = bidirectional_calibration[1]
+    changed = _servo_gain_times(cal, tmp_path, 1.02)
+    same = cli("diff", cal, cal)
+    assert same.exit_code == 0, same.output
+    assert "AD/AB     servo: no change of the servo command" in same.stdout
+    assert "servo: rms change 0.000 mdeg along the AD/AB cycle within --servo-tolerance-mdeg 10" in same.stdout
+    moved = cli("diff", cal, changed)
+    assert moved.exit_code == 1, moved.output
+    gate = next(line for line in moved.stdout.splitlines() if line.startswith("servo: rms change"))
+    rms = float(gate.split()[3])
+    assert rms > 10.0 and "exceeds --servo-tolerance-mdeg 10" in gate, gate
+    assert "no significant change: the change is within repeatability" in moved.stdout      # the legs' verdict
+    assert "the servo's command changed beyond its gate: regenerate (exit 1)" in moved.stdout
+    waived = cli("diff", cal, changed, "--servo-tolerance-mdeg", f"{rms + 1:.0f}")
+    assert waived.exit_code == 0, waived.output
+    bad = cli("diff", cal, changed, "--servo-tolerance-mdeg", "-1")
+    assert bad.exit_code == 2 and "--servo-tolerance-mdeg" in bad.output

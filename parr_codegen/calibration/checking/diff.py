@@ -17,6 +17,14 @@ When either calibration carries an actuator model, its commands depend on the pa
 so a third figure compares the commanded strokes tick by tick along the exercise cycles (cycles.py), each calibration
 commanding with the model its firmware uses (actuator when it has one, else paper); --tolerance-um gates it too.
 
+When either calibration carries a servo model, a fourth figure compares the AD/AB servo's commands tick by tick
+along the servo's own AD/AB cycle and the exercise cycles (each calibration with its own servo model, gamma itself
+without one), in millidegrees. No servo model has uncertainty bands yet, so the servo's change is gated on its own:
+the RMS change along the AD/AB cycle against --servo-tolerance-mdeg (SERVO_TOLERANCE_MDEG by default: three
+independent runs of the simulated robot of seed 0 differ by 1.2 to 1.8 mdeg RMS there, another robot by 475; the
+largest differences between such runs, 27 to 34 mdeg, sit in the take-up right after the reversals, which is why the
+gate is the RMS).
+
 Maxima are searched on a dense grid (<= GRID_STEP_DEG) plus the exact candidates of a piecewise polynomial: every
 breakpoint (MAW ends, 0, domain edges) and every real critical point of the difference on each piece. The maximum
 of |a polynomial| on an interval lies at one of those, so the figure is exact, not just grid-accurate. At theta = 0
@@ -118,6 +126,22 @@ class CycleDiff:
     rms_mm: float
 
 
+#: the servo gate's default, mdeg of RMS change of the servo command along the AD/AB cycle (module docstring)
+SERVO_TOLERANCE_MDEG = 10.0
+
+
+@dataclass(frozen=True)
+class ServoDiff:
+    """One path: the change of the servo command between the two calibrations, each commanding with its own servo
+    model (cycles.servo_commanded: gamma itself without one), its largest and its RMS, and the tick of the largest."""
+
+    path: str
+    models: tuple[str, str]         # old, new: "calibrated" or "uncalibrated"
+    max_deg: float
+    at_s: float
+    rms_deg: float
+
+
 @dataclass(frozen=True)
 class CalibrationDiff:
     old_id: int
@@ -127,6 +151,14 @@ class CalibrationDiff:
     cycles: tuple[CycleDiff, ...] = ()   # only when either calibration has an actuator model
     #: the per-tick changes the cycles summarise (cycle_deltas), for the verdict: computed once
     cycle_deltas: dict[tuple[str, str], np.ndarray] = field(default_factory=dict, compare=False, repr=False)
+    servo: tuple[ServoDiff, ...] = ()    # only when either calibration has a servo model; the AD/AB cycle first
+
+    def servo_gate_mdeg(self) -> float:
+        """The RMS change of the servo command along the AD/AB cycle, mdeg (0 without a servo model in either)."""
+        return self.servo[0].rms_deg * 1000.0 if self.servo else 0.0
+
+    def servo_exceeds(self, tolerance_mdeg: float) -> bool:
+        return self.servo_gate_mdeg() > tolerance_mdeg
 
     def worst_um(self) -> float:
         """The largest change of any commanded length over the MAW, um, and along the exercise cycles when an
@@ -280,6 +312,19 @@ def diff_cycles(old: Calibration, new: Calibration, robot: Robot,
     return tuple(out)
 
 
+def diff_servo(old: Calibration, new: Calibration) -> tuple[ServoDiff, ...]:
+    """The change of the servo command along the AD/AB cycle, then each exercise cycle (module docstring)."""
+    from parr_codegen.calibration.virtual.cycles import TICK_HZ, exercise_paths, servo_commanded, servo_path
+    models = tuple("calibrated" if cal.servo is not None else "uncalibrated" for cal in (old, new))
+    out = []
+    for path in (servo_path(), *exercise_paths()):
+        delta = servo_commanded(new, path, models[1]) - servo_commanded(old, path, models[0])
+        k = int(np.argmax(np.abs(delta)))
+        out.append(ServoDiff(path.name, models, float(abs(delta[k])), k / TICK_HZ,  # type: ignore[arg-type]
+                             float(np.sqrt(np.mean(delta ** 2)))))
+    return tuple(out)
+
+
 def diff_calibrations(old: Calibration, new: Calibration, robot: Robot) -> CalibrationDiff:
     """The full semantic diff; pure (no I/O), so the CLI and the tests share it. Both calibrations must pass the
     loader's rules for this robot (check_calibration), as for any other command."""
@@ -289,8 +334,9 @@ def diff_calibrations(old: Calibration, new: Calibration, robot: Robot) -> Calib
     pieces = tuple(diff_piece(old, new, m, b, ppm) for m in MOTIONS for b in BRANCHES)
     axes = tuple(axis_max_change(old, new, robot, axis, b) for axis in AXIS_MOTIONS for b in BRANCHES)
     deltas = cycle_deltas(old, new, robot) if (old.actuators or new.actuators) else {}
+    servo = diff_servo(old, new) if (old.servo is not None or new.servo is not None) else ()
     return CalibrationDiff(old.content_id(), new.content_id(), pieces, axes, diff_cycles(old, new, robot, deltas),
-                           deltas)
+                           deltas, servo)
 
 
 # ---------------------------------------------------------------- text report
@@ -321,6 +367,23 @@ def _format_piece(p: PieceDiff) -> list[str]:
     else:
         assert p.max_change is not None
         lines.append(f"    over the common domain {_fmt_domain(p.common_domain)} deg: {_fmt_change(p.max_change, axis)}")
+    return lines
+
+
+def servo_lines(d: CalibrationDiff, tolerance_mdeg: float) -> list[str]:
+    """The servo's figures and its gate's outcome (empty without a servo model in either file)."""
+    if not d.servo:
+        return []
+    old_m, new_m = d.servo[0].models
+    lines = ["", f"AD/AB servo commands from home ({old_m} -> {new_m} servo model, 1 ms ticks):"]
+    for c in d.servo:
+        change = ("no change of the servo command" if c.max_deg == 0.0 else
+                  f"max |delta| = {c.max_deg * 1000.0:.3f} mdeg at t = {c.at_s:.3f} s, rms {c.rms_deg * 1000.0:.3f} mdeg")
+        lines.append(f"  {c.path:<9} servo: {change}")
+    word = "exceeds" if d.servo_exceeds(tolerance_mdeg) else "within"
+    lines.append(f"servo: rms change {d.servo_gate_mdeg():.3f} mdeg along the AD/AB cycle {word} "
+                 f"--servo-tolerance-mdeg {tolerance_mdeg:g} (no servo model carries uncertainty bands: this gate "
+                 "decides for the servo)")
     return lines
 
 
