@@ -31,7 +31,7 @@ def test_version_prints_the_package_version_and_exits_0() -> None:
 
 def test_auto_fits_the_actuator_model_on_bidirectional_data_and_says_so(bidir: Path, tmp_path: Path) -> None:
     out = tmp_path / "cal.toml"
-    result = run("calibrate", bidir, "--model", "auto", "-o", out)
+    result = run("calibrate", bidir, "--model", "auto", "--no-uncertainty", "-o", out)   # the bands: elsewhere
     assert result.exit_code == 0, result.output
     assert result.stdout.startswith("model: actuator (--model auto: 320 of 444 rows come back toward neutral")
     assert load_calibration(out).model == "actuator"
@@ -65,9 +65,8 @@ def test_a_row_counter_in_pass_is_refused_before_fitting(bidir: Path, tmp_path: 
     assert not out.exists()
 
 
-def test_validate_prints_the_summaries_and_the_rows_on_request(bidir: Path, tmp_path: Path) -> None:
-    cal = tmp_path / "cal.toml"
-    assert run("calibrate", bidir, "--model", "actuator", "-o", cal).exit_code == 0
+def test_validate_prints_the_summaries_and_the_rows_on_request(bidirectional_calibration: tuple[Path, Path]) -> None:
+    bidir, cal = bidirectional_calibration      # the same simulate run, calibrated once per session
     short, full = run("validate", bidir, "--calibration", cal), run("validate", bidir, "--calibration", cal, "--rows")
     assert short.exit_code == 0 and full.exit_code == 0
     # the summaries only: 41 lines on seed 0 (the ADAB rows' four groups and the servo's table added 9), --rows 500+
