@@ -90,7 +90,7 @@ def _channel_view(track: TrackDesign, low: Lowered, i: int, slot: int) -> dict:
     unit = leg.unit
 
     def amount(x: float) -> str:
-        return f"{x * 1e6:.3g} {'nm' if unit == 'mm' else 'udeg'}"
+        return f"{x * 1e6:.3g} {leg.micro_unit}"
 
     plays = []
     for p in leg.plays:

@@ -66,7 +66,7 @@ def _channel_problems(low: Lowered, ch, e_y: float, proven: dict) -> tuple[list[
     and its clamp at the rounded range edge. Returns (problems, the proven command bound or None)."""
     entry = api.STATEFUL[0]
     lsb = 2.0**-ch.frac
-    per = "nm" if ch.unit == "mm" else "udeg"
+    per = ch.micro_unit
     problems = []
     u = proven.get((entry.name, gappa.command_piece(ch.branch), "u"))
     if u is None:
@@ -114,8 +114,9 @@ def _track_problems(low: Lowered, header: str, proven: dict, composed: list[boun
             problems += found
             u = servo
             if u is not None:
-                problem = bounds.macro_problem(entry.name, SERVO_BOUND_MACRO, macros.get(SERVO_BOUND_MACRO), u)
-                problems += [problem.replace(" nm", " udeg")] if problem is not None else []
+                problem = bounds.macro_problem(entry.name, SERVO_BOUND_MACRO, macros.get(SERVO_BOUND_MACRO), u,
+                                               unit=low.track.servo.micro_unit)
+                problems += [problem] if problem is not None else []
     if problems:
         return problems, None, None
     problem = bounds.macro_problem(entry.name, entry.bound_macro, macros.get(entry.bound_macro), need)

@@ -83,15 +83,17 @@ def header_macros(header: str) -> dict[str, int]:
             for m in re.finditer(r"^#define (PARR_ERROR_BOUND_\w+_(?:NM|UDEG)) (\d+)\b", header, flags=re.M)}
 
 
-def macro_problem(function: str, macro: str, stated: int | None, proven: float, detail: str = "") -> str | None:
-    """What is wrong with a header macro for a bound proven to be `proven` mm: missing, below ceil(proven) nm, or
-    above ceil(SLACK x proven) nm; None when it is within."""
+def macro_problem(function: str, macro: str, stated: int | None, proven: float, detail: str = "",
+                  unit: str = "nm") -> str | None:
+    """What is wrong with a header macro for a bound proven to be `proven` (mm, or deg for the servo's): missing,
+    below ceil(proven) in millionths (`unit`: nm, or udeg), or above ceil(SLACK x proven); None when it is within."""
     if stated is None:
         return f"{function}: the header defines no {macro}"
     if stated < math.ceil(proven * 1e6):
-        return f"{function}: {macro} = {stated} nm is below the proven bound {proven * 1e6:.3f} nm{detail}"
+        return f"{function}: {macro} = {stated} {unit} is below the proven bound {proven * 1e6:.3f} {unit}{detail}"
     if stated > math.ceil(SLACK * proven * 1e6):
-        return f"{function}: {macro} = {stated} nm is more than {SLACK} x the proven bound {proven * 1e6:.3f} nm"
+        return (f"{function}: {macro} = {stated} {unit} is more than {SLACK} x the proven bound "
+                f"{proven * 1e6:.3f} {unit}")
     return None
 
 

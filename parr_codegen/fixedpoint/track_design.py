@@ -60,6 +60,11 @@ class TrackLeg:
     def is_servo(self) -> bool:
         return self.branch == SERVO
 
+    @property
+    def micro_unit(self) -> str:
+        """A millionth of the channel's unit, as bounds are stated: nm for a leg (mm), udeg for the servo (deg)."""
+        return "nm" if self.unit == "mm" else "udeg"
+
 
 #: the servo channel's branch name (inputs/servo.py SERVO)
 SERVO = "servo"

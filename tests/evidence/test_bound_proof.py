@@ -177,3 +177,13 @@ def test_gappa_certificates_are_checked_by_coq(coq_tool, lowered, tmp_path):
                                                          gappa.exact_literal(script.claim / 2)))
     refused = gappa.run_one(tight, tmp_path / "tight.g", certify=True)
     assert not refused.proven and refused.certified is None
+
+
+def test_a_macro_problem_speaks_its_own_unit() -> None:
+    """The servo's macro is in micro-degrees: its problems say udeg, the legs' nm (one rule, bounds.macro_problem)."""
+    low = bounds.macro_problem("parr_ik_track", "PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG", 100, 120e-6, unit="udeg")
+    assert low == ("parr_ik_track: PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG = 100 udeg is below the proven bound "
+                   "120.000 udeg")
+    high = bounds.macro_problem("parr_ik", "PARR_ERROR_BOUND_IK_NM", 1000, 28.7e-6)
+    assert high is not None and high.startswith("parr_ik: PARR_ERROR_BOUND_IK_NM = 1000 nm is more than")
+    assert bounds.macro_problem("parr_ik", "PARR_ERROR_BOUND_IK_NM", 29, 28.7e-6) is None
