@@ -16,7 +16,7 @@ help:
 	@echo "make firmware         build the STM32F103 firmware stub (.elf, .bin) and print its size (BOARD=, DEFS=)"
 	@echo "make firmware-qemu    boot the stub's self-test on QEMU's STM32 board (stm32vldiscovery) and report"
 	@echo "make bench            instruction counts in an emulated Cortex-M3 -> BENCHMARKS.md"
-	@echo "make clean            remove build/ and the pytest cache"
+	@echo "make clean            remove build/, the pytest cache and the firmware stub's build/"
 
 install:
 	$(PYTHON) -m pip install -q -e '.[test]'
@@ -108,3 +108,4 @@ endif
 
 clean:
 	rm -rf build .pytest_cache
+	$(MAKE) -C firmware_stub clean
