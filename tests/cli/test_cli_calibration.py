@@ -93,6 +93,27 @@ def test_no_order_meets_the_criterion(sim_csv: Path, tmp_path: Path) -> None:
     assert {p.fit["selection"] for p in load_calibration(out).polynomials} == {"criterion, fallback bic"}
 
 
+def test_a_mistyped_stroke_that_fails_every_order_is_named_by_line(sim_csv: Path, tmp_path: Path) -> None:
+    """1.8 mm added to one DO row's l1 stroke: no order meets criterion (12), and the error names that row and
+    column as the likely typo; the unedited file's strict-threshold failure (above) names none (no row stands out)."""
+    lines = sim_csv.read_text(encoding="utf-8").splitlines()
+    header = next(i for i, line in enumerate(lines) if line.startswith("motion,"))
+    col = lines[header].split(",").index("l1_stroke_mm")
+    at = next(i for i in range(header + 1, len(lines)) if lines[i].startswith("DO,")) + 5
+    cells = lines[at].split(",")
+    cells[col] = f"{float(cells[col]) + 1.8:.6f}"
+    lines[at] = ",".join(cells)
+    bad = tmp_path / "typo.csv"
+    bad.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    out = tmp_path / "cal.toml"
+    result = run("calibrate", bad, "-o", out, "--no-uncertainty")
+    assert result.exit_code == 2 and not out.exists()
+    assert "no order meets criterion (12)" in result.stderr
+    assert f"is at {bad}:{at + 1}: field 'l1_stroke_mm' (or that row's angles): a mistyped value?" in result.stderr
+    strict = run("calibrate", sim_csv, "-o", out, "--std-max", "0.05", "--no-uncertainty")
+    assert strict.exit_code == 2 and "mistyped" not in strict.stderr
+
+
 def _with(sim_csv: Path, tmp_path: Path, edit) -> Path:
     lines = sim_csv.read_text(encoding="utf-8").splitlines()
     path = tmp_path / "bad.csv"

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from parr_codegen import __version__
-from parr_codegen.calibration.fitting.fit import CandidateFit, Thresholds, fit_candidates, select
+from parr_codegen.calibration.fitting.fit import CandidateFit, SelectionError, Thresholds, fit_candidates, select
 from parr_codegen.calibration.measurements import Measurements, require_fit_points
 from parr_codegen.inputs.calibration import (
     AXIS_MOTIONS,
@@ -133,6 +133,27 @@ def neutral_gap_warnings(meas: Measurements) -> tuple[str, ...]:
     return tuple(out)
 
 
+#: a residual this many times the median |residual| of the highest-order fit is named as a likely typo
+OUTLIER_RATIO = 10.0
+
+
+def outlier_hint(meas: Measurements, idx: np.ndarray, cols: list[int], cands: tuple[CandidateFit, ...],
+                 theta: np.ndarray, error: np.ndarray) -> str:
+    """Where a failed selection most likely comes from: the row whose error stands out of the highest-order fit
+    by OUTLIER_RATIO (a mistyped stroke or angle makes every order fail criterion (12)); "" when none does."""
+    best = max(cands, key=lambda c: c.order)
+    resid = error - best(theta)
+    k = int(np.argmax(np.abs(resid)))
+    scale = float(np.median(np.abs(resid)))
+    if not abs(resid[k]) > OUTLIER_RATIO * max(scale, 1e-12):
+        return ""
+    row, col = int(idx[k % idx.size]), cols[k // idx.size]
+    ratio = f"{abs(resid[k]) / scale:.0f} times" if scale > 0 else "far above"
+    return (f"The order-{best.order} fit's largest residual, {resid[k]:+.4f} mm, {ratio} the median, is at "
+            f"{meas.path}:{meas.lines[row]}: field '{meas.stroke_columns[col]}' (or that row's angles): a mistyped "
+            "value?")
+
+
 def fit_motion(meas: Measurements, errors: np.ndarray, motion: str, branch: str, opts: CalibrateOptions) -> MotionFit:
     """Fit the candidates for one motion/branch set and pick one order."""
     idx = meas.indices(motion)
@@ -144,7 +165,11 @@ def fit_motion(meas: Measurements, errors: np.ndarray, motion: str, branch: str,
     groups = np.concatenate([np.arange(idx.size)] * len(cols))
     cands = fit_candidates(theta, error, opts.orders, groups)
     what = f"{meas.path}: motion {motion}, branch {'+'.join(branches)}"
-    chosen, rule = select(cands, opts.selection, opts.thresholds, opts.fallback, what)
+    try:
+        chosen, rule = select(cands, opts.selection, opts.thresholds, opts.fallback, what)
+    except SelectionError as exc:
+        hint = outlier_hint(meas, idx, cols, cands, theta, error)
+        raise (SelectionError(f"{exc}. {hint}") if hint else exc) from None
     return MotionFit(motion, branches, theta, error, int(idx.size), cands, chosen, rule, fit_domain(motion, theta_rows))
 
 
