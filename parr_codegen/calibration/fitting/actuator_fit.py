@@ -186,6 +186,19 @@ def _dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
     return out
 
 
+def _h_and_dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> tuple[np.ndarray, np.ndarray]:
+    """(_h, _dh) at once, sharing v / scale and its powers: the same operations in the same order, so the same
+    bits (the Newton steps of every fit call both, thousands of times per calibration)."""
+    x = v / scale
+    powers = {k: x ** k for k in range(1, len(a) + 1)}
+    h = v + a[0]
+    dh = np.ones_like(v)
+    for k, coef in enumerate(a[1:], start=2):
+        h = h + coef * powers[k]
+        dh = dh + coef * k * powers[k - 1] / scale
+    return h, dh
+
+
 def _fit_p(phi: np.ndarray, target: np.ndarray, weight: np.ndarray, with_offset: bool) -> tuple[np.ndarray, float]:
     """NNLS for (gain - GAIN_MIN, weights) [and a free offset], rows weighted."""
     cols = [phi]
@@ -212,7 +225,8 @@ def fit(phi: np.ndarray, y: np.ndarray, order: int, scale: float = V_SCALE_MM) -
         a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
         target = v.copy()
         for _ in range(6):          # Newton for h(target) = y, from the current v
-            target -= (_h(a, target, scale) - y) / _dh(a, target, scale)
+            h, dh = _h_and_dh(a, target, scale)
+            target -= (h - y) / dh
         theta, _ = _fit_p(phi, target, np.abs(_dh(a, v, scale)), with_offset=False)
     v = phi @ theta
     cols = np.stack([np.ones_like(v)] + [(v / scale) ** k for k in range(2, order + 1)], axis=1)
@@ -337,15 +351,23 @@ def identify_channel(name: str, u: np.ndarray, y: np.ndarray, passes: np.ndarray
     homes: dict[Candidate, dict[str, float]] = {}
     lost = lost_motion(u, y, passes, channel)
     counts = np.bincount(np.searchsorted(np.unique(passes), passes))
+    computed: dict[tuple[tuple[float, ...], str], np.ndarray] = {}
+
+    def phi_of(widths: tuple[float, ...], home: str) -> np.ndarray:
+        """features() once per structure and home: each order of h and the CV reuse them (the same array)."""
+        if (widths, home) not in computed:
+            computed[(widths, home)] = features(u, passes, widths, home)
+        return computed[(widths, home)]
+
     for cand in candidates(lost, reversal_distances(u, passes), channel):
         ssr = {}
         for home in ("below", "above"):
-            phi = features(u, passes, cand.widths, home)
+            phi = phi_of(cand.widths, home)
             theta, a = fit(phi, y, cand.order, scale)
             ssr[home] = float(np.sum((y - predict(phi, theta, a, scale)) ** 2))
         home = choose_home(ssr, u.size - cand.parameters)
         homes[cand] = ssr
-        held, per = _cv(features(u, passes, cand.widths, home), y, passes, cand.order, scale)
+        held, per = _cv(phi_of(cand.widths, home), y, passes, cand.order, scale)
         pooled = float(np.sqrt(np.sum(per ** 2 * counts) / u.size))
         table.append({named("widths"): list(cand.widths), "ladder": list(cand.ladder), "tail": list(cand.tail),
                       "output_order": cand.order, "home_from": home,
@@ -355,7 +377,7 @@ def identify_channel(name: str, u: np.ndarray, y: np.ndarray, passes: np.ndarray
             best = (pooled, cand.parameters, cand, home, per, held)
     assert best is not None
     _, _, cand, home, per, held_out = best
-    phi = features(u, passes, cand.widths, home)
+    phi = phi_of(cand.widths, home)
     theta, a = fit(phi, y, cand.order, scale)
     resid = y - predict(phi, theta, a, scale)
     ext, ret = _ranges(u if covered is None else covered, direction)
