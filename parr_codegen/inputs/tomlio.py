@@ -33,7 +33,7 @@ def read_toml_located(path: str | Path) -> tuple[dict[str, Any], bytes, "Origin"
             m = re.search(r"at line (\d+)", str(exc))
             line = int(m.group(1)) if m else None
         raise InputError(p, f"malformed TOML: {exc}", line=line) from exc
-    return doc, raw, Origin(p, key_lines(text))
+    return doc, raw, Origin(p, key_lines(text), tuple(text.splitlines()))
 
 
 def sha256_hex(raw: bytes) -> str:
@@ -313,6 +313,8 @@ class Origin:
 
     path: Path
     lines: dict[str, int] = field(default_factory=dict, compare=False, hash=False)
+    #: the file's text by line, for hints about what is written there
+    text: tuple[str, ...] = field(default=(), compare=False, hash=False, repr=False)
 
     def line(self, key: str) -> int | None:
         """The line of a key, or of its nearest enclosing table or array that the file spells out."""
@@ -324,7 +326,16 @@ class Origin:
         return None
 
     def error(self, key: str, message: str) -> InputError:
-        return InputError(self.path, message, line=self.line(key), field=user_key(key))
+        line = self.line(key)
+        written = self.text[line - 1] if line is not None and 0 < line <= len(self.text) else ""
+        if _DECIMAL_COMMA.search(written.split("#", 1)[0]):
+            message += (" (a decimal comma? '-0,4263' in a TOML array is two numbers, -0 and 4263: use '.' as the "
+                        "decimal point)")
+        return InputError(self.path, message, line=line, field=user_key(key))
+
+
+#: a digit, a comma and a digit with no space between: in an array of numbers, most likely a decimal comma
+_DECIMAL_COMMA = re.compile(r"\d,\d")
 
 
 # ---------------------------------------------------------------- writing

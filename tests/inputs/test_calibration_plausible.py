@@ -125,3 +125,20 @@ def test_what_cannot_be_lowered_is_located_too(bidirectional_calibration, lowere
     assert exc.value.field == "actuator[2]" and exc.value.path == str(bidirectional_calibration[1])
     assert exc.value.line == bidirectional_calibration[1].read_text().splitlines().index("[[actuator]]", 250) + 1
     assert "cannot lower the actuator model to fixed point" in str(exc.value)
+
+
+def test_a_decimal_comma_in_an_array_gets_a_hint(tmp_path: Path) -> None:
+    """'-0,4263' in a TOML array reads as the two numbers -0 and 4263: the implausible-correction error at that line
+    says so; an error at a line without one carries no such hint."""
+    text = DEFAULT_CALIBRATION.read_text(encoding="utf-8")
+    bad = tmp_path / "comma.toml"
+    bad.write_text(text.replace("-0.4178, -0.4263]", "-0.4178, -0,4263]"), encoding="utf-8")
+    with pytest.raises(InputError) as exc:
+        load_calibration(bad)
+    line = bad.read_text(encoding="utf-8").splitlines()[exc.value.line - 1]
+    assert "-0,4263" in line and "a decimal comma?" in str(exc.value), str(exc.value)
+    other = tmp_path / "far.toml"
+    other.write_text(text.replace("-0.4178, -0.4263]", "-0.4178, -42.63]"), encoding="utf-8")
+    with pytest.raises(InputError) as far:
+        load_calibration(other)
+    assert "decimal comma" not in str(far.value), str(far.value)
