@@ -108,4 +108,4 @@ endif
 
 clean:
 	rm -rf build .pytest_cache
-	$(MAKE) -C firmware_stub clean
+	$(MAKE) -C firmware_stub clean BUILD=build

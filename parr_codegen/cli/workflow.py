@@ -96,16 +96,26 @@ def diff_command(
     if servo:
         sys.stdout.write("\n".join(servo) + "\n")
     servo_changed = result.servo_exceeds(servo_tolerance_mdeg)
+    servo_says = ("the servo's command changed beyond --servo-tolerance-mdeg "
+                  f"{servo_tolerance_mdeg:g}: regenerate (exit 1)\n")
     if verdict is None:
         sys.stdout.write(no_verdict_text(cal_old, cal_new, old.as_posix(), new.as_posix()) + "\n")
+        if servo_changed:
+            sys.stdout.write(servo_says)
         if result.exceeds(tol) or servo_changed:
             raise typer.Exit(EXIT_CHANGED)
         return
     sys.stdout.write(verdict_text(verdict, rob.actuator.pulses_per_mm))
-    if (verdict.significant and result.exceeds(tol)) or servo_changed:
-        if servo_changed and not verdict.significant:
-            sys.stdout.write("the legs are within repeatability, but the servo's command changed beyond its gate: "
-                             "regenerate (exit 1)\n")
+    legs_changed = verdict.significant and result.exceeds(tol)
+    if servo_changed:
+        if not verdict.significant:
+            sys.stdout.write("the legs are within repeatability, but " + servo_says)
+        elif not legs_changed:
+            sys.stdout.write(f"the legs' significant change is at most --tolerance-um {tol:g} um (waived), but "
+                             + servo_says)
+        else:
+            sys.stdout.write(servo_says)
+    if legs_changed or servo_changed:
         raise typer.Exit(EXIT_CHANGED)
     if verdict.significant:
         sys.stdout.write(f"the significant change is at most --tolerance-um {tol:g} um: waived, exit 0 (make "

@@ -31,12 +31,11 @@ DEFAULT_MAX_RATE_DEG_S = 30.0
 #: the open-closed range (0, max] each limit must lie in: beyond it only a unit slip explains the number (m/s typed
 #: as mm/s is 1000x too small and still positive, so the floors are not 0 but what no ankle robot would have)
 PLAUSIBLE = {"max_speed_mm_s": (0.1, 1000.0), "max_force_n": (1.0, 50_000.0), "max_torque_nm": (0.01, 1000.0),
-             "max_rate_deg_s": (0.1, 360.0),
-             # the rod's travel per motor step: a lead screw's or ball screw's lead lies between these; 1875 is
-             # micrometres typed as mm (a 1.9 m step on a 150 mm stroke), 0.001875 metres
-             "mm_per_step": (0.01, 100.0)}
-#: what a number outside PLAUSIBLE most likely is: the units a slip would have typed instead
-_SLIPS = {"mm_per_step": "um or m"}
+             "max_rate_deg_s": (0.1, 360.0)}
+#: the rod's travel per pulse, mm_per_step / pulses_per_step (a step is pulses_per_step pulses): a stepper or servo
+#: drive on a screw moves between 0.1 um and 1 mm per pulse; the bundled 1.875 mm per 100 pulses is 18.75 um.
+#: 1875 (um typed as mm) is 18.75 mm per pulse, 0.001875 (m) 0.019 um
+MM_PER_PULSE = (1e-4, 1.0)
 
 
 @dataclass(frozen=True)
@@ -178,20 +177,26 @@ def _slope(table: TableReader) -> tuple[float, float]:
     return s_lo, s_hi
 
 
-def _plausible(table: TableReader, key: str) -> float:
-    """A required number inside PLAUSIBLE[key], else an error naming file, line and key."""
+def _limit(table: TableReader, key: str, default: float) -> float:
+    """An optional rate or force limit: a finite number inside PLAUSIBLE[key], else an error naming file and key."""
+    if not table.has(key):
+        return default
     value = table.number(key, positive=True)
     lo, hi = PLAUSIBLE[key]
     if not lo <= value <= hi:
         raise table.error(key, f"{value:g} lies outside the plausible range [{lo:g}, {hi:g}] (the unit is in the key's "
-                               f"name: a number in another unit, {_SLIPS.get(key, 'm/s, kN or rad/s')}, is off by a "
-                               "large factor)")
+                               "name: a number in another unit, m/s, kN or rad/s, is off by a large factor)")
     return value
 
 
-def _limit(table: TableReader, key: str, default: float) -> float:
-    """An optional rate or force limit: a finite number inside PLAUSIBLE[key], else an error naming file and key."""
-    return _plausible(table, key) if table.has(key) else default
+def _mm_per_step(act: TableReader, pulses: int) -> float:
+    """mm_per_step, refused when the travel per pulse it gives lies outside MM_PER_PULSE (a unit slip)."""
+    mm = act.number("mm_per_step", positive=True)
+    lo, hi = MM_PER_PULSE
+    if not lo <= mm / pulses <= hi:
+        raise act.error("mm_per_step", f"{mm:g} mm per {pulses} pulses is {mm / pulses:g} mm per pulse, outside the "
+                                       f"plausible [{lo:g}, {hi:g}] mm (a number in um or m, not mm, is off by 1000)")
+    return mm
 
 
 def _home_lengths(r_M: Vec3, B: tuple[Vec3, Vec3], A: tuple[Vec3, Vec3]) -> tuple[float, float]:
@@ -222,7 +227,8 @@ def _actuator(act: TableReader, home: tuple[float, float]) -> Actuator:
     assumed = act.boolean("leg_length_assumed", False)
     if assumed and window is None:
         raise act.error("leg_length_assumed", "says leg_length_mm is assumed, but there is no leg_length_mm")
-    return Actuator(stroke, act.integer("pulses_per_step", minimum=1), _plausible(act, "mm_per_step"),
+    pulses = act.integer("pulses_per_step", minimum=1)
+    return Actuator(stroke, pulses, _mm_per_step(act, pulses),
                     leg_length_mm=window, leg_length_assumed=assumed, max_correction_mm=max_corr,
                     operator_slope=slope, max_speed_mm_s=_limit(act, "max_speed_mm_s", DEFAULT_MAX_SPEED_MM_S),
                     max_force_n=_limit(act, "max_force_n", DEFAULT_MAX_FORCE_N))

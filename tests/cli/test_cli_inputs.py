@@ -119,8 +119,8 @@ def test_a_step_only_a_unit_slip_explains_is_refused_before_any_header_constant(
     robot = _edit(tmp_path, DEFAULT_ROBOT, "mm_per_step = 1.875", "mm_per_step = 4096.0")
     result = run("generate", "--robot", robot, "--out", tmp_path / "gen")
     assert result.exit_code == 2 and not (tmp_path / "gen").exists()
-    assert (f"{robot}:{_line(robot, 'mm_per_step')}: field 'actuator.mm_per_step': 4096 lies outside the plausible "
-            "range [0.01, 100]" in result.stderr), result.stderr
+    assert (f"{robot}:{_line(robot, 'mm_per_step')}: field 'actuator.mm_per_step': 4096 mm per 100 pulses is 40.96 "
+            "mm per pulse, outside the plausible [0.0001, 1] mm" in result.stderr), result.stderr
 
 
 def test_calibrate_refuses_the_robot_every_command_refuses(tmp_path: Path) -> None:

@@ -79,7 +79,8 @@ def test_diff_decides_on_the_servo_too(bidirectional_calibration: tuple[Path, Pa
     rms = float(gate.split()[3])
     assert rms > 10.0 and "exceeds --servo-tolerance-mdeg 10" in gate, gate
     assert "no significant change: the change is within repeatability" in moved.stdout      # the legs' verdict
-    assert "the servo's command changed beyond its gate: regenerate (exit 1)" in moved.stdout
+    assert "the legs are within repeatability, but the servo's command changed beyond --servo-tolerance-mdeg 10: " \
+           "regenerate (exit 1)" in moved.stdout
     waived = cli("diff", cal, changed, "--servo-tolerance-mdeg", f"{rms + 1:.0f}")
     assert waived.exit_code == 0, waived.output
     bad = cli("diff", cal, changed, "--servo-tolerance-mdeg", "-1")

@@ -55,8 +55,8 @@ def _variant(tmp_path, old: str, new: str):
     ("max_rate_deg_s = 30.0", "max_rate_deg_s = 0", "rates.max_rate_deg_s", "must be > 0"),
     ("max_rate_deg_s = 30.0", "max_rate_deg_s = 1000.0", "rates.max_rate_deg_s", "plausible range"),
     ("max_rate_deg_s = 30.0", "max_rate_deg_s = inf", "rates.max_rate_deg_s", "finite"),
-    ("mm_per_step = 1.875", "mm_per_step = 1875", "actuator.mm_per_step", "um or m"),          # um typed as mm
-    ("mm_per_step = 1.875", "mm_per_step = 0.001875", "actuator.mm_per_step", "plausible range"),  # m
+    ("mm_per_step = 1.875", "mm_per_step = 1875", "actuator.mm_per_step", "18.75 mm per pulse"),   # um as mm
+    ("mm_per_step = 1.875", "mm_per_step = 0.001875", "actuator.mm_per_step", "um or m"),          # m as mm
 ])
 def test_bad_robot_names_file_and_key(tmp_path, old, new, field, words):
     path = _variant(tmp_path, old, new)
