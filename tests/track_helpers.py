@@ -15,7 +15,6 @@ from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import home_length, ik_lengths
-from parr_codegen.kinematics.track_reference import held_h_inverse
 
 REPO = Path(__file__).resolve().parent.parent
 HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversion", "-Werror", "-pedantic", "-O2"]
@@ -135,7 +134,7 @@ def reach_reference(robot: Robot, cal: Calibration, low: Lowered, args_q: list[n
         act = next(a for a in cal.actuators if a.leg == branch)
         inv = act.operator.inverse()
         legs.append((np.asarray(inv.widths), np.asarray(inv.weights), inv.gain,
-                     held_h_inverse(act, lengths[:, i] - l0)))
+                     act.held_h_inverse(lengths[:, i] - l0)))
     z = [np.asarray(next(a for a in cal.actuators if a.leg == b).operator.inverse().home_states(), dtype=float)
          for b in BRANCHES]
     lsb = 2.0**-low.length_frac

@@ -12,23 +12,17 @@ from typing import Any
 import mpmath
 import numpy as np
 
-from parr_codegen.models.hysteresis import ActuatorHysteresis
+from parr_codegen.models.hysteresis import COMMAND_BRACKET_MM, ActuatorHysteresis
 from parr_codegen.inputs.calibration import BRANCHES, Calibration
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.reference import REFERENCE_DIGITS, home_length, ik_lengths, mp_ik_lengths
 
 #: bisection steps of the mpmath h^-1 (a bracket of ~100 mm halves to far below 1e-40 mm)
 MP_BISECTIONS = 160
-BRACKET_MM = 50.0
 
 
 def _actuator(cal: Calibration, branch: str) -> ActuatorHysteresis:
     return next(a for a in cal.actuators if a.leg == branch)
-
-
-def held_h_inverse(act: ActuatorHysteresis, y: np.ndarray) -> np.ndarray:
-    """v = h^-1(y) inside the identified range; outside it h^-1(edge) + (y - edge) (ActuatorHysteresis's rule)."""
-    return act.held_h_inverse(y, BRACKET_MM)
 
 
 def track_commands(robot: Robot, cal: Calibration, alpha: Any, beta: Any, gamma: Any) -> np.ndarray:
@@ -38,9 +32,7 @@ def track_commands(robot: Robot, cal: Calibration, alpha: Any, beta: Any, gamma:
     l0 = float(home_length(robot)[0])
     out = np.empty((len(np.atleast_1d(alpha)), 2))
     for i, branch in enumerate(BRANCHES):
-        act = _actuator(cal, branch)
-        v = held_h_inverse(act, lengths[:, i] - l0)
-        out[:, i] = l0 + act.operator.inverse()(v)
+        out[:, i] = l0 + _actuator(cal, branch).commands(lengths[:, i] - l0)
     return out
 
 
@@ -50,7 +42,7 @@ def servo_commands(cal: Calibration, gamma: Any) -> np.ndarray:
     g = np.atleast_1d(np.asarray(gamma, dtype=float))
     if cal.servo is None:
         return g.copy()
-    return cal.servo.operator.inverse()(held_h_inverse(cal.servo, g))
+    return cal.servo.commands(g)
 
 
 def mp_servo_commands(cal: Calibration, gammas: list[Any]) -> list[mpmath.mpf]:
@@ -95,7 +87,7 @@ def mp_track_commands(robot: Robot, cal: Calibration, poses: list[tuple[Any, Any
 def _mp_h_inverse(act: ActuatorHysteresis, y: mpmath.mpf) -> mpmath.mpf:
     cs = [mpmath.mpf(c) for c in act.output_poly]
     lo, hi = (mpmath.mpf(x) for x in act.stroke_range_mm)
-    lo, hi = lo - BRACKET_MM, hi + BRACKET_MM
+    lo, hi = lo - COMMAND_BRACKET_MM, hi + COMMAND_BRACKET_MM
     for _ in range(MP_BISECTIONS):
         mid = (lo + hi) / 2
         if mpmath.polyval(cs, mid) < y:

@@ -45,6 +45,8 @@ HOME_SIGN: dict[str, float] = {"below": -1.0, "above": +1.0}
 H_INVERSE_ITERATIONS = 80
 #: how far beyond the identified stroke range (besides one span of it) h is inverted, mm (h_bracket)
 H_BRACKET_MARGIN_MM = 10.0
+#: how far beyond the identified range the float (and mpmath) references bracket their bisection for h^-1
+COMMAND_BRACKET_MM = 50.0
 
 
 class HysteresisError(ParrError):
@@ -164,7 +166,7 @@ class ActuatorHysteresis:
         """The rod strokes a command sequence (starting right after homing) reaches."""
         return np.asarray(self.h(self.operator(u)))
 
-    def held_h_inverse(self, y: Sequence[float] | np.ndarray, margin_mm: float = 50.0) -> np.ndarray:
+    def held_h_inverse(self, y: Sequence[float] | np.ndarray, margin_mm: float = COMMAND_BRACKET_MM) -> np.ndarray:
         """v = h^-1(y) inside the identified range; outside it h^-1(edge) + (y - edge). The firmware's rule:
         parr_ik_track holds h^-1's stroke-dependent part at the nearer edge (and says PARR_OUTSIDE_CALIBRATION),
         so every figure computed from commands() (diff, compare, the bands) sees what the C commands."""
@@ -173,7 +175,7 @@ class ActuatorHysteresis:
         yc = np.clip(y, lo, hi)
         return self.h_inverse(yc, (lo - margin_mm, hi + margin_mm)) + (y - yc)
 
-    def commands(self, y: Sequence[float] | np.ndarray, margin_mm: float = 50.0) -> np.ndarray:
+    def commands(self, y: Sequence[float] | np.ndarray, margin_mm: float = COMMAND_BRACKET_MM) -> np.ndarray:
         """The command sequence that makes the rod follow y exactly inside the identified range, with the
         firmware's hold outside it (held_h_inverse): the float reference of parr_ik_track."""
         return self.operator.inverse()(self.held_h_inverse(y, margin_mm))
