@@ -452,6 +452,13 @@ def moving_away(passes: np.ndarray, stroke_mm: np.ndarray) -> np.ndarray:
     return out
 
 
+def pass_segments(passes: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) row indices of each pass, in order (the rows of a pass are consecutive)."""
+    passes = np.asarray(passes)
+    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]]) if passes.size else np.zeros(0, dtype=int)
+    return [(int(s), int(e)) for s, e in zip(starts, np.r_[starts[1:], passes.size])]
+
+
 def travel_direction(passes: np.ndarray, stroke_mm: np.ndarray) -> np.ndarray:
     """(n, m) direction of travel of each commanded channel (the two legs' strokes, or the servo's angle) into each
     row: sign of the command change since the previous row of the pass (home, 0, before its first row); a channel

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from parr_codegen.calibration.measurements import FREE_MOTIONS, Measurements
+from parr_codegen.calibration.measurements import FREE_MOTIONS, Measurements, pass_segments
 from parr_codegen.errors import InputError
 
 #: a pass from homing with a single recorded row tells neither model anything about the way back
@@ -29,10 +29,7 @@ MIN_PASS_ROWS = 2
 
 def pass_spans(meas: Measurements) -> list[tuple[int, int]]:
     """[start, end) row indices of each pass, in file order."""
-    passes = meas.pass_ids()
-    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]]) if len(meas) else np.zeros(0, dtype=int)
-    ends = np.r_[starts[1:], len(meas)]
-    return [(int(s), int(e)) for s, e in zip(starts, ends)]
+    return pass_segments(meas.pass_ids())
 
 
 def first_bad_row(reach: np.ndarray) -> int | None:

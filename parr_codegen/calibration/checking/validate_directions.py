@@ -17,9 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from parr_codegen.calibration.fitting.actuator_fit import reached_strokes
-from parr_codegen.calibration.measurements import FREE_MOTIONS, Measurements
+from parr_codegen.calibration.measurements import FREE_MOTIONS, Measurements, pass_segments
 from parr_codegen.inputs.calibration import BRANCHES, MOTION_AXIS, Calibration
 from parr_codegen.inputs.robot import Robot
+from parr_codegen.models.hysteresis import ActuatorHysteresis
 
 DIRECTIONS = {1: "extending", -1: "retracting"}
 
@@ -33,6 +34,14 @@ class DirectionSummary:
     mean_abs_mm: dict[str, float]     # per model
     max_abs_mm: dict[str, float]
 
+
+
+def reached_along_passes(act: ActuatorHysteresis, u: np.ndarray, passes: np.ndarray) -> np.ndarray:
+    """What a model with memory predicts from the commands u: run along each pass from its homing."""
+    out = np.empty_like(u)
+    for s, e in pass_segments(passes):
+        out[s:e] = act.reached(u[s:e])
+    return out
 
 def model_errors(meas: Measurements, robot: Robot, cal: Calibration) -> dict[str, np.ndarray]:
     """(n, 2) prediction - reached stroke per model (module docstring); 'actuator' only when cal has one."""
@@ -49,11 +58,7 @@ def model_errors(meas: Measurements, robot: Robot, cal: Calibration) -> dict[str
     out = {"uncalibrated": u - y, "paper": u - dl - y}
     if cal.actuators:
         passes = meas.pass_ids()
-        pred = np.empty_like(u)
-        starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
-        for s, e in zip(starts, np.r_[starts[1:], len(u)]):
-            for b, act in enumerate(cal.actuators):
-                pred[s:e, b] = act.reached(u[s:e, b])
+        pred = np.stack([reached_along_passes(act, u[:, b], passes) for b, act in enumerate(cal.actuators)], axis=1)
         out["actuator"] = pred - y
     return out
 

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from parr_codegen.calibration.checking.validate_directions import reached_along_passes
 from parr_codegen.calibration.measurements import Measurements, travel_direction
 from parr_codegen.inputs.calibration import Calibration
 
@@ -37,11 +38,7 @@ def servo_summary(meas: Measurements, cal: Calibration) -> tuple[ServoSummary, .
     u, gamma, passes = sub.servo_commands(), sub.gamma_deg, sub.pass_ids()
     errors = {"uncalibrated": u - gamma}
     if cal.servo is not None:
-        pred = np.empty_like(u)
-        starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
-        for s, e in zip(starts, np.r_[starts[1:], u.size]):
-            pred[s:e] = cal.servo.reached(u[s:e])
-        errors["servo model"] = pred - gamma
+        errors["servo model"] = reached_along_passes(cal.servo, u, passes) - gamma
     direction = travel_direction(passes, u[:, None])[:, 0]
     out = []
     for d, name in DIRECTIONS.items():

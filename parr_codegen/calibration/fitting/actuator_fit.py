@@ -54,7 +54,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator, play
-from parr_codegen.calibration.measurements import SERVO_COLUMN, Measurements, travel_direction
+from parr_codegen.calibration.measurements import SERVO_COLUMN, Measurements, pass_segments, travel_direction
 from parr_codegen.errors import InputError
 from parr_codegen.inputs.calibration import BRANCHES
 from parr_codegen.inputs.robot import Robot
@@ -163,32 +163,16 @@ def features(u: np.ndarray, passes: np.ndarray, widths: tuple[float, ...], home_
     sign = -1.0 if home_from == "below" else 1.0
     out = np.empty((u.size, 1 + len(widths)))
     out[:, 0] = u
-    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
-    ends = np.r_[starts[1:], u.size]
-    for s, e in zip(starts, ends):
+    for s, e in pass_segments(passes):
         for j, r in enumerate(widths):
             out[s:e, 1 + j] = play(r, u[s:e], sign * r)
     return out
 
 
-def _h(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
-    """h(v) = v + a[0] + sum_k a[k-1] (v/S)^k for k >= 2 (a holds c0 then the scaled higher coefficients)."""
-    out = v + a[0]
-    for k, coef in enumerate(a[1:], start=2):
-        out = out + coef * (v / scale) ** k
-    return out
-
-
-def _dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
-    out = np.ones_like(v)
-    for k, coef in enumerate(a[1:], start=2):
-        out = out + coef * k * (v / scale) ** (k - 1) / scale
-    return out
-
-
 def _h_and_dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> tuple[np.ndarray, np.ndarray]:
-    """(_h, _dh) at once, sharing v / scale and its powers: the same operations in the same order, so the same
-    bits (the Newton steps of every fit call both, thousands of times per calibration)."""
+    """(h(v), h'(v)) with h(v) = v + a[0] + sum_k a[k-1] (v/S)^k for k >= 2 (a holds c0 then the scaled higher
+    coefficients), sharing v / S and its powers: the Newton steps of every fit need both, thousands of times per
+    calibration."""
     x = v / scale
     powers = {k: x ** k for k in range(1, len(a) + 1)}
     h = v + a[0]
@@ -197,6 +181,19 @@ def _h_and_dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> tuple[
         h = h + coef * powers[k]
         dh = dh + coef * k * powers[k - 1] / scale
     return h, dh
+
+
+def _h(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
+    return _h_and_dh(a, v, scale)[0]
+
+
+def _dh(a: np.ndarray, v: np.ndarray, scale: float = V_SCALE_MM) -> np.ndarray:
+    return _h_and_dh(a, v, scale)[1]
+
+
+def _h_columns(v: np.ndarray, order: int, scale: float) -> np.ndarray:
+    """The least-squares columns of h - v: 1, then (v/S)^k for k = 2..order."""
+    return np.stack([np.ones_like(v)] + [(v / scale) ** k for k in range(2, order + 1)], axis=1)
 
 
 def _fit_p(phi: np.ndarray, target: np.ndarray, weight: np.ndarray, with_offset: bool) -> tuple[np.ndarray, float]:
@@ -221,16 +218,14 @@ def fit(phi: np.ndarray, y: np.ndarray, order: int, scale: float = V_SCALE_MM) -
         return theta, a
     for _ in range(ALS_ROUNDS):
         v = phi @ theta
-        cols = np.stack([np.ones_like(v)] + [(v / scale) ** k for k in range(2, order + 1)], axis=1)
-        a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
+        a = np.linalg.lstsq(_h_columns(v, order, scale), y - v, rcond=None)[0]
         target = v.copy()
         for _ in range(6):          # Newton for h(target) = y, from the current v
             h, dh = _h_and_dh(a, target, scale)
             target -= (h - y) / dh
         theta, _ = _fit_p(phi, target, np.abs(_dh(a, v, scale)), with_offset=False)
     v = phi @ theta
-    cols = np.stack([np.ones_like(v)] + [(v / scale) ** k for k in range(2, order + 1)], axis=1)
-    a = np.linalg.lstsq(cols, y - v, rcond=None)[0]
+    a = np.linalg.lstsq(_h_columns(v, order, scale), y - v, rcond=None)[0]
     return theta, a
 
 
@@ -278,8 +273,7 @@ def reversal_distances(u: np.ndarray, passes: np.ndarray, from_home: bool = Fals
     """Per row, the command distance since the last reversal of its pass: inf before the first one, or, with
     `from_home`, the distance from home (homing counts as a reversal: its slack may be untaken)."""
     out = np.full(u.size, np.inf)
-    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
-    for s, e in zip(starts, np.r_[starts[1:], u.size]):
+    for s, e in pass_segments(passes):
         prev, direction, turn = 0.0, 0, (0.0 if from_home else None)
         for k in range(s, e):
             step = float(np.sign(u[k] - prev))

@@ -45,7 +45,7 @@ from numpy.polynomial import Polynomial
 from parr_codegen.calibration.fitting.actuator_fit import LegFit, features, fit, output_poly, reversal_distances
 from parr_codegen.calibration.fitting.calibrate import MotionFit
 from parr_codegen.calibration.fitting.fit import standard_error
-from parr_codegen.calibration.measurements import Measurements
+from parr_codegen.calibration.measurements import Measurements, pass_segments
 from parr_codegen.calibration.virtual.cycles import TICK_HZ, exercise_paths, needed_strokes
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.models.hysteresis import ActuatorHysteresis, PIOperator
@@ -89,8 +89,7 @@ def cluster_spread(curves: np.ndarray, inflation: float) -> np.ndarray:
 def strata_of(passes: np.ndarray, motions: Sequence[str]) -> dict[str, np.ndarray]:
     """The passes of each motion: the experiment fixes how many passes each motion gets, so a replicate does too."""
     out: dict[str, list[int]] = {}
-    starts = np.flatnonzero(np.r_[True, passes[1:] != passes[:-1]])
-    for s in starts:
+    for s, _ in pass_segments(passes):
         out.setdefault(motions[s], []).append(int(passes[s]))
     return {m: np.unique(np.asarray(ids)) for m, ids in out.items()}
 
