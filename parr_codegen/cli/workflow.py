@@ -48,10 +48,10 @@ def check_command(
         raise typer.Exit(EXIT_CHANGED)
 
 
-def _check_tolerance(tolerance_um: float) -> float:
-    if not tolerance_um >= 0.0:   # also rejects NaN
-        raise bad_option("--tolerance-um", f"must be a number >= 0, got {tolerance_um}")
-    return tolerance_um
+def _check_tolerance(value: float, option: str = "--tolerance-um") -> float:
+    if not value >= 0.0:   # also rejects NaN
+        raise bad_option(option, f"must be a number >= 0, got {value}")
+    return value
 
 
 def diff_command(
@@ -84,8 +84,7 @@ def diff_command(
     1: significant, regenerate; 2: bad input.
     """
     tol = _check_tolerance(tolerance_um)
-    if not servo_tolerance_mdeg >= 0.0:   # also rejects NaN
-        raise bad_option("--servo-tolerance-mdeg", f"must be a number >= 0, got {servo_tolerance_mdeg}")
+    _check_tolerance(servo_tolerance_mdeg, "--servo-tolerance-mdeg")
     rob = load_robot(robot)
     cal_old = load_calibration(old, rob)
     cal_new = load_calibration(new, rob)
