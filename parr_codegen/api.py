@@ -64,6 +64,7 @@ class Family(Enum):
 
     IK = "ik"                     # eqs. 4-5 for any pose of the MAW, uncalibrated
     SINGLE_AXIS = "single_axis"   # one angle, the others 0, calibrated: geometry + correction polynomial
+    RATES = "rates"               # derivatives of eqs. 4-5 (the Jacobian): not lengths, their own output shape
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,10 @@ class Function:
     outside_calibration: str = ""
     #: further output parameters after len, e.g. "int32_t *servo"
     extra_params: tuple[str, ...] = ()
+    #: the output parameter's declaration when it is not len[2] (the rates family: "int32_t jac[2][3]")
+    output: str = ""
+    #: the bound macro's unit suffix: "_NM" for lengths; "" where the header states the unit (mm/deg outputs)
+    bound_suffix: str = "_NM"
 
     @property
     def macro_stem(self) -> str:
@@ -99,15 +104,15 @@ class Function:
 
     @property
     def bound_macro(self) -> str:
-        """Its proven bound, nanometres."""
-        return f"PARR_ERROR_BOUND_{self.macro_stem}_NM"
+        """Its proven bound (nanometres for a length function)."""
+        return f"PARR_ERROR_BOUND_{self.macro_stem}{self.bound_suffix}"
 
     @property
     def params(self) -> tuple[str, ...]:
         """The C parameter declarations, in order."""
         state = (f"{self.state.c_type} *{self.state.param}",) if self.state else ()
-        return (*state, *(f"{WORD} {a}" for a in self.angles), f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]",
-                *self.extra_params)
+        out = self.output or f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]"
+        return (*state, *(f"{WORD} {a}" for a in self.angles), out, *self.extra_params)
 
     @property
     def signature(self) -> str:
@@ -156,6 +161,27 @@ STATEFUL: tuple[Function, ...] = (
         "operator on *t.",
         calibrated=True, instructions_max=400, state=State("parr_track_t", "t", "parr_track_init"),
         extra_params=(f"{WORD} *{SERVO_PARAM}",)),
+)
+
+#: the output parameter of the rates family: jac[i][k] = d l_i / d angle_k (mm/deg)
+JACOBIAN_PARAM = "jac"
+JACOBIAN_SHAPE = (2, 3)
+#: its fixed-point format (fraction bits), a header macro
+JACOBIAN_FRAC_MACRO = "PARR_JACOBIAN_FRAC_BITS"
+
+#: the rates and forces family: declared by the header like FUNCTIONS, with their own output shape, lowering
+#: (codegen/jacobian.py), template partial (templates/_jacobian.*.j2) and model (fixedpoint.model.run_jacobian);
+#: not through the len[2] paths of FUNCTIONS
+RATES: tuple[Function, ...] = (
+    Function(
+        "parr_jacobian", ("alpha", "beta", "gamma"), Family.RATES,
+        "Velocity Jacobian of eqs. 4-5: jac[i][k] = d l_i / d angle_k (i: l1, l2; k: alpha, beta, gamma), mm/deg in "
+        "the Jacobian format (PARR_JACOBIAN_FRAC_BITS), at any pose of the MAW, uncalibrated.",
+        "parr_ik's sin/cos kernels and l^2 = E +- O (the same ops, so the same lengths and reach test); "
+        "H_ik = (1/2) d(l_i^2)/d angle_k = dE_k +- dO_k as polynomials in the same sin/cos; (pi/180)/l_i by a "
+        "table of cubic segments on the proven l^2 interval (no division); jac = H (pi/180)/l.",
+        calibrated=False, instructions_max=235,   # 1.6 x parr_ik's budget
+        output=f"{WORD} {JACOBIAN_PARAM}[{JACOBIAN_SHAPE[0]}][{JACOBIAN_SHAPE[1]}]", bound_suffix=""),
 )
 
 #: the most angle arguments a function takes (the test runners' record width)

@@ -27,7 +27,8 @@ def test_every_family_has_a_lowering_a_float_baseline_and_a_reference(robot, cal
         assert fn.family in FLOAT32.families and fn.family in FLOAT64.families, fn.name
         out = function_lengths(fn, robot, cal, *(np.zeros(1) for _ in fn.angles))
         assert out.shape == (1, 2)
-    assert set(lowering.LOWERINGS) == set(Family) == FLOAT32.families
+    # the rates family is lowered by its own module (codegen/jacobian.py), outside the len[2] lowerings
+    assert set(lowering.LOWERINGS) == set(Family) - {f.family for f in api.RATES} == FLOAT32.families
 
 
 def test_design_lowers_the_api_in_its_order(lowered):
@@ -43,10 +44,11 @@ def test_statuses_are_numbered_in_declaration_order():
 def test_header_declares_exactly_the_api(robot, cal, lowered, numeric):
     header = generate(robot, cal, numeric, lowered=lowered)["parr_kinematics.h"]
     protos = re.findall(r"^parr_status_t (parr_\w+\(.*\));$", header, flags=re.M)
-    assert protos == [f.signature for f in (*api.FUNCTIONS, *api.STATEFUL)]
+    rates = api.RATES
+    assert protos == [f.signature for f in (*api.FUNCTIONS, *api.STATEFUL, *rates)]
     enum = re.search(r"typedef enum \{(.*?)\} parr_status_t;", header, flags=re.S).group(1)
     assert re.findall(r"^    (PARR_\w+)", enum, flags=re.M) == [s.c_name for s in Status]
-    for fn in (*api.FUNCTIONS, *api.STATEFUL):
+    for fn in (*api.FUNCTIONS, *api.STATEFUL, *rates):
         assert (f"#define {fn.bound_macro} " in header) == (numeric == "fixed"), fn.bound_macro
         for axis in fn.angles:
             assert f"#define {api.limit_macro(axis, 'MIN')} " in header
@@ -87,3 +89,11 @@ def test_a_stateful_function_is_one_entry(monkeypatch):
 def test_unknown_function_is_named_in_the_error():
     with pytest.raises(KeyError, match=re.escape(api.FUNCTIONS[-1].name)):
         api.function("parr_nope")
+
+
+def test_the_jacobian_is_its_own_entry_kind():
+    """parr_jacobian writes a 2 x 3 array, not len[2]: it is in RATES, never in the len[2] paths of FUNCTIONS."""
+    (jac,) = api.RATES
+    assert jac.signature == "parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t jac[2][3])"
+    assert jac.bound_macro == "PARR_ERROR_BOUND_JACOBIAN"
+    assert jac.name not in {f.name for f in (*api.FUNCTIONS, *api.STATEFUL)}

@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0xbc36100bu
+#define PARR_GENERATION_ID 0x45e3ed0bu
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -235,6 +235,51 @@ void parr_track_init(parr_track_t *t);
   @ disjoint behaviors;
   @*/
 parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2], int32_t *servo);
+
+/* ---- parr_jacobian: the velocity Jacobian d(l1, l2)/d(alpha, beta, gamma) ---------------------------------
+ * jac[i][k] = d l_i / d angle_k (rows: l1, l2; columns: alpha, beta, gamma) in mm/deg, int32_t in the
+ * Jacobian format below: the leg speeds of an angle rate w (deg/s) are l' = jac w (mm/s). */
+#define PARR_JACOBIAN_FRAC_BITS 28 /* Jacobian = mm/deg * 2^28, int32_t (full-scale range 16 mm/deg) */
+/* Proven worst-case |jac[i][k] - exact d l_i / d angle_k| over the whole MAW, in nm/deg (1e-6 mm/deg),
+ * every element: 6.2e-08 of the format's full-scale range */
+#define PARR_ERROR_BOUND_JACOBIAN 1 /* nm/deg */
+
+/* Velocity Jacobian of eqs. 4-5: jac[i][k] = d l_i / d angle_k (i: l1, l2; k: alpha, beta, gamma), mm/deg in the
+ * Jacobian format (PARR_JACOBIAN_FRAC_BITS), at any pose of the MAW, uncalibrated.
+ * Statuses as parr_ik: PARR_OUT_OF_RANGE (an angle outside the MAW) and PARR_OUT_OF_REACH (parr_ik's lengths at
+ * this pose leave [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX], the same test on the same lengths as parr_ik) leave
+ * jac untouched; PARR_OK writes all six elements.
+ * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves jac untouched; inside
+ * it, a pose parr_ik refuses is refused (jac untouched), and a written element lies in its proven range:
+ *   d l1/d alpha in [0.0382, 4.1320] mm/deg
+ *   d l1/d beta in [-5.2593, -0.0401] mm/deg
+ *   d l1/d gamma in [-1.3809, 2.1566] mm/deg
+ *   d l2/d alpha in [0.0382, 4.1320] mm/deg
+ *   d l2/d beta in [0.0401, 5.2593] mm/deg
+ *   d l2/d gamma in [-2.1566, 1.3809] mm/deg
+ */
+/*@ requires \valid(jac + (0 .. 1));
+  @ assigns jac[0 .. 1][0 .. 2];
+  @ behavior out_of_range:
+  @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha || beta < PARR_BETA_MIN || PARR_BETA_MAX < beta || gamma < PARR_GAMMA_MIN || PARR_GAMMA_MAX < gamma;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures jac[0][0] == \old(jac[0][0]) && jac[0][1] == \old(jac[0][1]) && jac[0][2] == \old(jac[0][2]) && jac[1][0] == \old(jac[1][0]) && jac[1][1] == \old(jac[1][1]) && jac[1][2] == \old(jac[1][2]);
+  @ behavior in_maw:
+  @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX;
+  @   assigns jac[0 .. 1][0 .. 2];
+  @   ensures \result == PARR_OK || \result == PARR_OUT_OF_REACH;
+  @   ensures \result == PARR_OUT_OF_REACH ==> jac[0][0] == \old(jac[0][0]) && jac[0][1] == \old(jac[0][1]) && jac[0][2] == \old(jac[0][2]) && jac[1][0] == \old(jac[1][0]) && jac[1][1] == \old(jac[1][1]) && jac[1][2] == \old(jac[1][2]);
+  @   ensures \result == PARR_OK ==> 10255425 <= jac[0][0] <= 1109188516;
+  @   ensures \result == PARR_OK ==> -1411773541 <= jac[0][1] <= -10751822;
+  @   ensures \result == PARR_OK ==> -370693064 <= jac[0][2] <= 578899116;
+  @   ensures \result == PARR_OK ==> 10255429 <= jac[1][0] <= 1109188523;
+  @   ensures \result == PARR_OK ==> 10751812 <= jac[1][1] <= 1411773523;
+  @   ensures \result == PARR_OK ==> -578899134 <= jac[1][2] <= 370693046;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
+parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t jac[2][3]);
 
 #ifdef __cplusplus
 }

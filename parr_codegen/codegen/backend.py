@@ -33,6 +33,10 @@ class Backend:
         """What the templates of this backend need beyond the shared view (numeric type, literals)."""
         return {}
 
+    def jacobian_view(self, low: Lowered) -> dict[str, Any] | None:
+        """This backend's own view of parr_jacobian (None: the shared view is all its template needs)."""
+        return None
+
     def function_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
         """This backend's view of one API function (the template reads it as `f.backend`)."""
         raise NotImplementedError

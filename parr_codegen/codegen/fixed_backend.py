@@ -65,7 +65,7 @@ def reach_test(piece: Piece) -> list[str]:
                         if side) for c in piece.reach]
 
 
-def _piece_view(piece: Piece) -> dict[str, Any]:
+def piece_view(piece: Piece) -> dict[str, Any]:
     kernels = [f"{k.function}: degree {k.degree}, approx. error {k.approx_error:.2g}" + (f" {k.unit}" if k.unit else "")
                for k in piece.kernels]
     inside = [o for o in dict.fromkeys(piece.outputs) if o not in {c.output for c in piece.reach}]
@@ -77,7 +77,7 @@ def _piece_view(piece: Piece) -> dict[str, Any]:
 
 def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[str, Any]:
     if len(pieces) == 1:
-        return {"leaf": True, "piece": _piece_view(pieces[0])}
+        return {"leaf": True, "piece": piece_view(pieces[0])}
     mid = len(pieces) // 2
     t = pieces[mid - 1].hi_q
     return {"leaf": False, "arg": fn.selector, "threshold": c_int(t),
@@ -85,14 +85,18 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
             "left": _tree(fn, pieces[:mid], angle_frac), "right": _tree(fn, pieces[mid:], angle_frac)}
 
 
+def extra_pieces(low: Lowered) -> list[Piece]:
+    """The pieces of the integer functions outside low.functions that this backend emits: parr_jacobian's."""
+    return [low.jacobian.piece] if low.jacobian is not None else []
+
+
 def tables_view(low: Lowered) -> list[dict[str, Any]]:
     """Every table the functions read, once (a kernel shared by several functions shares its table)."""
     seen: dict[str, SegmentTable] = {}
-    for fn in low.functions:
-        for piece in fn.pieces:
-            for t in piece.tables:
-                if seen.setdefault(t.name, t) != t:
-                    raise GenerationError(f"two different tables named {t.name}")
+    for piece in [p for fn in low.functions for p in fn.pieces] + extra_pieces(low):
+        for t in piece.tables:
+            if seen.setdefault(t.name, t) != t:
+                raise GenerationError(f"two different tables named {t.name}")
     out = []
     for t in seen.values():
         rows, unit = [], f" {t.unit}" if t.unit else ""
@@ -123,7 +127,8 @@ def helpers_used(low: Lowered, *, functions: bool = True) -> list[str]:
     """The helpers the emitted C calls (and theirs): only those are emitted (clang: no unused function).
 
     functions=False counts parr_ik_track's own code only (a float backend emits just that part in integers)."""
-    ops = [op for fn in low.functions for p in fn.pieces for op in p.ops] if functions else []
+    ops = [op for p in [p for fn in low.functions for p in fn.pieces] + extra_pieces(low) for op in p.ops] \
+        if functions else []
     calls: set[str] = set()
     if low.track is not None:
         ops += [op for ch in low.track.channels for op in ch.kernel_ops]

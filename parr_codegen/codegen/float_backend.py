@@ -85,6 +85,20 @@ class FloatBackend(Backend):
         return {"even": pr.doprint(low.exact.even), "odd": pr.doprint(low.exact.odd),
                 "trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in fn.args]}
 
+    def jacobian_view(self, low: Lowered) -> dict[str, Any] | None:
+        """parr_jacobian in this type: parr_ik's lengths and reach test, then H (pi/180)/l from E's and O's half
+        derivatives, each element rounded to the Jacobian format the fixed design chose."""
+        jd = low.jacobian
+        if jd is None:
+            return None
+        pr, exact = self.printer(), low.exact
+        axes = jd.api.angles
+        return {"trig": [{"axis": ax, "s": TRIG[ax][0].name, "c": TRIG[ax][1].name} for ax in axes],
+                "even": pr.doprint(exact.even), "odd": pr.doprint(exact.odd),
+                "terms": [{"axis": ax, "de": pr.doprint(de), "do": pr.doprint(do)}
+                          for ax, de, do in zip(axes, exact.half_d_even, exact.half_d_odd)],
+                "k": self.lit(math.pi / 180), "scale": self.lit(2.0**jd.frac)}
+
     def _single_axis_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
         pr, axis, exact = self.printer(), fn.api.axis, low.exact
         pieces = []

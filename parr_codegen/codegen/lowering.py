@@ -55,6 +55,7 @@ from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial, check_calibration
 from parr_codegen.inputs.robot import AXES, Robot
 from parr_codegen.inputs.tomlio import Origin
+from parr_codegen.kinematics.jacobian import d_dtheta
 from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, Derivation, nested, theta
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
@@ -249,8 +250,37 @@ def fusion_phases(deriv: Derivation, passes: Passes) -> dict[str, float]:
 
 
 
+@dataclass
+class IKStage:
+    """parr_ik's ops up to its lengths, in their builder: what a function sharing parr_ik's trigonometry and
+    lengths (parr_jacobian) continues from, so it computes the very same l_i (and the same reach test)."""
+
+    b: Builder
+    env: dict[sp.Symbol, str]      # each trig symbol's op (sin/cos of angle - phase on a fused axis)
+    kernels: list[KernelInfo]
+    t: tuple[str, str]             # t_li = (l_i^2 - s_c) / s_h
+    s_c: float
+    s_h: float
+    s_min: tuple[float, float]     # the smallest l_i^2 either the C's or the true value can take, mm^2
+    lengths: tuple[str, str]       # l1, l2 (length format)
+    tables: tuple[SegmentTable, ...]
+    phases: dict[str, float]       # the axes whose symbols stand for sin/cos(angle - phase), degrees
+
+
 def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     """Eqs. 4-5 for any pose of the MAW: sin/cos kernels, l^2 = E +- O, a sqrt kernel (or table) per leg."""
+    st = ik_stage(ctx, api_fn)
+    b, outs = st.b, list(st.lengths)
+    ops = tuple(b.live_ops(outs))
+    bound = max(b[o].err for o in outs)
+    lo_q, hi_q = ctx.limits_q[api_fn.angles[0]]
+    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(st.kernels),
+                  st.tables)
+    return FunctionIR(api_fn, (piece,), bound)
+
+
+def ik_stage(ctx: LoweringContext, api_fn: Function) -> IKStage:
+    """parr_ik's sin/cos kernels, l^2 = E +- O and its sqrt kernel (or table) per leg, in one builder."""
     robot, deriv, limits_q, passes = ctx.robot, ctx.deriv, ctx.limits_q, ctx.passes
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
@@ -258,6 +288,7 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
     phases = fusion_phases(deriv, passes)
     targets = trig_targets(robot, deriv, passes, phases)
     even, odd, dropped = deriv.even, deriv.odd, 0.0
+    applied: dict[str, float] = {}
     for ax in api_fn.angles:
         lo, hi = limits_q[ax]
         name = b.input(ax, ANGLE_FRAC_BITS, lo * 2.0**-ANGLE_FRAC_BITS, hi * 2.0**-ANGLE_FRAC_BITS,
@@ -269,6 +300,7 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
         if infos[0].phase:   # the symbols of this axis now stand for sin/cos(angle - phase), exactly
             (even, odd), d = rotate([even, odd], *TRIG[ax], infos[0].phase)
             dropped += d
+            applied[ax] = infos[0].phase
     ranges = ctx.l_sq_ranges
     s_lo, s_hi = min(r[0] for r in ranges), max(r[1] for r in ranges)   # LoweringContext.build checked l < 2^11 mm
     s_c, s_h = (s_lo + s_hi) / 2, (s_hi - s_lo) / 2 * (1 + T_MARGIN)
@@ -328,12 +360,8 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
                                 lipschitz=s_h / (2 * math.sqrt(s_min)))
         outs.append(out)
         kernels.append(info)
-    ops = tuple(b.live_ops(outs))
-    bound = max(b[o].err for o in outs)
-    lo_q, hi_q = limits_q[api_fn.angles[0]]
-    piece = Piece(lo_q, hi_q, Status.OK, ops, (outs[0], outs[1]), "eqs. 4-5 over the MAW", bound, tuple(kernels),
-                  tables)
-    return FunctionIR(api_fn, (piece,), bound)
+    s_mins = tuple(s_c + s_h * (min(t_ranges[i][0], b[t].lo) - b[t].err) for i, t in enumerate((t1, t2)))
+    return IKStage(b, env, kernels, (t1, t2), s_c, s_h, (s_mins[0], s_mins[1]), (outs[0], outs[1]), tables, applied)
 
 
 
@@ -544,6 +572,8 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) ->
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     low = replace(low, geometry=next(f for f in unchecked if f.name == "parr_ik"))
+    from parr_codegen.codegen.jacobian import lower_jacobian   # it builds on this module's ik_stage
+    low = replace(low, jacobian=lower_jacobian(ctx, api.RATES[0], reach_q))
     return replace(low, track=lower_track(cal, low))
 
 
@@ -615,5 +645,7 @@ def _exact(cal: Calibration, deriv: Derivation) -> ExactKinematics:
     corrections = tuple(Correction(p.motion, p.branch, tuple(p.coefficients), p.domain_deg[0], p.domain_deg[1],
                                    p.equation)
                         for motions in AXIS_MOTIONS.values() for p in (cal.get(m, b) for m in motions for b in BRANCHES))
+    half_d = [[nested(sp.expand(d_dtheta(e, ax) / 2)) for ax in AXES] for e in (deriv.even, deriv.odd)]
     return ExactKinematics(nested(deriv.even), nested(deriv.odd),
-                           {axis: deriv.single_axis_l_sq(axis) for axis in AXIS_MOTIONS}, corrections)
+                           {axis: deriv.single_axis_l_sq(axis) for axis in AXIS_MOTIONS}, corrections,
+                           tuple(half_d[0]), tuple(half_d[1]))

@@ -16,6 +16,7 @@ import jinja2
 
 from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.backend import HEADER, Backend
+from parr_codegen.codegen.jacobian_view import jacobian_view
 from parr_codegen.codegen.track_view import GEOMETRY, track_view
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import c_int
@@ -89,6 +90,9 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
         "track": track_view(low.track, low) if low.track is not None else None,
         "geometry": geometry_view(low, backend), "geometry_name": GEOMETRY,
+        # parr_jacobian's header part (every backend), and a float backend's own body for it
+        "jacobian": jacobian_view(low.jacobian, low) if low.jacobian is not None else None,
+        "float_jacobian": backend.jacobian_view(low) if not backend.proven else None,
         **backend.view(low),
     }
 

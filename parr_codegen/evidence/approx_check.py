@@ -36,6 +36,7 @@ from mpmath import iv
 from parr_codegen.evidence.gappa import TRACK, h_inverse_piece
 from parr_codegen.fixedpoint.design import Lowered, Piece
 from parr_codegen.fixedpoint.error_parts import split, stage_ops
+from parr_codegen.fixedpoint.jacobian_design import RSQRT_PARAM, JacobianDesign
 from parr_codegen.fixedpoint.ops import ARITHMETIC, Kind, Op, ideal
 from parr_codegen.fixedpoint.segments import SegmentTable
 
@@ -211,6 +212,8 @@ def table_checks(fn: str, piece: Piece, table: SegmentTable) -> list[Check]:
     reader carries the largest; and the readers' Lipschitz constant over every value their input can take."""
     params = dict(table.params)
     s_c, s_h = iv.mpf(params["s_c"]), iv.mpf(params["s_h"])
+    # k / sqrt (parr_jacobian's (pi/180)/l, with pi exact), or sqrt itself
+    k = iv.mpf(params[RSQRT_PARAM]) * iv.pi / 180 if RSQRT_PARAM in params else None
     readers = [op for op in piece.ops if op.carry and any(
         o.kind is Kind.LOAD and o.table == table.name for o in stage_ops(piece.ops, op.name))]
     reach: dict[int, tuple[int, int]] = {}      # segment -> the hull of the raw inputs that select it
@@ -241,11 +244,8 @@ def table_checks(fn: str, piece: Piece, table: SegmentTable) -> list[Check]:
                              0.0, float("inf"), float("inf")))
         mid_q = index.const + (j << index.shift) + half
         mid, h = iv.mpf(mid_q) * _exp2(-in_frac), iv.mpf(half) * _exp2(-in_frac)
-        A, B = s_c + s_h * mid, s_h * h    # f(v) = sqrt(A + B v), v = (x - centre) / 2^(shift - 1)
-        fs = (lambda v, A=A, B=B: iv.sqrt(A + B * v),
-              lambda v, A=A, B=B: B / 2 / iv.sqrt(A + B * v),
-              lambda v, A=A, B=B: -B**2 / 4 / (A + B * v) / iv.sqrt(A + B * v),
-              lambda v, A=A, B=B: 3 * B**3 / 8 / (A + B * v) ** 2 / iv.sqrt(A + B * v))
+        A, B = s_c + s_h * mid, s_h * h    # f(v) = sqrt(A + B v) or k / sqrt(A + B v), v = (x - centre) / 2^(shift - 1)
+        fs = _root_derivatives(A, B, k)
         p = polynomial(piece.ops, local.name, r0.name, row=j)
         v_lo = mpmath.mpf(lo_q - mid_q) / half
         v_hi = mpmath.mpf(hi_q - mid_q) / half
@@ -255,12 +255,27 @@ def table_checks(fn: str, piece: Piece, table: SegmentTable) -> list[Check]:
     for r in readers:
         src = _op(piece.ops, r.carry)
         t_min = iv.mpf(src.range_q[0]) * _exp2(-src.frac) - iv.mpf(src.err)   # C's value or the true one
-        lipschitz = s_h / (2 * iv.sqrt(s_c + s_h * t_min))
+        u_min = s_c + s_h * t_min
+        lipschitz = s_h / (2 * iv.sqrt(u_min)) if k is None else k * s_h / (2 * u_min * iv.sqrt(u_min))
         out.append(Check(fn, piece.label, f"{r.name}: carries the table's largest segment error", r.approx, worst,
                          worst, (r.name,)))
-        out.append(Check(fn, piece.label, f"{r.name}: Lipschitz constant of sqrt over {r.carry}'s values",
+        what = "sqrt" if k is None else "(pi/180)/sqrt"
+        out.append(Check(fn, piece.label, f"{r.name}: Lipschitz constant of {what} over {r.carry}'s values",
                          r.lipschitz, float(lipschitz.b), float(lipschitz.a), (r.name,)))
     return out
+
+
+def _root_derivatives(A, B, k) -> Derivatives:
+    """f(v) = sqrt(A + B v) (k None) or k (A + B v)^(-1/2) and its first three derivatives, in intervals."""
+    if k is None:
+        return (lambda v: iv.sqrt(A + B * v),
+                lambda v: B / 2 / iv.sqrt(A + B * v),
+                lambda v: -B**2 / 4 / (A + B * v) / iv.sqrt(A + B * v),
+                lambda v: 3 * B**3 / 8 / (A + B * v) ** 2 / iv.sqrt(A + B * v))
+    return (lambda v: k / iv.sqrt(A + B * v),
+            lambda v: -k * B / 2 / (A + B * v) / iv.sqrt(A + B * v),
+            lambda v: 3 * k * B**2 / 4 / (A + B * v) ** 2 / iv.sqrt(A + B * v),
+            lambda v: -15 * k * B**3 / 8 / (A + B * v) ** 3 / iv.sqrt(A + B * v))
 
 
 def _interval_functions():
@@ -399,13 +414,36 @@ def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
     exactly, against the robot's kinematics rotated by the kernels' phases; the difference's coefficients (the
     constants' rounding, the dropped residuals) bounded over the kernels' values, against the part of the
     approximation the IR carries for them (everything but the kernels' own)."""
-    from parr_codegen.kinematics.symbolic import TRIG
-    trig = [k for k in piece.kernels if k.poly and not k.source]
-    if not trig or not piece.tables:
+    if not piece.tables:
         return []
     params = dict(piece.tables[0].params)
     s_c, s_h = sp.Rational(params["s_c"]), sp.Rational(params["s_h"])
-    targets = [op.carry for op in piece.ops if op.carry]            # the square roots' inputs: t_l1, t_l2
+    targets = list(dict.fromkeys(op.carry for op in piece.ops if op.carry))   # the square roots' inputs: t_l1, t_l2
+    true_l_sq = [deriv.even + deriv.odd, deriv.even - deriv.odd]
+    return _difference_checks(fn, piece, [(t, (true_l_sq[i] - s_c) / s_h, f"{t} = (l{i + 1}^2 - s_c)/s_h")
+                                          for i, t in enumerate(targets)])
+
+
+def jacobian_checks(jd: JacobianDesign, deriv) -> list[Check]:
+    """parr_jacobian's H stage: each H_ik op's ideal value (in the sin/cos kernels' outputs) against the robot's
+    exact (1/2) d(l_i^2)/d theta_k rotated by the fused phases, as polynomial_checks does for l^2 (whose check
+    the piece needs too: it shares parr_ik's ops)."""
+    from parr_codegen.kinematics.jacobian import derive_jacobian
+    H = derive_jacobian(deriv).half_dl_sq
+    axes = jd.api.angles
+    targets = [(f"h_l{i + 1}_{ax}", H[i, k], f"H_{i + 1}{ax} = (1/2) d(l{i + 1}^2)/d {ax}")
+               for i in range(H.rows) for k, ax in enumerate(axes)]
+    return polynomial_checks(jd.name, jd.piece, deriv) + _difference_checks(jd.name, jd.piece, targets)
+
+
+def _difference_checks(fn: str, piece: Piece, targets: list[tuple[str, sp.Expr, str]]) -> list[Check]:
+    """Each target op's ideal value, a polynomial in the sin/cos kernels' outputs, minus its true expression
+    in the robot's sin/cos (rotated by the kernels' phases): bounded over the kernels' ranges, against the
+    approximation the IR carries for it without the kernels' own."""
+    from parr_codegen.kinematics.symbolic import TRIG
+    trig = [k for k in piece.kernels if k.poly and not k.source]
+    if not trig or not targets:
+        return []
     symbol = {k.output: sp.Symbol(f"K_{k.output}") for k in trig}
     by_axis: dict[str, dict[str, sp.Symbol]] = {}
     phase: dict[str, float] = {}
@@ -421,8 +459,7 @@ def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
         S, C = sc["sin"], sc["cos"]
         subs[s_sym] = S * c_phi[ax] + C * s_phi[ax]
         subs[c_sym] = C * c_phi[ax] - S * s_phi[ax]
-    ideal = _symbolic_ideal(piece.ops, symbol, targets)
-    true_l_sq = [deriv.even + deriv.odd, deriv.even - deriv.odd]
+    ideal_values = _symbolic_ideal(piece.ops, symbol, [t for t, _, _ in targets])
     every = {op.name: op for op in piece.ops}
     ranges = {symbol[n]: iv.mpf([max(-1.0, every[n].lo - every[n].err), min(1.0, every[n].hi + every[n].err)])
               for n in symbol}
@@ -434,8 +471,8 @@ def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
     kernel_free = [op if op.name not in symbol else _without_approx(op) for op in piece.ops]
     carried = split(kernel_free)
     out = []
-    for i, t in enumerate(targets):
-        diff = sp.expand(ideal[t] - (true_l_sq[i].subs(subs, simultaneous=True) - s_c) / s_h)
+    for t, truth, label in targets:
+        diff = sp.expand(ideal_values[t] - truth.subs(subs, simultaneous=True))
         # per monomial of the kernels' values: its coefficient (a polynomial in the phases' cos and sin, whose
         # parts cancel only together) in intervals, times the monomial's range
         bound = iv.mpf(0)
@@ -446,8 +483,8 @@ def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
                 m = m * values[sym] ** e
             bound += abs(c * m)
         covers = tuple(op.name for op in stage_ops(piece.ops, t) if op.approx and op.name not in symbol)
-        out.append(Check(fn, piece.label, f"{t} = (l{i + 1}^2 - s_c)/s_h: constants and residuals",
-                         carried[t].approximation, float(bound.b), 0.0, covers))
+        out.append(Check(fn, piece.label, f"{label}: constants and residuals", carried[t].approximation,
+                         float(bound.b), 0.0, covers))
     return out
 
 
@@ -493,8 +530,14 @@ def checks(low: Lowered, robot, cal) -> list[Check]:
             out += single_axis_checks(fn.name, piece, deriv, cal)
             out += polynomial_checks(fn.name, piece, deriv)
     out += h_inverse_checks(low, cal)
+    if low.jacobian is not None:
+        jd = low.jacobian
+        out += sin_cos_checks(jd.name, jd.piece)
+        for table in jd.piece.tables:
+            out += table_checks(jd.name, jd.piece, table)
+        out += jacobian_checks(jd, deriv)
     return out
 
 
 __all__ = ["Check", "checks", "enclose_sup", "polynomial", "sin_cos_checks", "table_checks",
-           "single_axis_checks", "h_inverse_checks", "polynomial_checks"]
+           "single_axis_checks", "h_inverse_checks", "polynomial_checks", "jacobian_checks"]

@@ -33,6 +33,7 @@ class BoundProof:
     track_bound: float | None = None   # parr_ik_track's proven bound, mm (None: no track, or not proven)
     track_model: str = ""
     servo_bound: float | None = None   # parr_ik_track's *servo, proven, deg (None: no servo model, or not proven)
+    jacobian: bounds.Composed | None = None   # parr_jacobian's bound from its proven parts, mm/deg
 
     @property
     def certificates(self) -> str:
@@ -130,6 +131,8 @@ def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
     seqs = [(f.name, p.label, p.ops) for f in low.functions for p in f.pieces]
     if low.track is not None:
         seqs += [(gappa.TRACK, gappa.h_inverse_piece(ch.branch), ch.kernel_ops) for ch in low.track.channels]
+    if low.jacobian is not None:
+        seqs.append((low.jacobian.name, low.jacobian.piece.label, low.jacobian.piece.ops))
     out = []
     for fn, label, ops in seqs:
         parts = split(list(ops))
@@ -163,8 +166,11 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
     problems += bounds.check(composed, header)
     track_problems, track_bound, servo_bound = _track_problems(low, header, proven, composed)
     problems += track_problems
+    jacobian = bounds.compose_jacobian(low, proven)
+    jacobian_problem = None if jacobian is None else bounds.jacobian_problem(jacobian, header)
+    problems += [jacobian_problem] if jacobian_problem is not None else []
     return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version(), certify,
-                      found, track_bound, low.track.model if low.track is not None else "", servo_bound)
+                      found, track_bound, low.track.model if low.track is not None else "", servo_bound, jacobian)
 
 
 def report_lines(bp: BoundProof) -> list[str]:
@@ -186,6 +192,10 @@ def report_lines(bp: BoundProof) -> list[str]:
     if bp.servo_bound is not None:
         lines.append(f"| `parr_ik_track` `*servo` | `{SERVO_BOUND_MACRO}` | the servo's command, a Gappa goal | | "
                      f"{bp.servo_bound * 1e6:.3f} udeg (along any sequence) |")
+    if bp.jacobian is not None:
+        c = bp.jacobian
+        lines.append(f"| `{c.function}` | `{c.macro}` (nm/deg) | {c.rounding * 1e6:.3f} nm/deg | "
+                     f"{c.approximation * 1e6:.3f} nm/deg | {c.total * 1e6:.3f} nm/deg (at `{c.output}`, {c.piece}) |")
     lines += ["", "### Gappa goals", "", "| where | claimed | Gappa's best | proven | Coq | seconds |",
               "|---|---|---|---|---|---|"]
     for r in bp.results:

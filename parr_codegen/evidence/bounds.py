@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from parr_codegen import api
-from parr_codegen.fixedpoint.design import FunctionIR, Lowered
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, jacobian_function
 from parr_codegen.fixedpoint.error_parts import goals, split
 
 #: the header's bound may exceed the proven sum by at most this factor (then rounded up to the nm)
@@ -49,16 +49,19 @@ class Composed:
         return math.ceil(SLACK * self.total * 1e6)
 
 
-def compose(fn: FunctionIR, proven: Mapping[tuple[str, str], float] | None = None) -> Composed:
-    """The function's bound from its parts; proven: {(piece label, goal op): proven rounding bound}."""
+def compose(fn: FunctionIR, proven: Mapping[tuple[str, str], float] | None = None,
+            outputs: Sequence[str] | None = None) -> Composed:
+    """The function's bound from its parts; proven: {(piece label, goal op): proven rounding bound}; outputs:
+    the ops the bound is of, when they are not the pieces' outputs (parr_jacobian's six elements)."""
     worst: Composed | None = None
     for p in fn.pieces:
         ops = list(p.ops)
-        gs = goals(ops, list(p.outputs))
+        outs = list(outputs) if outputs is not None else list(p.outputs)
+        gs = goals(ops, outs)
         override = {g: proven[(p.label, g)] for g in gs if (p.label, g) in proven} if proven is not None else None
         parts = split(ops, override)
         only_approx = split(ops, {g: 0.0 for g in gs})
-        for out in p.outputs:
+        for out in outs:
             total = parts[out].total
             approx = only_approx[out].total
             c = Composed(fn.name, fn.api.bound_macro, total - approx, approx, out, p.label)
@@ -75,6 +78,22 @@ def compose_all(low: Lowered, proven: Mapping[tuple[str, str, str], float] | Non
         mine = None if proven is None else {(p, g): v for (f, p, g), v in proven.items() if f == fn.name}
         out.append(compose(fn, mine))
     return out
+
+
+def compose_jacobian(low: Lowered, proven: Mapping[tuple[str, str, str], float] | None = None) -> Composed | None:
+    """parr_jacobian's bound (mm/deg) at its worst element, as compose() does for a function of lengths."""
+    jd = low.jacobian
+    if jd is None:
+        return None
+    mine = None if proven is None else {(p, g): v for (f, p, g), v in proven.items() if f == jd.name}
+    return compose(jacobian_function(jd), mine, [n for row in jd.jac for n in row])
+
+
+def jacobian_problem(c: Composed, header: str) -> str | None:
+    """What is wrong with PARR_ERROR_BOUND_JACOBIAN (nm/deg) for the proven bound c, as macro_problem."""
+    m = re.search(rf"^#define {c.macro} (\d+)\b", header, flags=re.M)
+    problem = macro_problem(c.function, c.macro, int(m.group(1)) if m else None, c.total)
+    return None if problem is None else problem.replace(" nm", " nm/deg")
 
 
 def header_macros(header: str) -> dict[str, int]:
@@ -114,4 +133,5 @@ def check(composed: list[Composed], header: str) -> list[str]:
     return problems
 
 
-__all__ = ["Composed", "compose", "compose_all", "check", "header_macros", "SLACK"]
+__all__ = ["Composed", "compose", "compose_all", "compose_jacobian", "check", "jacobian_problem", "header_macros",
+           "SLACK"]

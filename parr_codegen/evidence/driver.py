@@ -9,7 +9,7 @@ from parr_codegen.codegen.backend import HEADER, SOURCE
 from parr_codegen.codegen.track_view import GEOMETRY
 from parr_codegen.evidence import track
 from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes
-from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.design import Lowered, jacobian_function
 
 #: a function with more boxes than this is analysed in shares, so the two processes stay busy
 SHARE_BOXES = 200
@@ -18,6 +18,19 @@ SHARE_BOXES = 200
 #: what the drivers start with in len[]: outside the actuators' reach, so that "a refused command leaves len
 #: untouched" and "a written length lies in the reach" are two different claims for Eva
 PRIOR = (0, -1)
+#: what parr_jacobian's driver starts with in every element of jac: outside every element's proven range, for the
+#: same reason
+JACOBIAN_PRIOR = -2147483647
+
+
+def output_of(low: Lowered, function: str) -> tuple[str, str]:
+    """(declaration with its prior value, argument) of the output array a driver passes to the function."""
+    jd = low.jacobian
+    if jd is not None and function == jd.name:
+        row = "{" + ", ".join([str(JACOBIAN_PRIOR)] * len(jd.jac[0])) + "}"
+        rows, cols = len(jd.jac), len(jd.jac[0])
+        return f"int32_t {api.JACOBIAN_PARAM}[{rows}][{cols}] = {{{', '.join([row] * rows)}}};", api.JACOBIAN_PARAM
+    return f"int32_t {api.OUT_PARAM}[{api.N_OUTPUTS}] = {{ {PRIOR[0]}, {PRIOR[1]} }};", api.OUT_PARAM
 
 
 @dataclass(frozen=True)
@@ -39,6 +52,8 @@ def partition(low: Lowered) -> list[FunctionBoxes]:
     if low.track is not None:
         entry = api.STATEFUL[0]
         parts.append(FunctionBoxes(entry.name, entry.angles, track.input_boxes(low), 0))
+    if low.jacobian is not None:
+        parts.append(function_boxes(jacobian_function(low.jacobian), low))
     return parts
 
 
@@ -57,8 +72,10 @@ def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job
             name = fb.function if n_shares == 1 else f"{fb.function}_{s + 1}of{n_shares}"
             note = "" if n_shares == 1 else f" (share {s + 1} of {n_shares}: every {n_shares}th box of {len(fb.boxes)})"
             static = fb.function == GEOMETRY
+            out_decl, out_arg = output_of(low, fb.function)
             text = tmpl.render(function=fb.function, version=__version__, boxes=share, chunk_note=note,
-                               args=fb.args, header=SOURCE if static else HEADER, entry="eva_main", prior=PRIOR)
+                               args=fb.args, header=SOURCE if static else HEADER, entry="eva_main",
+                               out_decl=out_decl, out_arg=out_arg)
             out.append(Job(name, fb.function, share, text, includes_source=static))
     return out
 

@@ -31,6 +31,7 @@ from pathlib import Path
 from parr_codegen import __version__, api
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
+from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
 from parr_codegen.fixedpoint.ops import Kind, Op, ideal
 from parr_codegen.fixedpoint.track_design import TrackLeg
 from parr_codegen.templating import environment
@@ -268,6 +269,9 @@ def piece_scripts(function: str, piece: str, ops: list[Op], outputs: list[str], 
     return out
 
 
+#: the unit of parr_jacobian's goals
+JACOBIAN_UNIT = "mm/deg"
+
 #: parr_ik_track's name, and the labels its goals and interval checks carry (the "pieces" of a track leg)
 TRACK = api.STATEFUL[0].name
 
@@ -325,7 +329,8 @@ def track_script(low: Lowered, leg: TrackLeg) -> Script:
 
 
 def scripts(low: Lowered) -> list[Script]:
-    """Every Gappa goal of a design: each function's pieces, parr_ik_track's h^-1 kernels and commands."""
+    """Every Gappa goal of a design: each function's pieces, parr_ik_track's h^-1 kernels and commands, and
+    parr_jacobian's piece (its six outputs, and the l^2 stage its (pi/180)/l table reads)."""
     out = []
     for fn in low.functions:
         for p in fn.pieces:
@@ -336,7 +341,51 @@ def scripts(low: Lowered) -> list[Script]:
                 out += piece_scripts(TRACK, h_inverse_piece(leg.branch), list(leg.kernel_ops),
                                      [leg.kernel_output], leg.unit)
             out.append(track_script(low, leg))
+    if low.jacobian is not None:
+        out += jacobian_scripts(low.jacobian)
     return out
+
+
+def jacobian_scripts(jd: JacobianDesign) -> list[Script]:
+    """parr_jacobian's goals in three stages: H_ik (from the sin/cos kernels, as parr_ik's l^2), (pi/180)/l_i (per
+    segment of its table), and each element's product H (pi/180)/l with both factors' proven ranges and rounding
+    errors as hypotheses (product_script). Cut there, no script holds H's polynomial and a table segment at once
+    (which would be one large script per segment and element)."""
+    ops = list(jd.piece.ops)
+    by_name = {op.name: op for op in ops}
+    products = [by_name[n] for row in jd.jac for n in row]
+    factors = list(dict.fromkeys(x for p in products for x in (by_name[p.a], by_name[p.b])))
+    # a renormalised H (an exact shift) is cut at the sum it shifts: its rounding is that sum's
+    cut = list(dict.fromkeys(f.a if f.kind is Kind.SCALE else f.name for f in factors))
+    out = piece_scripts(jd.name, jd.piece.label, ops, cut, JACOBIAN_UNIT)
+    parts = split(ops)
+    return out + [product_script(jd, p, by_name, parts) for p in products]
+
+
+def product_script(jd: JacobianDesign, op: Op, by_name: dict[str, Op], parts: dict) -> Script:
+    """One element jac = floor(a b / 2^shift): a (H, renormalised) and b ((pi/180)/l) enter with their proven
+    int32 ranges (Eva) and the rounding their own goals claim (Gappa proves those); the goal is the element's
+    rounding part, |jac - Ma Mb|."""
+    a, b = by_name[op.a], by_name[op.b]
+    g = a.frac + b.frac - op.shift
+    defs = [_Definition("a", f"fixed<-{a.frac},dn>(a_arg)", "", f"{a.name}: {a.comment or 'H, renormalised'}"),
+            _Definition("b", f"fixed<-{b.frac},dn>(b_arg)", "", f"{b.name}: {b.comment or '(pi/180)/l'}"),
+            _Definition(op.name, f"fixed<-{g},dn>(a * b)" + (f" * {_lit(1, g - op.frac)}" if g != op.frac else ""),
+                        "Ma * Mb", f"mul: {op.comment}")]
+    hyps = []
+    for v, x in (("a", a), ("b", b)):
+        lo, hi = _range(x)
+        e = exact_literal(parts[x.name].rounding * FLOAT_SUM_MARGIN)
+        hyps += [_Hypothesis(f"{v} in [{lo}, {hi}]", f"{x.name}'s range, proven by Eva"),
+                 _Hypothesis(f"{v} - M{v} in [-{e}, {e}]", f"{x.name}'s rounding, its own Gappa goal")]
+    claim = parts[op.name].rounding * FLOAT_SUM_MARGIN
+    text = environment().get_template("evidence/gappa.g.j2").render(
+        function=jd.name, piece=jd.piece.label, segment="", version=__version__, goal=op.name,
+        claim=exact_literal(claim), claim_text=f"{claim:.6g} {JACOBIAN_UNIT}", cuts=[], definitions=defs,
+        hypotheses=hyps, claim_is="the rounding part of the bound that the generator claims",
+        hints=[_Hypothesis(f"{op.name} - Ma * Mb -> ({op.name} - a * b) + a * (b - Mb) + Mb * (a - Ma)",
+                           "the product's error: its floor, and each factor's error times the other factor")])
+    return Script(jd.name, jd.piece.label, "", op.name, claim, JACOBIAN_UNIT, text)
 
 
 # ---------------------------------------------------------------- running Gappa

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from parr_codegen.api import Function, Status
+from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
 from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.segments import SegmentTable
@@ -66,6 +67,12 @@ class FunctionIR:
     @property
     def selector(self) -> str:
         return self.args[0]
+
+
+def jacobian_function(jd: JacobianDesign) -> FunctionIR:
+    """parr_jacobian as the evidence sees a function (box partition, bound composition): its one piece over the
+    MAW, the reach tests included; its outputs are jd.jac, not the piece's lengths."""
+    return FunctionIR(jd.api, (jd.piece,), jd.bound)
 
 
 @dataclass(frozen=True)
@@ -123,6 +130,10 @@ class ExactKinematics:
     odd: sp.Expr                           # O = (l1^2 - l2^2)/2
     single_axis_l_sq: dict[str, tuple[sp.Expr, sp.Expr]]   # per axis: l_i^2 with the other angles at 0
     corrections: tuple[Correction, ...]
+    #: parr_jacobian's H: half the derivatives of E and of O per radian, one per angle (alpha, beta, gamma),
+    #: nested for evaluation (H_1k = dE_k + dO_k, H_2k = dE_k - dO_k)
+    half_d_even: tuple[sp.Expr, ...] = ()
+    half_d_odd: tuple[sp.Expr, ...] = ()
 
     def correction(self, motion: str, branch: str) -> Correction:
         return next(c for c in self.corrections if (c.motion, c.branch) == (motion, branch))
@@ -151,6 +162,8 @@ class Lowered:
     geometry: FunctionIR | None = None
     #: parr_ik_track's design (fixedpoint.track_design.TrackDesign), set by the lowering
     track: TrackDesign | None = None
+    #: parr_jacobian's design (fixedpoint.jacobian_design), set by the lowering
+    jacobian: JacobianDesign | None = None
 
     @property
     def uses_geometry(self) -> bool:

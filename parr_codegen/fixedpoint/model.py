@@ -13,6 +13,7 @@ import numpy as np
 
 from parr_codegen.api import Status
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
+from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg
@@ -83,6 +84,42 @@ def check_reach(name: str, written: np.ndarray, low: Lowered) -> None:
     """Every length written lies in the actuators' reach (tested by the C, or proven where it does not test)."""
     if int(written.min()) < low.reach_q[0] or int(written.max()) > low.reach_q[1]:
         raise RangeProofViolation(f"{name}: a written length leaves the reach {low.reach_q}")
+
+
+# ---------------------------------------------------------------- parr_jacobian (rates)
+
+def run_jacobian(design: JacobianDesign, low: Lowered, args: Sequence[np.ndarray], prior: np.ndarray | None = None,
+                 check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """parr_jacobian on arrays of raw int32 angles: (status, jac of shape (n, 2, 3)).
+
+    Where the status is Status.OUT_OF_RANGE or Status.OUT_OF_REACH, jac keeps `prior` (the C leaves it
+    untouched); the reach tests are the piece's, on parr_ik's lengths, as parr_ik makes them.
+    """
+    arrs = [np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args]
+    n = arrs[0].shape[0]
+    rows, cols = len(design.jac), len(design.jac[0])
+    status = np.full(n, Status.OUT_OF_RANGE, dtype=np.int64)
+    out = np.zeros((n, rows, cols), dtype=np.int64) if prior is None else \
+        np.array(prior, dtype=np.int64).reshape(n, rows, cols).copy()
+    ok = np.ones(n, dtype=bool)
+    for axis, a in zip(design.api.angles, arrs):
+        lo_q, hi_q = low.limits_q[axis]
+        ok &= (a >= lo_q) & (a <= hi_q)
+    if not ok.any():
+        return status, out
+    piece = design.piece
+    env = eval_ops(piece.ops, {ax: a[ok] for ax, a in zip(design.api.angles, arrs)}, check)
+    refused = np.zeros(int(ok.sum()), dtype=bool)
+    for c in piece.reach:
+        x = env[c.output]
+        refused |= (c.below & (x < low.reach_q[0])) | (c.above & (x > low.reach_q[1]))
+    written = np.flatnonzero(ok)[~refused]
+    for i in range(rows):
+        for k in range(cols):
+            out[written, i, k] = env[design.jac[i][k]][~refused]
+    status[written] = piece.status
+    status[np.flatnonzero(ok)[refused]] = Status.OUT_OF_REACH
+    return status, out
 
 
 # ---------------------------------------------------------------- parr_ik_track (stateful)

@@ -26,6 +26,7 @@ SOURCE = "parr_kinematics.c"
 #: the functions of the generated API, in API order
 API = tuple(f.name for f in api.FUNCTIONS)
 TRACK_API = ("parr_ik_track", "parr_track_init")   # stateful: the bench calls them along a path
+RATES_API = tuple(f.name for f in api.RATES)          # their own output shape and image (target/jacobian_bench.py)
 
 #: integer macros of the generated header that the harness reads (PARR_ prefix dropped); a float baseline
 #: defines no proven bound, so the bounds are optional (read as -1)
@@ -89,14 +90,16 @@ def require_firmware_dir() -> Path:
     return FIRMWARE_DIR
 
 
-def link_call_image(objects: list[Path], elf: Path) -> Path:
+def link_call_image(objects: list[Path], elf: Path, extra: tuple[str, ...] = ()) -> Path:
     """An image with the API functions and whatever they pull in (libgcc, newlib's libm), for unicorn.
 
     -lm is harmless for the fixed-point code: an archive only contributes the members that are referenced.
+    extra: further functions to keep (RATES_API: the bench's flash figure is the length API's, which a firmware
+    that never calls parr_jacobian pays alone; --gc-sections drops what is not called).
     """
     require_firmware_dir()
     ldflags = ["--specs=nano.specs", "-nostartfiles", "-Wl,--gc-sections", f"-L{FIRMWARE_DIR}",
                "-T", str(C_DIR / "lm3s6965evb.ld"), f"-Wl,--entry={API[0]}",
-               *(f"-Wl,--undefined={f}" for f in API + TRACK_API)]
+               *(f"-Wl,--undefined={f}" for f in API + TRACK_API + extra)]
     cross_link(objects, elf, ldflags, ["-lm"])
     return elf

@@ -30,7 +30,8 @@ COMPILERS = {
                                                                                "__thumb2__"), ()),
 }
 #: what every generated .c defines: the API functions and the stateful ones' init
-API_SYMBOLS = {f.name for f in (*api.FUNCTIONS, *api.STATEFUL)} | {f.state.init for f in api.STATEFUL if f.state}
+API_SYMBOLS = {f.name for f in (*api.FUNCTIONS, *api.STATEFUL, *api.RATES)} | \
+    {f.state.init for f in api.STATEFUL if f.state}
 
 
 @pytest.fixture(scope="module")

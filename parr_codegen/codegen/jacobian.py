@@ -1,0 +1,137 @@
+"""Fixed-point lowering of parr_jacobian: J_ik = d l_i / d angle_k in mm/deg, proven like parr_ik.
+
+J_ik = H_ik (pi/180) / l_i with H_ik = (1/2) d(l_i^2)/d theta_k (kinematics.jacobian). Why this shape:
+* parr_ik's ops up to its lengths are reused as they are (lowering.ik_stage): the same sin/cos, the same l^2,
+  the same l_i, hence the very same reach test and PARR_OUT_OF_REACH rule as parr_ik;
+* H_ik = dE_k +- dO_k, with dE, dO the derivatives of parr_ik's E and O: the legs share the polynomials as
+  parr_ik's l^2 = E +- O does, lowered by the same expression lowering in the same sin/cos symbols;
+* (pi/180) / l_i comes from a table of cubic segments in t_li (parr_ik's normalised l^2), on the same proven
+  interval as the square-root table: no division and no new transcendental function on the Cortex-M3;
+* one product per element then lands in the Jacobian format, chosen from the proven range of all six.
+
+The IR carries every rounding and approximation error to the outputs (fixedpoint.ir); the bound is the largest.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from parr_codegen.api import JACOBIAN_SHAPE, Function, Status
+from parr_codegen.codegen.lowering import LoweringContext, ik_stage, lower_expr, reach_checks
+from parr_codegen.errors import GenerationError
+from parr_codegen.fixedpoint.design import Piece
+from parr_codegen.fixedpoint.factor import cheapest_nesting
+from parr_codegen.fixedpoint.fusion import rotate
+from parr_codegen.fixedpoint.ir import Builder
+from parr_codegen.fixedpoint.jacobian_design import RSQRT_PARAM, JacobianDesign
+from parr_codegen.fixedpoint.kernels import raw_range, renormalize, table_kernel
+from parr_codegen.fixedpoint.rules import frac_for_range
+from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
+from parr_codegen.inputs.robot import AXES
+from parr_codegen.kinematics.jacobian import d_dtheta
+from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, nested
+
+RSQRT_TABLE = "parr_rsqrt_table"
+RSQRT_DEGREE = 3
+RSQRT_REL_TARGET = 2e-8       # |(pi/180)/l approximation| relative to its largest value, each segment
+#: the bound may take at most this share of the output format's full-scale range (2^32 LSBs)
+FULL_SCALE_SHARE = 1e-5
+DEG = math.pi / 180
+
+
+def rsqrt_table(b: Builder, ts: tuple[str, str], s_c: float, s_h: float) -> SegmentTable:
+    """r = (pi/180) / sqrt(s_c + s_h t) as cubic segments over the integers parr_ik's t ops may hold.
+
+    |r''(t)| = (3/4) (pi/180) s_h^2 (s_c + s_h t)^(-5/2): largest at a segment's low end."""
+    lo_q, hi_q = raw_range(b, list(ts))
+    frac = b[ts[0]].frac
+    s_min = s_c + s_h * lo_q * 2.0**-frac
+    if s_min <= 0:
+        raise GenerationError(f"the proven l^2 interval reaches {s_min:.3g} mm^2: no 1/l table")
+    r_max = DEG / math.sqrt(s_min)
+    out_frac = frac_for_range(r_max * 1.001)
+
+    def f2(a: float, _b: float) -> float:
+        return 0.75 * DEG * s_h * s_h / (s_c + s_h * a) ** 2.5
+
+    deg_mp = mpmath.pi / 180
+    for relax in (1, 2, 4, 8):   # a wider l^2 interval (another robot) may need a coarser share
+        try:
+            return fit_table(RSQRT_TABLE, "(pi/180)/l = (pi/180)/sqrt(s_c + s_h t)",
+                             lambda t: DEG / np.sqrt(s_c + s_h * t),
+                             lambda t: deg_mp / mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q,
+                             frac, out_frac, RSQRT_DEGREE, relax * RSQRT_REL_TARGET * r_max,
+                             params=(("s_c", s_c), ("s_h", s_h), (RSQRT_PARAM, 1.0)), unit="rad/(deg mm)")
+        except GenerationError:
+            continue
+    raise GenerationError("no (pi/180)/l table within the flash limit meets the Jacobian's target")
+
+
+def half_derivatives(ctx: LoweringContext, phases: dict[str, float]) -> tuple[list[sp.Expr], list[sp.Expr], float]:
+    """(dE_k, dO_k for k = alpha, beta, gamma, the dropped bound): half the derivatives per radian of parr_ik's E
+    and O (l_i^2 = E +- O, so H_1k = dE_k + dO_k, H_2k = dE_k - dO_k), in the symbols of parr_ik's kernels (rotated on a fused axis:
+    d/d theta = d/d (theta - phase))."""
+    d_even = [sp.expand(d_dtheta(ctx.deriv.even, ax) / 2) for ax in AXES]
+    d_odd = [sp.expand(d_dtheta(ctx.deriv.odd, ax) / 2) for ax in AXES]
+    dropped = 0.0
+    for ax, psi in phases.items():
+        exprs, d = rotate(d_even + d_odd, *TRIG[ax], psi)
+        d_even, d_odd, dropped = exprs[:3], exprs[3:], dropped + d
+    return d_even, d_odd, dropped
+
+
+def _nest(expr: sp.Expr, factor: bool) -> sp.Expr:
+    return cheapest_nesting(expr, HORNER_ORDER) if factor else nested(expr)
+
+
+def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> JacobianDesign:
+    """parr_jacobian's design: parr_ik's stage, H, (pi/180)/l and the six products in one proven format."""
+    st = ik_stage(ctx, entry)
+    b = st.b
+    d_even, d_odd, dropped = half_derivatives(ctx, st.phases)
+    renorm = not ctx.passes.shifts
+    h_names: list[list[str]] = [[], []]
+    for k, ax in enumerate(AXES):
+        de = lower_expr(b, _nest(d_even[k], ctx.passes.factor), st.env, renorm=renorm)
+        do = lower_expr(b, _nest(d_odd[k], ctx.passes.factor), st.env, renorm=renorm)
+        f = min(b[de].frac, b[do].frac, frac_for_range(b[de].max_abs + b[do].max_abs + 1e-6))
+        de = b.rename(lower_expr(b, _nest(d_even[k], ctx.passes.factor), st.env, f, renorm), f"de_{ax}")
+        do = b.rename(lower_expr(b, _nest(d_odd[k], ctx.passes.factor), st.env, f, renorm), f"do_{ax}")
+        if dropped:   # each monomial of the rotated polynomials is at most 1 (fusion.rotate)
+            b.widen_error(de, dropped)
+            b.widen_error(do, dropped)
+        h_names[0].append(b.add(de, do, name=f"h_l1_{ax}", comment=f"H_1{ax} = (1/2) d(l1^2)/d {ax} = dE + dO, mm^2/rad"))
+        h_names[1].append(b.add(de, do, name=f"h_l2_{ax}", negate_b=True,
+                                comment=f"H_2{ax} = (1/2) d(l2^2)/d {ax} = dE - dO, mm^2/rad"))
+    table = rsqrt_table(b, st.t, st.s_c, st.s_h)
+    r_names, kernels = [], list(st.kernels)
+    for i, t in enumerate(st.t):
+        # |r'(t)| = (pi/180) s_h / (2 l^3), largest at the smallest l^2 either value can take
+        out, info = table_kernel(b, t, table, f"r{i + 1}", DEG * st.s_h / (2 * st.s_min[i] ** 1.5),
+                                 unit=table.unit)
+        r_names.append(out)
+        kernels.append(info)
+    factors = [[(renormalize(b, h), r_names[i]) for h in h_names[i]] for i in range(2)]
+    trial = [[b.mul(h, r, comment=f"d l{i + 1} / d {AXES[k]} = H (pi/180)/l{i + 1}, mm/deg")
+              for k, (h, r) in enumerate(row)] for i, row in enumerate(factors)]
+    frac = min(frac_for_range(b[n].max_abs) for row in trial for n in row)
+    # renamed: a trial product already in the Jacobian format is the same op (the builder shares it)
+    jac = tuple(tuple(b.rename(b.mul(h, r, frac=frac, comment=f"d l{i + 1} / d {AXES[k]} = H (pi/180)/l{i + 1}, "
+                                                                 "mm/deg"), f"jac_l{i + 1}_{AXES[k]}")
+                      for k, (h, r) in enumerate(factors[i])) for i in range(JACOBIAN_SHAPE[0]))
+    outs = [n for row in jac for n in row] + list(st.lengths)
+    bound = max(b[n].err for row in jac for n in row)
+    lo_q, hi_q = ctx.limits_q[entry.angles[0]]
+    piece = Piece(lo_q, hi_q, Status.OK, tuple(b.live_ops(outs)), st.lengths,
+                  "the Jacobian of eqs. 4-5 over the MAW", bound, tuple(kernels), (*st.tables, table))
+    piece = Piece(piece.lo_q, piece.hi_q, piece.status, piece.ops, piece.outputs, piece.label, piece.bound,
+                  piece.kernels, piece.tables, reach_checks(piece, reach_q))
+    design = JacobianDesign(entry, piece, jac, frac, bound, dropped)
+    if bound > FULL_SCALE_SHARE * design.full_scale:
+        raise GenerationError(f"parr_jacobian's proven bound {bound:.3g} mm/deg exceeds {FULL_SCALE_SHARE:g} of its "
+                              f"format's full-scale range ({design.full_scale:g} mm/deg)")
+    return design

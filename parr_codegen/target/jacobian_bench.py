@@ -1,0 +1,58 @@
+"""parr_jacobian on the emulated Cortex-M3: its executed instructions next to parr_ik's at the same poses, and
+its results as the emulated core computes them (bit for bit what the model computes, the tests check).
+
+Apart from target/bench.py because the bench's call convention is len[2]: parr_jacobian writes six words.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+from parr_codegen import api
+from parr_codegen.api import Status
+from parr_codegen.target.build import RATES_API, build_object, link_call_image
+from parr_codegen.target.counter import SCRATCH, CortexM3
+from parr_codegen.target.elfinfo import function_symbols
+
+ENTRY = api.RATES[0]
+#: the instruction budget: this many times parr_ik's mean count at the same poses
+RATIO_BUDGET = 1.6
+
+
+@dataclass(frozen=True)
+class JacobianCount:
+    calls: int                   # poses both functions accepted (PARR_OK)
+    mean: float                  # parr_jacobian, mean executed instructions per call
+    max: int
+    ik_mean: float               # parr_ik at the same poses
+    stack_bytes: int             # -fstack-usage of the worst generated function
+    code_bytes: int              # parr_jacobian's own code (its symbol's size; the tables are apart)
+    results: tuple[tuple[int, tuple[int, ...]], ...]   # per pose: (status, the six words of jac)
+
+    @property
+    def ratio(self) -> float:
+        return self.mean / self.ik_mean
+
+
+def count_jacobian(gen_dir: Path, work: Path, poses: list[tuple[int, int, int]]) -> JacobianCount:
+    """Cross-compile the fixed-point C, call parr_jacobian (and parr_ik) at every pose."""
+    work.mkdir(parents=True, exist_ok=True)
+    report = build_object(gen_dir, work)
+    elf = link_call_image([report.obj], work / "jacobian.elf", RATES_API)
+    cpu = CortexM3(elf)
+    counts, ik_counts, results = [], [], []
+    words = 6
+    for p in poses:
+        res = cpu.call(ENTRY.name, *p)
+        jac = struct.unpack(f"<{words}i", bytes(cpu.uc.mem_read(SCRATCH, 4 * words)))
+        results.append((res.ret, jac))
+        if res.ret == Status.OK:
+            counts.append(res.instructions)
+            ik_counts.append(cpu.call("parr_ik", *p).instructions)
+    mean = sum(counts) / len(counts) if counts else float("nan")
+    ik_mean = sum(ik_counts) / len(ik_counts) if ik_counts else float("nan")
+    code = function_symbols(elf)[ENTRY.name][1]
+    return JacobianCount(len(counts), mean, max(counts, default=0), ik_mean, report.worst_stack, code,
+                         tuple(results))
