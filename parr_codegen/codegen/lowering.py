@@ -204,6 +204,9 @@ class LoweringContext:
     l_sq_ranges: tuple[tuple[float, float], ...]   # proven range of l_i^2 over the MAW, mm^2, per leg
     l_range: tuple[float, float]                   # proven range of l over the MAW, mm
     passes: Passes = field(default_factory=Passes)  # the optional lowering passes that are on
+    #: ik_stage's result per angle tuple: parr_ik and parr_jacobian share it, and its kernels' Remez fits take
+    #: about 4 s (not part of the context's value: compare=False)
+    stages: dict[tuple[str, ...], IKStage] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def build(cls, robot: Robot, cal: Calibration, deriv: Derivation,
@@ -280,7 +283,15 @@ def lower_full_ik(ctx: LoweringContext, api_fn: Function) -> FunctionIR:
 
 
 def ik_stage(ctx: LoweringContext, api_fn: Function) -> IKStage:
-    """parr_ik's sin/cos kernels, l^2 = E +- O and its sqrt kernel (or table) per leg, in one builder."""
+    """parr_ik's sin/cos kernels, l^2 = E +- O and its sqrt kernel (or table) per leg, in one builder: built once
+    per context and angles, and each caller gets its own copy (it goes on adding ops to the builder)."""
+    key = tuple(api_fn.angles)
+    if key not in ctx.stages:
+        ctx.stages[key] = _build_ik_stage(ctx, api_fn)
+    return copy.deepcopy(ctx.stages[key])
+
+
+def _build_ik_stage(ctx: LoweringContext, api_fn: Function) -> IKStage:
     robot, deriv, limits_q, passes = ctx.robot, ctx.deriv, ctx.limits_q, ctx.passes
     b = Builder(prefix="t")
     env: dict[sp.Symbol, str] = {}
