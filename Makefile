@@ -37,15 +37,18 @@ check-generated:
 # Generates into build/prove/ (never touches the committed files) and proves that C: same bytes as $(GEN)/
 # whenever check-generated passes.
 # Then the same proof on an actuator-model calibration made by simulate | calibrate (parr_ik_track with state).
+# Both runs share one Gappa proof cache (gappa.ProofCache: goals by content): their stateless functions' scripts
+# are the same, so the second run takes them from the first instead of re-checking them with Coq.
 PROVE_ACT := build/prove/actuator
+PROOF_CACHE := build/prove/cache
 prove:
-	$(CLI) generate --out build/prove/generated --evidence build/prove/evidence \
+	$(CLI) generate --out build/prove/generated --evidence build/prove/evidence --proof-cache $(PROOF_CACHE) \
 	    --misra-also firmware_stub/main.c --misra-also firmware_stub/startup.c --misra-also firmware_stub/exercise.c
 	mkdir -p $(PROVE_ACT)
 	$(CLI) simulate --protocol bidirectional --seed 0 -o $(PROVE_ACT)/run.csv
 	$(CLI) calibrate $(PROVE_ACT)/run.csv --model actuator -o $(PROVE_ACT)/calibration.toml
 	$(CLI) generate --calibration $(PROVE_ACT)/calibration.toml --out $(PROVE_ACT)/generated \
-	    --evidence $(PROVE_ACT)/evidence
+	    --evidence $(PROVE_ACT)/evidence --proof-cache $(PROOF_CACHE)
 
 # ---- the Cortex-M3 target: firmware stub and the instruction-count bench ----
 firmware:

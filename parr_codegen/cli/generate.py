@@ -95,6 +95,9 @@ def generate_command(
                                          "installed) and check MISRA C (cppcheck); write the drivers, scripts, logs "
                                          "and report.md here"),
     misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
+    proof_cache: Path | None = typer.Option(None, "--proof-cache", help="with --evidence: a folder of proven Gappa "
+                                            "goals by content (script, claim, tool versions); a goal proven there "
+                                            "before is not run again, and the report counts it"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
     one_of("--numeric", numeric, NUMERIC_BACKENDS)
@@ -106,11 +109,11 @@ def generate_command(
     write_files({folder / name: text for name, text in sorted(files.items())})
     print(summary(low, folder, sorted(files), numeric, rob))
     if evidence is not None:
-        prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric, rob, cal)
+        prove_or_exit_1(low, folder, evidence, list(misra_extra), numeric, rob, cal, proof_cache)
 
 
 def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: list[Path], numeric: str,
-                    robot: Robot, cal: Calibration) -> None:
+                    robot: Robot, cal: Calibration, proof_cache: Path | None = None) -> None:
     """The evidence run (docs/evidence.md); anything not proven, or a MISRA finding without a record, is exit 1."""
     from parr_codegen.evidence.prove import prove  # only this option needs it
 
@@ -118,7 +121,7 @@ def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: lis
         typer.echo("parr-codegen generate: error: --evidence proves the fixed-point backend only", err=True)
         raise typer.Exit(2)
     try:
-        ev = prove(low, folder, evidence, misra_extra, robot=robot, cal=cal)
+        ev = prove(low, folder, evidence, misra_extra, robot=robot, cal=cal, proof_cache=proof_cache)
     except OverflowError as exc:   # no box partition meets the claims: a claimed range is wrong
         typer.echo(f"parr-codegen generate: evidence: NOT PROVEN: {exc}", err=True)
         raise typer.Exit(1) from exc
@@ -129,7 +132,8 @@ def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: lis
           f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
           f"{len(ev.misra_failing)} without a deviation record; "
           + (f"error bounds {'proven' if ev.bounds.ok else 'NOT PROVEN'} ({len(ev.bounds.results)} Gappa goals"
-             f"{', Coq-checked' if ev.bounds.certified else ''}, "
+             f"{', Coq-checked' if ev.bounds.certified else ''}"
+             f"{f', {sum(r.cached for r in ev.bounds.results)} from the proof cache' if proof_cache else ''}, "
              f"{len(ev.bounds.checks)} interval checks); " if ev.bounds is not None else "")
           + f"{ev.seconds:.0f} s; report {ev.report}")
     if not ev.ok:

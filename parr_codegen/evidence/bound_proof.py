@@ -41,9 +41,16 @@ class BoundProof:
         if not self.certified:
             why = ("switched off" if self.coq_found else
                    "no coqc with Gappa's Coq library: Debian coq, libcoq-gappa")
-            return f"Coq certificates: not checked ({why})."
+            return f"Coq certificates: not checked ({why}).{self.reused}"
         n = sum(r.certified is True for r in self.results)
-        return f"Coq certificates: {n} of {len(self.results)} checked by coqc (gappa -Bcoq)."
+        return f"Coq certificates: {n} of {len(self.results)} checked by coqc (gappa -Bcoq).{self.reused}"
+
+    @property
+    def reused(self) -> str:
+        """What the report says of the goals taken from a proof cache (gappa.ProofCache), if any."""
+        n = sum(r.cached for r in self.results)
+        return (f" {n} of the {len(self.results)} goals were taken from the proof cache: the same scripts proven "
+                "before by the same Gappa (and Coq), not run again." if n else "")
 
     @property
     def ok(self) -> bool:
@@ -147,14 +154,15 @@ def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
 
 
 def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int = 2,
-                 certify: bool | None = None) -> BoundProof:
+                 certify: bool | None = None, cache: Path | None = None) -> BoundProof:
     """Write and run every Gappa script into out/, check every kernel, compose and check every macro.
 
-    certify: check Gappa's proofs with Coq too (default: whenever coqc and Gappa's Coq library are installed)."""
+    certify: check Gappa's proofs with Coq too (default: whenever coqc and Gappa's Coq library are installed).
+    cache: a proof-cache folder (gappa.ProofCache): goals proven there before are not run again."""
     t0 = time.monotonic()
     found = gappa.coq_available()
     certify = found if certify is None else certify
-    results = gappa.run_all(gappa.scripts(low), out, workers, certify)
+    results = gappa.run_all(gappa.scripts(low), out, workers, certify, cache)
     problems = [f"Gappa refuses {r.script.where}: claimed {r.script.claim:.6g} {r.script.unit}, best bound "
                 f"{'none' if r.best is None else f'{r.best:.6g}'} ({r.message})" for r in results if not r.proven]
     checks = approx_check.checks(low, robot, cal)

@@ -17,7 +17,10 @@ the local variable v = (x - centre) 2^(1 - shift) is exact, under the hypothesis
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -77,6 +80,8 @@ class Result:
     message: str = ""
     #: Gappa's proof checked by Coq (gappa -Bcoq, then coqc): True, False (refused), None (not checked)
     certified: bool | None = None
+    #: taken from the proof cache: the same script proven before by the same tools (ProofCache)
+    cached: bool = False
 
 
 def _lit(k: int, e: int) -> str:
@@ -478,13 +483,77 @@ def run_one(script: Script, path: Path, certify: bool = False) -> Result:
     return Result(script, proven, best, time.monotonic() - t0, message, certified)
 
 
-def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False) -> list[Result]:
+class ProofCache:
+    """Proven goals by content: the sha256 of a script's text, its goal and claim, Gappa's version and whether Coq
+    checked it. Why: `make prove` proves two builds whose stateless functions (parr_ik, parr_jacobian) give the
+    very same scripts, and each Coq check of an l^2 or H goal takes 10-20 s. A hit is the same question put to the
+    same tools, answered before; only proven (and, with certify, Coq-accepted) results are stored, so a refusal is
+    always re-run. Each entry is a JSON file and, with certify, the Coq proof, both written by rename."""
+
+    def __init__(self, folder: Path, certify: bool):
+        self.folder, self.certify = folder, certify
+        self.tools = f"{version()}; coq {_coq_version() if certify else 'off'}"
+
+    def key(self, script: Script) -> str:
+        text = f"{self.tools}\n{self.certify}\n{script.goal}\n{script.claim!r}\n{script.text}"
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def get(self, script: Script, path: Path) -> Result | None:
+        """The cached result of `script` (its .g, and its .v with certify, written to path), or None."""
+        entry = self.folder / f"{self.key(script)}.json"
+        if not entry.is_file():
+            return None
+        data = json.loads(entry.read_text())
+        path.write_text(script.text)
+        if self.certify:
+            path.with_suffix(".v").write_text((self.folder / f"{self.key(script)}.v").read_text())
+        return Result(script, True, data["best"], 0.0, "", data["certified"], cached=True)
+
+    def put(self, result: Result, path: Path) -> None:
+        if not result.proven or (self.certify and result.certified is not True):
+            return
+        self.folder.mkdir(parents=True, exist_ok=True)
+        key = self.key(result.script)
+        if self.certify:
+            _replace(self.folder / f"{key}.v", path.with_suffix(".v").read_text())
+        _replace(self.folder / f"{key}.json", json.dumps({"best": result.best, "certified": result.certified,
+                                                          "where": result.script.where}))
+
+
+def _replace(target: Path, text: str) -> None:
+    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    tmp.replace(target)
+
+
+def _coq_version() -> str:
+    exe = shutil.which("coqc")
+    if exe is None:
+        return "none"
+    run = subprocess.run([exe, "--version"], capture_output=True, text=True)
+    return " ".join(run.stdout.split())
+
+
+def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False,
+            cache: Path | None = None) -> list[Result]:
     """Run every script (written into out/, one .g file each, and its Coq proof .v with certify), `workers`
-    processes at a time."""
+    processes at a time; with a cache folder, a script proven before (ProofCache) is not run again."""
     out.mkdir(parents=True, exist_ok=True)
+    store = None if cache is None else ProofCache(cache, certify)
+
+    def one(s: Script) -> Result:
+        path = out / f"{s.name}.g"
+        hit = None if store is None else store.get(s, path)
+        if hit is not None:
+            return hit
+        result = run_one(s, path, certify)
+        if store is not None:
+            store.put(result, path)
+        return result
+
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda s: run_one(s, out / f"{s.name}.g", certify), items))
+        return list(pool.map(one, items))
 
 
-__all__ = ["Script", "Result", "scripts", "piece_scripts", "run_all", "run_one", "parse", "version",
+__all__ = ["Script", "Result", "ProofCache", "scripts", "piece_scripts", "run_all", "run_one", "parse", "version",
            "exact_literal"]

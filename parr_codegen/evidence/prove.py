@@ -54,10 +54,10 @@ def _sha(path: Path) -> str:
 
 
 def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = (), workers: int = eva.JOBS,
-          robot=None, cal=None) -> Evidence:
+          robot=None, cal=None, proof_cache: Path | None = None) -> Evidence:
     """Analyse the generated files in `generated`; write drivers, logs, Gappa scripts (gappa/) and report.md into
     `out`. The error bounds are proven too when the robot and calibration are given (the approximation check
-    derives what each kernel stands for from them)."""
+    derives what each kernel stands for from them); proof_cache: gappa.ProofCache's folder."""
     t0 = time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
     source, header = (generated / SOURCE).resolve(), (generated / HEADER).resolve()
@@ -75,7 +75,8 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
     findings = misra.run([source, *extra_misra], [generated.resolve()])
     failing, deviated = misra.verdict(findings, devs)
     box = track.state_box(low.track) if low.track is not None else ()
-    bp = None if robot is None else prove_bounds(low, robot, cal, header.read_text(), out / "gappa", workers)
+    bp = None if robot is None else prove_bounds(low, robot, cal, header.read_text(), out / "gappa", workers,
+                                                  cache=proof_cache)
     ev = Evidence(parts, results, findings, failing, deviated, time.monotonic() - t0, out / "report.md", box, bp)
     analysed = [header, source, *[out / f"eva_{j.name}.c" for j in jobs], *extra_misra]
     ev.report.write_text(report_text(ev, devs, analysed, generated))

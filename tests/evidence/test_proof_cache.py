@@ -1,0 +1,61 @@
+"""The Gappa proof cache: a goal proven once (and, with certify, accepted by Coq) is answered from the cache when
+the very same script comes again, with its .g and .v files written where the report points; a changed claim or
+text is a different question and runs again; a refused goal is never stored, so it cannot turn into a hit."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from parr_codegen.evidence import gappa
+
+
+def _dopl_script(lowered) -> gappa.Script:
+    piece = lowered.function("parr_ik_dopl").pieces[0]
+    (script,) = gappa.piece_scripts("parr_ik_dopl", piece.label, list(piece.ops), list(piece.outputs))
+    return script
+
+
+def _halved(script: gappa.Script) -> gappa.Script:
+    return dataclasses.replace(script, claim=script.claim / 2,
+                               text=script.text.replace(gappa.exact_literal(script.claim),
+                                                        gappa.exact_literal(script.claim / 2)))
+
+
+def test_a_proven_goal_is_answered_from_the_cache_the_second_time(gappa_tool, lowered, tmp_path):
+    script = _dopl_script(lowered)
+    cache = tmp_path / "cache"
+    (first,) = gappa.run_all([script], tmp_path / "a", 1, False, cache)
+    (second,) = gappa.run_all([script], tmp_path / "b", 1, False, cache)
+    assert first.proven and not first.cached
+    assert second.proven and second.cached and second.best == first.best
+    assert (tmp_path / "b" / f"{script.name}.g").read_text() == script.text
+    # without the cache, or with another claim, Gappa runs again
+    (again,) = gappa.run_all([script], tmp_path / "c", 1, False)
+    assert again.proven and not again.cached
+    looser = dataclasses.replace(script, claim=script.claim * 2,
+                                 text=script.text.replace(gappa.exact_literal(script.claim),
+                                                          gappa.exact_literal(script.claim * 2)))
+    (other,) = gappa.run_all([looser], tmp_path / "d", 1, False, cache)
+    assert other.proven and not other.cached
+
+
+def test_a_refused_goal_is_not_stored(gappa_tool, lowered, tmp_path):
+    tight = _halved(_dopl_script(lowered))
+    cache = tmp_path / "cache"
+    for out in ("a", "b"):
+        (result,) = gappa.run_all([tight], tmp_path / out, 1, False, cache)
+        assert not result.proven and not result.cached
+    assert not list(cache.glob("*.json"))
+
+
+def test_a_certified_hit_carries_its_coq_proof(coq_tool, lowered, tmp_path):
+    script = _dopl_script(lowered)
+    cache = tmp_path / "cache"
+    (first,) = gappa.run_all([script], tmp_path / "a", 1, True, cache)
+    (second,) = gappa.run_all([script], tmp_path / "b", 1, True, cache)
+    assert first.certified is True and second.cached and second.certified is True
+    assert (tmp_path / "b" / f"{script.name}.v").read_text() == (tmp_path / "a" / f"{script.name}.v").read_text()
+    # a cache filled without Coq answers nothing when Coq must check
+    (plain,) = gappa.run_all([script], tmp_path / "c", 1, False, tmp_path / "plain")
+    (checked,) = gappa.run_all([script], tmp_path / "d", 1, True, tmp_path / "plain")
+    assert plain.proven and not checked.cached and checked.certified is True
