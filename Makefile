@@ -37,8 +37,8 @@ check-generated:
 # Generates into build/prove/ (never touches the committed files) and proves that C: same bytes as $(GEN)/
 # whenever check-generated passes.
 # Then the same proof on an actuator-model calibration made by simulate | calibrate (parr_ik_track with state).
-# Both runs share one Gappa proof cache (gappa.ProofCache: goals by content): their stateless functions' scripts
-# are the same, so the second run takes them from the first instead of re-checking them with Coq.
+# Both runs share one proof cache (docs/evidence.md): their parr_ik and parr_jacobian are the same program and the
+# same Gappa goals, so the second run takes those analyses from the first instead of repeating them.
 PROVE_ACT := build/prove/actuator
 PROOF_CACHE := build/prove/cache
 prove:

@@ -95,9 +95,10 @@ def generate_command(
                                          "installed) and check MISRA C (cppcheck); write the drivers, scripts, logs "
                                          "and report.md here"),
     misra_extra: list[Path] = typer.Option([], "--misra-also", help="more C files for the MISRA check"),
-    proof_cache: Path | None = typer.Option(None, "--proof-cache", help="with --evidence: a folder of proven Gappa "
-                                            "goals by content (script, claim, tool versions); a goal proven there "
-                                            "before is not run again, and the report counts it"),
+    proof_cache: Path | None = typer.Option(None, "--proof-cache", help="with --evidence: a folder of proven Eva "
+                                            "analyses and Gappa goals by content (the program Frama-C analyses, "
+                                            "each script, the tools' versions): what was proven there before is not "
+                                            "run again, and the report counts it"),
 ) -> None:
     """Derive the kinematics, lower it to fixed point and write parr_kinematics.h/.c."""
     one_of("--numeric", numeric, NUMERIC_BACKENDS)
@@ -128,7 +129,9 @@ def prove_or_exit_1(low: Lowered, folder: Path, evidence: Path, misra_extra: lis
     for p in ev.problems():
         typer.echo(p, err=True)
     boxes = sum(len(fb.boxes) for fb in ev.parts)
-    print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes, "
+    reused = sum(r.cached for r in ev.eva_results)
+    print(f"evidence: Eva {'proven' if ev.proven else 'NOT PROVEN'} on {boxes} boxes"
+          f"{f' ({reused} of {len(ev.eva_results)} analyses from the proof cache)' if proof_cache else ''}, "
           f"{sum(len(r.alarms) for r in ev.eva_results)} alarms; MISRA {len(ev.misra_findings)} findings, "
           f"{len(ev.misra_failing)} without a deviation record; "
           + (f"error bounds {'proven' if ev.bounds.ok else 'NOT PROVEN'} ({len(ev.bounds.results)} Gappa goals"

@@ -49,6 +49,7 @@ class JobResult:
     properties: dict[str, tuple[int, int, int]] = field(default_factory=dict)   # kind -> valid, unknown, invalid
     complete: bool = False
     log: str = ""
+    cached: bool = False      # taken from the proof cache (evidence.eva_cache): proven before, not run again
 
     @property
     def proven(self) -> bool:

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from parr_codegen.codegen.backend import HEADER, SOURCE
-from parr_codegen.evidence import driver, eva, misra, track
+from parr_codegen.evidence import driver, eva, eva_cache, misra, track
 from parr_codegen.evidence.bound_proof import BoundProof, prove_bounds, report_lines
 from parr_codegen.evidence.boxes import FunctionBoxes
 from parr_codegen.fixedpoint.design import Lowered
@@ -57,7 +57,8 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
           robot=None, cal=None, proof_cache: Path | None = None) -> Evidence:
     """Analyse the generated files in `generated`; write drivers, logs, Gappa scripts (gappa/) and report.md into
     `out`. The error bounds are proven too when the robot and calibration are given (the approximation check
-    derives what each kernel stands for from them); proof_cache: gappa.ProofCache's folder."""
+    derives what each kernel stands for from them); proof_cache: the folder of proven Eva jobs and Gappa goals by
+    content (evidence.eva_cache, gappa.ProofCache)."""
     t0 = time.monotonic()
     out.mkdir(parents=True, exist_ok=True)
     source, header = (generated / SOURCE).resolve(), (generated / HEADER).resolve()
@@ -70,7 +71,7 @@ def prove(low: Lowered, generated: Path, out: Path, extra_misra: list[Path] = ()
         files = [path.resolve()] if j.includes_source else [path.resolve(), source]
         specs.append((j.name, j.function, [*files, f"-cpp-extra-args=-I{generated.resolve()}"],
                       len(j.boxes), (out / f"{j.name}.log").resolve(), j.use_spec))
-    results = eva.run_all(specs, workers)
+    results = eva_cache.run_all(specs, proof_cache, workers)
     devs = misra.deviations()
     findings = misra.run([source, *extra_misra], [generated.resolve()])
     failing, deviated = misra.verdict(findings, devs)
@@ -103,6 +104,11 @@ def report_text(ev: Evidence, devs: list[misra.Deviation], analysed: list[Path],
         lines.append(f"| `{fb.function}({', '.join(fb.args)})` | {len(fb.boxes)} ({fb.count('out of range')} + "
                      f"{len(fb.boxes) - fb.count('out of range')}) | {len(rs)} | {sum(len(r.alarms) for r in rs)} | "
                      f"{valid} / {bad} | {sum(r.seconds for r in rs):.0f} |")
+    reused = sum(r.cached for r in ev.eva_results)
+    if reused:
+        lines += ["", (f"{reused} of the {len(ev.eva_results)} analyses were taken from the proof cache "
+                       "(evidence/eva_cache.py): the same reachable program, as Frama-C normalises it, with the same "
+                       "options, proven before; their logs say so.")]
     lines += ["", ("Properties: the header's ACSL contract of each function (postconditions and assigns clauses per "
               "behaviour; `complete`/`disjoint behaviors` are not checked) and the range assertion of every "
               "intermediate in the .c (the generator's claims). Boxes: parr_codegen/evidence/boxes.py, listed in "
