@@ -149,8 +149,12 @@ class EvaCache:
 
     def run_job(self, name: str, function: str, files: list, boxes: int, log_path: Path,
                 use_spec: tuple[str, ...] = ()) -> eva.JobResult:
-        """eva.run_job, unless a job with the same key was proven before."""
-        k = key(files, boxes, use_spec, log_path.parent, self.frama_c)
+        """eva.run_job, unless a job with the same key was proven before (a program Frama-C cannot print has no
+        key: Eva runs, and reports why it fails)."""
+        try:
+            k = key(files, boxes, use_spec, log_path.parent, self.frama_c)
+        except subprocess.CalledProcessError:
+            return eva.run_job(name, function, files, boxes, log_path, use_spec)
         entry = self.folder / f"eva_{k}.json"
         if entry.is_file():
             data = json.loads(entry.read_text())
