@@ -23,6 +23,7 @@ from parr_codegen.kinematics.track_reference import servo_commands, track_comman
 from parr_codegen.target.build import API, SOURCE, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
+from parr_codegen.target.jacobian_bench import JacobianCount, count_jacobian, max_error_nm_per_deg
 from parr_codegen.target.profile import LineMap, profile
 from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_path
 
@@ -71,6 +72,16 @@ class VariantReport:
     function_bounds_nm: dict[str, int] = field(default_factory=dict)   # PARR_ERROR_BOUND_IK_NM, ... (-1: none)
     track_servo: bool = False    # parr_ik_track commands the servo from a servo model (PARR_TRACK_SERVO_MODEL)
     servo_bound_udeg: int = 0    # PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG
+    jacobian: JacobianRow | None = None   # parr_jacobian at parr_ik's points (None: the build has none)
+
+
+@dataclass(frozen=True)
+class JacobianRow:
+    """parr_jacobian of one variant: its counts next to parr_ik's at the same poses, and its largest error."""
+
+    count: JacobianCount
+    max_error_nm_per_deg: float
+    bound_nm_per_deg: int        # PARR_ERROR_BOUND_JACOBIAN (-1: a float baseline, unproven)
 
 
 Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
@@ -163,7 +174,7 @@ def measure_function(cpu: CortexM3, fn: str, points: list[tuple[int, ...]], ref:
 
 
 def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, list[tuple[int, ...]]],
-                  ref: Reference, angle_frac_bits: int) -> VariantReport:
+                  ref: Reference, angle_frac_bits: int, robot: Robot | None = None) -> VariantReport:
     """points/ref may carry "parr_ik_track": a path, called in order on one state."""
     """Cross-compile one variant, call each API function on every point, summarise."""
     work.mkdir(parents=True, exist_ok=True)
@@ -180,10 +191,17 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
         stats += (measure_track(cpu, points["parr_ik_track"], ref["parr_ik_track"],  # type: ignore[arg-type]
                                 consts["LENGTH_FRAC_BITS"], consts["ANGLE_FRAC_BITS"]),)
     linked = section_sizes(elf)
+    jac = None
+    if robot is not None and consts["JACOBIAN_FRAC_BITS"] >= 0:
+        poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
+        count = count_jacobian(gen_dir, work / "jacobian", poses)
+        jac = JacobianRow(count, max_error_nm_per_deg(robot, count, poses, angle_frac_bits,
+                                                      consts["JACOBIAN_FRAC_BITS"]), consts["ERROR_BOUND_JACOBIAN"])
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
                          report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"],
                          {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API},
-                         bool(consts.get("TRACK_SERVO_MODEL", 0)), consts.get("ERROR_BOUND_IK_TRACK_SERVO_UDEG", 0))
+                         bool(consts.get("TRACK_SERVO_MODEL", 0)), consts.get("ERROR_BOUND_IK_TRACK_SERVO_UDEG", 0),
+                         jac)
 
 
 def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,
@@ -202,7 +220,8 @@ def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Cal
     reports = []
     for numeric in VARIANTS:
         progress(f"{numeric}: cross-compiling and counting")
-        reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref, consts["ANGLE_FRAC_BITS"]))
+        reports.append(bench_variant(numeric, dirs[numeric], work / numeric, points, ref, consts["ANGLE_FRAC_BITS"],
+                                     robot))
     return reports
 
 

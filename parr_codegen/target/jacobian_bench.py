@@ -1,5 +1,6 @@
 """parr_jacobian on the emulated Cortex-M3: its executed instructions next to parr_ik's at the same poses, and
-its results as the emulated core computes them (bit for bit what the model computes, the tests check).
+its results as the emulated core computes them (bit for bit what the model computes, the tests check), for the
+fixed-point build and the float baselines alike (they write the same int32 format).
 
 Apart from target/bench.py because the bench's call convention is len[2]: parr_jacobian writes six words.
 """
@@ -10,8 +11,12 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from parr_codegen import api
 from parr_codegen.api import Status
+from parr_codegen.inputs.robot import Robot
+from parr_codegen.kinematics.jacobian import jacobian
 from parr_codegen.target.build import RATES_API, build_object, link_call_image
 from parr_codegen.target.counter import SCRATCH, CortexM3
 from parr_codegen.target.elfinfo import function_symbols
@@ -34,6 +39,20 @@ class JacobianCount:
     @property
     def ratio(self) -> float:
         return self.mean / self.ik_mean
+
+
+def max_error_nm_per_deg(robot: Robot, count: JacobianCount, poses: list[tuple[int, int, int]],
+                         angle_frac_bits: int, jacobian_frac_bits: int) -> float:
+    """max |jac - J| over the calls that wrote jac, nm/deg, J from kinematics.jacobian (float64, its own
+    derivative of the robot's kinematics, at the same quantised angles)."""
+    worst = 0.0
+    for (status, words), pose in zip(count.results, poses):
+        if status != Status.OK:
+            continue
+        exact = jacobian(robot, *(q * 2.0**-angle_frac_bits for q in pose)).reshape(-1)
+        got = np.array(words, dtype=float) * 2.0**-jacobian_frac_bits
+        worst = max(worst, float(np.max(np.abs(got - exact))) * 1e6)
+    return worst
 
 
 def count_jacobian(gen_dir: Path, work: Path, poses: list[tuple[int, int, int]]) -> JacobianCount:

@@ -18,6 +18,7 @@ from parr_codegen.target.bench import (
     PassReport,
     VariantReport,
 )
+from parr_codegen.target.jacobian_bench import RATIO_BUDGET
 from parr_codegen.target.timing import CYCLE_ASSUMPTIONS
 
 REPRODUCE = "make bench   # = python -m parr_codegen bench --out BENCHMARKS.md"
@@ -48,6 +49,33 @@ def function_table(reports: list[VariantReport]) -> list[str]:
                         f"| {_f(f.cycles_mean, 0)} / {f.cycles_max:,} | {_f(f.cycles_mean / CORE_MHZ, 2)} "
                         f"| {f.stack_bytes} | {_f(f.max_error_nm)} |")
     return rows
+
+
+def jacobian_lines(reports: list[VariantReport]) -> list[str]:
+    """parr_jacobian per variant, next to the same build's parr_ik at the same poses (none: no section)."""
+    rows = [r for r in reports if r.jacobian is not None]
+    if not rows:
+        return []
+    out = ["## `parr_jacobian`: d l_i / d angle_k", "",
+           "Called at `parr_ik`'s points; a call counts where it returns `PARR_OK` (the same reach test as "
+           "`parr_ik`). Errors are max |jac - J| over those calls, J from the robot's own derivative in float64 "
+           "(kinematics/jacobian.py) at the same quantised angles. The ratio divides by the same build's `parr_ik` "
+           "at the same poses.", "",
+           "| variant | calls OK | mean instr | max | x parr_ik | code B (own) | max err nm/deg | proven bound nm/deg |",
+           "|" + "---|" * 8]
+    for r in rows:
+        j = r.jacobian
+        assert j is not None
+        c = j.count
+        bound = str(j.bound_nm_per_deg) if j.bound_nm_per_deg >= 0 else "none (unproven baseline)"
+        out.append(f"| {r.numeric} | {c.calls} | {_f(c.mean)} | {c.max:,} | {_f(c.ratio, 2)} | {c.code_bytes:,} "
+                   f"| {_f(j.max_error_nm_per_deg, 2)} | {bound} |")
+    fixed = next((r.jacobian for r in rows if r.numeric == "fixed"), None)
+    if fixed is not None:
+        ok = fixed.count.ratio <= RATIO_BUDGET
+        out += ["", f"- fixed `parr_jacobian`: {_f(fixed.count.ratio, 2)} x `parr_ik`'s instructions, budget "
+                    f"<= {RATIO_BUDGET:g} x: **{'met' if ok else 'NOT met'}**"]
+    return out + [""]
 
 
 def size_table(reports: list[VariantReport]) -> list[str]:
@@ -158,6 +186,7 @@ def render(reports: list[VariantReport], meta: BenchMeta, passes: list[PassRepor
         f"The microseconds divide them by {CORE_MHZ} MHz; at that clock the STM32F103's flash runs with 2 wait "
         "states, partly hidden by its prefetch buffer, so a real call takes somewhat longer.",
         "",
+        *jacobian_lines(reports),
         "## Size, static RAM, stack",
         "",
         *size_table(reports),

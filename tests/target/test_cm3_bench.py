@@ -58,6 +58,20 @@ def test_integer_code_is_cheaper_than_soft_float(reports: list[list[VariantRepor
         assert by["fixed"][fn].calls == (N if fn != "parr_ik_track" else len(track_path_points()))
 
 
+def test_jacobian_rows_within_its_bound_and_cheaper_than_soft_float(reports: list[list[VariantReport]]) -> None:
+    """parr_jacobian is benched in every variant at parr_ik's points: the fixed build within its proven macro of
+    the float64 derivative, the floats no better than float32's precision allows, and the integer code cheaper."""
+    by = {r.numeric: r.jacobian for r in reports[0]}
+    assert all(j is not None for j in by.values())
+    fixed, f32, f64 = by["fixed"], by["float32"], by["float64"]
+    assert fixed.count.calls == f32.count.calls == f64.count.calls > N // 2
+    assert 0 <= fixed.max_error_nm_per_deg <= fixed.bound_nm_per_deg
+    assert f32.bound_nm_per_deg == f64.bound_nm_per_deg == -1    # baselines: no proven bound
+    assert 0 < fixed.count.mean < f32.count.mean < f64.count.mean
+    assert f64.max_error_nm_per_deg < 0.01                       # the int32 format's LSB is 0.0037 nm/deg
+    assert fixed.count.ratio == fixed.count.mean / fixed.count.ik_mean
+
+
 def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_path: Path) -> None:
     """The CLI's file: every variant's row per function, and the pass table (parr_ik with each lowering pass off,
     then all off): one row per pass, none cheaper than all on, and all off costs instructions."""
@@ -74,6 +88,10 @@ def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_
     for variant in ("fixed", "float32", "float64"):
         for fn in api.FUNCTIONS:
             assert f"| {variant} | `{fn.name}` |" in text
+    jac = text[text.index("## `parr_jacobian`"):text.index("## Size, static RAM, stack")]
+    assert [line.split("|")[1].strip() for line in jac.splitlines()
+            if line.startswith("| f")] == ["fixed", "float32", "float64"]
+    assert "x `parr_ik`'s instructions, budget <= 1.6 x: **" in jac
     table = text[text.index("## What each lowering pass buys"):].split("\n")
     rows = [[c.strip() for c in line.strip("|").split("|")] for line in table
             if line.startswith("| ") and ("without `" in line or line.startswith(("| all on", "| all off")))]
