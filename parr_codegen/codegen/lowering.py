@@ -31,15 +31,14 @@ from parr_codegen.fixedpoint.design import (
     ExactKinematics,
     FunctionIR,
     Inputs,
-    KernelInfo,
     Lowered,
-    Piece,
-    ReachCheck,
 )
 from parr_codegen.fixedpoint.budget import allocate, sensitivities
 from parr_codegen.fixedpoint.factor import cheapest_nesting
 from parr_codegen.fixedpoint.fusion import find_phase, rotate
 from parr_codegen.fixedpoint.ir import Builder
+from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.kernels import (
     normalize,
     poly_kernel,
@@ -50,6 +49,7 @@ from parr_codegen.fixedpoint.kernels import (
 )
 from parr_codegen.fixedpoint.ops import Kind, fits_int32
 from parr_codegen.fixedpoint.passes import Passes
+from parr_codegen.fixedpoint.piece import Piece, ReachCheck
 from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial, check_calibration
@@ -553,20 +553,28 @@ LOWERINGS: dict[Family, Callable[[LoweringContext, Function], FunctionIR]] = {
 
 # ---------------------------------------------------------------- all of it
 
-def lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes = Passes()) -> Lowered:
+#: the rates family's lowering (codegen.jacobian.lower_jacobian): it continues from this module's ik_stage, so
+#: the caller passes it in rather than this module importing it (no import cycle)
+RatesLowering = Callable[[LoweringContext, Function, tuple[int, int]], JacobianDesign]
+
+
+def lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes = Passes(),
+          rates: RatesLowering | None = None) -> Lowered:
     """The whole design; a robot or calibration the fixed-point scheme cannot serve is a GenerationError.
 
     The calibration is checked against this robot first (the loader's rules, check_calibration): a calibration
-    loaded for another robot, or built in memory, gets the same checks as a file given to any command."""
+    loaded for another robot, or built in memory, gets the same checks as a file given to any command.
+    rates: lowers parr_jacobian on the same context (its ik_stage shared with parr_ik); None: no Jacobian."""
     check_calibration(cal, robot)
     try:
-        return _lower(robot, cal, deriv, passes)
+        return _lower(robot, cal, deriv, passes, rates)
     except (OverflowError, ValueError, ZeroDivisionError) as exc:
         raise GenerationError(f"cannot lower {robot.source_name} with {cal.source_name} to fixed point: {exc}. "
                               "Check the geometry (leg lengths, MAW) and the calibration domains.") from exc
 
 
-def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) -> Lowered:
+def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes,
+           rates: RatesLowering | None) -> Lowered:
     # the header constants first: one that cannot be emitted names its input key before any kernel is fitted
     limits_q, domains = angle_limits_q(robot), _domains(cal)
     ctx = LoweringContext.build(robot, cal, deriv, limits_q, passes)   # refuses legs the length format cannot hold
@@ -583,8 +591,8 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes) ->
     if low.bound_nm > BOUND_LIMIT_NM:
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     low = replace(low, geometry=next(f for f in unchecked if f.name == "parr_ik"))
-    from parr_codegen.codegen.jacobian import lower_jacobian   # it builds on this module's ik_stage
-    low = replace(low, jacobian=lower_jacobian(ctx, api.RATES[0], reach_q))
+    if rates is not None:
+        low = replace(low, jacobian=rates(ctx, api.RATES[0], reach_q))
     return replace(low, track=lower_track(cal, low))
 
 

@@ -30,7 +30,8 @@ import numpy as np
 from parr_codegen.models.hysteresis import ActuatorHysteresis, h_bracket
 from parr_codegen.errors import GenerationError, InputError
 from parr_codegen.fixedpoint.approx import FLOAT64_ALLOWANCE, second_derivative_bound
-from parr_codegen.fixedpoint.design import KernelInfo, Lowered
+from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.kernels import poly_kernel
 from parr_codegen.fixedpoint.ops import Op

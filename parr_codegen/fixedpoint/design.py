@@ -13,38 +13,11 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from parr_codegen.api import Function, Status
+from parr_codegen.api import Function
 from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
-from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.ops import Op
-from parr_codegen.fixedpoint.segments import SegmentTable
+from parr_codegen.fixedpoint.piece import Piece, ReachCheck  # noqa: F401  (re-exported: read with the design)
 from parr_codegen.fixedpoint.track_design import TrackDesign
-
-
-@dataclass(frozen=True)
-class ReachCheck:
-    """The test of one output against the actuators' reach: only the sides its proven range can cross."""
-
-    output: str                      # the op holding the length the piece would write
-    below: bool                      # its proven range reaches below the window: tested
-    above: bool                      # ... above it: tested
-
-
-@dataclass(frozen=True)
-class Piece:
-    """One branch of a function: inputs lo_q <= x <= hi_q (raw int32) evaluate `ops` into `outputs`."""
-
-    lo_q: int
-    hi_q: int
-    status: Status
-    ops: tuple[Op, ...]
-    outputs: tuple[str, str]
-    label: str
-    bound: float                      # mm, max over both outputs
-    kernels: tuple[KernelInfo, ...]
-    tables: tuple[SegmentTable, ...] = ()   # the flash tables its LOAD ops read
-    #: the reach tests before len is written (empty: both outputs proven inside the window, nothing to test)
-    reach: tuple[ReachCheck, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -9,18 +9,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from typing import TYPE_CHECKING
-
 from parr_codegen.api import Function
 from parr_codegen.fixedpoint.ops import Op
+from parr_codegen.fixedpoint.piece import Piece
 
 #: the segment-table parameter that marks f = k / sqrt(s_c + s_h t) with k = value * pi/180, pi exact (the
 #: (pi/180)/l table; evidence.approx_check checks it against that f)
 RSQRT_PARAM = "k_pi_180"
-
-if TYPE_CHECKING:   # design.py imports this module for Lowered.jacobian
-    from parr_codegen.fixedpoint.design import Piece
-
 
 @dataclass(frozen=True)
 class JacobianDesign:

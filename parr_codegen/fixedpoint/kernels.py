@@ -21,7 +21,7 @@ from parr_codegen.fixedpoint.approx import (
     poly_value,
     second_derivative_bound,
 )
-from parr_codegen.fixedpoint.design import KernelInfo
+from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.minimax import remez
 from parr_codegen.fixedpoint.rules import SAFE_MAX, frac_for_range

@@ -22,10 +22,16 @@ def setup(request):
     return robot, cal, design(robot, cal)
 
 
+def _track_part(low):
+    """parr_ik_track's input boxes, wherever the partition lists them."""
+    (fb,) = [p for p in driver.partition(low) if p.function == "parr_ik_track"]
+    return fb
+
+
 def _prove(robot, cal, low, tmp_path, edit=None, state=None) -> list[eva.JobResult]:
     for name, text in generate(robot, cal, lowered=low).items():
         (tmp_path / name).write_text(edit(text) if edit and name.endswith(".c") else text)
-    fb = driver.partition(low)[-1]
+    fb = _track_part(low)
     out = []
     for j in driver.track_jobs(low, fb):
         text = j.driver if state is None else state(j.driver)
@@ -48,7 +54,7 @@ def test_state_box_holds_the_initial_state_and_bounds_each_play_by_its_width(set
 
 def test_input_boxes_cover_int32_cubed(setup):
     _, _, low = setup
-    fb = driver.partition(low)[-1]
+    fb = _track_part(low)
     check_partition(fb)
     assert fb.function == "parr_ik_track" and fb.count("out of range") == 6
 
