@@ -537,7 +537,9 @@ def _coq_version() -> str:
 def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False,
             cache: Path | None = None) -> list[Result]:
     """Run every script (written into out/, one .g file each, and its Coq proof .v with certify), `workers`
-    processes at a time; with a cache folder, a script proven before (ProofCache) is not run again."""
+    processes at a time; with a cache folder, a script proven before (ProofCache) is not run again. Scripts that
+    put the same question (text, goal and claim: parr_jacobian's l^2 goals are parr_ik's) run once, and each
+    gets its own .g and .v file."""
     out.mkdir(parents=True, exist_ok=True)
     store = None if cache is None else ProofCache(cache, certify)
 
@@ -551,8 +553,21 @@ def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = Fa
             store.put(result, path)
         return result
 
+    first: dict[tuple[str, str, float], Script] = {}
+    for s in items:
+        first.setdefault((s.text, s.goal, s.claim), s)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(one, items))
+        answered = dict(zip(first, pool.map(one, first.values())))
+    results = []
+    for s in items:
+        r = answered[(s.text, s.goal, s.claim)]
+        if r.script is not s:   # the same question under another name: its files, and the answer
+            (out / f"{s.name}.g").write_text(s.text)
+            if certify and r.proven:
+                (out / f"{s.name}.v").write_text((out / f"{r.script.name}.v").read_text())
+            r = Result(s, r.proven, r.best, 0.0, r.message, r.certified, r.cached)
+        results.append(r)
+    return results
 
 
 __all__ = ["Script", "Result", "ProofCache", "scripts", "piece_scripts", "run_all", "run_one", "parse", "version",

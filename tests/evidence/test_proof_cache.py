@@ -59,3 +59,13 @@ def test_a_certified_hit_carries_its_coq_proof(coq_tool, lowered, tmp_path):
     (plain,) = gappa.run_all([script], tmp_path / "c", 1, False, tmp_path / "plain")
     (checked,) = gappa.run_all([script], tmp_path / "d", 1, True, tmp_path / "plain")
     assert plain.proven and not checked.cached and checked.certified is True
+
+
+def test_the_same_question_under_two_names_runs_once(gappa_tool, lowered, tmp_path):
+    """parr_jacobian's l^2 goals are parr_ik's: one Gappa run answers both, and each keeps its own file."""
+    script = _dopl_script(lowered)
+    twin = dataclasses.replace(script, function="parr_twin")
+    first, second = gappa.run_all([script, twin], tmp_path, 2, False)
+    assert first.proven and second.proven and second.best == first.best
+    assert second.script is twin and second.seconds == 0.0
+    assert (tmp_path / f"{twin.name}.g").read_text() == (tmp_path / f"{script.name}.g").read_text()
