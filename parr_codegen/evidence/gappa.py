@@ -448,19 +448,70 @@ def coq_available() -> bool:
     return run.returncode == 0
 
 
-def _certify(path: Path) -> tuple[bool, str]:
-    """Gappa's proof of the script as a Coq file (path.v), checked by coqc: (accepted, message)."""
-    proof = path.with_suffix(".v")
+def _coq_proof(path: Path) -> tuple[str | None, str]:
+    """Gappa's proof of the script at path as a Coq file (path.v): (its text, "") or (None, why not)."""
     try:
         made = subprocess.run(["gappa", "-Bcoq", str(path)], capture_output=True, text=True, timeout=TIMEOUT_S)
-        if made.returncode != 0:
-            return False, "gappa -Bcoq: " + made.stderr.strip()[-200:]
-        proof.write_text(made.stdout)
+    except subprocess.TimeoutExpired:
+        return None, "gappa -Bcoq timed out"
+    if made.returncode != 0:
+        return None, "gappa -Bcoq: " + made.stderr.strip()[-200:]
+    path.with_suffix(".v").write_text(made.stdout)
+    return made.stdout, ""
+
+
+def _coqc(proof: Path) -> tuple[bool, str]:
+    try:
         run = subprocess.run(["coqc", "-q", proof.name], capture_output=True, text=True, cwd=proof.parent,
                              timeout=COQ_TIMEOUT_S)
     except subprocess.TimeoutExpired:
         return False, "the Coq check timed out"
     return run.returncode == 0, "" if run.returncode == 0 else "coqc: " + (run.stdout + run.stderr).strip()[-300:]
+
+
+def _certify(path: Path) -> tuple[bool, str]:
+    """Gappa's proof of the script as a Coq file (path.v), checked by coqc: (accepted, message)."""
+    text, why = _coq_proof(path)
+    return (False, why) if text is None else _coqc(path.with_suffix(".v"))
+
+
+#: proofs checked by one coqc run: loading Gappa's Coq library takes 0.9 s, most of a table segment's check
+COQ_BATCH = 16
+_REQUIRE = "Require Import Gappa.Gappa_library."
+
+
+def batch_text(proofs: list[str]) -> str:
+    """Several of Gappa's Coq proofs as one file: the library required once, each proof in a module of its own
+    (its definitions and lemmas keep their names apart), every one checked as it stands."""
+    parts = [_REQUIRE]
+    for k, text in enumerate(proofs, start=1):
+        body = text.replace(_REQUIRE, "", 1)
+        parts += [f"Module Goal{k}.", body.strip(), f"End Goal{k}."]
+    return "\n".join(parts) + "\n"
+
+
+def _certify_all(paths: list[Path], out: Path, workers: int) -> list[tuple[bool, str]]:
+    """_certify for every path, with the Coq checks in batches of COQ_BATCH (batch_text); a batch Coq refuses is
+    checked proof by proof, so a refusal is told of the goal it belongs to."""
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        made = list(pool.map(_coq_proof, paths))
+    verdict: list[tuple[bool, str] | None] = [None if text is not None else (False, why) for text, why in made]
+    ready = [k for k, (text, _) in enumerate(made) if text is not None]
+    batches = [ready[i::max(1, -(-len(ready) // COQ_BATCH))] for i in range(max(1, -(-len(ready) // COQ_BATCH)))]
+
+    def check(n_batch: tuple[int, list[int]]) -> None:
+        n, members = n_batch
+        if not members:
+            return
+        proof = out / f"coq_batch_{n + 1}.v"
+        proof.write_text(batch_text([made[k][0] or "" for k in members]))
+        ok, _ = _coqc(proof)
+        for k in members:
+            verdict[k] = (True, "") if ok else _coqc(paths[k].with_suffix(".v"))
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        list(pool.map(check, enumerate(batches)))
+    return [v if v is not None else (False, "not checked") for v in verdict]
 
 
 def run_one(script: Script, path: Path, certify: bool = False) -> Result:
@@ -537,27 +588,36 @@ def _coq_version() -> str:
 def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False,
             cache: Path | None = None) -> list[Result]:
     """Run every script (written into out/, one .g file each, and its Coq proof .v with certify), `workers`
-    processes at a time; with a cache folder, a script proven before (ProofCache) is not run again. Scripts that
-    put the same question (text, goal and claim: parr_jacobian's l^2 goals are parr_ik's) run once, and each
-    gets its own .g and .v file."""
+    processes at a time; with certify, the proofs Gappa found are checked by Coq in batches (_certify_all). With a
+    cache folder, a script proven before (ProofCache) is not run again. Scripts that put the same question
+    (text, goal and claim: parr_jacobian's l^2 goals are parr_ik's) run once, and each gets its own files."""
     out.mkdir(parents=True, exist_ok=True)
     store = None if cache is None else ProofCache(cache, certify)
 
-    def one(s: Script) -> Result:
+    def search(s: Script) -> Result:
         path = out / f"{s.name}.g"
         hit = None if store is None else store.get(s, path)
-        if hit is not None:
-            return hit
-        result = run_one(s, path, certify)
-        if store is not None:
-            store.put(result, path)
-        return result
+        return hit if hit is not None else run_one(s, path)
 
     first: dict[tuple[str, str, float], Script] = {}
     for s in items:
         first.setdefault((s.text, s.goal, s.claim), s)
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        answered = dict(zip(first, pool.map(one, first.values())))
+        found = list(pool.map(search, first.values()))
+    if certify:
+        todo = [k for k, r in enumerate(found) if r.proven and not r.cached]
+        t0 = time.monotonic()
+        verdicts = _certify_all([out / f"{found[k].script.name}.g" for k in todo], out, workers)
+        share = (time.monotonic() - t0) / max(1, len(todo))
+        for k, (ok, why) in zip(todo, verdicts):
+            r = found[k]
+            found[k] = Result(r.script, ok, r.best, r.seconds + share,
+                              "" if ok else f"Gappa proved it, Coq refused its certificate: {why}", ok)
+    if store is not None:
+        for r in found:
+            if not r.cached:
+                store.put(r, out / f"{r.script.name}.g")
+    answered = dict(zip(first, found))
     results = []
     for s in items:
         r = answered[(s.text, s.goal, s.claim)]

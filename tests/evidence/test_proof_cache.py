@@ -69,3 +69,27 @@ def test_the_same_question_under_two_names_runs_once(gappa_tool, lowered, tmp_pa
     assert first.proven and second.proven and second.best == first.best
     assert second.script is twin and second.seconds == 0.0
     assert (tmp_path / f"{twin.name}.g").read_text() == (tmp_path / f"{script.name}.g").read_text()
+
+
+def test_coq_checks_proofs_in_batches_and_tells_a_refusal_of_its_goal(coq_tool, lowered, tmp_path, monkeypatch):
+    """Batched Coq checks (one library load for many proofs, each in its own module): two copies of one proof
+    pass side by side; a batch holding a broken proof is checked proof by proof, so only that goal is refused."""
+    script = _dopl_script(lowered)
+    paths = []
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.g").write_text(script.text)
+        paths.append(tmp_path / f"{name}.g")
+    assert gappa._certify_all(paths, tmp_path, 2) == [(True, ""), (True, "")]
+    assert (tmp_path / "coq_batch_1.v").read_text().count("Require Import Gappa.Gappa_library.") == 1
+    real = gappa._coq_proof
+
+    def broken_b(path):
+        text, why = real(path)
+        if path.stem == "b":   # the last step of every lemma left out: Qed must refuse it
+            text = text.replace("; finalize.", ".")
+            path.with_suffix(".v").write_text(text)
+        return text, why
+
+    monkeypatch.setattr(gappa, "_coq_proof", broken_b)
+    (ok_a, _), (ok_b, why_b) = gappa._certify_all(paths, tmp_path, 2)
+    assert ok_a and not ok_b and why_b.startswith("coqc:")
