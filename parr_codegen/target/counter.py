@@ -37,7 +37,11 @@ RAM_SIZE = 64 * 1024
 STOP_ADDR = 0x0FFF0000      # return address of every call: a page holding `b .`, never reached by real code
 STACK_PAINT = 0xA5          # stack watermark pattern
 STACK_REGION = 4096         # painted bytes below the initial SP
-SCRATCH = RAM_BASE + RAM_SIZE - STACK_REGION - 64  # arguments passed by pointer (len[2]), clear of .data/.bss
+#: the caller's outgoing-argument area at the top of RAM, above every call's initial SP and never painted: the
+#: fifth and later arguments (parr_ik_track's len and servo) belong to the caller's frame, not the callee's stack
+ARG_AREA = 16
+STACK_TOP = RAM_BASE + RAM_SIZE - ARG_AREA   # every call's SP at entry
+SCRATCH = STACK_TOP - STACK_REGION - 64  # arguments passed by pointer (len[2]), clear of .data/.bss
 STATE = SCRATCH - 128       # a caller-owned state passed by pointer (parr_track_t, <= 128 bytes)
 CALL_TIMEOUT_US = 2_000_000  # a hang fails fast instead of stalling the bench
 _ARG_REGS = (UC_ARM_REG_R0, UC_ARM_REG_R1, UC_ARM_REG_R2, UC_ARM_REG_R3)
@@ -145,11 +149,12 @@ class CortexM3:
         self._tally.code_hooks[address] += 1
 
     def paint_stack(self) -> None:
-        self.uc.mem_write(RAM_BASE + RAM_SIZE - STACK_REGION, bytes([STACK_PAINT]) * STACK_REGION)
+        self.uc.mem_write(STACK_TOP - STACK_REGION, bytes([STACK_PAINT]) * STACK_REGION)
 
     def stack_high_water(self) -> int:
-        """Deepest stack use since paint_stack(), in bytes (first word below the top that changed, from the bottom)."""
-        mem = bytes(self.uc.mem_read(RAM_BASE + RAM_SIZE - STACK_REGION, STACK_REGION))
+        """Deepest stack use below the entry SP since paint_stack(), in bytes (the first word that changed, from the
+        bottom); the caller's stacked arguments sit above the entry SP (ARG_AREA) and do not count."""
+        mem = bytes(self.uc.mem_read(STACK_TOP - STACK_REGION, STACK_REGION))
         untouched = len(mem) - len(mem.lstrip(bytes([STACK_PAINT])))
         if untouched == 0:
             raise EmulationError(f"stack use reached the painted limit ({STACK_REGION} bytes)")
@@ -167,10 +172,11 @@ class CortexM3:
         regs = [a & 0xFFFFFFFF for a in args] + [SCRATCH] + ([SCRATCH + 8] if servo_out else [])
         for reg, value in zip(_ARG_REGS, regs):
             uc.reg_write(reg, value)
-        sp = RAM_BASE + RAM_SIZE
-        if len(regs) > len(_ARG_REGS):   # AAPCS: the fifth and later arguments on the stack, 8-byte aligned
+        sp = STACK_TOP   # 8-byte aligned, as the AAPCS wants at a call
+        if len(regs) > len(_ARG_REGS):   # AAPCS: the fifth and later arguments at [SP], in the caller's frame
             extra = regs[len(_ARG_REGS):]
-            sp -= 8 * ((4 * len(extra) + 7) // 8)
+            if 4 * len(extra) > ARG_AREA:
+                raise EmulationError(f"{name}: {len(extra)} stacked arguments do not fit the {ARG_AREA}-byte area")
             uc.mem_write(sp, struct.pack(f"<{len(extra)}I", *extra))
         uc.reg_write(UC_ARM_REG_SP, sp)
         uc.reg_write(UC_ARM_REG_LR, STOP_ADDR | 1)

@@ -138,3 +138,23 @@ def test_image_reaching_the_scratch_area_is_refused(emulator: None, arm_gcc: str
                  str(C_DIR / "lm3s6965evb.ld"), "-Wl,--entry=f", str(src), "-o", str(elf)], "linking big.c")
     with pytest.raises(EmulationError, match="overlaps"):
         CortexM3(elf)
+
+
+def test_stacked_arguments_are_the_callers_not_the_callees_stack(emulator: None, tmp_path: Path) -> None:
+    """parr_ik_track's len and servo are its fifth and sixth arguments, on the caller's stack: the measured depth
+    of a call is what gcc's -fstack-usage says of the functions it runs (the paper model's parr_ik_track, then the
+    deepest of its callees), not that plus the 8 bytes of arguments the harness pushed."""
+    from target.conftest import COMMITTED_GEN
+
+    from parr_codegen.target.build import build_object, link_call_image
+    from parr_codegen.target.counter import STATE, CortexM3
+
+    report = build_object(COMMITTED_GEN, tmp_path)
+    static = {s.function: s.bytes for s in report.stack}
+    cpu = CortexM3(link_call_image([report.obj], tmp_path / "t.elf"))
+    cpu.call("parr_track_init", STATE)
+    cpu.paint_stack()
+    for pose in ((0, 0, 0), (1 << 16, 0, 0), (0, 1 << 16, 0), (1 << 16, 1 << 16, 1 << 16)):
+        cpu.call("parr_ik_track", STATE, *pose, servo_out=True)
+    callees = max(static[f] for f in ("parr_ik", "parr_ik_dopl", "parr_ik_inev"))
+    assert cpu.stack_high_water() == static["parr_ik_track"] + callees
