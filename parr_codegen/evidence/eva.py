@@ -10,6 +10,7 @@ from __future__ import annotations
 import re
 import subprocess
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -114,6 +115,8 @@ def run_job(name: str, function: str, files: list[Path], boxes: int, log_path: P
     return res
 
 
-def run_all(jobs: list[tuple], workers: int = JOBS) -> list[JobResult]:
+def run_all(jobs: list[tuple], workers: int = JOBS, run: Callable[..., JobResult] = run_job) -> list[JobResult]:
+    """Every job through `run` (run_job's arguments; evidence.eva_cache passes its cached run), `workers` at a
+    time."""
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda j: run_job(*j), jobs))
+        return list(pool.map(lambda j: run(*j), jobs))

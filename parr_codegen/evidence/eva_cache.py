@@ -17,15 +17,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import re
 import subprocess
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict
 from pathlib import Path
 
 from parr_codegen.evidence import eva
+from parr_codegen.files import write_atomic
 
 ROOT = "eva_main"
 _IDENT = re.compile(r"[A-Za-z_]\w*")
@@ -165,18 +164,11 @@ class EvaCache:
                                  complete=True, log=data["log"], cached=True)
         result = eva.run_job(name, function, files, boxes, log_path, use_spec)
         if result.proven:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            tmp = entry.with_name(f".{entry.name}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps({k2: v for k2, v in asdict(result).items()
-                                       if k2 in ("name", "properties", "log")}))
-            tmp.replace(entry)
+            write_atomic(entry, json.dumps({k2: v for k2, v in asdict(result).items()
+                                            if k2 in ("name", "properties", "log")}))
         return result
 
 
 def run_all(jobs: list[tuple], folder: Path | None, workers: int = eva.JOBS) -> list[eva.JobResult]:
     """eva.run_all, through an EvaCache when a folder is given."""
-    if folder is None:
-        return eva.run_all(jobs, workers)
-    cache = EvaCache(folder)
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(lambda j: cache.run_job(*j), jobs))
+    return eva.run_all(jobs, workers, eva.run_job if folder is None else EvaCache(folder).run_job)

@@ -20,7 +20,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import re
 import shutil
 import subprocess
@@ -32,6 +31,7 @@ from fractions import Fraction
 from pathlib import Path
 
 from parr_codegen import __version__, api
+from parr_codegen.files import write_atomic
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
 from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
@@ -428,12 +428,15 @@ def parse(output: str, goal: str) -> tuple[bool, float | None]:
     return proven, best
 
 
-def version() -> str:
-    exe = shutil.which("gappa")
+def version(tool: str = "gappa") -> str:
+    """The first line `tool --version` prints ("not installed" without it): Gappa's for the report, Gappa's and
+    coqc's for the proof cache's key."""
+    exe = shutil.which(tool)
     if exe is None:
         return "not installed"
     run = subprocess.run([exe, "--version"], capture_output=True, text=True)
-    return (run.stdout + run.stderr).strip().splitlines()[0] if (run.stdout + run.stderr).strip() else "gappa"
+    text = (run.stdout + run.stderr).strip()
+    return text.splitlines()[0] if text else tool
 
 
 def coq_available() -> bool:
@@ -497,7 +500,8 @@ def _certify_all(paths: list[Path], out: Path, workers: int) -> list[tuple[bool,
         made = list(pool.map(_coq_proof, paths))
     verdict: list[tuple[bool, str] | None] = [None if text is not None else (False, why) for text, why in made]
     ready = [k for k, (text, _) in enumerate(made) if text is not None]
-    batches = [ready[i::max(1, -(-len(ready) // COQ_BATCH))] for i in range(max(1, -(-len(ready) // COQ_BATCH)))]
+    n_batches = max(1, -(-len(ready) // COQ_BATCH))
+    batches = [ready[i::n_batches] for i in range(n_batches)]   # interleaved: the slow H and l^2 proofs spread
 
     def check(n_batch: tuple[int, list[int]]) -> None:
         n, members = n_batch
@@ -543,7 +547,7 @@ class ProofCache:
 
     def __init__(self, folder: Path, certify: bool):
         self.folder, self.certify = folder, certify
-        self.tools = f"{version()}; coq {_coq_version() if certify else 'off'}"
+        self.tools = f"{version()}; coq {version('coqc') if certify else 'off'}"
 
     def key(self, script: Script) -> str:
         text = f"{self.tools}\n{self.certify}\n{script.goal}\n{script.claim!r}\n{script.text}"
@@ -557,32 +561,17 @@ class ProofCache:
         data = json.loads(entry.read_text())
         path.write_text(script.text)
         if self.certify:
-            path.with_suffix(".v").write_text((self.folder / f"{self.key(script)}.v").read_text())
+            path.with_suffix(".v").write_text(entry.with_suffix(".v").read_text())
         return Result(script, True, data["best"], 0.0, "", data["certified"], cached=True)
 
     def put(self, result: Result, path: Path) -> None:
         if not result.proven or (self.certify and result.certified is not True):
             return
-        self.folder.mkdir(parents=True, exist_ok=True)
         key = self.key(result.script)
-        if self.certify:
-            _replace(self.folder / f"{key}.v", path.with_suffix(".v").read_text())
-        _replace(self.folder / f"{key}.json", json.dumps({"best": result.best, "certified": result.certified,
-                                                          "where": result.script.where}))
-
-
-def _replace(target: Path, text: str) -> None:
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    tmp.replace(target)
-
-
-def _coq_version() -> str:
-    exe = shutil.which("coqc")
-    if exe is None:
-        return "none"
-    run = subprocess.run([exe, "--version"], capture_output=True, text=True)
-    return " ".join(run.stdout.split())
+        if self.certify:   # the proof before the entry that points to it: a reader never finds one without it
+            write_atomic(self.folder / f"{key}.v", path.with_suffix(".v").read_text())
+        write_atomic(self.folder / f"{key}.json", json.dumps({"best": result.best, "certified": result.certified,
+                                                              "where": result.script.where}))
 
 
 def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False,
