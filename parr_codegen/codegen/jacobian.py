@@ -32,7 +32,7 @@ from parr_codegen.fixedpoint.kernels import raw_range, renormalize, table_kernel
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.inputs.robot import AXES
-from parr_codegen.kinematics.jacobian import d_dtheta
+from parr_codegen.kinematics.jacobian import half_d_dtheta
 from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, nested
 
 RSQRT_TABLE = "parr_rsqrt_table"
@@ -75,8 +75,8 @@ def half_derivatives(ctx: LoweringContext, phases: dict[str, float]) -> tuple[li
     """(dE_k, dO_k for k = alpha, beta, gamma, the dropped bound): half the derivatives per radian of parr_ik's E
     and O (l_i^2 = E +- O, so H_1k = dE_k + dO_k, H_2k = dE_k - dO_k), in the symbols of parr_ik's kernels (rotated on a fused axis:
     d/d theta = d/d (theta - phase))."""
-    d_even = [sp.expand(d_dtheta(ctx.deriv.even, ax) / 2) for ax in AXES]
-    d_odd = [sp.expand(d_dtheta(ctx.deriv.odd, ax) / 2) for ax in AXES]
+    d_even = [half_d_dtheta(ctx.deriv.even, ax) for ax in AXES]
+    d_odd = [half_d_dtheta(ctx.deriv.odd, ax) for ax in AXES]
     dropped = 0.0
     for ax, psi in phases.items():
         exprs, d = rotate(d_even + d_odd, *TRIG[ax], psi)

@@ -55,7 +55,7 @@ from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES, Calibration, ErrorPolynomial, check_calibration
 from parr_codegen.inputs.robot import AXES, Robot
 from parr_codegen.inputs.tomlio import Origin
-from parr_codegen.kinematics.jacobian import d_dtheta
+from parr_codegen.kinematics.jacobian import half_d_dtheta
 from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, Derivation, nested, theta
 
 ANGLE_FRAC_BITS = 16          # angle argument = degrees * 2^16 (resolution 1.5e-5 deg)
@@ -664,7 +664,7 @@ def _exact(cal: Calibration, deriv: Derivation) -> ExactKinematics:
     corrections = tuple(Correction(p.motion, p.branch, tuple(p.coefficients), p.domain_deg[0], p.domain_deg[1],
                                    p.equation)
                         for motions in AXIS_MOTIONS.values() for p in (cal.get(m, b) for m in motions for b in BRANCHES))
-    half_d = [[nested(sp.expand(d_dtheta(e, ax) / 2)) for ax in AXES] for e in (deriv.even, deriv.odd)]
+    half_d = [[nested(half_d_dtheta(e, ax)) for ax in AXES] for e in (deriv.even, deriv.odd)]
     return ExactKinematics(nested(deriv.even), nested(deriv.odd),
                            {axis: deriv.single_axis_l_sq(axis) for axis in AXIS_MOTIONS}, corrections,
                            tuple(half_d[0]), tuple(half_d[1]))

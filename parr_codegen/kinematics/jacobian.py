@@ -11,6 +11,7 @@ already have, one division per leg, with no new transcendental function.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,6 +31,13 @@ def d_dtheta(expr: sp.Expr, axis: str) -> sp.Expr:
     """d/d theta (per radian) of a polynomial in the sin/cos symbols: the chain rule on s = sin, c = cos."""
     s, c = TRIG[axis]
     return sp.expand(sp.diff(expr, s) * c - sp.diff(expr, c) * s)
+
+
+@functools.lru_cache(maxsize=None)
+def half_d_dtheta(expr: sp.Expr, axis: str) -> sp.Expr:
+    """(1/2) d/d theta of E or O (l_i^2 = E +- O), expanded: parr_jacobian's H = dE +- dO. One derivation for the
+    lowering (codegen/jacobian.py) and the float baselines' exact kinematics (codegen/lowering._exact)."""
+    return sp.expand(d_dtheta(expr, axis) / 2)
 
 
 @dataclass(frozen=True)

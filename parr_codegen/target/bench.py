@@ -194,7 +194,7 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
     jac = None
     if robot is not None and consts["JACOBIAN_FRAC_BITS"] >= 0:
         poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
-        count = count_jacobian(gen_dir, work / "jacobian", poses)
+        count = count_jacobian(gen_dir, work / "jacobian", poses, report)
         jac = JacobianRow(count, max_error_nm_per_deg(robot, count, poses, angle_frac_bits,
                                                       consts["JACOBIAN_FRAC_BITS"]), consts["ERROR_BOUND_JACOBIAN"])
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,

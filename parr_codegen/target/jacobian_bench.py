@@ -17,7 +17,7 @@ from parr_codegen import api
 from parr_codegen.api import Status
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.jacobian import jacobian
-from parr_codegen.target.build import RATES_API, build_object, link_call_image
+from parr_codegen.target.build import RATES_API, ObjectReport, build_object, link_call_image
 from parr_codegen.target.counter import SCRATCH, CortexM3
 from parr_codegen.target.elfinfo import function_symbols
 
@@ -55,10 +55,12 @@ def max_error_nm_per_deg(robot: Robot, count: JacobianCount, poses: list[tuple[i
     return worst
 
 
-def count_jacobian(gen_dir: Path, work: Path, poses: list[tuple[int, int, int]]) -> JacobianCount:
-    """Cross-compile the fixed-point C, call parr_jacobian (and parr_ik) at every pose."""
+def count_jacobian(gen_dir: Path, work: Path, poses: list[tuple[int, int, int]],
+                   report: ObjectReport | None = None) -> JacobianCount:
+    """Cross-compile the generated C (or take the object a caller already built, `report`), call parr_jacobian
+    (and parr_ik) at every pose."""
     work.mkdir(parents=True, exist_ok=True)
-    report = build_object(gen_dir, work)
+    report = build_object(gen_dir, work) if report is None else report
     elf = link_call_image([report.obj], work / "jacobian.elf", RATES_API)
     cpu = CortexM3(elf)
     counts, ik_counts, results = [], [], []
