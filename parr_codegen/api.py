@@ -31,6 +31,7 @@ class Status(IntEnum):
     OUT_OF_RANGE = 1
     OUTSIDE_CALIBRATION = 2
     OUT_OF_REACH = 3
+    OVER_LIMIT = 4
 
     @property
     def c_name(self) -> str:
@@ -53,6 +54,8 @@ STATUS_DOCS = {
     Status.OUT_OF_REACH: ("inside the MAW, but a leg length the function would write leaves the",
                           "actuators' reach [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX]: len (and",
                           "parr_ik_track's state) left untouched; hold the last command"),
+    Status.OVER_LIMIT: ("parr_ik_rates: len and rate written, but a leg speed may exceed the",
+                        "actuators' PARR_MAX_SPEED: do not command it; scale the angle rates down"),
 }
 
 #: the statuses under which a function has written len (each len[i] then lies within the actuators' reach)
@@ -96,6 +99,8 @@ class Function:
     output: str = ""
     #: the bound macro's unit suffix: "_NM" for lengths; "" where the header states the unit (mm/deg outputs)
     bound_suffix: str = "_NM"
+    #: int32 arguments after the angles, each tested against its limit like an angle (parr_ik_rates' angle rates)
+    rate_args: tuple[str, ...] = ()
 
     @property
     def macro_stem(self) -> str:
@@ -112,7 +117,7 @@ class Function:
         """The C parameter declarations, in order."""
         state = (f"{self.state.c_type} *{self.state.param}",) if self.state else ()
         out = self.output or f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]"
-        return (*state, *(f"{WORD} {a}" for a in self.angles), out, *self.extra_params)
+        return (*state, *(f"{WORD} {a}" for a in self.angles + self.rate_args), out, *self.extra_params)
 
     @property
     def signature(self) -> str:
@@ -163,6 +168,14 @@ STATEFUL: tuple[Function, ...] = (
         extra_params=(f"{WORD} *{SERVO_PARAM}",)),
 )
 
+#: parr_ik_rates' second output: rate[i] = d l_i/dt (mm/s, the speed format)
+RATE_PARAM = "rate"
+#: the formats of the angle rates (parr_ik_rates' inputs) and the leg speeds (its outputs), header macros
+RATE_FRAC_MACRO = "PARR_RATE_FRAC_BITS"
+SPEED_FRAC_MACRO = "PARR_SPEED_FRAC_BITS"
+#: the inputs' and outputs' limits (robot file max_rate_deg_s, actuator.max_speed_mm_s) in those formats
+MAX_RATE_MACRO = "PARR_MAX_RATE"
+MAX_SPEED_MACRO = "PARR_MAX_SPEED"
 #: the output parameter of the rates family: jac[i][k] = d l_i / d angle_k (mm/deg)
 JACOBIAN_PARAM = "jac"
 JACOBIAN_SHAPE = (2, 3)
@@ -182,6 +195,17 @@ RATES: tuple[Function, ...] = (
         "table of cubic segments on the proven l^2 interval (no division); jac = H (pi/180)/l.",
         calibrated=False, instructions_max=235,   # 1.6 x parr_ik's budget
         output=f"{WORD} {JACOBIAN_PARAM}[{JACOBIAN_SHAPE[0]}][{JACOBIAN_SHAPE[1]}]", bound_suffix=""),
+    Function(
+        "parr_ik_rates", ("alpha", "beta", "gamma"), Family.RATES,
+        "Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) "
+        "d angle_k/dt, mm/s in the speed format (PARR_SPEED_FRAC_BITS), for angle rates in deg/s in the rate format "
+        "(PARR_RATE_FRAC_BITS), at any pose of the MAW, uncalibrated.",
+        "parr_ik's ops for len (the same lengths and reach test); H_ik = (1/2) d(l_i^2)/d angle_k as parr_jacobian; "
+        "rate_i = (sum_k H_ik d angle_k/dt) (pi/180)/l_i: three products and one by parr_jacobian's (pi/180)/l "
+        "table per leg (no division).",
+        calibrated=False, instructions_max=235,   # 1.6 x parr_ik's budget, lengths and rates together
+        rate_args=("dalpha", "dbeta", "dgamma"), extra_params=(f"{WORD} {RATE_PARAM}[{N_OUTPUTS}]",),
+        bound_suffix="_NM_S"),
 )
 
 #: the most angle arguments a function takes (the test runners' record width)

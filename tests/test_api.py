@@ -43,7 +43,7 @@ def test_statuses_are_numbered_in_declaration_order():
 @pytest.mark.parametrize("numeric", ["fixed", "float64"])
 def test_header_declares_exactly_the_api(robot, cal, lowered, numeric):
     header = generate(robot, cal, numeric, lowered=lowered)["parr_kinematics.h"]
-    protos = re.findall(r"^parr_status_t (parr_\w+\(.*\));$", header, flags=re.M)
+    protos = [re.sub(r"\s+", " ", p) for p in re.findall(r"^parr_status_t (parr_\w+\([^;]*\));$", header, flags=re.M)]
     rates = api.RATES
     assert protos == [f.signature for f in (*api.FUNCTIONS, *api.STATEFUL, *rates)]
     enum = re.search(r"typedef enum \{(.*?)\} parr_status_t;", header, flags=re.S).group(1)
@@ -91,9 +91,14 @@ def test_unknown_function_is_named_in_the_error():
         api.function("parr_nope")
 
 
-def test_the_jacobian_is_its_own_entry_kind():
-    """parr_jacobian writes a 2 x 3 array, not len[2]: it is in RATES, never in the len[2] paths of FUNCTIONS."""
-    (jac,) = api.RATES
+def test_the_rates_family_is_its_own_entry_kind():
+    """parr_jacobian writes a 2 x 3 array and parr_ik_rates takes rates and writes two arrays, not the len[2] call
+    of FUNCTIONS: they are in RATES, never in the len[2] paths; their signatures are the ones the firmware calls."""
+    jac, rates = api.RATES
     assert jac.signature == "parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t jac[2][3])"
     assert jac.bound_macro == "PARR_ERROR_BOUND_JACOBIAN"
-    assert jac.name not in {f.name for f in (*api.FUNCTIONS, *api.STATEFUL)}
+    assert rates.signature == ("parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha, "
+                               "int32_t dbeta, int32_t dgamma, int32_t len[2], int32_t rate[2])")
+    assert rates.bound_macro == "PARR_ERROR_BOUND_IK_RATES_NM_S"
+    for f in api.RATES:
+        assert f.name not in {g.name for g in (*api.FUNCTIONS, *api.STATEFUL)}

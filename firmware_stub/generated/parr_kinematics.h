@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x45e3ed0bu
+#define PARR_GENERATION_ID 0x2905416au
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -95,9 +95,11 @@ typedef enum {
                                   pose of the paper model, or a stroke outside the identified range): len
                                   written with the correction held at the nearer edge (never extrapolated);
                                   every len[i] lies in [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX] */
-    PARR_OUT_OF_REACH          /* inside the MAW, but a leg length the function would write leaves the
+    PARR_OUT_OF_REACH,         /* inside the MAW, but a leg length the function would write leaves the
                                   actuators' reach [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX]: len (and
                                   parr_ik_track's state) left untouched; hold the last command */
+    PARR_OVER_LIMIT            /* parr_ik_rates: len and rate written, but a leg speed may exceed the
+                                  actuators' PARR_MAX_SPEED: do not command it; scale the angle rates down */
 } parr_status_t;
 
 /* Every function writes len[0] = l1 and len[1] = l2: whole leg lengths (eq. 4, plus the correction dl_i for the
@@ -280,6 +282,59 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
   @ disjoint behaviors;
   @*/
 parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t jac[2][3]);
+
+/* ---- parr_ik_rates: leg lengths and leg speeds for angle rates (velocity-mode feedforward) ---------------------
+ * The angle rates dalpha, dbeta, dgamma are deg/s in the rate format; rate[i] = d l_i/dt is mm/s in the speed
+ * format. Both limits come from the robot file (max_rate_deg_s, actuator.max_speed_mm_s). */
+#define PARR_RATE_FRAC_BITS 26 /* angle rate = deg/s * 2^26, int32_t */
+#define PARR_SPEED_FRAC_BITS 22 /* leg speed = mm/s * 2^22, int32_t (full-scale range 1024 mm/s) */
+#define PARR_MAX_RATE 2013265920 /* 30 deg/s: |each angle rate| <= this, else PARR_OUT_OF_RANGE */
+#define PARR_MAX_SPEED 125829120 /* actuator.max_speed_mm_s in the speed format */
+/* Proven worst-case |rate[i] - exact d l_i/dt| over the whole MAW and every angle rate within PARR_MAX_RATE, in nm/s
+ * (1e-6 mm/s): 8.1e-08 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
+#define PARR_ERROR_BOUND_IK_RATES_NM_S 84 /* nm/s */
+
+/* Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) d
+ * angle_k/dt, mm/s in the speed format (PARR_SPEED_FRAC_BITS), for angle rates in deg/s in the rate format
+ * (PARR_RATE_FRAC_BITS), at any pose of the MAW, uncalibrated.
+ * Statuses: PARR_OUT_OF_RANGE (an angle outside the MAW, or an angle rate beyond PARR_MAX_RATE) and
+ * PARR_OUT_OF_REACH (parr_ik's lengths leave [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX], parr_ik's test) leave len
+ * and rate untouched. PARR_OVER_LIMIT: len and rate written, but a leg speed is beyond PARR_MAX_SPEED less the
+ * proven bound (29.999917 mm/s), so the true speed may exceed the actuator's: do not command it; the
+ * speeds written say by how much to scale the angle rates down. PARR_OK: every true leg speed is within
+ * actuator.max_speed_mm_s.
+ * Contract (ACSL, checked by Frama-C Eva: make prove): an argument out of range leaves both outputs untouched;
+ * otherwise a pose parr_ik refuses is refused (untouched), and a written value lies in its proven range:
+ *   l1 in [320.2000, 470.2000] mm
+ *   l2 in [320.2000, 470.2000] mm
+ *   d l1/dt in [-346.4365, 346.4365] mm/s
+ *   d l2/dt in [-346.4365, 346.4365] mm/s
+ * and under PARR_OK each |rate[i]| <= 125828770.
+ */
+/*@ requires \valid(len + (0 .. 1)) && \valid(rate + (0 .. 1));
+  @ requires \separated(len + (0 .. 1), rate + (0 .. 1));
+  @ assigns len[0 .. 1], rate[0 .. 1];
+  @ behavior out_of_range:
+  @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha || beta < PARR_BETA_MIN || PARR_BETA_MAX < beta || gamma < PARR_GAMMA_MIN || PARR_GAMMA_MAX < gamma || dalpha < -PARR_MAX_RATE || PARR_MAX_RATE < dalpha || dbeta < -PARR_MAX_RATE || PARR_MAX_RATE < dbeta || dgamma < -PARR_MAX_RATE || PARR_MAX_RATE < dgamma;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures len[0] == \old(len[0]) && len[1] == \old(len[1]) && rate[0] == \old(rate[0]) && rate[1] == \old(rate[1]);
+  @ behavior in_range:
+  @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX && -PARR_MAX_RATE <= dalpha <= PARR_MAX_RATE && -PARR_MAX_RATE <= dbeta <= PARR_MAX_RATE && -PARR_MAX_RATE <= dgamma <= PARR_MAX_RATE;
+  @   assigns len[0 .. 1], rate[0 .. 1];
+  @   ensures \result == PARR_OK || \result == PARR_OUT_OF_REACH || \result == PARR_OVER_LIMIT;
+  @   ensures \result == PARR_OUT_OF_REACH ==> len[0] == \old(len[0]) && len[1] == \old(len[1]) && rate[0] == \old(rate[0]) && rate[1] == \old(rate[1]);
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[0] <= 493040435;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[1] <= 493040435;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059928 <= rate[0] <= 1453059924;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059932 <= rate[1] <= 1453059928;
+  @   ensures \result == PARR_OK ==> -125828770 <= rate[0] <= 125828770;
+  @   ensures \result == PARR_OK ==> -125828770 <= rate[1] <= 125828770;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
+parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha, int32_t dbeta,
+                            int32_t dgamma, int32_t len[2], int32_t rate[2]);
 
 #ifdef __cplusplus
 }

@@ -14,7 +14,7 @@ from parr_codegen.cli.errors import add_command, one_of, write_files
 from parr_codegen.cli.options import CalOpt, GeneratedOutOpt, NumericOpt, RobotOpt
 from parr_codegen.codegen.fixed_backend import ops_summary
 from parr_codegen.codegen.generate import NUMERIC_BACKENDS, design, generate
-from parr_codegen.evidence.bounds import compose, compose_jacobian
+from parr_codegen.evidence.bounds import compose, compose_rates
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.inputs.calibration import DEFAULT_CALIBRATION, Calibration, load_calibration
 from parr_codegen.inputs.robot import DEFAULT_ROBOT, Robot, load_robot
@@ -33,15 +33,17 @@ def summary(low: Lowered, out: Path, files: list[str], numeric: str, robot: Robo
     if numeric != "fixed":
         lines.append(f"the {numeric} backend computes in floating point with <math.h>: no proven error bound")
         return "\n".join(lines)
-    jd = low.jacobian
-    if jd is not None:   # not a length: its own line, before the length functions' bounds
-        parts = compose_jacobian(low)
-        assert parts is not None
-        lines.append(f"rates: {jd.name} proven <= {jd.bound * 1e6:.2f} nm/deg ({jd.api.bound_macro} = "
-                     f"{jd.bound_nm_per_deg}, nm/deg) = {parts.rounding * 1e6:.2f} rounding + "
-                     f"{parts.approximation * 1e6:.2f} approximation, jac in Q{31 - jd.frac}.{jd.frac} mm/deg "
-                     f"({api.JACOBIAN_FRAC_MACRO}; the bound is {jd.bound / jd.full_scale:.1e} of its full-scale "
-                     f"range), {ops_summary(jd.ops)}")
+    for rd, parts in zip(low.rates, compose_rates(low)):   # not lengths: their own lines, before the lengths'
+        u = rd.bound_unit
+        lines.append(f"rates: {rd.name} proven <= {rd.bound * 1e6:.2f} {u} ({rd.api.bound_macro} = {rd.bound_value}, "
+                     f"{u}) = {parts.rounding * 1e6:.2f} rounding + {parts.approximation * 1e6:.2f} approximation, "
+                     f"in Q{31 - rd.frac}.{rd.frac} {rd.unit} (the bound is {rd.bound / rd.full_scale:.1e} of its "
+                     f"full-scale range), {ops_summary(rd.ops)}")
+        if rd.limit is not None:
+            lines.append(f"  {rd.name} returns {rd.limit.status.c_name} above {rd.limit.test_q * 2.0**-rd.frac:.6f} "
+                         f"mm/s ({rd.limit.macro} = actuator.max_speed_mm_s less the proven bound); angle rates "
+                         f"within {rd.args[0].limit_q * 2.0**-rd.args[0].frac:g} deg/s (max_rate_deg_s, "
+                         f"Q{31 - rd.args[0].frac}.{rd.args[0].frac})")
     lines.append("proven error bounds, |len - exact model| (each function's own macro applies to it; the generator's "
                  "range analysis, which `generate --evidence` and `make prove` check: Gappa for each rounding part, "
                  "interval arithmetic for each approximation):")

@@ -86,8 +86,8 @@ def _tree(fn: FunctionIR, pieces: tuple[Piece, ...], angle_frac: int) -> dict[st
 
 
 def extra_pieces(low: Lowered) -> list[Piece]:
-    """The pieces of the integer functions outside low.functions that this backend emits: parr_jacobian's."""
-    return [low.jacobian.piece] if low.jacobian is not None else []
+    """The pieces of the integer functions outside low.functions that this backend emits: the rates family's."""
+    return [rd.piece for rd in low.rates]
 
 
 def tables_view(low: Lowered) -> list[dict[str, Any]]:

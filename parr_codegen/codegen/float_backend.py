@@ -97,7 +97,14 @@ class FloatBackend(Backend):
                 "even": pr.doprint(exact.even), "odd": pr.doprint(exact.odd),
                 "terms": [{"axis": ax, "de": pr.doprint(de), "do": pr.doprint(do)}
                           for ax, de, do in zip(axes, exact.half_d_even, exact.half_d_odd)],
-                "k": self.lit(math.pi / 180), "scale": self.lit(2.0**jd.frac)}
+                "k": self.lit(math.pi / 180), "scale": self.lit(2.0**jd.frac), **self._rates_scales(low)}
+
+    def _rates_scales(self, low: Lowered) -> dict[str, str]:
+        """parr_ik_rates' formats in this type: the speed format's scale and the rate format's LSB."""
+        rd = low.rate_design("parr_ik_rates")
+        if rd is None:
+            return {}
+        return {"speed_scale": self.lit(2.0**rd.frac), "rate_lsb": self.lit(2.0**-rd.args[0].frac)}
 
     def _single_axis_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
         pr, axis, exact = self.printer(), fn.api.axis, low.exact

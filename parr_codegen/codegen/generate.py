@@ -12,7 +12,7 @@ from pathlib import Path
 from parr_codegen.codegen.backend import Backend
 from parr_codegen.codegen.fixed_backend import FIXED
 from parr_codegen.codegen.float_backend import FLOAT32, FLOAT64
-from parr_codegen.codegen.jacobian import lower_jacobian
+from parr_codegen.codegen.jacobian import lower_rates
 from parr_codegen.codegen.lowering import lower
 from parr_codegen.codegen.render import render
 from parr_codegen.errors import ParrError
@@ -75,7 +75,7 @@ def design(robot: Robot, cal: Calibration, passes: Passes = Passes()) -> Lowered
     missing key in its place)."""
     if robot.actuator.leg_length_mm is not None:
         require_regular(robot)
-    return lower(robot, cal, derive(robot), passes, rates=lower_jacobian)
+    return lower(robot, cal, derive(robot), passes, rates=lower_rates)
 
 
 def generate(robot: Robot, calibration: Calibration, numeric: str = "fixed",

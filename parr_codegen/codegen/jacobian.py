@@ -15,20 +15,23 @@ The IR carries every rounding and approximation error to the outputs (fixedpoint
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, replace
 
 import mpmath
 import numpy as np
 import sympy as sp
 
+from parr_codegen import api
 from parr_codegen.api import JACOBIAN_SHAPE, Function, Status
-from parr_codegen.codegen.lowering import LoweringContext, ik_stage, lower_expr, reach_checks
+from parr_codegen.codegen.lowering import IKStage, LoweringContext, ik_stage, lower_expr, reach_checks
 from parr_codegen.errors import GenerationError
 from parr_codegen.fixedpoint.design import Piece
 from parr_codegen.fixedpoint.factor import cheapest_nesting
 from parr_codegen.fixedpoint.fusion import rotate
 from parr_codegen.fixedpoint.ir import Builder
-from parr_codegen.fixedpoint.jacobian_design import RSQRT_PARAM, JacobianDesign
+from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.kernels import raw_range, renormalize, table_kernel
+from parr_codegen.fixedpoint.rates_design import RSQRT_PARAM, OutputLimit, RangedArg, RatesDesign, Written
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.inputs.robot import AXES
@@ -88,8 +91,25 @@ def _nest(expr: sp.Expr, factor: bool) -> sp.Expr:
     return cheapest_nesting(expr, HORNER_ORDER) if factor else nested(expr)
 
 
-def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> JacobianDesign:
-    """parr_jacobian's design: parr_ik's stage, H, (pi/180)/l and the six products in one proven format."""
+@dataclass
+class HStage:
+    """parr_ik's stage continued by H_ik (mm^2/rad, renormalised) and r_i = (pi/180)/l_i: what every function of
+    the rates family starts from."""
+
+    st: IKStage
+    h: list[list[str]]             # [leg][axis]: H_ik, renormalised (an exact shift) for the product that reads it
+    r: list[str]                   # (pi/180)/l_i, rad/(deg mm)
+    kernels: list[KernelInfo]
+    table: SegmentTable
+    dropped: float
+
+    @property
+    def factors(self) -> tuple[str, ...]:
+        return (*(n for row in self.h for n in row), *self.r)
+
+
+def h_stage(ctx: LoweringContext, entry: Function) -> HStage:
+    """parr_ik's stage, H = dE +- dO in the same sin/cos, and (pi/180)/l from a table in parr_ik's t_li."""
     st = ik_stage(ctx, entry)
     b = st.b
     d_even, d_odd, dropped = half_derivatives(ctx, st.phases)
@@ -115,7 +135,32 @@ def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
                                  unit=table.unit)
         r_names.append(out)
         kernels.append(info)
-    factors = [[(renormalize(b, h), r_names[i]) for h in h_names[i]] for i in range(2)]
+    h = [[renormalize(b, n) for n in row] for row in h_names]
+    return HStage(st, h, r_names, kernels, table, dropped)
+
+
+def _piece(ctx: LoweringContext, entry: Function, hs: HStage, outputs: list[str], reach_q: tuple[int, int],
+           bound: float, label: str) -> Piece:
+    """The function's one piece over the MAW: parr_ik's lengths as its outputs (so parr_ik's reach tests)."""
+    st, b = hs.st, hs.st.b
+    lo_q, hi_q = ctx.limits_q[entry.angles[0]]
+    piece = Piece(lo_q, hi_q, Status.OK, tuple(b.live_ops(outputs + list(st.lengths))), st.lengths, label, bound,
+                  tuple(hs.kernels), (*st.tables, hs.table))
+    return replace(piece, reach=reach_checks(piece, reach_q))
+
+
+def _check_share(entry: Function, bound: float, frac: int, unit: str) -> None:
+    full_scale = 2.0 ** (32 - frac)
+    if bound > FULL_SCALE_SHARE * full_scale:
+        raise GenerationError(f"{entry.name}'s proven bound {bound:.3g} {unit} exceeds {FULL_SCALE_SHARE:g} of its "
+                              f"format's full-scale range ({full_scale:g} {unit})")
+
+
+def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
+    """parr_jacobian's design: parr_ik's stage, H, (pi/180)/l and the six products in one proven format."""
+    hs = h_stage(ctx, entry)
+    b = hs.st.b
+    factors = [[(h, hs.r[i]) for h in row] for i, row in enumerate(hs.h)]
     trial = [[b.mul(h, r, comment=f"d l{i + 1} / d {AXES[k]} = H (pi/180)/l{i + 1}, mm/deg")
               for k, (h, r) in enumerate(row)] for i, row in enumerate(factors)]
     frac = min(frac_for_range(b[n].max_abs) for row in trial for n in row)
@@ -123,15 +168,70 @@ def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
     jac = tuple(tuple(b.rename(b.mul(h, r, frac=frac, comment=f"d l{i + 1} / d {AXES[k]} = H (pi/180)/l{i + 1}, "
                                                                  "mm/deg"), f"jac_l{i + 1}_{AXES[k]}")
                       for k, (h, r) in enumerate(factors[i])) for i in range(JACOBIAN_SHAPE[0]))
-    outs = [n for row in jac for n in row] + list(st.lengths)
-    bound = max(b[n].err for row in jac for n in row)
-    lo_q, hi_q = ctx.limits_q[entry.angles[0]]
-    piece = Piece(lo_q, hi_q, Status.OK, tuple(b.live_ops(outs)), st.lengths,
-                  "the Jacobian of eqs. 4-5 over the MAW", bound, tuple(kernels), (*st.tables, table))
-    piece = Piece(piece.lo_q, piece.hi_q, piece.status, piece.ops, piece.outputs, piece.label, piece.bound,
-                  piece.kernels, piece.tables, reach_checks(piece, reach_q))
-    design = JacobianDesign(entry, piece, jac, frac, bound, dropped)
-    if bound > FULL_SCALE_SHARE * design.full_scale:
-        raise GenerationError(f"parr_jacobian's proven bound {bound:.3g} mm/deg exceeds {FULL_SCALE_SHARE:g} of its "
-                              f"format's full-scale range ({design.full_scale:g} mm/deg)")
-    return design
+    flat = [n for row in jac for n in row]
+    bound = max(b[n].err for n in flat)
+    written = tuple(Written(f"{api.JACOBIAN_PARAM}[{i}][{k}]", jac[i][k], f"d l{i + 1}/d {ax}", "mm/deg", frac)
+                    for i in range(JACOBIAN_SHAPE[0]) for k, ax in enumerate(entry.angles))
+    piece = _piece(ctx, entry, hs, flat, reach_q, bound, "the Jacobian of eqs. 4-5 over the MAW")
+    _check_share(entry, bound, frac, "mm/deg")
+    return RatesDesign(entry, piece, written, tuple(flat), frac, bound, "mm/deg", hs.dropped,
+                       factors=hs.factors)
+
+
+def lower_ik_rates(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
+    """parr_ik_rates' design: parr_ik's lengths, and rate_i = (sum_k H_ik w_k) (pi/180)/l_i in the speed format.
+
+    The angle rates w_k are arguments in the rate format (|w_k| <= max_rate_deg_s, tested first). Each H_ik w_k
+    is one product in a format shared by the leg's three (their sum's range decides it); the sum, renormalised,
+    times (pi/180)/l_i lands in the speed format, chosen from the proven range of both legs' speeds. The C then
+    tests each speed against max_speed_mm_s less the proven bound, so PARR_OK proves every true speed within it."""
+    robot = ctx.robot
+    hs = h_stage(ctx, entry)
+    b = hs.st.b
+    rate_frac = frac_for_range(robot.max_rate_deg_s)
+    rate_q = math.floor(robot.max_rate_deg_s * 2**rate_frac)
+    w_max = rate_q * 2.0**-rate_frac
+    ws = [b.input(a, rate_frac, -w_max, w_max, comment=f"d {ax}/dt, deg/s")
+          for a, ax in zip(entry.rate_args, entry.angles)]
+    sums = []
+    for i, row in enumerate(hs.h):
+        what = [f"H_{i + 1}{ax} d {ax}/dt, mm^2 deg/(rad s)" for ax in entry.angles]
+        trial = [b.mul(h, w, comment=c) for h, w, c in zip(row, ws, what)]
+        f = min(min(b[n].frac for n in trial), frac_for_range(sum(b[n].max_abs for n in trial)))
+        terms = [b.rename(b.mul(h, w, frac=f, comment=c), f"hw_l{i + 1}_{ax}")
+                 for h, w, c, ax in zip(row, ws, what, entry.angles)]
+        acc = terms[0]
+        for t in terms[1:]:
+            acc = b.add(acc, t)
+        sums.append(renormalize(b, b.rename(acc, f"hw_l{i + 1}")))
+    trial = [b.mul(s, r) for s, r in zip(sums, hs.r)]
+    frac = min(frac_for_range(b[n].max_abs) for n in trial)
+    rates = [b.rename(b.mul(s, r, frac=frac, comment=f"d l{i + 1}/dt = (sum H w) (pi/180)/l{i + 1}, mm/s"),
+                      f"rate_l{i + 1}") for i, (s, r) in enumerate(zip(sums, hs.r))]
+    bound = max(b[n].err for n in rates)
+    lengths = hs.st.lengths
+    lf = b[lengths[0]].frac
+    written = (Written(f"{api.OUT_PARAM}[0]", lengths[0], "l1", "mm", lf),
+               Written(f"{api.OUT_PARAM}[1]", lengths[1], "l2", "mm", lf),
+               Written(f"{api.RATE_PARAM}[0]", rates[0], "d l1/dt", "mm/s", frac),
+               Written(f"{api.RATE_PARAM}[1]", rates[1], "d l2/dt", "mm/s", frac))
+    piece = _piece(ctx, entry, hs, rates, reach_q, bound, "leg speeds from eqs. 4-5 over the MAW")
+    _check_share(entry, bound, frac, "mm/s")
+    speed_q = math.floor(robot.actuator.max_speed_mm_s * 2**frac)
+    test_q = speed_q - math.ceil(bound * 2**frac)
+    if speed_q > 2**31 - 1 or test_q <= 0:
+        raise GenerationError(f"actuator.max_speed_mm_s = {robot.actuator.max_speed_mm_s:g} mm/s cannot be tested in "
+                              f"the speed format Q{31 - frac}.{frac} with the proven bound {bound:.3g} mm/s")
+    args = tuple(RangedArg(a, rate_q, api.MAX_RATE_MACRO, rate_frac, "deg/s") for a in entry.rate_args)
+    limit = OutputLimit(tuple(rates), speed_q, test_q, api.MAX_SPEED_MACRO, Status.OVER_LIMIT)
+    return RatesDesign(entry, piece, written, tuple(rates), frac, bound, "mm/s", hs.dropped, args, limit,
+                       hs.factors)
+
+
+#: the rates family's lowerings by name (api.RATES)
+LOWERINGS = {"parr_jacobian": lower_jacobian, "parr_ik_rates": lower_ik_rates}
+
+
+def lower_rates(ctx: LoweringContext, reach_q: tuple[int, int]) -> tuple[RatesDesign, ...]:
+    """Every function of api.RATES on one context (they share its ik_stage)."""
+    return tuple(LOWERINGS[entry.name](ctx, entry, reach_q) for entry in api.RATES)

@@ -37,7 +37,7 @@ from parr_codegen.fixedpoint.budget import allocate, sensitivities
 from parr_codegen.fixedpoint.factor import cheapest_nesting
 from parr_codegen.fixedpoint.fusion import find_phase, rotate
 from parr_codegen.fixedpoint.ir import Builder
-from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.rates_design import RatesDesign
 from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.kernels import (
     normalize,
@@ -553,9 +553,9 @@ LOWERINGS: dict[Family, Callable[[LoweringContext, Function], FunctionIR]] = {
 
 # ---------------------------------------------------------------- all of it
 
-#: the rates family's lowering (codegen.jacobian.lower_jacobian): it continues from this module's ik_stage, so
+#: the rates family's lowering (codegen.jacobian.lower_rates): it continues from this module's ik_stage, so
 #: the caller passes it in rather than this module importing it (no import cycle)
-RatesLowering = Callable[[LoweringContext, Function, tuple[int, int]], JacobianDesign]
+RatesLowering = Callable[[LoweringContext, tuple[int, int]], tuple[RatesDesign, ...]]
 
 
 def lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes = Passes(),
@@ -564,7 +564,7 @@ def lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes = Pa
 
     The calibration is checked against this robot first (the loader's rules, check_calibration): a calibration
     loaded for another robot, or built in memory, gets the same checks as a file given to any command.
-    rates: lowers parr_jacobian on the same context (its ik_stage shared with parr_ik); None: no Jacobian."""
+    rates: lowers the rates family on the same context (its ik_stage shared with parr_ik); None: none of it."""
     check_calibration(cal, robot)
     try:
         return _lower(robot, cal, deriv, passes, rates)
@@ -592,7 +592,7 @@ def _lower(robot: Robot, cal: Calibration, deriv: Derivation, passes: Passes,
         raise GenerationError(f"proven error bound {low.bound_nm} nm exceeds {BOUND_LIMIT_NM} nm")
     low = replace(low, geometry=next(f for f in unchecked if f.name == "parr_ik"))
     if rates is not None:
-        low = replace(low, jacobian=rates(ctx, api.RATES[0], reach_q))
+        low = replace(low, rates=rates(ctx, reach_q))
     return replace(low, track=lower_track(cal, low))
 
 

@@ -16,7 +16,7 @@ import jinja2
 
 from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.backend import HEADER, Backend
-from parr_codegen.codegen.jacobian_view import jacobian_view
+from parr_codegen.codegen.rates_view import rates_view
 from parr_codegen.codegen.track_view import GEOMETRY, track_view
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.fixedpoint.ops import c_int
@@ -90,8 +90,10 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "header": HEADER, "guard": "PARR_KINEMATICS_H",
         "track": track_view(low.track, low) if low.track is not None else None,
         "geometry": geometry_view(low, backend), "geometry_name": GEOMETRY,
-        # parr_jacobian's header part (every backend), and a float backend's own body for it
-        "jacobian": jacobian_view(low.jacobian, low) if low.jacobian is not None else None,
+        # the rates family's header parts (every backend) and sources (the fixed backend), and a float backend's own body for it
+        "rates": [rates_view(rd, low) for rd in low.rates],
+        "jacobian": rates_view(low.jacobian, low) if low.jacobian is not None else None,
+        "ik_rates": rates_view(rd, low) if (rd := low.rate_design("parr_ik_rates")) is not None else None,
         "float_jacobian": backend.jacobian_view(low) if not backend.proven else None,
         **backend.view(low),
     }

@@ -36,7 +36,7 @@ from mpmath import iv
 from parr_codegen.evidence.gappa import TRACK, h_inverse_piece
 from parr_codegen.fixedpoint.design import Lowered, Piece
 from parr_codegen.fixedpoint.error_parts import split, stage_ops
-from parr_codegen.fixedpoint.jacobian_design import RSQRT_PARAM, JacobianDesign
+from parr_codegen.fixedpoint.rates_design import RSQRT_PARAM, RatesDesign
 from parr_codegen.fixedpoint.ops import ARITHMETIC, Kind, Op, ideal
 from parr_codegen.fixedpoint.segments import SegmentTable
 
@@ -424,16 +424,39 @@ def polynomial_checks(fn: str, piece: Piece, deriv) -> list[Check]:
                                           for i, t in enumerate(targets)])
 
 
-def jacobian_checks(jd: JacobianDesign, deriv) -> list[Check]:
-    """parr_jacobian's H stage: each H_ik op's ideal value (in the sin/cos kernels' outputs) against the robot's
-    exact (1/2) d(l_i^2)/d theta_k rotated by the fused phases, as polynomial_checks does for l^2 (whose check
-    the piece needs too: it shares parr_ik's ops)."""
+def jacobian_checks(jd: RatesDesign, deriv) -> list[Check]:
+    """A rates-family function's H stage (parr_jacobian's, parr_ik_rates'): each H_ik op's ideal value (in the
+    sin/cos kernels' outputs) against the robot's exact (1/2) d(l_i^2)/d theta_k rotated by the fused phases, as
+    polynomial_checks does for l^2 (whose check the piece needs too: it shares parr_ik's ops)."""
     from parr_codegen.kinematics.jacobian import derive_jacobian
     H = derive_jacobian(deriv).half_dl_sq
     axes = jd.api.angles
     targets = [(f"h_l{i + 1}_{ax}", H[i, k], f"H_{i + 1}{ax} = (1/2) d(l{i + 1}^2)/d {ax}")
                for i in range(H.rows) for k, ax in enumerate(axes)]
     return polynomial_checks(jd.name, jd.piece, deriv) + _difference_checks(jd.name, jd.piece, targets)
+
+
+def _same_h_stage(a: RatesDesign, b: RatesDesign) -> bool:
+    """The two functions compute their sin/cos, l^2, H and (pi/180)/l by the very same ops (parr_ik's stage shared,
+    then H and the table): the checks of those ops hold for both."""
+    def stage(rd: RatesDesign) -> tuple[Op, ...]:
+        names = {op.name for n in (*rd.factors, *rd.piece.outputs) for op in stage_closure(rd.piece.ops, n)}
+        return tuple(op for op in rd.piece.ops if op.name in names)
+    return a.piece.tables == b.piece.tables and a.piece.kernels == b.piece.kernels and stage(a) == stage(b)
+
+
+def stage_closure(ops: Sequence[Op], name: str) -> list[Op]:
+    """Every op `name` depends on, itself included (across stages)."""
+    by_name = {op.name: op for op in ops}
+    keep: dict[str, Op] = {}
+    todo = [name]
+    while todo:
+        n = todo.pop()
+        if n in keep or not n or n not in by_name:
+            continue
+        keep[n] = by_name[n]
+        todo.extend(by_name[n].operands)
+    return list(keep.values())
 
 
 def _difference_checks(fn: str, piece: Piece, targets: list[tuple[str, sp.Expr, str]]) -> list[Check]:
@@ -530,12 +553,17 @@ def checks(low: Lowered, robot, cal) -> list[Check]:
             out += single_axis_checks(fn.name, piece, deriv, cal)
             out += polynomial_checks(fn.name, piece, deriv)
     out += h_inverse_checks(low, cal)
-    if low.jacobian is not None:
-        jd = low.jacobian
-        out += sin_cos_checks(jd.name, jd.piece)
-        for table in jd.piece.tables:
-            out += table_checks(jd.name, jd.piece, table)
-        out += jacobian_checks(jd, deriv)
+    first: tuple[RatesDesign, list[Check]] | None = None
+    for rd in low.rates:
+        if first is not None and _same_h_stage(first[0], rd):   # the same ops: the same checks, under its name
+            mine = [replace(c, function=rd.name, piece=rd.piece.label) for c in first[1]]
+        else:
+            mine = sin_cos_checks(rd.name, rd.piece)
+            for table in rd.piece.tables:
+                mine += table_checks(rd.name, rd.piece, table)
+            mine += jacobian_checks(rd, deriv)
+            first = first or (rd, mine)
+        out += mine
     return out
 
 

@@ -33,7 +33,8 @@ class BoundProof:
     track_bound: float | None = None   # parr_ik_track's proven bound, mm (None: no track, or not proven)
     track_model: str = ""
     servo_bound: float | None = None   # parr_ik_track's *servo, proven, deg (None: no servo model, or not proven)
-    jacobian: bounds.Composed | None = None   # parr_jacobian's bound from its proven parts, mm/deg
+    #: the rates family's bounds from their proven parts, with their macros' units (nm/deg, nm/s, uN m)
+    rates: tuple[tuple[bounds.Composed, str], ...] = ()
 
     @property
     def certificates(self) -> str:
@@ -138,8 +139,7 @@ def uncovered(low: Lowered, checks: list[approx_check.Check]) -> list[str]:
     seqs = [(f.name, p.label, p.ops) for f in low.functions for p in f.pieces]
     if low.track is not None:
         seqs += [(gappa.TRACK, gappa.h_inverse_piece(ch.branch), ch.kernel_ops) for ch in low.track.channels]
-    if low.jacobian is not None:
-        seqs.append((low.jacobian.name, low.jacobian.piece.label, low.jacobian.piece.ops))
+    seqs += [(rd.name, rd.piece.label, rd.piece.ops) for rd in low.rates]
     out = []
     for fn, label, ops in seqs:
         parts = split(list(ops))
@@ -174,11 +174,10 @@ def prove_bounds(low: Lowered, robot, cal, header: str, out: Path, workers: int 
     problems += bounds.check(composed, header)
     track_problems, track_bound, servo_bound = _track_problems(low, header, proven, composed)
     problems += track_problems
-    jacobian = bounds.compose_jacobian(low, proven)
-    jacobian_problem = None if jacobian is None else bounds.jacobian_problem(jacobian, header)
-    problems += [jacobian_problem] if jacobian_problem is not None else []
+    rates = tuple(zip(bounds.compose_rates(low, proven), (rd.bound_unit for rd in low.rates)))
+    problems += [p for p in (bounds.rates_problem(c, unit, header) for c, unit in rates) if p is not None]
     return BoundProof(results, checks, composed, problems, time.monotonic() - t0, gappa.version(), certify,
-                      found, track_bound, low.track.model if low.track is not None else "", servo_bound, jacobian)
+                      found, track_bound, low.track.model if low.track is not None else "", servo_bound, rates)
 
 
 def report_lines(bp: BoundProof) -> list[str]:
@@ -200,10 +199,9 @@ def report_lines(bp: BoundProof) -> list[str]:
     if bp.servo_bound is not None:
         lines.append(f"| `parr_ik_track` `*servo` | `{SERVO_BOUND_MACRO}` | the servo's command, a Gappa goal | | "
                      f"{bp.servo_bound * 1e6:.3f} udeg (along any sequence) |")
-    if bp.jacobian is not None:
-        c = bp.jacobian
-        lines.append(f"| `{c.function}` | `{c.macro}` (nm/deg) | {c.rounding * 1e6:.3f} nm/deg | "
-                     f"{c.approximation * 1e6:.3f} nm/deg | {c.total * 1e6:.3f} nm/deg (at `{c.output}`, {c.piece}) |")
+    for c, u in bp.rates:
+        lines.append(f"| `{c.function}` | `{c.macro}` ({u}) | {c.rounding * 1e6:.3f} {u} | "
+                     f"{c.approximation * 1e6:.3f} {u} | {c.total * 1e6:.3f} {u} (at `{c.output}`, {c.piece}) |")
     lines += ["", "### Gappa goals", "", "| where | claimed | Gappa's best | proven | Coq | seconds |",
               "|---|---|---|---|---|---|"]
     for r in bp.results:

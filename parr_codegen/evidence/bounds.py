@@ -19,7 +19,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from parr_codegen import api
-from parr_codegen.fixedpoint.design import FunctionIR, Lowered, jacobian_function
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, rates_function
 from parr_codegen.fixedpoint.error_parts import goals, split
 
 #: the header's bound may exceed the proven sum by at most this factor (then rounded up to the nm)
@@ -80,20 +80,26 @@ def compose_all(low: Lowered, proven: Mapping[tuple[str, str, str], float] | Non
     return out
 
 
+def compose_rates(low: Lowered, proven: Mapping[tuple[str, str, str], float] | None = None) -> list[Composed]:
+    """Each rates-family function's bound (in its unit: mm/deg, mm/s) at its worst bounded output, as compose()
+    does for a function of lengths."""
+    out = []
+    for rd in low.rates:
+        mine = None if proven is None else {(p, g): v for (f, p, g), v in proven.items() if f == rd.name}
+        out.append(compose(rates_function(rd), mine, list(rd.bounded)))
+    return out
+
+
 def compose_jacobian(low: Lowered, proven: Mapping[tuple[str, str, str], float] | None = None) -> Composed | None:
-    """parr_jacobian's bound (mm/deg) at its worst element, as compose() does for a function of lengths."""
-    jd = low.jacobian
-    if jd is None:
-        return None
-    mine = None if proven is None else {(p, g): v for (f, p, g), v in proven.items() if f == jd.name}
-    return compose(jacobian_function(jd), mine, [n for row in jd.jac for n in row])
+    """parr_jacobian's bound (mm/deg) at its worst element."""
+    return next((c for c in compose_rates(low, proven) if c.function == api.RATES[0].name), None)
 
 
-def jacobian_problem(c: Composed, header: str) -> str | None:
-    """What is wrong with PARR_ERROR_BOUND_JACOBIAN (nm/deg) for the proven bound c, as macro_problem."""
+def rates_problem(c: Composed, unit: str, header: str) -> str | None:
+    """What is wrong with a rates-family bound macro (in `unit`: nm/deg, nm/s, uN m, millionths of its outputs'
+    unit) for the proven bound c, as macro_problem."""
     m = re.search(rf"^#define {c.macro} (\d+)\b", header, flags=re.M)
-    problem = macro_problem(c.function, c.macro, int(m.group(1)) if m else None, c.total)
-    return None if problem is None else problem.replace(" nm", " nm/deg")
+    return macro_problem(c.function, c.macro, int(m.group(1)) if m else None, c.total, unit=unit)
 
 
 def header_macros(header: str) -> dict[str, int]:
@@ -133,5 +139,5 @@ def check(composed: list[Composed], header: str) -> list[str]:
     return problems
 
 
-__all__ = ["Composed", "compose", "compose_all", "compose_jacobian", "check", "jacobian_problem", "header_macros",
+__all__ = ["Composed", "compose", "compose_all", "compose_jacobian", "compose_rates", "check", "rates_problem", "header_macros",
            "SLACK"]

@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from parr_codegen.evidence.intervals import evaluate, excess
-from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece
+from parr_codegen.fixedpoint.design import FunctionIR, Lowered, Piece, rates_function
+from parr_codegen.fixedpoint.rates_design import RatesDesign
+from parr_codegen.fixedpoint.ops import Kind
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 
 #: a function whose MAW needs more boxes than this is refused (Eva would not finish in CI's budget)
@@ -78,7 +80,7 @@ def piece_boxes(fn: FunctionIR, low: Lowered, piece: Piece) -> tuple[list[Box], 
             done_hi.append(hi[atomic])
             lo, hi = lo[~atomic], hi[~atomic]
         if sum(len(x) for x in done_lo) + 2 * len(lo) > MAX_BOXES:
-            env = evaluate(piece.ops, {ax: (lo[:, k], hi[:, k]) for k, ax in enumerate(fn.args)})
+            env = evaluate(piece.ops, _inputs(fn, piece, lo, hi))
             worst = max(piece.ops, key=lambda op: excess([op], env).max())
             raise OverflowError(f"{fn.name}: more than {MAX_BOXES} boxes needed for {piece.label}: interval "
                                 f"arithmetic keeps {worst.name} outside its claimed range {worst.range_q}")
@@ -90,8 +92,19 @@ def piece_boxes(fn: FunctionIR, low: Lowered, piece: Piece) -> tuple[list[Box], 
     return [Box(tuple(int(v) for v in lo_all[i]), tuple(int(v) for v in hi_all[i]), region) for i in order], unresolved
 
 
+def _inputs(fn: FunctionIR, piece: Piece, lo: np.ndarray, hi: np.ndarray) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Each input's interval per box: an angle's is the box's; any other argument (parr_ik_rates' angle rates) is
+    not split, and holds its whole range past the C's test of it (the range its input op states)."""
+    out = {ax: (lo[:, k], hi[:, k]) for k, ax in enumerate(fn.args)}
+    for op in piece.ops:
+        if op.kind is Kind.INPUT and op.a not in out:
+            a, b = op.range_q
+            out[op.a] = (np.full(len(lo), a, dtype=np.int64), np.full(len(lo), b, dtype=np.int64))
+    return out
+
+
 def _excess(fn: FunctionIR, piece: Piece, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    env = evaluate(piece.ops, {ax: (lo[:, k], hi[:, k]) for k, ax in enumerate(fn.args)})
+    env = evaluate(piece.ops, _inputs(fn, piece, lo, hi))
     return excess([op for op in piece.ops], env)
 
 
@@ -138,6 +151,33 @@ def function_boxes(fn: FunctionIR, low: Lowered) -> FunctionBoxes:
         boxes += pb
         unresolved += u
     result = FunctionBoxes(fn.name, fn.args, tuple(boxes), unresolved)
+    check_partition(result)
+    return result
+
+
+def rates_function_boxes(rd: RatesDesign, low: Lowered) -> FunctionBoxes:
+    """A rates-family function's partition of int32^n over its angles and its further arguments (parr_ik_rates'
+    angle rates), which the C tests after the angles, each against its limit.
+
+    The angles' boxes are the function's piece boxes (function_boxes); a box the angle tests reject takes every
+    int32 of the further arguments, and a box of the MAW takes them within their limits (what the function then
+    computes with). The rest are the further arguments' rejections, as the C tests them: angles anywhere in the
+    MAW, the arguments before one inside their limits, that one beyond a limit, those after it anything. So Eva
+    sees each behaviour of the contract (out of range, in range) active or inactive in every box."""
+    fb = function_boxes(rates_function(rd), low)
+    limits = [(-a.limit_q, a.limit_q) for a in rd.args]
+    full = [(INT32_MIN, INT32_MAX)] * len(limits)
+    boxes = []
+    for b in fb.boxes:
+        extra = full if b.region.startswith("out of range") else limits
+        boxes.append(Box(b.lo + tuple(r[0] for r in extra), b.hi + tuple(r[1] for r in extra), b.region))
+    maw = [low.limits_q[ax] for ax in fb.args]
+    for i, a in enumerate(rd.args):
+        lo_q, hi_q = limits[i]
+        for side, (x, y) in (("below", (INT32_MIN, lo_q - 1)), ("above", (hi_q + 1, INT32_MAX))):
+            ranges = maw + limits[:i] + [(x, y)] + full[i + 1:]
+            boxes.append(Box(tuple(r[0] for r in ranges), tuple(r[1] for r in ranges), f"out of range: {a.name} {side}"))
+    result = FunctionBoxes(fb.function, fb.args + tuple(a.name for a in rd.args), tuple(boxes), fb.unresolved)
     check_partition(result)
     return result
 

@@ -8,8 +8,8 @@ from parr_codegen import __version__, api, templating
 from parr_codegen.codegen.backend import HEADER, SOURCE
 from parr_codegen.codegen.track_view import GEOMETRY
 from parr_codegen.evidence import track
-from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes
-from parr_codegen.fixedpoint.design import Lowered, jacobian_function
+from parr_codegen.evidence.boxes import Box, FunctionBoxes, function_boxes, rates_function_boxes
+from parr_codegen.fixedpoint.design import Lowered
 
 #: a function with more boxes than this is analysed in shares, so the two processes stay busy
 SHARE_BOXES = 200
@@ -24,13 +24,21 @@ JACOBIAN_PRIOR = -2147483647
 
 
 def output_of(low: Lowered, function: str) -> tuple[str, str]:
-    """(declaration with its prior value, argument) of the output array a driver passes to the function."""
-    jd = low.jacobian
-    if jd is not None and function == jd.name:
-        row = "{" + ", ".join([str(JACOBIAN_PRIOR)] * len(jd.jac[0])) + "}"
-        rows, cols = len(jd.jac), len(jd.jac[0])
+    """(declarations with their prior values, arguments) of the output arrays a driver passes to the function."""
+    rd = low.rate_design(function)
+    if rd is None:
+        return f"int32_t {api.OUT_PARAM}[{api.N_OUTPUTS}] = {{ {PRIOR[0]}, {PRIOR[1]} }};", api.OUT_PARAM
+    if function == api.RATES[0].name:   # parr_jacobian: jac[2][3]
+        rows, cols = len(rd.jac), len(rd.jac[0])
+        row = "{" + ", ".join([str(JACOBIAN_PRIOR)] * cols) + "}"
         return f"int32_t {api.JACOBIAN_PARAM}[{rows}][{cols}] = {{{', '.join([row] * rows)}}};", api.JACOBIAN_PARAM
-    return f"int32_t {api.OUT_PARAM}[{api.N_OUTPUTS}] = {{ {PRIOR[0]}, {PRIOR[1]} }};", api.OUT_PARAM
+    arrays: dict[str, int] = {}
+    for w in rd.written:   # "len[0]", "rate[1]": one-dimensional arrays, in the order of the parameters
+        name = w.lvalue.split("[")[0]
+        arrays[name] = arrays.get(name, 0) + 1
+    decls = [f"int32_t {name}[{n}] = {{ {PRIOR[0]}, {PRIOR[1]} }};" if name == api.OUT_PARAM else
+             f"int32_t {name}[{n}] = {{ {', '.join([str(JACOBIAN_PRIOR)] * n)} }};" for name, n in arrays.items()]
+    return " ".join(decls), ", ".join(arrays)
 
 
 @dataclass(frozen=True)
@@ -52,8 +60,7 @@ def partition(low: Lowered) -> list[FunctionBoxes]:
     if low.track is not None:
         entry = api.STATEFUL[0]
         parts.append(FunctionBoxes(entry.name, entry.angles, track.input_boxes(low), 0))
-    if low.jacobian is not None:
-        parts.append(function_boxes(jacobian_function(low.jacobian), low))
+    parts += [rates_function_boxes(rd, low) for rd in low.rates]
     return parts
 
 
@@ -74,7 +81,7 @@ def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job
             static = fb.function == GEOMETRY
             out_decl, out_arg = output_of(low, fb.function)
             text = tmpl.render(function=fb.function, version=__version__, boxes=share, chunk_note=note,
-                               args=fb.args, header=SOURCE if static else HEADER, entry="eva_main",
+                               args=list(fb.args), header=SOURCE if static else HEADER, entry="eva_main",
                                out_decl=out_decl, out_arg=out_arg)
             out.append(Job(name, fb.function, share, text, includes_source=static))
     return out

@@ -34,7 +34,7 @@ from parr_codegen import __version__, api
 from parr_codegen.files import write_atomic
 from parr_codegen.fixedpoint.design import Lowered
 from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
-from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.rates_design import RatesDesign
 from parr_codegen.fixedpoint.ops import Kind, Op, ideal
 from parr_codegen.fixedpoint.track_design import TrackLeg
 from parr_codegen.templating import environment
@@ -274,9 +274,6 @@ def piece_scripts(function: str, piece: str, ops: list[Op], outputs: list[str], 
     return out
 
 
-#: the unit of parr_jacobian's goals
-JACOBIAN_UNIT = "mm/deg"
-
 #: parr_ik_track's name, and the labels its goals and interval checks carry (the "pieces" of a track leg)
 TRACK = api.STATEFUL[0].name
 
@@ -346,51 +343,71 @@ def scripts(low: Lowered) -> list[Script]:
                 out += piece_scripts(TRACK, h_inverse_piece(leg.branch), list(leg.kernel_ops),
                                      [leg.kernel_output], leg.unit)
             out.append(track_script(low, leg))
-    if low.jacobian is not None:
-        out += jacobian_scripts(low.jacobian)
+    for rd in low.rates:
+        out += rates_scripts(rd)
     return out
 
 
-def jacobian_scripts(jd: JacobianDesign) -> list[Script]:
-    """parr_jacobian's goals in three stages: H_ik (from the sin/cos kernels, as parr_ik's l^2), (pi/180)/l_i (per
-    segment of its table), and each element's product H (pi/180)/l with both factors' proven ranges and rounding
-    errors as hypotheses (product_script). Cut there, no script holds H's polynomial and a table segment at once
-    (which would be one large script per segment and element)."""
-    ops = list(jd.piece.ops)
+def rates_scripts(rd: RatesDesign) -> list[Script]:
+    """A rates-family function's goals in three stages: H_ik (from the sin/cos kernels, as parr_ik's l^2),
+    (pi/180)/l_i (per segment of its table), and each bounded output from those factors (tail_script: the factors'
+    proven ranges and rounding errors as hypotheses, then the products and sums that follow them in the C). Cut
+    there, no script holds H's polynomial and a table segment at once (which would be one large script per
+    segment and output)."""
+    ops = list(rd.piece.ops)
     by_name = {op.name: op for op in ops}
-    products = [by_name[n] for row in jd.jac for n in row]
-    factors = list(dict.fromkeys(x for p in products for x in (by_name[p.a], by_name[p.b])))
+    factors = [by_name[n] for n in rd.factors]
     # a renormalised H (an exact shift) is cut at the sum it shifts: its rounding is that sum's
     cut = list(dict.fromkeys(f.a if f.kind is Kind.SCALE else f.name for f in factors))
-    out = piece_scripts(jd.name, jd.piece.label, ops, cut, JACOBIAN_UNIT)
+    out = piece_scripts(rd.name, rd.piece.label, ops, cut, rd.unit)
     parts = split(ops)
-    return out + [product_script(jd, p, by_name, parts) for p in products]
+    return out + [tail_script(rd, by_name[n], by_name, parts) for n in rd.bounded]
 
 
-def product_script(jd: JacobianDesign, op: Op, by_name: dict[str, Op], parts: dict) -> Script:
-    """One element jac = floor(a b / 2^shift): a (H, renormalised) and b ((pi/180)/l) enter with their proven
-    int32 ranges (Eva) and the rounding their own goals claim (Gappa proves those); the goal is the element's
-    rounding part, |jac - Ma Mb|."""
-    a, b = by_name[op.a], by_name[op.b]
-    g = a.frac + b.frac - op.shift
-    defs = [_Definition("a", f"fixed<-{a.frac},dn>(a_arg)", "", f"{a.name}: {a.comment or 'H, renormalised'}"),
-            _Definition("b", f"fixed<-{b.frac},dn>(b_arg)", "", f"{b.name}: {b.comment or '(pi/180)/l'}"),
-            _Definition(op.name, f"fixed<-{g},dn>(a * b)" + (f" * {_lit(1, g - op.frac)}" if g != op.frac else ""),
-                        "Ma * Mb", f"mul: {op.comment}")]
-    hyps = []
-    for v, x in (("a", a), ("b", b)):
-        lo, hi = _range(x)
-        e = exact_literal(parts[x.name].rounding * FLOAT_SUM_MARGIN)
-        hyps += [_Hypothesis(f"{v} in [{lo}, {hi}]", f"{x.name}'s range, proven by Eva"),
-                 _Hypothesis(f"{v} - M{v} in [-{e}, {e}]", f"{x.name}'s rounding, its own Gappa goal")]
-    claim = parts[op.name].rounding * FLOAT_SUM_MARGIN
+def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict) -> Script:
+    """One output from the factors (rd.factors) it is computed from: each factor enters with its proven int32
+    range (Eva) and the rounding its own goal claims (Gappa proves those), an argument with its range, and every
+    op between them and the output is spelled as the C computes it. The goal is the output's rounding part."""
+    cuts = set(rd.factors)
+    tail: dict[str, Op] = {}
+    todo = [goal.name]
+    while todo:
+        n = todo.pop()
+        if n in tail:
+            continue
+        tail[n] = by_name[n]
+        if n not in cuts and by_name[n].kind is not Kind.INPUT:
+            todo.extend(by_name[n].operands)
+    ordered = [op for op in rd.piece.ops if op.name in tail]
+    stage = _Stage(ordered, by_name, {})
+    defs, hyps, hints = [], [], []
+    for op in ordered:
+        if op.name in cuts:
+            lo, hi = _range(op)
+            e = exact_literal(parts[op.name].rounding * FLOAT_SUM_MARGIN)
+            defs.append(_Definition(op.name, f"fixed<-{op.frac},dn>({op.name}_arg)", "", f"{op.name}: {op.comment}"))
+            hyps += [_Hypothesis(f"{op.name} in [{lo}, {hi}]", f"{op.name}'s range, proven by Eva"),
+                     _Hypothesis(f"{op.name} - M{op.name} in [-{e}, {e}]", f"{op.name}'s rounding, its own Gappa goal")]
+            continue
+        d = stage.spell(op)
+        if d is not None:
+            defs.append(d)
+        if op.kind is Kind.INPUT:
+            lo, hi = _range(op)
+            hyps.append(_Hypothesis(f"{op.name} in [{lo}, {hi}]", "the argument's range (the C tests it first)"))
+        elif op.kind is Kind.MUL:
+            a, b = op.a, op.b
+            ma, mb = stage.ideal(a), stage.ideal(b)
+            terms = [f"({op.name} - {a} * {b})"] + ([f"{a} * ({b} - {mb})"] if mb != b else []) \
+                + ([f"{mb} * ({a} - {ma})"] if ma != a else [])
+            hints.append(_Hypothesis(f"{op.name} - M{op.name} -> {' + '.join(terms)}",
+                                     "a product's error: its floor, and each factor's error times the other factor"))
+    claim = parts[goal.name].rounding * FLOAT_SUM_MARGIN
     text = environment().get_template("evidence/gappa.g.j2").render(
-        function=jd.name, piece=jd.piece.label, segment="", version=__version__, goal=op.name,
-        claim=exact_literal(claim), claim_text=f"{claim:.6g} {JACOBIAN_UNIT}", cuts=[], definitions=defs,
-        hypotheses=hyps, claim_is="the rounding part of the bound that the generator claims",
-        hints=[_Hypothesis(f"{op.name} - Ma * Mb -> ({op.name} - a * b) + a * (b - Mb) + Mb * (a - Ma)",
-                           "the product's error: its floor, and each factor's error times the other factor")])
-    return Script(jd.name, jd.piece.label, "", op.name, claim, JACOBIAN_UNIT, text)
+        function=rd.name, piece=rd.piece.label, segment="", version=__version__, goal=goal.name,
+        claim=exact_literal(claim), claim_text=f"{claim:.6g} {rd.unit}", cuts=[], definitions=defs,
+        hypotheses=hyps, claim_is="the rounding part of the bound that the generator claims", hints=hints)
+    return Script(rd.name, rd.piece.label, "", goal.name, claim, rd.unit, text)
 
 
 # ---------------------------------------------------------------- running Gappa
@@ -550,7 +567,7 @@ class ProofCache:
         self.tools = f"{version()}; coq {version('coqc') if certify else 'off'}"
 
     def key(self, script: Script) -> str:
-        text = f"{self.tools}\n{self.certify}\n{script.goal}\n{script.claim!r}\n{script.text}"
+        text = f"{self.tools}\n{self.certify}\n{script.goal}\n{script.claim!r}\n{question(script)[0]}"
         return hashlib.sha256(text.encode()).hexdigest()
 
     def get(self, script: Script, path: Path) -> Result | None:
@@ -574,12 +591,19 @@ class ProofCache:
                                                               "where": result.script.where}))
 
 
+def question(s: Script) -> tuple[str, str, float]:
+    """What a script asks: its text without the first line (which names the function and piece it is for), its
+    goal and claim. parr_jacobian's and parr_ik_rates' H and (pi/180)/l goals, and their l^2 goals (parr_ik's),
+    are the same question under other names."""
+    return s.text.split("\n", 1)[1], s.goal, s.claim
+
+
 def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = False,
             cache: Path | None = None) -> list[Result]:
     """Run every script (written into out/, one .g file each, and its Coq proof .v with certify), `workers`
     processes at a time; with certify, the proofs Gappa found are checked by Coq in batches (_certify_all). With a
     cache folder, a script proven before (ProofCache) is not run again. Scripts that put the same question
-    (text, goal and claim: parr_jacobian's l^2 goals are parr_ik's) run once, and each gets its own files."""
+    (question(): parr_jacobian's l^2 goals are parr_ik's) run once, and each gets its own files."""
     out.mkdir(parents=True, exist_ok=True)
     store = None if cache is None else ProofCache(cache, certify)
 
@@ -590,7 +614,7 @@ def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = Fa
 
     first: dict[tuple[str, str, float], Script] = {}
     for s in items:
-        first.setdefault((s.text, s.goal, s.claim), s)
+        first.setdefault(question(s), s)
     with ThreadPoolExecutor(max_workers=workers) as pool:
         found = list(pool.map(search, first.values()))
     if certify:
@@ -609,7 +633,7 @@ def run_all(items: list[Script], out: Path, workers: int = 2, certify: bool = Fa
     answered = dict(zip(first, found))
     results = []
     for s in items:
-        r = answered[(s.text, s.goal, s.claim)]
+        r = answered[question(s)]
         if r.script is not s:   # the same question under another name: its files, and the answer
             (out / f"{s.name}.g").write_text(s.text)
             if certify and r.proven:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from parr_codegen.api import Function
-from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.rates_design import RatesDesign
 from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.piece import Piece, ReachCheck  # noqa: F401  (re-exported: read with the design)
 from parr_codegen.fixedpoint.track_design import TrackDesign
@@ -42,9 +42,9 @@ class FunctionIR:
         return self.args[0]
 
 
-def jacobian_function(jd: JacobianDesign) -> FunctionIR:
-    """parr_jacobian as the evidence sees a function (box partition, bound composition): its one piece over the
-    MAW, the reach tests included; its outputs are jd.jac, not the piece's lengths."""
+def rates_function(jd: RatesDesign) -> FunctionIR:
+    """A rates-family function as the evidence sees a function (box partition, bound composition): its one piece
+    over the MAW, the reach tests included; its bound is of jd.bounded, not of the piece's lengths."""
     return FunctionIR(jd.api, (jd.piece,), jd.bound)
 
 
@@ -135,8 +135,16 @@ class Lowered:
     geometry: FunctionIR | None = None
     #: parr_ik_track's design (fixedpoint.track_design.TrackDesign), set by the lowering
     track: TrackDesign | None = None
-    #: parr_jacobian's design (fixedpoint.jacobian_design), set by the lowering
-    jacobian: JacobianDesign | None = None
+    #: the rates family's designs (fixedpoint.rates_design), in api.RATES order, set by the lowering
+    rates: tuple[RatesDesign, ...] = ()
+
+    @property
+    def jacobian(self) -> RatesDesign | None:
+        """parr_jacobian's design (None: a design lowered without the rates family)."""
+        return self.rate_design("parr_jacobian")
+
+    def rate_design(self, name: str) -> RatesDesign | None:
+        return next((r for r in self.rates if r.name == name), None)
 
     @property
     def uses_geometry(self) -> bool:

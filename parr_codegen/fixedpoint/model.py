@@ -13,7 +13,7 @@ import numpy as np
 
 from parr_codegen.api import Status
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
-from parr_codegen.fixedpoint.jacobian_design import JacobianDesign
+from parr_codegen.fixedpoint.rates_design import RatesDesign
 from parr_codegen.fixedpoint.ops import RULES, Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN
 from parr_codegen.fixedpoint.track_design import TrackDesign, TrackLeg
@@ -86,40 +86,58 @@ def check_reach(name: str, written: np.ndarray, low: Lowered) -> None:
         raise RangeProofViolation(f"{name}: a written length leaves the reach {low.reach_q}")
 
 
-# ---------------------------------------------------------------- parr_jacobian (rates)
+# ---------------------------------------------------------------- the rates family
 
-def run_jacobian(design: JacobianDesign, low: Lowered, args: Sequence[np.ndarray], prior: np.ndarray | None = None,
-                 check: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """parr_jacobian on arrays of raw int32 angles: (status, jac of shape (n, 2, 3)).
+def run_rates(design: RatesDesign, low: Lowered, args: Sequence[np.ndarray], prior: np.ndarray | None = None,
+              check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """A rates-family function on arrays of raw int32 arguments (the angles, then its rate arguments): (status,
+    outputs of shape (n, len(design.written)), in the order design.written lists them).
 
-    Where the status is Status.OUT_OF_RANGE or Status.OUT_OF_REACH, jac keeps `prior` (the C leaves it
-    untouched); the reach tests are the piece's, on parr_ik's lengths, as parr_ik makes them.
+    Where the status is Status.OUT_OF_RANGE (an argument outside its limit) or Status.OUT_OF_REACH (parr_ik's
+    lengths, tested as parr_ik tests them), the outputs keep `prior` (the C leaves them untouched); with an output
+    limit, a written output beyond it gives its status (the outputs written all the same).
     """
     arrs = [np.atleast_1d(np.asarray(a, dtype=np.int64)) for a in args]
     n = arrs[0].shape[0]
-    rows, cols = len(design.jac), len(design.jac[0])
+    width = len(design.written)
     status = np.full(n, Status.OUT_OF_RANGE, dtype=np.int64)
-    out = np.zeros((n, rows, cols), dtype=np.int64) if prior is None else \
-        np.array(prior, dtype=np.int64).reshape(n, rows, cols).copy()
+    out = np.zeros((n, width), dtype=np.int64) if prior is None else \
+        np.array(prior, dtype=np.int64).reshape(n, width).copy()
     ok = np.ones(n, dtype=bool)
     for axis, a in zip(design.api.angles, arrs):
         lo_q, hi_q = low.limits_q[axis]
         ok &= (a >= lo_q) & (a <= hi_q)
+    names = design.api.angles + tuple(r.name for r in design.args)
+    for r, a in zip(design.args, arrs[len(design.api.angles):]):
+        ok &= (a >= -r.limit_q) & (a <= r.limit_q)
     if not ok.any():
         return status, out
     piece = design.piece
-    env = eval_ops(piece.ops, {ax: a[ok] for ax, a in zip(design.api.angles, arrs)}, check)
+    env = eval_ops(piece.ops, {name: a[ok] for name, a in zip(names, arrs)}, check)
     refused = np.zeros(int(ok.sum()), dtype=bool)
     for c in piece.reach:
         x = env[c.output]
         refused |= (c.below & (x < low.reach_q[0])) | (c.above & (x > low.reach_q[1]))
     written = np.flatnonzero(ok)[~refused]
-    for i in range(rows):
-        for k in range(cols):
-            out[written, i, k] = env[design.jac[i][k]][~refused]
+    for j, w in enumerate(design.written):
+        out[written, j] = env[w.op][~refused]
     status[written] = piece.status
+    if design.limit is not None:
+        over = np.zeros(int(ok.sum()), dtype=bool)
+        for name in design.limit.ops:
+            over |= np.abs(env[name]) > design.limit.test_q
+        status[np.flatnonzero(ok)[~refused & over]] = design.limit.status
     status[np.flatnonzero(ok)[refused]] = Status.OUT_OF_REACH
     return status, out
+
+
+def run_jacobian(design: RatesDesign, low: Lowered, args: Sequence[np.ndarray], prior: np.ndarray | None = None,
+                 check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """parr_jacobian on arrays of raw int32 angles: (status, jac of shape (n, 2, 3))."""
+    rows, cols = len(design.jac), len(design.jac[0])
+    flat = None if prior is None else np.asarray(prior).reshape(-1, rows * cols)
+    status, out = run_rates(design, low, args, flat, check)
+    return status, out.reshape(-1, rows, cols)
 
 
 # ---------------------------------------------------------------- parr_ik_track (stateful)

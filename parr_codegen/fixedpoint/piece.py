@@ -1,5 +1,5 @@
 """One branch of a lowered function, and its reach tests: a leaf of the design, so that the design (fixedpoint.design)
-and parr_jacobian's own design (fixedpoint.jacobian_design) can both hold pieces without importing each other."""
+and parr_jacobian's own design (fixedpoint.rates_design) can both hold pieces without importing each other."""
 
 from __future__ import annotations
 

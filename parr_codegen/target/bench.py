@@ -23,7 +23,8 @@ from parr_codegen.kinematics.track_reference import servo_commands, track_comman
 from parr_codegen.target.build import API, SOURCE, build_object, header_constants, link_call_image
 from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
-from parr_codegen.target.jacobian_bench import JacobianCount, count_jacobian, max_error_nm_per_deg
+from parr_codegen.target.jacobian_bench import (CallCount, JacobianCount, count_ik_rates, count_jacobian,
+                                                max_error_nm_per_deg, max_rate_error_nm_s, rates_args)
 from parr_codegen.target.profile import LineMap, profile
 from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_path
 
@@ -73,6 +74,8 @@ class VariantReport:
     track_servo: bool = False    # parr_ik_track commands the servo from a servo model (PARR_TRACK_SERVO_MODEL)
     servo_bound_udeg: int = 0    # PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG
     jacobian: JacobianRow | None = None   # parr_jacobian at parr_ik's points (None: the build has none)
+    #: parr_ik_rates at parr_ik's points (none: the build has none)
+    calls: tuple[CallRow, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -82,6 +85,16 @@ class JacobianRow:
     count: JacobianCount
     max_error_nm_per_deg: float
     bound_nm_per_deg: int        # PARR_ERROR_BOUND_JACOBIAN (-1: a float baseline, unproven)
+
+
+@dataclass(frozen=True)
+class CallRow:
+    """parr_ik_rates of one variant: counts next to parr_ik's, and its largest error."""
+
+    function: str
+    count: CallCount
+    max_error: float             # millionths of its unit (nm/s)
+    bound: int                   # its bound macro (-1: a float baseline, unproven)
 
 
 Reference = dict[str, list[tuple[mpmath.mpf, mpmath.mpf]]]
@@ -197,11 +210,18 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
         count = count_jacobian(gen_dir, work / "jacobian", poses, report)
         jac = JacobianRow(count, max_error_nm_per_deg(robot, count, poses, angle_frac_bits,
                                                       consts["JACOBIAN_FRAC_BITS"]), consts["ERROR_BOUND_JACOBIAN"])
+    calls: tuple[CallRow, ...] = ()
+    if robot is not None and consts["SPEED_FRAC_BITS"] >= 0:
+        poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
+        rc = count_ik_rates(gen_dir, work / "ik_rates", rates_args(poses, consts["MAX_RATE"]), report)
+        calls += (CallRow("parr_ik_rates", rc, max_rate_error_nm_s(robot, rc, angle_frac_bits, consts["RATE_FRAC_BITS"],
+                                                                   consts["SPEED_FRAC_BITS"]),
+                          consts["ERROR_BOUND_IK_RATES_NM_S"]),)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
                          report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"],
                          {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API},
                          bool(consts.get("TRACK_SERVO_MODEL", 0)), consts.get("ERROR_BOUND_IK_TRACK_SERVO_UDEG", 0),
-                         jac)
+                         jac, calls)
 
 
 def run_bench(generate_into: Callable[[str, Path], None], robot: Robot, cal: Calibration, work: Path,

@@ -78,6 +78,42 @@ def jacobian_lines(reports: list[VariantReport]) -> list[str]:
     return out + [""]
 
 
+#: per function of the rates family the bench calls with further arguments: its section's title, what the
+#: further arguments are, what its error is measured against, and the unit of its error and bound
+CALL_SECTIONS = {
+    "parr_ik_rates": ("leg lengths and leg speeds", "angle rates", "J w", "nm/s"),
+}
+
+
+def call_lines(reports: list[VariantReport]) -> list[str]:
+    """parr_ik_rates per variant, next to the same build's parr_ik at the same poses."""
+    out: list[str] = []
+    for name, (title, extra, truth, unit) in CALL_SECTIONS.items():
+        rows = [(r, c) for r in reports for c in r.calls if c.function == name]
+        if not rows:
+            continue
+        out += [f"## `{name}`: {title}", "",
+                f"Called at `parr_ik`'s points with {extra} drawn uniformly within a third of their limits (seeded); a "
+                "call counts where it writes (`PARR_OK`, or `PARR_OVER_LIMIT` where a leg would pass "
+                f"`actuator.max_speed_mm_s`). Errors are max |output - {truth}| over those calls, J from the robot's "
+                "own derivative in float64 (kinematics/jacobian.py) at the same quantised arguments. The ratio divides "
+                "by the same build's `parr_ik` at the same poses.", "",
+                f"| variant | calls written | of which over the limit | mean instr | max | x parr_ik | code B (own) "
+                f"| max err {unit} | proven bound {unit} |", "|" + "---|" * 9]
+        for r, j in rows:
+            c = j.count
+            bound = str(j.bound) if j.bound >= 0 else "none (unproven baseline)"
+            out.append(f"| {r.numeric} | {c.calls} | {c.over_limit} | {_f(c.mean)} | {c.max:,} | {_f(c.ratio, 2)} "
+                       f"| {c.code_bytes:,} | {_f(j.max_error, 2)} | {bound} |")
+        fixed = next((j for r, j in rows if r.numeric == "fixed"), None)
+        if fixed is not None:
+            ok = fixed.count.ratio <= RATIO_BUDGET
+            out += ["", f"- fixed `{name}`: {_f(fixed.count.ratio, 2)} x `parr_ik`'s instructions, budget "
+                        f"<= {RATIO_BUDGET:g} x: **{'met' if ok else 'NOT met'}**"]
+        out.append("")
+    return out
+
+
 def size_table(reports: list[VariantReport]) -> list[str]:
     rows = ["| variant | generated .text+.rodata B | generated .data+.bss B | flash incl. libgcc/libm B "
             "| stack B (-fstack-usage, generated only) | parr_track_t B | PARR_ERROR_BOUND_NM |", "|" + "---|" * 7]
@@ -187,6 +223,7 @@ def render(reports: list[VariantReport], meta: BenchMeta, passes: list[PassRepor
         "states, partly hidden by its prefetch buffer, so a real call takes somewhat longer.",
         "",
         *jacobian_lines(reports),
+        *call_lines(reports),
         "## Size, static RAM, stack",
         "",
         *size_table(reports),

@@ -10,7 +10,7 @@ import pytest
 
 from parr_codegen.codegen.generate import generate
 from parr_codegen.evidence import approx_check, boxes, bound_proof, bounds, driver, eva, gappa
-from parr_codegen.fixedpoint.design import jacobian_function
+from parr_codegen.fixedpoint.design import rates_function
 from parr_codegen.fixedpoint.ops import Kind
 from parr_codegen.kinematics.symbolic import derive
 
@@ -20,7 +20,7 @@ MAW_BOXES = 6
 
 @pytest.fixture(scope="module")
 def jfb(lowered):
-    return boxes.function_boxes(jacobian_function(lowered.jacobian), lowered)
+    return boxes.function_boxes(rates_function(lowered.jacobian), lowered)
 
 
 def test_partition_covers_int32_exactly(jfb):
@@ -67,9 +67,8 @@ def test_a_wrong_h_constant_fails_its_interval_check(lowered, robot):
     ik = {op.name for op in lowered.function("parr_ik").pieces[0].ops}
     k = next(i for i, op in enumerate(ops) if op.kind is Kind.MULC and op.name not in ik)   # a constant of H
     ops[k] = dataclasses.replace(ops[k], const=ops[k].const + 4096)
-    bad = dataclasses.replace(lowered, jacobian=dataclasses.replace(jd, piece=dataclasses.replace(jd.piece,
-                                                                                               ops=tuple(ops))))
-    checks = approx_check.jacobian_checks(bad.jacobian, derive(robot))
+    bad = dataclasses.replace(jd, piece=dataclasses.replace(jd.piece, ops=tuple(ops)))
+    checks = approx_check.jacobian_checks(bad, derive(robot))
     assert not all(c.ok for c in checks)
 
 
@@ -84,5 +83,5 @@ def test_gappa_proves_its_goals_and_the_macro_holds_their_sum(lowered, robot, ca
     proven = bound_proof.proven_rounding(results)
     composed = bounds.compose_jacobian(lowered, proven)
     header = generate(robot, cal, lowered=lowered)["parr_kinematics.h"]
-    assert bounds.jacobian_problem(composed, header) is None
+    assert bounds.rates_problem(composed, "nm/deg", header) is None
     assert composed.total <= jd.bound * 1.0000001

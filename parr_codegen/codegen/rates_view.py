@@ -1,0 +1,133 @@
+"""The rates family's view for templates/_rates.c.j2 and its header parts (_jacobian.h.j2, _ik_rates.h.j2): every
+name, constant and comment, from its design only."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from parr_codegen import api
+from parr_codegen.codegen.fixed_backend import ops_view, piece_view
+from parr_codegen.fixedpoint.design import Lowered
+from parr_codegen.fixedpoint.ops import Op
+from parr_codegen.fixedpoint.rates_design import RatesDesign
+
+#: each function's header part
+HEADERS = {"parr_jacobian": "_jacobian.h.j2", "parr_ik_rates": "_ik_rates.h.j2"}
+
+
+def written_checks(rd: RatesDesign, reach_q: tuple[int, int]) -> list[dict[str, Any]]:
+    """Each written int32's proven range, with its value in the unit it stands for: a length the C tests against
+    the actuators' reach lies in the reach too."""
+    out = []
+    tested = {c.output for c in rd.piece.reach}
+    for w in rd.written:
+        lo, hi = rd.op(w.op).range_q
+        if w.op in tested:
+            lo, hi = max(lo, reach_q[0]), min(hi, reach_q[1])
+        scale = 2.0**-w.frac
+        out.append({"lvalue": w.lvalue, "name": w.op, "what": w.what, "unit": w.unit, "lo": lo, "hi": hi,
+                    "lo_text": f"{lo * scale:.4f}", "hi_text": f"{hi * scale:.4f}"})
+    return out
+
+
+def untouched(rd: RatesDesign) -> str:
+    """The ACSL clause "every output is as before the call", element by element (Eva evaluates no quantifier well)."""
+    return " && ".join(f"{w.lvalue} == \\old({w.lvalue})" for w in rd.written)
+
+
+def emission_order(rd: RatesDesign) -> tuple[tuple[Op, ...], tuple[Op, ...]]:
+    """(the ops parr_ik's lengths need, the rest): the C tests the reach between them, so a refused pose returns
+    before any of the function's own work, and emits the rest output by output (each op just before the first
+    output that needs it): shorter live ranges, fewer spills on the Cortex-M3. Any order of the ops that keeps
+    their dependencies computes the same values; the model evaluates them in the design's order."""
+    by_name = {op.name: op for op in rd.ops}
+    done: dict[str, Op] = {}
+
+    def visit(name: str) -> None:
+        stack = [(name, False)]
+        while stack:
+            n, expanded = stack.pop()
+            if not n or n in done:
+                continue
+            if expanded:
+                done[n] = by_name[n]
+                continue
+            stack.append((n, True))
+            stack.extend((d, False) for d in reversed(by_name[n].operands))
+
+    for n in rd.piece.outputs:
+        visit(n)
+    first = tuple(done.values())
+    for n in rd.bounded:
+        visit(n)
+    return first, tuple(done.values())[len(first):]
+
+
+def _arg_checks(rd: RatesDesign) -> list[tuple[str, str, str]]:
+    """(low limit, argument, high limit) of every argument the C tests first: the angles, then the rates."""
+    angles = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in rd.api.angles]
+    return angles + [(f"-{a.macro}", a.name, a.macro) for a in rd.args]
+
+
+def limit_view(rd: RatesDesign) -> dict[str, Any] | None:
+    lim = rd.limit
+    if lim is None:
+        return None
+    scale = 2.0**-rd.frac
+    return {"test": " ||\n        ".join(f"({n} > {lim.test_q}) || ({n} < -{lim.test_q})" for n in lim.ops),
+            "test_q": lim.test_q, "test_text": f"{lim.test_q * scale:.6f}", "macro": lim.macro,
+            "limit_q": lim.limit_q, "status": lim.status.c_name,
+            "ensures": [f"-{lim.test_q} <= {w.lvalue} <= {lim.test_q}" for w in rd.written if w.op in lim.ops]}
+
+
+#: the longest declaration line; a longer one continues its parameters under the first
+SIGNATURE_WIDTH = 116
+
+
+def wrapped_signature(entry: api.Function, prefix: str) -> str:
+    """`prefix name(params)` with its parameters continued under the first one past SIGNATURE_WIDTH columns."""
+    head = f"{prefix}{entry.name}("
+    lines, line = [], head
+    for k, p in enumerate(entry.params):
+        piece = p + (", " if k < len(entry.params) - 1 else ")")
+        if len(line) + len(piece.rstrip()) > SIGNATURE_WIDTH and line.strip() != head.strip():
+            lines.append(line.rstrip())
+            line = " " * len(head)
+        line += piece
+    return "\n".join(lines + [line])
+
+
+def rates_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
+    entry = rd.api
+    checks = _arg_checks(rd)
+    first, rest = emission_order(rd)
+    rows_view = ops_view(first + rest)   # one view: an op's comment reads its operands' formats
+    first_names = {op.name for op in first}
+    reach = api.Status.OUT_OF_REACH.c_name if rd.piece.reach else ""
+    limit = limit_view(rd)
+    results = [api.Status.OK.c_name, *([reach] if reach else []), *([limit["status"]] if limit else [])]
+    written = written_checks(rd, low.reach_q)
+    return {
+        "name": entry.name, "header": HEADERS[entry.name], "signature": entry.signature,
+        "definition": wrapped_signature(entry, "PARR_OUT_OF_LINE parr_status_t "),
+        "declaration": wrapped_signature(entry, "parr_status_t "), "doc": entry.doc, "method": entry.method,
+        "param": api.JACOBIAN_PARAM, "rows": api.JACOBIAN_SHAPE[0], "cols": api.JACOBIAN_SHAPE[1],
+        "frac_macro": api.JACOBIAN_FRAC_MACRO, "frac": rd.frac, "full_scale": f"{rd.full_scale:g}",
+        "bound_macro": entry.bound_macro, "bound": rd.bound_value, "bound_unit": rd.bound_unit,
+        "bound_share": f"{rd.bound / rd.full_scale:.2g}",
+        "checks": [{"arg": a, "min": lo, "max": hi} for lo, a, hi in checks],
+        "outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
+        "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
+        "piece": piece_view(rd.piece), "written": written, "untouched": untouched(rd),
+        "lengths_ops": [r for r in rows_view if r["name"] in first_names],
+        "rest_ops": [r for r in rows_view if r["name"] not in first_names],
+        "reach": reach, "results": " || ".join(f"\\result == {s}" for s in results), "limit": limit,
+        "written_results": " || ".join(f"\\result == {s}" for s in [api.Status.OK.c_name]
+                                       + ([limit["status"]] if limit else [])),
+        "ok": api.Status.OK.c_name, "out_of_range": api.Status.OUT_OF_RANGE.c_name,
+        "out_param": api.OUT_PARAM, "rate_param": api.RATE_PARAM, "n_outputs": api.N_OUTPUTS,
+        "rate_frac_macro": api.RATE_FRAC_MACRO, "speed_frac_macro": api.SPEED_FRAC_MACRO,
+        "args": [{"name": a.name, "macro": a.macro, "limit_q": a.limit_q, "frac": a.frac,
+                  "limit_text": f"{a.limit_q * 2.0**-a.frac:g}", "unit": a.unit} for a in rd.args],
+        "rate_frac": rd.args[0].frac if rd.args else None,
+    }
