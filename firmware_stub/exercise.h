@@ -9,6 +9,12 @@
  * When a pose needs a leg beyond the actuators' reach (PARR_OUT_OF_REACH) the exercise stops and holds the last
  * command: the set-points, the lengths and the tracking state stay as the last accepted tick left them. That is
  * not a fault (the command was refused before it was sent); PARR_OUT_OF_RANGE, an angle outside the MAW, is.
+ *
+ * Velocity feedforward: each tick also asks parr_ik_rates() for the legs' speeds at the pose and the exercise's
+ * angular rate (the geometry's derivative, uncalibrated: the calibration's correction moves the set-points by
+ * a fraction of a percent of that), and hands a driver in velocity mode each leg's speed in pulses per second.
+ * A speed beyond the actuators' limit (PARR_OVER_LIMIT: the exercise is set faster than its legs can follow) stops
+ * the exercise like PARR_OUT_OF_REACH, before the tick's command is sent.
  */
 #ifndef EXERCISE_H
 #define EXERCISE_H
@@ -51,7 +57,10 @@ typedef struct {
     uint32_t outside_calibration_ticks; /* ticks whose correction was held at a domain edge */
     uint32_t neutral_crossings;         /* alpha crossed 0: the paper's DO/PL pieces step there (docs/mathematics.md) */
     int32_t fault;          /* 1 after PARR_OUT_OF_RANGE: set-points are frozen */
-    int32_t stopped;        /* 1 after PARR_OUT_OF_REACH: the exercise stopped, holding the last command */
+    int32_t stopped;        /* 1 after PARR_OUT_OF_REACH (or PARR_OVER_LIMIT): stopped, holding the last command */
+    int32_t speed[2];       /* the legs' feedforward speeds, mm/s * 2^PARR_SPEED_FRAC_BITS (parr_ik_rates' rate) */
+    int32_t pulse_rate[2];  /* the same in pulses per second, the velocity-mode drivers' feedforward */
+    int32_t over_speed;     /* 1 after PARR_OVER_LIMIT: the exercise's speed needs a leg beyond PARR_MAX_SPEED */
     parr_track_t track;     /* parr_ik_track's state: initialised once, at home, then only parr_ik_track writes it */
 } exercise_t;
 

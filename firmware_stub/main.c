@@ -63,9 +63,18 @@ int main(void)
             __asm__ volatile("wfi");
         }
         ++done;
-        exercise_tick(&g_exercise);
 #ifdef STUB_SELFTEST_TICKS
-        selftest_after_tick(&g_exercise, done, g_ticks);
+        {
+            /* the core clock cycles the tick's computation takes: SysTick counts them down (CLKSOURCE = CPU) */
+            const uint32_t before = SYST_CVR;
+            uint32_t after;
+            exercise_tick(&g_exercise);
+            after = SYST_CVR;
+            selftest_after_tick(&g_exercise, done, g_ticks,
+                                (before >= after) ? (before - after) : (before + SYST_RVR + 1u - after));
+        }
+#else
+        exercise_tick(&g_exercise);
 #endif
     }
 }

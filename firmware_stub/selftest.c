@@ -18,6 +18,9 @@
 #define EXIT_EXERCISE_FAULT 1u /* parr_ik_track returned PARR_OUT_OF_RANGE: set-points frozen */
 #define EXIT_EXERCISE_STOPPED 2u /* parr_ik_track returned PARR_OUT_OF_REACH: the exercise holds its last command */
 #define EXIT_EXCEPTION 3u     /* a fault exception (HardFault, ...) fired */
+#define EXIT_TICK_BUDGET 4u   /* a tick's computation took more than SELFTEST_TICK_BUDGET_CYCLES */
+/* The most core clock cycles a tick's computation may take: 10 % of a 1 kHz tick at 72 MHz. */
+#define SELFTEST_TICK_BUDGET_CYCLES 7200u
 
 /* SysTick and the System Control Block (ARMv7-M ARM, B3.2 and B3.3). */
 #define SYST_CSR (*(volatile const uint32_t *)0xE000E010u)
@@ -180,18 +183,24 @@ static void put_exercise(line_t *line, const exercise_t *ex)
     put_int(line, "p2", ex->pulses[1]);
 }
 
-void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t ticks_now)
+void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t ticks_now, uint32_t tick_cycles)
 {
     static uint32_t start_tick = 0u; /* SysTick count when the control loop started */
     static uint32_t control_ticks = 0u;
     static uint32_t crossings = 0u;
     static uint32_t backlog_max = 0u;
+    static uint32_t cycles_max = 0u;
+    static uint32_t cycles_sum = 0u; /* < 2^32: STUB_SELFTEST_TICKS ticks of at most a period each */
     static exercise_t before; /* the state after the previous tick (the fields put_exercise prints) */
     line_t line;
     if (control_ticks == 0u) {
         start_tick = ticks_done - 1u;
     }
     ++control_ticks;
+    cycles_sum += tick_cycles;
+    if (tick_cycles > cycles_max) {
+        cycles_max = tick_cycles;
+    }
     if ((ticks_now - ticks_done) > backlog_max) {
         backlog_max = ticks_now - ticks_done; /* ticks that came while this one was being computed */
     }
@@ -218,6 +227,11 @@ void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t tic
         put_uint(&line, "systick_ticks", ticks_now);
         put_uint(&line, "backlog_max", backlog_max);
         emit(&line);
+        begin_line(&line, "TICK");
+        put_uint(&line, "cycles_max", cycles_max);
+        put_uint(&line, "cycles_mean", cycles_sum / control_ticks);
+        put_uint(&line, "budget", SELFTEST_TICK_BUDGET_CYCLES);
+        emit(&line);
         begin_line(&line, "STATE");
         put_exercise(&line, ex);
         put_int(&line, "direction", ex->direction);
@@ -229,6 +243,11 @@ void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t tic
         put_int(&line, "fault", ex->fault);
         put_int(&line, "stopped", ex->stopped);
         emit(&line);
+        begin_line(&line, "FEED");
+        put_int(&line, "v1", ex->pulse_rate[0]);
+        put_int(&line, "v2", ex->pulse_rate[1]);
+        put_int(&line, "over_speed", ex->over_speed);
+        emit(&line);
         if (ex->fault != 0) {
             finish(EXIT_EXERCISE_FAULT);
         } else if (ex->stopped != 0) {
@@ -237,6 +256,8 @@ void selftest_after_tick(const exercise_t *ex, uint32_t ticks_done, uint32_t tic
             put_exercise(&line, &before);
             emit(&line);
             finish(EXIT_EXERCISE_STOPPED);
+        } else if (cycles_max > SELFTEST_TICK_BUDGET_CYCLES) {
+            finish(EXIT_TICK_BUDGET);
         } else {
             finish(EXIT_DONE);
         }

@@ -17,9 +17,10 @@ PREFIX_FIELDS = [("alpha", ctypes.c_int32), ("direction", ctypes.c_int32), ("rem
                  ("status", ctypes.c_int),
                  ("outside_calibration_ticks", ctypes.c_uint32),
                  ("neutral_crossings", ctypes.c_uint32), ("fault", ctypes.c_int32),
-                 ("stopped", ctypes.c_int32)]
+                 ("stopped", ctypes.c_int32), ("speed", ctypes.c_int32 * 2), ("pulse_rate", ctypes.c_int32 * 2),
+                 ("over_speed", ctypes.c_int32)]
 #: the same prefix as a struct format for a little-endian target image (g_exercise read from its RAM)
-PREFIX_FORMAT = "<iiI2ii2iiIIii"
+PREFIX_FORMAT = "<iiI2ii2iiIIii2i2ii"
 
 
 def exercise_struct(track_bytes: int) -> type[ctypes.Structure]:

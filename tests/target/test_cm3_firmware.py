@@ -190,6 +190,67 @@ def test_firmware_control_loop_runs_on_the_m3_like_on_the_host(
         exercise_lib.tick(ex)
     on_host = (ex.alpha, ex.direction, ex.remainder, ex.len[0], ex.len[1], ex.servo, ex.pulses[0], ex.pulses[1],
                ex.status,
-               ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault, ex.stopped)
+               ex.outside_calibration_ticks, ex.neutral_crossings, ex.fault, ex.stopped, ex.speed[0], ex.speed[1],
+               ex.pulse_rate[0], ex.pulse_rate[1], ex.over_speed)
     assert on_target == on_host
     assert target_bytes == bytes(ex)  # the tracking state too
+
+
+def test_isokinetic_feedforward_is_each_legs_speed(exercise_lib: HostExercise, lowered) -> None:
+    """Each tick hands the drivers parr_ik_rates' leg speeds at the pose and the exercise's rate (bit for bit the
+    model's), in pulses per second: the geometry's leg speeds, whose integral over each second is the change of
+    parr_ik's lengths over it. The set-points follow the calibrated lengths, which the paper's DO/PL correction
+    makes move up to about 12 % faster: the position loop closes that (printed, not asserted: it is the
+    calibration's slope, not an error of the feedforward). No tick is over the speed limit."""
+    import numpy as np
+
+    from parr_codegen.fixedpoint.model import run, run_rates
+
+    lib, c = exercise_lib, exercise_lib.consts
+    rd = lowered.rate_design("parr_ik_rates")
+    rate = SPEED_MDEG_S * (1 << rd.args[0].frac) // 1000
+    ex = lib.start()
+    rows, speeds, rates, pulses = [], [], [], []
+    for _ in range(4000):
+        before = (ex.pulses[0], ex.pulses[1])
+        lib.tick(ex)
+        assert ex.status == 0 and ex.stopped == 0 and ex.over_speed == 0
+        rows.append((ex.alpha, ex.direction))
+        speeds.append((ex.speed[0], ex.speed[1]))
+        rates.append((ex.pulse_rate[0], ex.pulse_rate[1]))
+        pulses.append((ex.pulses[0] - before[0], ex.pulses[1] - before[1]))
+    alpha = np.array([r[0] for r in rows])
+    w = np.array([r[1] for r in rows]) * rate
+    zeros = np.zeros_like(alpha)
+    _, out = run_rates(rd, lowered, [alpha, zeros, zeros, w, zeros, zeros])
+    assert np.array_equal(out[:, 2:], np.array(speeds))
+    _, geo = run(lowered.function("parr_ik"), lowered, [alpha, zeros, zeros])
+    mm_s = np.array(speeds, dtype=float) * 2.0**-c["SPEED_FRAC_BITS"]
+    length = geo * 2.0**-c["LENGTH_FRAC_BITS"]
+    # each tick that keeps its direction: the speed times the tick (mm) against the geometric lengths' change over it
+    # (a backward difference: off by l'' dt^2 / 2, under a micrometre here); a reversal tick moves both ways
+    same = np.flatnonzero(np.diff(np.array([r[1] for r in rows])) == 0) + 1
+    moved, fed = length[same] - length[same - 1], mm_s[same] / TICK_HZ
+    assert len(same) > 3900 and np.all(np.abs(moved - fed) <= 1e-3 * np.abs(fed) + 1e-5), np.abs(moved - fed).max()
+    per_mm = c["PULSES_PER_STEP"] * 2.0 ** c["LENGTH_FRAC_BITS"] / c["STEP_LENGTH"]
+    assert np.all(np.abs(np.array(rates) - mm_s * per_mm) <= 1)   # pulses/s: the same speed, rounded
+    dp, v = np.array(pulses, dtype=float), np.array(rates, dtype=float)
+    ratio = [dp[k:k + 1000].sum(axis=0) / v[k:k + 1000].mean(axis=0) for k in range(0, 3000, 1000)]
+    print(f"set-points' change / feedforward, per second: {np.round(ratio, 3).tolist()}")
+
+
+def test_a_tick_takes_under_a_tenth_of_a_72_mhz_tick(firmware: tuple[Path, str]) -> None:
+    """Everything a tick computes (exercise_tick: the feedforward's parr_ik_rates, parr_ik_track, the set-points), in
+    the emulator's Cortex-M3 cycle model, over 4000 ticks of the exercise (both directions, across neutral):
+    at most 7200 cycles, 10 % of a 1 kHz tick at 72 MHz."""
+    from parr_codegen.target.counter import CortexM3
+    from parr_codegen.target.elfinfo import object_symbols
+
+    build, _ = firmware
+    elf = build / "parr_firmware.elf"
+    ex_at, _ = object_symbols(elf)["g_exercise"]
+    cpu = CortexM3(elf, as_flashed=True)
+    cpu.call("exercise_init", ex_at)
+    cycles = [cpu.call("exercise_tick", ex_at).cycles for _ in range(4000)]
+    print(f"exercise_tick: {max(cycles)} cycles at most, {sum(cycles) / len(cycles):.0f} on average (budget 7200)")
+    assert 0 < max(cycles) <= 7200

@@ -62,7 +62,8 @@ def test_boots_runs_and_exits_0_touching_only_modelled_hardware(booted: Booted) 
     run = booted.run
     assert run.returncode == EXIT_DONE, run.stdout
     assert not run.all("FAULT")
-    assert [line.word for line in run.lines][:2] == ["SYSTICK", "RATE"] and run.lines[-1].word == "STATE"
+    assert [line.word for line in run.lines][:2] == ["SYSTICK", "RATE"]
+    assert [line.word for line in run.lines][-2:] == ["STATE", "FEED"]
     # QEMU logs every access to a peripheral it does not model (-d unimp) and every guest error: none
     assert run.log == "", run.log
 
@@ -97,6 +98,18 @@ def test_loop_serves_every_tick_in_time(booted: Booted) -> None:
     assert done["control_ticks"] == N_TICKS
     assert done["systick_ticks"] == done["start_tick"] + done["control_ticks"]  # one exercise step per interrupt
     assert done["backlog_max"] == 0  # each step finished before the next tick came
+
+
+def test_each_tick_computes_within_a_tenth_of_a_72_mhz_tick(booted: Booted) -> None:
+    """The self-test times each tick's computation by SysTick (core clock periods of the model's time, -icount:
+    32 ns an instruction) and fails the run above 7200, 10 % of a 1 kHz tick at 72 MHz. Here: the cycles of
+    QEMU's 24 MHz clock, about 0.77 an instruction; the emulator's Cortex-M3 cycle model gives the real core's
+    (tests/target/test_cm3_firmware.py)."""
+    tick = booted.run.one("TICK")
+    assert tick["budget"] == 7200
+    assert 0 < tick["cycles_mean"] <= tick["cycles_max"] <= tick["budget"]
+    print(f"QEMU: a tick's computation takes {tick['cycles_max']} core clock periods at most "
+          f"({tick['cycles_mean']} on average)")
 
 
 def _fields(ex: ctypes.Structure) -> dict[str, int]:
@@ -143,6 +156,20 @@ def test_exercise_fault_exits_1(qemu: str, committed_gen: Path, tmp_path: Path) 
     state = booted.run.one("STATE")
     assert state["fault"] == 1 and state["status"] == 1  # PARR_OUT_OF_RANGE
     assert booted.run.one("DONE")["control_ticks"] < N_TICKS
+
+
+def test_an_exercise_too_fast_for_the_legs_stops_before_it_sends(qemu: str, committed_gen: Path,
+                                                                  tmp_path: Path) -> None:
+    """DO/PL at 20 deg/s: a leg would move at about 38 mm/s at home, past actuator.max_speed_mm_s = 30 (the
+    bundled robot allows 15.76 deg/s in DO/PL). parr_ik_rates returns PARR_OVER_LIMIT at the first command, and
+    the exercise stops there with the set-points at home: nothing was sent."""
+    booted = _boot(tmp_path, committed_gen, (*QEMU_DEFS, "EXERCISE_SPEED_MDEG_S=20000"))
+    run = booted.run
+    assert run.returncode == EXIT_EXERCISE_STOPPED, run.stdout
+    state, feed = run.one("STATE"), run.one("FEED")
+    assert state["status"] == 4 and state["stopped"] == 1 and state["fault"] == 0   # PARR_OVER_LIMIT
+    assert feed["over_speed"] == 1 and feed["v1"] == feed["v2"] == 0
+    assert state["alpha"] == 0 and state["p1"] == state["p2"] and run.one("DONE")["control_ticks"] == 1
 
 
 def test_exercise_into_the_reach_boundary_stops_and_holds(qemu: str, host_gcc: str, committed_gen: Path,
