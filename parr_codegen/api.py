@@ -200,9 +200,8 @@ RATES: tuple[Function, ...] = (
         "Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) "
         "d angle_k/dt, mm/s in the speed format (PARR_SPEED_FRAC_BITS), for angle rates in deg/s in the rate format "
         "(PARR_RATE_FRAC_BITS), at any pose of the MAW, uncalibrated.",
-        "parr_ik's ops for len (the same lengths and reach test); H_ik = (1/2) d(l_i^2)/d angle_k as parr_jacobian; "
-        "rate_i = (sum_k H_ik d angle_k/dt) (pi/180)/l_i: three products and one by parr_jacobian's (pi/180)/l "
-        "table per leg (no division).",
+        "calls parr_jacobian for J and parr_ik for len (their code once in flash, their statuses and reach test); "
+        "rate_i = sum_k J_ik d angle_k/dt: three products per leg (no division).",
         calibrated=False, instructions_max=235,   # 1.6 x parr_ik's budget, lengths and rates together
         rate_args=("dalpha", "dbeta", "dgamma"), extra_params=(f"{WORD} {RATE_PARAM}[{N_OUTPUTS}]",),
         bound_suffix="_NM_S"),

@@ -1,4 +1,5 @@
-"""parr_jacobian's host build (tests/c/jacobian_runner.c) and its reference checks, shared by its tests."""
+"""The rates family's host builds (tests/c/jacobian_runner.c, rates_runner.c) and reference checks, shared by
+their tests."""
 
 from __future__ import annotations
 
@@ -18,29 +19,52 @@ HOST_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wconversion", "-Wsign-conversio
 PRIOR = -0x7A5A5A5A
 
 
-class JacobianHost:
-    def __init__(self, exe: Path):
-        self.exe = exe
+class RecordHost:
+    """A runner that reads {`n_args` int32 arguments, prior} records and writes {status, `width` outputs} records
+    (tests/c/*_runner.c); `shape` reshapes the outputs of one call (parr_jacobian's 2 x 3)."""
+
+    def __init__(self, exe: Path, n_args: int, width: int, shape: tuple[int, ...] = ()):
+        self.exe, self.n_args, self.width, self.shape = exe, n_args, width, shape or (width,)
 
     def call(self, args: list[np.ndarray], prior: int = PRIOR) -> tuple[np.ndarray, np.ndarray]:
-        """(status (n,), jac (n, 2, 3)) of one call per pose."""
+        """(status (n,), outputs (n, *shape)) of one call per argument tuple."""
         n = len(args[0])
-        rec = np.zeros((n, 4), dtype="<i4")
+        rec = np.zeros((n, self.n_args + 1), dtype="<i4")
         for i, a in enumerate(args):
             rec[:, i] = a
-        rec[:, 3] = prior
+        rec[:, self.n_args] = prior
         proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=600)
-        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 7).astype(np.int64)
-        return out[:, 0], out[:, 1:].reshape(n, 2, 3)
+        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 1 + self.width).astype(np.int64)
+        return out[:, 0], out[:, 1:].reshape(n, *self.shape)
 
 
-def build_jacobian_host(cc: str, src_dir: Path, out_dir: Path) -> JacobianHost:
-    """tests/c/jacobian_runner.c with the generated C (-lm: a float backend's <math.h>)."""
-    exe = out_dir / f"jacobian_runner_{Path(cc).name}"
-    subprocess.run([cc, *HOST_CFLAGS, f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
-                    str(REPO / "tests" / "c" / "jacobian_runner.c"), "-o", str(exe), "-lm"],
+def _build(runner: str, cc: str, src_dir: Path, out_dir: Path, extra: tuple[str, ...] = ()) -> Path:
+    """tests/c/<runner>.c with the generated C (-lm: a float backend's <math.h>; extra: e.g. the sanitizers')."""
+    exe = out_dir / f"{runner}_{Path(cc).name}{'_san' if extra else ''}"
+    subprocess.run([cc, *HOST_CFLAGS, *extra, f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
+                    str(REPO / "tests" / "c" / f"{runner}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True, text=True)
-    return JacobianHost(exe)
+    return exe
+
+
+def build_jacobian_host(cc: str, src_dir: Path, out_dir: Path) -> RecordHost:
+    """tests/c/jacobian_runner.c: outputs jac (2 x 3)."""
+    return RecordHost(_build("jacobian_runner", cc, src_dir, out_dir), 3, 6, (2, 3))
+
+
+def generate_variant(name: str, folder: Path) -> tuple[Robot, Lowered]:
+    """An asymmetric test robot (robot_variants), designed and generated into folder."""
+    from robot_variants import write_robot
+
+    from parr_codegen.codegen.generate import design, generate
+    from parr_codegen.inputs.calibration import load_calibration
+    from parr_codegen.inputs.robot import load_robot
+    robot = load_robot(write_robot(name, folder))
+    cal = load_calibration()
+    low = design(robot, cal)
+    for file, body in generate(robot, cal, lowered=low).items():
+        (folder / file).write_text(body)
+    return robot, low
 
 
 def random_poses(low: Lowered, n: int, seed: int) -> list[np.ndarray]:
@@ -65,36 +89,9 @@ def worst_error_mm_per_deg(robot: Robot, low: Lowered, args: list[np.ndarray], j
 
 # ---------------------------------------------------------------- parr_ik_rates
 
-class SevenWordHost:
-    """A runner that reads {six int32 arguments, prior} records and writes {status, `width` outputs} records."""
-
-    def __init__(self, exe: Path, width: int):
-        self.exe = exe
-        self.width = width
-
-    def call(self, args: list[np.ndarray], prior: int = PRIOR) -> tuple[np.ndarray, np.ndarray]:
-        """(status (n,), outputs (n, width)) of one call per argument tuple."""
-        n = len(args[0])
-        rec = np.zeros((n, 7), dtype="<i4")
-        for i, a in enumerate(args):
-            rec[:, i] = a
-        rec[:, 6] = prior
-        proc = subprocess.run([str(self.exe)], input=rec.tobytes(), capture_output=True, check=True, timeout=600)
-        out = np.frombuffer(proc.stdout, dtype="<i4").reshape(n, 1 + self.width).astype(np.int64)
-        return out[:, 0], out[:, 1:]
-
-
-def _build(runner: str, width: int, cc: str, src_dir: Path, out_dir: Path, extra: tuple[str, ...]) -> SevenWordHost:
-    exe = out_dir / f"{runner}_{Path(cc).name}{'_san' if extra else ''}"
-    subprocess.run([cc, *HOST_CFLAGS, *extra, f"-I{src_dir}", str(src_dir / "parr_kinematics.c"),
-                    str(REPO / "tests" / "c" / f"{runner}.c"), "-o", str(exe), "-lm"],
-                   check=True, capture_output=True, text=True)
-    return SevenWordHost(exe, width)
-
-
-def build_rates_host(cc: str, src_dir: Path, out_dir: Path, extra: tuple[str, ...] = ()) -> SevenWordHost:
-    """tests/c/rates_runner.c (outputs len[0], len[1], rate[0], rate[1]); extra: e.g. the sanitizers' flags."""
-    return _build("rates_runner", 4, cc, src_dir, out_dir, extra)
+def build_rates_host(cc: str, src_dir: Path, out_dir: Path, extra: tuple[str, ...] = ()) -> RecordHost:
+    """tests/c/rates_runner.c: outputs len[0], len[1], rate[0], rate[1]; extra: e.g. the sanitizers' flags."""
+    return RecordHost(_build("rates_runner", cc, src_dir, out_dir, extra), 6, 4)
 
 
 def random_rates(low: Lowered, n: int, seed: int, share: float = 1.0) -> list[np.ndarray]:

@@ -13,7 +13,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x2905416au
+#if PARR_GENERATION_ID != 0x01c348c2u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -1046,7 +1046,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t h_l2_gamma = de_gamma - do_gamma;                       /* Q11, [-35737.2, 22884], err <= 0.00826; H_2gamma = (1/2) d(l2^2)/d gamma = dE - dO, mm^2/rad */
     const int32_t t96 = h_l2_gamma * INT32_C(16);                         /* Q15, [-35737.2, 22884], err <= 0.00826; renormalise (exact) */
     const int32_t jac_l2_gamma = parr_mulhi(t96, r2_h0);                  /* Q28, [-2.15657, 1.38094], err <= 7.94e-07; d l2 / d gamma = H (pi/180)/l2, mm/deg */
-/* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+    /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert 1414393463 <= t35 <= 2147483561;
     //@ assert 339168308 <= t28 <= 366160730;
     //@ assert -1349301996 <= t29 <= 1349301992;
@@ -1142,409 +1142,60 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
 /* Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) d
  * angle_k/dt, mm/s in the speed format (PARR_SPEED_FRAC_BITS), for angle rates in deg/s in the rate format
  * (PARR_RATE_FRAC_BITS), at any pose of the MAW, uncalibrated.
- * parr_ik's ops for len (the same lengths and reach test); H_ik = (1/2) d(l_i^2)/d angle_k as parr_jacobian;
- * rate_i = (sum_k H_ik d angle_k/dt) (pi/180)/l_i: three products and one by parr_jacobian's (pi/180)/l table per
- * leg (no division).
- * ops: 85 mul, 59 add, 14 scale, 20 table; proven error <= 84 nm/s */
+ * calls parr_jacobian for J and parr_ik for len (their code once in flash, their statuses and reach test); rate_i
+ * = sum_k J_ik d angle_k/dt: three products per leg (no division).
+ * ops: 89 mul, 59 add, 14 scale, 20 table; proven error <= 84 nm/s */
 PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha,
                                              int32_t dbeta, int32_t dgamma, int32_t len[2], int32_t rate[2])
 {
-    if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
-        return PARR_OUT_OF_RANGE;
+    if ((dalpha < -PARR_MAX_RATE) || (dalpha > PARR_MAX_RATE) ||
+        (dbeta < -PARR_MAX_RATE) || (dbeta > PARR_MAX_RATE) ||
+        (dgamma < -PARR_MAX_RATE) || (dgamma > PARR_MAX_RATE)) {
+        return PARR_OUT_OF_RANGE; /* an angle rate beyond its limit: outputs untouched */
     }
-    if ((beta < PARR_BETA_MIN) || (beta > PARR_BETA_MAX)) {
-        return PARR_OUT_OF_RANGE;
+    /* initialised before the calls write them, the lengths inside their range (what Eva needs: rates_view.core_view) */
+    int32_t core_len[2] = { 402653184, 402653184 };
+    int32_t core_jac[2][3] = { {0, 0, 0}, {0, 0, 0} };
+    const parr_status_t jac_status = parr_jacobian(alpha, beta, gamma, core_jac);
+    if (jac_status != PARR_OK) {
+        return jac_status; /* an angle outside the MAW, or parr_ik's reach test refuses the pose: outputs untouched */
     }
-    if ((gamma < PARR_GAMMA_MIN) || (gamma > PARR_GAMMA_MAX)) {
-        return PARR_OUT_OF_RANGE;
-    }
-    if ((dalpha < -PARR_MAX_RATE) || (dalpha > PARR_MAX_RATE)) {
-        return PARR_OUT_OF_RANGE;
-    }
-    if ((dbeta < -PARR_MAX_RATE) || (dbeta > PARR_MAX_RATE)) {
-        return PARR_OUT_OF_RANGE;
-    }
-    if ((dgamma < -PARR_MAX_RATE) || (dgamma > PARR_MAX_RATE)) {
-        return PARR_OUT_OF_RANGE;
-    }
-    /* leg speeds from eqs. 4-5 over the MAW
-     *   kernel: sin(alpha - 2.34261 deg): degree 7, approx. error 2.2e-09
-     *   kernel: cos(alpha - 2.34261 deg): degree 6, approx. error 4.2e-08
-     *   kernel: sin(beta deg): degree 5, approx. error 4e-09
-     *   kernel: cos(beta deg): degree 6, approx. error 1.8e-10
-     *   kernel: sin(gamma deg): degree 5, approx. error 1.2e-07
-     *   kernel: cos(gamma deg): degree 6, approx. error 9.5e-09
-     *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
-     *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
-     *   kernel: (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 3.1e-12 rad/(deg mm)
-     *   kernel: (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 3.1e-12 rad/(deg mm)
-     * ops: 85 mul, 59 add, 14 scale, 20 table */
-    /* parr_ik's ops up to its lengths (the same ops, so the same lengths and reach test as parr_ik) */
-    const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
-    const int32_t gamma_u = parr_sqhi(gamma_x);                           /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.19e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586923; h2 = c2 + v * h3 */
-    const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.64e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
-    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.21e-08; c = 1; h0 = c0 + v * h1 */
-    const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
-    const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
-    const int32_t alpha_u = parr_sqhi(alpha_xp);                          /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
-    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.19e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.19e-10; c = 0.064843983; h2 = c2 + v * h3 */
-    const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.91e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.623854055; h1 = c1 + v * h2 */
-    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
-    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.52e-08; c = 0.999999959; h0 = c0 + v * h1 */
-    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.28e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
-    const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
-    const int32_t beta_u = parr_sqhi(beta_x);                             /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
-    const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881536));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318676e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
-    const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648376);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.00405406905; h2 = c2 + v * h3 */
-    const int32_t c_beta_p1 = parr_mulhi(beta_u, c_beta_h2);              /* Q32, [-2.36606e-10, 0.00191618], err <= 2.64e-10; v * h2 */
-    const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-669860764);            /* Q32, [-0.155964, -0.154048], err <= 2.64e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.38e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.61e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.09e-08; -0.1841*c_alpha - 0.439*c_beta */
-    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.33e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.86e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.86e-11; c = 0.0144875187; h2 = c2 + v * h3 */
-    const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46323e-10, 0.00792754], err <= 2.78e-10; v * h2 */
-    const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997653158);        /* Q32, [-0.232284, -0.224357], err <= 2.78e-10; c = -0.232284227; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.3e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.1170107; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 5.06e-09; sin(alpha) = x * P(u) */
-    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 5.06e-09; renormalise (exact) */
-    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 5.02e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
-    const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(244892976));  /* Q32, [-2.46106e-10, 0.00451026], err <= 2.46e-10; c = 0.0142546473 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
-    const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997495321);        /* Q32, [-0.232247, -0.227737], err <= 2.46e-10; c = -0.232247478; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.23e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.11700925; h0 = c0 + v * h1 */
-    const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 1.23e-07; sin(gamma) = x * P(u) */
-    const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15464545));     /* Q33, [-1.16834e-10, 0.000212732], err <= 1.17e-10; c = 0.000450077496 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
-    const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249408272);          /* Q33, [-0.0290349, -0.0288222], err <= 1.17e-10; c = -0.0290349443; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.48e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.558505322; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 5.27e-09; sin(beta) = x * P(u) */
-    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 5.8e-08; s_beta*s_gamma */
-    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.44e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
-    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 1.94e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
-    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.59e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
-    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 6.92e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.11e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.01e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
-    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.25e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
-    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.23e-08; 0.4028*c_alpha - 0.2007*c_beta */
-    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.56e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
-    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 1.88e-08; c_gamma*s_alpha */
-    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.13e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
-    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.24e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
-    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.61e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
-    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.2e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t l1_v = parr_seg_local(t_l1, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^21, [-1, 1) (exact) */
-    const int32_t l1_i = parr_seg_index(t_l1, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l1: (t_l1 - -69206016) >> 22 */
-    const int32_t l1_c3 = parr_sqrt_table[l1_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
-    const int32_t l1_p2 = parr_mulhi(l1_v, l1_c3);                        /* Q22, [-0.000756383, 0.000756144], err <= 2.38e-07; v * h3 */
-    const int32_t l1_c2 = parr_sqrt_table[l1_i][2];                       /* Q22, [-0.043824, -0.0076232], err <= 0; c2 of the segment (Q22) */
-    const int32_t l1_h2 = l1_p2 + l1_c2;                                  /* Q22, [-0.0445803, -0.00686705], err <= 2.38e-07; h2 = c2 + v * h3 */
-    const int32_t l1_p1 = parr_mulhi(l1_v, l1_h2);                        /* Q21, [-0.0445808, 0.0445803], err <= 7.15e-07; v * h2 */
-    const int32_t l1_c1 = parr_sqrt_table[l1_i][1];                       /* Q21, [2.83517, 5.07832], err <= 0; c1 of the segment (Q21) */
-    const int32_t l1_h1 = l1_p1 + l1_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
-    const int32_t l1_p0 = parr_mulhi(l1_v, l1_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
-    const int32_t l1_c0 = parr_sqrt_table[l1_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t l2_v = parr_seg_local(t_l2, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^21, [-1, 1) (exact) */
-    const int32_t l2_i = parr_seg_index(t_l2, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l2: (t_l2 - -69206016) >> 22 */
-    const int32_t l2_c3 = parr_sqrt_table[l2_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
-    const int32_t l2_p2 = parr_mulhi(l2_v, l2_c3);                        /* Q22, [-0.000756383, 0.000756144], err <= 2.38e-07; v * h3 */
-    const int32_t l2_c2 = parr_sqrt_table[l2_i][2];                       /* Q22, [-0.043824, -0.0076232], err <= 0; c2 of the segment (Q22) */
-    const int32_t l2_h2 = l2_p2 + l2_c2;                                  /* Q22, [-0.0445803, -0.00686705], err <= 2.38e-07; h2 = c2 + v * h3 */
-    const int32_t l2_p1 = parr_mulhi(l2_v, l2_h2);                        /* Q21, [-0.0445808, 0.0445803], err <= 7.15e-07; v * h2 */
-    const int32_t l2_c1 = parr_sqrt_table[l2_i][1];                       /* Q21, [2.83517, 5.07832], err <= 0; c1 of the segment (Q21) */
-    const int32_t l2_h1 = l2_p1 + l2_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
-    const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
-    const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
-    //@ assert -1207959552 <= gamma_x <= 1207959552;
-    //@ assert -1 <= gamma_u <= 339738624;
-    //@ assert -7229673 <= c_gamma_p2 <= 0;
-    //@ assert 549902252 <= c_gamma_h2 <= 557131925;
-    //@ assert -1 <= c_gamma_p1 <= 44070005;
-    //@ assert -1339720569 <= c_gamma_h1 <= -1295650563;
-    //@ assert -105973991 <= c_gamma_p0 <= 0;
-    //@ assert 430896921 <= c_gamma_h0 <= 536870912;
-    //@ assert -1509949440 <= alpha_x <= 1006632960;
-    //@ assert -1588554455 <= alpha_xp <= 928027945;
-    //@ assert -1 <= alpha_u <= 587549353;
-    //@ assert -12374923 <= c_alpha_p2 <= 0;
-    //@ assert 544630650 <= c_alpha_h2 <= 557005573;
-    //@ assert -1 <= c_alpha_p1 <= 76198080;
-    //@ assert -1339716383 <= c_alpha_h1 <= -1263518302;
-    //@ assert -183272524 <= c_alpha_p0 <= 0;
-    //@ assert 353598366 <= c_alpha_h0 <= 536870890;
-    //@ assert -197703993 <= t1 <= -130213447;
-    //@ assert -1476395008 <= beta_x <= 1476395008;
-    //@ assert -1 <= beta_u <= 507510784;
-    //@ assert -340495 <= c_beta_p2 <= 0;
-    //@ assert 69307881 <= c_beta_h2 <= 69648376;
-    //@ assert -1 <= c_beta_p1 <= 8229935;
-    //@ assert -669860765 <= c_beta_h1 <= -661630829;
-    //@ assert -79153470 <= c_beta_p0 <= 0;
-    //@ assert 994588354 <= c_beta_h0 <= 1073741824;
-    //@ assert -471399348 <= t2 <= -436649007;
-    //@ assert -669103341 <= t3 <= -566862453;
-    //@ assert -41818959 <= t24 <= -28435524;
-    //@ assert -3961522 <= alpha_sp_p2 <= 0;
-    //@ assert 244932154 <= alpha_sp_h2 <= 248893676;
-    //@ assert -1 <= alpha_sp_p1 <= 34048528;
-    //@ assert -997653159 <= alpha_sp_h1 <= -963604630;
-    //@ assert -136478448 <= alpha_sp_p0 <= 0;
-    //@ assert 1062902657 <= alpha_sp_h0 <= 1199381105;
-    //@ assert -443608081 <= s_alpha <= 259154285;
-    //@ assert -1774432325 <= t10 <= 1036617143;
-    //@ assert 232345899 <= t8 <= 250836951;
-    //@ assert -1 <= gamma_sp_p1 <= 19371417;
-    //@ assert -997495322 <= gamma_sp_h1 <= -978123904;
-    //@ assert -78903439 <= gamma_sp_p0 <= 0;
-    //@ assert 1120476110 <= gamma_sp_h0 <= 1199379549;
-    //@ assert -337325499 <= s_gamma <= 337325498;
-    //@ assert -1 <= beta_sp_p1 <= 1827353;
-    //@ assert -249408273 <= beta_sp_h1 <= -247580919;
-    //@ assert -29471095 <= beta_sp_p0 <= 0;
-    //@ assert 1169909951 <= beta_sp_h0 <= 1199381046;
-    //@ assert -412287235 <= s_beta <= 412287234;
-    //@ assert -32380922 <= t6 <= 32380921;
-    //@ assert -11924352 <= t7 <= 11924352;
-    //@ assert 220421546 <= t9 <= 262761303;
-    //@ assert -54278895 <= t25 <= 31709539;
-    //@ assert -96097855 <= t26 <= 3274016;
-    //@ assert -63777362 <= e_even <= 35594509;
-    //@ assert 142420956 <= t14 <= 216238742;
-    //@ assert -107748423 <= t16 <= -99805488;
-    //@ assert 34672533 <= t17 <= 116433254;
-    //@ assert -9144635 <= t18 <= 9144634;
-    //@ assert -221804041 <= t19 <= 129577143;
-    //@ assert -52190572 <= t20 <= 89337358;
-    //@ assert -325602193 <= t21 <= -184074263;
-    //@ assert -31255565 <= t22 <= 31255564;
-    //@ assert -40400201 <= o_odd <= 40400199;
-    //@ assert -67102164 <= t_l1 <= 67102164;
-    //@ assert -2147483648 <= l1_v <= 2147482624;
-    //@ assert 0 <= l1_i <= 32;
-    //@ assert 344 <= l1_c3 <= 6343;
-    //@ assert -3172 <= l1_p2 <= 3171;
-    //@ assert -183811 <= l1_c2 <= -31974;
-    //@ assert -186983 <= l1_h2 <= -28803;
-    //@ assert -93492 <= l1_p1 <= 93491;
-    //@ assert 5945774 <= l1_c1 <= 10650005;
-    //@ assert 5852282 <= l1_h1 <= 10743496;
-    //@ assert -5371749 <= l1_p0 <= 5371745;
-    //@ assert 308645697 <= l1_c0 <= 552842806;
-    //@ assert 303273948 <= l1_h0 <= 558214551;
-    //@ assert -67102164 <= t_l2 <= 67102164;
-    //@ assert -2147483648 <= l2_v <= 2147482624;
-    //@ assert 0 <= l2_i <= 32;
-    //@ assert 344 <= l2_c3 <= 6343;
-    //@ assert -3172 <= l2_p2 <= 3171;
-    //@ assert -183811 <= l2_c2 <= -31974;
-    //@ assert -186983 <= l2_h2 <= -28803;
-    //@ assert -93492 <= l2_p1 <= 93491;
-    //@ assert 5945774 <= l2_c1 <= 10650005;
-    //@ assert 5852282 <= l2_h1 <= 10743496;
-    //@ assert -5371749 <= l2_p0 <= 5371745;
-    //@ assert 308645697 <= l2_c0 <= 552842806;
-    //@ assert 303273948 <= l2_h0 <= 558214551;
-    if ((l1_h0 < PARR_LEG_LENGTH_MIN) || (l1_h0 > PARR_LEG_LENGTH_MAX) ||
-        (l2_h0 < PARR_LEG_LENGTH_MIN) || (l2_h0 > PARR_LEG_LENGTH_MAX)) {
-        return PARR_OUT_OF_REACH; /* parr_ik's lengths leave the actuators' reach, as parr_ik tests them: outputs untouched */
-    }
-    /* H = (1/2) d(l^2)/d angle, (pi/180)/l and their products, output by output */
-    const int32_t t35 = c_alpha_h0 * INT32_C(4);                          /* Q31, [0.658628, 1], err <= 4.52e-08; renormalise (exact) */
-    const int32_t t28 = parr_mulhi(c_beta_h0, INT32_C(1464642923));       /* Q13, [41402.4, 44697.4], err <= 0.000188; c = 44697.3548 (Q15); 4.47e+4*c_beta */
-    const int32_t t29 = s_gamma * INT32_C(4);                             /* Q31, [-0.628318, 0.628318], err <= 1.23e-07; renormalise (exact) */
-    const int32_t t30 = s_beta * INT32_C(4);                              /* Q32, [-0.383972, 0.383972], err <= 5.27e-09; renormalise (exact) */
-    const int32_t t31 = parr_mulhi(t29, t30);                             /* Q31, [-0.241257, 0.241257], err <= 5.1e-08; s_beta*s_gamma */
-    const int32_t t33 = parr_mulhi(t31, INT32_C(-144299795));             /* Q13, [-2124.83, 2124.83], err <= 0.000577; c = -8807.36053 (Q14); -8807.0*s_beta*s_gamma */
-    const int32_t t34 = t28 + t33;                                        /* Q13, [39277.5, 46822.2], err <= 0.000765; 4.47e+4*c_beta - 8807.0*s_beta*s_gamma */
-    const int32_t t36 = parr_mulhi(t35, t34);                             /* Q12, [25869.3, 46822.2], err <= 0.00312; c_alpha*(4.47e+4*c_beta - 8807.0*s_beta*s_gamma) */
-    const int32_t t37 = c_gamma_h0 * INT32_C(2);                          /* Q30, [0.802608, 1], err <= 1.21e-08; renormalise (exact) */
-    const int32_t t38 = parr_mulhi(t37, t10);                             /* Q29, [-0.826284, 0.482712], err <= 1.69e-08; c_gamma*s_alpha */
-    const int32_t t40 = parr_mulhi(t38, INT32_C(288599591));              /* Q12, [-7277.39, 4251.42], err <= 0.000399; c = 8807.36057 (Q15); 8807.0*c_gamma*s_alpha */
-    const int32_t de_alpha = t36 + t40;                                   /* Q12, [18591.9, 51073.6], err <= 0.00355; c_alpha*(4.47e+4*c_beta - 8807.0*s_beta*s_gamma) + 8807.0*c_gamma*s... */
-    const int32_t t42 = parr_mulhi(t37, t30);                             /* Q30, [-0.383972, 0.383972], err <= 1.08e-08; c_gamma*s_beta */
-    const int32_t t43 = parr_mulhi(t42, t35);                             /* Q29, [-0.383972, 0.383972], err <= 3e-08; c_alpha*c_gamma*s_beta */
-    const int32_t t49 = parr_mulhi(t43, INT32_C(-631311605));             /* Q12, [-7397.65, 7397.65], err <= 0.000825; c = -19266.1012 (Q15); -1.927e+4*c_alpha*c_gamma*s_beta */
-    const int32_t t45 = parr_mulhi(t29, t10);                             /* Q30, [-0.519169, 0.519169], err <= 1.06e-07; s_alpha*s_gamma */
-    const int32_t t50 = parr_mulhi(t45, INT32_C(-315655802));             /* Q12, [-10002.4, 10002.4], err <= 0.00229; c = -19266.1012 (Q14); -1.927e+4*s_alpha*s_gamma */
-    const int32_t do_alpha = t49 + t50;                                   /* Q12, [-17400, 17400], err <= 0.00315; -1.927e+4*c_alpha*c_gamma*s_beta - 1.927e+4*s_alpha*s_gamma */
-    const int32_t h_l1_alpha = de_alpha + do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00671; H_1alpha = (1/2) d(l1^2)/d alpha = dE + dO, mm^2/rad */
-    const int32_t t91 = h_l1_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00671; renormalise (exact) */
-    const int32_t hw_l1_alpha = parr_mulhi(t91, dalpha);                  /* Q8, [-2.05421e+06, 2.05421e+06], err <= 0.205; H_1alpha d alpha/dt, mm^2 deg/(rad s) */
-    const int32_t t52 = parr_mulhi(s_alpha, INT32_C(-1464642923));        /* Q12, [-21576, 36932.7], err <= 0.000474; c = -44697.3548 (Q15); -4.47e+4*s_alpha */
-    const int32_t t54 = parr_mulhi(c_gamma_h0, INT32_C(688128000));       /* Q12, [16854.8, 21000], err <= 0.000498; c = 21000 (Q15); 2.1e+4*c_gamma */
-    const int32_t t55 = t52 + t54;                                        /* Q12, [-4721.2, 57932.7], err <= 0.000972; 2.1e+4*c_gamma - 4.47e+4*s_alpha */
-    const int32_t t68 = parr_asr(parr_mulhi(t30, t55), 1u);               /* Q11, [-22244.6, 22244.6], err <= 0.00117; s_beta*(2.1e+4*c_gamma - 4.47e+4*s_alpha) */
-    const int32_t t57 = parr_mulhi(t29, c_beta_h0);                       /* Q29, [-0.628318, 0.628318], err <= 1.26e-07; c_beta*s_gamma */
-    const int32_t t58 = parr_mulhi(t57, t10);                             /* Q28, [-0.519169, 0.519169], err <= 1.11e-07; c_beta*s_alpha*s_gamma */
-    const int32_t t69 = parr_mulhi(t58, INT32_C(-288599591));             /* Q11, [-4572.51, 4572.51], err <= 0.00147; c = -8807.36057 (Q15); -8807.0*c_beta*s_alpha*s_gamma */
-    const int32_t de_beta = t68 + t69;                                    /* Q11, [-26817.1, 26817.1], err <= 0.00267; -8807.0*c_beta*s_alpha*s_gamma + s_beta*(2.1e+4*c_gamma - 4.47e+4*s... */
-    const int32_t t62 = parr_mulhi(t38, INT32_C(-1262623210));            /* Q13, [-9299.99, 15919.3], err <= 0.000453; c = -19266.1012 (Q16); -1.927e+4*c_gamma*s_alpha */
-    const int32_t t63 = t62 + INT32_C(-399114240);                        /* Q13, [-58020, -32800.7], err <= 0.000453; c = -48720; -1.927e+4*c_gamma*s_alpha - 4.872e+4 */
-    const int32_t t64 = parr_mulhi(c_beta_h0, t63);                       /* Q11, [-58020, -30382.7], err <= 0.00102; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) */
-    const int32_t t66 = parr_mulhi(t31, INT32_C(39321600));               /* Q11, [-2316.06, 2316.06], err <= 0.000978; c = 9600 (Q12); 9600.0*s_beta*s_gamma */
-    const int32_t do_beta = t64 + t66;                                    /* Q11, [-60336.1, -28066.7], err <= 0.00203; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) + 9600.0*s_beta*s_gamma */
-    const int32_t h_l1_beta = de_beta + do_beta;                          /* Q11, [-87153.1, -1249.59], err <= 0.0047; H_1beta = (1/2) d(l1^2)/d beta = dE + dO, mm^2/rad */
-    const int32_t t92 = h_l1_beta * INT32_C(8);                           /* Q14, [-87153.1, -1249.59], err <= 0.0047; renormalise (exact) */
-    const int32_t hw_l1_beta = parr_mulhi(t92, dbeta);                    /* Q8, [-2.61459e+06, 2.61459e+06], err <= 0.145; H_1beta d beta/dt, mm^2 deg/(rad s) */
-    const int32_t t101 = hw_l1_alpha + hw_l1_beta;                        /* Q8, [-4.6688e+06, 4.6688e+06], err <= 0.35;  */
-    const int32_t t71 = parr_mulhi(c_alpha_h0, INT32_C(1154398363));      /* Q14, [5800.78, 8807.36], err <= 0.000459; c = 8807.36056 (Q17); 8807.0*c_alpha */
-    const int32_t t72 = parr_mulhi(c_beta_h0, INT32_C(1376256000));       /* Q14, [19451.9, 21000], err <= 9e-05; c = 21000 (Q16); 2.1e+4*c_beta */
-    const int32_t t73 = t71 + t72;                                        /* Q14, [25252.7, 29807.4], err <= 0.000549; 8807.0*c_alpha + 2.1e+4*c_beta */
-    const int32_t t88 = parr_asr(parr_mulhi(t29, t73), 2u);               /* Q11, [-18728.5, 18728.5], err <= 0.0045; s_gamma*(8807.0*c_alpha + 2.1e+4*c_beta) */
-    const int32_t t75 = parr_mulhi(t42, t10);                             /* Q29, [-0.31727, 0.31727], err <= 1.28e-08; c_gamma*s_alpha*s_beta */
-    const int32_t t89 = parr_mulhi(t75, INT32_C(-144299795));             /* Q11, [-2794.32, 2794.32], err <= 0.000608; c = -8807.36053 (Q14); -8807.0*c_gamma*s_alpha*s_beta */
-    const int32_t de_gamma = t88 + t89;                                   /* Q11, [-21522.8, 21522.8], err <= 0.00514; -8807.0*c_gamma*s_alpha*s_beta + s_gamma*(8807.0*c_alpha + 2.1e+4*c... */
-    const int32_t t79 = parr_mulhi(c_alpha_h0, INT32_C(1262623210));      /* Q13, [12689.2, 19266.1], err <= 0.000998; c = 19266.1012 (Q16); 1.927e+4*c_alpha */
-    const int32_t t81 = parr_mulhi(c_beta_h0, INT32_C(-314572800));       /* Q13, [-9600, -8892.31], err <= 0.000135; c = -9600 (Q15); -9600.0*c_beta */
-    const int32_t t82 = t79 + t81;                                        /* Q13, [3089.2, 10373.8], err <= 0.00113; 1.927e+4*c_alpha - 9600.0*c_beta */
-    const int32_t t83 = parr_mulhi(t37, t82);                             /* Q11, [2479.42, 10373.8], err <= 0.00175; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) */
-    const int32_t t84 = parr_mulhi(t31, t10);                             /* Q30, [-0.199347, 0.199347], err <= 4.43e-08; s_alpha*s_beta*s_gamma */
-    const int32_t t86 = parr_mulhi(t84, INT32_C(157827901));              /* Q11, [-3840.63, 3840.63], err <= 0.00135; c = 19266.1012 (Q13); 1.927e+4*s_alpha*s_beta*s_gamma */
-    const int32_t do_gamma = t83 + t86;                                   /* Q11, [-1361.22, 14214.4], err <= 0.00313; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) + 1.927e+4*s_alpha*s_bet... */
-    const int32_t h_l1_gamma = de_gamma + do_gamma;                       /* Q11, [-22884, 35737.2], err <= 0.00826; H_1gamma = (1/2) d(l1^2)/d gamma = dE + dO, mm^2/rad */
-    const int32_t t93 = h_l1_gamma * INT32_C(16);                         /* Q15, [-22884, 35737.2], err <= 0.00826; renormalise (exact) */
-    const int32_t hw_l1_gamma = parr_asr(parr_mulhi(t93, dgamma), 1u);    /* Q8, [-1.07212e+06, 1.07212e+06], err <= 0.252; H_1gamma d gamma/dt, mm^2 deg/(rad s) */
-    const int32_t hw_l1 = t101 + hw_l1_gamma;                             /* Q8, [-5.74092e+06, 5.74092e+06], err <= 0.602;  */
-    const int32_t r1_c3 = parr_rsqrt_table[l1_i][3];                      /* Q48, [-7.61979e-10, -1.28715e-11], err <= 0; c3 of the segment (Q48) */
-    const int32_t r1_p2 = parr_mulhi(l1_v, r1_c3);                        /* Q47, [-7.61986e-10, 7.61979e-10], err <= 7.11e-15; v * h3 */
-    const int32_t r1_c2 = parr_rsqrt_table[l1_i][2];                      /* Q47, [1.43601e-09, 2.64975e-08], err <= 0; c2 of the segment (Q47) */
-    const int32_t r1_h2 = r1_p2 + r1_c2;                                  /* Q47, [6.74021e-10, 2.72595e-08], err <= 7.11e-15; h2 = c2 + v * h3 */
-    const int32_t r1_p1 = parr_mulhi(l1_v, r1_h2);                        /* Q46, [-2.72595e-08, 2.72595e-08], err <= 2.13e-14; v * h2 */
-    const int32_t r1_c1 = parr_rsqrt_table[l1_i][1];                      /* Q46, [-1.023e-06, -1.78013e-07], err <= 0; c1 of the segment (Q46) */
-    const int32_t r1_h1 = r1_p1 + r1_c1;                                  /* Q46, [-1.05026e-06, -1.50754e-07], err <= 2.13e-14; h1 = c1 + v * h2 */
-    const int32_t r1_p0 = parr_mulhi(l1_v, r1_h1);                        /* Q45, [-1.05026e-06, 1.05026e-06], err <= 4.97e-14; v * h1 */
-    const int32_t r1_c0 = parr_rsqrt_table[l1_i][0];                      /* Q45, [3.31036e-05, 5.92949e-05], err <= 0; c0 of the segment (Q45) */
-    const int32_t r1_h0 = r1_p0 + r1_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 8.16e-12; h0 = c0 + v * h1 */
-    const int32_t rate_l1 = parr_mullo(hw_l1, r1_h0, 31u);                /* Q22, [-346.436, 346.436], err <= 8.34e-05; d l1/dt = (sum H w) (pi/180)/l1, mm/s */
-    const int32_t h_l2_alpha = de_alpha - do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00671; H_2alpha = (1/2) d(l2^2)/d alpha = dE - dO, mm^2/rad */
-    const int32_t t94 = h_l2_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00671; renormalise (exact) */
-    const int32_t hw_l2_alpha = parr_mulhi(t94, dalpha);                  /* Q8, [-2.05421e+06, 2.05421e+06], err <= 0.205; H_2alpha d alpha/dt, mm^2 deg/(rad s) */
-    const int32_t h_l2_beta = de_beta - do_beta;                          /* Q11, [1249.59, 87153.1], err <= 0.0047; H_2beta = (1/2) d(l2^2)/d beta = dE - dO, mm^2/rad */
-    const int32_t t95 = h_l2_beta * INT32_C(8);                           /* Q14, [1249.59, 87153.1], err <= 0.0047; renormalise (exact) */
-    const int32_t hw_l2_beta = parr_mulhi(t95, dbeta);                    /* Q8, [-2.61459e+06, 2.61459e+06], err <= 0.145; H_2beta d beta/dt, mm^2 deg/(rad s) */
-    const int32_t t107 = hw_l2_alpha + hw_l2_beta;                        /* Q8, [-4.6688e+06, 4.6688e+06], err <= 0.35;  */
-    const int32_t h_l2_gamma = de_gamma - do_gamma;                       /* Q11, [-35737.2, 22884], err <= 0.00826; H_2gamma = (1/2) d(l2^2)/d gamma = dE - dO, mm^2/rad */
-    const int32_t t96 = h_l2_gamma * INT32_C(16);                         /* Q15, [-35737.2, 22884], err <= 0.00826; renormalise (exact) */
-    const int32_t hw_l2_gamma = parr_asr(parr_mulhi(t96, dgamma), 1u);    /* Q8, [-1.07212e+06, 1.07212e+06], err <= 0.252; H_2gamma d gamma/dt, mm^2 deg/(rad s) */
-    const int32_t hw_l2 = t107 + hw_l2_gamma;                             /* Q8, [-5.74092e+06, 5.74092e+06], err <= 0.602;  */
-    const int32_t r2_c3 = parr_rsqrt_table[l2_i][3];                      /* Q48, [-7.61979e-10, -1.28715e-11], err <= 0; c3 of the segment (Q48) */
-    const int32_t r2_p2 = parr_mulhi(l2_v, r2_c3);                        /* Q47, [-7.61986e-10, 7.61979e-10], err <= 7.11e-15; v * h3 */
-    const int32_t r2_c2 = parr_rsqrt_table[l2_i][2];                      /* Q47, [1.43601e-09, 2.64975e-08], err <= 0; c2 of the segment (Q47) */
-    const int32_t r2_h2 = r2_p2 + r2_c2;                                  /* Q47, [6.74021e-10, 2.72595e-08], err <= 7.11e-15; h2 = c2 + v * h3 */
-    const int32_t r2_p1 = parr_mulhi(l2_v, r2_h2);                        /* Q46, [-2.72595e-08, 2.72595e-08], err <= 2.13e-14; v * h2 */
-    const int32_t r2_c1 = parr_rsqrt_table[l2_i][1];                      /* Q46, [-1.023e-06, -1.78013e-07], err <= 0; c1 of the segment (Q46) */
-    const int32_t r2_h1 = r2_p1 + r2_c1;                                  /* Q46, [-1.05026e-06, -1.50754e-07], err <= 2.13e-14; h1 = c1 + v * h2 */
-    const int32_t r2_p0 = parr_mulhi(l2_v, r2_h1);                        /* Q45, [-1.05026e-06, 1.05026e-06], err <= 4.97e-14; v * h1 */
-    const int32_t r2_c0 = parr_rsqrt_table[l2_i][0];                      /* Q45, [3.31036e-05, 5.92949e-05], err <= 0; c0 of the segment (Q45) */
-    const int32_t r2_h0 = r2_p0 + r2_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 8.16e-12; h0 = c0 + v * h1 */
-    const int32_t rate_l2 = parr_mullo(hw_l2, r2_h0, 31u);                /* Q22, [-346.436, 346.436], err <= 8.34e-05; d l2/dt = (sum H w) (pi/180)/l2, mm/s */
-/* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
-    //@ assert 1414393463 <= t35 <= 2147483561;
-    //@ assert 339168308 <= t28 <= 366160730;
-    //@ assert -1349301996 <= t29 <= 1349301992;
-    //@ assert -1649148942 <= t30 <= 1649148938;
-    //@ assert -518094738 <= t31 <= 518094739;
-    //@ assert -17406644 <= t33 <= 17406643;
-    //@ assert 321761664 <= t34 <= 383567374;
-    //@ assert 105960665 <= t36 <= 191783679;
-    //@ assert 861793842 <= t37 <= 1073741824;
-    //@ assert -443608082 <= t38 <= 259154286;
-    //@ assert -29808170 <= t40 <= 17413827;
-    //@ assert 76152495 <= de_alpha <= 209197507;
-    //@ assert -412287236 <= t42 <= 412287234;
-    //@ assert -206143611 <= t43 <= 206143609;
-    //@ assert -30300779 <= t49 <= 30300778;
-    //@ assert -557453622 <= t45 <= 557453623;
-    //@ assert -40969689 <= t50 <= 40969688;
-    //@ assert -71270468 <= do_alpha <= 71270466;
-    //@ assert 4882026 <= h_l1_alpha <= 280467974;
-    //@ assert 19528104 <= t91 <= 1121871896;
-    //@ assert -525877452 <= hw_l1_alpha <= 525877451;
-    //@ assert -88375177 <= t52 <= 151276457;
-    //@ assert 69037134 <= t54 <= 86016000;
-    //@ assert -19338043 <= t55 <= 237292457;
-    //@ assert -45556879 <= t68 <= 45556878;
-    //@ assert -337325500 <= t57 <= 337325498;
-    //@ assert -139363406 <= t58 <= 139363406;
-    //@ assert -9364501 <= t69 <= 9364500;
-    //@ assert -54921380 <= de_beta <= 54921378;
-    //@ assert -76185497 <= t62 <= 130410739;
-    //@ assert -475299737 <= t63 <= -268703501;
-    //@ assert -118824935 <= t64 <= -62223844;
-    //@ assert -4743300 <= t66 <= 4743299;
-    //@ assert -123568235 <= do_beta <= -57480545;
-    //@ assert -178489615 <= h_l1_beta <= -2559166;
-    //@ assert -1427916927 <= t92 <= -20473328;
-    //@ assert -669336060 <= hw_l1_beta <= 669336059;
-    //@ assert -1195213513 <= t101 <= 1195213511;
-    //@ assert 95039926 <= t71 <= 144299789;
-    //@ assert 318700491 <= t72 <= 344064000;
-    //@ assert 413740416 <= t73 <= 488363789;
-    //@ assert -38355952 <= t88 <= 38355951;
-    //@ assert -170333264 <= t75 <= 170333264;
-    //@ assert -5722758 <= t89 <= 5722757;
-    //@ assert -44078711 <= de_gamma <= 44078709;
-    //@ assert 103949919 <= t79 <= 157827894;
-    //@ assert -78643201 <= t81 <= -72845827;
-    //@ assert 25306718 <= t82 <= 84982068;
-    //@ assert 5077843 <= t83 <= 21245517;
-    //@ assert -214046812 <= t84 <= 214046810;
-    //@ assert -7865615 <= t86 <= 7865614;
-    //@ assert -2787773 <= do_gamma <= 29111131;
-    //@ assert -46866484 <= h_l1_gamma <= 73189841;
-    //@ assert -749863749 <= t93 <= 1171037456;
-    //@ assert -274461904 <= hw_l1_gamma <= 274461903;
-    //@ assert -1469675418 <= hw_l1 <= 1469675415;
-    //@ assert -214478 <= r1_c3 <= -3623;
-    //@ assert -107239 <= r1_p2 <= 107239;
-    //@ assert 202100 <= r1_c2 <= 3729190;
-    //@ assert 94861 <= r1_h2 <= 3836429;
-    //@ assert -1918215 <= r1_p1 <= 1918213;
-    //@ assert -71987387 <= r1_c1 <= -12526569;
-    //@ assert -73905602 <= r1_h1 <= -10608356;
-    //@ assert -36952784 <= r1_p0 <= 36952801;
-    //@ assert 1164730433 <= r1_c0 <= 2086252361;
-    //@ assert 1127777649 <= r1_h0 <= 2123205162;
-    //@ assert -1453059928 <= rate_l1 <= 1453059924;
-    //@ assert 4882028 <= h_l2_alpha <= 280467975;
-    //@ assert 19528111 <= t94 <= 1121871903;
-    //@ assert -525877455 <= hw_l2_alpha <= 525877454;
-    //@ assert 2559164 <= h_l2_beta <= 178489613;
-    //@ assert 20473311 <= t95 <= 1427916910;
-    //@ assert -669336052 <= hw_l2_beta <= 669336051;
-    //@ assert -1195213508 <= t107 <= 1195213506;
-    //@ assert -73189843 <= h_l2_gamma <= 46866482;
-    //@ assert -1171037490 <= t96 <= 749863715;
-    //@ assert -274461912 <= hw_l2_gamma <= 274461911;
-    //@ assert -1469675421 <= hw_l2 <= 1469675418;
-    //@ assert -214478 <= r2_c3 <= -3623;
-    //@ assert -107239 <= r2_p2 <= 107239;
-    //@ assert 202100 <= r2_c2 <= 3729190;
-    //@ assert 94861 <= r2_h2 <= 3836429;
-    //@ assert -1918215 <= r2_p1 <= 1918213;
-    //@ assert -71987387 <= r2_c1 <= -12526569;
-    //@ assert -73905602 <= r2_h1 <= -10608356;
-    //@ assert -36952784 <= r2_p0 <= 36952801;
-    //@ assert 1164730433 <= r2_c0 <= 2086252361;
-    //@ assert 1127777649 <= r2_h0 <= 2123205162;
-    //@ assert -1453059932 <= rate_l2 <= 1453059928;
-    if ((rate_l1 > 125828770) || (rate_l1 < -125828770) ||
-        (rate_l2 > 125828770) || (rate_l2 < -125828770)) {
-        /* a speed beyond PARR_MAX_SPEED less the proven bound (29.999917 mm/s): written, but not to command */
+    (void)parr_ik(alpha, beta, gamma, core_len); /* PARR_OK: the same lengths and reach test as parr_jacobian's */
+    /* parr_ik's lengths and parr_jacobian's elements */
+    const int32_t l1_h0 = core_len[0];
+    const int32_t l2_h0 = core_len[1];
+    const int32_t jac_l1_alpha = core_jac[0][0];
+    const int32_t jac_l1_beta = core_jac[0][1];
+    const int32_t jac_l1_gamma = core_jac[0][2];
+    const int32_t jac_l2_alpha = core_jac[1][0];
+    const int32_t jac_l2_beta = core_jac[1][1];
+    const int32_t jac_l2_gamma = core_jac[1][2];
+    //@ assert 335754036 <= l1_h0 <= 493040435;
+    //@ assert 335754036 <= l2_h0 <= 493040435;
+    const int32_t jw_l1_alpha = parr_mulhi(jac_l1_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.93e-05; d l1/d alpha d alpha/dt, mm/s */
+    const int32_t jw_l1_beta = parr_mulhi(jac_l1_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 3.02e-05; d l1/d beta d beta/dt, mm/s */
+    const int32_t t110 = jw_l1_alpha + jw_l1_beta;                /* Q22, [-281.739, 281.739], err <= 5.95e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l1_gamma = parr_mulhi(jac_l1_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.41e-05; d l1/d gamma d gamma/dt, mm/s */
+    const int32_t rate_l1 = t110 + jw_l1_gamma;                   /* Q22, [-346.436, 346.436], err <= 8.35e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l2_alpha = parr_mulhi(jac_l2_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.93e-05; d l2/d alpha d alpha/dt, mm/s */
+    const int32_t jw_l2_beta = parr_mulhi(jac_l2_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 3.02e-05; d l2/d beta d beta/dt, mm/s */
+    const int32_t t115 = jw_l2_alpha + jw_l2_beta;                /* Q22, [-281.739, 281.739], err <= 5.95e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l2_gamma = parr_mulhi(jac_l2_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.41e-05; d l2/d gamma d gamma/dt, mm/s */
+    const int32_t rate_l2 = t115 + jw_l2_gamma;                   /* Q22, [-346.436, 346.436], err <= 8.35e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
+    /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+    //@ assert -519932118 <= jw_l1_alpha <= 519932117;
+    //@ assert -661768848 <= jw_l1_beta <= 661768847;
+    //@ assert -1181700966 <= t110 <= 1181700964;
+    //@ assert -271358961 <= jw_l1_gamma <= 271358960;
+    //@ assert -1453059928 <= rate_l1 <= 1453059925;
+    //@ assert -519932121 <= jw_l2_alpha <= 519932120;
+    //@ assert -661768840 <= jw_l2_beta <= 661768839;
+    //@ assert -1181700961 <= t115 <= 1181700959;
+    //@ assert -271358970 <= jw_l2_gamma <= 271358969;
+    //@ assert -1453059931 <= rate_l2 <= 1453059928;
+    if ((rate_l1 > 125828769) || (rate_l1 < -125828769) ||
+        (rate_l2 > 125828769) || (rate_l2 < -125828769)) {
+        /* a speed beyond PARR_MAX_SPEED less the proven bound (29.999916 mm/s): written, but not to command */
         len[0] = l1_h0; /* l1 */
         len[1] = l2_h0; /* l2 */
         rate[0] = rate_l1; /* d l1/dt */

@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x2905416au
+#define PARR_GENERATION_ID 0x01c348c2u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -291,7 +291,7 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
 #define PARR_MAX_RATE 2013265920 /* 30 deg/s: |each angle rate| <= this, else PARR_OUT_OF_RANGE */
 #define PARR_MAX_SPEED 125829120 /* actuator.max_speed_mm_s in the speed format */
 /* Proven worst-case |rate[i] - exact d l_i/dt| over the whole MAW and every angle rate within PARR_MAX_RATE, in nm/s
- * (1e-6 mm/s): 8.1e-08 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
+ * (1e-6 mm/s): 8.2e-08 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
 #define PARR_ERROR_BOUND_IK_RATES_NM_S 84 /* nm/s */
 
 /* Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) d
@@ -300,7 +300,7 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
  * Statuses: PARR_OUT_OF_RANGE (an angle outside the MAW, or an angle rate beyond PARR_MAX_RATE) and
  * PARR_OUT_OF_REACH (parr_ik's lengths leave [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX], parr_ik's test) leave len
  * and rate untouched. PARR_OVER_LIMIT: len and rate written, but a leg speed is beyond PARR_MAX_SPEED less the
- * proven bound (29.999917 mm/s), so the true speed may exceed the actuator's: do not command it; the
+ * proven bound (29.999916 mm/s), so the true speed may exceed the actuator's: do not command it; the
  * speeds written say by how much to scale the angle rates down. PARR_OK: every true leg speed is within
  * actuator.max_speed_mm_s.
  * Contract (ACSL, checked by Frama-C Eva: make prove): an argument out of range leaves both outputs untouched;
@@ -309,7 +309,7 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
  *   l2 in [320.2000, 470.2000] mm
  *   d l1/dt in [-346.4365, 346.4365] mm/s
  *   d l2/dt in [-346.4365, 346.4365] mm/s
- * and under PARR_OK each |rate[i]| <= 125828770.
+ * and under PARR_OK each |rate[i]| <= 125828769.
  */
 /*@ requires \valid(len + (0 .. 1)) && \valid(rate + (0 .. 1));
   @ requires \separated(len + (0 .. 1), rate + (0 .. 1));
@@ -326,10 +326,10 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
   @   ensures \result == PARR_OUT_OF_REACH ==> len[0] == \old(len[0]) && len[1] == \old(len[1]) && rate[0] == \old(rate[0]) && rate[1] == \old(rate[1]);
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[0] <= 493040435;
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[1] <= 493040435;
-  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059928 <= rate[0] <= 1453059924;
-  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059932 <= rate[1] <= 1453059928;
-  @   ensures \result == PARR_OK ==> -125828770 <= rate[0] <= 125828770;
-  @   ensures \result == PARR_OK ==> -125828770 <= rate[1] <= 125828770;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059928 <= rate[0] <= 1453059925;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059931 <= rate[1] <= 1453059928;
+  @   ensures \result == PARR_OK ==> -125828769 <= rate[0] <= 125828769;
+  @   ensures \result == PARR_OK ==> -125828769 <= rate[1] <= 125828769;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/

@@ -156,8 +156,17 @@ def _check_share(entry: Function, bound: float, frac: int, unit: str) -> None:
                               f"format's full-scale range ({full_scale:g} {unit})")
 
 
-def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
-    """parr_jacobian's design: parr_ik's stage, H, (pi/180)/l and the six products in one proven format."""
+@dataclass
+class JacobianStage:
+    """parr_jacobian's ops in their builder (h_stage, then the six products in the Jacobian format): its design, and
+    what parr_ik_rates continues from (its C calls parr_jacobian and parr_ik for them: one copy in flash)."""
+
+    hs: HStage
+    jac: tuple[tuple[str, ...], ...]
+    frac: int
+
+
+def jacobian_stage(ctx: LoweringContext, entry: Function) -> JacobianStage:
     hs = h_stage(ctx, entry)
     b = hs.st.b
     factors = [[(h, hs.r[i]) for h in row] for i, row in enumerate(hs.h)]
@@ -168,9 +177,16 @@ def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
     jac = tuple(tuple(b.rename(b.mul(h, r, frac=frac, comment=f"d l{i + 1} / d {AXES[k]} = H (pi/180)/l{i + 1}, "
                                                                  "mm/deg"), f"jac_l{i + 1}_{AXES[k]}")
                       for k, (h, r) in enumerate(factors[i])) for i in range(JACOBIAN_SHAPE[0]))
-    flat = [n for row in jac for n in row]
+    return JacobianStage(hs, jac, frac)
+
+
+def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
+    """parr_jacobian's design: parr_ik's stage, H, (pi/180)/l and the six products in one proven format."""
+    js = jacobian_stage(ctx, entry)
+    hs, b, frac = js.hs, js.hs.st.b, js.frac
+    flat = [n for row in js.jac for n in row]
     bound = max(b[n].err for n in flat)
-    written = tuple(Written(f"{api.JACOBIAN_PARAM}[{i}][{k}]", jac[i][k], f"d l{i + 1}/d {ax}", "mm/deg", frac)
+    written = tuple(Written(f"{api.JACOBIAN_PARAM}[{i}][{k}]", js.jac[i][k], f"d l{i + 1}/d {ax}", "mm/deg", frac)
                     for i in range(JACOBIAN_SHAPE[0]) for k, ax in enumerate(entry.angles))
     piece = _piece(ctx, entry, hs, flat, reach_q, bound, "the Jacobian of eqs. 4-5 over the MAW")
     _check_share(entry, bound, frac, "mm/deg")
@@ -179,35 +195,37 @@ def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
 
 
 def lower_ik_rates(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
-    """parr_ik_rates' design: parr_ik's lengths, and rate_i = (sum_k H_ik w_k) (pi/180)/l_i in the speed format.
+    """parr_ik_rates' design: parr_jacobian's ops (its lengths and J), then rate_i = sum_k J_ik w_k.
 
-    The angle rates w_k are arguments in the rate format (|w_k| <= max_rate_deg_s, tested first). Each H_ik w_k
-    is one product in a format shared by the leg's three (their sum's range decides it); the sum, renormalised,
-    times (pi/180)/l_i lands in the speed format, chosen from the proven range of both legs' speeds. The C then
-    tests each speed against max_speed_mm_s less the proven bound, so PARR_OK proves every true speed within it."""
+    The C calls parr_jacobian for J and parr_ik for the lengths (one copy of their code in flash: the whole file
+    stays within 4 KiB; their statuses, and parr_ik's reach test on parr_ik's lengths), then multiplies: the angle rates w_k are arguments in the rate format (|w_k| <=
+    max_rate_deg_s, tested first); each J_ik w_k is one product in a format shared by the leg's three (their
+    sum's range decides it), and their sum lands in the speed format, chosen from the proven range of both legs'
+    speeds. The C then tests each speed against max_speed_mm_s less the proven bound, so PARR_OK proves every true
+    speed within it."""
     robot = ctx.robot
-    hs = h_stage(ctx, entry)
-    b = hs.st.b
+    js = jacobian_stage(ctx, api.RATES[0])
+    hs, b = js.hs, js.hs.st.b
+    core_ops = tuple(op.name for op in b.live_ops([n for row in js.jac for n in row] + list(hs.st.lengths)))
     rate_frac = frac_for_range(robot.max_rate_deg_s)
     rate_q = math.floor(robot.max_rate_deg_s * 2**rate_frac)
     w_max = rate_q * 2.0**-rate_frac
     ws = [b.input(a, rate_frac, -w_max, w_max, comment=f"d {ax}/dt, deg/s")
           for a, ax in zip(entry.rate_args, entry.angles)]
     sums = []
-    for i, row in enumerate(hs.h):
-        what = [f"H_{i + 1}{ax} d {ax}/dt, mm^2 deg/(rad s)" for ax in entry.angles]
-        trial = [b.mul(h, w, comment=c) for h, w, c in zip(row, ws, what)]
+    for i, row in enumerate(js.jac):
+        what = [f"d l{i + 1}/d {ax} d {ax}/dt, mm/s" for ax in entry.angles]
+        trial = [b.mul(j, w, comment=c) for j, w, c in zip(row, ws, what)]
         f = min(min(b[n].frac for n in trial), frac_for_range(sum(b[n].max_abs for n in trial)))
-        terms = [b.rename(b.mul(h, w, frac=f, comment=c), f"hw_l{i + 1}_{ax}")
-                 for h, w, c, ax in zip(row, ws, what, entry.angles)]
+        terms = [b.rename(b.mul(j, w, frac=f, comment=c), f"jw_l{i + 1}_{ax}")
+                 for j, w, c, ax in zip(row, ws, what, entry.angles)]
         acc = terms[0]
         for t in terms[1:]:
-            acc = b.add(acc, t)
-        sums.append(renormalize(b, b.rename(acc, f"hw_l{i + 1}")))
-    trial = [b.mul(s, r) for s, r in zip(sums, hs.r)]
-    frac = min(frac_for_range(b[n].max_abs) for n in trial)
-    rates = [b.rename(b.mul(s, r, frac=frac, comment=f"d l{i + 1}/dt = (sum H w) (pi/180)/l{i + 1}, mm/s"),
-                      f"rate_l{i + 1}") for i, (s, r) in enumerate(zip(sums, hs.r))]
+            acc = b.add(acc, t, comment=f"d l{i + 1}/dt = sum_k (d l{i + 1}/d angle_k) d angle_k/dt, mm/s")
+        sums.append(acc)
+    frac = min(b[n].frac for n in sums)
+    rates = [b.rename(n if b[n].frac == frac else b.scale(n, frac - b[n].frac, comment="to the speed format (exact)"),
+                      f"rate_l{i + 1}") for i, n in enumerate(sums)]
     bound = max(b[n].err for n in rates)
     lengths = hs.st.lengths
     lf = b[lengths[0]].frac
@@ -225,7 +243,8 @@ def lower_ik_rates(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
     args = tuple(RangedArg(a, rate_q, api.MAX_RATE_MACRO, rate_frac, "deg/s") for a in entry.rate_args)
     limit = OutputLimit(tuple(rates), speed_q, test_q, api.MAX_SPEED_MACRO, Status.OVER_LIMIT)
     return RatesDesign(entry, piece, written, tuple(rates), frac, bound, "mm/s", hs.dropped, args, limit,
-                       hs.factors)
+                       factors=hs.factors, inner=tuple(n for row in js.jac for n in row), core=api.RATES[0].name,
+                       core_ops=core_ops)
 
 
 #: the rates family's lowerings by name (api.RATES)

@@ -63,9 +63,10 @@ def emission_order(rd: RatesDesign) -> tuple[tuple[Op, ...], tuple[Op, ...]]:
     return first, tuple(done.values())[len(first):]
 
 
-def _arg_checks(rd: RatesDesign) -> list[tuple[str, str, str]]:
-    """(low limit, argument, high limit) of every argument the C tests first: the angles, then the rates."""
-    angles = [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in rd.api.angles]
+def _arg_checks(rd: RatesDesign, by_core: bool = False) -> list[tuple[str, str, str]]:
+    """(low limit, argument, high limit) of every argument the C tests first: the angles, then the rates. by_core:
+    only the rates (the core a function calls tests the angles: parr_ik_rates' call of parr_jacobian's)."""
+    angles = [] if by_core else [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in rd.api.angles]
     return angles + [(f"-{a.macro}", a.name, a.macro) for a in rd.args]
 
 
@@ -97,10 +98,60 @@ def wrapped_signature(entry: api.Function, prefix: str) -> str:
     return "\n".join(lines + [line])
 
 
+#: the local arrays a function reads its callees' results from (parr_ik_rates: parr_ik's lengths, parr_jacobian's J)
+CORE_LEN, CORE_JAC = "core_len", "core_jac"
+
+
+def cheap_in(lo: int, hi: int) -> int:
+    """A value in [lo, hi] that the Cortex-M3 loads in one instruction (an 8-bit value shifted, or its negation):
+    0 when the range holds it, else the one with the fewest significant bits, smallest first."""
+    if lo <= 0 <= hi:
+        return 0
+    for width in range(1, 32):   # candidates m 2^k with m < 2^width, by increasing width
+        for k in range(31):
+            for m in range(1 << (width - 1), 1 << width):
+                v = m << k
+                if v > 2**31:
+                    break
+                for c in (v, -v):
+                    if lo <= c <= hi and (width <= 8):
+                        return c
+        if width >= 8:
+            break
+    return lo
+
+
+def core_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
+    """What a function that calls others for its first ops reads from them (parr_ik_rates: parr_ik's lengths and
+    parr_jacobian's elements, one copy of their code in flash), each as a named int32.
+
+    Eva's intervals cannot carry "PARR_OK ==> written" across the calls, so what the arrays hold before the calls is
+    joined with what the calls write: it must be initialised, and a length (written as it is read, and asserted in
+    its range) starts inside its range (cheap_in: a start the M3 loads in one instruction). J's elements only
+    enter products whose proven ranges hold 0 too: they start at 0 and are not asserted again on reading. A
+    refused call returns before any read."""
+    provider = low.rate_design(rd.core)
+    assert provider is not None
+    lengths = provider.piece.outputs
+    reads = [{"name": lengths[i], "expr": f"{CORE_LEN}[{i}]"} for i in range(api.N_OUTPUTS)]
+    for r in reads:   # written as read: inside the actuators' reach too (parr_ik's test), as the contract says
+        lo, hi = provider.op(r["name"]).range_q
+        r["lo_q"], r["hi_q"] = max(lo, low.reach_q[0]), min(hi, low.reach_q[1])
+    reads += [{"name": w.op, "expr": w.lvalue.replace(api.JACOBIAN_PARAM, CORE_JAC, 1), "lo_q": None, "hi_q": None}
+              for w in provider.written]
+    return {"jacobian": provider.name, "ik": api.FUNCTIONS[0].name, "len": CORE_LEN, "jac": CORE_JAC,
+            "shape": f"[{len(provider.jac)}][{len(provider.jac[0])}]", "reads": reads, "args": ", ".join(rd.api.angles),
+            "len_init": ", ".join(str(cheap_in(r["lo_q"], r["hi_q"])) for r in reads[:api.N_OUTPUTS]),
+            # every element given (MISRA C:2012 rule 9.3: no partly initialised array)
+            "jac_init": ", ".join("{" + ", ".join(["0"] * len(provider.jac[0])) + "}" for _ in provider.jac)}
+
+
 def rates_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
     entry = rd.api
     checks = _arg_checks(rd)
     first, rest = emission_order(rd)
+    if rd.core:   # the core computes its ops: only the rest is this function's
+        first, rest = (), tuple(op for op in rest if op.name not in set(rd.core_ops))
     rows_view = ops_view(first + rest)   # one view: an op's comment reads its operands' formats
     first_names = {op.name for op in first}
     reach = api.Status.OUT_OF_REACH.c_name if rd.piece.reach else ""
@@ -115,7 +166,7 @@ def rates_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
         "frac_macro": api.JACOBIAN_FRAC_MACRO, "frac": rd.frac, "full_scale": f"{rd.full_scale:g}",
         "bound_macro": entry.bound_macro, "bound": rd.bound_value, "bound_unit": rd.bound_unit,
         "bound_share": f"{rd.bound / rd.full_scale:.2g}",
-        "checks": [{"arg": a, "min": lo, "max": hi} for lo, a, hi in checks],
+        "checks": [{"arg": a, "min": lo, "max": hi} for lo, a, hi in _arg_checks(rd, bool(rd.core))],
         "outside": " || ".join(f"{a} < {lo} || {hi} < {a}" for lo, a, hi in checks),
         "inside": " && ".join(f"{lo} <= {a} <= {hi}" for lo, a, hi in checks),
         "piece": piece_view(rd.piece), "written": written, "untouched": untouched(rd),
@@ -130,4 +181,5 @@ def rates_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
         "args": [{"name": a.name, "macro": a.macro, "limit_q": a.limit_q, "frac": a.frac,
                   "limit_text": f"{a.limit_q * 2.0**-a.frac:g}", "unit": a.unit} for a in rd.args],
         "rate_frac": rd.args[0].frac if rd.args else None,
+        "uses_core": core_view(rd, low) if rd.core else None,
     }

@@ -437,26 +437,12 @@ def jacobian_checks(jd: RatesDesign, deriv) -> list[Check]:
 
 
 def _same_h_stage(a: RatesDesign, b: RatesDesign) -> bool:
-    """The two functions compute their sin/cos, l^2, H and (pi/180)/l by the very same ops (parr_ik's stage shared,
-    then H and the table): the checks of those ops hold for both."""
-    def stage(rd: RatesDesign) -> tuple[Op, ...]:
-        names = {op.name for n in (*rd.factors, *rd.piece.outputs) for op in stage_closure(rd.piece.ops, n)}
-        return tuple(op for op in rd.piece.ops if op.name in names)
-    return a.piece.tables == b.piece.tables and a.piece.kernels == b.piece.kernels and stage(a) == stage(b)
-
-
-def stage_closure(ops: Sequence[Op], name: str) -> list[Op]:
-    """Every op `name` depends on, itself included (across stages)."""
-    by_name = {op.name: op for op in ops}
-    keep: dict[str, Op] = {}
-    todo = [name]
-    while todo:
-        n = todo.pop()
-        if n in keep or not n or n not in by_name:
-            continue
-        keep[n] = by_name[n]
-        todo.extend(by_name[n].operands)
-    return list(keep.values())
+    """b computes every op of a (parr_ik_rates: parr_jacobian's lengths and J, through its core) with the same
+    kernels and tables, and its other ops carry no approximation of their own: a's checks hold for b."""
+    mine = set(a.piece.ops)
+    extra = [op for op in b.piece.ops if op not in mine]
+    return (a.piece.tables == b.piece.tables and a.piece.kernels == b.piece.kernels and mine <= set(b.piece.ops)
+            and not any(op.approx or op.carry for op in extra))
 
 
 def _difference_checks(fn: str, piece: Piece, targets: list[tuple[str, sp.Expr, str]]) -> list[Check]:

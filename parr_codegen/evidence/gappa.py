@@ -361,14 +361,17 @@ def rates_scripts(rd: RatesDesign) -> list[Script]:
     cut = list(dict.fromkeys(f.a if f.kind is Kind.SCALE else f.name for f in factors))
     out = piece_scripts(rd.name, rd.piece.label, ops, cut, rd.unit)
     parts = split(ops)
-    return out + [tail_script(rd, by_name[n], by_name, parts) for n in rd.bounded]
+    if rd.inner:   # the inner outputs from the factors (parr_jacobian's own goals), the bounded ones from them
+        out += [tail_script(rd, by_name[n], by_name, parts, rd.factors) for n in rd.inner]
+        return out + [tail_script(rd, by_name[n], by_name, parts, rd.inner) for n in rd.bounded]
+    return out + [tail_script(rd, by_name[n], by_name, parts, rd.factors) for n in rd.bounded]
 
 
-def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict) -> Script:
-    """One output from the factors (rd.factors) it is computed from: each factor enters with its proven int32
-    range (Eva) and the rounding its own goal claims (Gappa proves those), an argument with its range, and every
-    op between them and the output is spelled as the C computes it. The goal is the output's rounding part."""
-    cuts = set(rd.factors)
+def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict, factors: tuple[str, ...]) -> Script:
+    """One output from the factors it is computed from: each factor enters with its proven int32 range (Eva) and
+    the rounding its own goal claims (Gappa proves those), an argument with its range, and every op between them
+    and the output is spelled as the C computes it. The goal is the output's rounding part."""
+    cuts = set(factors)
     tail: dict[str, Op] = {}
     todo = [goal.name]
     while todo:

@@ -82,6 +82,13 @@ class RatesDesign:
     #: the ops the bounded outputs are computed from (H_ik renormalised, (pi/180)/l_i): where the evidence cuts
     #: the proof of rounding, between the polynomial and table stages and the products that follow them
     factors: tuple[str, ...] = ()
+    #: ops between the factors and the bounded outputs that are proven as outputs of their own (parr_ik_rates:
+    #: parr_jacobian's elements, from the factors; the speeds then from them), so each script stays small
+    inner: tuple[str, ...] = ()
+    #: the function whose C computes `core_ops` for this one (parr_ik_rates calls parr_jacobian for J, and parr_ik
+    #: for the lengths: one copy of that code in flash); "" when the function computes every op itself
+    core: str = ""
+    core_ops: tuple[str, ...] = ()
 
     @property
     def name(self) -> str:

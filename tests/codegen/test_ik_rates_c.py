@@ -8,16 +8,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import build_host, header_macro
-from jacobian_helpers import PRIOR, build_rates_host, mp_rates, random_rates
-from robot_variants import ROBOTS, write_robot
+from jacobian_helpers import generate_variant, PRIOR, build_rates_host, mp_rates, random_rates
+from robot_variants import ROBOTS
 from tools import require_tools
 
 from parr_codegen import api
 from parr_codegen.api import Status
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.fixedpoint.model import run_rates
-from parr_codegen.inputs.calibration import load_calibration
-from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.jacobian import leg_speeds
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
@@ -127,11 +125,7 @@ def test_no_undefined_behaviour_under_the_sanitizers(generated_dir, lowered, tmp
 @pytest.fixture(scope="module", params=sorted(ROBOTS))
 def variant(request, tmp_path_factory):
     d = tmp_path_factory.mktemp(f"rates_{request.param}")
-    robot = load_robot(write_robot(request.param, d))
-    cal = load_calibration()
-    low = design(robot, cal)
-    for name, body in generate(robot, cal, lowered=low).items():
-        (d / name).write_text(body)
+    robot, low = generate_variant(request.param, d)
     return robot, low, build_rates_host("gcc", d, d), build_host(d, d)
 
 

@@ -7,16 +7,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import build_host, header_macro
-from jacobian_helpers import PRIOR, build_jacobian_host, mp_reference, random_poses, worst_error_mm_per_deg
-from robot_variants import ROBOTS, write_robot
+from jacobian_helpers import generate_variant, PRIOR, build_jacobian_host, mp_reference, random_poses, worst_error_mm_per_deg
+from robot_variants import ROBOTS
 from tools import require_tools
 
 from parr_codegen import api
 from parr_codegen.api import Status
 from parr_codegen.codegen.generate import design, generate
 from parr_codegen.fixedpoint.model import run_jacobian
-from parr_codegen.inputs.calibration import load_calibration
-from parr_codegen.inputs.robot import load_robot
 from parr_codegen.kinematics.jacobian import jacobian
 
 INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
@@ -98,11 +96,7 @@ def test_within_the_bound_of_the_references(jac_run, lowered, robot, generated_d
 @pytest.fixture(scope="module", params=sorted(ROBOTS))
 def variant(request, tmp_path_factory):
     d = tmp_path_factory.mktemp(f"jac_{request.param}")
-    robot = load_robot(write_robot(request.param, d))
-    cal = load_calibration()
-    low = design(robot, cal)
-    for name, body in generate(robot, cal, lowered=low).items():
-        (d / name).write_text(body)
+    robot, low = generate_variant(request.param, d)
     return robot, low, build_jacobian_host("gcc", d, d), build_host(d, d)
 
 

@@ -73,8 +73,12 @@ def test_gappa_proves_its_goals_and_the_macro_holds_their_sum(lowered, robot, ca
 def test_gappa_refuses_an_output_whose_shift_is_off_by_one(rd, tmp_path):
     """The tail script spells the C's ops: a product shifted one bit too far halves the output, and the claim fails."""
     by_name = {op.name: op for op in rd.piece.ops}
-    goal = by_name[rd.bounded[0]]
-    target = goal if goal.kind is Kind.MUL else by_name[goal.a]
+    core, todo, target = set(rd.core_ops), [rd.bounded[0]], None
+    while target is None:   # a product of the speed's own stage (not parr_jacobian's)
+        op = by_name[todo.pop(0)]
+        if op.kind is Kind.MUL and op.name not in core:
+            target = op
+        todo += [n for n in op.operands if n in by_name]
     ops = tuple(dataclasses.replace(op, shift=op.shift + 1) if op.name == target.name else op for op in rd.piece.ops)
     bad = dataclasses.replace(rd, piece=dataclasses.replace(rd.piece, ops=ops))
     script = next(s for s in gappa.rates_scripts(bad) if s.goal == rd.bounded[0])

@@ -72,6 +72,18 @@ def test_jacobian_rows_within_its_bound_and_cheaper_than_soft_float(reports: lis
     assert fixed.count.ratio == fixed.count.mean / fixed.count.ik_mean
 
 
+def test_ik_rates_rows_within_its_bound_and_cheaper_than_soft_float(reports: list[list[VariantReport]]) -> None:
+    """parr_ik_rates is benched in every variant at parr_ik's points with seeded angle rates: the fixed build within
+    its proven macro of J w (float64), the float64 build at its format's LSB, and the integer code cheaper."""
+    by = {r.numeric: next(c for c in r.calls if c.function == "parr_ik_rates") for r in reports[0]}
+    fixed, f32, f64 = by["fixed"], by["float32"], by["float64"]
+    assert fixed.count.calls == f32.count.calls == f64.count.calls > N // 2
+    assert 0 <= fixed.max_error <= fixed.bound and f32.bound == f64.bound == -1
+    assert 0 < fixed.count.mean < f32.count.mean < f64.count.mean
+    assert f64.max_error < 0.2        # the speed format's LSB is 0.24 nm/s: float64 rounds to it
+    assert fixed.count.ratio == fixed.count.mean / fixed.count.ik_mean
+
+
 def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_path: Path) -> None:
     """The CLI's file: every variant's row per function, and the pass table (parr_ik with each lowering pass off,
     then all off): one row per pass, none cheaper than all on, and all off costs instructions."""
@@ -88,10 +100,12 @@ def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_
     for variant in ("fixed", "float32", "float64"):
         for fn in api.FUNCTIONS:
             assert f"| {variant} | `{fn.name}` |" in text
-    jac = text[text.index("## `parr_jacobian`"):text.index("## Size, static RAM, stack")]
-    assert [line.split("|")[1].strip() for line in jac.splitlines()
-            if line.startswith("| f")] == ["fixed", "float32", "float64"]
-    assert "x `parr_ik`'s instructions, budget <= 1.6 x: **" in jac
+    for title in ("## `parr_jacobian`", "## `parr_ik_rates`"):   # each section: the three variants, the budget
+        start = text.index(title)
+        section = text[start:text.index("\n## ", start + 1)]
+        assert [line.split("|")[1].strip() for line in section.splitlines()
+                if line.startswith("| f")] == ["fixed", "float32", "float64"], title
+        assert "x `parr_ik`'s instructions, budget <= 1.6 x: **" in section, title
     table = text[text.index("## What each lowering pass buys"):].split("\n")
     rows = [[c.strip() for c in line.strip("|").split("|")] for line in table
             if line.startswith("| ") and ("without `" in line or line.startswith(("| all on", "| all off")))]
