@@ -1153,9 +1153,18 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_
         (dgamma < -PARR_MAX_RATE) || (dgamma > PARR_MAX_RATE)) {
         return PARR_OUT_OF_RANGE; /* an angle rate beyond its limit: outputs untouched */
     }
-    /* initialised before the calls write them, the lengths inside their range (what Eva needs: rates_view.core_view) */
-    int32_t core_len[2] = { 402653184, 402653184 };
-    int32_t core_jac[2][3] = { {0, 0, 0}, {0, 0, 0} };
+    /* initialised before the calls write them, the lengths inside their range (what Eva needs: rates_view.core_view);
+     * element by element: an aggregate initialiser may become a memset() call, and the firmware links no C library */
+    int32_t core_len[2];
+    int32_t core_jac[2][3];
+    core_len[0] = 402653184;
+    core_len[1] = 402653184;
+    core_jac[0][0] = 0;
+    core_jac[0][1] = 0;
+    core_jac[0][2] = 0;
+    core_jac[1][0] = 0;
+    core_jac[1][1] = 0;
+    core_jac[1][2] = 0;
     const parr_status_t jac_status = parr_jacobian(alpha, beta, gamma, core_jac);
     if (jac_status != PARR_OK) {
         return jac_status; /* an angle outside the MAW, or parr_ik's reach test refuses the pose: outputs untouched */

@@ -141,9 +141,8 @@ def core_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
               for w in provider.written]
     return {"jacobian": provider.name, "ik": api.FUNCTIONS[0].name, "len": CORE_LEN, "jac": CORE_JAC,
             "shape": f"[{len(provider.jac)}][{len(provider.jac[0])}]", "reads": reads, "args": ", ".join(rd.api.angles),
-            "len_init": ", ".join(str(cheap_in(r["lo_q"], r["hi_q"])) for r in reads[:api.N_OUTPUTS]),
-            # every element given (MISRA C:2012 rule 9.3: no partly initialised array)
-            "jac_init": ", ".join("{" + ", ".join(["0"] * len(provider.jac[0])) + "}" for _ in provider.jac)}
+            "init": [{"lvalue": r["expr"], "value": cheap_in(r["lo_q"], r["hi_q"]) if r["lo_q"] is not None else 0}
+                     for r in reads]}
 
 
 def rates_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
