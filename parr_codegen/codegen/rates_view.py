@@ -107,17 +107,15 @@ def cheap_in(lo: int, hi: int) -> int:
     0 when the range holds it, else the one with the fewest significant bits, smallest first."""
     if lo <= 0 <= hi:
         return 0
-    for width in range(1, 32):   # candidates m 2^k with m < 2^width, by increasing width
+    for width in range(1, 9):   # candidates m 2^k with 2^(width-1) <= m < 2^width, by increasing width
         for k in range(31):
             for m in range(1 << (width - 1), 1 << width):
                 v = m << k
                 if v > 2**31:
                     break
                 for c in (v, -v):
-                    if lo <= c <= hi and (width <= 8):
+                    if lo <= c <= hi:
                         return c
-        if width >= 8:
-            break
     return lo
 
 

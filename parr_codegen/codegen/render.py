@@ -74,6 +74,8 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
             domains.append({"name": api.domain_macro(d.motion, end), "value": c_int(q), "comment": f"{deg:g} deg{note}"})
     act = low.actuator
     funcs = [function_view(f, low, backend) for f in low.functions]
+    rates = [rates_view(rd, low) for rd in low.rates]   # each once: the float templates read two of them by name
+    rates_by_name = {v["name"]: v for v in rates}
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
         "version": __version__, "numeric": backend.name, "calibration_id": f"0x{low.inputs.calibration_id:08X}u",
@@ -91,9 +93,9 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "track": track_view(low.track, low) if low.track is not None else None,
         "geometry": geometry_view(low, backend), "geometry_name": GEOMETRY,
         # the rates family's header parts (every backend) and sources (the fixed backend), and a float backend's own body for it
-        "rates": [rates_view(rd, low) for rd in low.rates],
-        "jacobian": rates_view(low.jacobian, low) if low.jacobian is not None else None,
-        "ik_rates": rates_view(rd, low) if (rd := low.rate_design("parr_ik_rates")) is not None else None,
+        "rates": rates,
+        "jacobian": rates_by_name.get("parr_jacobian"),
+        "ik_rates": rates_by_name.get("parr_ik_rates"),
         "float_jacobian": backend.jacobian_view(low) if not backend.proven else None,
         **backend.view(low),
     }
