@@ -5,15 +5,15 @@
  *   robot        robot.toml  sha256 dcdf9eebe181de8c09bf20c7084dd9bf9bdaf16580a61a5dbf5df587384d9893
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
  * Proven |C - exact model| over the MAW, per function (the calibrated entry point first):
- *   parr_ik_track    29 nm along any sequence (PARR_ERROR_BOUND_IK_TRACK_NM; the calibrated entry point, paper model)
- *   parr_ik          29 nm (PARR_ERROR_BOUND_IK_NM)
+ *   parr_ik_track    28 nm along any sequence (PARR_ERROR_BOUND_IK_TRACK_NM; the calibrated entry point, paper model)
+ *   parr_ik          28 nm (PARR_ERROR_BOUND_IK_NM)
  *   parr_ik_dopl      3 nm (PARR_ERROR_BOUND_IK_DOPL_NM)
  *   parr_ik_inev      2 nm (PARR_ERROR_BOUND_IK_INEV_NM)
  */
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x01c348c2u
+#if PARR_GENERATION_ID != 0x32074adeu
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -134,7 +134,7 @@ static const int32_t parr_sqrt_table[33][4] = {
     { INT32_C(534708050), INT32_C(6147426), INT32_C(-35339), INT32_C(406) }, /* raw input 52428800..56623103, approx. error <= 1.4e-07 mm */
     { INT32_C(540820539), INT32_C(6077946), INT32_C(-34154), INT32_C(384) }, /* raw input 56623104..60817407, approx. error <= 5.6e-07 mm */
     { INT32_C(546864710), INT32_C(6010770), INT32_C(-33034), INT32_C(363) }, /* raw input 60817408..65011711, approx. error <= 4.2e-07 mm */
-    { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102164, approx. error <= 3.9e-07 mm */
+    { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102163, approx. error <= 3.9e-07 mm */
 };
 
 /* (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 33 segments of degree 3, each 2^22 input values (Q26) from -69206016;
@@ -173,14 +173,14 @@ static const int32_t parr_rsqrt_table[33][4] = {
     { INT32_C(1204232554), INT32_C(-13844808), INT32_C(238779), INT32_C(-4575) }, /* raw input 52428800..56623103, approx. error <= 1.4e-13 rad/(deg mm) */
     { INT32_C(1190622017), INT32_C(-13380662), INT32_C(225586), INT32_C(-4225) }, /* raw input 56623104..60817407, approx. error <= 1.3e-13 rad/(deg mm) */
     { INT32_C(1177462777), INT32_C(-12941882), INT32_C(213392), INT32_C(-3909) }, /* raw input 60817408..65011711, approx. error <= 1.2e-13 rad/(deg mm) */
-    { INT32_C(1164730433), INT32_C(-12526569), INT32_C(202100), INT32_C(-3623) } /* raw input 65011712..67102164, approx. error <= 1.2e-13 rad/(deg mm) */
+    { INT32_C(1164730433), INT32_C(-12526569), INT32_C(202100), INT32_C(-3623) } /* raw input 65011712..67102163, approx. error <= 1.2e-13 rad/(deg mm) */
 };
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
  * sin/cos by polynomials in a normalised angle (less a phase that every (cos, sin) pair of l^2 shares, where there
  * is one); l^2 = E +- O (eq. 4 squared, legs share E and O); sqrt by a table of cubic segments (or one polynomial)
  * on the proven l^2 interval of the MAW.
- * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 29 nm */
+ * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 28 nm */
 PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamma, int32_t len[2])
 {
     if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
@@ -201,72 +201,72 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
      *   kernel: cos(gamma deg): degree 6, approx. error 9.5e-09
      *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
      *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
-     * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 29 nm */
+     * ops: 41 mul, 32 add, 4 scale, 12 table; proven error <= 28 nm */
     const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
     const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
     const int32_t alpha_u = parr_sqhi(alpha_xp);                          /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.86e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.86e-11; c = 0.0144875187; h2 = c2 + v * h3 */
+    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.82e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.82e-11; c = 0.0144875187; h2 = c2 + v * h3 */
     const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46323e-10, 0.00792754], err <= 2.78e-10; v * h2 */
     const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997653158);        /* Q32, [-0.232284, -0.224357], err <= 2.78e-10; c = -0.232284227; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.3e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.1170107; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 5.06e-09; sin(alpha) = x * P(u) */
-    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.19e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.19e-10; c = 0.064843983; h2 = c2 + v * h3 */
-    const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.91e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.623854055; h1 = c1 + v * h2 */
-    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
-    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.52e-08; c = 0.999999959; h0 = c0 + v * h1 */
+    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.08e-09; v * h1 */
+    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.08e-09; c = 1.1170107; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 4.57e-09; sin(alpha) = x * P(u) */
+    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.16e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
+    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.16e-10; c = 0.064843983; h2 = c2 + v * h3 */
+    const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.9e-10; v * h2 */
+    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.9e-10; c = -0.623854055; h1 = c1 + v * h2 */
+    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.19e-09; v * h1 */
+    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.46e-08; c = 0.999999959; h0 = c0 + v * h1 */
     const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
     const int32_t beta_u = parr_sqhi(beta_x);                             /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
     const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15464545));     /* Q33, [-1.16834e-10, 0.000212732], err <= 1.17e-10; c = 0.000450077496 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
     const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249408272);          /* Q33, [-0.0290349, -0.0288222], err <= 1.17e-10; c = -0.0290349443; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.48e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.558505322; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 5.27e-09; sin(beta) = x * P(u) */
+    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.21e-10; v * h1 */
+    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.21e-10; c = 0.558505322; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 5.25e-09; sin(beta) = x * P(u) */
     const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881536));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318676e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
     const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648376);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.00405406905; h2 = c2 + v * h3 */
     const int32_t c_beta_p1 = parr_mulhi(beta_u, c_beta_h2);              /* Q32, [-2.36606e-10, 0.00191618], err <= 2.64e-10; v * h2 */
     const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-669860764);            /* Q32, [-0.155964, -0.154048], err <= 2.64e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.38e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.06e-09; v * h1 */
+    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.24e-09; c = 1; h0 = c0 + v * h1 */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_sqhi(gamma_x);                           /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
     const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(244892976));  /* Q32, [-2.46106e-10, 0.00451026], err <= 2.46e-10; c = 0.0142546473 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
     const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997495321);        /* Q32, [-0.232247, -0.227737], err <= 2.46e-10; c = -0.232247478; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.23e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.11700925; h0 = c0 + v * h1 */
+    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.01e-09; v * h1 */
+    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.01e-09; c = 1.11700925; h0 = c0 + v * h1 */
     const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 1.23e-07; sin(gamma) = x * P(u) */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.19e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586923; h2 = c2 + v * h3 */
-    const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.64e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
-    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.21e-08; c = 1; h0 = c0 + v * h1 */
-    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.28e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
-    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.61e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.09e-08; -0.1841*c_alpha - 0.439*c_beta */
-    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 5.8e-08; s_beta*s_gamma */
-    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.44e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
-    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 5.02e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
-    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 1.94e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
-    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 5.06e-09; renormalise (exact) */
-    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.01e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
-    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.25e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
-    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.23e-08; 0.4028*c_alpha - 0.2007*c_beta */
-    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.56e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
-    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 1.88e-08; c_gamma*s_alpha */
-    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.13e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
-    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.24e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
-    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.61e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
-    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.2e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
-    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.33e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
-    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.59e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
-    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 6.92e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.11e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.16e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.16e-10; c = 0.0648586923; h2 = c2 + v * h3 */
+    const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.63e-10; v * h2 */
+    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.63e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.04e-09; v * h1 */
+    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.15e-08; c = 1; h0 = c0 + v * h1 */
+    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 8.88e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
+    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.14e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1e-08; -0.1841*c_alpha - 0.439*c_beta */
+    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 5.79e-08; s_beta*s_gamma */
+    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.3e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
+    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 4.88e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
+    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 1.79e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
+    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 4.57e-09; renormalise (exact) */
+    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 1.98e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
+    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.04e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
+    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.19e-08; 0.4028*c_alpha - 0.2007*c_beta */
+    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.53e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
+    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 1.71e-08; c_gamma*s_alpha */
+    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 8.8e-09; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
+    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 9.94e-09; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
+    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.4e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
+    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 7.95e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
+    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.12e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
+    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.12e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
+    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 6.23e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 6.42e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.44e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.15e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
     const int32_t l1_i = parr_seg_index(t_l1, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l1: (t_l1 - -69206016) >> 22 */
     const int32_t l1_v = parr_seg_local(t_l1, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l1_c3 = parr_sqrt_table[l1_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -278,7 +278,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     const int32_t l1_h1 = l1_p1 + l1_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l1_p0 = parr_mulhi(l1_v, l1_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l1_c0 = parr_sqrt_table[l1_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
+    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 2.72e-05; h0 = c0 + v * h1 */
     const int32_t l2_i = parr_seg_index(t_l2, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l2: (t_l2 - -69206016) >> 22 */
     const int32_t l2_v = parr_seg_local(t_l2, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l2_c3 = parr_sqrt_table[l2_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -290,7 +290,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     const int32_t l2_h1 = l2_p1 + l2_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
+    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 2.26e-05; h0 = c0 + v * h1 */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert -1509949440 <= alpha_x <= 1006632960;
     //@ assert -1588554455 <= alpha_xp <= 928027945;
@@ -355,8 +355,8 @@ PARR_OUT_OF_LINE parr_status_t parr_ik(int32_t alpha, int32_t beta, int32_t gamm
     //@ assert -54278895 <= t25 <= 31709539;
     //@ assert -96097855 <= t26 <= 3274016;
     //@ assert -63777362 <= e_even <= 35594509;
-    //@ assert -67102164 <= t_l1 <= 67102164;
-    //@ assert -67102164 <= t_l2 <= 67102164;
+    //@ assert -67102163 <= t_l1 <= 67102163;
+    //@ assert -67102161 <= t_l2 <= 67102161;
     //@ assert 0 <= l1_i <= 32;
     //@ assert -2147483648 <= l1_v <= 2147482624;
     //@ assert 344 <= l1_c3 <= 6343;
@@ -782,68 +782,68 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     /* parr_ik's ops up to its lengths (the same ops, so the same lengths and reach test as parr_ik) */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_sqhi(gamma_x);                           /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
-    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.19e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
-    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.19e-10; c = 0.0648586923; h2 = c2 + v * h3 */
-    const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.64e-10; v * h2 */
-    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.64e-10; c = -0.623856004; h1 = c1 + v * h2 */
-    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.62e-09; v * h1 */
-    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.21e-08; c = 1; h0 = c0 + v * h1 */
+    const int32_t c_gamma_p2 = parr_mulhi(gamma_u, INT32_C(-91397335));   /* Q33, [-0.000841645, 2.47733e-12], err <= 1.16e-10; c = -0.00266001254 (Q35); cos(gamma) polynomial in u; Horner: c3 * v */
+    const int32_t c_gamma_h2 = c_gamma_p2 + INT32_C(557131925);           /* Q33, [0.064017, 0.0648587], err <= 1.16e-10; c = 0.0648586923; h2 = c2 + v * h3 */
+    const int32_t c_gamma_p1 = parr_mulhi(gamma_u, c_gamma_h2);           /* Q31, [-5.26066e-10, 0.0205217], err <= 5.63e-10; v * h2 */
+    const int32_t c_gamma_h1 = c_gamma_p1 + INT32_C(-1339720568);         /* Q31, [-0.623856, -0.603334], err <= 5.63e-10; c = -0.623856004; h1 = c1 + v * h2 */
+    const int32_t c_gamma_p0 = parr_mulhi(gamma_u, c_gamma_h1);           /* Q29, [-0.197392, 5.81011e-10], err <= 2.04e-09; v * h1 */
+    const int32_t c_gamma_h0 = c_gamma_p0 + INT32_C(536870912);           /* Q29, [0.802608, 1], err <= 1.15e-08; c = 1; h0 = c0 + v * h1 */
     const int32_t alpha_x = alpha * INT32_C(512);                         /* Q31, [-0.703125, 0.46875], err <= 0; x = alpha / 64 deg (exact) */
     const int32_t alpha_xp = alpha_x - INT32_C(78605015);                 /* Q31, [-0.739728, 0.432147], err <= 0; x - 2.342612 deg / 64: the fused phase (exact) */
     const int32_t alpha_u = parr_sqhi(alpha_xp);                          /* Q30, [-9.31323e-10, 0.547198], err <= 9.31e-10; u = x^2 */
-    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.19e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
-    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.19e-10; c = 0.064843983; h2 = c2 + v * h3 */
-    const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.91e-10; v * h2 */
-    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.91e-10; c = -0.623854055; h1 = c1 + v * h2 */
-    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.77e-09; v * h1 */
-    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.52e-08; c = 0.999999959; h0 = c0 + v * h1 */
-    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 9.28e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
+    const int32_t c_alpha_p2 = parr_mulhi(alpha_u, INT32_C(-90460294));   /* Q33, [-0.00144063, 2.45193e-12], err <= 1.16e-10; c = -0.00263274106 (Q35); cos(alpha) polynomial in u; Horner: c3 * v */
+    const int32_t c_alpha_h2 = c_alpha_p2 + INT32_C(557005573);           /* Q33, [0.0634034, 0.064844], err <= 1.16e-10; c = 0.064843983; h2 = c2 + v * h3 */
+    const int32_t c_alpha_p1 = parr_mulhi(alpha_u, c_alpha_h2);           /* Q31, [-5.26052e-10, 0.0354825], err <= 5.9e-10; v * h2 */
+    const int32_t c_alpha_h1 = c_alpha_p1 + INT32_C(-1339716382);         /* Q31, [-0.623854, -0.588372], err <= 5.9e-10; c = -0.623854055; h1 = c1 + v * h2 */
+    const int32_t c_alpha_p0 = parr_mulhi(alpha_u, c_alpha_h1);           /* Q29, [-0.341372, 5.81009e-10], err <= 2.19e-09; v * h1 */
+    const int32_t c_alpha_h0 = c_alpha_p0 + INT32_C(536870890);           /* Q29, [0.658628, 1], err <= 4.46e-08; c = 0.999999959; h0 = c0 + v * h1 */
+    const int32_t t1 = parr_mulhi(c_alpha_h0, INT32_C(-1581632006));      /* Q30, [-0.184126, -0.121271], err <= 8.88e-09; c = -0.184126199 (Q33); -0.1841*c_alpha */
     const int32_t beta_x = beta * INT32_C(1024);                          /* Q31, [-0.6875, 0.6875], err <= 0; x = beta / 32 deg (exact) */
     const int32_t beta_u = parr_sqhi(beta_x);                             /* Q30, [-9.31323e-10, 0.472656], err <= 9.31e-10; u = x^2 */
     const int32_t c_beta_p2 = parr_mulhi(beta_u, INT32_C(-2881536));      /* Q34, [-1.98194e-05, 3.90521e-14], err <= 5.82e-11; c = -4.19318676e-05 (Q36); cos(beta) polynomial in u; Horner: c3 * v */
     const int32_t c_beta_h2 = c_beta_p2 + INT32_C(69648376);              /* Q34, [0.00403425, 0.00405407], err <= 5.82e-11; c = 0.00405406905; h2 = c2 + v * h3 */
     const int32_t c_beta_p1 = parr_mulhi(beta_u, c_beta_h2);              /* Q32, [-2.36606e-10, 0.00191618], err <= 2.64e-10; v * h2 */
     const int32_t c_beta_h1 = c_beta_p1 + INT32_C(-669860764);            /* Q32, [-0.155964, -0.154048], err <= 2.64e-10; c = -0.155964113; h1 = c1 + v * h2 */
-    const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.2e-09; v * h1 */
-    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.38e-09; c = 1; h0 = c0 + v * h1 */
-    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.61e-09; c = -0.439024854 (Q32); -0.439*c_beta */
-    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1.09e-08; -0.1841*c_alpha - 0.439*c_beta */
-    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.33e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
-    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.86e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
-    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.86e-11; c = 0.0144875187; h2 = c2 + v * h3 */
+    const int32_t c_beta_p0 = parr_mulhi(beta_u, c_beta_h1);              /* Q30, [-0.0737174, 1.45253e-10], err <= 1.06e-09; v * h1 */
+    const int32_t c_beta_h0 = c_beta_p0 + INT32_C(1073741824);            /* Q30, [0.926283, 1], err <= 1.24e-09; c = 1; h0 = c0 + v * h1 */
+    const int32_t t2 = parr_mulhi(c_beta_h0, INT32_C(-1885597388));       /* Q30, [-0.439025, -0.406661], err <= 1.14e-09; c = -0.439024854 (Q32); -0.439*c_beta */
+    const int32_t t3 = t1 + t2;                                           /* Q30, [-0.623151, -0.527932], err <= 1e-08; -0.1841*c_alpha - 0.439*c_beta */
+    const int32_t t24 = parr_asr(parr_mulhi(c_gamma_h0, t3), 1u);         /* Q26, [-0.623151, -0.423722], err <= 3.12e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) */
+    const int32_t alpha_sp_p2 = parr_mulhi(alpha_u, INT32_C(-28958596));  /* Q34, [-0.000230591, 3.92462e-13], err <= 5.82e-11; c = -0.000421403034 (Q36); sin(alpha)/alpha polynomial in u; Horner: c3 * v */
+    const int32_t alpha_sp_h2 = alpha_sp_p2 + INT32_C(248893676);         /* Q34, [0.0142569, 0.0144875], err <= 5.82e-11; c = 0.0144875187; h2 = c2 + v * h3 */
     const int32_t alpha_sp_p1 = parr_mulhi(alpha_u, alpha_sp_h2);         /* Q32, [-2.46323e-10, 0.00792754], err <= 2.78e-10; v * h2 */
     const int32_t alpha_sp_h1 = alpha_sp_p1 + INT32_C(-997653158);        /* Q32, [-0.232284, -0.224357], err <= 2.78e-10; c = -0.232284227; h1 = c1 + v * h2 */
-    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.3e-09; v * h1 */
-    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.3e-09; c = 1.1170107; h0 = c0 + v * h1 */
-    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 5.06e-09; sin(alpha) = x * P(u) */
-    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 5.06e-09; renormalise (exact) */
-    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 5.02e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
+    const int32_t alpha_sp_p0 = parr_mulhi(alpha_u, alpha_sp_h1);         /* Q30, [-0.127105, 2.16332e-10], err <= 1.08e-09; v * h1 */
+    const int32_t alpha_sp_h0 = alpha_sp_p0 + INT32_C(1199381105);        /* Q30, [0.989905, 1.11701], err <= 1.08e-09; c = 1.1170107; h0 = c0 + v * h1 */
+    const int32_t s_alpha = parr_mulhi(alpha_xp, alpha_sp_h0);            /* Q29, [-0.826284, 0.482712], err <= 4.57e-09; sin(alpha) = x * P(u) */
+    const int32_t t10 = s_alpha * INT32_C(4);                             /* Q31, [-0.826284, 0.482712], err <= 4.57e-09; renormalise (exact) */
+    const int32_t t8 = parr_mulhi(c_beta_h0, INT32_C(1003347804));        /* Q28, [0.865556, 0.93444], err <= 4.88e-09; c = 0.93444046 (Q30); 0.9344*c_beta */
     const int32_t gamma_sp_p1 = parr_mulhi(gamma_u, INT32_C(244892976));  /* Q32, [-2.46106e-10, 0.00451026], err <= 2.46e-10; c = 0.0142546473 (Q34); sin(gamma)/gamma polynomial in u; Horner: c2 * v */
     const int32_t gamma_sp_h1 = gamma_sp_p1 + INT32_C(-997495321);        /* Q32, [-0.232247, -0.227737], err <= 2.46e-10; c = -0.232247478; h1 = c1 + v * h2 */
-    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.23e-09; v * h1 */
-    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.23e-09; c = 1.11700925; h0 = c0 + v * h1 */
+    const int32_t gamma_sp_p0 = parr_mulhi(gamma_u, gamma_sp_h1);         /* Q30, [-0.0734846, 2.16297e-10], err <= 1.01e-09; v * h1 */
+    const int32_t gamma_sp_h0 = gamma_sp_p0 + INT32_C(1199379549);        /* Q30, [1.04352, 1.11701], err <= 1.01e-09; c = 1.11700925; h0 = c0 + v * h1 */
     const int32_t s_gamma = parr_mulhi(gamma_x, gamma_sp_h0);             /* Q29, [-0.628318, 0.628318], err <= 1.23e-07; sin(gamma) = x * P(u) */
     const int32_t beta_sp_p1 = parr_mulhi(beta_u, INT32_C(15464545));     /* Q33, [-1.16834e-10, 0.000212732], err <= 1.17e-10; c = 0.000450077496 (Q35); sin(beta)/beta polynomial in u; Horner: c2 * v */
     const int32_t beta_sp_h1 = beta_sp_p1 + INT32_C(-249408272);          /* Q33, [-0.0290349, -0.0288222], err <= 1.17e-10; c = -0.0290349443; h1 = c1 + v * h2 */
-    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.48e-10; v * h1 */
-    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.48e-10; c = 0.558505322; h0 = c0 + v * h1 */
-    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 5.27e-09; sin(beta) = x * P(u) */
-    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 5.8e-08; s_beta*s_gamma */
-    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.44e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
-    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 1.94e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
-    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.59e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
-    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 6.92e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 7.11e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
-    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 2.01e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
-    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.25e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
-    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.23e-08; 0.4028*c_alpha - 0.2007*c_beta */
-    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.56e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
-    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 1.88e-08; c_gamma*s_alpha */
-    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 1.13e-08; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
-    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 1.24e-08; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
-    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.61e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
-    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 8.2e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
-    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t beta_sp_p0 = parr_mulhi(beta_u, beta_sp_h1);            /* Q31, [-0.0137235, 2.70409e-11], err <= 5.21e-10; v * h1 */
+    const int32_t beta_sp_h0 = beta_sp_p0 + INT32_C(1199381046);          /* Q31, [0.544782, 0.558505], err <= 5.21e-10; c = 0.558505322; h0 = c0 + v * h1 */
+    const int32_t s_beta = parr_mulhi(beta_x, beta_sp_h0);                /* Q30, [-0.383972, 0.383972], err <= 5.25e-09; sin(beta) = x * P(u) */
+    const int32_t t6 = parr_mulhi(s_gamma, s_beta);                       /* Q27, [-0.241257, 0.241257], err <= 5.79e-08; s_beta*s_gamma */
+    const int32_t t7 = parr_mulhi(t6, INT32_C(-1581632006));              /* Q28, [-0.0444217, 0.0444217], err <= 1.3e-08; c = -0.184126199 (Q33); -0.1841*s_beta*s_gamma */
+    const int32_t t9 = t8 + t7;                                           /* Q28, [0.821134, 0.978862], err <= 1.79e-08; 0.9344*c_beta - 0.1841*s_beta*s_gamma */
+    const int32_t t25 = parr_asr(parr_mulhi(t10, t9), 1u);                /* Q26, [-0.808819, 0.472509], err <= 3.12e-08; s_alpha*(0.9344*c_beta - 0.1841*s_beta*s_gamma) */
+    const int32_t t26 = t24 + t25;                                        /* Q26, [-1.43197, 0.0487866], err <= 6.23e-08; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t e_even = t26 + INT32_C(32320493);                       /* Q26, [-0.950357, 0.5304], err <= 6.42e-08; c = 0.481612876; c_gamma*(-0.1841*c_alpha - 0.439*c_beta) + s_alpha*(0.9344*c_beta -... */
+    const int32_t t14 = parr_mulhi(c_alpha_h0, INT32_C(1729910007));      /* Q29, [0.26528, 0.402776], err <= 1.98e-08; c = 0.40277606 (Q32); 0.4028*c_alpha */
+    const int32_t t16 = parr_mulhi(c_beta_h0, INT32_C(-430993689));       /* Q29, [-0.200697, -0.185902], err <= 2.04e-09; c = -0.200697076 (Q31); -0.2007*c_beta */
+    const int32_t t17 = t14 + t16;                                        /* Q29, [0.0645826, 0.216874], err <= 2.19e-08; 0.4028*c_alpha - 0.2007*c_beta */
+    const int32_t t18 = parr_mulhi(s_gamma, t17);                         /* Q26, [-0.136266, 0.136266], err <= 5.53e-08; s_gamma*(0.4028*c_alpha - 0.2007*c_beta) */
+    const int32_t t19 = parr_mulhi(c_gamma_h0, t10);                      /* Q28, [-0.826284, 0.482712], err <= 1.71e-08; c_gamma*s_alpha */
+    const int32_t t20 = parr_mulhi(t19, INT32_C(-1729910007));            /* Q28, [-0.194425, 0.332808], err <= 8.8e-09; c = -0.40277606 (Q32); -0.4028*c_gamma*s_alpha */
+    const int32_t t21 = t20 + INT32_C(-273411621);                        /* Q28, [-1.21296, -0.68573], err <= 9.94e-09; c = -1.01853766; -0.4028*c_gamma*s_alpha - 1.019 */
+    const int32_t t22 = parr_mulhi(s_beta, t21);                          /* Q26, [-0.465744, 0.465744], err <= 2.4e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) */
+    const int32_t o_odd = t18 + t22;                                      /* Q26, [-0.60201, 0.60201], err <= 7.95e-08; s_beta*(-0.4028*c_gamma*s_alpha - 1.019) + s_gamma*(0.4028*c_alpha ... */
+    const int32_t t_l1 = e_even + o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.44e-07; t_l1 = (l1^2 - s_c)/s_h = E + O (eq. 4 squared), s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
     const int32_t l1_v = parr_seg_local(t_l1, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l1_i = parr_seg_index(t_l1, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l1: (t_l1 - -69206016) >> 22 */
     const int32_t l1_c3 = parr_sqrt_table[l1_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -855,8 +855,8 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t l1_h1 = l1_p1 + l1_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l1_p0 = parr_mulhi(l1_v, l1_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l1_c0 = parr_sqrt_table[l1_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
-    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.53e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
+    const int32_t l1_h0 = l1_p0 + l1_c0;                                  /* Q20, [289.225, 532.355], err <= 2.72e-05; h0 = c0 + v * h1 */
+    const int32_t t_l2 = e_even - o_odd;                                  /* Q26, [-0.9999, 0.9999], err <= 1.15e-07; t_l2 = (l2^2 - s_c)/s_h = E - O, s_c = 182307.0 mm^2, s_h = 95666.6 mm^2 */
     const int32_t l2_v = parr_seg_local(t_l2, 22u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^21, [-1, 1) (exact) */
     const int32_t l2_i = parr_seg_index(t_l2, UINT32_C(4225761280), 22u); /* Q0, [0, 32], err <= 0; segment of t_l2: (t_l2 - -69206016) >> 22 */
     const int32_t l2_c3 = parr_sqrt_table[l2_i][3];                       /* Q23, [4.1008e-05, 0.000756145], err <= 0; c3 of the segment (Q23) */
@@ -868,7 +868,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t l2_h1 = l2_p1 + l2_c1;                                  /* Q21, [2.79059, 5.1229], err <= 7.15e-07; h1 = c1 + v * h2 */
     const int32_t l2_p0 = parr_mulhi(l2_v, l2_h1);                        /* Q20, [-5.1229, 5.1229], err <= 1.67e-06; v * h1 */
     const int32_t l2_c0 = parr_sqrt_table[l2_i][0];                       /* Q20, [294.347, 527.232], err <= 0; c0 of the segment (Q20) */
-    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 2.87e-05; h0 = c0 + v * h1 */
+    const int32_t l2_h0 = l2_p0 + l2_c0;                                  /* Q20, [289.225, 532.355], err <= 2.26e-05; h0 = c0 + v * h1 */
     //@ assert -1207959552 <= gamma_x <= 1207959552;
     //@ assert -1 <= gamma_u <= 339738624;
     //@ assert -7229673 <= c_gamma_p2 <= 0;
@@ -932,7 +932,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     //@ assert -325602193 <= t21 <= -184074263;
     //@ assert -31255565 <= t22 <= 31255564;
     //@ assert -40400201 <= o_odd <= 40400199;
-    //@ assert -67102164 <= t_l1 <= 67102164;
+    //@ assert -67102163 <= t_l1 <= 67102163;
     //@ assert -2147483648 <= l1_v <= 2147482624;
     //@ assert 0 <= l1_i <= 32;
     //@ assert 344 <= l1_c3 <= 6343;
@@ -945,7 +945,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     //@ assert -5371749 <= l1_p0 <= 5371745;
     //@ assert 308645697 <= l1_c0 <= 552842806;
     //@ assert 303273948 <= l1_h0 <= 558214551;
-    //@ assert -67102164 <= t_l2 <= 67102164;
+    //@ assert -67102161 <= t_l2 <= 67102161;
     //@ assert -2147483648 <= l2_v <= 2147482624;
     //@ assert 0 <= l2_i <= 32;
     //@ assert 344 <= l2_c3 <= 6343;
@@ -963,26 +963,26 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
         return PARR_OUT_OF_REACH; /* parr_ik's lengths leave the actuators' reach, as parr_ik tests them: outputs untouched */
     }
     /* H = (1/2) d(l^2)/d angle, (pi/180)/l and their products, output by output */
-    const int32_t t35 = c_alpha_h0 * INT32_C(4);                          /* Q31, [0.658628, 1], err <= 4.52e-08; renormalise (exact) */
-    const int32_t t28 = parr_mulhi(c_beta_h0, INT32_C(1464642923));       /* Q13, [41402.4, 44697.4], err <= 0.000188; c = 44697.3548 (Q15); 4.47e+4*c_beta */
+    const int32_t t35 = c_alpha_h0 * INT32_C(4);                          /* Q31, [0.658628, 1], err <= 4.46e-08; renormalise (exact) */
+    const int32_t t28 = parr_mulhi(c_beta_h0, INT32_C(1464642923));       /* Q13, [41402.4, 44697.4], err <= 0.000182; c = 44697.3548 (Q15); 4.47e+4*c_beta */
     const int32_t t29 = s_gamma * INT32_C(4);                             /* Q31, [-0.628318, 0.628318], err <= 1.23e-07; renormalise (exact) */
-    const int32_t t30 = s_beta * INT32_C(4);                              /* Q32, [-0.383972, 0.383972], err <= 5.27e-09; renormalise (exact) */
-    const int32_t t31 = parr_mulhi(t29, t30);                             /* Q31, [-0.241257, 0.241257], err <= 5.1e-08; s_beta*s_gamma */
-    const int32_t t33 = parr_mulhi(t31, INT32_C(-144299795));             /* Q13, [-2124.83, 2124.83], err <= 0.000577; c = -8807.36053 (Q14); -8807.0*s_beta*s_gamma */
-    const int32_t t34 = t28 + t33;                                        /* Q13, [39277.5, 46822.2], err <= 0.000765; 4.47e+4*c_beta - 8807.0*s_beta*s_gamma */
-    const int32_t t36 = parr_mulhi(t35, t34);                             /* Q12, [25869.3, 46822.2], err <= 0.00312; c_alpha*(4.47e+4*c_beta - 8807.0*s_beta*s_gamma) */
-    const int32_t t37 = c_gamma_h0 * INT32_C(2);                          /* Q30, [0.802608, 1], err <= 1.21e-08; renormalise (exact) */
-    const int32_t t38 = parr_mulhi(t37, t10);                             /* Q29, [-0.826284, 0.482712], err <= 1.69e-08; c_gamma*s_alpha */
-    const int32_t t40 = parr_mulhi(t38, INT32_C(288599591));              /* Q12, [-7277.39, 4251.42], err <= 0.000399; c = 8807.36057 (Q15); 8807.0*c_gamma*s_alpha */
-    const int32_t de_alpha = t36 + t40;                                   /* Q12, [18591.9, 51073.6], err <= 0.00355; c_alpha*(4.47e+4*c_beta - 8807.0*s_beta*s_gamma) + 8807.0*c_gamma*s... */
-    const int32_t t42 = parr_mulhi(t37, t30);                             /* Q30, [-0.383972, 0.383972], err <= 1.08e-08; c_gamma*s_beta */
-    const int32_t t43 = parr_mulhi(t42, t35);                             /* Q29, [-0.383972, 0.383972], err <= 3e-08; c_alpha*c_gamma*s_beta */
-    const int32_t t49 = parr_mulhi(t43, INT32_C(-631311605));             /* Q12, [-7397.65, 7397.65], err <= 0.000825; c = -19266.1012 (Q15); -1.927e+4*c_alpha*c_gamma*s_beta */
-    const int32_t t45 = parr_mulhi(t29, t10);                             /* Q30, [-0.519169, 0.519169], err <= 1.06e-07; s_alpha*s_gamma */
-    const int32_t t50 = parr_mulhi(t45, INT32_C(-315655802));             /* Q12, [-10002.4, 10002.4], err <= 0.00229; c = -19266.1012 (Q14); -1.927e+4*s_alpha*s_gamma */
-    const int32_t do_alpha = t49 + t50;                                   /* Q12, [-17400, 17400], err <= 0.00315; -1.927e+4*c_alpha*c_gamma*s_beta - 1.927e+4*s_alpha*s_gamma */
-    const int32_t h_l1_alpha = de_alpha + do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00671; H_1alpha = (1/2) d(l1^2)/d alpha = dE + dO, mm^2/rad */
-    const int32_t t91 = h_l1_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00671; renormalise (exact) */
+    const int32_t t30 = s_beta * INT32_C(4);                              /* Q32, [-0.383972, 0.383972], err <= 5.25e-09; renormalise (exact) */
+    const int32_t t31 = parr_mulhi(t29, t30);                             /* Q31, [-0.241257, 0.241257], err <= 5.09e-08; s_beta*s_gamma */
+    const int32_t t33 = parr_mulhi(t31, INT32_C(-144299795));             /* Q13, [-2124.83, 2124.83], err <= 0.000572; c = -8807.36053 (Q14); -8807.0*s_beta*s_gamma */
+    const int32_t t34 = t28 + t33;                                        /* Q13, [39277.5, 46822.2], err <= 0.000754; 4.47e+4*c_beta - 8807.0*s_beta*s_gamma */
+    const int32_t t36 = parr_mulhi(t35, t34);                             /* Q12, [25869.3, 46822.2], err <= 0.00308; c_alpha*(4.47e+4*c_beta - 8807.0*s_beta*s_gamma) */
+    const int32_t t37 = c_gamma_h0 * INT32_C(2);                          /* Q30, [0.802608, 1], err <= 1.15e-08; renormalise (exact) */
+    const int32_t t38 = parr_mulhi(t37, t10);                             /* Q29, [-0.826284, 0.482712], err <= 1.52e-08; c_gamma*s_alpha */
+    const int32_t t40 = parr_mulhi(t38, INT32_C(288599591));              /* Q12, [-7277.39, 4251.42], err <= 0.000384; c = 8807.36057 (Q15); 8807.0*c_gamma*s_alpha */
+    const int32_t de_alpha = t36 + t40;                                   /* Q12, [18591.9, 51073.6], err <= 0.0035; c_alpha*(4.47e+4*c_beta - 8807.0*s_beta*s_gamma) + 8807.0*c_gamma*s... */
+    const int32_t t42 = parr_mulhi(t37, t30);                             /* Q30, [-0.383972, 0.383972], err <= 1.06e-08; c_gamma*s_beta */
+    const int32_t t43 = parr_mulhi(t42, t35);                             /* Q29, [-0.383972, 0.383972], err <= 2.96e-08; c_alpha*c_gamma*s_beta */
+    const int32_t t49 = parr_mulhi(t43, INT32_C(-631311605));             /* Q12, [-7397.65, 7397.65], err <= 0.000745; c = -19266.1012 (Q15); -1.927e+4*c_alpha*c_gamma*s_beta */
+    const int32_t t45 = parr_mulhi(t29, t10);                             /* Q30, [-0.519169, 0.519169], err <= 1.04e-07; s_alpha*s_gamma */
+    const int32_t t50 = parr_mulhi(t45, INT32_C(-315655802));             /* Q12, [-10002.4, 10002.4], err <= 0.00227; c = -19266.1012 (Q14); -1.927e+4*s_alpha*s_gamma */
+    const int32_t do_alpha = t49 + t50;                                   /* Q12, [-17400, 17400], err <= 0.00304; -1.927e+4*c_alpha*c_gamma*s_beta - 1.927e+4*s_alpha*s_gamma */
+    const int32_t h_l1_alpha = de_alpha + do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00655; H_1alpha = (1/2) d(l1^2)/d alpha = dE + dO, mm^2/rad */
+    const int32_t t91 = h_l1_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00655; renormalise (exact) */
     const int32_t r1_c3 = parr_rsqrt_table[l1_i][3];                      /* Q48, [-7.61979e-10, -1.28715e-11], err <= 0; c3 of the segment (Q48) */
     const int32_t r1_p2 = parr_mulhi(l1_v, r1_c3);                        /* Q47, [-7.61986e-10, 7.61979e-10], err <= 7.11e-15; v * h3 */
     const int32_t r1_c2 = parr_rsqrt_table[l1_i][2];                      /* Q47, [1.43601e-09, 2.64975e-08], err <= 0; c2 of the segment (Q47) */
@@ -992,43 +992,43 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t r1_h1 = r1_p1 + r1_c1;                                  /* Q46, [-1.05026e-06, -1.50754e-07], err <= 2.13e-14; h1 = c1 + v * h2 */
     const int32_t r1_p0 = parr_mulhi(l1_v, r1_h1);                        /* Q45, [-1.05026e-06, 1.05026e-06], err <= 4.97e-14; v * h1 */
     const int32_t r1_c0 = parr_rsqrt_table[l1_i][0];                      /* Q45, [3.31036e-05, 5.92949e-05], err <= 0; c0 of the segment (Q45) */
-    const int32_t r1_h0 = r1_p0 + r1_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 8.16e-12; h0 = c0 + v * h1 */
-    const int32_t jac_l1_alpha = parr_mullo(t91, r1_h0, 31u);             /* Q28, [0.0382044, 4.13205], err <= 9.67e-07; d l1 / d alpha = H (pi/180)/l1, mm/deg */
-    const int32_t t52 = parr_mulhi(s_alpha, INT32_C(-1464642923));        /* Q12, [-21576, 36932.7], err <= 0.000474; c = -44697.3548 (Q15); -4.47e+4*s_alpha */
-    const int32_t t54 = parr_mulhi(c_gamma_h0, INT32_C(688128000));       /* Q12, [16854.8, 21000], err <= 0.000498; c = 21000 (Q15); 2.1e+4*c_gamma */
-    const int32_t t55 = t52 + t54;                                        /* Q12, [-4721.2, 57932.7], err <= 0.000972; 2.1e+4*c_gamma - 4.47e+4*s_alpha */
-    const int32_t t68 = parr_asr(parr_mulhi(t30, t55), 1u);               /* Q11, [-22244.6, 22244.6], err <= 0.00117; s_beta*(2.1e+4*c_gamma - 4.47e+4*s_alpha) */
-    const int32_t t57 = parr_mulhi(t29, c_beta_h0);                       /* Q29, [-0.628318, 0.628318], err <= 1.26e-07; c_beta*s_gamma */
-    const int32_t t58 = parr_mulhi(t57, t10);                             /* Q28, [-0.519169, 0.519169], err <= 1.11e-07; c_beta*s_alpha*s_gamma */
-    const int32_t t69 = parr_mulhi(t58, INT32_C(-288599591));             /* Q11, [-4572.51, 4572.51], err <= 0.00147; c = -8807.36057 (Q15); -8807.0*c_beta*s_alpha*s_gamma */
-    const int32_t de_beta = t68 + t69;                                    /* Q11, [-26817.1, 26817.1], err <= 0.00267; -8807.0*c_beta*s_alpha*s_gamma + s_beta*(2.1e+4*c_gamma - 4.47e+4*s... */
-    const int32_t t62 = parr_mulhi(t38, INT32_C(-1262623210));            /* Q13, [-9299.99, 15919.3], err <= 0.000453; c = -19266.1012 (Q16); -1.927e+4*c_gamma*s_alpha */
-    const int32_t t63 = t62 + INT32_C(-399114240);                        /* Q13, [-58020, -32800.7], err <= 0.000453; c = -48720; -1.927e+4*c_gamma*s_alpha - 4.872e+4 */
-    const int32_t t64 = parr_mulhi(c_beta_h0, t63);                       /* Q11, [-58020, -30382.7], err <= 0.00102; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) */
-    const int32_t t66 = parr_mulhi(t31, INT32_C(39321600));               /* Q11, [-2316.06, 2316.06], err <= 0.000978; c = 9600 (Q12); 9600.0*s_beta*s_gamma */
-    const int32_t do_beta = t64 + t66;                                    /* Q11, [-60336.1, -28066.7], err <= 0.00203; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) + 9600.0*s_beta*s_gamma */
-    const int32_t h_l1_beta = de_beta + do_beta;                          /* Q11, [-87153.1, -1249.59], err <= 0.0047; H_1beta = (1/2) d(l1^2)/d beta = dE + dO, mm^2/rad */
-    const int32_t t92 = h_l1_beta * INT32_C(8);                           /* Q14, [-87153.1, -1249.59], err <= 0.0047; renormalise (exact) */
-    const int32_t jac_l1_beta = parr_mullo(t92, r1_h0, 31u);              /* Q28, [-5.25927, -0.0400537], err <= 9.99e-07; d l1 / d beta = H (pi/180)/l1, mm/deg */
-    const int32_t t71 = parr_mulhi(c_alpha_h0, INT32_C(1154398363));      /* Q14, [5800.78, 8807.36], err <= 0.000459; c = 8807.36056 (Q17); 8807.0*c_alpha */
-    const int32_t t72 = parr_mulhi(c_beta_h0, INT32_C(1376256000));       /* Q14, [19451.9, 21000], err <= 9e-05; c = 21000 (Q16); 2.1e+4*c_beta */
-    const int32_t t73 = t71 + t72;                                        /* Q14, [25252.7, 29807.4], err <= 0.000549; 8807.0*c_alpha + 2.1e+4*c_beta */
-    const int32_t t88 = parr_asr(parr_mulhi(t29, t73), 2u);               /* Q11, [-18728.5, 18728.5], err <= 0.0045; s_gamma*(8807.0*c_alpha + 2.1e+4*c_beta) */
-    const int32_t t75 = parr_mulhi(t42, t10);                             /* Q29, [-0.31727, 0.31727], err <= 1.28e-08; c_gamma*s_alpha*s_beta */
-    const int32_t t89 = parr_mulhi(t75, INT32_C(-144299795));             /* Q11, [-2794.32, 2794.32], err <= 0.000608; c = -8807.36053 (Q14); -8807.0*c_gamma*s_alpha*s_beta */
-    const int32_t de_gamma = t88 + t89;                                   /* Q11, [-21522.8, 21522.8], err <= 0.00514; -8807.0*c_gamma*s_alpha*s_beta + s_gamma*(8807.0*c_alpha + 2.1e+4*c... */
-    const int32_t t79 = parr_mulhi(c_alpha_h0, INT32_C(1262623210));      /* Q13, [12689.2, 19266.1], err <= 0.000998; c = 19266.1012 (Q16); 1.927e+4*c_alpha */
-    const int32_t t81 = parr_mulhi(c_beta_h0, INT32_C(-314572800));       /* Q13, [-9600, -8892.31], err <= 0.000135; c = -9600 (Q15); -9600.0*c_beta */
-    const int32_t t82 = t79 + t81;                                        /* Q13, [3089.2, 10373.8], err <= 0.00113; 1.927e+4*c_alpha - 9600.0*c_beta */
-    const int32_t t83 = parr_mulhi(t37, t82);                             /* Q11, [2479.42, 10373.8], err <= 0.00175; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) */
-    const int32_t t84 = parr_mulhi(t31, t10);                             /* Q30, [-0.199347, 0.199347], err <= 4.43e-08; s_alpha*s_beta*s_gamma */
-    const int32_t t86 = parr_mulhi(t84, INT32_C(157827901));              /* Q11, [-3840.63, 3840.63], err <= 0.00135; c = 19266.1012 (Q13); 1.927e+4*s_alpha*s_beta*s_gamma */
-    const int32_t do_gamma = t83 + t86;                                   /* Q11, [-1361.22, 14214.4], err <= 0.00313; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) + 1.927e+4*s_alpha*s_bet... */
-    const int32_t h_l1_gamma = de_gamma + do_gamma;                       /* Q11, [-22884, 35737.2], err <= 0.00826; H_1gamma = (1/2) d(l1^2)/d gamma = dE + dO, mm^2/rad */
-    const int32_t t93 = h_l1_gamma * INT32_C(16);                         /* Q15, [-22884, 35737.2], err <= 0.00826; renormalise (exact) */
-    const int32_t jac_l1_gamma = parr_mulhi(t93, r1_h0);                  /* Q28, [-1.38094, 2.15657], err <= 7.94e-07; d l1 / d gamma = H (pi/180)/l1, mm/deg */
-    const int32_t h_l2_alpha = de_alpha - do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00671; H_2alpha = (1/2) d(l2^2)/d alpha = dE - dO, mm^2/rad */
-    const int32_t t94 = h_l2_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00671; renormalise (exact) */
+    const int32_t r1_h0 = r1_p0 + r1_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 7.86e-12; h0 = c0 + v * h1 */
+    const int32_t jac_l1_alpha = parr_mullo(t91, r1_h0, 31u);             /* Q28, [0.0382044, 4.13205], err <= 9.37e-07; d l1 / d alpha = H (pi/180)/l1, mm/deg */
+    const int32_t t52 = parr_mulhi(s_alpha, INT32_C(-1464642923));        /* Q12, [-21576, 36932.7], err <= 0.000384; c = -44697.3548 (Q15); -4.47e+4*s_alpha */
+    const int32_t t54 = parr_mulhi(c_gamma_h0, INT32_C(688128000));       /* Q12, [16854.8, 21000], err <= 0.000486; c = 21000 (Q15); 2.1e+4*c_gamma */
+    const int32_t t55 = t52 + t54;                                        /* Q12, [-4721.2, 57932.7], err <= 0.00087; 2.1e+4*c_gamma - 4.47e+4*s_alpha */
+    const int32_t t68 = parr_asr(parr_mulhi(t30, t55), 1u);               /* Q11, [-22244.6, 22244.6], err <= 0.00113; s_beta*(2.1e+4*c_gamma - 4.47e+4*s_alpha) */
+    const int32_t t57 = parr_mulhi(t29, c_beta_h0);                       /* Q29, [-0.628318, 0.628318], err <= 1.25e-07; c_beta*s_gamma */
+    const int32_t t58 = parr_mulhi(t57, t10);                             /* Q28, [-0.519169, 0.519169], err <= 1.09e-07; c_beta*s_alpha*s_gamma */
+    const int32_t t69 = parr_mulhi(t58, INT32_C(-288599591));             /* Q11, [-4572.51, 4572.51], err <= 0.00143; c = -8807.36057 (Q15); -8807.0*c_beta*s_alpha*s_gamma */
+    const int32_t de_beta = t68 + t69;                                    /* Q11, [-26817.1, 26817.1], err <= 0.00259; -8807.0*c_beta*s_alpha*s_gamma + s_beta*(2.1e+4*c_gamma - 4.47e+4*s... */
+    const int32_t t62 = parr_mulhi(t38, INT32_C(-1262623210));            /* Q13, [-9299.99, 15919.3], err <= 0.000369; c = -19266.1012 (Q16); -1.927e+4*c_gamma*s_alpha */
+    const int32_t t63 = t62 + INT32_C(-399114240);                        /* Q13, [-58020, -32800.7], err <= 0.000369; c = -48720; -1.927e+4*c_gamma*s_alpha - 4.872e+4 */
+    const int32_t t64 = parr_mulhi(c_beta_h0, t63);                       /* Q11, [-58020, -30382.7], err <= 0.000876; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) */
+    const int32_t t66 = parr_mulhi(t31, INT32_C(39321600));               /* Q11, [-2316.06, 2316.06], err <= 0.000977; c = 9600 (Q12); 9600.0*s_beta*s_gamma */
+    const int32_t do_beta = t64 + t66;                                    /* Q11, [-60336.1, -28066.7], err <= 0.00189; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) + 9600.0*s_beta*s_gamma */
+    const int32_t h_l1_beta = de_beta + do_beta;                          /* Q11, [-87153.1, -1249.59], err <= 0.00448; H_1beta = (1/2) d(l1^2)/d beta = dE + dO, mm^2/rad */
+    const int32_t t92 = h_l1_beta * INT32_C(8);                           /* Q14, [-87153.1, -1249.59], err <= 0.00448; renormalise (exact) */
+    const int32_t jac_l1_beta = parr_mullo(t92, r1_h0, 31u);              /* Q28, [-5.25927, -0.0400537], err <= 9.56e-07; d l1 / d beta = H (pi/180)/l1, mm/deg */
+    const int32_t t71 = parr_mulhi(c_alpha_h0, INT32_C(1154398363));      /* Q14, [5800.78, 8807.36], err <= 0.000454; c = 8807.36056 (Q17); 8807.0*c_alpha */
+    const int32_t t72 = parr_mulhi(c_beta_h0, INT32_C(1376256000));       /* Q14, [19451.9, 21000], err <= 8.7e-05; c = 21000 (Q16); 2.1e+4*c_beta */
+    const int32_t t73 = t71 + t72;                                        /* Q14, [25252.7, 29807.4], err <= 0.000541; 8807.0*c_alpha + 2.1e+4*c_beta */
+    const int32_t t88 = parr_asr(parr_mulhi(t29, t73), 2u);               /* Q11, [-18728.5, 18728.5], err <= 0.00449; s_gamma*(8807.0*c_alpha + 2.1e+4*c_beta) */
+    const int32_t t75 = parr_mulhi(t42, t10);                             /* Q29, [-0.31727, 0.31727], err <= 1.13e-08; c_gamma*s_alpha*s_beta */
+    const int32_t t89 = parr_mulhi(t75, INT32_C(-144299795));             /* Q11, [-2794.32, 2794.32], err <= 0.000588; c = -8807.36053 (Q14); -8807.0*c_gamma*s_alpha*s_beta */
+    const int32_t de_gamma = t88 + t89;                                   /* Q11, [-21522.8, 21522.8], err <= 0.00511; -8807.0*c_gamma*s_alpha*s_beta + s_gamma*(8807.0*c_alpha + 2.1e+4*c... */
+    const int32_t t79 = parr_mulhi(c_alpha_h0, INT32_C(1262623210));      /* Q13, [12689.2, 19266.1], err <= 0.000987; c = 19266.1012 (Q16); 1.927e+4*c_alpha */
+    const int32_t t81 = parr_mulhi(c_beta_h0, INT32_C(-314572800));       /* Q13, [-9600, -8892.31], err <= 0.000125; c = -9600 (Q15); -9600.0*c_beta */
+    const int32_t t82 = t79 + t81;                                        /* Q13, [3089.2, 10373.8], err <= 0.00111; 1.927e+4*c_alpha - 9600.0*c_beta */
+    const int32_t t83 = parr_mulhi(t37, t82);                             /* Q11, [2479.42, 10373.8], err <= 0.00172; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) */
+    const int32_t t84 = parr_mulhi(t31, t10);                             /* Q30, [-0.199347, 0.199347], err <= 4.37e-08; s_alpha*s_beta*s_gamma */
+    const int32_t t86 = parr_mulhi(t84, INT32_C(157827901));              /* Q11, [-3840.63, 3840.63], err <= 0.00134; c = 19266.1012 (Q13); 1.927e+4*s_alpha*s_beta*s_gamma */
+    const int32_t do_gamma = t83 + t86;                                   /* Q11, [-1361.22, 14214.4], err <= 0.00309; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) + 1.927e+4*s_alpha*s_bet... */
+    const int32_t h_l1_gamma = de_gamma + do_gamma;                       /* Q11, [-22884, 35737.2], err <= 0.0082; H_1gamma = (1/2) d(l1^2)/d gamma = dE + dO, mm^2/rad */
+    const int32_t t93 = h_l1_gamma * INT32_C(16);                         /* Q15, [-22884, 35737.2], err <= 0.0082; renormalise (exact) */
+    const int32_t jac_l1_gamma = parr_mulhi(t93, r1_h0);                  /* Q28, [-1.38094, 2.15657], err <= 7.79e-07; d l1 / d gamma = H (pi/180)/l1, mm/deg */
+    const int32_t h_l2_alpha = de_alpha - do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00613; H_2alpha = (1/2) d(l2^2)/d alpha = dE - dO, mm^2/rad */
+    const int32_t t94 = h_l2_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00613; renormalise (exact) */
     const int32_t r2_c3 = parr_rsqrt_table[l2_i][3];                      /* Q48, [-7.61979e-10, -1.28715e-11], err <= 0; c3 of the segment (Q48) */
     const int32_t r2_p2 = parr_mulhi(l2_v, r2_c3);                        /* Q47, [-7.61986e-10, 7.61979e-10], err <= 7.11e-15; v * h3 */
     const int32_t r2_c2 = parr_rsqrt_table[l2_i][2];                      /* Q47, [1.43601e-09, 2.64975e-08], err <= 0; c2 of the segment (Q47) */
@@ -1038,14 +1038,14 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t r2_h1 = r2_p1 + r2_c1;                                  /* Q46, [-1.05026e-06, -1.50754e-07], err <= 2.13e-14; h1 = c1 + v * h2 */
     const int32_t r2_p0 = parr_mulhi(l2_v, r2_h1);                        /* Q45, [-1.05026e-06, 1.05026e-06], err <= 4.97e-14; v * h1 */
     const int32_t r2_c0 = parr_rsqrt_table[l2_i][0];                      /* Q45, [3.31036e-05, 5.92949e-05], err <= 0; c0 of the segment (Q45) */
-    const int32_t r2_h0 = r2_p0 + r2_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 8.16e-12; h0 = c0 + v * h1 */
-    const int32_t jac_l2_alpha = parr_mullo(t94, r2_h0, 31u);             /* Q28, [0.0382044, 4.13205], err <= 9.67e-07; d l2 / d alpha = H (pi/180)/l2, mm/deg */
-    const int32_t h_l2_beta = de_beta - do_beta;                          /* Q11, [1249.59, 87153.1], err <= 0.0047; H_2beta = (1/2) d(l2^2)/d beta = dE - dO, mm^2/rad */
-    const int32_t t95 = h_l2_beta * INT32_C(8);                           /* Q14, [1249.59, 87153.1], err <= 0.0047; renormalise (exact) */
-    const int32_t jac_l2_beta = parr_mullo(t95, r2_h0, 31u);              /* Q28, [0.0400536, 5.25927], err <= 9.99e-07; d l2 / d beta = H (pi/180)/l2, mm/deg */
-    const int32_t h_l2_gamma = de_gamma - do_gamma;                       /* Q11, [-35737.2, 22884], err <= 0.00826; H_2gamma = (1/2) d(l2^2)/d gamma = dE - dO, mm^2/rad */
-    const int32_t t96 = h_l2_gamma * INT32_C(16);                         /* Q15, [-35737.2, 22884], err <= 0.00826; renormalise (exact) */
-    const int32_t jac_l2_gamma = parr_mulhi(t96, r2_h0);                  /* Q28, [-2.15657, 1.38094], err <= 7.94e-07; d l2 / d gamma = H (pi/180)/l2, mm/deg */
+    const int32_t r2_h0 = r2_p0 + r2_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 6.92e-12; h0 = c0 + v * h1 */
+    const int32_t jac_l2_alpha = parr_mullo(t94, r2_h0, 31u);             /* Q28, [0.0382044, 4.13205], err <= 8.48e-07; d l2 / d alpha = H (pi/180)/l2, mm/deg */
+    const int32_t h_l2_beta = de_beta - do_beta;                          /* Q11, [1249.59, 87153.1], err <= 0.00348; H_2beta = (1/2) d(l2^2)/d beta = dE - dO, mm^2/rad */
+    const int32_t t95 = h_l2_beta * INT32_C(8);                           /* Q14, [1249.59, 87153.1], err <= 0.00348; renormalise (exact) */
+    const int32_t jac_l2_beta = parr_mullo(t95, r2_h0, 31u);              /* Q28, [0.0400536, 5.25927], err <= 8.17e-07; d l2 / d beta = H (pi/180)/l2, mm/deg */
+    const int32_t h_l2_gamma = de_gamma - do_gamma;                       /* Q11, [-35737.2, 22884], err <= 0.00717; H_2gamma = (1/2) d(l2^2)/d gamma = dE - dO, mm^2/rad */
+    const int32_t t96 = h_l2_gamma * INT32_C(16);                         /* Q15, [-35737.2, 22884], err <= 0.00717; renormalise (exact) */
+    const int32_t jac_l2_gamma = parr_mulhi(t96, r2_h0);                  /* Q28, [-2.15657, 1.38094], err <= 6.8e-07; d l2 / d gamma = H (pi/180)/l2, mm/deg */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert 1414393463 <= t35 <= 2147483561;
     //@ assert 339168308 <= t28 <= 366160730;
@@ -1144,7 +1144,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
  * (PARR_RATE_FRAC_BITS), at any pose of the MAW, uncalibrated.
  * calls parr_jacobian for J and parr_ik for len (their code once in flash, their statuses and reach test); rate_i
  * = sum_k J_ik d angle_k/dt: three products per leg (no division).
- * ops: 89 mul, 59 add, 14 scale, 20 table; proven error <= 84 nm/s */
+ * ops: 89 mul, 59 add, 14 scale, 20 table; proven error <= 81 nm/s */
 PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha,
                                              int32_t dbeta, int32_t dgamma, int32_t len[2], int32_t rate[2])
 {
@@ -1181,16 +1181,16 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_
     const int32_t jac_l2_gamma = core_jac[1][2];
     //@ assert 335754036 <= l1_h0 <= 493040435;
     //@ assert 335754036 <= l2_h0 <= 493040435;
-    const int32_t jw_l1_alpha = parr_mulhi(jac_l1_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.93e-05; d l1/d alpha d alpha/dt, mm/s */
-    const int32_t jw_l1_beta = parr_mulhi(jac_l1_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 3.02e-05; d l1/d beta d beta/dt, mm/s */
-    const int32_t t110 = jw_l1_alpha + jw_l1_beta;                /* Q22, [-281.739, 281.739], err <= 5.95e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
-    const int32_t jw_l1_gamma = parr_mulhi(jac_l1_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.41e-05; d l1/d gamma d gamma/dt, mm/s */
-    const int32_t rate_l1 = t110 + jw_l1_gamma;                   /* Q22, [-346.436, 346.436], err <= 8.35e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
-    const int32_t jw_l2_alpha = parr_mulhi(jac_l2_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.93e-05; d l2/d alpha d alpha/dt, mm/s */
-    const int32_t jw_l2_beta = parr_mulhi(jac_l2_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 3.02e-05; d l2/d beta d beta/dt, mm/s */
-    const int32_t t115 = jw_l2_alpha + jw_l2_beta;                /* Q22, [-281.739, 281.739], err <= 5.95e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
-    const int32_t jw_l2_gamma = parr_mulhi(jac_l2_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.41e-05; d l2/d gamma d gamma/dt, mm/s */
-    const int32_t rate_l2 = t115 + jw_l2_gamma;                   /* Q22, [-346.436, 346.436], err <= 8.35e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l1_alpha = parr_mulhi(jac_l1_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.83e-05; d l1/d alpha d alpha/dt, mm/s */
+    const int32_t jw_l1_beta = parr_mulhi(jac_l1_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 2.89e-05; d l1/d beta d beta/dt, mm/s */
+    const int32_t t110 = jw_l1_alpha + jw_l1_beta;                /* Q22, [-281.739, 281.739], err <= 5.73e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l1_gamma = parr_mulhi(jac_l1_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.36e-05; d l1/d gamma d gamma/dt, mm/s */
+    const int32_t rate_l1 = t110 + jw_l1_gamma;                   /* Q22, [-346.436, 346.436], err <= 8.09e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l2_alpha = parr_mulhi(jac_l2_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.57e-05; d l2/d alpha d alpha/dt, mm/s */
+    const int32_t jw_l2_beta = parr_mulhi(jac_l2_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 2.47e-05; d l2/d beta d beta/dt, mm/s */
+    const int32_t t115 = jw_l2_alpha + jw_l2_beta;                /* Q22, [-281.739, 281.739], err <= 5.04e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l2_gamma = parr_mulhi(jac_l2_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.06e-05; d l2/d gamma d gamma/dt, mm/s */
+    const int32_t rate_l2 = t115 + jw_l2_gamma;                   /* Q22, [-346.436, 346.436], err <= 7.11e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert -519932118 <= jw_l1_alpha <= 519932117;
     //@ assert -661768848 <= jw_l1_beta <= 661768847;
@@ -1202,9 +1202,9 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_
     //@ assert -1181700961 <= t115 <= 1181700959;
     //@ assert -271358970 <= jw_l2_gamma <= 271358969;
     //@ assert -1453059931 <= rate_l2 <= 1453059928;
-    if ((rate_l1 > 125828769) || (rate_l1 < -125828769) ||
-        (rate_l2 > 125828769) || (rate_l2 < -125828769)) {
-        /* a speed beyond PARR_MAX_SPEED less the proven bound (29.999916 mm/s): written, but not to command */
+    if ((rate_l1 > 125828780) || (rate_l1 < -125828780) ||
+        (rate_l2 > 125828780) || (rate_l2 < -125828780)) {
+        /* a speed beyond PARR_MAX_SPEED less the proven bound (29.999919 mm/s): written, but not to command */
         len[0] = l1_h0; /* l1 */
         len[1] = l2_h0; /* l2 */
         rate[0] = rate_l1; /* d l1/dt */

@@ -5,8 +5,8 @@
  *   robot        robot.toml  sha256 dcdf9eebe181de8c09bf20c7084dd9bf9bdaf16580a61a5dbf5df587384d9893
  *   calibration  calibration.toml  sha256 661f614954ed669f04accf96c9e39a815d6e73f2a12b437624b6c5a25a8b3fd4
  * Proven |C - exact model| over the MAW, per function (the calibrated entry point first):
- *   parr_ik_track    29 nm along any sequence (PARR_ERROR_BOUND_IK_TRACK_NM; the calibrated entry point, paper model)
- *   parr_ik          29 nm (PARR_ERROR_BOUND_IK_NM)
+ *   parr_ik_track    28 nm along any sequence (PARR_ERROR_BOUND_IK_TRACK_NM; the calibrated entry point, paper model)
+ *   parr_ik          28 nm (PARR_ERROR_BOUND_IK_NM)
  *   parr_ik_dopl      3 nm (PARR_ERROR_BOUND_IK_DOPL_NM)
  *   parr_ik_inev      2 nm (PARR_ERROR_BOUND_IK_INEV_NM)
  */
@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x01c348c2u
+#define PARR_GENERATION_ID 0x32074adeu
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -51,9 +51,9 @@ extern "C" {
 
 /* Proven worst-case |C result - exact model| over the whole MAW, nanometres: the exact model is the robot file's
  * kinematics with the calibration's corrections in exact arithmetic, so the bound is the C's own error, not the
- * robot's accuracy (the calibration report measures that). parr_ik 29 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm */
-#define PARR_ERROR_BOUND_NM 29
-#define PARR_ERROR_BOUND_IK_NM 29
+ * robot's accuracy (the calibration report measures that). parr_ik 28 nm, parr_ik_dopl 3 nm, parr_ik_inev 2 nm */
+#define PARR_ERROR_BOUND_NM 28
+#define PARR_ERROR_BOUND_IK_NM 28
 #define PARR_ERROR_BOUND_IK_DOPL_NM 3
 #define PARR_ERROR_BOUND_IK_INEV_NM 2
 
@@ -196,7 +196,7 @@ parr_status_t parr_ik_inev(int32_t beta, int32_t len[2]);
 #define PARR_TRACK_MODEL_ACTUATOR 0
 #define PARR_TRACK_PLAYS 0          /* play states in parr_track_t */
 #define PARR_TRACK_STATE_BYTES 4   /* sizeof(parr_track_t) */
-#define PARR_ERROR_BOUND_IK_TRACK_NM 29 /* proven, along any sequence of calls */
+#define PARR_ERROR_BOUND_IK_TRACK_NM 28 /* proven, along any sequence of calls */
 #define PARR_ERROR_BOUND_IK_TRACK_SERVO_UDEG 0 /* |*servo - exact|, udeg, along any sequence */
 #define PARR_TRACK_SERVO_MODEL 0 /* 1: *servo from the servo model; 0: *servo = gamma */
 
@@ -243,7 +243,7 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
  * Jacobian format below: the leg speeds of an angle rate w (deg/s) are l' = jac w (mm/s). */
 #define PARR_JACOBIAN_FRAC_BITS 28 /* Jacobian = mm/deg * 2^28, int32_t (full-scale range 16 mm/deg) */
 /* Proven worst-case |jac[i][k] - exact d l_i / d angle_k| over the whole MAW, in nm/deg (1e-6 mm/deg),
- * every element: 6.2e-08 of the format's full-scale range */
+ * every element: 6e-08 of the format's full-scale range */
 #define PARR_ERROR_BOUND_JACOBIAN 1 /* nm/deg */
 
 /* Velocity Jacobian of eqs. 4-5: jac[i][k] = d l_i / d angle_k (i: l1, l2; k: alpha, beta, gamma), mm/deg in the
@@ -291,8 +291,8 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
 #define PARR_MAX_RATE 2013265920 /* 30 deg/s: |each angle rate| <= this, else PARR_OUT_OF_RANGE */
 #define PARR_MAX_SPEED 125829120 /* actuator.max_speed_mm_s in the speed format */
 /* Proven worst-case |rate[i] - exact d l_i/dt| over the whole MAW and every angle rate within PARR_MAX_RATE, in nm/s
- * (1e-6 mm/s): 8.2e-08 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
-#define PARR_ERROR_BOUND_IK_RATES_NM_S 84 /* nm/s */
+ * (1e-6 mm/s): 7.9e-08 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
+#define PARR_ERROR_BOUND_IK_RATES_NM_S 81 /* nm/s */
 
 /* Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) d
  * angle_k/dt, mm/s in the speed format (PARR_SPEED_FRAC_BITS), for angle rates in deg/s in the rate format
@@ -300,7 +300,7 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
  * Statuses: PARR_OUT_OF_RANGE (an angle outside the MAW, or an angle rate beyond PARR_MAX_RATE) and
  * PARR_OUT_OF_REACH (parr_ik's lengths leave [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX], parr_ik's test) leave len
  * and rate untouched. PARR_OVER_LIMIT: len and rate written, but a leg speed is beyond PARR_MAX_SPEED less the
- * proven bound (29.999916 mm/s), so the true speed may exceed the actuator's: do not command it; the
+ * proven bound (29.999919 mm/s), so the true speed may exceed the actuator's: do not command it; the
  * speeds written say by how much to scale the angle rates down. PARR_OK: every true leg speed is within
  * actuator.max_speed_mm_s.
  * Contract (ACSL, checked by Frama-C Eva: make prove): an argument out of range leaves both outputs untouched;
@@ -309,7 +309,7 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
  *   l2 in [320.2000, 470.2000] mm
  *   d l1/dt in [-346.4365, 346.4365] mm/s
  *   d l2/dt in [-346.4365, 346.4365] mm/s
- * and under PARR_OK each |rate[i]| <= 125828769.
+ * and under PARR_OK each |rate[i]| <= 125828780.
  */
 /*@ requires \valid(len + (0 .. 1)) && \valid(rate + (0 .. 1));
   @ requires \separated(len + (0 .. 1), rate + (0 .. 1));
@@ -328,8 +328,8 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[1] <= 493040435;
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059928 <= rate[0] <= 1453059925;
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059931 <= rate[1] <= 1453059928;
-  @   ensures \result == PARR_OK ==> -125828769 <= rate[0] <= 125828769;
-  @   ensures \result == PARR_OK ==> -125828769 <= rate[1] <= 125828769;
+  @   ensures \result == PARR_OK ==> -125828780 <= rate[0] <= 125828780;
+  @   ensures \result == PARR_OK ==> -125828780 <= rate[1] <= 125828780;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/

@@ -33,7 +33,7 @@ from pathlib import Path
 from parr_codegen import __version__, api
 from parr_codegen.files import write_atomic
 from parr_codegen.fixedpoint.design import Lowered
-from parr_codegen.fixedpoint.error_parts import goals, split, stage_ops, starts_stage
+from parr_codegen.fixedpoint.error_parts import Parts, goals, split, stage_ops, starts_stage
 from parr_codegen.fixedpoint.rates_design import RatesDesign
 from parr_codegen.fixedpoint.ops import Kind, Op, ideal
 from parr_codegen.fixedpoint.track_design import TrackLeg
@@ -48,9 +48,17 @@ COQ_TIMEOUT_S = 600
 FLOAT_SUM_MARGIN = 1 + 2.0**-40
 
 
+def claimed(p: Parts, margin: float = FLOAT_SUM_MARGIN) -> tuple[float, float]:
+    """The interval a goal claims for fixed - ideal: the generator's signed rounding interval (error_parts), each end
+    widened by `margin`. Every rounding interval holds 0, so each end is a sum of terms of one sign (no
+    cancellation in its float64 sums)."""
+    return p.rounding_lo * margin, p.rounding_hi * margin
+
+
+
 @dataclass(frozen=True)
 class Script:
-    """One Gappa goal: |goal - ideal| <= claim over the stage's inputs."""
+    """One Gappa goal: goal - ideal in [claim_lo, claim_hi] over the stage's inputs (|goal - ideal| <= claim)."""
 
     function: str
     piece: str
@@ -221,8 +229,9 @@ def _segments(ops: list[Op], by_name: dict[str, Op]) -> tuple[str, list[int]] | 
     return op.a, list(range(first, last + 1))
 
 
-def _script(function: str, piece: str, all_ops: list[Op], goal: str, claim: float, unit: str,
+def _script(function: str, piece: str, all_ops: list[Op], goal: str, interval: tuple[float, float], unit: str,
             seg: tuple[str, int] | None) -> Script:
+    claim = max(-interval[0], interval[1])
     ops = stage_ops(all_ops, goal)
     every = {op.name: op for op in all_ops}
     stage = _Stage(ops, every, {seg[0]: seg[1]} if seg else {})
@@ -253,6 +262,7 @@ def _script(function: str, piece: str, all_ops: list[Op], goal: str, claim: floa
     text = environment().get_template("evidence/gappa.g.j2").render(
         function=function, piece=piece, segment=segment, version=__version__, goal=goal,
         claim=exact_literal(claim), claim_text=f"{claim:.6g} {unit}".strip(), cuts=cuts, definitions=defs,
+        claim_lo=exact_literal(interval[0]), claim_hi=exact_literal(interval[1]),
         hypotheses=hyps, hints=[], claim_is="the rounding part of the bound that the generator claims")
     return Script(function, piece, segment, goal, claim, unit, text)
 
@@ -262,15 +272,15 @@ def piece_scripts(function: str, piece: str, ops: list[Op], outputs: list[str], 
     parts = split(ops)
     out = []
     for g in goals(ops, outputs):
-        claim = parts[g].rounding * FLOAT_SUM_MARGIN
-        if claim == 0.0:
+        interval = claimed(parts[g])
+        if interval == (0.0, 0.0):
             continue
         stage = stage_ops(ops, g)
         segs = _segments(stage, {op.name: op for op in ops})
         if segs is None:
-            out.append(_script(function, piece, ops, g, claim, unit, None))
+            out.append(_script(function, piece, ops, g, interval, unit, None))
         else:
-            out += [_script(function, piece, ops, g, claim, unit, (segs[0], j)) for j in segs[1]]
+            out += [_script(function, piece, ops, g, interval, unit, (segs[0], j)) for j in segs[1]]
     return out
 
 
@@ -361,16 +371,19 @@ def rates_scripts(rd: RatesDesign) -> list[Script]:
     cut = list(dict.fromkeys(f.a if f.kind is Kind.SCALE else f.name for f in factors))
     out = piece_scripts(rd.name, rd.piece.label, ops, cut, rd.unit)
     parts = split(ops)
+    m = FLOAT_SUM_MARGIN   # the factors' goals claim their intervals widened by it
     if rd.inner:   # the inner outputs from the factors (parr_jacobian's own goals), the bounded ones from them
-        out += [tail_script(rd, by_name[n], by_name, parts, rd.factors) for n in rd.inner]
-        return out + [tail_script(rd, by_name[n], by_name, parts, rd.inner) for n in rd.bounded]
-    return out + [tail_script(rd, by_name[n], by_name, parts, rd.factors) for n in rd.bounded]
+        out += [tail_script(rd, by_name[n], by_name, parts, rd.factors, m) for n in rd.inner]
+        return out + [tail_script(rd, by_name[n], by_name, parts, rd.inner, m * m) for n in rd.bounded]
+    return out + [tail_script(rd, by_name[n], by_name, parts, rd.factors, m) for n in rd.bounded]
 
 
-def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict, factors: tuple[str, ...]) -> Script:
+def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict, factors: tuple[str, ...],
+                factor_margin: float = FLOAT_SUM_MARGIN) -> Script:
     """One output from the factors it is computed from: each factor enters with its proven int32 range (Eva) and
-    the rounding its own goal claims (Gappa proves those), an argument with its range, and every op between them
-    and the output is spelled as the C computes it. The goal is the output's rounding part."""
+    the rounding its own goal claims (Gappa proves those: its interval widened by factor_margin), an argument with
+    its range, and every op between them and the output is spelled as the C computes it. The goal is the output's
+    rounding part; it is linear in the factors' errors, so it is widened by FLOAT_SUM_MARGIN beyond factor_margin."""
     cuts = set(factors)
     tail: dict[str, Op] = {}
     todo = [goal.name]
@@ -387,10 +400,11 @@ def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict, 
     for op in ordered:
         if op.name in cuts:
             lo, hi = _range(op)
-            e = exact_literal(parts[op.name].rounding * FLOAT_SUM_MARGIN)
+            e_lo, e_hi = (exact_literal(e) for e in claimed(parts[op.name], factor_margin))
             defs.append(_Definition(op.name, f"fixed<-{op.frac},dn>({op.name}_arg)", "", f"{op.name}: {op.comment}"))
             hyps += [_Hypothesis(f"{op.name} in [{lo}, {hi}]", f"{op.name}'s range, proven by Eva"),
-                     _Hypothesis(f"{op.name} - M{op.name} in [-{e}, {e}]", f"{op.name}'s rounding, its own Gappa goal")]
+                     _Hypothesis(f"{op.name} - M{op.name} in [{e_lo}, {e_hi}]",
+                                 f"{op.name}'s rounding, its own Gappa goal")]
             continue
         d = stage.spell(op)
         if d is not None:
@@ -401,14 +415,17 @@ def tail_script(rd: RatesDesign, goal: Op, by_name: dict[str, Op], parts: dict, 
         elif op.kind is Kind.MUL:
             a, b = op.a, op.b
             ma, mb = stage.ideal(a), stage.ideal(b)
+            # the IR's decomposition (error_parts): a's C value times b's error, b's ideal value times a's error
             terms = [f"({op.name} - {a} * {b})"] + ([f"{a} * ({b} - {mb})"] if mb != b else []) \
                 + ([f"{mb} * ({a} - {ma})"] if ma != a else [])
             hints.append(_Hypothesis(f"{op.name} - M{op.name} -> {' + '.join(terms)}",
                                      "a product's error: its floor, and each factor's error times the other factor"))
-    claim = parts[goal.name].rounding * FLOAT_SUM_MARGIN
+    c_lo, c_hi = claimed(parts[goal.name], factor_margin * FLOAT_SUM_MARGIN)
+    claim = max(-c_lo, c_hi)
     text = environment().get_template("evidence/gappa.g.j2").render(
         function=rd.name, piece=rd.piece.label, segment="", version=__version__, goal=goal.name,
         claim=exact_literal(claim), claim_text=f"{claim:.6g} {rd.unit}", cuts=[], definitions=defs,
+        claim_lo=exact_literal(c_lo), claim_hi=exact_literal(c_hi),
         hypotheses=hyps, claim_is="the rounding part of the bound that the generator claims", hints=hints)
     return Script(rd.name, rd.piece.label, "", goal.name, claim, rd.unit, text)
 
@@ -438,7 +455,7 @@ def parse(output: str, goal: str) -> tuple[bool, float | None]:
                 and not line.startswith("Warning: renaming identifier")]
     proven = "some properties were not satisfied" not in output and "Error" not in output and not warnings
     best = None
-    result = re.compile(re.escape(f"{goal} - M{goal}") + " " + _RESULT.pattern)
+    result = re.compile(re.escape(f"{goal} - M{goal}") + r"\|? " + _RESULT.pattern)   # x - Mx in .., |x - Mx| in ..
     for m in result.finditer(output):
         lo, hi = _dyadic(m.group(1)), _dyadic(m.group(2))
         best = _round_up(max(abs(lo), abs(hi)))

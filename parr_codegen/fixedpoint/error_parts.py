@@ -15,8 +15,13 @@ table's local variable): there the ideal starts afresh, so the rounding part of 
 enters the kernel's output through its Lipschitz constant, as the rest of that input's error does. The ops
 where a stage ends are the `goals`: every kernel input carried that way, and every output of a piece.
 
-The split reproduces err exactly (the test checks it for every op), so it adds no claim of its own: it tells
-which part of the bound each tool must prove. `compose` recomputes the bound from proven rounding parts.
+The rounding part is kept as an interval, not a magnitude: a floor only ever lowers a value (fixed - exact is
+in (-lsb, 0]), so in a difference of two floored sums, such as l^2 = E - O, most of the two sides' rounding
+cancels. A magnitude would add them. The approximation part stays a magnitude (a kernel's bound has no sign).
+
+The IR computes every op's err with these same rules (`op_parts`, called by fixedpoint.ir's Builder), so the
+split reproduces err exactly (the test checks it for every op) and adds no claim of its own: it tells which
+part of the bound each tool must prove. `split` with proven rounding bounds recomputes the bound from them.
 """
 
 from __future__ import annotations
@@ -32,12 +37,23 @@ CUT_KINDS = (Kind.SEG_INDEX, Kind.SEG_LOCAL, Kind.LOAD, Kind.INPUT)
 
 @dataclass(frozen=True)
 class Parts:
-    rounding: float
+    """One op's error: fixed - ideal lies in [rounding_lo, rounding_hi], |ideal - true| <= approximation."""
+
+    rounding_lo: float
+    rounding_hi: float
     approximation: float
+
+    @property
+    def rounding(self) -> float:
+        """The bound on |fixed - ideal| (what Gappa is asked to prove at a goal)."""
+        return max(-self.rounding_lo, self.rounding_hi)
 
     @property
     def total(self) -> float:
         return self.rounding + self.approximation
+
+
+ZERO = Parts(0.0, 0.0, 0.0)
 
 
 def starts_stage(op: Op, by_name: Mapping[str, Op]) -> bool:
@@ -48,48 +64,79 @@ def starts_stage(op: Op, by_name: Mapping[str, Op]) -> bool:
     return op.kind is Kind.SCALE and op.err == 0.0 and by_name[op.a].err > 0.0
 
 
+def op_parts(op: Op, by_name: Mapping[str, Op], parts: Mapping[str, Parts], start: bool | None = None) -> Parts:
+    """The op's Parts from its operands' (in `parts`): its own arithmetic, its approximation and what it carries.
+
+    start: whether the op starts a stage (default: starts_stage; the IR tells it before the op's err is known)."""
+    if starts_stage(op, by_name) if start is None else start:
+        r = (0.0, 0.0), 0.0
+    else:
+        r = _propagate(op, by_name, parts)
+    (lo, hi), a = r
+    a += op.approx
+    if op.carry:
+        a += op.lipschitz * parts[op.carry].total
+    return Parts(lo, hi, a)
+
+
 def split(ops: Sequence[Op], rounding_override: Mapping[str, float] | None = None) -> dict[str, Parts]:
     """{op name: Parts}, following the IR's rules (fixedpoint.ir) term by term.
 
-    rounding_override: a proven rounding bound to use for an op instead of the IR's (Gappa's, at a goal);
-    what follows from it is recomputed, so the result is the bound composed from the proven parts.
+    rounding_override: a proven bound on |fixed - ideal| to use for an op instead of the IR's (Gappa's, at a
+    goal); what follows from it is recomputed, so the result is the bound composed from the proven parts.
     """
     by_name = {op.name: op for op in ops}
     out: dict[str, Parts] = {}
     override = rounding_override or {}
     for op in ops:
-        r, a = _propagate(op, by_name, out)
-        a += op.approx
-        if op.carry:
-            a += op.lipschitz * out[op.carry].total
+        p = op_parts(op, by_name, out)
         if op.name in override:
-            r = override[op.name]
-        out[op.name] = Parts(r, a)
+            g = override[op.name]
+            p = Parts(-g, g, p.approximation)
+        out[op.name] = p
     return out
 
 
-def _propagate(op: Op, by_name: Mapping[str, Op], parts: Mapping[str, Parts]) -> tuple[float, float]:
-    """(rounding, approximation) of the op's own arithmetic on its operands' errors."""
-    if starts_stage(op, by_name):
-        return 0.0, 0.0
+Interval = tuple[float, float]
+
+
+def _times(a: Interval, b: Interval) -> Interval:
+    p = (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1])
+    return min(p), max(p)
+
+
+def _plus(a: Interval, b: Interval) -> Interval:
+    return a[0] + b[0], a[1] + b[1]
+
+
+def _propagate(op: Op, by_name: Mapping[str, Op], parts: Mapping[str, Parts]) -> tuple[Interval, float]:
+    """(rounding interval, approximation) of the op's own arithmetic on its operands' errors.
+
+    A floor adds [-lsb, 0] to the rounding; exact ops carry their operands' intervals (negated by a SUB, scaled by
+    a constant with its sign)."""
     x = parts[op.a]
+    rx = (x.rounding_lo, x.rounding_hi)
     if op.kind is Kind.SCALE:
         u = 2.0**-op.shift
-        return x.rounding * u, x.approximation * u
+        return (rx[0] * u, rx[1] * u), x.approximation * u
     if op.kind in (Kind.OFFSET, Kind.ADDC):
-        return x.rounding, x.approximation
+        return rx, x.approximation
     if op.kind in (Kind.ADD, Kind.SUB):
         y = parts[op.b]
-        return x.rounding + y.rounding, x.approximation + y.approximation
-    lsb = 2.0**-op.frac
+        ry = (-y.rounding_hi, -y.rounding_lo) if op.kind is Kind.SUB else (y.rounding_lo, y.rounding_hi)
+        return _plus(rx, ry), x.approximation + y.approximation
+    floor = (-(2.0**-op.frac), 0.0)
     xa = by_name[op.a]
-    if op.kind is Kind.MULC:   # |c^| err(x) + lsb; the constant's residual is op.approx
-        c = abs(op.const) * 2.0 ** -(op.frac + op.shift - xa.frac)
-        return c * x.rounding + lsb, c * x.approximation
+    if op.kind is Kind.MULC:   # c^ err(x) + the floor; the constant's residual is op.approx
+        c = op.const * 2.0 ** -(op.frac + op.shift - xa.frac)
+        return _plus(_times((c, c), rx), floor), abs(c) * x.approximation
     if op.kind is Kind.MUL:
-        # x^y^ - x~y~ = x~ (y^ - y~) + y^ (x^ - x~);  x~y~ - xy = x (y~ - y) + y~ (x~ - x)
+        # x^y^ - x~y~ = x^ (y^ - y~) + y~ (x^ - x~), with y~ = y^ - (y^ - y~) (the split Gappa's product rule makes);
+        # x~y~ - xy = x (y~ - y) + y~ (x~ - x)
         y, ya = parts[op.b], by_name[op.b]
-        r = (xa.max_abs + x.rounding) * y.rounding + ya.max_abs * x.rounding + lsb
+        ry = (y.rounding_lo, y.rounding_hi)
+        y_ideal = (ya.lo - ry[1], ya.hi - ry[0])
+        r = _plus(_plus(_times((xa.lo, xa.hi), ry), _times(y_ideal, rx)), floor)
         a = (xa.max_abs + x.total) * y.approximation + (ya.max_abs + y.rounding) * x.approximation
         return r, a
     raise ValueError(f"{op.name}: no error rule for {op.kind}")
@@ -120,4 +167,4 @@ def stage_ops(ops: Sequence[Op], goal: str) -> list[Op]:
     return [op for op in ops if op.name in keep]
 
 
-__all__ = ["Parts", "split", "goals", "stage_ops", "starts_stage"]
+__all__ = ["Parts", "ZERO", "op_parts", "split", "goals", "stage_ops", "starts_stage"]

@@ -5,7 +5,9 @@ What an op is and means (its kinds, C and evaluation) lives in fixedpoint.ops. E
 * `lo, hi`: a proven interval holding the *fixed-point* value (true range widened by the error), so the
   generator can prove that no int32 overflows,
 * `err`: a proven bound on |fixed value - true value|, in real units.
-The builder derives all three when it adds an op, so formats and bounds are never chosen by hand.
+The builder derives all three when it adds an op, so formats and bounds are never chosen by hand. err follows
+the rules of fixedpoint.error_parts (`op_parts`): the rounding is tracked as a signed interval, since a floor
+only lowers a value, and the approximation as a magnitude; err is their sum's bound.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from parr_codegen.fixedpoint.error_parts import CUT_KINDS, Parts, op_parts
 from parr_codegen.fixedpoint.ops import Kind, Op
 from parr_codegen.fixedpoint.rules import INT32_MAX, INT32_MIN, SAFE_MAX, frac_for_range, quantize
 
@@ -29,6 +32,7 @@ class Builder:
     ops: list[Op] = field(default_factory=list)
     _by_name: dict[str, Op] = field(default_factory=dict)
     _memo: dict[Op, str] = field(default_factory=dict)
+    _parts: dict[str, Parts] = field(default_factory=dict)
     _count: int = 0
 
     def __getitem__(self, name: str) -> Op:
@@ -42,11 +46,18 @@ class Builder:
             self._count += 1
         return f"{self.prefix}{self._count}"
 
-    def _emit(self, op: Op, name: str | None) -> str:
-        """Add op (built without a name) under a fresh name, or return the name of the identical op built before.
+    def _error(self, op: Op, exact: bool = False) -> Parts:
+        """The op's error parts from its operands' (exact: a kernel's exact view of its input, a new stage)."""
+        return op_parts(op, self._by_name, self._parts, start=exact or op.kind in CUT_KINDS)
+
+    def _emit(self, op: Op, name: str | None, exact: bool = False) -> str:
+        """Add op (built without a name or err) under a fresh name, with its err, or return the name of the
+        identical op built before.
 
         The key is taken as built: a later widen_error does not change which requests share the op.
         """
+        parts = self._error(op, exact)
+        op = replace(op, err=parts.total)
         key = op.key()
         if key in self._memo:
             return self._memo[key]
@@ -55,6 +66,7 @@ class Builder:
             raise OverflowError(f"{op.name}: range [{op.lo}, {op.hi}] overflows Q{op.frac}")
         self.ops.append(op)
         self._by_name[op.name] = op
+        self._parts[op.name] = parts
         self._memo[key] = op.name
         return op.name
 
@@ -69,10 +81,13 @@ class Builder:
         extra = approx + (lipschitz * self[carry].err if carry else 0.0)
         if carry and op.carry:
             raise ValueError(f"{name}: carries the error of {op.carry} already")
-        op = replace(op, err=op.err + extra, approx=op.approx + approx, carry=carry or op.carry,
+        p = self._parts[name]
+        p = Parts(p.rounding_lo, p.rounding_hi, p.approximation + extra)
+        op = replace(op, err=p.total, approx=op.approx + approx, carry=carry or op.carry,
                      lipschitz=lipschitz if carry else op.lipschitz)
         self.ops[self.ops.index(self[name])] = op
         self._by_name[name] = op
+        self._parts[name] = p
 
     # ---------------------------------------------------------------- leaves
     def input(self, name: str, frac: int, lo: float, hi: float, comment: str = "") -> str:
@@ -93,16 +108,15 @@ class Builder:
         """
         x = self[a]
         u = 2.0**-unit_exp
-        err = 0.0 if exact_view else x.err * u
-        return self._emit(Op("", Kind.SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u, err, a=a, const=2**k,
-                             shift=unit_exp, comment=comment), name)
+        return self._emit(Op("", Kind.SCALE, x.frac + k + unit_exp, x.lo * u, x.hi * u, 0.0, a=a, const=2**k,
+                             shift=unit_exp, comment=comment), name, exact=exact_view)
 
     def offset(self, a: str, value: float, name: str | None = None, comment: str = "") -> tuple[str, float]:
         """a - c with c rounded to a's format; returns (name, the exact c subtracted)."""
         x = self[a]
         q = quantize(value, x.frac)
         c = q * 2.0**-x.frac
-        n = self._emit(Op("", Kind.OFFSET, x.frac, x.lo - c, x.hi - c, x.err, a=a, const=q, comment=comment), name)
+        n = self._emit(Op("", Kind.OFFSET, x.frac, x.lo - c, x.hi - c, 0.0, a=a, const=q, comment=comment), name)
         return n, c
 
     # ---------------------------------------------------------------- segment tables
@@ -141,13 +155,11 @@ class Builder:
         x, y = self[a], self[b]
         # interval of the exact product of the fixed values; the floor then lowers it by < 1 LSB
         lo, hi = _mul_interval(x.lo, x.hi, y.lo, y.hi) if a != b else _square_interval(x.lo, x.hi)
-        # |x^y^ - xy| <= |x| |y^ - y| + |y^| |x^ - x|, with |x| <= |x^| + err_x
-        base_err = (x.max_abs + x.err) * y.err + y.max_abs * x.err
         f = self._product_frac(x.frac + y.frac, lo, hi, frac, reserve)
         shift = x.frac + y.frac - f
         lsb = 2.0**-f
-        return self._emit(Op("", Kind.MUL, f, lo - lsb, hi, base_err + lsb, a=a, b=b, shift=shift, comment=comment),
-                          name)
+        # the error: x^y^ - xy = x (y^ - y) + y^ (x^ - x), and the floor's [-lsb, 0] (error_parts)
+        return self._emit(Op("", Kind.MUL, f, lo - lsb, hi, 0.0, a=a, b=b, shift=shift, comment=comment), name)
 
     def mulc(self, a: str, value: float, frac: int | None = None, exact_const: bool = False,
              name: str | None = None, comment: str = "", reserve: float = 0.0) -> str:
@@ -177,10 +189,9 @@ class Builder:
         # |x^c^ - xc| <= |c^||x^ - x| + |x||c^ - c| with |x| <= |x^| + err: the first term is the C's arithmetic
         # on the error it is given, the second the constant's own residual (recorded as approximation)
         residual = (x.max_abs + x.err) * c_err
-        base_err = abs(cq) * x.err + residual
         lo, hi = _mul_interval(x.lo, x.hi, cq, cq)
         lsb = 2.0**-f
-        return self._emit(Op("", Kind.MULC, f, lo - lsb, hi, base_err + lsb, a=a, const=q, shift=shift,
+        return self._emit(Op("", Kind.MULC, f, lo - lsb, hi, 0.0, a=a, const=q, shift=shift,
                              comment=comment, approx=residual), name)
 
     def _product_frac(self, raw_frac: int, lo: float, hi: float, frac: int | None, reserve: float) -> int:
@@ -202,11 +213,12 @@ class Builder:
         if x.frac != y.frac:
             raise ValueError(f"add of {a} (Q{x.frac}) and {b} (Q{y.frac}): formats differ")
         ylo, yhi = (-y.hi, -y.lo) if negate_b else (y.lo, y.hi)
-        lo, hi, err = x.lo + ylo, x.hi + yhi, x.err + y.err
-        if true_range is not None:
-            lo, hi = max(lo, true_range[0] - err), min(hi, true_range[1] + err)
         kind = Kind.SUB if negate_b else Kind.ADD
-        return self._emit(Op("", kind, x.frac, lo, hi, err, a=a, b=b, comment=comment), name)
+        op = Op("", kind, x.frac, x.lo + ylo, x.hi + yhi, 0.0, a=a, b=b, comment=comment)
+        if true_range is not None:
+            err = self._error(op).total
+            op = replace(op, lo=max(op.lo, true_range[0] - err), hi=min(op.hi, true_range[1] + err))
+        return self._emit(op, name)
 
     def rename(self, name: str, new: str) -> str:
         """Give an op a readable name (references follow); returns the new name."""
@@ -216,6 +228,7 @@ class Builder:
                for op in self.ops]
         self.ops = ops
         self._by_name = {op.name: op for op in ops}
+        self._parts = {new if n == name else n: p for n, p in self._parts.items()}
         self._memo = {_renamed_operands(k, name, new).key(): (new if v == name else v) for k, v in self._memo.items()}
         return new
 
@@ -237,7 +250,7 @@ class Builder:
         q = quantize(value, x.frac)
         cq = q * 2.0**-x.frac
         c_err = 0.0 if exact_const else abs(cq - value) + abs(value) * 2.0**-52
-        return self._emit(Op("", Kind.ADDC, x.frac, x.lo + cq, x.hi + cq, x.err + c_err, a=a, const=q,
+        return self._emit(Op("", Kind.ADDC, x.frac, x.lo + cq, x.hi + cq, 0.0, a=a, const=q,
                              comment=comment, approx=c_err), name)
 
 
