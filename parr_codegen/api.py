@@ -101,6 +101,8 @@ class Function:
     bound_suffix: str = "_NM"
     #: int32 arguments after the angles, each tested against its limit like an angle (parr_ik_rates' angle rates)
     rate_args: tuple[str, ...] = ()
+    #: further input parameters (C declarations) after those, before the output (parr_joint_torques' forces)
+    inputs: tuple[str, ...] = ()
 
     @property
     def macro_stem(self) -> str:
@@ -117,7 +119,7 @@ class Function:
         """The C parameter declarations, in order."""
         state = (f"{self.state.c_type} *{self.state.param}",) if self.state else ()
         out = self.output or f"{WORD} {OUT_PARAM}[{N_OUTPUTS}]"
-        return (*state, *(f"{WORD} {a}" for a in self.angles + self.rate_args), out, *self.extra_params)
+        return (*state, *(f"{WORD} {a}" for a in self.angles + self.rate_args), *self.inputs, out, *self.extra_params)
 
     @property
     def signature(self) -> str:
@@ -176,6 +178,15 @@ SPEED_FRAC_MACRO = "PARR_SPEED_FRAC_BITS"
 #: the inputs' and outputs' limits (robot file max_rate_deg_s, actuator.max_speed_mm_s) in those formats
 MAX_RATE_MACRO = "PARR_MAX_RATE"
 MAX_SPEED_MACRO = "PARR_MAX_SPEED"
+#: parr_joint_torques' inputs and output: force[i] (N, the force format), servo_torque and torque[k] (N m, the
+#: torque format); their formats and the inputs' limits (robot file actuator.max_force_n, servo.max_torque_nm)
+FORCE_PARAM = "force"
+SERVO_TORQUE_PARAM = "servo_torque"
+TORQUE_PARAM = "torque"
+FORCE_FRAC_MACRO = "PARR_FORCE_FRAC_BITS"
+TORQUE_FRAC_MACRO = "PARR_TORQUE_FRAC_BITS"
+MAX_FORCE_MACRO = "PARR_MAX_FORCE"
+MAX_SERVO_TORQUE_MACRO = "PARR_MAX_SERVO_TORQUE"
 #: the output parameter of the rates family: jac[i][k] = d l_i / d angle_k (mm/deg)
 JACOBIAN_PARAM = "jac"
 JACOBIAN_SHAPE = (2, 3)
@@ -205,6 +216,17 @@ RATES: tuple[Function, ...] = (
         calibrated=False, instructions_max=235,   # 1.6 x parr_ik's budget, lengths and rates together
         rate_args=("dalpha", "dbeta", "dgamma"), extra_params=(f"{WORD} {RATE_PARAM}[{N_OUTPUTS}]",),
         bound_suffix="_NM_S"),
+    Function(
+        "parr_joint_torques", ("alpha", "beta", "gamma"), Family.RATES,
+        "Joint torques of the actuators' efforts (virtual work): torque = J^T force + e_gamma servo_torque, J in m/rad, "
+        "so that force . l' + servo_torque gamma' = torque . (alpha', beta', gamma'); forces in N (PARR_FORCE_FRAC_BITS, "
+        "positive extends its leg), torques in N m (PARR_TORQUE_FRAC_BITS) about alpha, beta, gamma, at any pose of "
+        "the MAW, uncalibrated.",
+        "calls parr_jacobian for J (its code once in flash, its statuses and reach test); g_i = force_i 180/(1000 pi) "
+        "(J in mm/deg to m/rad); torque_k = J_1k g_1 + J_2k g_2, plus servo_torque about gamma (no division).",
+        calibrated=False, instructions_max=235,   # 1.6 x parr_ik's budget
+        inputs=(f"const {WORD} {FORCE_PARAM}[{N_OUTPUTS}]", f"{WORD} {SERVO_TORQUE_PARAM}"),
+        output=f"{WORD} {TORQUE_PARAM}[3]", bound_suffix="_UNM"),
 )
 
 #: the most angle arguments a function takes (the test runners' record width)

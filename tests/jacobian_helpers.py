@@ -1,5 +1,5 @@
-"""The rates family's host builds (tests/c/jacobian_runner.c, rates_runner.c) and reference checks, shared by
-their tests."""
+"""The rates family's host builds (tests/c/jacobian_runner.c, rates_runner.c, torques_runner.c) and reference
+checks, shared by their tests."""
 
 from __future__ import annotations
 
@@ -113,3 +113,35 @@ def mp_rates(robot: Robot, low: Lowered, args: list[np.ndarray], rows: np.ndarra
         out.append([float(mpmath.fsum(J[i][k] * w[k] for k in range(3))) for i in range(2)])
     return np.array(out)
 
+
+
+# ---------------------------------------------------------------- parr_joint_torques
+
+def build_torques_host(cc: str, src_dir: Path, out_dir: Path, extra: tuple[str, ...] = ()) -> RecordHost:
+    """tests/c/torques_runner.c: outputs torque[0..2]; extra: e.g. the sanitizers' flags."""
+    return RecordHost(_build("torques_runner", cc, src_dir, out_dir, extra), 6, 3)
+
+
+def random_efforts(low: Lowered, n: int, seed: int, share: float = 1.0) -> list[np.ndarray]:
+    """Random poses of the MAW, leg forces and a servo torque within `share` of their limits: six argument arrays."""
+    rd = low.rate_design("parr_joint_torques")
+    rng = np.random.default_rng(seed)
+    return random_poses(low, n, seed) + [rng.integers(-int(a.limit_q * share), int(a.limit_q * share) + 1, n)
+                                         for a in rd.args]
+
+
+def mp_torques(robot: Robot, low: Lowered, args: list[np.ndarray], rows: np.ndarray) -> np.ndarray:
+    """torque = J_SI^T force + e_gamma servo_torque with J from mp_jacobian (40 digits, mpmath.diff of eq. 4) at the
+    given calls, N m: shape (len(rows), 3)."""
+    rd = low.rate_design("parr_joint_torques")
+    a_scale = 2.0**-low.angle_frac
+    f_scale, t_scale = mpmath.mpf(2) ** -rd.args[0].frac, mpmath.mpf(2) ** -rd.args[2].frac
+    si = 180 / (1000 * mpmath.pi)
+    out = []
+    for n in rows:
+        J = mp_jacobian(robot, *(mpmath.mpf(int(a[n])) * a_scale for a in args[:3]))
+        f = [mpmath.mpf(int(args[3 + i][n])) * f_scale for i in range(2)]
+        servo = mpmath.mpf(int(args[5][n])) * t_scale
+        out.append([float(si * mpmath.fsum(J[i][k] * f[i] for i in range(2)) + (servo if k == 2 else 0))
+                    for k in range(3)])
+    return np.array(out)

@@ -92,13 +92,17 @@ def test_unknown_function_is_named_in_the_error():
 
 
 def test_the_rates_family_is_its_own_entry_kind():
-    """parr_jacobian writes a 2 x 3 array and parr_ik_rates takes rates and writes two arrays, not the len[2] call
-    of FUNCTIONS: they are in RATES, never in the len[2] paths; their signatures are the ones the firmware calls."""
-    jac, rates = api.RATES
+    """parr_jacobian writes a 2 x 3 array, parr_ik_rates takes rates and writes two arrays, parr_joint_torques reads
+    an array and writes three torques, not the len[2] call of FUNCTIONS: they are in RATES, never in the len[2]
+    paths; their signatures are the ones the firmware calls."""
+    jac, rates, torques = api.RATES
     assert jac.signature == "parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t jac[2][3])"
     assert jac.bound_macro == "PARR_ERROR_BOUND_JACOBIAN"
     assert rates.signature == ("parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha, "
                                "int32_t dbeta, int32_t dgamma, int32_t len[2], int32_t rate[2])")
     assert rates.bound_macro == "PARR_ERROR_BOUND_IK_RATES_NM_S"
+    assert torques.signature == ("parr_joint_torques(int32_t alpha, int32_t beta, int32_t gamma, const int32_t force[2], "
+                                 "int32_t servo_torque, int32_t torque[3])")
+    assert torques.bound_macro == "PARR_ERROR_BOUND_JOINT_TORQUES_UNM"
     for f in api.RATES:
         assert f.name not in {g.name for g in (*api.FUNCTIONS, *api.STATEFUL)}

@@ -13,7 +13,7 @@
 
 #include "parr_kinematics.h"
 
-#if PARR_GENERATION_ID != 0x32074adeu
+#if PARR_GENERATION_ID != 0x5a549612u
 #error "parr_kinematics.h belongs to another generation: regenerate both files with parr-codegen"
 #endif
 
@@ -137,43 +137,27 @@ static const int32_t parr_sqrt_table[33][4] = {
     { INT32_C(552842806), INT32_C(5945774), INT32_C(-31974), INT32_C(344) } /* raw input 65011712..67102163, approx. error <= 3.9e-07 mm */
 };
 
-/* (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 33 segments of degree 3, each 2^22 input values (Q26) from -69206016;
- * coefficients c0..c3 in Q45, Q46, Q47, Q48; 528 B of flash; approx. error <= 3.1e-12 rad/(deg mm) (largest
+/* (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 17 segments of degree 3, each 2^23 input values (Q26) from -71303168;
+ * coefficients c0..c3 in Q44, Q45, Q46, Q47; 272 B of flash; approx. error <= 4.9e-11 rad/(deg mm) (largest
  * segment) */
-static const int32_t parr_rsqrt_table[33][4] = {
-    { INT32_C(2086252361), INT32_C(-71987387), INT32_C(3729190), INT32_C(-214478) }, /* raw input -69206016..-65011713, approx. error <= 3.1e-12 rad/(deg mm) */
-    { INT32_C(2017788853), INT32_C(-65130293), INT32_C(3155816), INT32_C(-169783) }, /* raw input -65011712..-60817409, approx. error <= 2.3e-12 rad/(deg mm) */
-    { INT32_C(1955651405), INT32_C(-59296657), INT32_C(2698681), INT32_C(-136384) }, /* raw input -60817408..-56623105, approx. error <= 1.8e-12 rad/(deg mm) */
-    { INT32_C(1898922203), INT32_C(-54284693), INT32_C(2329152), INT32_C(-110978) }, /* raw input -56623104..-52428801, approx. error <= 1.4e-12 rad/(deg mm) */
-    { INT32_C(1846859651), INT32_C(-49941036), INT32_C(2026768), INT32_C(-91347) }, /* raw input -52428800..-48234497, approx. error <= 1.1e-12 rad/(deg mm) */
-    { INT32_C(1798857133), INT32_C(-46147256), INT32_C(1776621), INT32_C(-75964) }, /* raw input -48234496..-44040193, approx. error <= 8.9e-13 rad/(deg mm) */
-    { INT32_C(1754412982), INT32_C(-42810605), INT32_C(1567656), INT32_C(-63758) }, /* raw input -44040192..-39845889, approx. error <= 7.3e-13 rad/(deg mm) */
-    { INT32_C(1713108235), INT32_C(-39857520), INT32_C(1391549), INT32_C(-53962) }, /* raw input -39845888..-35651585, approx. error <= 6e-13 rad/(deg mm) */
-    { INT32_C(1674589886), INT32_C(-37228990), INT32_C(1241944), INT32_C(-46019) }, /* raw input -35651584..-31457281, approx. error <= 5.1e-13 rad/(deg mm) */
-    { INT32_C(1638558114), INT32_C(-34877184), INT32_C(1113924), INT32_C(-39518) }, /* raw input -31457280..-27262977, approx. error <= 4.5e-13 rad/(deg mm) */
-    { INT32_C(1604756401), INT32_C(-32762966), INT32_C(1003646), INT32_C(-34152) }, /* raw input -27262976..-23068673, approx. error <= 3.9e-13 rad/(deg mm) */
-    { INT32_C(1572963813), INT32_C(-30854041), INT32_C(908068), INT32_C(-29687) }, /* raw input -23068672..-18874369, approx. error <= 3.5e-13 rad/(deg mm) */
-    { INT32_C(1542988892), INT32_C(-29123547), INT32_C(824764), INT32_C(-25946) }, /* raw input -18874368..-14680065, approx. error <= 3e-13 rad/(deg mm) */
-    { INT32_C(1514664786), INT32_C(-27548975), INT32_C(751779), INT32_C(-22790) }, /* raw input -14680064..-10485761, approx. error <= 2.8e-13 rad/(deg mm) */
-    { INT32_C(1487845328), INT32_C(-26111344), INT32_C(687527), INT32_C(-20110) }, /* raw input -10485760..-6291457, approx. error <= 2.5e-13 rad/(deg mm) */
-    { INT32_C(1462401851), INT32_C(-24794539), INT32_C(630707), INT32_C(-17823) }, /* raw input -6291456..-2097153, approx. error <= 2.4e-13 rad/(deg mm) */
-    { INT32_C(1438220581), INT32_C(-23584809), INT32_C(580251), INT32_C(-15859) }, /* raw input -2097152..2097151, approx. error <= 2.1e-13 rad/(deg mm) */
-    { INT32_C(1415200495), INT32_C(-22470347), INT32_C(535270), INT32_C(-14165) }, /* raw input 2097152..6291455, approx. error <= 2e-13 rad/(deg mm) */
-    { INT32_C(1393251541), INT32_C(-21440971), INT32_C(495023), INT32_C(-12697) }, /* raw input 6291456..10485759, approx. error <= 1.9e-13 rad/(deg mm) */
-    { INT32_C(1372293146), INT32_C(-20487857), INT32_C(458889), INT32_C(-11419) }, /* raw input 10485760..14680063, approx. error <= 1.9e-13 rad/(deg mm) */
-    { INT32_C(1352252977), INT32_C(-19603323), INT32_C(426343), INT32_C(-10301) }, /* raw input 14680064..18874367, approx. error <= 1.6e-13 rad/(deg mm) */
-    { INT32_C(1333065887), INT32_C(-18780654), INT32_C(396939), INT32_C(-9320) }, /* raw input 18874368..23068671, approx. error <= 1.5e-13 rad/(deg mm) */
-    { INT32_C(1314673020), INT32_C(-18013957), INT32_C(370298), INT32_C(-8457) }, /* raw input 23068672..27262975, approx. error <= 1.6e-13 rad/(deg mm) */
-    { INT32_C(1297021053), INT32_C(-17298042), INT32_C(346094), INT32_C(-7693) }, /* raw input 27262976..31457279, approx. error <= 1.6e-13 rad/(deg mm) */
-    { INT32_C(1280061545), INT32_C(-16628322), INT32_C(324049), INT32_C(-7016) }, /* raw input 31457280..35651583, approx. error <= 1.5e-13 rad/(deg mm) */
-    { INT32_C(1263750373), INT32_C(-16000728), INT32_C(303921), INT32_C(-6413) }, /* raw input 35651584..39845887, approx. error <= 1.4e-13 rad/(deg mm) */
-    { INT32_C(1248047257), INT32_C(-15411643), INT32_C(285500), INT32_C(-5876) }, /* raw input 39845888..44040191, approx. error <= 1.5e-13 rad/(deg mm) */
-    { INT32_C(1232915331), INT32_C(-14857838), INT32_C(268606), INT32_C(-5395) }, /* raw input 44040192..48234495, approx. error <= 1.4e-13 rad/(deg mm) */
-    { INT32_C(1218320787), INT32_C(-14336424), INT32_C(253078), INT32_C(-4963) }, /* raw input 48234496..52428799, approx. error <= 1.3e-13 rad/(deg mm) */
-    { INT32_C(1204232554), INT32_C(-13844808), INT32_C(238779), INT32_C(-4575) }, /* raw input 52428800..56623103, approx. error <= 1.4e-13 rad/(deg mm) */
-    { INT32_C(1190622017), INT32_C(-13380662), INT32_C(225586), INT32_C(-4225) }, /* raw input 56623104..60817407, approx. error <= 1.3e-13 rad/(deg mm) */
-    { INT32_C(1177462777), INT32_C(-12941882), INT32_C(213392), INT32_C(-3909) }, /* raw input 60817408..65011711, approx. error <= 1.2e-13 rad/(deg mm) */
-    { INT32_C(1164730433), INT32_C(-12526569), INT32_C(202100), INT32_C(-3623) } /* raw input 65011712..67102163, approx. error <= 1.2e-13 rad/(deg mm) */
+static const int32_t parr_rsqrt_table[17][4] = {
+    { INT32_C(1043125427), INT32_C(-71987292), INT32_C(7477872), INT32_C(-860334) }, /* raw input -71303168..-62914561, approx. error <= 4.9e-11 rad/(deg mm) */
+    { INT32_C(977825281), INT32_C(-59296610), INT32_C(5408245), INT32_C(-546723) }, /* raw input -62914560..-54525953, approx. error <= 2.7e-11 rad/(deg mm) */
+    { INT32_C(923429574), INT32_C(-49941011), INT32_C(4060034), INT32_C(-366021) }, /* raw input -54525952..-46137345, approx. error <= 1.6e-11 rad/(deg mm) */
+    { INT32_C(877206332), INT32_C(-42810591), INT32_C(3139403), INT32_C(-255391) }, /* raw input -46137344..-37748737, approx. error <= 1e-11 rad/(deg mm) */
+    { INT32_C(837294839), INT32_C(-37228982), INT32_C(2486576), INT32_C(-184291) }, /* raw input -37748736..-29360129, approx. error <= 6.8e-12 rad/(deg mm) */
+    { INT32_C(802378129), INT32_C(-32762961), INT32_C(2009125), INT32_C(-136742) }, /* raw input -29360128..-20971521, approx. error <= 4.7e-12 rad/(deg mm) */
+    { INT32_C(771494396), INT32_C(-29123543), INT32_C(1650815), INT32_C(-103871) }, /* raw input -20971520..-12582913, approx. error <= 3.3e-12 rad/(deg mm) */
+    { INT32_C(743922628), INT32_C(-26111341), INT32_C(1375980), INT32_C(-80500) }, /* raw input -12582912..-4194305, approx. error <= 2.4e-12 rad/(deg mm) */
+    { INT32_C(719110264), INT32_C(-23584807), INT32_C(1161185), INT32_C(-63477) }, /* raw input -4194304..4194303, approx. error <= 1.8e-12 rad/(deg mm) */
+    { INT32_C(696625750), INT32_C(-21440970), INT32_C(990560), INT32_C(-50816) }, /* raw input 4194304..12582911, approx. error <= 1.4e-12 rad/(deg mm) */
+    { INT32_C(676126473), INT32_C(-19603322), INT32_C(853078), INT32_C(-41225) }, /* raw input 12582912..20971519, approx. error <= 1.1e-12 rad/(deg mm) */
+    { INT32_C(657336498), INT32_C(-18013956), INT32_C(740900), INT32_C(-33841) }, /* raw input 20971520..29360127, approx. error <= 8.7e-13 rad/(deg mm) */
+    { INT32_C(640030763), INT32_C(-16628321), INT32_C(648337), INT32_C(-28075) }, /* raw input 29360128..37748735, approx. error <= 6.9e-13 rad/(deg mm) */
+    { INT32_C(624023621), INT32_C(-15411643), INT32_C(571191), INT32_C(-23512) }, /* raw input 37748736..46137343, approx. error <= 5.8e-13 rad/(deg mm) */
+    { INT32_C(609160388), INT32_C(-14336423), INT32_C(506310), INT32_C(-19860) }, /* raw input 46137344..54525951, approx. error <= 5e-13 rad/(deg mm) */
+    { INT32_C(595311004), INT32_C(-13380661), INT32_C(451297), INT32_C(-16907) }, /* raw input 54525952..62914559, approx. error <= 4.3e-13 rad/(deg mm) */
+    { INT32_C(582365212), INT32_C(-12526569), INT32_C(404303), INT32_C(-14495) } /* raw input 62914560..67102163, approx. error <= 3.8e-13 rad/(deg mm) */
 };
 
 /* Uncalibrated inverse kinematics, eqs. 4-5: l_i = |R_OM B_i - A_i| for any pose of the MAW.
@@ -755,7 +739,7 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_inev(int32_t beta, int32_t len[2])
  * parr_ik's sin/cos kernels and l^2 = E +- O (the same ops, so the same lengths and reach test); H_ik = (1/2)
  * d(l_i^2)/d angle_k = dE_k +- dO_k as polynomials in the same sin/cos; (pi/180)/l_i by a table of cubic segments
  * on the proven l^2 interval (no division); jac = H (pi/180)/l.
- * ops: 83 mul, 55 add, 14 scale, 20 table; proven error <= 1 nm/deg */
+ * ops: 83 mul, 55 add, 14 scale, 24 table; proven error <= 5 nm/deg */
 PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t jac[2][3])
 {
     if ((alpha < PARR_ALPHA_MIN) || (alpha > PARR_ALPHA_MAX)) {
@@ -776,9 +760,9 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
      *   kernel: cos(gamma deg): degree 6, approx. error 9.5e-09
      *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
      *   kernel: l = sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 2.2e-06 mm
-     *   kernel: (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 3.1e-12 rad/(deg mm)
-     *   kernel: (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 33 segments: degree 3, approx. error 3.1e-12 rad/(deg mm)
-     * ops: 83 mul, 55 add, 14 scale, 20 table */
+     *   kernel: (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 17 segments: degree 3, approx. error 4.9e-11 rad/(deg mm)
+     *   kernel: (pi/180)/l = (pi/180)/sqrt(s_c + s_h t): 17 segments: degree 3, approx. error 4.9e-11 rad/(deg mm)
+     * ops: 83 mul, 55 add, 14 scale, 24 table */
     /* parr_ik's ops up to its lengths (the same ops, so the same lengths and reach test as parr_ik) */
     const int32_t gamma_x = gamma * INT32_C(512);                         /* Q31, [-0.5625, 0.5625], err <= 0; x = gamma / 64 deg (exact) */
     const int32_t gamma_u = parr_sqhi(gamma_x);                           /* Q30, [-9.31323e-10, 0.316406], err <= 9.31e-10; u = x^2 */
@@ -983,17 +967,19 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t do_alpha = t49 + t50;                                   /* Q12, [-17400, 17400], err <= 0.00304; -1.927e+4*c_alpha*c_gamma*s_beta - 1.927e+4*s_alpha*s_gamma */
     const int32_t h_l1_alpha = de_alpha + do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00655; H_1alpha = (1/2) d(l1^2)/d alpha = dE + dO, mm^2/rad */
     const int32_t t91 = h_l1_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00655; renormalise (exact) */
-    const int32_t r1_c3 = parr_rsqrt_table[l1_i][3];                      /* Q48, [-7.61979e-10, -1.28715e-11], err <= 0; c3 of the segment (Q48) */
-    const int32_t r1_p2 = parr_mulhi(l1_v, r1_c3);                        /* Q47, [-7.61986e-10, 7.61979e-10], err <= 7.11e-15; v * h3 */
-    const int32_t r1_c2 = parr_rsqrt_table[l1_i][2];                      /* Q47, [1.43601e-09, 2.64975e-08], err <= 0; c2 of the segment (Q47) */
-    const int32_t r1_h2 = r1_p2 + r1_c2;                                  /* Q47, [6.74021e-10, 2.72595e-08], err <= 7.11e-15; h2 = c2 + v * h3 */
-    const int32_t r1_p1 = parr_mulhi(l1_v, r1_h2);                        /* Q46, [-2.72595e-08, 2.72595e-08], err <= 2.13e-14; v * h2 */
-    const int32_t r1_c1 = parr_rsqrt_table[l1_i][1];                      /* Q46, [-1.023e-06, -1.78013e-07], err <= 0; c1 of the segment (Q46) */
-    const int32_t r1_h1 = r1_p1 + r1_c1;                                  /* Q46, [-1.05026e-06, -1.50754e-07], err <= 2.13e-14; h1 = c1 + v * h2 */
-    const int32_t r1_p0 = parr_mulhi(l1_v, r1_h1);                        /* Q45, [-1.05026e-06, 1.05026e-06], err <= 4.97e-14; v * h1 */
-    const int32_t r1_c0 = parr_rsqrt_table[l1_i][0];                      /* Q45, [3.31036e-05, 5.92949e-05], err <= 0; c0 of the segment (Q45) */
-    const int32_t r1_h0 = r1_p0 + r1_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 7.86e-12; h0 = c0 + v * h1 */
-    const int32_t jac_l1_alpha = parr_mullo(t91, r1_h0, 31u);             /* Q28, [0.0382044, 4.13205], err <= 9.37e-07; d l1 / d alpha = H (pi/180)/l1, mm/deg */
+    const int32_t r1_v = parr_seg_local(t_l1, 23u);                       /* Q31, [-1, 1], err <= 0; (t_l1 - centre of its segment) / 2^22, [-1, 1) (exact) */
+    const int32_t r1_i = parr_seg_index(t_l1, UINT32_C(4223664128), 23u); /* Q0, [0, 16], err <= 0; segment of t_l1: (t_l1 - -71303168) >> 23 */
+    const int32_t r1_c3 = parr_rsqrt_table[r1_i][3];                      /* Q47, [-6.11304e-09, -1.02993e-10], err <= 0; c3 of the segment (Q47) */
+    const int32_t r1_p2 = parr_mulhi(r1_v, r1_c3);                        /* Q46, [-6.11305e-09, 6.11304e-09], err <= 1.42e-14; v * h3 */
+    const int32_t r1_c2 = parr_rsqrt_table[r1_i][2];                      /* Q46, [5.74549e-09, 1.06267e-07], err <= 0; c2 of the segment (Q46) */
+    const int32_t r1_h2 = r1_p2 + r1_c2;                                  /* Q46, [-3.67562e-10, 1.1238e-07], err <= 1.42e-14; h2 = c2 + v * h3 */
+    const int32_t r1_p1 = parr_mulhi(r1_v, r1_h2);                        /* Q45, [-1.1238e-07, 1.1238e-07], err <= 4.26e-14; v * h2 */
+    const int32_t r1_c1 = parr_rsqrt_table[r1_i][1];                      /* Q45, [-2.046e-06, -3.56027e-07], err <= 0; c1 of the segment (Q45) */
+    const int32_t r1_h1 = r1_p1 + r1_c1;                                  /* Q45, [-2.15838e-06, -2.43647e-07], err <= 4.26e-14; h1 = c1 + v * h2 */
+    const int32_t r1_p0 = parr_mulhi(r1_v, r1_h1);                        /* Q44, [-2.15838e-06, 2.15838e-06], err <= 9.95e-14; v * h1 */
+    const int32_t r1_c0 = parr_rsqrt_table[r1_i][0];                      /* Q44, [3.31036e-05, 5.92948e-05], err <= 0; c0 of the segment (Q44) */
+    const int32_t r1_h0 = r1_p0 + r1_c0;                                  /* Q44, [3.09452e-05, 6.14532e-05], err <= 5.39e-11; h0 = c0 + v * h1 */
+    const int32_t jac_l1_alpha = parr_mullo(t91, r1_h0, 30u);             /* Q28, [0.0368837, 4.20792], err <= 4.1e-06; d l1 / d alpha = H (pi/180)/l1, mm/deg */
     const int32_t t52 = parr_mulhi(s_alpha, INT32_C(-1464642923));        /* Q12, [-21576, 36932.7], err <= 0.000384; c = -44697.3548 (Q15); -4.47e+4*s_alpha */
     const int32_t t54 = parr_mulhi(c_gamma_h0, INT32_C(688128000));       /* Q12, [16854.8, 21000], err <= 0.000486; c = 21000 (Q15); 2.1e+4*c_gamma */
     const int32_t t55 = t52 + t54;                                        /* Q12, [-4721.2, 57932.7], err <= 0.00087; 2.1e+4*c_gamma - 4.47e+4*s_alpha */
@@ -1009,7 +995,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t do_beta = t64 + t66;                                    /* Q11, [-60336.1, -28066.7], err <= 0.00189; c_beta*(-1.927e+4*c_gamma*s_alpha - 4.872e+4) + 9600.0*s_beta*s_gamma */
     const int32_t h_l1_beta = de_beta + do_beta;                          /* Q11, [-87153.1, -1249.59], err <= 0.00448; H_1beta = (1/2) d(l1^2)/d beta = dE + dO, mm^2/rad */
     const int32_t t92 = h_l1_beta * INT32_C(8);                           /* Q14, [-87153.1, -1249.59], err <= 0.00448; renormalise (exact) */
-    const int32_t jac_l1_beta = parr_mullo(t92, r1_h0, 31u);              /* Q28, [-5.25927, -0.0400537], err <= 9.56e-07; d l1 / d beta = H (pi/180)/l1, mm/deg */
+    const int32_t jac_l1_beta = parr_mullo(t92, r1_h0, 30u);              /* Q28, [-5.35584, -0.038669], err <= 4.97e-06; d l1 / d beta = H (pi/180)/l1, mm/deg */
     const int32_t t71 = parr_mulhi(c_alpha_h0, INT32_C(1154398363));      /* Q14, [5800.78, 8807.36], err <= 0.000454; c = 8807.36056 (Q17); 8807.0*c_alpha */
     const int32_t t72 = parr_mulhi(c_beta_h0, INT32_C(1376256000));       /* Q14, [19451.9, 21000], err <= 8.7e-05; c = 21000 (Q16); 2.1e+4*c_beta */
     const int32_t t73 = t71 + t72;                                        /* Q14, [25252.7, 29807.4], err <= 0.000541; 8807.0*c_alpha + 2.1e+4*c_beta */
@@ -1026,26 +1012,28 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     const int32_t do_gamma = t83 + t86;                                   /* Q11, [-1361.22, 14214.4], err <= 0.00309; c_gamma*(1.927e+4*c_alpha - 9600.0*c_beta) + 1.927e+4*s_alpha*s_bet... */
     const int32_t h_l1_gamma = de_gamma + do_gamma;                       /* Q11, [-22884, 35737.2], err <= 0.0082; H_1gamma = (1/2) d(l1^2)/d gamma = dE + dO, mm^2/rad */
     const int32_t t93 = h_l1_gamma * INT32_C(16);                         /* Q15, [-22884, 35737.2], err <= 0.0082; renormalise (exact) */
-    const int32_t jac_l1_gamma = parr_mulhi(t93, r1_h0);                  /* Q28, [-1.38094, 2.15657], err <= 7.79e-07; d l1 / d gamma = H (pi/180)/l1, mm/deg */
+    const int32_t jac_l1_gamma = parr_mullo(t93, r1_h0, 31u);             /* Q28, [-1.4063, 2.19617], err <= 2.43e-06; d l1 / d gamma = H (pi/180)/l1, mm/deg */
     const int32_t h_l2_alpha = de_alpha - do_alpha;                       /* Q12, [1191.9, 68473.6], err <= 0.00613; H_2alpha = (1/2) d(l2^2)/d alpha = dE - dO, mm^2/rad */
     const int32_t t94 = h_l2_alpha * INT32_C(4);                          /* Q14, [1191.9, 68473.6], err <= 0.00613; renormalise (exact) */
-    const int32_t r2_c3 = parr_rsqrt_table[l2_i][3];                      /* Q48, [-7.61979e-10, -1.28715e-11], err <= 0; c3 of the segment (Q48) */
-    const int32_t r2_p2 = parr_mulhi(l2_v, r2_c3);                        /* Q47, [-7.61986e-10, 7.61979e-10], err <= 7.11e-15; v * h3 */
-    const int32_t r2_c2 = parr_rsqrt_table[l2_i][2];                      /* Q47, [1.43601e-09, 2.64975e-08], err <= 0; c2 of the segment (Q47) */
-    const int32_t r2_h2 = r2_p2 + r2_c2;                                  /* Q47, [6.74021e-10, 2.72595e-08], err <= 7.11e-15; h2 = c2 + v * h3 */
-    const int32_t r2_p1 = parr_mulhi(l2_v, r2_h2);                        /* Q46, [-2.72595e-08, 2.72595e-08], err <= 2.13e-14; v * h2 */
-    const int32_t r2_c1 = parr_rsqrt_table[l2_i][1];                      /* Q46, [-1.023e-06, -1.78013e-07], err <= 0; c1 of the segment (Q46) */
-    const int32_t r2_h1 = r2_p1 + r2_c1;                                  /* Q46, [-1.05026e-06, -1.50754e-07], err <= 2.13e-14; h1 = c1 + v * h2 */
-    const int32_t r2_p0 = parr_mulhi(l2_v, r2_h1);                        /* Q45, [-1.05026e-06, 1.05026e-06], err <= 4.97e-14; v * h1 */
-    const int32_t r2_c0 = parr_rsqrt_table[l2_i][0];                      /* Q45, [3.31036e-05, 5.92949e-05], err <= 0; c0 of the segment (Q45) */
-    const int32_t r2_h0 = r2_p0 + r2_c0;                                  /* Q45, [3.20534e-05, 6.03451e-05], err <= 6.92e-12; h0 = c0 + v * h1 */
-    const int32_t jac_l2_alpha = parr_mullo(t94, r2_h0, 31u);             /* Q28, [0.0382044, 4.13205], err <= 8.48e-07; d l2 / d alpha = H (pi/180)/l2, mm/deg */
+    const int32_t r2_v = parr_seg_local(t_l2, 23u);                       /* Q31, [-1, 1], err <= 0; (t_l2 - centre of its segment) / 2^22, [-1, 1) (exact) */
+    const int32_t r2_i = parr_seg_index(t_l2, UINT32_C(4223664128), 23u); /* Q0, [0, 16], err <= 0; segment of t_l2: (t_l2 - -71303168) >> 23 */
+    const int32_t r2_c3 = parr_rsqrt_table[r2_i][3];                      /* Q47, [-6.11304e-09, -1.02993e-10], err <= 0; c3 of the segment (Q47) */
+    const int32_t r2_p2 = parr_mulhi(r2_v, r2_c3);                        /* Q46, [-6.11305e-09, 6.11304e-09], err <= 1.42e-14; v * h3 */
+    const int32_t r2_c2 = parr_rsqrt_table[r2_i][2];                      /* Q46, [5.74549e-09, 1.06267e-07], err <= 0; c2 of the segment (Q46) */
+    const int32_t r2_h2 = r2_p2 + r2_c2;                                  /* Q46, [-3.67562e-10, 1.1238e-07], err <= 1.42e-14; h2 = c2 + v * h3 */
+    const int32_t r2_p1 = parr_mulhi(r2_v, r2_h2);                        /* Q45, [-1.1238e-07, 1.1238e-07], err <= 4.26e-14; v * h2 */
+    const int32_t r2_c1 = parr_rsqrt_table[r2_i][1];                      /* Q45, [-2.046e-06, -3.56027e-07], err <= 0; c1 of the segment (Q45) */
+    const int32_t r2_h1 = r2_p1 + r2_c1;                                  /* Q45, [-2.15838e-06, -2.43647e-07], err <= 4.26e-14; h1 = c1 + v * h2 */
+    const int32_t r2_p0 = parr_mulhi(r2_v, r2_h1);                        /* Q44, [-2.15838e-06, 2.15838e-06], err <= 9.95e-14; v * h1 */
+    const int32_t r2_c0 = parr_rsqrt_table[r2_i][0];                      /* Q44, [3.31036e-05, 5.92948e-05], err <= 0; c0 of the segment (Q44) */
+    const int32_t r2_h0 = r2_p0 + r2_c0;                                  /* Q44, [3.09452e-05, 6.14532e-05], err <= 5.3e-11; h0 = c0 + v * h1 */
+    const int32_t jac_l2_alpha = parr_mullo(t94, r2_h0, 30u);             /* Q28, [0.0368837, 4.20792], err <= 4.01e-06; d l2 / d alpha = H (pi/180)/l2, mm/deg */
     const int32_t h_l2_beta = de_beta - do_beta;                          /* Q11, [1249.59, 87153.1], err <= 0.00348; H_2beta = (1/2) d(l2^2)/d beta = dE - dO, mm^2/rad */
     const int32_t t95 = h_l2_beta * INT32_C(8);                           /* Q14, [1249.59, 87153.1], err <= 0.00348; renormalise (exact) */
-    const int32_t jac_l2_beta = parr_mullo(t95, r2_h0, 31u);              /* Q28, [0.0400536, 5.25927], err <= 8.17e-07; d l2 / d beta = H (pi/180)/l2, mm/deg */
+    const int32_t jac_l2_beta = parr_mullo(t95, r2_h0, 30u);              /* Q28, [0.0386689, 5.35584], err <= 4.83e-06; d l2 / d beta = H (pi/180)/l2, mm/deg */
     const int32_t h_l2_gamma = de_gamma - do_gamma;                       /* Q11, [-35737.2, 22884], err <= 0.00717; H_2gamma = (1/2) d(l2^2)/d gamma = dE - dO, mm^2/rad */
     const int32_t t96 = h_l2_gamma * INT32_C(16);                         /* Q15, [-35737.2, 22884], err <= 0.00717; renormalise (exact) */
-    const int32_t jac_l2_gamma = parr_mulhi(t96, r2_h0);                  /* Q28, [-2.15657, 1.38094], err <= 6.8e-07; d l2 / d gamma = H (pi/180)/l2, mm/deg */
+    const int32_t jac_l2_gamma = parr_mullo(t96, r2_h0, 31u);             /* Q28, [-2.19617, 1.4063], err <= 2.33e-06; d l2 / d gamma = H (pi/180)/l2, mm/deg */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
     //@ assert 1414393463 <= t35 <= 2147483561;
     //@ assert 339168308 <= t28 <= 366160730;
@@ -1067,17 +1055,19 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     //@ assert -71270468 <= do_alpha <= 71270466;
     //@ assert 4882026 <= h_l1_alpha <= 280467974;
     //@ assert 19528104 <= t91 <= 1121871896;
-    //@ assert -214478 <= r1_c3 <= -3623;
-    //@ assert -107239 <= r1_p2 <= 107239;
-    //@ assert 202100 <= r1_c2 <= 3729190;
-    //@ assert 94861 <= r1_h2 <= 3836429;
-    //@ assert -1918215 <= r1_p1 <= 1918213;
-    //@ assert -71987387 <= r1_c1 <= -12526569;
-    //@ assert -73905602 <= r1_h1 <= -10608356;
-    //@ assert -36952784 <= r1_p0 <= 36952801;
-    //@ assert 1164730433 <= r1_c0 <= 2086252361;
-    //@ assert 1127777649 <= r1_h0 <= 2123205162;
-    //@ assert 10255425 <= jac_l1_alpha <= 1109188516;
+    //@ assert -2147483648 <= r1_v <= 2147483136;
+    //@ assert 0 <= r1_i <= 16;
+    //@ assert -860334 <= r1_c3 <= -14495;
+    //@ assert -430167 <= r1_p2 <= 430167;
+    //@ assert 404303 <= r1_c2 <= 7477872;
+    //@ assert -25864 <= r1_h2 <= 7908039;
+    //@ assert -3954020 <= r1_p1 <= 3954018;
+    //@ assert -71987292 <= r1_c1 <= -12526569;
+    //@ assert -75941312 <= r1_h1 <= -8572551;
+    //@ assert -37970648 <= r1_p0 <= 37970656;
+    //@ assert 582365212 <= r1_c0 <= 1043125427;
+    //@ assert 544394564 <= r1_h0 <= 1081096083;
+    //@ assert 9900883 <= jac_l1_alpha <= 1129555807;
     //@ assert -88375177 <= t52 <= 151276457;
     //@ assert 69037134 <= t54 <= 86016000;
     //@ assert -19338043 <= t55 <= 237292457;
@@ -1093,7 +1083,7 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     //@ assert -123568235 <= do_beta <= -57480545;
     //@ assert -178489615 <= h_l1_beta <= -2559166;
     //@ assert -1427916927 <= t92 <= -20473328;
-    //@ assert -1411773541 <= jac_l1_beta <= -10751822;
+    //@ assert -1437696999 <= jac_l1_beta <= -10380120;
     //@ assert 95039926 <= t71 <= 144299789;
     //@ assert 318700491 <= t72 <= 344064000;
     //@ assert 413740416 <= t73 <= 488363789;
@@ -1110,26 +1100,28 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
     //@ assert -2787773 <= do_gamma <= 29111131;
     //@ assert -46866484 <= h_l1_gamma <= 73189841;
     //@ assert -749863749 <= t93 <= 1171037456;
-    //@ assert -370693064 <= jac_l1_gamma <= 578899116;
+    //@ assert -377499854 <= jac_l1_gamma <= 589529055;
     //@ assert 4882028 <= h_l2_alpha <= 280467975;
     //@ assert 19528111 <= t94 <= 1121871903;
-    //@ assert -214478 <= r2_c3 <= -3623;
-    //@ assert -107239 <= r2_p2 <= 107239;
-    //@ assert 202100 <= r2_c2 <= 3729190;
-    //@ assert 94861 <= r2_h2 <= 3836429;
-    //@ assert -1918215 <= r2_p1 <= 1918213;
-    //@ assert -71987387 <= r2_c1 <= -12526569;
-    //@ assert -73905602 <= r2_h1 <= -10608356;
-    //@ assert -36952784 <= r2_p0 <= 36952801;
-    //@ assert 1164730433 <= r2_c0 <= 2086252361;
-    //@ assert 1127777649 <= r2_h0 <= 2123205162;
-    //@ assert 10255429 <= jac_l2_alpha <= 1109188523;
+    //@ assert -2147483648 <= r2_v <= 2147483136;
+    //@ assert 0 <= r2_i <= 16;
+    //@ assert -860334 <= r2_c3 <= -14495;
+    //@ assert -430167 <= r2_p2 <= 430167;
+    //@ assert 404303 <= r2_c2 <= 7477872;
+    //@ assert -25864 <= r2_h2 <= 7908039;
+    //@ assert -3954020 <= r2_p1 <= 3954018;
+    //@ assert -71987292 <= r2_c1 <= -12526569;
+    //@ assert -75941312 <= r2_h1 <= -8572551;
+    //@ assert -37970648 <= r2_p0 <= 37970656;
+    //@ assert 582365212 <= r2_c0 <= 1043125427;
+    //@ assert 544394564 <= r2_h0 <= 1081096083;
+    //@ assert 9900887 <= jac_l2_alpha <= 1129555814;
     //@ assert 2559164 <= h_l2_beta <= 178489613;
     //@ assert 20473311 <= t95 <= 1427916910;
-    //@ assert 10751812 <= jac_l2_beta <= 1411773523;
+    //@ assert 10380110 <= jac_l2_beta <= 1437696981;
     //@ assert -73189843 <= h_l2_gamma <= 46866482;
     //@ assert -1171037490 <= t96 <= 749863715;
-    //@ assert -578899134 <= jac_l2_gamma <= 370693046;
+    //@ assert -589529073 <= jac_l2_gamma <= 377499836;
     jac[0][0] = jac_l1_alpha; /* d l1/d alpha */
     jac[0][1] = jac_l1_beta; /* d l1/d beta */
     jac[0][2] = jac_l1_gamma; /* d l1/d gamma */
@@ -1144,14 +1136,14 @@ PARR_OUT_OF_LINE parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_
  * (PARR_RATE_FRAC_BITS), at any pose of the MAW, uncalibrated.
  * calls parr_jacobian for J and parr_ik for len (their code once in flash, their statuses and reach test); rate_i
  * = sum_k J_ik d angle_k/dt: three products per leg (no division).
- * ops: 89 mul, 59 add, 14 scale, 20 table; proven error <= 81 nm/s */
+ * ops: 89 mul, 59 add, 14 scale, 24 table; proven error <= 346 nm/s */
 PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha,
                                              int32_t dbeta, int32_t dgamma, int32_t len[2], int32_t rate[2])
 {
     if ((dalpha < -PARR_MAX_RATE) || (dalpha > PARR_MAX_RATE) ||
         (dbeta < -PARR_MAX_RATE) || (dbeta > PARR_MAX_RATE) ||
         (dgamma < -PARR_MAX_RATE) || (dgamma > PARR_MAX_RATE)) {
-        return PARR_OUT_OF_RANGE; /* an angle rate beyond its limit: outputs untouched */
+        return PARR_OUT_OF_RANGE; /* an argument beyond its limit: outputs untouched */
     }
     /* initialised before the calls write them, the lengths inside their range (what Eva needs: rates_view.core_view);
      * element by element: an aggregate initialiser may become a memset() call, and the firmware links no C library */
@@ -1181,30 +1173,30 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_
     const int32_t jac_l2_gamma = core_jac[1][2];
     //@ assert 335754036 <= l1_h0 <= 493040435;
     //@ assert 335754036 <= l2_h0 <= 493040435;
-    const int32_t jw_l1_alpha = parr_mulhi(jac_l1_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.83e-05; d l1/d alpha d alpha/dt, mm/s */
-    const int32_t jw_l1_beta = parr_mulhi(jac_l1_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 2.89e-05; d l1/d beta d beta/dt, mm/s */
-    const int32_t t110 = jw_l1_alpha + jw_l1_beta;                /* Q22, [-281.739, 281.739], err <= 5.73e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
-    const int32_t jw_l1_gamma = parr_mulhi(jac_l1_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.36e-05; d l1/d gamma d gamma/dt, mm/s */
-    const int32_t rate_l1 = t110 + jw_l1_gamma;                   /* Q22, [-346.436, 346.436], err <= 8.09e-05; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
-    const int32_t jw_l2_alpha = parr_mulhi(jac_l2_alpha, dalpha); /* Q22, [-123.961, 123.961], err <= 2.57e-05; d l2/d alpha d alpha/dt, mm/s */
-    const int32_t jw_l2_beta = parr_mulhi(jac_l2_beta, dbeta);    /* Q22, [-157.778, 157.778], err <= 2.47e-05; d l2/d beta d beta/dt, mm/s */
-    const int32_t t115 = jw_l2_alpha + jw_l2_beta;                /* Q22, [-281.739, 281.739], err <= 5.04e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
-    const int32_t jw_l2_gamma = parr_mulhi(jac_l2_gamma, dgamma); /* Q22, [-64.697, 64.697], err <= 2.06e-05; d l2/d gamma d gamma/dt, mm/s */
-    const int32_t rate_l2 = t115 + jw_l2_gamma;                   /* Q22, [-346.436, 346.436], err <= 7.11e-05; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l1_alpha = parr_mulhi(jac_l1_alpha, dalpha); /* Q22, [-126.238, 126.238], err <= 0.000123; d l1/d alpha d alpha/dt, mm/s */
+    const int32_t jw_l1_beta = parr_mulhi(jac_l1_beta, dbeta);    /* Q22, [-160.675, 160.675], err <= 0.000149; d l1/d beta d beta/dt, mm/s */
+    const int32_t t112 = jw_l1_alpha + jw_l1_beta;                /* Q22, [-286.913, 286.913], err <= 0.000273; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l1_gamma = parr_mulhi(jac_l1_gamma, dgamma); /* Q22, [-65.885, 65.885], err <= 7.33e-05; d l1/d gamma d gamma/dt, mm/s */
+    const int32_t rate_l1 = t112 + jw_l1_gamma;                   /* Q22, [-352.798, 352.798], err <= 0.000346; d l1/dt = sum_k (d l1/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l2_alpha = parr_mulhi(jac_l2_alpha, dalpha); /* Q22, [-126.238, 126.238], err <= 0.00012; d l2/d alpha d alpha/dt, mm/s */
+    const int32_t jw_l2_beta = parr_mulhi(jac_l2_beta, dbeta);    /* Q22, [-160.675, 160.675], err <= 0.000145; d l2/d beta d beta/dt, mm/s */
+    const int32_t t117 = jw_l2_alpha + jw_l2_beta;                /* Q22, [-286.913, 286.913], err <= 0.000266; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
+    const int32_t jw_l2_gamma = parr_mulhi(jac_l2_gamma, dgamma); /* Q22, [-65.885, 65.885], err <= 7.03e-05; d l2/d gamma d gamma/dt, mm/s */
+    const int32_t rate_l2 = t117 + jw_l2_gamma;                   /* Q22, [-352.798, 352.798], err <= 0.000336; d l2/dt = sum_k (d l2/d angle_k) d angle_k/dt, mm/s */
     /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
-    //@ assert -519932118 <= jw_l1_alpha <= 519932117;
-    //@ assert -661768848 <= jw_l1_beta <= 661768847;
-    //@ assert -1181700966 <= t110 <= 1181700964;
-    //@ assert -271358961 <= jw_l1_gamma <= 271358960;
-    //@ assert -1453059928 <= rate_l1 <= 1453059925;
-    //@ assert -519932121 <= jw_l2_alpha <= 519932120;
-    //@ assert -661768840 <= jw_l2_beta <= 661768839;
-    //@ assert -1181700961 <= t115 <= 1181700959;
-    //@ assert -271358970 <= jw_l2_gamma <= 271358969;
-    //@ assert -1453059931 <= rate_l2 <= 1453059928;
-    if ((rate_l1 > 125828780) || (rate_l1 < -125828780) ||
-        (rate_l2 > 125828780) || (rate_l2 < -125828780)) {
-        /* a speed beyond PARR_MAX_SPEED less the proven bound (29.999919 mm/s): written, but not to command */
+    //@ assert -529479285 <= jw_l1_alpha <= 529479284;
+    //@ assert -673920469 <= jw_l1_beta <= 673920468;
+    //@ assert -1203399755 <= t112 <= 1203399753;
+    //@ assert -276341745 <= jw_l1_gamma <= 276341744;
+    //@ assert -1479741501 <= rate_l1 <= 1479741498;
+    //@ assert -529479289 <= jw_l2_alpha <= 529479288;
+    //@ assert -673920461 <= jw_l2_beta <= 673920460;
+    //@ assert -1203399750 <= t117 <= 1203399748;
+    //@ assert -276341754 <= jw_l2_gamma <= 276341753;
+    //@ assert -1479741504 <= rate_l2 <= 1479741501;
+    if ((rate_l1 > 125827669) || (rate_l1 < -125827669) ||
+        (rate_l2 > 125827669) || (rate_l2 < -125827669)) {
+        /* a speed beyond PARR_MAX_SPEED less the proven bound (29.999654 mm/s): written, but not to command */
         len[0] = l1_h0; /* l1 */
         len[1] = l2_h0; /* l2 */
         rate[0] = rate_l1; /* d l1/dt */
@@ -1215,6 +1207,74 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_
     len[1] = l2_h0; /* l2 */
     rate[0] = rate_l1; /* d l1/dt */
     rate[1] = rate_l2; /* d l2/dt */
+    return PARR_OK;
+}
+
+/* Joint torques of the actuators' efforts (virtual work): torque = J^T force + e_gamma servo_torque, J in m/rad,
+ * so that force . l' + servo_torque gamma' = torque . (alpha', beta', gamma'); forces in N (PARR_FORCE_FRAC_BITS,
+ * positive extends its leg), torques in N m (PARR_TORQUE_FRAC_BITS) about alpha, beta, gamma, at any pose of the
+ * MAW, uncalibrated.
+ * calls parr_jacobian for J (its code once in flash, its statuses and reach test); g_i = force_i 180/(1000 pi) (J
+ * in mm/deg to m/rad); torque_k = J_1k g_1 + J_2k g_2, plus servo_torque about gamma (no division).
+ * ops: 91 mul, 59 add, 14 scale, 24 table; proven error <= 565 uN m */
+PARR_OUT_OF_LINE parr_status_t parr_joint_torques(int32_t alpha, int32_t beta, int32_t gamma,
+                                                  const int32_t force[2], int32_t servo_torque, int32_t torque[3])
+{
+    if ((force[0] < -PARR_MAX_FORCE) || (force[0] > PARR_MAX_FORCE) ||
+        (force[1] < -PARR_MAX_FORCE) || (force[1] > PARR_MAX_FORCE) ||
+        (servo_torque < -PARR_MAX_SERVO_TORQUE) || (servo_torque > PARR_MAX_SERVO_TORQUE)) {
+        return PARR_OUT_OF_RANGE; /* an argument beyond its limit: outputs untouched */
+    }
+    const int32_t force_l1 = force[0];
+    const int32_t force_l2 = force[1];
+    /* initialised before the calls write them, the lengths inside their range (what Eva needs: rates_view.core_view);
+     * element by element: an aggregate initialiser may become a memset() call, and the firmware links no C library */
+    int32_t core_jac[2][3];
+    core_jac[0][0] = 0;
+    core_jac[0][1] = 0;
+    core_jac[0][2] = 0;
+    core_jac[1][0] = 0;
+    core_jac[1][1] = 0;
+    core_jac[1][2] = 0;
+    const parr_status_t jac_status = parr_jacobian(alpha, beta, gamma, core_jac);
+    if (jac_status != PARR_OK) {
+        return jac_status; /* an angle outside the MAW, or parr_ik's reach test refuses the pose: outputs untouched */
+    }
+    /* parr_jacobian's elements */
+    const int32_t jac_l1_alpha = core_jac[0][0];
+    const int32_t jac_l1_beta = core_jac[0][1];
+    const int32_t jac_l1_gamma = core_jac[0][2];
+    const int32_t jac_l2_alpha = core_jac[1][0];
+    const int32_t jac_l2_beta = core_jac[1][1];
+    const int32_t jac_l2_gamma = core_jac[1][2];
+    const int32_t g_l1 = parr_mulhi(force_l1, INT32_C(1968667994)); /* Q24, [-57.2958, 57.2958], err <= 6.95e-08; c = 0.0572957795 (Q35); g1 = force[0] 180/(1000 pi): N m/rad per mm/deg */
+    const int32_t tau_l1_alpha = parr_mulhi(jac_l1_alpha, g_l1);    /* Q20, [-241.096, 241.096], err <= 0.000236; d l1/d alpha g1: leg 1's torque about alpha, N m */
+    const int32_t g_l2 = parr_mulhi(force_l2, INT32_C(1968667994)); /* Q24, [-57.2958, 57.2958], err <= 6.95e-08; c = 0.0572957795 (Q35); g2 = force[1] 180/(1000 pi): N m/rad per mm/deg */
+    const int32_t tau_l2_alpha = parr_mulhi(jac_l2_alpha, g_l2);    /* Q20, [-241.096, 241.096], err <= 0.000231; d l2/d alpha g2: leg 2's torque about alpha, N m */
+    const int32_t torque_alpha = tau_l1_alpha + tau_l2_alpha;       /* Q20, [-482.192, 482.192], err <= 0.000467; J_1alpha g1 + J_2alpha g2: the legs' torque about alpha, N m */
+    const int32_t tau_l1_beta = parr_mulhi(jac_l1_beta, g_l1);      /* Q20, [-306.867, 306.867], err <= 0.000286; d l1/d beta g1: leg 1's torque about beta, N m */
+    const int32_t tau_l2_beta = parr_mulhi(jac_l2_beta, g_l2);      /* Q20, [-306.867, 306.867], err <= 0.000278; d l2/d beta g2: leg 2's torque about beta, N m */
+    const int32_t torque_beta = tau_l1_beta + tau_l2_beta;          /* Q20, [-613.734, 613.734], err <= 0.000564; J_1beta g1 + J_2beta g2: the legs' torque about beta, N m */
+    const int32_t tau_l1_gamma = parr_mulhi(jac_l1_gamma, g_l1);    /* Q20, [-125.831, 125.831], err <= 0.000141; d l1/d gamma g1: leg 1's torque about gamma, N m */
+    const int32_t tau_l2_gamma = parr_mulhi(jac_l2_gamma, g_l2);    /* Q20, [-125.831, 125.831], err <= 0.000135; d l2/d gamma g2: leg 2's torque about gamma, N m */
+    const int32_t t119 = tau_l1_gamma + tau_l2_gamma;               /* Q20, [-251.662, 251.662], err <= 0.000275; J_1gamma g1 + J_2gamma g2: the legs' torque about gamma, N m */
+    const int32_t torque_gamma = t119 + servo_torque;               /* Q20, [-261.662, 261.662], err <= 0.000275; plus the servo's own torque about gamma, N m */
+    /* The ranges claimed above, as the int32 values they allow: ACSL assertions Frama-C Eva proves (make prove) */
+    //@ assert -961263669 <= g_l1 <= 961263668;
+    //@ assert -252807737 <= tau_l1_alpha <= 252807736;
+    //@ assert -961263669 <= g_l2 <= 961263668;
+    //@ assert -252807739 <= tau_l2_alpha <= 252807737;
+    //@ assert -505615476 <= torque_alpha <= 505615474;
+    //@ assert -321773322 <= tau_l1_beta <= 321773321;
+    //@ assert -321773318 <= tau_l2_beta <= 321773317;
+    //@ assert -643546641 <= torque_beta <= 643546639;
+    //@ assert -131943465 <= tau_l1_gamma <= 131943464;
+    //@ assert -131943469 <= tau_l2_gamma <= 131943468;
+    //@ assert -263886934 <= t119 <= 263886932;
+    //@ assert -274372694 <= torque_gamma <= 274372692;
+    torque[0] = torque_alpha; /* torque about alpha */
+    torque[1] = torque_beta; /* torque about beta */
+    torque[2] = torque_gamma; /* torque about gamma */
     return PARR_OK;
 }
 

@@ -22,7 +22,7 @@ extern "C" {
 
 /* Identity of this generation: the .c file refuses to compile against a header of another one. */
 #define PARR_GENERATOR_VERSION "0.1.0"
-#define PARR_GENERATION_ID 0x32074adeu
+#define PARR_GENERATION_ID 0x5a549612u
 /* CRC-32 of the calibration's content (polynomials and domains, not the file's formatting) */
 #define PARR_CALIBRATION_ID 0xEFC6F154u
 #define PARR_NUMERIC_BACKEND "fixed"
@@ -243,8 +243,8 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
  * Jacobian format below: the leg speeds of an angle rate w (deg/s) are l' = jac w (mm/s). */
 #define PARR_JACOBIAN_FRAC_BITS 28 /* Jacobian = mm/deg * 2^28, int32_t (full-scale range 16 mm/deg) */
 /* Proven worst-case |jac[i][k] - exact d l_i / d angle_k| over the whole MAW, in nm/deg (1e-6 mm/deg),
- * every element: 6e-08 of the format's full-scale range */
-#define PARR_ERROR_BOUND_JACOBIAN 1 /* nm/deg */
+ * every element: 3.1e-07 of the format's full-scale range */
+#define PARR_ERROR_BOUND_JACOBIAN 5 /* nm/deg */
 
 /* Velocity Jacobian of eqs. 4-5: jac[i][k] = d l_i / d angle_k (i: l1, l2; k: alpha, beta, gamma), mm/deg in the
  * Jacobian format (PARR_JACOBIAN_FRAC_BITS), at any pose of the MAW, uncalibrated.
@@ -253,12 +253,12 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
  * jac untouched; PARR_OK writes all six elements.
  * Contract (ACSL, checked by Frama-C Eva: make prove): an angle outside the MAW leaves jac untouched; inside
  * it, a pose parr_ik refuses is refused (jac untouched), and a written element lies in its proven range:
- *   d l1/d alpha in [0.0382, 4.1320] mm/deg
- *   d l1/d beta in [-5.2593, -0.0401] mm/deg
- *   d l1/d gamma in [-1.3809, 2.1566] mm/deg
- *   d l2/d alpha in [0.0382, 4.1320] mm/deg
- *   d l2/d beta in [0.0401, 5.2593] mm/deg
- *   d l2/d gamma in [-2.1566, 1.3809] mm/deg
+ *   d l1/d alpha in [0.0369, 4.2079] mm/deg
+ *   d l1/d beta in [-5.3558, -0.0387] mm/deg
+ *   d l1/d gamma in [-1.4063, 2.1962] mm/deg
+ *   d l2/d alpha in [0.0369, 4.2079] mm/deg
+ *   d l2/d beta in [0.0387, 5.3558] mm/deg
+ *   d l2/d gamma in [-2.1962, 1.4063] mm/deg
  */
 /*@ requires \valid(jac + (0 .. 1));
   @ assigns jac[0 .. 1][0 .. 2];
@@ -272,12 +272,12 @@ parr_status_t parr_ik_track(parr_track_t *t, int32_t alpha, int32_t beta, int32_
   @   assigns jac[0 .. 1][0 .. 2];
   @   ensures \result == PARR_OK || \result == PARR_OUT_OF_REACH;
   @   ensures \result == PARR_OUT_OF_REACH ==> jac[0][0] == \old(jac[0][0]) && jac[0][1] == \old(jac[0][1]) && jac[0][2] == \old(jac[0][2]) && jac[1][0] == \old(jac[1][0]) && jac[1][1] == \old(jac[1][1]) && jac[1][2] == \old(jac[1][2]);
-  @   ensures \result == PARR_OK ==> 10255425 <= jac[0][0] <= 1109188516;
-  @   ensures \result == PARR_OK ==> -1411773541 <= jac[0][1] <= -10751822;
-  @   ensures \result == PARR_OK ==> -370693064 <= jac[0][2] <= 578899116;
-  @   ensures \result == PARR_OK ==> 10255429 <= jac[1][0] <= 1109188523;
-  @   ensures \result == PARR_OK ==> 10751812 <= jac[1][1] <= 1411773523;
-  @   ensures \result == PARR_OK ==> -578899134 <= jac[1][2] <= 370693046;
+  @   ensures \result == PARR_OK ==> 9900883 <= jac[0][0] <= 1129555807;
+  @   ensures \result == PARR_OK ==> -1437696999 <= jac[0][1] <= -10380120;
+  @   ensures \result == PARR_OK ==> -377499854 <= jac[0][2] <= 589529055;
+  @   ensures \result == PARR_OK ==> 9900887 <= jac[1][0] <= 1129555814;
+  @   ensures \result == PARR_OK ==> 10380110 <= jac[1][1] <= 1437696981;
+  @   ensures \result == PARR_OK ==> -589529073 <= jac[1][2] <= 377499836;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/
@@ -291,8 +291,8 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
 #define PARR_MAX_RATE 2013265920 /* 30 deg/s: |each angle rate| <= this, else PARR_OUT_OF_RANGE */
 #define PARR_MAX_SPEED 125829120 /* actuator.max_speed_mm_s in the speed format */
 /* Proven worst-case |rate[i] - exact d l_i/dt| over the whole MAW and every angle rate within PARR_MAX_RATE, in nm/s
- * (1e-6 mm/s): 7.9e-08 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
-#define PARR_ERROR_BOUND_IK_RATES_NM_S 81 /* nm/s */
+ * (1e-6 mm/s): 3.4e-07 of the speed format's full-scale range. len is parr_ik's: PARR_ERROR_BOUND_IK_NM. */
+#define PARR_ERROR_BOUND_IK_RATES_NM_S 346 /* nm/s */
 
 /* Leg lengths and leg speeds for angle rates: len as parr_ik; rate[i] = d l_i/dt = sum_k (d l_i / d angle_k) d
  * angle_k/dt, mm/s in the speed format (PARR_SPEED_FRAC_BITS), for angle rates in deg/s in the rate format
@@ -300,16 +300,16 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
  * Statuses: PARR_OUT_OF_RANGE (an angle outside the MAW, or an angle rate beyond PARR_MAX_RATE) and
  * PARR_OUT_OF_REACH (parr_ik's lengths leave [PARR_LEG_LENGTH_MIN, PARR_LEG_LENGTH_MAX], parr_ik's test) leave len
  * and rate untouched. PARR_OVER_LIMIT: len and rate written, but a leg speed is beyond PARR_MAX_SPEED less the
- * proven bound (29.999919 mm/s), so the true speed may exceed the actuator's: do not command it; the
+ * proven bound (29.999654 mm/s), so the true speed may exceed the actuator's: do not command it; the
  * speeds written say by how much to scale the angle rates down. PARR_OK: every true leg speed is within
  * actuator.max_speed_mm_s.
  * Contract (ACSL, checked by Frama-C Eva: make prove): an argument out of range leaves both outputs untouched;
  * otherwise a pose parr_ik refuses is refused (untouched), and a written value lies in its proven range:
  *   l1 in [320.2000, 470.2000] mm
  *   l2 in [320.2000, 470.2000] mm
- *   d l1/dt in [-346.4365, 346.4365] mm/s
- *   d l2/dt in [-346.4365, 346.4365] mm/s
- * and under PARR_OK each |rate[i]| <= 125828780.
+ *   d l1/dt in [-352.7979, 352.7979] mm/s
+ *   d l2/dt in [-352.7979, 352.7979] mm/s
+ * and under PARR_OK each |rate[i]| <= 125827669.
  */
 /*@ requires \valid(len + (0 .. 1)) && \valid(rate + (0 .. 1));
   @ requires \separated(len + (0 .. 1), rate + (0 .. 1));
@@ -326,15 +326,62 @@ parr_status_t parr_jacobian(int32_t alpha, int32_t beta, int32_t gamma, int32_t 
   @   ensures \result == PARR_OUT_OF_REACH ==> len[0] == \old(len[0]) && len[1] == \old(len[1]) && rate[0] == \old(rate[0]) && rate[1] == \old(rate[1]);
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[0] <= 493040435;
   @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> 335754036 <= len[1] <= 493040435;
-  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059928 <= rate[0] <= 1453059925;
-  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1453059931 <= rate[1] <= 1453059928;
-  @   ensures \result == PARR_OK ==> -125828780 <= rate[0] <= 125828780;
-  @   ensures \result == PARR_OK ==> -125828780 <= rate[1] <= 125828780;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1479741501 <= rate[0] <= 1479741498;
+  @   ensures (\result == PARR_OK || \result == PARR_OVER_LIMIT) ==> -1479741504 <= rate[1] <= 1479741501;
+  @   ensures \result == PARR_OK ==> -125827669 <= rate[0] <= 125827669;
+  @   ensures \result == PARR_OK ==> -125827669 <= rate[1] <= 125827669;
   @ complete behaviors;
   @ disjoint behaviors;
   @*/
 parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_t gamma, int32_t dalpha, int32_t dbeta,
                             int32_t dgamma, int32_t len[2], int32_t rate[2]);
+
+/* ---- parr_joint_torques: the joint torques of the actuators' efforts (isotonic and admittance modes) ----------
+ * force[i] is leg i's force in N in the force format (positive extends the leg); servo_torque and
+ * torque[k] (about alpha, beta, gamma) are N m in the torque format. Limits from the robot file:
+ * actuator.max_force_n, servo.max_torque_nm. */
+#define PARR_FORCE_FRAC_BITS 21 /* force = N * 2^21, int32_t */
+#define PARR_TORQUE_FRAC_BITS 20 /* torque = N m * 2^20, int32_t (full-scale range 4096 N m) */
+#define PARR_MAX_FORCE 2097152000 /* 1000 N: |each force| <= this, else PARR_OUT_OF_RANGE */
+#define PARR_MAX_SERVO_TORQUE 10485760 /* 10 N m: |servo_torque| <= this, else PARR_OUT_OF_RANGE */
+/* Proven worst-case |torque[k] - exact torque_k| over the whole MAW and every input within its limit, in uN m
+ * (1e-6 N m): 1.4e-07 of the torque format's full-scale range */
+#define PARR_ERROR_BOUND_JOINT_TORQUES_UNM 565 /* uN m */
+
+/* Joint torques of the actuators' efforts (virtual work): torque = J^T force + e_gamma servo_torque, J in m/rad,
+ * so that force . l' + servo_torque gamma' = torque . (alpha', beta', gamma'); forces in N (PARR_FORCE_FRAC_BITS,
+ * positive extends its leg), torques in N m (PARR_TORQUE_FRAC_BITS) about alpha, beta, gamma, at any pose of the
+ * MAW, uncalibrated.
+ * Statuses: PARR_OUT_OF_RANGE (an angle outside the MAW, a force beyond PARR_MAX_FORCE or the servo's
+ * torque beyond PARR_MAX_SERVO_TORQUE) and PARR_OUT_OF_REACH (parr_ik's lengths leave [PARR_LEG_LENGTH_MIN,
+ * PARR_LEG_LENGTH_MAX], parr_ik's test) leave torque untouched; PARR_OK writes all three.
+ * Contract (ACSL, checked by Frama-C Eva: make prove): an argument out of range leaves torque untouched;
+ * otherwise a pose parr_ik refuses is refused (untouched), and a written torque lies in its proven range:
+ *   torque about alpha in [-482.1925, 482.1925] N m
+ *   torque about beta in [-613.7339, 613.7339] N m
+ *   torque about gamma in [-261.6622, 261.6622] N m
+ */
+/*@ requires \valid_read(force + (0 .. 1)) && \valid(torque + (0 .. 2));
+  @ requires \separated(force + (0 .. 1), torque + (0 .. 2));
+  @ assigns torque[0 .. 2];
+  @ behavior out_of_range:
+  @   assumes alpha < PARR_ALPHA_MIN || PARR_ALPHA_MAX < alpha || beta < PARR_BETA_MIN || PARR_BETA_MAX < beta || gamma < PARR_GAMMA_MIN || PARR_GAMMA_MAX < gamma || force[0] < -PARR_MAX_FORCE || PARR_MAX_FORCE < force[0] || force[1] < -PARR_MAX_FORCE || PARR_MAX_FORCE < force[1] || servo_torque < -PARR_MAX_SERVO_TORQUE || PARR_MAX_SERVO_TORQUE < servo_torque;
+  @   assigns \nothing;
+  @   ensures \result == PARR_OUT_OF_RANGE;
+  @   ensures torque[0] == \old(torque[0]) && torque[1] == \old(torque[1]) && torque[2] == \old(torque[2]);
+  @ behavior in_range:
+  @   assumes PARR_ALPHA_MIN <= alpha <= PARR_ALPHA_MAX && PARR_BETA_MIN <= beta <= PARR_BETA_MAX && PARR_GAMMA_MIN <= gamma <= PARR_GAMMA_MAX && -PARR_MAX_FORCE <= force[0] <= PARR_MAX_FORCE && -PARR_MAX_FORCE <= force[1] <= PARR_MAX_FORCE && -PARR_MAX_SERVO_TORQUE <= servo_torque <= PARR_MAX_SERVO_TORQUE;
+  @   assigns torque[0 .. 2];
+  @   ensures \result == PARR_OK || \result == PARR_OUT_OF_REACH;
+  @   ensures \result == PARR_OUT_OF_REACH ==> torque[0] == \old(torque[0]) && torque[1] == \old(torque[1]) && torque[2] == \old(torque[2]);
+  @   ensures \result == PARR_OK ==> -505615476 <= torque[0] <= 505615474;
+  @   ensures \result == PARR_OK ==> -643546641 <= torque[1] <= 643546639;
+  @   ensures \result == PARR_OK ==> -274372694 <= torque[2] <= 274372692;
+  @ complete behaviors;
+  @ disjoint behaviors;
+  @*/
+parr_status_t parr_joint_torques(int32_t alpha, int32_t beta, int32_t gamma, const int32_t force[2],
+                                 int32_t servo_torque, int32_t torque[3]);
 
 #ifdef __cplusplus
 }

@@ -19,6 +19,7 @@ from parr_codegen.codegen.backend import Backend
 from parr_codegen.codegen.fixed_backend import helpers_used
 from parr_codegen.fixedpoint.design import FunctionIR, Lowered
 from parr_codegen.inputs.calibration import AXIS_MOTIONS, BRANCHES
+from parr_codegen.kinematics.statics import MM_PER_DEG_TO_M_PER_RAD
 from parr_codegen.kinematics.symbolic import TRIG
 
 
@@ -100,11 +101,16 @@ class FloatBackend(Backend):
                 "k": self.lit(math.pi / 180), "scale": self.lit(2.0**jd.frac), **self._rates_scales(low)}
 
     def _rates_scales(self, low: Lowered) -> dict[str, str]:
-        """parr_ik_rates' formats in this type: the speed format's scale and the rate format's LSB."""
+        """parr_ik_rates' and parr_joint_torques' formats in this type: scales, LSBs and the torque constant."""
+        out = {}
         rd = low.rate_design("parr_ik_rates")
-        if rd is None:
-            return {}
-        return {"speed_scale": self.lit(2.0**rd.frac), "rate_lsb": self.lit(2.0**-rd.args[0].frac)}
+        if rd is not None:
+            out |= {"speed_scale": self.lit(2.0**rd.frac), "rate_lsb": self.lit(2.0**-rd.args[0].frac)}
+        td = low.rate_design("parr_joint_torques")
+        if td is not None:
+            out |= {"torque_scale": self.lit(2.0**td.frac), "torque_lsb": self.lit(2.0**-td.frac),
+                    "force_lsb": self.lit(2.0**-td.args[0].frac), "torque_per_force": self.lit(MM_PER_DEG_TO_M_PER_RAD)}
+        return out
 
     def _single_axis_view(self, fn: FunctionIR, low: Lowered) -> dict[str, Any]:
         pr, axis, exact = self.printer(), fn.api.axis, low.exact

@@ -31,16 +31,21 @@ from parr_codegen.fixedpoint.fusion import rotate
 from parr_codegen.fixedpoint.ir import Builder
 from parr_codegen.fixedpoint.kernel_info import KernelInfo
 from parr_codegen.fixedpoint.kernels import raw_range, renormalize, table_kernel
-from parr_codegen.fixedpoint.rates_design import RSQRT_PARAM, OutputLimit, RangedArg, RatesDesign, Written
+from parr_codegen.fixedpoint.rates_design import (FORCE_GAIN_PREFIX, RSQRT_PARAM, OutputLimit, RangedArg, RatesDesign,
+                                                  Written)
 from parr_codegen.fixedpoint.rules import frac_for_range
 from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
 from parr_codegen.inputs.robot import AXES
 from parr_codegen.kinematics.jacobian import half_d_dtheta
+from parr_codegen.kinematics.statics import MM_PER_DEG_TO_M_PER_RAD
 from parr_codegen.kinematics.symbolic import HORNER_ORDER, TRIG, nested
 
 RSQRT_TABLE = "parr_rsqrt_table"
 RSQRT_DEGREE = 3
-RSQRT_REL_TARGET = 2e-8       # |(pi/180)/l approximation| relative to its largest value, each segment
+#: |(pi/180)/l approximation| relative to its largest value, each segment: 17 cubic segments on the bundled robot
+#: (272 B of flash; 2e-8 took 33, 528 B, and the whole file past 4 KiB once parr_joint_torques joined). The
+#: rates family's bounds stay far inside their 1e-5 share of full scale (parr_jacobian about 5 nm/deg of 160)
+RSQRT_REL_TARGET = 1e-6
 #: the bound may take at most this share of the output format's full-scale range (2^32 LSBs)
 FULL_SCALE_SHARE = 1e-5
 DEG = math.pi / 180
@@ -56,22 +61,38 @@ def rsqrt_table(b: Builder, ts: tuple[str, str], s_c: float, s_h: float) -> Segm
     if s_min <= 0:
         raise GenerationError(f"the proven l^2 interval reaches {s_min:.3g} mm^2: no 1/l table")
     r_max = DEG / math.sqrt(s_min)
-    out_frac = frac_for_range(r_max * 1.001)
+    best_frac = frac_for_range(r_max * 1.001)
 
     def f2(a: float, _b: float) -> float:
         return 0.75 * DEG * s_h * s_h / (s_c + s_h * a) ** 2.5
 
     deg_mp = mpmath.pi / 180
     for relax in (1, 2, 4, 8):   # a wider l^2 interval (another robot) may need a coarser share
-        try:
-            return fit_table(RSQRT_TABLE, "(pi/180)/l = (pi/180)/sqrt(s_c + s_h t)",
-                             lambda t: DEG / np.sqrt(s_c + s_h * t),
-                             lambda t: deg_mp / mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q, hi_q,
-                             frac, out_frac, RSQRT_DEGREE, relax * RSQRT_REL_TARGET * r_max,
-                             params=(("s_c", s_c), ("s_h", s_h), (RSQRT_PARAM, 1.0)), unit="rad/(deg mm)")
-        except GenerationError:
-            continue
+        # a segment may start below the proven l^2 interval, where r is larger: one bit less of format if the
+        # Horner chain's range would not fit the finest
+        for out_frac in (best_frac, best_frac - 1):
+            try:
+                table = fit_table(RSQRT_TABLE, "(pi/180)/l = (pi/180)/sqrt(s_c + s_h t)",
+                                  lambda t: DEG / np.sqrt(s_c + s_h * t),
+                                  lambda t: deg_mp / mpmath.sqrt(mpmath.mpf(s_c) + mpmath.mpf(s_h) * t), f2, lo_q,
+                                  hi_q, frac, out_frac, RSQRT_DEGREE, relax * RSQRT_REL_TARGET * r_max,
+                                  params=(("s_c", s_c), ("s_h", s_h), (RSQRT_PARAM, 1.0)), unit="rad/(deg mm)")
+            except GenerationError:
+                continue
+            if _horner_fits(table):
+                return table
     raise GenerationError("no (pi/180)/l table within the flash limit meets the Jacobian's target")
+
+
+def _horner_fits(table: SegmentTable) -> bool:
+    """Every Horner step h_k = c_k + v h_(k+1) (|v| < 1) of every row fits its int32 format Q(out_frac + k)."""
+    for row in table.rows:
+        acc = 0.0
+        for k in range(len(row) - 1, -1, -1):
+            acc = abs(row[k]) * 2.0 ** -(table.out_frac + k) + acc
+            if acc * 2.0 ** (table.out_frac + k) >= 2**31 - 1:
+                return False
+    return True
 
 
 def half_derivatives(ctx: LoweringContext, phases: dict[str, float]) -> tuple[list[sp.Expr], list[sp.Expr], float]:
@@ -247,8 +268,59 @@ def lower_ik_rates(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
                        core_ops=core_ops)
 
 
+def lower_joint_torques(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
+    """parr_joint_torques' design: parr_jacobian's J, then torque = J^T force + e_gamma servo_torque (J in m/rad).
+
+    The C calls parr_jacobian for J (one copy of its code in flash; its statuses and parr_ik's reach test). The
+    forces are arguments in the force format (|force_i| <= actuator.max_force_n, tested first, like the servo's
+    torque); g_i = force_i 180/(1000 pi) turns J in mm/deg into m/rad (kinematics.statics), so torque_k =
+    J_1k g_1 + J_2k g_2: two products in the torque format, whose range holds the largest proven |torque_k| and
+    servo.max_torque_nm, so servo_torque is read in that format as it is and adds to the torque about gamma."""
+    robot = ctx.robot
+    js = jacobian_stage(ctx, api.RATES[0])
+    hs, b = js.hs, js.hs.st.b
+    flat = [n for row in js.jac for n in row]
+    core_ops = tuple(op.name for op in b.live_ops(flat))
+    force_frac = frac_for_range(robot.actuator.max_force_n)
+    force_q = math.floor(robot.actuator.max_force_n * 2**force_frac)
+    f_max = force_q * 2.0**-force_frac
+    forces = [b.input(f"force_l{i + 1}", force_frac, -f_max, f_max, comment=f"{api.FORCE_PARAM}[{i}]: leg {i + 1}'s "
+                      "force, N (positive extends it)") for i in range(api.N_OUTPUTS)]
+    gains = [b.rename(b.mulc(f, MM_PER_DEG_TO_M_PER_RAD, comment=f"g{i + 1} = force[{i}] 180/(1000 pi): N m/rad per "
+                             "mm/deg"), f"{FORCE_GAIN_PREFIX}{i + 1}") for i, f in enumerate(forces)]
+    servo_max = robot.servo.max_torque_nm
+    pairs = [[(js.jac[i][k], gains[i]) for i in range(api.N_OUTPUTS)] for k in range(len(entry.angles))]
+    what = [[f"d l{i + 1}/d {ax} g{i + 1}: leg {i + 1}'s torque about {ax}, N m" for i in range(api.N_OUTPUTS)]
+            for ax in entry.angles]
+    trial = [[b.mul(j, g, comment=c) for (j, g), c in zip(row, cs)] for row, cs in zip(pairs, what)]
+    largest = max(sum(b[n].max_abs for n in row) for row in trial) + servo_max
+    frac = min(min(b[n].frac for row in trial for n in row), frac_for_range(largest))
+    servo_q = math.floor(servo_max * 2**frac)
+    servo = b.input(api.SERVO_TORQUE_PARAM, frac, -servo_q * 2.0**-frac, servo_q * 2.0**-frac,
+                    comment="the AD/AB servo's torque, N m (the torque format)")
+    torques = []
+    for ax, row, cs in zip(entry.angles, pairs, what):
+        terms = [b.rename(b.mul(j, g, frac=frac, comment=c), f"tau_l{i + 1}_{ax}")
+                 for i, ((j, g), c) in enumerate(zip(row, cs))]
+        acc = b.add(terms[0], terms[1], comment=f"J_1{ax} g1 + J_2{ax} g2: the legs' torque about {ax}, N m")
+        if ax == AXES[-1]:
+            acc = b.add(acc, servo, comment=f"plus the servo's own torque about {ax}, N m")
+        torques.append(b.rename(acc, f"torque_{ax}"))
+    bound = max(b[n].err for n in torques)
+    written = tuple(Written(f"{api.TORQUE_PARAM}[{k}]", n, f"torque about {ax}", "N m", frac)
+                    for k, (n, ax) in enumerate(zip(torques, entry.angles)))
+    piece = _piece(ctx, entry, hs, torques, reach_q, bound, "joint torques from eqs. 4-5 over the MAW")
+    _check_share(entry, bound, frac, "N m")
+    args = (*(RangedArg(f, force_q, api.MAX_FORCE_MACRO, force_frac, "N", f"{api.FORCE_PARAM}[{i}]")
+              for i, f in enumerate(forces)),
+            RangedArg(servo, servo_q, api.MAX_SERVO_TORQUE_MACRO, frac, "N m"))
+    return RatesDesign(entry, piece, written, tuple(torques), frac, bound, "N m", hs.dropped, args,
+                       factors=hs.factors, inner=tuple(flat), core=api.RATES[0].name, core_ops=core_ops)
+
+
 #: the rates family's lowerings by name (api.RATES)
-LOWERINGS = {"parr_jacobian": lower_jacobian, "parr_ik_rates": lower_ik_rates}
+LOWERINGS = {"parr_jacobian": lower_jacobian, "parr_ik_rates": lower_ik_rates,
+             "parr_joint_torques": lower_joint_torques}
 
 
 def lower_rates(ctx: LoweringContext, reach_q: tuple[int, int]) -> tuple[RatesDesign, ...]:

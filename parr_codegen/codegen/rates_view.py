@@ -12,7 +12,8 @@ from parr_codegen.fixedpoint.ops import Op
 from parr_codegen.fixedpoint.rates_design import RatesDesign
 
 #: each function's header part
-HEADERS = {"parr_jacobian": "_jacobian.h.j2", "parr_ik_rates": "_ik_rates.h.j2"}
+HEADERS = {"parr_jacobian": "_jacobian.h.j2", "parr_ik_rates": "_ik_rates.h.j2",
+           "parr_joint_torques": "_joint_torques.h.j2"}
 
 
 def written_checks(rd: RatesDesign, reach_q: tuple[int, int]) -> list[dict[str, Any]]:
@@ -64,10 +65,11 @@ def emission_order(rd: RatesDesign) -> tuple[tuple[Op, ...], tuple[Op, ...]]:
 
 
 def _arg_checks(rd: RatesDesign, by_core: bool = False) -> list[tuple[str, str, str]]:
-    """(low limit, argument, high limit) of every argument the C tests first: the angles, then the rates. by_core:
-    only the rates (the core a function calls tests the angles: parr_ik_rates' call of parr_jacobian's)."""
+    """(low limit, argument, high limit) of every argument the C tests first: the angles, then the others (rates,
+    forces: as the C reads them). by_core: only the others (the core a function calls tests the angles:
+    parr_ik_rates' call of parr_jacobian's)."""
     angles = [] if by_core else [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in rd.api.angles]
-    return angles + [(f"-{a.macro}", a.name, a.macro) for a in rd.args]
+    return angles + [(f"-{a.macro}", a.reads, a.macro) for a in rd.args]
 
 
 def limit_view(rd: RatesDesign) -> dict[str, Any] | None:
@@ -131,13 +133,15 @@ def core_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
     provider = low.rate_design(rd.core)
     assert provider is not None
     lengths = provider.piece.outputs
-    reads = [{"name": lengths[i], "expr": f"{CORE_LEN}[{i}]"} for i in range(api.N_OUTPUTS)]
+    with_len = any(w.op in lengths for w in rd.written)   # parr_ik_rates writes len; parr_joint_torques does not
+    reads = [{"name": lengths[i], "expr": f"{CORE_LEN}[{i}]"} for i in range(api.N_OUTPUTS)] if with_len else []
     for r in reads:   # written as read: inside the actuators' reach too (parr_ik's test), as the contract says
         lo, hi = provider.op(r["name"]).range_q
         r["lo_q"], r["hi_q"] = max(lo, low.reach_q[0]), min(hi, low.reach_q[1])
     reads += [{"name": w.op, "expr": w.lvalue.replace(api.JACOBIAN_PARAM, CORE_JAC, 1), "lo_q": None, "hi_q": None}
               for w in provider.written]
-    return {"jacobian": provider.name, "ik": api.FUNCTIONS[0].name, "len": CORE_LEN, "jac": CORE_JAC,
+    return {"jacobian": provider.name, "ik": api.FUNCTIONS[0].name if with_len else "", "len": CORE_LEN,
+            "jac": CORE_JAC,
             "shape": f"[{len(provider.jac)}][{len(provider.jac[0])}]", "reads": reads, "args": ", ".join(rd.api.angles),
             "init": [{"lvalue": r["expr"], "value": cheap_in(r["lo_q"], r["hi_q"]) if r["lo_q"] is not None else 0}
                      for r in reads]}
@@ -175,8 +179,11 @@ def rates_view(rd: RatesDesign, low: Lowered) -> dict[str, Any]:
         "ok": api.Status.OK.c_name, "out_of_range": api.Status.OUT_OF_RANGE.c_name,
         "out_param": api.OUT_PARAM, "rate_param": api.RATE_PARAM, "n_outputs": api.N_OUTPUTS,
         "rate_frac_macro": api.RATE_FRAC_MACRO, "speed_frac_macro": api.SPEED_FRAC_MACRO,
-        "args": [{"name": a.name, "macro": a.macro, "limit_q": a.limit_q, "frac": a.frac,
+        "args": [{"name": a.name, "reads": a.reads, "macro": a.macro, "limit_q": a.limit_q, "frac": a.frac,
                   "limit_text": f"{a.limit_q * 2.0**-a.frac:g}", "unit": a.unit} for a in rd.args],
+        "array_reads": [{"name": a.name, "expr": a.c_expr} for a in rd.args if a.c_expr],
+        "force_param": api.FORCE_PARAM, "servo_param": api.SERVO_TORQUE_PARAM, "torque_param": api.TORQUE_PARAM,
+        "force_frac_macro": api.FORCE_FRAC_MACRO, "torque_frac_macro": api.TORQUE_FRAC_MACRO,
         "rate_frac": rd.args[0].frac if rd.args else None,
         "uses_core": core_view(rd, low) if rd.core else None,
     }

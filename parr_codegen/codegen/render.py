@@ -74,7 +74,7 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
             domains.append({"name": api.domain_macro(d.motion, end), "value": c_int(q), "comment": f"{deg:g} deg{note}"})
     act = low.actuator
     funcs = [function_view(f, low, backend) for f in low.functions]
-    rates = [rates_view(rd, low) for rd in low.rates]   # each once: the float templates read two of them by name
+    rates = [rates_view(rd, low) for rd in low.rates]   # each once: the float templates read them by name
     rates_by_name = {v["name"]: v for v in rates}
     bound_detail = ", ".join(f"{f['name']} {f['bound_nm']} nm" for f in funcs)
     return {
@@ -96,6 +96,7 @@ def context(low: Lowered, backend: Backend) -> dict[str, Any]:
         "rates": rates,
         "jacobian": rates_by_name.get("parr_jacobian"),
         "ik_rates": rates_by_name.get("parr_ik_rates"),
+        "joint_torques": rates_by_name.get("parr_joint_torques"),
         "float_jacobian": backend.jacobian_view(low) if not backend.proven else None,
         **backend.view(low),
     }

@@ -36,7 +36,7 @@ from mpmath import iv
 from parr_codegen.evidence.gappa import TRACK, h_inverse_piece
 from parr_codegen.fixedpoint.design import Lowered, Piece
 from parr_codegen.fixedpoint.error_parts import split, stage_ops
-from parr_codegen.fixedpoint.rates_design import RSQRT_PARAM, RatesDesign
+from parr_codegen.fixedpoint.rates_design import FORCE_GAIN_PREFIX, RSQRT_PARAM, RatesDesign
 from parr_codegen.fixedpoint.ops import ARITHMETIC, Kind, Op, ideal
 from parr_codegen.fixedpoint.segments import SegmentTable
 
@@ -438,11 +438,31 @@ def jacobian_checks(jd: RatesDesign, deriv) -> list[Check]:
 
 def _same_h_stage(a: RatesDesign, b: RatesDesign) -> bool:
     """b computes every op of a (parr_ik_rates: parr_jacobian's lengths and J, through its core) with the same
-    kernels and tables, and its other ops carry no approximation of their own: a's checks hold for b."""
+    kernels and tables, and its other ops carry no approximation of their own but the force gains' constants
+    (torque_scale_checks checks those): a's checks hold for b."""
     mine = set(a.piece.ops)
     extra = [op for op in b.piece.ops if op not in mine]
     return (a.piece.tables == b.piece.tables and a.piece.kernels == b.piece.kernels and mine <= set(b.piece.ops)
-            and not any(op.approx or op.carry for op in extra))
+            and not any(op.carry or (op.approx and not _is_force_gain(op)) for op in extra))
+
+
+def _is_force_gain(op: Op) -> bool:
+    return op.kind is Kind.MULC and op.name.startswith(FORCE_GAIN_PREFIX)
+
+
+def torque_scale_checks(rd: RatesDesign) -> list[Check]:
+    """parr_joint_torques' g_i = force_i 180/(1000 pi) (J in mm/deg to m/rad): the rounded constant's residual
+    times the largest |force_i|, with pi exact in interval arithmetic, against the approximation the IR carries."""
+    every = {op.name: op for op in rd.piece.ops}
+    out = []
+    for op in rd.piece.ops:
+        if _is_force_gain(op):
+            x = every[op.a]
+            c_q = iv.mpf(op.const) * iv.mpf(2) ** -(op.frac + op.shift - x.frac)
+            residual = abs(c_q - iv.mpf(180) / (1000 * iv.pi)) * iv.mpf(x.max_abs + x.err)
+            out.append(Check(rd.name, rd.piece.label, f"{op.name} = {x.name} 180/(1000 pi): the constant's residual",
+                             op.approx, float(residual.b), 0.0, (op.name,)))
+    return out
 
 
 def _difference_checks(fn: str, piece: Piece, targets: list[tuple[str, sp.Expr, str]]) -> list[Check]:
@@ -549,9 +569,9 @@ def checks(low: Lowered, robot, cal) -> list[Check]:
                 mine += table_checks(rd.name, rd.piece, table)
             mine += jacobian_checks(rd, deriv)
             first = first or (rd, mine)
-        out += mine
+        out += mine + torque_scale_checks(rd)
     return out
 
 
 __all__ = ["Check", "checks", "enclose_sup", "polynomial", "sin_cos_checks", "table_checks",
-           "single_axis_checks", "h_inverse_checks", "polynomial_checks", "jacobian_checks"]
+           "single_axis_checks", "h_inverse_checks", "polynomial_checks", "jacobian_checks", "torque_scale_checks"]

@@ -41,6 +41,24 @@ def output_of(low: Lowered, function: str) -> tuple[str, str]:
     return " ".join(decls), ", ".join(arrays)
 
 
+def call_args(low: Lowered, function: str, args: tuple[str, ...]) -> tuple[list[str], list[str]]:
+    """(declarations, call arguments) of what a driver passes besides the boxes' int32 values: a rates-family
+    function's array inputs (force[2]) are built from their elements' box values (force_l1, force_l2); every other
+    argument is its box value."""
+    rd = low.rate_design(function)
+    if rd is None:
+        return [], list(args)
+    arrays: dict[str, list[str]] = {}
+    for a in rd.args:
+        if a.c_expr:
+            arrays.setdefault(a.c_expr.split("[")[0], []).append(a.name)
+    decls = [f"const int32_t {name}[{len(els)}] = {{ {', '.join(els)} }};" for name, els in arrays.items()]
+    in_arrays = {e for els in arrays.values() for e in els}
+    order = [p.split()[-1].split("[")[0] for p in rd.api.params]
+    call = sorted([a for a in args if a not in in_arrays] + list(arrays), key=order.index)
+    return decls, call
+
+
 @dataclass(frozen=True)
 class Job:
     name: str            # file stem of the driver and its log
@@ -82,7 +100,7 @@ def jobs(low: Lowered, parts: list[FunctionBoxes], workers: int = 2) -> list[Job
             out_decl, out_arg = output_of(low, fb.function)
             text = tmpl.render(function=fb.function, version=__version__, boxes=share, chunk_note=note,
                                args=list(fb.args), header=SOURCE if static else HEADER, entry="eva_main",
-                               out_decl=out_decl, out_arg=out_arg)
+                               out_decl=out_decl, out_arg=out_arg, call=call_args(low, fb.function, fb.args))
             out.append(Job(name, fb.function, share, text, includes_source=static))
     return out
 

@@ -19,8 +19,11 @@ from parr_codegen.fixedpoint.piece import Piece
 RSQRT_PARAM = "k_pi_180"
 
 
+#: parr_joint_torques' g_i = force_i 180/(1000 pi): the ops whose rounded constant the evidence checks
+FORCE_GAIN_PREFIX = "g_l"
+
 #: the unit of a bound macro: millionths of its outputs' unit (the macro is ceil(bound * 1e6))
-MILLIONTHS = {"mm/deg": "nm/deg", "mm/s": "nm/s"}
+MILLIONTHS = {"mm/deg": "nm/deg", "mm/s": "nm/s", "N m": "uN m"}
 
 
 @dataclass(frozen=True)
@@ -39,11 +42,17 @@ class RangedArg:
     """An int32 argument besides the angles, tested first like them: outside [-limit_q, limit_q] the function
     returns PARR_OUT_OF_RANGE and writes nothing."""
 
-    name: str                       # "dalpha": the parameter and its input op
+    name: str                       # "dalpha", "force_l1": its input op
     limit_q: int
     macro: str                      # the limit's header macro, "PARR_MAX_RATE"
     frac: int
     unit: str = "deg/s"
+    c_expr: str = ""                # how the C reads it when it is not a parameter of its own: "force[0]"
+
+    @property
+    def reads(self) -> str:
+        """The C expression of the argument."""
+        return self.c_expr or self.name
 
 
 @dataclass(frozen=True)
@@ -75,7 +84,7 @@ class RatesDesign:
     bounded: tuple[str, ...]
     frac: int                                       # the bounded outputs' format
     bound: float                                    # in `unit`: max over the bounded ops of |fixed - exact|
-    unit: str                                       # "mm/deg" (parr_jacobian), "mm/s" (parr_ik_rates)
+    unit: str                                       # "mm/deg" (parr_jacobian), "mm/s", "N m" (parr_joint_torques)
     dropped: float = 0.0                            # mm^2/rad: the fused phases' residuals in H (in `bound`)
     args: tuple[RangedArg, ...] = ()
     limit: OutputLimit | None = None
@@ -105,7 +114,7 @@ class RatesDesign:
 
     @property
     def bound_unit(self) -> str:
-        """The bound macro's unit: nm/deg, nm/s."""
+        """The bound macro's unit: nm/deg, nm/s, uN m."""
         return MILLIONTHS[self.unit]
 
     @property

@@ -24,7 +24,8 @@ from parr_codegen.target.build import API, SOURCE, build_object, header_constant
 from parr_codegen.target.counter import STATE, CortexM3
 from parr_codegen.target.elfinfo import section_sizes
 from parr_codegen.target.jacobian_bench import (CallCount, JacobianCount, count_ik_rates, count_jacobian,
-                                                max_error_nm_per_deg, max_rate_error_nm_s, rates_args)
+                                                count_joint_torques, max_error_nm_per_deg, max_rate_error_nm_s,
+                                                max_torque_error_unm, rates_args, seeded_args)
 from parr_codegen.target.profile import LineMap, profile
 from parr_codegen.target.vectors import N_POINTS, Limits, random_points, track_path
 
@@ -217,6 +218,14 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
         calls += (CallRow("parr_ik_rates", rc, max_rate_error_nm_s(robot, rc, angle_frac_bits, consts["RATE_FRAC_BITS"],
                                                                    consts["SPEED_FRAC_BITS"]),
                           consts["ERROR_BOUND_IK_RATES_NM_S"]),)
+    if robot is not None and consts["TORQUE_FRAC_BITS"] >= 0:
+        poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
+        limits = (consts["MAX_FORCE"], consts["MAX_FORCE"], consts["MAX_SERVO_TORQUE"])
+        tc = count_joint_torques(gen_dir, work / "joint_torques", seeded_args(poses, limits), report)
+        calls += (CallRow("parr_joint_torques", tc, max_torque_error_unm(robot, tc, angle_frac_bits,
+                                                                         consts["FORCE_FRAC_BITS"],
+                                                                         consts["TORQUE_FRAC_BITS"]),
+                          consts["ERROR_BOUND_JOINT_TORQUES_UNM"]),)
     return VariantReport(numeric, report.sizes.code, report.sizes.static_ram, linked.code + linked.data,
                          report.worst_stack, consts["ERROR_BOUND_NM"], stats, consts["TRACK_STATE_BYTES"],
                          {fn: consts[f"ERROR_BOUND_{fn[5:].upper()}_NM"] for fn in API},

@@ -32,7 +32,9 @@ RATES_API = tuple(f.name for f in api.RATES)          # their own output shape a
 #: defines no proven bound, so the bounds are optional (read as -1)
 _BOUNDS = tuple(m.removeprefix("PARR_") for m in (api.BOUND_MACRO, *(f.bound_macro for f in api.FUNCTIONS)))
 OPTIONAL_CONSTANTS = (*_BOUNDS, "ERROR_BOUND_IK_TRACK_SERVO_UDEG", "JACOBIAN_FRAC_BITS", "ERROR_BOUND_JACOBIAN",
-                      "RATE_FRAC_BITS", "SPEED_FRAC_BITS", "MAX_RATE", "ERROR_BOUND_IK_RATES_NM_S")
+                      "RATE_FRAC_BITS", "SPEED_FRAC_BITS", "MAX_RATE", "ERROR_BOUND_IK_RATES_NM_S",
+                      "FORCE_FRAC_BITS", "TORQUE_FRAC_BITS", "MAX_FORCE", "MAX_SERVO_TORQUE",
+                      "ERROR_BOUND_JOINT_TORQUES_UNM")
 HEADER_CONSTANTS = ("ANGLE_FRAC_BITS", "LENGTH_FRAC_BITS", "L0", *OPTIONAL_CONSTANTS, "PULSES_PER_STEP",
                     "STEP_LENGTH", "STROKE_LENGTH", "LEG_LENGTH_MIN", "LEG_LENGTH_MAX", "ALPHA_MIN", "ALPHA_MAX", "BETA_MIN", "BETA_MAX",
                     "GAMMA_MIN", "GAMMA_MAX", "TRACK_STATE_BYTES", "TRACK_PLAYS", "TRACK_MODEL_ACTUATOR",

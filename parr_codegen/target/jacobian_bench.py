@@ -20,7 +20,7 @@ from parr_codegen.api import Status
 from parr_codegen.inputs.robot import Robot
 from parr_codegen.kinematics.jacobian import jacobian
 from parr_codegen.target.build import RATES_API, ObjectReport, build_object, link_call_image
-from parr_codegen.target.counter import SCRATCH, CortexM3
+from parr_codegen.target.counter import SCRATCH, STATE, CortexM3
 from parr_codegen.target.elfinfo import function_symbols
 
 ENTRY = api.RATES[0]
@@ -146,6 +146,37 @@ def count_ik_rates(gen_dir: Path, work: Path, calls: list[tuple[int, ...]],
         res = cpu.call(RATES_ENTRY.name, *c, servo_out=True)   # len at SCRATCH, rate at SCRATCH + 8
         return res.ret, res.instructions
     return _count(gen_dir, work, RATES_ENTRY, calls, 4, one, report)
+
+
+TORQUES_ENTRY = api.RATES[2]
+
+
+def count_joint_torques(gen_dir: Path, work: Path, calls: list[tuple[int, ...]],
+                        report: ObjectReport | None = None) -> CallCount:
+    """Call parr_joint_torques (force[2] at STATE, torque[3] at SCRATCH) with each argument tuple (alpha, beta,
+    gamma, force[0], force[1], servo_torque), and parr_ik at the same pose."""
+    def one(cpu: CortexM3, c: tuple[int, ...]) -> tuple[int, int]:
+        cpu.uc.mem_write(STATE, struct.pack("<2i", c[3], c[4]))
+        res = cpu.call(TORQUES_ENTRY.name, *c[:3], STATE, c[5])
+        return res.ret, res.instructions
+    return _count(gen_dir, work, TORQUES_ENTRY, calls, 3, one, report)
+
+
+def max_torque_error_unm(robot: Robot, count: CallCount, angle_frac_bits: int, force_frac_bits: int,
+                         torque_frac_bits: int) -> float:
+    """max |torque - (J_SI^T force + e_gamma servo_torque)| over the calls that wrote, uN m, J from
+    kinematics.jacobian (float64) at the same quantised arguments."""
+    from parr_codegen.kinematics.jacobian import jacobian
+    from parr_codegen.kinematics.statics import joint_torques, to_si
+    rows = [(c, w) for c, (st, w) in zip(count.calls_args, count.results) if st == Status.OK]
+    if not rows:
+        return float("nan")
+    args = np.array([c for c, _ in rows], dtype=float)
+    got = np.array([w for _, w in rows], dtype=float) * 2.0**-torque_frac_bits
+    deg = args[:, :3] * 2.0**-angle_frac_bits
+    ref = joint_torques(to_si(jacobian(robot, deg[:, 0], deg[:, 1], deg[:, 2])), args[:, 3:5] * 2.0**-force_frac_bits,
+                        args[:, 5] * 2.0**-torque_frac_bits)
+    return float(np.max(np.abs(got - ref))) * 1e6
 
 
 def max_rate_error_nm_s(robot: Robot, count: CallCount, angle_frac_bits: int, rate_frac_bits: int,

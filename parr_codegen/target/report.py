@@ -82,6 +82,8 @@ def jacobian_lines(reports: list[VariantReport]) -> list[str]:
 #: further arguments are, what its error is measured against, and the unit of its error and bound
 CALL_SECTIONS = {
     "parr_ik_rates": ("leg lengths and leg speeds", "angle rates", "J w", "nm/s"),
+    "parr_joint_torques": ("joint torques of the actuators' efforts", "leg forces and a servo torque",
+                           "(J_SI^T force + e_gamma servo_torque)", "uN m"),
 }
 
 

@@ -1,4 +1,5 @@
-"""parr_ik_rates' evidence: its partition covers int32^6 (the angles' boxes, and each angle rate's rejection), Eva
+"""parr_ik_rates' and parr_joint_torques' evidence: each partition covers int32^6 (the angles' boxes, and each
+further argument's rejection: angle rates, forces, the servo's torque), Eva
 proves its contract on the rejecting boxes and on MAW boxes, the interval checks vouch for every approximation it
 carries, Gappa proves the rounding of each speed from its factors (and refuses a product shifted one bit off), and
 the bound composed from the proven parts is the header's macro."""
@@ -13,7 +14,7 @@ from parr_codegen.codegen.generate import generate
 from parr_codegen.evidence import approx_check, bound_proof, bounds, boxes, driver, eva, gappa
 from parr_codegen.fixedpoint.ops import Kind
 
-FUNCTIONS = ("parr_ik_rates",)
+FUNCTIONS = ("parr_ik_rates", "parr_joint_torques")
 #: MAW boxes Eva analyses here (the whole partition is `generate --evidence`'s: about a minute per function)
 MAW_BOXES = 4
 
@@ -26,7 +27,7 @@ def rd(request, lowered):
 def test_partition_covers_int32_exactly(rd, lowered):
     fb = boxes.rates_function_boxes(rd, lowered)
     assert fb.unresolved == 0 and fb.args == (*rd.api.angles, *(a.name for a in rd.args))
-    # the angles' 6 rejections, then 2 per angle rate
+    # the angles' 6 rejections, then 2 per further argument
     assert fb.count("out of range") == 6 + 2 * len(rd.args)
     maw = [b for b in fb.boxes if not b.region.startswith("out of range")]
     assert all(b.lo[3:] == tuple(-a.limit_q for a in rd.args) for b in maw)

@@ -84,6 +84,19 @@ def test_ik_rates_rows_within_its_bound_and_cheaper_than_soft_float(reports: lis
     assert fixed.count.ratio == fixed.count.mean / fixed.count.ik_mean
 
 
+def test_joint_torques_rows_within_its_bound_and_cheaper_than_soft_float(reports: list[list[VariantReport]]) -> None:
+    """parr_joint_torques is benched in every variant at parr_ik's points with seeded forces and servo torques: the
+    fixed build within its proven macro of J_SI^T force (float64), the float64 build near its format's LSB, and the
+    integer code cheaper."""
+    by = {r.numeric: next(c for c in r.calls if c.function == "parr_joint_torques") for r in reports[0]}
+    fixed, f32, f64 = by["fixed"], by["float32"], by["float64"]
+    assert fixed.count.calls == f32.count.calls == f64.count.calls > N // 2
+    assert 0 <= fixed.max_error <= fixed.bound and f32.bound == f64.bound == -1
+    assert 0 < fixed.count.mean < f32.count.mean < f64.count.mean
+    assert f64.max_error < 1.0        # the torque format's LSB is 0.95 uN m: float64 rounds to it
+    assert fixed.count.ratio == fixed.count.mean / fixed.count.ik_mean
+
+
 def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_path: Path) -> None:
     """The CLI's file: every variant's row per function, and the pass table (parr_ik with each lowering pass off,
     then all off): one row per pass, none cheaper than all on, and all off costs instructions."""
@@ -100,7 +113,7 @@ def test_bench_cli_writes_the_table_and_measures_every_pass(emulator: None, tmp_
     for variant in ("fixed", "float32", "float64"):
         for fn in api.FUNCTIONS:
             assert f"| {variant} | `{fn.name}` |" in text
-    for title in ("## `parr_jacobian`", "## `parr_ik_rates`"):   # each section: the three variants, the budget
+    for title in ("## `parr_jacobian`", "## `parr_ik_rates`", "## `parr_joint_torques`"):   # each: 3 variants, budget
         start = text.index(title)
         section = text[start:text.index("\n## ", start + 1)]
         assert [line.split("|")[1].strip() for line in section.splitlines()

@@ -30,3 +30,24 @@ def test_emulated_m3_matches_the_model(emulator, generated_dir, lowered, tmp_pat
     print(f"parr_ik_rates: {count.mean:.0f} instructions per call, parr_ik {count.ik_mean:.0f} "
           f"({count.ratio:.2f}x), code {count.code_bytes} B")
 
+
+
+def test_emulated_m3_joint_torques_match_the_model(emulator, generated_dir, lowered, tmp_path):
+    """parr_joint_torques on the emulated core: force[2] passed by pointer, torque[3] written, bit for bit the
+    model's result; refused calls return parr_ik's statuses (the outputs are not read there)."""
+    from parr_codegen.target.jacobian_bench import count_joint_torques, seeded_args
+    rd = lowered.rate_design("parr_joint_torques")
+    poses = random_poses(lowered, N, 22)
+    # efforts up to three times their limits (RATE_SHARE of it): some calls are refused as out of range
+    calls = seeded_args([tuple(int(a[n]) for a in poses) for n in range(N)], tuple(a.limit_q * 3 for a in rd.args))
+    count = count_joint_torques(generated_dir, tmp_path, calls)
+    args = [np.array([c[k] for c in calls]) for k in range(6)]
+    status, out = run_rates(rd, lowered, args)
+    assert [r[0] for r in count.results] == status.tolist()
+    ok = status == Status.OK
+    got = np.array([r[1] for r in count.results])
+    assert np.array_equal(got[ok], out[ok])
+    assert count.calls == int(ok.sum()) > N // 4 and (status == Status.OUT_OF_RANGE).any()
+    assert count.max - count.mean < 10
+    print(f"parr_joint_torques: {count.mean:.0f} instructions per call, parr_ik {count.ik_mean:.0f} "
+          f"({count.ratio:.2f}x), code {count.code_bytes} B")
