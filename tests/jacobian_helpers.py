@@ -87,6 +87,23 @@ def worst_error_mm_per_deg(robot: Robot, low: Lowered, args: list[np.ndarray], j
     return float(np.abs(jac[rows] * 2.0**-low.jacobian.frac - mp_reference(robot, low, args, rows)).max())
 
 
+def any_int32_calls(low: Lowered, rd, n: int, seed: int) -> tuple[list[np.ndarray], np.ndarray]:
+    """(argument arrays, which calls have every argument within its limit) for a rates-family function: n calls
+    of random int32 arguments, then each argument just outside each of its limits and at INT32_MIN and INT32_MAX,
+    the others 0 (inside)."""
+    rng = np.random.default_rng(seed)
+    limits = [low.limits_q[ax] for ax in rd.api.angles] + [(-a.limit_q, a.limit_q) for a in rd.args]
+    args = [rng.integers(-(2**31), 2**31 - 1, n, endpoint=True) for _ in limits]
+    edges = [[v if j == k else 0 for j in range(len(limits))]
+             for k, (lo, hi) in enumerate(limits) for v in (lo - 1, hi + 1, -(2**31), 2**31 - 1)]
+    args = [np.concatenate([a, np.array(edges)[:, k]]) for k, a in enumerate(args)]
+    inside = np.ones(len(args[0]), dtype=bool)
+    for (lo, hi), a in zip(limits, args):
+        inside &= (a >= lo) & (a <= hi)
+    assert (~inside).sum() >= len(edges)
+    return args, inside
+
+
 # ---------------------------------------------------------------- parr_ik_rates
 
 def build_rates_host(cc: str, src_dir: Path, out_dir: Path, extra: tuple[str, ...] = ()) -> RecordHost:

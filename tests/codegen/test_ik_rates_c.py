@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import build_host, header_macro
-from jacobian_helpers import generate_variant, PRIOR, build_rates_host, mp_rates, random_rates
+from jacobian_helpers import PRIOR, any_int32_calls, build_rates_host, generate_variant, mp_rates, random_rates
 from robot_variants import ROBOTS
 from tools import require_tools
 
@@ -67,22 +67,9 @@ def test_lengths_and_statuses_are_parr_iks_and_the_speed_limit_is_tested(rates_r
 
 
 def test_out_of_range_for_any_int32_leaves_both_outputs_untouched(rates_host, lowered):
-    rng = np.random.default_rng(11)
-    n = 20_000
-    rd = design_of(lowered)
-    names = (*ENTRY.angles, *ENTRY.rate_args)
-    limits = [lowered.limits_q[ax] for ax in ENTRY.angles] + [(-a.limit_q, a.limit_q) for a in rd.args]
-    args = [rng.integers(INT32_MIN, INT32_MAX, n, endpoint=True) for _ in names]
-    edges = []
-    for k, (lo, hi) in enumerate(limits):   # just outside each limit, the other arguments inside (0)
-        for v in (lo - 1, hi + 1, INT32_MIN, INT32_MAX):
-            edges.append([v if j == k else 0 for j in range(len(names))])
-    args = [np.concatenate([a, np.array(edges)[:, k]]) for k, a in enumerate(args)]
-    inside = np.ones(len(args[0]), dtype=bool)
-    for (lo, hi), a in zip(limits, args):
-        inside &= (a >= lo) & (a <= hi)
+    args, inside = any_int32_calls(lowered, design_of(lowered), 20_000, 11)
     status, out = rates_host.call(args)
-    assert np.all(status[~inside] == Status.OUT_OF_RANGE) and (~inside).sum() >= len(edges)
+    assert np.all(status[~inside] == Status.OUT_OF_RANGE)
     assert np.all(out[~inside] == PRIOR)
 
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import build_host, header_macro
-from jacobian_helpers import PRIOR, build_rates_host, build_torques_host, generate_variant, mp_torques, random_efforts
+from jacobian_helpers import (PRIOR, any_int32_calls, build_rates_host, build_torques_host, generate_variant,
+                              mp_torques, random_efforts)
 from robot_variants import ROBOTS
 from tools import require_tools
 
@@ -68,21 +69,9 @@ def test_statuses_are_parr_iks_and_refusal_leaves_torque_untouched(torques_run, 
 
 
 def test_out_of_range_for_any_int32_leaves_torque_untouched(torques_host, lowered):
-    rng = np.random.default_rng(11)
-    n = 20_000
-    rd = design_of(lowered)
-    limits = [lowered.limits_q[ax] for ax in ENTRY.angles] + [(-a.limit_q, a.limit_q) for a in rd.args]
-    args = [rng.integers(INT32_MIN, INT32_MAX, n, endpoint=True) for _ in limits]
-    edges = []
-    for k, (lo, hi) in enumerate(limits):   # just outside each limit, the other arguments inside (0)
-        for v in (lo - 1, hi + 1, INT32_MIN, INT32_MAX):
-            edges.append([v if j == k else 0 for j in range(len(limits))])
-    args = [np.concatenate([a, np.array(edges)[:, k]]) for k, a in enumerate(args)]
-    inside = np.ones(len(args[0]), dtype=bool)
-    for (lo, hi), a in zip(limits, args):
-        inside &= (a >= lo) & (a <= hi)
+    args, inside = any_int32_calls(lowered, design_of(lowered), 20_000, 11)
     status, out = torques_host.call(args)
-    assert np.all(status[~inside] == Status.OUT_OF_RANGE) and (~inside).sum() >= len(edges)
+    assert np.all(status[~inside] == Status.OUT_OF_RANGE)
     assert np.all(out[~inside] == PRIOR)
 
 

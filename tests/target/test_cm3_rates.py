@@ -38,8 +38,10 @@ def test_emulated_m3_joint_torques_match_the_model(emulator, generated_dir, lowe
     from parr_codegen.target.jacobian_bench import count_joint_torques, seeded_args
     rd = lowered.rate_design("parr_joint_torques")
     poses = random_poses(lowered, N, 22)
-    # efforts up to three times their limits (RATE_SHARE of it): some calls are refused as out of range
-    calls = seeded_args([tuple(int(a[n]) for a in poses) for n in range(N)], tuple(a.limit_q * 3 for a in rd.args))
+    # efforts up to 4/3 of their limits, as int32 allows (seeded_args draws within a third of what it is given): the
+    # servo torques beyond theirs are refused as out of range
+    spans = tuple(min(a.limit_q * 4, 2**31 - 1) for a in rd.args)
+    calls = seeded_args([tuple(int(a[n]) for a in poses) for n in range(N)], spans)
     count = count_joint_torques(generated_dir, tmp_path, calls)
     args = [np.array([c[k] for c in calls]) for k in range(6)]
     status, out = run_rates(rd, lowered, args)
