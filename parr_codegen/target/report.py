@@ -96,7 +96,7 @@ def call_lines(reports: list[VariantReport]) -> list[str]:
             continue
         out += [f"## `{name}`: {title}", "",
                 f"Called at `parr_ik`'s points with {extra} drawn uniformly within a third of their limits (seeded); a "
-                "call counts where it writes (`PARR_OK`, or `PARR_OVER_LIMIT` where a leg would pass "
+                "call counts where it writes (`PARR_OK`, or `PARR_OVER_LIMIT` where `parr_ik_rates` finds a leg passing "
                 f"`actuator.max_speed_mm_s`). Errors are max |output - {truth}| over those calls, J from the robot's "
                 "own derivative in float64 (kinematics/jacobian.py) at the same quantised arguments. The ratio divides "
                 "by the same build's `parr_ik` at the same poses.", "",
