@@ -1220,13 +1220,13 @@ PARR_OUT_OF_LINE parr_status_t parr_ik_rates(int32_t alpha, int32_t beta, int32_
 PARR_OUT_OF_LINE parr_status_t parr_joint_torques(int32_t alpha, int32_t beta, int32_t gamma,
                                                   const int32_t force[2], int32_t servo_torque, int32_t torque[3])
 {
-    if ((force[0] < -PARR_MAX_FORCE) || (force[0] > PARR_MAX_FORCE) ||
-        (force[1] < -PARR_MAX_FORCE) || (force[1] > PARR_MAX_FORCE) ||
+    const int32_t force_l1 = force[0]; /* read once: the value tested is the value used */
+    const int32_t force_l2 = force[1]; /* read once: the value tested is the value used */
+    if ((force_l1 < -PARR_MAX_FORCE) || (force_l1 > PARR_MAX_FORCE) ||
+        (force_l2 < -PARR_MAX_FORCE) || (force_l2 > PARR_MAX_FORCE) ||
         (servo_torque < -PARR_MAX_SERVO_TORQUE) || (servo_torque > PARR_MAX_SERVO_TORQUE)) {
         return PARR_OUT_OF_RANGE; /* an argument beyond its limit: outputs untouched */
     }
-    const int32_t force_l1 = force[0];
-    const int32_t force_l2 = force[1];
     /* initialised before the calls write them, the lengths inside their range (what Eva needs: rates_view.core_view);
      * element by element: an aggregate initialiser may become a memset() call, and the firmware links no C library */
     int32_t core_jac[2][3];

@@ -66,10 +66,12 @@ def emission_order(rd: RatesDesign) -> tuple[tuple[Op, ...], tuple[Op, ...]]:
 
 def _arg_checks(rd: RatesDesign, by_core: bool = False) -> list[tuple[str, str, str]]:
     """(low limit, argument, high limit) of every argument the C tests first: the angles, then the others (rates,
-    forces: as the C reads them). by_core: only the others (the core a function calls tests the angles:
-    parr_ik_rates' call of parr_jacobian's)."""
+    forces). by_core: only the others, by the names of their local copies (the core a function calls tests the
+    angles: parr_ik_rates' call of parr_jacobian's; an array input is copied once and its copies tested, so the
+    values tested are the values used even if the caller's array changes); otherwise as the contract reads them
+    (force[0])."""
     angles = [] if by_core else [(api.limit_macro(a, "MIN"), a, api.limit_macro(a, "MAX")) for a in rd.api.angles]
-    return angles + [(f"-{a.macro}", a.reads, a.macro) for a in rd.args]
+    return angles + [(f"-{a.macro}", a.name if by_core else a.reads, a.macro) for a in rd.args]
 
 
 def limit_view(rd: RatesDesign) -> dict[str, Any] | None:

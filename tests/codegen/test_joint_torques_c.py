@@ -148,7 +148,7 @@ def test_other_robots(variant):
     assert np.abs(out[ok] * 2.0**-rd.frac - mp_torques(robot, low, args, ok)).max() <= rd.bound
 
 
-@pytest.mark.parametrize("numeric, tolerance", [("float64", 2.0**-18), ("float32", 2e-3)])
+@pytest.mark.parametrize("numeric, tolerance", [("float64", 2.0**-20), ("float32", 2e-3)])
 def test_float_backends_print_it_too(robot, cal, tmp_path, numeric, tolerance):
     """The float baselines: parr_ik's statuses, and values near the reference (float64 within an LSB of the torque
     format; float32 as float32 allows)."""

@@ -35,13 +35,15 @@ def test_emulated_m3_matches_the_model(emulator, generated_dir, lowered, tmp_pat
 def test_emulated_m3_joint_torques_match_the_model(emulator, generated_dir, lowered, tmp_path):
     """parr_joint_torques on the emulated core: force[2] passed by pointer, torque[3] written, bit for bit the
     model's result; refused calls return parr_ik's statuses (the outputs are not read there)."""
-    from parr_codegen.target.jacobian_bench import count_joint_torques, seeded_args
+    from parr_codegen.target.jacobian_bench import count_joint_torques
     rd = lowered.rate_design("parr_joint_torques")
     poses = random_poses(lowered, N, 22)
-    # efforts up to 4/3 of their limits, as int32 allows (seeded_args draws within a third of what it is given): the
-    # servo torques beyond theirs are refused as out of range
-    spans = tuple(min(a.limit_q * 4, 2**31 - 1) for a in rd.args)
-    calls = seeded_args([tuple(int(a[n]) for a in poses) for n in range(N)], spans)
+    # each effort uniform up to 4/3 of its limit, as int32 allows (the forces' limit is 98 % of INT32_MAX): the
+    # largest products are run on the core, and the calls with an effort beyond its limit are refused
+    rng = np.random.default_rng(22)
+    spans = [min(a.limit_q * 4 // 3, 2**31 - 1) for a in rd.args]
+    efforts = [rng.integers(-s, s, N, endpoint=True) for s in spans]
+    calls = [tuple(int(a[n]) for a in poses + efforts) for n in range(N)]
     count = count_joint_torques(generated_dir, tmp_path, calls)
     args = [np.array([c[k] for c in calls]) for k in range(6)]
     status, out = run_rates(rd, lowered, args)
@@ -50,6 +52,7 @@ def test_emulated_m3_joint_torques_match_the_model(emulator, generated_dir, lowe
     got = np.array([r[1] for r in count.results])
     assert np.array_equal(got[ok], out[ok])
     assert count.calls == int(ok.sum()) > N // 4 and (status == Status.OUT_OF_RANGE).any()
+    assert max(abs(c[3]) for c, st in zip(calls, status) if st == Status.OK) > rd.args[0].limit_q * 0.9
     assert count.max - count.mean < 10
     print(f"parr_joint_torques: {count.mean:.0f} instructions per call, parr_ik {count.ik_mean:.0f} "
           f"({count.ratio:.2f}x), code {count.code_bytes} B")
