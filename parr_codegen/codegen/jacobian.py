@@ -34,7 +34,7 @@ from parr_codegen.fixedpoint.kernels import raw_range, renormalize, table_kernel
 from parr_codegen.fixedpoint.rates_design import (FORCE_GAIN_PREFIX, RSQRT_PARAM, OutputLimit, RangedArg, RatesDesign,
                                                   Written)
 from parr_codegen.fixedpoint.rules import frac_for_range
-from parr_codegen.fixedpoint.segments import SegmentTable, fit_table
+from parr_codegen.fixedpoint.segments import SegmentTable, fit_table, horner_fits
 from parr_codegen.inputs.robot import AXES
 from parr_codegen.kinematics.jacobian import half_d_dtheta
 from parr_codegen.kinematics.statics import MM_PER_DEG_TO_M_PER_RAD
@@ -79,20 +79,9 @@ def rsqrt_table(b: Builder, ts: tuple[str, str], s_c: float, s_h: float) -> Segm
                                   params=(("s_c", s_c), ("s_h", s_h), (RSQRT_PARAM, 1.0)), unit="rad/(deg mm)")
             except GenerationError:
                 continue
-            if _horner_fits(table):
+            if horner_fits(table):
                 return table
     raise GenerationError("no (pi/180)/l table within the flash limit meets the Jacobian's target")
-
-
-def _horner_fits(table: SegmentTable) -> bool:
-    """Every Horner step h_k = c_k + v h_(k+1) (|v| < 1) of every row fits its int32 format Q(out_frac + k)."""
-    for row in table.rows:
-        acc = 0.0
-        for k in range(len(row) - 1, -1, -1):
-            acc = abs(row[k]) * 2.0 ** -(table.out_frac + k) + acc
-            if acc * 2.0 ** (table.out_frac + k) >= 2**31 - 1:
-                return False
-    return True
 
 
 def half_derivatives(ctx: LoweringContext, phases: dict[str, float]) -> tuple[list[sp.Expr], list[sp.Expr], float]:
@@ -186,6 +175,11 @@ class JacobianStage:
     jac: tuple[tuple[str, ...], ...]
     frac: int
 
+    @property
+    def flat(self) -> tuple[str, ...]:
+        """The six elements, row by row (l1's, then l2's)."""
+        return tuple(n for row in self.jac for n in row)
+
 
 def jacobian_stage(ctx: LoweringContext, entry: Function) -> JacobianStage:
     hs = h_stage(ctx, entry)
@@ -205,7 +199,7 @@ def lower_jacobian(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
     """parr_jacobian's design: parr_ik's stage, H, (pi/180)/l and the six products in one proven format."""
     js = jacobian_stage(ctx, entry)
     hs, b, frac = js.hs, js.hs.st.b, js.frac
-    flat = [n for row in js.jac for n in row]
+    flat = list(js.flat)
     bound = max(b[n].err for n in flat)
     written = tuple(Written(f"{api.JACOBIAN_PARAM}[{i}][{k}]", js.jac[i][k], f"d l{i + 1}/d {ax}", "mm/deg", frac)
                     for i in range(JACOBIAN_SHAPE[0]) for k, ax in enumerate(entry.angles))
@@ -227,7 +221,7 @@ def lower_ik_rates(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
     robot = ctx.robot
     js = jacobian_stage(ctx, api.RATES[0])
     hs, b = js.hs, js.hs.st.b
-    core_ops = tuple(op.name for op in b.live_ops([n for row in js.jac for n in row] + list(hs.st.lengths)))
+    core_ops = tuple(op.name for op in b.live_ops([*js.flat, *hs.st.lengths]))
     rate_frac = frac_for_range(robot.max_rate_deg_s)
     rate_q = math.floor(robot.max_rate_deg_s * 2**rate_frac)
     w_max = rate_q * 2.0**-rate_frac
@@ -264,8 +258,7 @@ def lower_ik_rates(ctx: LoweringContext, entry: Function, reach_q: tuple[int, in
     args = tuple(RangedArg(a, rate_q, api.MAX_RATE_MACRO, rate_frac, "deg/s") for a in entry.rate_args)
     limit = OutputLimit(tuple(rates), speed_q, test_q, api.MAX_SPEED_MACRO, Status.OVER_LIMIT)
     return RatesDesign(entry, piece, written, tuple(rates), frac, bound, "mm/s", hs.dropped, args, limit,
-                       factors=hs.factors, inner=tuple(n for row in js.jac for n in row), core=api.RATES[0].name,
-                       core_ops=core_ops)
+                       factors=hs.factors, inner=js.flat, core=api.RATES[0].name, core_ops=core_ops)
 
 
 def lower_joint_torques(ctx: LoweringContext, entry: Function, reach_q: tuple[int, int]) -> RatesDesign:
@@ -279,8 +272,7 @@ def lower_joint_torques(ctx: LoweringContext, entry: Function, reach_q: tuple[in
     robot = ctx.robot
     js = jacobian_stage(ctx, api.RATES[0])
     hs, b = js.hs, js.hs.st.b
-    flat = [n for row in js.jac for n in row]
-    core_ops = tuple(op.name for op in b.live_ops(flat))
+    core_ops = tuple(op.name for op in b.live_ops(list(js.flat)))
     force_frac = frac_for_range(robot.actuator.max_force_n)
     force_q = math.floor(robot.actuator.max_force_n * 2**force_frac)
     f_max = force_q * 2.0**-force_frac
@@ -315,7 +307,7 @@ def lower_joint_torques(ctx: LoweringContext, entry: Function, reach_q: tuple[in
               for i, f in enumerate(forces)),
             RangedArg(servo, servo_q, api.MAX_SERVO_TORQUE_MACRO, frac, "N m"))
     return RatesDesign(entry, piece, written, tuple(torques), frac, bound, "N m", hs.dropped, args,
-                       factors=hs.factors, inner=tuple(flat), core=api.RATES[0].name, core_ops=core_ops)
+                       factors=hs.factors, inner=js.flat, core=api.RATES[0].name, core_ops=core_ops)
 
 
 #: the rates family's lowerings by name (api.RATES)

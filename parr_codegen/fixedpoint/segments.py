@@ -179,9 +179,25 @@ def evaluate(table: SegmentTable, x_q: np.ndarray) -> np.ndarray:
     return acc
 
 
+def horner_fits(table: SegmentTable) -> bool:
+    """Whether every step of the Horner chain kernels.table_kernel builds on the table fits its int32 format: h_k =
+    c_k + v h_(k+1) in Q(out_frac + k), each coefficient over its column's extremes (what the IR's load claims) and
+    |v| <= 1. A table whose segments reach past the proven input interval may need a coarser output format."""
+    cols = list(zip(*table.rows))
+    lo = hi = 0.0
+    for k in range(table.degree, -1, -1):
+        scale = 2.0 ** -(table.out_frac + k)
+        m = max(abs(lo), abs(hi))   # v h_(k+1) in [-m, m], floored
+        lo, hi = min(cols[k]) * scale - m - scale, max(cols[k]) * scale + m
+        if max(-lo, hi) * 2.0 ** (table.out_frac + k) > 2**31 - 1:
+            return False
+    return True
+
+
 def lsb_error(table: SegmentTable) -> float:
     """Rounding of the Horner chain: one floor per product at Q(out_frac + k), each carried through |v| <= 1."""
     return sum(2.0 ** -(table.out_frac + k) for k in range(table.degree))
 
 
-__all__ = ["SegmentTable", "fit_table", "evaluate", "lsb_error", "segment_local_range", "MAX_TABLE_BYTES"]
+__all__ = ["SegmentTable", "fit_table", "evaluate", "horner_fits", "lsb_error", "segment_local_range",
+           "MAX_TABLE_BYTES"]

@@ -206,20 +206,18 @@ def bench_variant(numeric: str, gen_dir: Path, work: Path, points: dict[str, lis
                                 consts["LENGTH_FRAC_BITS"], consts["ANGLE_FRAC_BITS"]),)
     linked = section_sizes(elf)
     jac = None
+    poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]   # the rates family's, at parr_ik's points
     if robot is not None and consts["JACOBIAN_FRAC_BITS"] >= 0:
-        poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
         count = count_jacobian(gen_dir, work / "jacobian", poses, report)
         jac = JacobianRow(count, max_error_nm_per_deg(robot, count, poses, angle_frac_bits,
                                                       consts["JACOBIAN_FRAC_BITS"]), consts["ERROR_BOUND_JACOBIAN"])
     calls: tuple[CallRow, ...] = ()
     if robot is not None and consts["SPEED_FRAC_BITS"] >= 0:
-        poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
         rc = count_ik_rates(gen_dir, work / "ik_rates", rates_args(poses, consts["MAX_RATE"]), report)
         calls += (CallRow("parr_ik_rates", rc, max_rate_error_nm_s(robot, rc, angle_frac_bits, consts["RATE_FRAC_BITS"],
                                                                    consts["SPEED_FRAC_BITS"]),
                           consts["ERROR_BOUND_IK_RATES_NM_S"]),)
     if robot is not None and consts["TORQUE_FRAC_BITS"] >= 0:
-        poses = [(int(a), int(b), int(g)) for a, b, g in points["parr_ik"]]
         limits = (consts["MAX_FORCE"], consts["MAX_FORCE"], consts["MAX_SERVO_TORQUE"])
         tc = count_joint_torques(gen_dir, work / "joint_torques", seeded_args(poses, limits), report)
         calls += (CallRow("parr_joint_torques", tc, max_torque_error_unm(robot, tc, angle_frac_bits,

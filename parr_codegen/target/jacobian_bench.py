@@ -166,7 +166,6 @@ def max_torque_error_unm(robot: Robot, count: CallCount, angle_frac_bits: int, f
                          torque_frac_bits: int) -> float:
     """max |torque - (J_SI^T force + e_gamma servo_torque)| over the calls that wrote, uN m, J from
     kinematics.jacobian (float64) at the same quantised arguments."""
-    from parr_codegen.kinematics.jacobian import jacobian
     from parr_codegen.kinematics.statics import joint_torques, to_si
     rows = [(c, w) for c, (st, w) in zip(count.calls_args, count.results) if st == Status.OK]
     if not rows:
